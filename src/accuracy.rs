@@ -1,0 +1,174 @@
+//! GPU against reference: per-pixel error in 8-bit sRGB steps, with edge pixels compared against
+//! the reference's 3x3 neighbourhood, summarised for `lantern accuracy` and the tests.
+
+use glam::DVec3;
+
+use crate::image_io::LinearImage;
+use crate::reference::{BACKGROUND, PixelHit, ReferenceImage};
+use crate::shading::linear_to_srgb8;
+
+/// Normals more than this far apart in neighbouring pixels mark a crease (a discontinuity).
+const CREASE_COS: f32 = 0.939_692_6; // cos 20 degrees
+
+/// The comparison of one GPU image with its reference.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    pub width: u32,
+    pub height: u32,
+    /// Per pixel: max over RGB of the 8-bit difference (edge pixels: best neighbour); 255 for NaN/Inf.
+    pub errors: Vec<u8>,
+    /// Per pixel: whether it sits on a discontinuity of the reference image.
+    pub edge: Vec<bool>,
+    pub non_finite: usize,
+    /// Sum of squared per-channel 8-bit errors, for PSNR.
+    squared_error_sum: f64,
+}
+
+fn srgb8(c: DVec3) -> [i32; 3] {
+    [c.x, c.y, c.z].map(|v| i32::from(linear_to_srgb8(v)))
+}
+
+fn channel_errors(gpu: [i32; 3], reference: [i32; 3]) -> [i32; 3] {
+    [0, 1, 2].map(|k| (gpu[k] - reference[k]).abs())
+}
+
+/// Whether `a` and `b` lie on the same smooth piece of the image function.
+fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
+    a.draw == b.draw && a.spot_mask == b.spot_mask && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
+}
+
+impl Comparison {
+    pub fn new(gpu: &LinearImage, reference: &ReferenceImage) -> Self {
+        assert_eq!((gpu.width, gpu.height), (reference.width, reference.height), "images differ in size");
+        let (w, h) = (gpu.width as i64, gpu.height as i64);
+        let reference8: Vec<[i32; 3]> = reference.linear.iter().map(|&c| srgb8(c)).collect();
+        let mut errors = Vec::with_capacity((w * h) as usize);
+        let mut edge = Vec::with_capacity((w * h) as usize);
+        let mut non_finite = 0;
+        let mut squared_error_sum = 0.0;
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let [r, g, b, _] = gpu.pixels[i];
+                if !(r.is_finite() && g.is_finite() && b.is_finite()) {
+                    non_finite += 1;
+                    errors.push(255);
+                    edge.push(false);
+                    squared_error_sum += 3.0 * 255.0 * 255.0;
+                    continue;
+                }
+                let gpu8 = srgb8(DVec3::new(f64::from(r), f64::from(g), f64::from(b)));
+                let neighbours = (-1..=1)
+                    .flat_map(|dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
+                    .filter(|&(nx, ny)| nx >= 0 && ny >= 0 && nx < w && ny < h)
+                    .map(|(nx, ny)| (ny * w + nx) as usize);
+                let is_edge = neighbours.clone().any(|j| !continuous(&reference.hits[i], &reference.hits[j]));
+                let candidates: Vec<usize> = if is_edge { neighbours.collect() } else { vec![i] };
+                let best = candidates
+                    .iter()
+                    .map(|&j| channel_errors(gpu8, reference8[j]))
+                    .min_by_key(|e| *e.iter().max().expect("three channels"))
+                    .expect("a pixel is its own neighbour");
+                errors.push(*best.iter().max().expect("three channels") as u8);
+                edge.push(is_edge);
+                squared_error_sum += best.iter().map(|&e| f64::from(e * e)).sum::<f64>();
+            }
+        }
+        Self { width: gpu.width, height: gpu.height, errors, edge, non_finite, squared_error_sum }
+    }
+
+    pub fn pixel_count(&self) -> usize {
+        self.errors.len()
+    }
+
+    pub fn edge_count(&self) -> usize {
+        self.edge.iter().filter(|&&e| e).count()
+    }
+
+    pub fn interior_count(&self) -> usize {
+        self.pixel_count() - self.edge_count()
+    }
+
+    /// Share of interior pixels within `steps` 8-bit steps of the reference.
+    pub fn interior_share_within(&self, steps: u8) -> f64 {
+        let within = self.errors.iter().zip(&self.edge).filter(|&(&e, &edge)| !edge && e <= steps).count();
+        within as f64 / self.interior_count().max(1) as f64
+    }
+
+    /// Edge pixels farther than `steps` from every reference pixel in their 3x3 neighbourhood.
+    pub fn edge_failures(&self, steps: u8) -> usize {
+        self.errors.iter().zip(&self.edge).filter(|&(&e, &edge)| edge && e > steps).count()
+    }
+
+    pub fn max_error(&self) -> u8 {
+        self.errors.iter().copied().max().unwrap_or(0)
+    }
+
+    /// The error that 99.9% of pixels do not exceed.
+    pub fn percentile_error(&self, fraction: f64) -> u8 {
+        let mut sorted = self.errors.clone();
+        sorted.sort_unstable();
+        let k = ((sorted.len() as f64 * fraction).ceil() as usize).clamp(1, sorted.len().max(1)) - 1;
+        sorted.get(k).copied().unwrap_or(0)
+    }
+
+    pub fn mean_error(&self) -> f64 {
+        self.errors.iter().map(|&e| f64::from(e)).sum::<f64>() / self.pixel_count().max(1) as f64
+    }
+
+    /// Peak signal-to-noise ratio over 8-bit RGB, infinite for identical images.
+    pub fn psnr_db(&self) -> f64 {
+        let mse = self.squared_error_sum / (3 * self.pixel_count().max(1)) as f64;
+        if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0 * 255.0 / mse).log10() }
+    }
+
+    /// The 1-step acceptance rule of the tests: 99.9% of interior pixels within 1 step, every edge
+    /// pixel within 1 step of its reference neighbourhood, no NaN/Inf.
+    pub fn passes_one_step_bound(&self) -> bool {
+        self.non_finite == 0 && self.interior_share_within(1) >= 0.999 && self.edge_failures(1) == 0
+    }
+
+    /// A readable summary, as `lantern accuracy` prints it.
+    pub fn report(&self) -> String {
+        let psnr = self.psnr_db();
+        let psnr = if psnr.is_infinite() { "inf (identical)".to_string() } else { format!("{psnr:.2} dB") };
+        let total = self.pixel_count().max(1) as f64;
+        format!(
+            "max error: {} steps (8-bit sRGB)\n\
+             99.9th percentile error: {} steps\n\
+             mean error: {:.4} steps\n\
+             PSNR: {psnr}\n\
+             NaN/Inf pixels: {}\n\
+             pixels compared: {} ({:.2}% interior, compared directly; {:.2}% edge, against a 3x3 neighbourhood)\n\
+             interior within 1 step: {:.4}%\n\
+             edge pixels beyond 1 step of their neighbourhood: {}",
+            self.max_error(),
+            self.percentile_error(0.999),
+            self.mean_error(),
+            self.non_finite,
+            self.pixel_count(),
+            100.0 * self.interior_count() as f64 / total,
+            100.0 * self.edge_count() as f64 / total,
+            100.0 * self.interior_share_within(1),
+            self.edge_failures(1),
+        )
+    }
+
+    /// A picture of the difference: the reference dimmed, 1 step blue, 2-3 orange, 4+ red,
+    /// NaN/Inf magenta.
+    pub fn heatmap(&self, reference: &ReferenceImage) -> image::RgbaImage {
+        image::RgbaImage::from_fn(self.width, self.height, |x, y| {
+            let i = (y * self.width + x) as usize;
+            match self.errors[i] {
+                0 => {
+                    let c = reference.linear[i] * 0.35;
+                    image::Rgba([linear_to_srgb8(c.x), linear_to_srgb8(c.y), linear_to_srgb8(c.z), 255])
+                }
+                1 => image::Rgba([40, 90, 255, 255]),
+                2..=3 => image::Rgba([255, 160, 0, 255]),
+                255 => image::Rgba([255, 0, 255, 255]),
+                _ => image::Rgba([255, 0, 0, 255]),
+            }
+        })
+    }
+}

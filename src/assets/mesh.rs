@@ -1,0 +1,121 @@
+//! Triangle meshes on the CPU: the data both the GPU renderer and the reference renderer draw.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::scene::mesh_ref::{MeshRef, Shading};
+
+/// An indexed triangle list in the mesh's local frame.
+///
+/// Positions and normals are f32 because that is what the GPU receives; the reference renderer
+/// widens the same values to f64, so both draw exactly the same geometry.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshData {
+    pub positions: Vec<[f32; 3]>,
+    /// One per position; need not be unit length (zero means "no normal").
+    pub normals: Vec<[f32; 3]>,
+    /// Three per triangle, counter-clockwise seen from the front.
+    pub indices: Vec<u32>,
+}
+
+impl MeshData {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Pushes a vertex and returns its index.
+    pub fn push_vertex(&mut self, position: Vec3, normal: Vec3) -> u32 {
+        let index = self.positions.len() as u32;
+        self.positions.push(position.to_array());
+        self.normals.push(normal.to_array());
+        index
+    }
+
+    pub fn push_triangle(&mut self, a: u32, b: u32, c: u32) {
+        self.indices.extend_from_slice(&[a, b, c]);
+    }
+
+    /// The same surface with one vertex per triangle corner and the face normal on each.
+    pub fn to_flat(&self) -> Self {
+        let mut flat = Self::default();
+        for tri in self.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(self.positions[tri[k] as usize]));
+            let normal = (b - a).cross(c - a).normalize_or_zero();
+            let ia = flat.push_vertex(a, normal);
+            let ib = flat.push_vertex(b, normal);
+            let ic = flat.push_vertex(c, normal);
+            flat.push_triangle(ia, ib, ic);
+        }
+        flat
+    }
+
+    /// Applies `f` to every position and `g` to every normal.
+    pub fn map(mut self, f: impl Fn(Vec3) -> Vec3, g: impl Fn(Vec3) -> Vec3) -> Self {
+        for p in &mut self.positions {
+            *p = f(Vec3::from(*p)).to_array();
+        }
+        for n in &mut self.normals {
+            *n = g(Vec3::from(*n)).to_array();
+        }
+        self
+    }
+
+    /// Smallest box holding every vertex, `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut iter = self.positions.iter().map(|p| Vec3::from(*p));
+        let first = iter.next()?;
+        Some(iter.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+}
+
+/// Identifies a mesh in the [`MeshLibrary`]: what the renderers share and upload once.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum MeshKey {
+    /// A mesh an entity refers to.
+    Ref(MeshRef),
+    /// The small sphere drawn at a point light.
+    LightPoint,
+    /// The cone drawn at a spot light, apex at the light, opening along local -Z.
+    LightSpot,
+    /// The arrow drawn at a directional light, pointing along local -Z.
+    LightDirectional,
+}
+
+/// Every mesh the scene draws, built on first use and shared by all instances.
+#[derive(Default, bevy_ecs::prelude::Resource)]
+pub struct MeshLibrary {
+    meshes: HashMap<MeshKey, Arc<MeshData>>,
+}
+
+impl MeshLibrary {
+    /// The mesh for `key`, generating built-in shapes the first time they are asked for.
+    pub fn get_or_build(&mut self, key: &MeshKey) -> Arc<MeshData> {
+        self.meshes
+            .entry(key.clone())
+            .or_insert_with(|| Arc::new(build_mesh(key)))
+            .clone()
+    }
+
+    /// The mesh for `key` if it has been built.
+    pub fn get(&self, key: &MeshKey) -> Option<&Arc<MeshData>> {
+        self.meshes.get(key)
+    }
+}
+
+fn build_mesh(key: &MeshKey) -> MeshData {
+    use super::primitives;
+    match key {
+        MeshKey::Ref(MeshRef::Primitive { shape, shading }) => {
+            let smooth = primitives::build(*shape);
+            match shading {
+                Shading::Smooth => smooth,
+                Shading::Flat => smooth.to_flat(),
+            }
+        }
+        MeshKey::LightPoint => primitives::light_point(),
+        MeshKey::LightSpot => primitives::light_spot(),
+        MeshKey::LightDirectional => primitives::light_directional(),
+    }
+}

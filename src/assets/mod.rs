@@ -1,0 +1,4 @@
+//! Mesh data on the CPU and the built-in primitives; the importers join them here.
+
+pub mod mesh;
+pub mod primitives;

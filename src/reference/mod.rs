@@ -1,0 +1,146 @@
+//! The f64 reference renderer: one ray per pixel centre through the same camera, closest hit
+//! over a BVH, normals interpolated with the hit's barycentrics as the rasteriser does, the light
+//! model of [`crate::shading`] in f64. It is the oracle for tests and for `lantern accuracy`.
+
+pub mod bvh;
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::image_io::LinearImage;
+use crate::scene::components::{LightKind, Projection};
+use crate::scene::view::{DrawShading, SceneView, normal_matrix};
+use crate::shading::{Material, cos_cutoff, shade};
+use bvh::{Bvh, Triangle};
+
+/// No surface at this pixel.
+pub const BACKGROUND: u32 = u32::MAX;
+
+/// What the ray through one pixel centre hit: used to find discontinuities (edges).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelHit {
+    /// Index of the draw hit, or [`BACKGROUND`].
+    pub draw: u32,
+    /// Shading normal used (after facing the viewer), zero for background and unlit draws.
+    pub normal: Vec3,
+    /// Bit `k` set where the k-th spot light (of the first 32) reaches the point.
+    pub spot_mask: u32,
+}
+
+/// A reference render: linear f64 colour and what each pixel hit.
+#[derive(Clone, Debug)]
+pub struct ReferenceImage {
+    pub width: u32,
+    pub height: u32,
+    pub linear: Vec<DVec3>,
+    pub hits: Vec<PixelHit>,
+}
+
+impl ReferenceImage {
+    pub fn at(&self, x: u32, y: u32) -> DVec3 {
+        self.linear[(y * self.width + x) as usize]
+    }
+
+    /// The same image as f32 RGBA, for writing PNG or EXR.
+    pub fn to_linear_image(&self) -> LinearImage {
+        LinearImage {
+            width: self.width,
+            height: self.height,
+            pixels: self.linear.iter().map(|c| [c.x as f32, c.y as f32, c.z as f32, 1.0]).collect(),
+        }
+    }
+}
+
+/// Flattens every draw into world-space triangles with world-space vertex normals.
+fn world_triangles(view: &SceneView) -> Vec<Triangle> {
+    let mut triangles = Vec::new();
+    for (draw_index, draw) in view.draws.iter().enumerate() {
+        let mesh = &view.meshes[&draw.mesh];
+        let m = draw.world_from_local;
+        // The GPU receives the normal matrix in f32; use the same values.
+        let n = normal_matrix(m.matrix3).as_mat3().as_dmat3();
+        let position = |i: u32| m.transform_point3(Vec3::from(mesh.positions[i as usize]).as_dvec3());
+        let normal = |i: u32| (n * Vec3::from(mesh.normals[i as usize]).as_dvec3()).normalize_or_zero();
+        for tri in mesh.indices.chunks_exact(3) {
+            let p0 = position(tri[0]);
+            triangles.push(Triangle {
+                p0,
+                edge1: position(tri[1]) - p0,
+                edge2: position(tri[2]) - p0,
+                normals: [normal(tri[0]), normal(tri[1]), normal(tri[2])],
+                draw: draw_index as u32,
+            });
+        }
+    }
+    triangles
+}
+
+/// Renders `view` at `width` x `height`, rows in parallel.
+pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
+    let bvh = Bvh::build(world_triangles(view));
+    let camera = &view.camera;
+    let rotation = camera.world_from_view_rotation();
+    let eye = camera.position();
+    let aspect = f64::from(width) / f64::from(height);
+    let det_signs: Vec<f64> =
+        view.draws.iter().map(|d| if d.world_from_local.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 }).collect();
+    let spots: Vec<usize> =
+        view.lights.iter().enumerate().filter(|(_, l)| matches!(l.kind, LightKind::Spot { .. })).map(|(i, _)| i).collect();
+
+    let trace = |x: u32, y: u32| -> (DVec3, PixelHit) {
+        let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(width) - 1.0;
+        let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(height);
+        // Directions have view-space z = -1 so the ray parameter t is the view depth.
+        let (origin, dir, t_min, t_max) = match camera.projection {
+            Projection::Perspective { fov_y_deg, near } => {
+                let tan_half = (fov_y_deg.to_radians() / 2.0).tan();
+                let dir_view = DVec3::new(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
+                (eye, rotation * dir_view, near, f64::INFINITY)
+            }
+            Projection::Orthographic { height, near, far } => {
+                let offset = DVec3::new(ndc_x * height / 2.0 * aspect, ndc_y * height / 2.0, 0.0);
+                (eye + rotation * offset, rotation * DVec3::NEG_Z, near, far)
+            }
+        };
+        let background = (view.background, PixelHit { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0 });
+        let Some(hit) = bvh.closest_hit(origin, dir, t_min, t_max) else {
+            return background;
+        };
+        let tri = &bvh.triangles[hit.triangle as usize];
+        let draw = &view.draws[tri.draw as usize];
+        let material = match draw.shading {
+            DrawShading::Unlit { color } => {
+                return (color, PixelHit { draw: tri.draw, normal: Vec3::ZERO, spot_mask: 0 });
+            }
+            DrawShading::Phong { ambient, diffuse, specular, shininess } => {
+                Material { ambient, diffuse, specular, shininess }
+            }
+        };
+        let w = 1.0 - hit.u - hit.v;
+        let mut n = (tri.normals[0] * w + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or_zero();
+        // Two-sided: the winding of a mirrored object is reversed, as in the shader.
+        let outward = tri.edge1.cross(tri.edge2) * det_signs[tri.draw as usize];
+        if outward.dot(dir) > 0.0 {
+            n = -n;
+        }
+        let p = origin + dir * hit.t;
+        let e = (-dir).normalize_or_zero();
+        let color = shade(&material, &view.lights, p, n, e);
+        let mut spot_mask = 0;
+        for (bit, &i) in spots.iter().take(32).enumerate() {
+            let light = &view.lights[i];
+            if let LightKind::Spot { cutoff_deg, .. } = light.kind {
+                let l = (light.position - p).normalize_or_zero();
+                if (-l).dot(light.direction) > cos_cutoff(cutoff_deg) {
+                    spot_mask |= 1 << bit;
+                }
+            }
+        }
+        (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask })
+    };
+
+    let rows: Vec<Vec<(DVec3, PixelHit)>> =
+        (0..height).into_par_iter().map(|y| (0..width).map(|x| trace(x, y)).collect()).collect();
+    let (linear, hits) = rows.into_iter().flatten().unzip();
+    ReferenceImage { width, height, linear, hits }
+}

@@ -1,0 +1,373 @@
+//! The Phong pass: one pipeline drawing lit objects and unlit light meshes into a colour and a
+//! reverse-Z depth target.
+//!
+//! `new` builds layouts and the pipeline once; `prepare` only uploads, and only what changed
+//! since the last frame (a CPU copy of every GPU buffer is compared first); `draw` only records.
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use glam::{DMat4, Vec4};
+use wgpu::util::DeviceExt as _;
+
+use super::gpu_data::{GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64};
+use crate::assets::mesh::{MeshData, MeshKey};
+use crate::scene::components::{LightKind, Projection};
+use crate::scene::view::{DrawShading, SceneView, normal_matrix};
+use crate::shading::cos_cutoff;
+
+/// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The WGSL source, validated by `tests/shader_validation.rs`.
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// A storage buffer with a CPU copy of what it holds, so only changed elements are written.
+struct MirroredBuffer<T> {
+    label: &'static str,
+    buffer: wgpu::Buffer,
+    capacity: usize,
+    contents: Vec<T>,
+}
+
+impl<T: bytemuck::Pod + PartialEq> MirroredBuffer<T> {
+    fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
+        Self { label, buffer: Self::allocate(device, label, capacity), capacity, contents: Vec::new() }
+    }
+
+    fn allocate(device: &wgpu::Device, label: &str, capacity: usize) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (capacity.max(1) * size_of::<T>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Makes the buffer hold `new`, writing only runs of elements that differ. Returns the bytes
+    /// written and whether the buffer was reallocated (its bind group must then be rebuilt).
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
+        let reallocated = new.len() > self.capacity;
+        if reallocated {
+            self.capacity = new.len().next_power_of_two();
+            self.buffer = Self::allocate(device, self.label, self.capacity);
+            self.contents.clear();
+        }
+        let mut bytes = 0;
+        let mut i = 0;
+        while i < new.len() {
+            if self.contents.get(i) == Some(&new[i]) {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < new.len() && self.contents.get(i) != Some(&new[i]) {
+                i += 1;
+            }
+            let run = bytemuck::cast_slice(&new[start..i]);
+            queue.write_buffer(&self.buffer, (start * size_of::<T>()) as u64, run);
+            bytes += run.len() as u64;
+        }
+        self.contents.clear();
+        self.contents.extend_from_slice(new);
+        (bytes, reallocated)
+    }
+}
+
+/// Consecutive objects drawing the same mesh: one instanced draw.
+struct Batch {
+    mesh: MeshKey,
+    instances: Range<u32>,
+}
+
+/// What the last `prepare` did, for the Stats panel and the benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PrepareStats {
+    pub bytes_uploaded: u64,
+    pub draw_calls: u32,
+    pub triangles: u64,
+}
+
+/// Renders a [`SceneView`] with the light model of `docs/lighting.md`.
+pub struct PhongPass {
+    pipeline: wgpu::RenderPipeline,
+    bind_group_layout: wgpu::BindGroupLayout,
+    frame_buffer: wgpu::Buffer,
+    frame_contents: Option<GpuFrame>,
+    objects: MirroredBuffer<GpuObject>,
+    lights: MirroredBuffer<GpuLight>,
+    bind_group: wgpu::BindGroup,
+    meshes: HashMap<MeshKey, GpuMesh>,
+    batches: Vec<Batch>,
+    pub stats: PrepareStats,
+}
+
+impl PhongPass {
+    pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("phong::shader"),
+            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+        });
+        let storage_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("phong::bind_group_layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage_entry(1),
+                storage_entry(2),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("phong::pipeline_layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("phong::pipeline"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[wgpu::VertexBufferLayout {
+                    array_stride: size_of::<GpuVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                }],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                // Two-sided: open meshes and mirrored transforms draw correctly.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("phong::frame"),
+            size: size_of::<GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let objects = MirroredBuffer::new(device, "phong::objects", 64);
+        let lights = MirroredBuffer::new(device, "phong::lights", 8);
+        let bind_group = Self::bind_group(device, &bind_group_layout, &frame_buffer, &objects.buffer, &lights.buffer);
+        Self {
+            pipeline,
+            bind_group_layout,
+            frame_buffer,
+            frame_contents: None,
+            objects,
+            lights,
+            bind_group,
+            meshes: HashMap::new(),
+            batches: Vec::new(),
+            stats: PrepareStats::default(),
+        }
+    }
+
+    fn bind_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        frame: &wgpu::Buffer,
+        objects: &wgpu::Buffer,
+        lights: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("phong::bind_group"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: objects.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: lights.as_entire_binding() },
+            ],
+        })
+    }
+
+    /// Uploads what changed since the last call: meshes not yet on the GPU, the frame uniform,
+    /// and the objects and lights that differ.
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, view: &SceneView, aspect: f64) {
+        let mut bytes = 0;
+        for (key, mesh) in &view.meshes {
+            if !self.meshes.contains_key(key) {
+                let gpu = upload_mesh(device, mesh);
+                bytes += gpu.vertices.size() + gpu.indices.size();
+                self.meshes.insert(key.clone(), gpu);
+            }
+        }
+
+        let frame = gpu_frame(view, aspect);
+        if self.frame_contents != Some(frame) {
+            queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+            bytes += size_of::<GpuFrame>() as u64;
+            self.frame_contents = Some(frame);
+        }
+
+        let objects: Vec<GpuObject> = view.draws.iter().map(gpu_object).collect();
+        let lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
+        let (object_bytes, objects_moved) = self.objects.update(device, queue, &objects);
+        let (light_bytes, lights_moved) = self.lights.update(device, queue, &lights);
+        bytes += object_bytes + light_bytes;
+        if objects_moved || lights_moved {
+            self.bind_group = Self::bind_group(
+                device,
+                &self.bind_group_layout,
+                &self.frame_buffer,
+                &self.objects.buffer,
+                &self.lights.buffer,
+            );
+        }
+
+        self.batches.clear();
+        for (i, draw) in view.draws.iter().enumerate() {
+            let i = i as u32;
+            match self.batches.last_mut() {
+                Some(batch) if batch.mesh == draw.mesh => batch.instances.end = i + 1,
+                _ => self.batches.push(Batch { mesh: draw.mesh.clone(), instances: i..i + 1 }),
+            }
+        }
+        self.stats = PrepareStats {
+            bytes_uploaded: bytes,
+            draw_calls: self.batches.len() as u32,
+            triangles: view.triangle_count() as u64,
+        };
+    }
+
+    /// Records the draws of the last `prepare`.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.push_debug_group("phong");
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        for batch in &self.batches {
+            let mesh = &self.meshes[&batch.mesh];
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, batch.instances.clone());
+        }
+        pass.pop_debug_group();
+    }
+}
+
+fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
+    let vertices: Vec<GpuVertex> = mesh
+        .positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(&position, &normal)| GpuVertex { position, normal })
+        .collect();
+    // wgpu refuses zero-sized vertex buffers; an empty mesh draws nothing either way.
+    let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 24] } else { bytemuck::cast_slice(&vertices) };
+    let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
+    GpuMesh {
+        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("phong::mesh_vertices"),
+            contents: vertex_bytes,
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("phong::mesh_indices"),
+            contents: index_bytes,
+            usage: wgpu::BufferUsages::INDEX,
+        }),
+        index_count: mesh.indices.len() as u32,
+    }
+}
+
+fn gpu_frame(view: &SceneView, aspect: f64) -> GpuFrame {
+    let camera = &view.camera;
+    let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
+    let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
+    let (hi, lo) = split_f64(camera.position());
+    let orthographic = matches!(camera.projection, Projection::Orthographic { .. });
+    let back = camera.world_from_view_rotation().z_axis.as_vec3();
+    GpuFrame {
+        clip_from_camera_relative: clip_from_camera_relative.to_cols_array_2d(),
+        camera_position_hi: hi.extend(0.0),
+        camera_position_lo: lo.extend(0.0),
+        camera_back: back.extend(if orthographic { 1.0 } else { 0.0 }),
+        counts: [view.lights.len() as u32, 0, 0, 0],
+    }
+}
+
+fn gpu_object(draw: &crate::scene::view::DrawItem) -> GpuObject {
+    let linear = draw.world_from_local.matrix3;
+    let normal = normal_matrix(linear);
+    let (hi, lo) = split_f64(draw.world_from_local.translation);
+    let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+    let column = |c: glam::DVec3| c.as_vec3().extend(0.0);
+    let (unlit, ambient, diffuse, specular) = match draw.shading {
+        DrawShading::Phong { ambient, diffuse, specular, shininess } => {
+            (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32))
+        }
+        DrawShading::Unlit { color } => (1.0, Vec4::ZERO, column(color), Vec4::ZERO),
+    };
+    GpuObject {
+        world_from_local: [column(linear.x_axis), column(linear.y_axis), column(linear.z_axis)],
+        translation_hi: hi.extend(det_sign),
+        translation_lo: lo.extend(unlit),
+        normal_from_local: [column(normal.x_axis), column(normal.y_axis), column(normal.z_axis)],
+        ambient,
+        diffuse,
+        specular,
+    }
+}
+
+fn gpu_light(light: &crate::scene::view::LightView) -> GpuLight {
+    let (kind, cos, exponent) = match light.kind {
+        LightKind::Directional => (LIGHT_DIRECTIONAL, 0.0, 0.0),
+        LightKind::Point => (LIGHT_POINT, 0.0, 0.0),
+        LightKind::Spot { cutoff_deg, exponent } => (LIGHT_SPOT, cos_cutoff(cutoff_deg), exponent),
+    };
+    let (hi, lo) = split_f64(light.position);
+    GpuLight {
+        color: light.color.as_vec3().extend(kind),
+        position_hi: hi.extend(light.constant as f32),
+        position_lo: lo.extend(light.linear as f32),
+        direction: light.direction.as_vec3().extend(light.quadratic as f32),
+        spot: Vec4::new(cos as f32, exponent as f32, 0.0, 0.0),
+    }
+}

@@ -1,0 +1,611 @@
+//! The scene file, `*.lantern.ron`: RON text with a format version, stable entity ids, entities
+//! in id order and default values left out, so a small edit is a small diff.
+//!
+//! Every number is checked while it is parsed, so an error names the line and column of the bad
+//! value. `docs/scene-format.md` describes the format.
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use bevy_ecs::prelude::*;
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::components::{
+    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial,
+    Projection, Transform,
+};
+use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
+use super::Scene;
+
+/// The version this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Why a scene file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneFileError {
+    /// The file could not be read.
+    #[error("{path}: cannot read the scene file: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    /// The file could not be written; the previous file, if any, is intact.
+    #[error("{path}: cannot save the scene file (the previous file is unchanged): {source}")]
+    Write { path: PathBuf, source: std::io::Error },
+    /// The file holds nothing but white space.
+    #[error("{origin}:1:1: the file is empty; expected a Lantern scene such as `(format_version: {FORMAT_VERSION}, entities: [])`")]
+    Empty { origin: String },
+    /// RON syntax, an unknown field, a wrong type or an out-of-range value.
+    #[error("{origin}:{line}:{col}: {message}")]
+    Parse { origin: String, line: usize, col: usize, message: String },
+    /// The file is well-formed but its entities do not fit together.
+    #[error("{origin}:{line}: entity {id}: {message}")]
+    Entity { origin: String, line: usize, id: u64, message: String },
+    /// A version this build cannot read.
+    #[error("{origin}: format_version {found} is not supported; this Lantern reads version {FORMAT_VERSION}")]
+    Version { origin: String, found: u32 },
+    /// Settings refer to something the file does not have.
+    #[error("{origin}: settings: {message}")]
+    Settings { origin: String, message: String },
+}
+
+macro_rules! checked_f64 {
+    ($(#[$doc:meta])* $name:ident, |$v:ident| $ok:expr, $expected:literal) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(try_from = "f64", into = "f64")]
+        pub struct $name(pub f64);
+
+        impl TryFrom<f64> for $name {
+            type Error = String;
+            fn try_from($v: f64) -> Result<Self, String> {
+                if $ok {
+                    Ok(Self($v))
+                } else {
+                    Err(format!(concat!("expected ", $expected, ", found {}"), $v))
+                }
+            }
+        }
+
+        impl From<$name> for f64 {
+            fn from(value: $name) -> f64 {
+                value.0
+            }
+        }
+    };
+}
+
+checked_f64!(
+    /// Any finite number.
+    Finite, |v| v.is_finite(), "a finite number");
+checked_f64!(
+    /// A finite number >= 0.
+    NonNegative, |v| v.is_finite() && v >= 0.0, "a finite number >= 0");
+checked_f64!(
+    /// A finite number > 0.
+    Positive, |v| v.is_finite() && v > 0.0, "a finite number > 0");
+checked_f64!(
+    /// A spot light's cutoff half-angle in degrees.
+    CutoffDeg, |v| v > 0.0 && v <= 180.0, "a cutoff angle in degrees in (0, 180]");
+checked_f64!(
+    /// A perspective camera's vertical field of view in degrees.
+    FovDeg, |v| v > 0.0 && v < 180.0, "a vertical field of view in degrees in (0, 180)");
+
+/// `(x, y, z)`.
+pub type Vec3File = (Finite, Finite, Finite);
+/// Linear `(r, g, b)`, each >= 0.
+pub type ColorFile = (NonNegative, NonNegative, NonNegative);
+/// Quaternion `(x, y, z, w)`, normalised on load.
+pub type QuatFile = (Finite, Finite, Finite, Finite);
+
+fn vec3_file(v: DVec3) -> Vec3File {
+    (Finite(v.x), Finite(v.y), Finite(v.z))
+}
+fn vec3_from(v: Vec3File) -> DVec3 {
+    DVec3::new(v.0.0, v.1.0, v.2.0)
+}
+fn color_file(v: DVec3) -> ColorFile {
+    (NonNegative(v.x), NonNegative(v.y), NonNegative(v.z))
+}
+fn color_from(v: ColorFile) -> DVec3 {
+    DVec3::new(v.0.0, v.1.0, v.2.0)
+}
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
+}
+fn white() -> ColorFile {
+    color_file(DVec3::ONE)
+}
+fn is_white(c: &ColorFile) -> bool {
+    *c == white()
+}
+fn yes() -> bool {
+    true
+}
+#[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// A whole scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub format_version: u32,
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub settings: SceneSettings,
+    #[serde(default)]
+    pub entities: Vec<EntityFile>,
+}
+
+/// Scene-wide settings; also an ECS resource.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSettings {
+    /// Draw lights as meshes in final renders (the editor always draws them).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub show_light_meshes: bool,
+    /// Name of the camera `render` uses; the first camera by id when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active_camera: Option<String>,
+    /// Linear colour where no surface is hit.
+    #[serde(default = "default_background", skip_serializing_if = "is_default_background")]
+    pub background: ColorFile,
+}
+
+fn default_background() -> ColorFile {
+    color_file(DVec3::splat(0.02))
+}
+fn is_default_background(c: &ColorFile) -> bool {
+    *c == default_background()
+}
+
+impl Default for SceneSettings {
+    fn default() -> Self {
+        Self { show_light_meshes: true, active_camera: None, background: default_background() }
+    }
+}
+
+impl SceneSettings {
+    pub fn background_rgb(&self) -> DVec3 {
+        color_from(self.background)
+    }
+}
+
+/// One entity: its id, place in the hierarchy, transform and components.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EntityFile {
+    pub id: u64,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<u64>,
+    #[serde(default = "zero3", skip_serializing_if = "is_zero3")]
+    pub translation: Vec3File,
+    #[serde(default = "identity_quat", skip_serializing_if = "is_identity_quat")]
+    pub rotation: QuatFile,
+    #[serde(default = "one3", skip_serializing_if = "is_one3")]
+    pub scale: Vec3File,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<MeshRef>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub light: Option<LightFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraFile>,
+}
+
+fn zero3() -> Vec3File {
+    vec3_file(DVec3::ZERO)
+}
+fn is_zero3(v: &Vec3File) -> bool {
+    *v == zero3()
+}
+fn one3() -> Vec3File {
+    vec3_file(DVec3::ONE)
+}
+fn is_one3(v: &Vec3File) -> bool {
+    *v == one3()
+}
+fn identity_quat() -> QuatFile {
+    (Finite(0.0), Finite(0.0), Finite(0.0), Finite(1.0))
+}
+fn is_identity_quat(q: &QuatFile) -> bool {
+    *q == identity_quat()
+}
+
+/// Phong material; see `docs/lighting.md`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialFile {
+    #[serde(default = "default_ambient", skip_serializing_if = "is_default_ambient")]
+    pub ambient: ColorFile,
+    #[serde(default = "default_diffuse", skip_serializing_if = "is_default_diffuse")]
+    pub diffuse: ColorFile,
+    #[serde(default = "default_specular", skip_serializing_if = "is_default_specular")]
+    pub specular: ColorFile,
+    #[serde(default = "default_shininess", skip_serializing_if = "is_default_shininess")]
+    pub shininess: NonNegative,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_texture: Option<String>,
+}
+
+fn default_ambient() -> ColorFile {
+    color_file(PhongMaterial::default().ambient)
+}
+fn is_default_ambient(c: &ColorFile) -> bool {
+    *c == default_ambient()
+}
+fn default_diffuse() -> ColorFile {
+    color_file(PhongMaterial::default().diffuse)
+}
+fn is_default_diffuse(c: &ColorFile) -> bool {
+    *c == default_diffuse()
+}
+fn default_specular() -> ColorFile {
+    color_file(PhongMaterial::default().specular)
+}
+fn is_default_specular(c: &ColorFile) -> bool {
+    *c == default_specular()
+}
+fn default_shininess() -> NonNegative {
+    NonNegative(PhongMaterial::default().shininess)
+}
+fn is_default_shininess(p: &NonNegative) -> bool {
+    *p == default_shininess()
+}
+
+/// `1 / (constant + linear d + quadratic d^2)`; not all three zero.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, try_from = "AttenuationFields")]
+pub struct AttenuationFile {
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub constant: NonNegative,
+    #[serde(default = "zero", skip_serializing_if = "is_zero")]
+    pub linear: NonNegative,
+    #[serde(default = "zero", skip_serializing_if = "is_zero")]
+    pub quadratic: NonNegative,
+}
+
+/// [`AttenuationFile`] before the all-zero check.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttenuationFields {
+    #[serde(default = "one")]
+    constant: NonNegative,
+    #[serde(default = "zero")]
+    linear: NonNegative,
+    #[serde(default = "zero")]
+    quadratic: NonNegative,
+}
+
+impl TryFrom<AttenuationFields> for AttenuationFile {
+    type Error = String;
+    fn try_from(f: AttenuationFields) -> Result<Self, String> {
+        if f.constant.0 == 0.0 && f.linear.0 == 0.0 && f.quadratic.0 == 0.0 {
+            return Err("attenuation constant, linear and quadratic are all 0, which would make the light \
+                        infinitely bright; use constant: 1.0 for no falloff"
+                .into());
+        }
+        Ok(Self { constant: f.constant, linear: f.linear, quadratic: f.quadratic })
+    }
+}
+
+impl Default for AttenuationFile {
+    fn default() -> Self {
+        Self { constant: one(), linear: zero(), quadratic: zero() }
+    }
+}
+
+fn one() -> NonNegative {
+    NonNegative(1.0)
+}
+fn is_one(v: &NonNegative) -> bool {
+    v.0 == 1.0
+}
+fn zero() -> NonNegative {
+    NonNegative(0.0)
+}
+fn is_zero(v: &NonNegative) -> bool {
+    v.0 == 0.0
+}
+
+/// A light; its position and direction come from the entity's transform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum LightFile {
+    Directional {
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: ColorFile,
+    },
+    Point {
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: ColorFile,
+        #[serde(default, skip_serializing_if = "is_default")]
+        attenuation: AttenuationFile,
+    },
+    Spot {
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: ColorFile,
+        #[serde(default, skip_serializing_if = "is_default")]
+        attenuation: AttenuationFile,
+        cutoff_deg: CutoffDeg,
+        #[serde(default = "zero", skip_serializing_if = "is_zero")]
+        exponent: NonNegative,
+    },
+}
+
+/// A camera looking along its entity's -Z.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum CameraFile {
+    Perspective { fov_y_deg: FovDeg, near: Positive },
+    Orthographic { height: Positive, near: Finite, far: Finite },
+}
+
+impl SceneFile {
+    /// Parses and checks scene text; `origin` names it in messages (usually the path).
+    pub fn from_ron_str(text: &str, origin: &str) -> Result<Self, SceneFileError> {
+        if text.trim().is_empty() {
+            return Err(SceneFileError::Empty { origin: origin.into() });
+        }
+        let file: Self = ron::Options::default().from_str(text).map_err(|e| SceneFileError::Parse {
+            origin: origin.into(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        file.check(text, origin)?;
+        Ok(file)
+    }
+
+    /// Reads and checks a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneFileError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneFileError::Read { path: path.into(), source })?;
+        Self::from_ron_str(&text, &path.display().to_string())
+    }
+
+    /// The file's text: deterministic, so save, load, save gives identical bytes.
+    pub fn to_ron_string(&self) -> String {
+        let config = ron::ser::PrettyConfig::new().indentor("    ").struct_names(false);
+        let mut text = ron::ser::to_string_pretty(self, config).expect("scene data always serialises");
+        text.push('\n');
+        text
+    }
+
+    /// Saves atomically: on failure the previous file is left as it was.
+    pub fn save(&self, path: &Path) -> Result<(), SceneFileError> {
+        crate::atomic_write::write_atomic(path, self.to_ron_string().as_bytes())
+            .map_err(|source| SceneFileError::Write { path: path.into(), source })
+    }
+
+    /// Checks what the parser cannot: ids, parents, rotations, segment counts, the active camera.
+    fn check(&self, text: &str, origin: &str) -> Result<(), SceneFileError> {
+        if self.format_version != FORMAT_VERSION {
+            return Err(SceneFileError::Version { origin: origin.into(), found: self.format_version });
+        }
+        let fail = |id: u64, message: String| SceneFileError::Entity {
+            origin: origin.into(),
+            line: line_of_id(text, id),
+            id,
+            message,
+        };
+        let mut parent_of = HashMap::new();
+        for entity in &self.entities {
+            if parent_of.insert(entity.id, entity.parent).is_some() {
+                return Err(fail(entity.id, "the id is used by an earlier entity; ids must be unique".into()));
+            }
+        }
+        for entity in &self.entities {
+            if let Some(parent) = entity.parent {
+                if !parent_of.contains_key(&parent) {
+                    return Err(fail(entity.id, format!("parent {parent} is not an entity in this file")));
+                }
+                let mut seen = HashSet::from([entity.id]);
+                let mut at = Some(parent);
+                while let Some(p) = at {
+                    if !seen.insert(p) {
+                        return Err(fail(entity.id, "the parent chain loops back on itself".into()));
+                    }
+                    at = parent_of[&p];
+                }
+            }
+            let (x, y, z, w) = entity.rotation;
+            if DQuat::from_xyzw(x.0, y.0, z.0, w.0).length_squared() < 1e-24 {
+                return Err(fail(entity.id, "rotation is a zero quaternion; expected (x, y, z, w) of length 1".into()));
+            }
+            if let Some(MeshRef::Primitive { shape, .. }) = &entity.mesh {
+                if let Some(segments) = shape.segments().filter(|s| !(MIN_SEGMENTS..=MAX_SEGMENTS).contains(s)) {
+                    return Err(fail(
+                        entity.id,
+                        format!("mesh has {segments} segments; expected {MIN_SEGMENTS} to {MAX_SEGMENTS}"),
+                    ));
+                }
+            }
+            if let Some(CameraFile::Orthographic { near, far, .. }) = &entity.camera {
+                if far.0 <= near.0 {
+                    return Err(fail(entity.id, format!("orthographic far {} must be beyond near {}", far.0, near.0)));
+                }
+            }
+        }
+        if let Some(name) = &self.settings.active_camera {
+            if !self.entities.iter().any(|e| e.camera.is_some() && e.name == *name) {
+                return Err(SceneFileError::Settings {
+                    origin: origin.into(),
+                    message: format!("active_camera {name:?} is not the name of a camera in this file"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the scene's entities in a fresh [`Scene`] and brings world transforms up to date.
+    pub fn to_scene(&self) -> Scene {
+        let mut scene = Scene::new();
+        scene.world.insert_resource(self.settings.clone());
+        let mut entity_of = HashMap::new();
+        for file in &self.entities {
+            let (x, y, z, w) = file.rotation;
+            let transform = Transform {
+                translation: vec3_from(file.translation),
+                rotation: normalized_once(DQuat::from_xyzw(x.0, y.0, z.0, w.0)),
+                scale: vec3_from(file.scale),
+            };
+            let mut entity = scene.world.spawn((EntityId(file.id), transform, GlobalTransform::default()));
+            if !file.name.is_empty() {
+                entity.insert(Name(file.name.clone()));
+            }
+            if let Some(mesh) = &file.mesh {
+                entity.insert(MeshComponent(mesh.clone()));
+            }
+            if let Some(m) = &file.material {
+                entity.insert(PhongMaterial {
+                    ambient: color_from(m.ambient),
+                    diffuse: color_from(m.diffuse),
+                    specular: color_from(m.specular),
+                    shininess: m.shininess.0,
+                    diffuse_texture: m.diffuse_texture.clone(),
+                });
+            }
+            if let Some(light) = &file.light {
+                entity.insert(light_from_file(light));
+            }
+            if let Some(camera) = &file.camera {
+                entity.insert(camera_from_file(camera));
+            }
+            entity_of.insert(file.id, entity.id());
+        }
+        for file in &self.entities {
+            if let Some(parent) = file.parent {
+                scene.world.entity_mut(entity_of[&file.id]).insert(ChildOf(entity_of[&parent]));
+            }
+        }
+        scene.update();
+        scene
+    }
+
+    /// The file for a scene: entities sorted by id, defaults left out.
+    pub fn from_scene(scene: &mut Scene) -> Self {
+        type Row<'a> = (
+            &'a EntityId,
+            Option<&'a Name>,
+            &'a Transform,
+            Option<&'a ChildOf>,
+            Option<&'a MeshComponent>,
+            Option<&'a PhongMaterial>,
+            Option<&'a Light>,
+            Option<&'a Camera>,
+        );
+        let world = &mut scene.world;
+        let ids: HashMap<Entity, u64> =
+            world.query::<(Entity, &EntityId)>().iter(world).map(|(e, id)| (e, id.0)).collect();
+        let mut entities: Vec<EntityFile> = world
+            .query::<Row>()
+            .iter(world)
+            .map(|(id, name, t, child_of, mesh, material, light, camera)| EntityFile {
+                id: id.0,
+                name: name.map(|n| n.0.clone()).unwrap_or_default(),
+                parent: child_of.and_then(|c| ids.get(&c.parent()).copied()),
+                translation: vec3_file(t.translation),
+                rotation: {
+                    let q = t.rotation;
+                    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
+                },
+                scale: vec3_file(t.scale),
+                mesh: mesh.map(|m| m.0.clone()),
+                material: material.map(|m| MaterialFile {
+                    ambient: color_file(m.ambient),
+                    diffuse: color_file(m.diffuse),
+                    specular: color_file(m.specular),
+                    shininess: NonNegative(m.shininess),
+                    diffuse_texture: m.diffuse_texture.clone(),
+                }),
+                light: light.map(light_to_file),
+                camera: camera.map(camera_to_file),
+            })
+            .collect();
+        entities.sort_by_key(|e| e.id);
+        Self { format_version: FORMAT_VERSION, settings: world.resource::<SceneSettings>().clone(), entities }
+    }
+}
+
+/// `q` scaled to unit length, left bit-for-bit alone when it already is (to rounding), so that
+/// save, load, save writes identical bytes.
+fn normalized_once(q: DQuat) -> DQuat {
+    if (q.length_squared() - 1.0).abs() < 1e-12 { q } else { q.normalize() }
+}
+
+/// The 1-based line holding `id: N` for entity `N`, or 0 when it cannot be found.
+fn line_of_id(text: &str, id: u64) -> usize {
+    let wanted = id.to_string();
+    text.lines()
+        .position(|line| {
+            line.trim()
+                .strip_prefix("id:")
+                .is_some_and(|rest| rest.trim().trim_end_matches(',').trim() == wanted)
+        })
+        .map_or(0, |i| i + 1)
+}
+
+fn attenuation_from(a: AttenuationFile) -> Attenuation {
+    Attenuation { constant: a.constant.0, linear: a.linear.0, quadratic: a.quadratic.0 }
+}
+
+fn attenuation_to(a: Attenuation) -> AttenuationFile {
+    AttenuationFile { constant: NonNegative(a.constant), linear: NonNegative(a.linear), quadratic: NonNegative(a.quadratic) }
+}
+
+fn light_from_file(light: &LightFile) -> Light {
+    match *light {
+        LightFile::Directional { color } => {
+            Light { kind: LightKind::Directional, color: color_from(color), attenuation: Attenuation::NONE }
+        }
+        LightFile::Point { color, attenuation } => {
+            Light { kind: LightKind::Point, color: color_from(color), attenuation: attenuation_from(attenuation) }
+        }
+        LightFile::Spot { color, attenuation, cutoff_deg, exponent } => Light {
+            kind: LightKind::Spot { cutoff_deg: cutoff_deg.0, exponent: exponent.0 },
+            color: color_from(color),
+            attenuation: attenuation_from(attenuation),
+        },
+    }
+}
+
+fn light_to_file(light: &Light) -> LightFile {
+    let color = color_file(light.color);
+    let attenuation = attenuation_to(light.attenuation);
+    match light.kind {
+        LightKind::Directional => LightFile::Directional { color },
+        LightKind::Point => LightFile::Point { color, attenuation },
+        LightKind::Spot { cutoff_deg, exponent } => LightFile::Spot {
+            color,
+            attenuation,
+            cutoff_deg: CutoffDeg(cutoff_deg),
+            exponent: NonNegative(exponent),
+        },
+    }
+}
+
+fn camera_from_file(camera: &CameraFile) -> Camera {
+    let projection = match *camera {
+        CameraFile::Perspective { fov_y_deg, near } => {
+            Projection::Perspective { fov_y_deg: fov_y_deg.0, near: near.0 }
+        }
+        CameraFile::Orthographic { height, near, far } => {
+            Projection::Orthographic { height: height.0, near: near.0, far: far.0 }
+        }
+    };
+    Camera { projection }
+}
+
+fn camera_to_file(camera: &Camera) -> CameraFile {
+    match camera.projection {
+        Projection::Perspective { fov_y_deg, near } => {
+            CameraFile::Perspective { fov_y_deg: FovDeg(fov_y_deg), near: Positive(near) }
+        }
+        Projection::Orthographic { height, near, far } => {
+            CameraFile::Orthographic { height: Positive(height), near: Finite(near), far: Finite(far) }
+        }
+    }
+}

@@ -1,0 +1,242 @@
+//! What a renderer needs from a scene, extracted once per frame as plain f64 data: the camera,
+//! every draw with its world transform and shading, every light in world space, and the meshes.
+//!
+//! The GPU renderer and the reference renderer both draw a [`SceneView`], so they cannot disagree
+//! about what is in the picture.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use bevy_ecs::prelude::*;
+use glam::{DAffine3, DMat3, DMat4, DVec3};
+
+use super::components::{Camera, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection};
+use super::{EntityId, Scene, SceneSettings};
+use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+
+/// A camera placed in the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraView {
+    /// Rigid (rotation and translation only): the camera entity's scale is ignored.
+    pub world_from_view: DAffine3,
+    pub projection: Projection,
+}
+
+impl CameraView {
+    /// The camera position in world space.
+    pub fn position(&self) -> DVec3 {
+        self.world_from_view.translation
+    }
+
+    /// Rotation from the camera's axes (x right, y up, -z forward) to the world's.
+    pub fn world_from_view_rotation(&self) -> DMat3 {
+        self.world_from_view.matrix3
+    }
+
+    /// Reverse-Z projection: depth 1 at the near plane, 0 at infinity (perspective) or `far`.
+    pub fn clip_from_view(&self, aspect: f64) -> DMat4 {
+        match self.projection {
+            Projection::Perspective { fov_y_deg, near } => {
+                DMat4::perspective_infinite_reverse_rh(fov_y_deg.to_radians(), aspect, near)
+            }
+            Projection::Orthographic { height, near, far } => {
+                let (half_h, half_w) = (height / 2.0, height / 2.0 * aspect);
+                DMat4::orthographic_rh(-half_w, half_w, -half_h, half_h, far, near)
+            }
+        }
+    }
+
+    /// A perspective camera at `eye` looking at `target` with +Y up.
+    pub fn looking_at(eye: DVec3, target: DVec3, projection: Projection) -> Self {
+        let up = if (target - eye).cross(DVec3::Y).length_squared() < 1e-12 { DVec3::Z } else { DVec3::Y };
+        let view_from_world = DAffine3::look_at_rh(eye, target, up);
+        Self { world_from_view: view_from_world.inverse(), projection }
+    }
+}
+
+/// How a draw is shaded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DrawShading {
+    /// The Phong light model with this material.
+    Phong { ambient: DVec3, diffuse: DVec3, specular: DVec3, shininess: f64 },
+    /// A flat colour, not lit (light meshes).
+    Unlit { color: DVec3 },
+}
+
+/// One mesh instance to draw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawItem {
+    pub mesh: MeshKey,
+    pub world_from_local: DAffine3,
+    pub shading: DrawShading,
+    /// The scene entity it belongs to (stable id), for picking and edge classification.
+    pub entity_id: u64,
+}
+
+/// A light in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightView {
+    pub kind: LightKind,
+    pub color: DVec3,
+    pub constant: f64,
+    pub linear: f64,
+    pub quadratic: f64,
+    pub position: DVec3,
+    /// Unit vector the light shines along (directional and spot).
+    pub direction: DVec3,
+}
+
+/// Everything a renderer draws for one frame.
+#[derive(Clone, Debug)]
+pub struct SceneView {
+    pub camera: CameraView,
+    pub draws: Vec<DrawItem>,
+    pub lights: Vec<LightView>,
+    pub background: DVec3,
+    pub meshes: HashMap<MeshKey, Arc<MeshData>>,
+}
+
+/// Choices made when extracting a view.
+#[derive(Clone, Debug, Default)]
+pub struct ViewOptions {
+    /// Camera entity name; the scene's active camera, else the first camera by id, when `None`.
+    pub camera: Option<String>,
+    /// Leave out light meshes even if the scene shows them.
+    pub hide_light_meshes: bool,
+}
+
+/// Why no view could be extracted.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    #[error("the scene has no camera named {0:?}")]
+    NoSuchCamera(String),
+    #[error("the scene has no camera; add an entity with a camera component")]
+    NoCamera,
+}
+
+/// The normal matrix of `m`: the cofactor matrix, which equals `det(m) * inverse(m)^T`, times
+/// the sign of the determinant. It maps normals like the inverse-transpose (right for
+/// non-uniform and mirrored scale), needs no division, and stays meaningful when `m` is
+/// singular: a mesh flattened to a plane gets that plane's normal. Only the direction matters;
+/// it is scaled so its largest entry is 1 (0 when the matrix has rank below 2).
+pub fn normal_matrix(m: DMat3) -> DMat3 {
+    let (c0, c1, c2) = (m.x_axis, m.y_axis, m.z_axis);
+    let cofactor = DMat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
+    let sign = if m.determinant() < 0.0 { -1.0 } else { 1.0 };
+    let largest = cofactor.x_axis.abs().max(cofactor.y_axis.abs()).max(cofactor.z_axis.abs()).max_element();
+    if largest > 0.0 && largest.is_finite() { cofactor * (sign / largest) } else { DMat3::ZERO }
+}
+
+impl SceneView {
+    /// Extracts the view of `scene`, building the meshes it uses in `library`.
+    pub fn extract(scene: &mut Scene, library: &mut MeshLibrary, options: &ViewOptions) -> Result<Self, ViewError> {
+        scene.update();
+        let settings = scene.world.resource::<SceneSettings>().clone();
+        let camera = find_camera(scene, options.camera.as_deref().or(settings.active_camera.as_deref()))?;
+        let world = &mut scene.world;
+
+        let mut draws = Vec::new();
+        let mut mesh_query = world.query::<(&EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>();
+        for (id, global, mesh, material) in mesh_query.iter(world) {
+            let m = material.cloned().unwrap_or_default();
+            draws.push(DrawItem {
+                mesh: MeshKey::Ref(mesh.0.clone()),
+                world_from_local: global.0,
+                shading: DrawShading::Phong {
+                    ambient: m.ambient,
+                    diffuse: m.diffuse,
+                    specular: m.specular,
+                    shininess: m.shininess,
+                },
+                entity_id: id.0,
+            });
+        }
+
+        let show_light_meshes = settings.show_light_meshes && !options.hide_light_meshes;
+        let mut lights = Vec::new();
+        let mut light_query = world.query::<(&EntityId, &GlobalTransform, &Light)>();
+        for (id, global, light) in light_query.iter(world) {
+            let direction = global.0.transform_vector3(Light::FORWARD_LOCAL).try_normalize().unwrap_or(Light::FORWARD_LOCAL);
+            let a = light.attenuation;
+            lights.push(LightView {
+                kind: light.kind,
+                color: light.color,
+                constant: a.constant,
+                linear: a.linear,
+                quadratic: a.quadratic,
+                position: global.0.translation,
+                direction,
+            });
+            if show_light_meshes {
+                let mesh = match light.kind {
+                    LightKind::Directional => MeshKey::LightDirectional,
+                    LightKind::Point => MeshKey::LightPoint,
+                    LightKind::Spot { .. } => MeshKey::LightSpot,
+                };
+                draws.push(DrawItem {
+                    mesh,
+                    world_from_local: global.0,
+                    shading: DrawShading::Unlit { color: light.color },
+                    entity_id: id.0,
+                });
+            }
+        }
+        // Query order is an ECS detail; renderers see draws in a stable order.
+        draws.sort_by_key(|d| d.entity_id);
+
+        let meshes = draws.iter().map(|d| (d.mesh.clone(), library.get_or_build(&d.mesh))).collect();
+        Ok(Self { camera, draws, lights, background: settings.background_rgb(), meshes })
+    }
+
+    /// Total triangles drawn.
+    pub fn triangle_count(&self) -> usize {
+        self.draws.iter().map(|d| self.meshes[&d.mesh].triangle_count()).sum()
+    }
+}
+
+fn find_camera(scene: &mut Scene, name: Option<&str>) -> Result<CameraView, ViewError> {
+    let world = &mut scene.world;
+    let mut cameras: Vec<(u64, Option<String>, DAffine3, Camera)> = world
+        .query::<(&EntityId, Option<&Name>, &GlobalTransform, &Camera)>()
+        .iter(world)
+        .map(|(id, name, global, camera)| (id.0, name.map(|n| n.0.clone()), global.0, *camera))
+        .collect();
+    cameras.sort_by_key(|c| c.0);
+    let chosen = match name {
+        Some(name) => cameras
+            .into_iter()
+            .find(|c| c.1.as_deref() == Some(name))
+            .ok_or_else(|| ViewError::NoSuchCamera(name.into()))?,
+        None => cameras.into_iter().next().ok_or(ViewError::NoCamera)?,
+    };
+    let (_, rotation, translation) = chosen.2.to_scale_rotation_translation();
+    Ok(CameraView {
+        world_from_view: DAffine3::from_rotation_translation(rotation, translation),
+        projection: chosen.3.projection,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_matrix_matches_the_inverse_transpose_for_invertible_matrices() {
+        let m = DMat3::from_cols_array(&[2.0, 0.3, -0.1, 0.5, -3.0, 0.2, 0.1, 0.4, 0.7]);
+        for m in [m, -m, DMat3::from_diagonal(DVec3::new(1e6, 1.0, 1e-6))] {
+            let expected = m.inverse().transpose();
+            let got = normal_matrix(m);
+            for n in [DVec3::X, DVec3::new(0.3, -0.5, 0.8), DVec3::Z] {
+                let (a, b) = ((expected * n).normalize(), (got * n).normalize());
+                assert!(a.abs_diff_eq(b, 1e-12), "{m}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_flattened_mesh_gets_the_normal_of_its_plane() {
+        let m = DMat3::from_diagonal(DVec3::new(1.0, 0.0, 1.0));
+        let n = (normal_matrix(m) * DVec3::new(0.6, 0.8, 0.0)).normalize();
+        assert!(n.abs_diff_eq(DVec3::Y, 1e-12), "{n}");
+    }
+}
