@@ -15,3 +15,137 @@ fn default_scene_is_canonical_and_embedded() {
     }
     assert_eq!(saved, text, "default scene is not in canonical form; rerun with UPDATE_SCENES=1");
 }
+
+fn error_of(text: &str) -> String {
+    SceneFile::from_ron_str(text, "test.lantern.ron").unwrap_err().to_string()
+}
+
+fn assert_error(text: &str, expected: &[&str]) {
+    let message = error_of(text);
+    for part in expected {
+        assert!(message.contains(part), "message {message:?} lacks {part:?}");
+    }
+}
+
+#[test]
+fn save_load_save_gives_identical_bytes() {
+    let dir = std::env::temp_dir().join(format!("lantern-roundtrip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scene.lantern.ron");
+    let file = SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
+    let mut scene = file.to_scene();
+    // An edit with values that do not print round: still stable.
+    let mut query = scene.world.query::<&mut lantern::scene::Transform>();
+    for mut t in query.iter_mut(&mut scene.world) {
+        t.translation.x += 0.1;
+        t.rotation = (t.rotation * glam::DQuat::from_rotation_y(0.3)).normalize();
+    }
+    SceneFile::from_scene(&mut scene).save(&path).unwrap();
+    let first = std::fs::read(&path).unwrap();
+    SceneFile::from_scene(&mut SceneFile::load(&path).unwrap().to_scene()).save(&path).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), first);
+    assert_eq!(SceneFile::load(&path).unwrap(), SceneFile::from_scene(&mut scene));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn defaults_are_left_out_and_order_is_by_id() {
+    let text = "(format_version: 1, entities: [(id: 9, name: \"b\"), (id: 2, name: \"a\", mesh: Some(Primitive(shape: Cube)))])";
+    let file = SceneFile::from_ron_str(text, "t").unwrap();
+    let saved = SceneFile::from_scene(&mut file.to_scene()).to_ron_string();
+    assert!(!saved.contains("translation") && !saved.contains("rotation") && !saved.contains("scale"), "{saved}");
+    assert!(!saved.contains("settings") && !saved.contains("shading"), "{saved}");
+    assert!(saved.find("id: 2").unwrap() < saved.find("id: 9").unwrap(), "{saved}");
+}
+
+#[test]
+fn an_empty_file_is_refused() {
+    assert_error("", &["test.lantern.ron:1:1", "the file is empty"]);
+    assert_error("  \n\n ", &["the file is empty"]);
+}
+
+#[test]
+fn unknown_fields_are_refused_with_their_place() {
+    assert_error(
+        "(\n    format_version: 1,\n    entities: [(id: 1, colour: (1.0, 1.0, 1.0))],\n)",
+        &["test.lantern.ron:3:", "colour"],
+    );
+}
+
+#[test]
+fn wrong_types_are_refused_with_their_place() {
+    assert_error("(format_version: 1, entities: [(id: \"one\")])", &["test.lantern.ron:1:36", "Expected integer"]);
+    assert_error(
+        "(format_version: 1,\nentities: [(id: 1,\n translation: (1.0, 2.0))])",
+        &["test.lantern.ron:3:"],
+    );
+}
+
+#[test]
+fn non_finite_numbers_are_refused() {
+    assert_error(
+        "(format_version: 1,\nentities: [(id: 1,\n translation: (1.0, NaN, 0.0))])",
+        &["test.lantern.ron:3:", "expected a finite number, found NaN"],
+    );
+    assert_error(
+        "(format_version: 1, entities: [(id: 1, light: Some(Directional(color: (inf, 1.0, 1.0))))])",
+        &["test.lantern.ron:1:", "expected a finite number >= 0, found inf"],
+    );
+}
+
+#[test]
+fn negative_and_all_zero_attenuation_are_refused() {
+    assert_error(
+        "(format_version: 1, entities: [(id: 1,\nlight: Some(Point(attenuation: (linear: -0.5))))])",
+        &["test.lantern.ron:2:", "expected a finite number >= 0, found -0.5"],
+    );
+    assert_error(
+        "(format_version: 1, entities: [(id: 1,\nlight: Some(Point(attenuation: (constant: 0.0))))])",
+        &["test.lantern.ron:2:", "all 0", "infinitely bright"],
+    );
+}
+
+#[test]
+fn spot_cutoff_outside_0_to_180_is_refused() {
+    for bad in ["0.0", "-10.0", "180.5", "NaN"] {
+        let text = format!("(format_version: 1, entities: [(id: 1,\nlight: Some(Spot(cutoff_deg: {bad}))))])");
+        assert_error(&text, &["test.lantern.ron:2:", "expected a cutoff angle in degrees in (0, 180]"]);
+    }
+    for good in ["0.001", "90.0", "180.0"] {
+        let text = format!("(format_version: 1, entities: [(id: 1, light: Some(Spot(cutoff_deg: {good})))])");
+        SceneFile::from_ron_str(&text, "t").unwrap();
+    }
+}
+
+#[test]
+fn broken_hierarchies_and_ids_are_refused_with_the_entity() {
+    assert_error(
+        "(format_version: 1, entities: [\n(\nid: 1),\n(\nid: 1)])",
+        &["test.lantern.ron:5: entity 1", "unique"],
+    );
+    assert_error("(format_version: 1, entities: [(id: 1, parent: Some(7))])", &["test.lantern.ron:1: entity 1", "parent 7"]);
+    assert_error(
+        "(format_version: 1, entities: [(id: 1, parent: Some(2)), (id: 2, parent: Some(1))])",
+        &["entity 1", "loops"],
+    );
+    assert_error("(format_version: 1, entities: [(id: 1, rotation: (0.0, 0.0, 0.0, 0.0))])", &["zero quaternion"]);
+    assert_error(
+        "(format_version: 1, entities: [(id: 1, mesh: Some(Primitive(shape: Sphere(segments: 2))))])",
+        &["2 segments", "3 to 1024"],
+    );
+}
+
+#[test]
+fn other_versions_and_missing_cameras_are_refused() {
+    assert_error("(format_version: 2)", &["format_version 2 is not supported"]);
+    assert_error(
+        "(format_version: 1, settings: (active_camera: Some(\"Main\")))",
+        &["active_camera \"Main\" is not the name of a camera"],
+    );
+}
+
+#[test]
+fn a_missing_file_names_its_path() {
+    let err = SceneFile::load(std::path::Path::new("/nonexistent/x.lantern.ron")).unwrap_err().to_string();
+    assert!(err.contains("/nonexistent/x.lantern.ron"), "{err}");
+}

@@ -37,8 +37,8 @@ pub enum SceneFileError {
     #[error("{origin}:{line}:{col}: {message}")]
     Parse { origin: String, line: usize, col: usize, message: String },
     /// The file is well-formed but its entities do not fit together.
-    #[error("{origin}:{line}: entity {id}: {message}")]
-    Entity { origin: String, line: usize, id: u64, message: String },
+    #[error("{origin}{line}: entity {id}: {message}")]
+    Entity { origin: String, line: String, id: u64, message: String },
     /// A version this build cannot read.
     #[error("{origin}: format_version {found} is not supported; this Lantern reads version {FORMAT_VERSION}")]
     Version { origin: String, found: u32 },
@@ -385,16 +385,17 @@ impl SceneFile {
         if self.format_version != FORMAT_VERSION {
             return Err(SceneFileError::Version { origin: origin.into(), found: self.format_version });
         }
-        let fail = |id: u64, message: String| SceneFileError::Entity {
+        let fail_at = |id: u64, occurrence: usize, message: String| SceneFileError::Entity {
             origin: origin.into(),
-            line: line_of_id(text, id),
+            line: line_of_id(text, id, occurrence),
             id,
             message,
         };
+        let fail = |id: u64, message: String| fail_at(id, 0, message);
         let mut parent_of = HashMap::new();
         for entity in &self.entities {
             if parent_of.insert(entity.id, entity.parent).is_some() {
-                return Err(fail(entity.id, "the id is used by an earlier entity; ids must be unique".into()));
+                return Err(fail_at(entity.id, 1, "the id is used by an earlier entity; ids must be unique".into()));
             }
         }
         for entity in &self.entities {
@@ -536,16 +537,23 @@ fn normalized_once(q: DQuat) -> DQuat {
     if (q.length_squared() - 1.0).abs() < 1e-12 { q } else { q.normalize() }
 }
 
-/// The 1-based line holding `id: N` for entity `N`, or 0 when it cannot be found.
-fn line_of_id(text: &str, id: u64) -> usize {
+/// Where entity `id` is written: the 1-based line of its `occurrence`-th (0-based) `id: N`,
+/// as ":LINE" for messages, or "" when it cannot be found.
+fn line_of_id(text: &str, id: u64, occurrence: usize) -> String {
     let wanted = id.to_string();
-    text.lines()
-        .position(|line| {
-            line.trim()
-                .strip_prefix("id:")
-                .is_some_and(|rest| rest.trim().trim_end_matches(',').trim() == wanted)
-        })
-        .map_or(0, |i| i + 1)
+    let mut lines = text.lines().enumerate().filter(|(_, line)| {
+        let mut rest = line.trim_start();
+        while let Some(at) = rest.find("id:") {
+            let before = rest[..at].chars().next_back();
+            let number: String = rest[at + 3..].trim_start().chars().take_while(char::is_ascii_digit).collect();
+            if before.is_none_or(|c| !(c.is_alphanumeric() || c == '_')) && number == wanted {
+                return true;
+            }
+            rest = &rest[at + 3..];
+        }
+        false
+    });
+    lines.nth(occurrence).map_or_else(String::new, |(i, _)| format!(":{}", i + 1))
 }
 
 fn attenuation_from(a: AttenuationFile) -> Attenuation {

@@ -1,0 +1,126 @@
+//! Shared test helpers: a GPU renderer or a loud skip, small scene builders, artefact output.
+
+#![allow(dead_code, reason = "each test binary uses a different subset")]
+
+use std::path::PathBuf;
+
+use glam::{DQuat, DVec3};
+use lantern::accuracy::Comparison;
+use lantern::assets::mesh::MeshLibrary;
+use lantern::image_io::LinearImage;
+use lantern::reference::ReferenceImage;
+use lantern::render::RenderError;
+use lantern::render::headless::HeadlessRenderer;
+use lantern::scene::mesh_ref::{MeshRef, Shading, Shape};
+use lantern::scene::view::{SceneView, ViewOptions};
+use lantern::scene::{
+    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, PhongMaterial, Projection, Scene,
+    Transform,
+};
+
+/// The GPU renderer, or `None` with a loud message when this machine has no adapter at all.
+/// Under CI (`CI` set) a missing adapter fails the test instead.
+pub fn gpu() -> Option<HeadlessRenderer> {
+    match HeadlessRenderer::new() {
+        Ok(renderer) => Some(renderer),
+        Err(RenderError::NoAdapter(e)) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n!!! SKIPPING GPU TEST: no GPU adapter on this machine ({e}).");
+            eprintln!("!!! Install mesa-vulkan-drivers (lavapipe) to run it; under CI this is a failure.\n");
+            None
+        }
+        Err(e) => panic!("no usable GPU adapter (required under CI): {e}"),
+    }
+}
+
+/// Rotation that turns local -Z (where cameras look and lights shine) onto `direction`.
+pub fn facing(direction: DVec3) -> DQuat {
+    DQuat::from_rotation_arc(DVec3::NEG_Z, direction.normalize())
+}
+
+/// Builds scenes entity by entity with ids 1, 2, 3...
+pub struct Builder {
+    pub scene: Scene,
+    next_id: u64,
+}
+
+impl Builder {
+    pub fn new() -> Self {
+        Self { scene: Scene::new(), next_id: 1 }
+    }
+
+    fn spawn(&mut self, transform: Transform) -> bevy_ecs::world::EntityWorldMut<'_> {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.scene.world.spawn((EntityId(id), transform, GlobalTransform::default()))
+    }
+
+    pub fn mesh(&mut self, shape: Shape, transform: Transform, material: PhongMaterial) -> bevy_ecs::entity::Entity {
+        self.spawn(transform)
+            .insert((MeshComponent(MeshRef::Primitive { shape, shading: Shading::Smooth }), material))
+            .id()
+    }
+
+    pub fn light(&mut self, kind: LightKind, color: DVec3, attenuation: Attenuation, transform: Transform) -> bevy_ecs::entity::Entity {
+        self.spawn(transform).insert(Light { kind, color, attenuation }).id()
+    }
+
+    pub fn camera(&mut self, projection: Projection, transform: Transform) -> bevy_ecs::entity::Entity {
+        self.spawn(transform).insert(Camera { projection }).id()
+    }
+
+    /// An orthographic camera at height `y` looking straight down, image up = world -Z.
+    pub fn top_down_camera(&mut self, y: f64, height: f64) -> bevy_ecs::entity::Entity {
+        self.camera(
+            Projection::Orthographic { height, near: 0.01, far: 2.0 * y },
+            Transform { translation: DVec3::new(0.0, y, 0.0), rotation: facing(DVec3::NEG_Y), scale: DVec3::ONE },
+        )
+    }
+
+    pub fn view(&mut self, hide_light_meshes: bool) -> SceneView {
+        let mut library = MeshLibrary::default();
+        SceneView::extract(&mut self.scene, &mut library, &ViewOptions { camera: None, hide_light_meshes }).unwrap()
+    }
+}
+
+/// A diffuse-only material.
+pub fn diffuse(k_d: f64) -> PhongMaterial {
+    PhongMaterial {
+        ambient: DVec3::ZERO,
+        diffuse: DVec3::splat(k_d),
+        specular: DVec3::ZERO,
+        shininess: 1.0,
+        diffuse_texture: None,
+    }
+}
+
+/// World (x, z) seen at pixel centre (px, py) by [`Builder::top_down_camera`].
+pub fn top_down_world_xz(px: u32, py: u32, width: u32, height: u32, view_height: f64) -> (f64, f64) {
+    let ndc_x = 2.0 * (f64::from(px) + 0.5) / f64::from(width) - 1.0;
+    let ndc_y = 1.0 - 2.0 * (f64::from(py) + 0.5) / f64::from(height);
+    let aspect = f64::from(width) / f64::from(height);
+    (ndc_x * view_height / 2.0 * aspect, -ndc_y * view_height / 2.0)
+}
+
+/// Where failing image tests leave their pictures.
+pub fn artifact_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/artifacts");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Renders `view` on the GPU and with the reference, asserts the 1-step bound, and writes
+/// `NAME-actual.png`, `NAME-reference.png` and `NAME-diff.png` when it fails.
+pub fn assert_gpu_matches_reference(gpu: &mut HeadlessRenderer, name: &str, view: &SceneView, width: u32, height: u32) -> (LinearImage, ReferenceImage) {
+    let image = gpu.render(view, width, height).unwrap();
+    let reference = lantern::reference::render(view, width, height);
+    let comparison = Comparison::new(&image, &reference);
+    println!("{name}:\n{}", comparison.report());
+    if !comparison.passes_one_step_bound() {
+        let dir = artifact_dir();
+        image.save(&dir.join(format!("{name}-actual.png"))).unwrap();
+        reference.to_linear_image().save(&dir.join(format!("{name}-reference.png"))).unwrap();
+        comparison.heatmap(&reference).save(dir.join(format!("{name}-diff.png"))).unwrap();
+        panic!("{name}: GPU image is not within 1 step of the reference:\n{}", comparison.report());
+    }
+    (image, reference)
+}
