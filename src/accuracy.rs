@@ -1,11 +1,20 @@
-//! GPU against reference: per-pixel error in 8-bit sRGB steps, with edge pixels compared against
-//! the reference's 3x3 neighbourhood, summarised for `lantern accuracy` and the tests.
+//! GPU against reference: per-pixel error in 8-bit sRGB steps, summarised for `lantern accuracy`
+//! and the tests.
+//!
+//! Interior pixels are compared directly. An edge pixel (one whose 3x3 neighbourhood in the
+//! reference crosses a silhouette, a crease or a spot cone's rim) may legitimately show what lies
+//! up to a pixel away, since the rasteriser snaps vertices to a sub-pixel grid where the ray does
+//! not: it is compared with the best of its reference neighbours, and if none is within 1 step,
+//! with the reference traced on a 1/16-pixel grid over the square 1 pixel around its centre.
 
 use glam::DVec3;
 
 use crate::image_io::LinearImage;
-use crate::reference::{BACKGROUND, PixelHit, ReferenceImage};
+use crate::reference::{BACKGROUND, PixelHit, ReferenceImage, Tracer};
 use crate::shading::linear_to_srgb8;
+
+/// Sub-pixel probes per pixel of offset when searching an edge pixel's neighbourhood.
+const PROBES_PER_PIXEL: i32 = 16;
 
 /// Normals more than this far apart in neighbouring pixels mark a crease (a discontinuity).
 const CREASE_COS: f32 = 0.939_692_6; // cos 20 degrees
@@ -37,8 +46,19 @@ fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
     a.draw == b.draw && a.spot_mask == b.spot_mask && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
 }
 
+/// Errors against the reference traced on a fine grid within 1 pixel of pixel (x, y)'s centre.
+fn subpixel_best(tracer: &Tracer<'_>, gpu8: [i32; 3], x: i64, y: i64) -> impl Iterator<Item = [i32; 3]> {
+    let steps = -PROBES_PER_PIXEL..=PROBES_PER_PIXEL;
+    steps.clone().flat_map(move |dy| steps.clone().map(move |dx| (dx, dy))).map(move |(dx, dy)| {
+        let offset = |d: i32| f64::from(d) / f64::from(PROBES_PER_PIXEL);
+        let (color, _) = tracer.trace(x as f64 + 0.5 + offset(dx), y as f64 + 0.5 + offset(dy));
+        channel_errors(gpu8, srgb8(color))
+    })
+}
+
 impl Comparison {
-    pub fn new(gpu: &LinearImage, reference: &ReferenceImage) -> Self {
+    /// Compares `gpu` with `reference`, which `tracer` rendered.
+    pub fn new(gpu: &LinearImage, reference: &ReferenceImage, tracer: &Tracer<'_>) -> Self {
         assert_eq!((gpu.width, gpu.height), (reference.width, reference.height), "images differ in size");
         let (w, h) = (gpu.width as i64, gpu.height as i64);
         let reference8: Vec<[i32; 3]> = reference.linear.iter().map(|&c| srgb8(c)).collect();
@@ -64,11 +84,15 @@ impl Comparison {
                     .map(|(nx, ny)| (ny * w + nx) as usize);
                 let is_edge = neighbours.clone().any(|j| !continuous(&reference.hits[i], &reference.hits[j]));
                 let candidates: Vec<usize> = if is_edge { neighbours.collect() } else { vec![i] };
-                let best = candidates
+                let worst = |e: &[i32; 3]| *e.iter().max().expect("three channels");
+                let mut best = candidates
                     .iter()
                     .map(|&j| channel_errors(gpu8, reference8[j]))
-                    .min_by_key(|e| *e.iter().max().expect("three channels"))
+                    .min_by_key(worst)
                     .expect("a pixel is its own neighbour");
+                if is_edge && worst(&best) > 1 {
+                    best = subpixel_best(tracer, gpu8, x, y).min_by_key(worst).map_or(best, |e| if worst(&e) < worst(&best) { e } else { best });
+                }
                 errors.push(*best.iter().max().expect("three channels") as u8);
                 edge.push(is_edge);
                 squared_error_sum += best.iter().map(|&e| f64::from(e * e)).sum::<f64>();

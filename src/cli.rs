@@ -179,9 +179,10 @@ fn accuracy_command(
     let gpu_image = gpu.render(&view, width, height)?;
     let gpu_time = start.elapsed();
     let start = Instant::now();
-    let reference = crate::reference::render(&view, width, height);
+    let tracer = crate::reference::Tracer::new(&view, width, height);
+    let reference = tracer.render();
     let reference_time = start.elapsed();
-    let comparison = Comparison::new(&gpu_image, &reference);
+    let comparison = Comparison::new(&gpu_image, &reference, &tracer);
     println!("scene: {}", scene.map_or_else(|| "<built-in default scene>".into(), |p| p.display().to_string()));
     println!("size: {width}x{height}, {} triangles, {} lights", view.triangle_count(), view.lights.len());
     println!("GPU ({}): {} per frame", gpu.context.describe(), millis(gpu_time));

@@ -18,6 +18,11 @@ pub struct MeshData {
     pub normals: Vec<[f32; 3]>,
     /// Three per triangle, counter-clockwise seen from the front.
     pub indices: Vec<u32>,
+    /// The surface encloses a volume, so its back faces are never seen from outside: both
+    /// renderers skip them. That keeps a silhouette from showing the far side of the mesh where
+    /// the rasteriser's sub-pixel snapping lets it peek past the front. Open meshes are drawn
+    /// two-sided.
+    pub closed: bool,
 }
 
 impl MeshData {
@@ -39,7 +44,7 @@ impl MeshData {
 
     /// The same surface with one vertex per triangle corner and the face normal on each.
     pub fn to_flat(&self) -> Self {
-        let mut flat = Self::default();
+        let mut flat = Self { closed: self.closed, ..Self::default() };
         for tri in self.indices.chunks_exact(3) {
             let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(self.positions[tri[k] as usize]));
             let normal = (b - a).cross(c - a).normalize_or_zero();

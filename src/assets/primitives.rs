@@ -10,14 +10,16 @@ use crate::scene::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, Shape};
 /// Builds `shape` with smooth normals (flat-shaded variants come from [`MeshData::to_flat`]).
 pub fn build(shape: Shape) -> MeshData {
     let clamp = |segments: u32| segments.clamp(MIN_SEGMENTS, MAX_SEGMENTS);
-    match shape {
+    let mut mesh = match shape {
         Shape::Plane => plane(),
         Shape::Cube => cube(),
         Shape::Sphere { segments } => uv_sphere(clamp(segments), 0.5),
         Shape::Cylinder { segments } => cylinder(clamp(segments)),
         Shape::Cone { segments } => cone(clamp(segments)),
         Shape::Arrow { segments } => arrow(clamp(segments)),
-    }
+    };
+    mesh.closed = shape != Shape::Plane;
+    mesh
 }
 
 /// Unit square in XZ facing +Y.
@@ -167,12 +169,16 @@ pub fn arrow(segments: u32) -> MeshData {
 }
 
 fn rotated(mesh: MeshData, rotation: Quat, scale: f32, offset: Vec3) -> MeshData {
-    mesh.map(|p| rotation * (p * scale + offset * scale), |n| rotation * n)
+    closed(mesh.map(|p| rotation * (p * scale + offset * scale), |n| rotation * n))
+}
+
+fn closed(mesh: MeshData) -> MeshData {
+    MeshData { closed: true, ..mesh }
 }
 
 /// Point light: a small sphere.
 pub fn light_point() -> MeshData {
-    uv_sphere(16, 0.08)
+    closed(uv_sphere(16, 0.08))
 }
 
 /// Spot light: a cone with its apex at the origin opening along -Z.

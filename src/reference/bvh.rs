@@ -11,6 +11,10 @@ pub struct Triangle {
     pub normals: [DVec3; 3],
     /// Index of the draw it came from in the [`crate::scene::view::SceneView`].
     pub draw: u32,
+    /// -1 where the draw's transform mirrors (reverses the winding), else 1.
+    pub det_sign: f64,
+    /// Skip the triangle when seen from behind (it belongs to a closed mesh).
+    pub cull_back: bool,
 }
 
 impl Triangle {
@@ -23,8 +27,18 @@ impl Triangle {
         (self.p0.min(p1).min(p2), self.p0.max(p1).max(p2))
     }
 
-    /// Möller-Trumbore: `(t, u, v)` with the hit at `p0 + u edge1 + v edge2`, both sides.
+    /// Whether the ray along `dir` sees the triangle's outside (its front, winding counted
+    /// after the draw's transform).
+    pub fn faces(&self, dir: DVec3) -> bool {
+        self.edge1.cross(self.edge2).dot(dir) * self.det_sign < 0.0
+    }
+
+    /// Möller-Trumbore: `(t, u, v)` with the hit at `p0 + u edge1 + v edge2`. Back faces of
+    /// closed meshes are skipped, as the rasteriser culls them.
     fn intersect(&self, origin: DVec3, dir: DVec3) -> Option<(f64, f64, f64)> {
+        if self.cull_back && !self.faces(dir) {
+            return None;
+        }
         let p = dir.cross(self.edge2);
         let det = self.edge1.dot(p);
         if det == 0.0 || !det.is_finite() {
@@ -164,7 +178,7 @@ mod tests {
     use super::*;
 
     fn triangle(p0: DVec3, p1: DVec3, p2: DVec3, draw: u32) -> Triangle {
-        Triangle { p0, edge1: p1 - p0, edge2: p2 - p0, normals: [DVec3::Z; 3], draw }
+        Triangle { p0, edge1: p1 - p0, edge2: p2 - p0, normals: [DVec3::Z; 3], draw, det_sign: 1.0, cull_back: false }
     }
 
     #[test]

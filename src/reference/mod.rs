@@ -61,6 +61,7 @@ fn world_triangles(view: &SceneView) -> Vec<Triangle> {
         let n = normal_matrix(m.matrix3).as_mat3().as_dmat3();
         let position = |i: u32| m.transform_point3(Vec3::from(mesh.positions[i as usize]).as_dvec3());
         let normal = |i: u32| (n * Vec3::from(mesh.normals[i as usize]).as_dvec3()).normalize_or_zero();
+        let det_sign = if m.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 };
         for tri in mesh.indices.chunks_exact(3) {
             let p0 = position(tri[0]);
             triangles.push(Triangle {
@@ -69,46 +70,64 @@ fn world_triangles(view: &SceneView) -> Vec<Triangle> {
                 edge2: position(tri[2]) - p0,
                 normals: [normal(tri[0]), normal(tri[1]), normal(tri[2])],
                 draw: draw_index as u32,
+                det_sign,
+                cull_back: mesh.closed,
             });
         }
     }
     triangles
 }
 
-/// Renders `view` at `width` x `height`, rows in parallel.
-pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
-    let bvh = Bvh::build(world_triangles(view));
-    let camera = &view.camera;
-    let rotation = camera.world_from_view_rotation();
-    let eye = camera.position();
-    let aspect = f64::from(width) / f64::from(height);
-    let det_signs: Vec<f64> =
-        view.draws.iter().map(|d| if d.world_from_local.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 }).collect();
-    let spots: Vec<usize> =
-        view.lights.iter().enumerate().filter(|(_, l)| matches!(l.kind, LightKind::Spot { .. })).map(|(i, _)| i).collect();
+/// Traces rays through a view: the reference renderer's core, also used to probe sub-pixel
+/// positions when comparing edges.
+pub struct Tracer<'a> {
+    view: &'a SceneView,
+    bvh: Bvh,
+    width: u32,
+    height: u32,
+    /// Indices of the first 32 spot lights, for [`PixelHit::spot_mask`].
+    spots: Vec<usize>,
+}
 
-    let trace = |x: u32, y: u32| -> (DVec3, PixelHit) {
-        let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(width) - 1.0;
-        let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(height);
+impl<'a> Tracer<'a> {
+    pub fn new(view: &'a SceneView, width: u32, height: u32) -> Self {
+        let spots = view
+            .lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| matches!(l.kind, LightKind::Spot { .. }))
+            .map(|(i, _)| i)
+            .take(32)
+            .collect();
+        Self { view, bvh: Bvh::build(world_triangles(view)), width, height, spots }
+    }
+
+    /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
+    /// (pixel centres are at `x + 0.5`).
+    pub fn trace(&self, px: f64, py: f64) -> (DVec3, PixelHit) {
+        let view = self.view;
+        let camera = &view.camera;
+        let rotation = camera.world_from_view_rotation();
+        let aspect = f64::from(self.width) / f64::from(self.height);
+        let ndc_x = 2.0 * px / f64::from(self.width) - 1.0;
+        let ndc_y = 1.0 - 2.0 * py / f64::from(self.height);
         // Directions have view-space z = -1 so the ray parameter t is the view depth.
         let (origin, dir, t_min, t_max) = match camera.projection {
             Projection::Perspective { fov_y_deg, near } => {
                 let tan_half = (fov_y_deg.to_radians() / 2.0).tan();
                 let dir_view = DVec3::new(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
-                (eye, rotation * dir_view, near, f64::INFINITY)
+                (camera.position(), rotation * dir_view, near, f64::INFINITY)
             }
             Projection::Orthographic { height, near, far } => {
                 let offset = DVec3::new(ndc_x * height / 2.0 * aspect, ndc_y * height / 2.0, 0.0);
-                (eye + rotation * offset, rotation * DVec3::NEG_Z, near, far)
+                (camera.position() + rotation * offset, rotation * DVec3::NEG_Z, near, far)
             }
         };
-        let background = (view.background, PixelHit { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0 });
-        let Some(hit) = bvh.closest_hit(origin, dir, t_min, t_max) else {
-            return background;
+        let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
+            return (view.background, PixelHit { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0 });
         };
-        let tri = &bvh.triangles[hit.triangle as usize];
-        let draw = &view.draws[tri.draw as usize];
-        let material = match draw.shading {
+        let tri = &self.bvh.triangles[hit.triangle as usize];
+        let material = match view.draws[tri.draw as usize].shading {
             DrawShading::Unlit { color } => {
                 return (color, PixelHit { draw: tri.draw, normal: Vec3::ZERO, spot_mask: 0 });
             }
@@ -118,16 +137,15 @@ pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
         };
         let w = 1.0 - hit.u - hit.v;
         let mut n = (tri.normals[0] * w + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or_zero();
-        // Two-sided: the winding of a mirrored object is reversed, as in the shader.
-        let outward = tri.edge1.cross(tri.edge2) * det_signs[tri.draw as usize];
-        if outward.dot(dir) > 0.0 {
+        // Two-sided: seen from behind, the normal turns round, as in the shader.
+        if !tri.faces(dir) {
             n = -n;
         }
         let p = origin + dir * hit.t;
         let e = (-dir).normalize_or_zero();
         let color = shade(&material, &view.lights, p, n, e);
         let mut spot_mask = 0;
-        for (bit, &i) in spots.iter().take(32).enumerate() {
+        for (bit, &i) in self.spots.iter().enumerate() {
             let light = &view.lights[i];
             if let LightKind::Spot { cutoff_deg, .. } = light.kind {
                 let l = (light.position - p).normalize_or_zero();
@@ -137,10 +155,20 @@ pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
             }
         }
         (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask })
-    };
+    }
 
-    let rows: Vec<Vec<(DVec3, PixelHit)>> =
-        (0..height).into_par_iter().map(|y| (0..width).map(|x| trace(x, y)).collect()).collect();
-    let (linear, hits) = rows.into_iter().flatten().unzip();
-    ReferenceImage { width, height, linear, hits }
+    /// Renders every pixel centre, rows in parallel.
+    pub fn render(&self) -> ReferenceImage {
+        let rows: Vec<Vec<(DVec3, PixelHit)>> = (0..self.height)
+            .into_par_iter()
+            .map(|y| (0..self.width).map(|x| self.trace(f64::from(x) + 0.5, f64::from(y) + 0.5)).collect())
+            .collect();
+        let (linear, hits) = rows.into_iter().flatten().unzip();
+        ReferenceImage { width: self.width, height: self.height, linear, hits }
+    }
+}
+
+/// Renders `view` at `width` x `height`.
+pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
+    Tracer::new(view, width, height).render()
 }

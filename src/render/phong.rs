@@ -80,9 +80,41 @@ impl<T: bytemuck::Pod + PartialEq> MirroredBuffer<T> {
     }
 }
 
-/// Consecutive objects drawing the same mesh: one instanced draw.
+/// Which faces a pipeline draws. Closed meshes skip their back faces (see
+/// [`MeshData::closed`]); open meshes are drawn two-sided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Faces {
+    TwoSided,
+    /// Closed mesh: culls faces wound clockwise on screen.
+    CullBack,
+    /// Closed mesh under a mirroring transform, whose outside is wound clockwise on screen.
+    CullFront,
+}
+
+impl Faces {
+    const ALL: [Self; 3] = [Self::TwoSided, Self::CullBack, Self::CullFront];
+
+    fn cull_mode(self) -> Option<wgpu::Face> {
+        match self {
+            Self::TwoSided => None,
+            Self::CullBack => Some(wgpu::Face::Back),
+            Self::CullFront => Some(wgpu::Face::Front),
+        }
+    }
+
+    fn for_draw(closed: bool, mirrored: bool) -> Self {
+        match (closed, mirrored) {
+            (false, _) => Self::TwoSided,
+            (true, false) => Self::CullBack,
+            (true, true) => Self::CullFront,
+        }
+    }
+}
+
+/// Consecutive objects drawing the same mesh with the same pipeline: one instanced draw.
 struct Batch {
     mesh: MeshKey,
+    faces: Faces,
     instances: Range<u32>,
 }
 
@@ -96,7 +128,7 @@ pub struct PrepareStats {
 
 /// Renders a [`SceneView`] with the light model of `docs/lighting.md`.
 pub struct PhongPass {
-    pipeline: wgpu::RenderPipeline,
+    pipelines: HashMap<Faces, wgpu::RenderPipeline>,
     bind_group_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_contents: Option<GpuFrame>,
@@ -146,8 +178,12 @@ impl PhongPass {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("phong::pipeline"),
+        let create_pipeline = |faces: Faces| device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(match faces {
+                Faces::TwoSided => "phong::pipeline_two_sided",
+                Faces::CullBack => "phong::pipeline_cull_back",
+                Faces::CullFront => "phong::pipeline_cull_front",
+            }),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module: &shader,
@@ -161,9 +197,10 @@ impl PhongPass {
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
+                // Always counter-clockwise, so the shader's `front_facing` means the same in every
+                // pipeline; mirrored transforms choose which face to cull instead.
                 front_face: wgpu::FrontFace::Ccw,
-                // Two-sided: open meshes and mirrored transforms draw correctly.
-                cull_mode: None,
+                cull_mode: faces.cull_mode(),
                 ..Default::default()
             },
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -187,6 +224,7 @@ impl PhongPass {
             multiview_mask: None,
             cache: None,
         });
+        let pipelines = Faces::ALL.into_iter().map(|faces| (faces, create_pipeline(faces))).collect();
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("phong::frame"),
             size: size_of::<GpuFrame>() as u64,
@@ -197,7 +235,7 @@ impl PhongPass {
         let lights = MirroredBuffer::new(device, "phong::lights", 8);
         let bind_group = Self::bind_group(device, &bind_group_layout, &frame_buffer, &objects.buffer, &lights.buffer);
         Self {
-            pipeline,
+            pipelines,
             bind_group_layout,
             frame_buffer,
             frame_contents: None,
@@ -265,9 +303,11 @@ impl PhongPass {
         self.batches.clear();
         for (i, draw) in view.draws.iter().enumerate() {
             let i = i as u32;
+            let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;
+            let faces = Faces::for_draw(view.meshes[&draw.mesh].closed, mirrored);
             match self.batches.last_mut() {
-                Some(batch) if batch.mesh == draw.mesh => batch.instances.end = i + 1,
-                _ => self.batches.push(Batch { mesh: draw.mesh.clone(), instances: i..i + 1 }),
+                Some(batch) if batch.mesh == draw.mesh && batch.faces == faces => batch.instances.end = i + 1,
+                _ => self.batches.push(Batch { mesh: draw.mesh.clone(), faces, instances: i..i + 1 }),
             }
         }
         self.stats = PrepareStats {
@@ -280,9 +320,9 @@ impl PhongPass {
     /// Records the draws of the last `prepare`.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.push_debug_group("phong");
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         for batch in &self.batches {
+            pass.set_pipeline(&self.pipelines[&batch.faces]);
             let mesh = &self.meshes[&batch.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

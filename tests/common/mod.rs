@@ -112,8 +112,9 @@ pub fn artifact_dir() -> PathBuf {
 /// `NAME-actual.png`, `NAME-reference.png` and `NAME-diff.png` when it fails.
 pub fn assert_gpu_matches_reference(gpu: &mut HeadlessRenderer, name: &str, view: &SceneView, width: u32, height: u32) -> (LinearImage, ReferenceImage) {
     let image = gpu.render(view, width, height).unwrap();
-    let reference = lantern::reference::render(view, width, height);
-    let comparison = Comparison::new(&image, &reference);
+    let tracer = lantern::reference::Tracer::new(view, width, height);
+    let reference = tracer.render();
+    let comparison = Comparison::new(&image, &reference, &tracer);
     println!("{name}:\n{}", comparison.report());
     if !comparison.passes_one_step_bound() {
         let dir = artifact_dir();
