@@ -43,7 +43,9 @@ fn channel_errors(gpu: [i32; 3], reference: [i32; 3]) -> [i32; 3] {
 
 /// Whether `a` and `b` lie on the same smooth piece of the image function.
 fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
-    a.draw == b.draw && a.spot_mask == b.spot_mask && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
+    a.draw == b.draw
+        && a.spot_mask == b.spot_mask
+        && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
 }
 
 /// Errors against the reference traced on a fine grid within 1 pixel of pixel (x, y)'s centre.
@@ -60,7 +62,7 @@ impl Comparison {
     /// Compares `gpu` with `reference`, which `tracer` rendered.
     pub fn new(gpu: &LinearImage, reference: &ReferenceImage, tracer: &Tracer<'_>) -> Self {
         assert_eq!((gpu.width, gpu.height), (reference.width, reference.height), "images differ in size");
-        let (w, h) = (gpu.width as i64, gpu.height as i64);
+        let (w, h) = (i64::from(gpu.width), i64::from(gpu.height));
         let reference8: Vec<[i32; 3]> = reference.linear.iter().map(|&c| srgb8(c)).collect();
         let mut errors = Vec::with_capacity((w * h) as usize);
         let mut edge = Vec::with_capacity((w * h) as usize);
@@ -91,7 +93,9 @@ impl Comparison {
                     .min_by_key(worst)
                     .expect("a pixel is its own neighbour");
                 if is_edge && worst(&best) > 1 {
-                    best = subpixel_best(tracer, gpu8, x, y).min_by_key(worst).map_or(best, |e| if worst(&e) < worst(&best) { e } else { best });
+                    best = subpixel_best(tracer, gpu8, x, y)
+                        .min_by_key(worst)
+                        .map_or(best, |e| if worst(&e) < worst(&best) { e } else { best });
                 }
                 errors.push(*best.iter().max().expect("three channels") as u8);
                 edge.push(is_edge);

@@ -15,10 +15,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         drop(file);
         fs::rename(&temp, path)?;
         // Make the rename itself durable; not every platform can open a directory.
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            if let Ok(dir) = fs::File::open(dir) {
-                dir.sync_all().ok();
-            }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
+            && let Ok(dir) = fs::File::open(dir)
+        {
+            dir.sync_all().ok();
         }
         Ok(())
     })();

@@ -31,7 +31,7 @@ pub enum Command {
         /// Output image: `.png` or `.exr`.
         #[arg(short, long, default_value = "lantern.png")]
         output: PathBuf,
-        /// Image size as WIDTHxHEIGHT.
+        /// Image size as `WIDTHxHEIGHT`.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
         /// Camera entity to render through (default: the scene's active camera).
@@ -48,7 +48,7 @@ pub enum Command {
     Accuracy {
         /// Scene file; the built-in default scene when left out.
         scene: Option<PathBuf>,
-        /// Image size as WIDTHxHEIGHT.
+        /// Image size as `WIDTHxHEIGHT`.
         #[arg(long, default_value = "512x288", value_parser = parse_size)]
         size: (u32, u32),
         /// Camera entity to render through.
@@ -92,7 +92,9 @@ pub fn scene_view(file: &SceneFile, options: &ViewOptions) -> anyhow::Result<Sce
 pub enum Renderer {
     Gpu(String),
     /// The f64 reference; `fallback` when no GPU adapter was found.
-    Reference { fallback: bool },
+    Reference {
+        fallback: bool,
+    },
 }
 
 /// Renders on the GPU, or with the reference renderer when there is no adapter at all.
@@ -107,7 +109,10 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
                 "warning: no GPU adapter ({e}); rendering with the f64 reference renderer instead \
                  (slower, same image). Install mesa-vulkan-drivers for a software GPU."
             );
-            Ok((crate::reference::render(view, width, height).to_linear_image(), Renderer::Reference { fallback: true }))
+            Ok((
+                crate::reference::render(view, width, height).to_linear_image(),
+                Renderer::Reference { fallback: true },
+            ))
         }
         Err(e) => Err(e.into()),
     }
@@ -125,14 +130,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "The interactive editor is not built yet; rendering the built-in default scene instead \
                  (see `lantern --help`)."
             );
-            render_command(None, Path::new("lantern.png"), (1280, 720), ViewOptions::default(), false)
+            render_command(None, Path::new("lantern.png"), (1280, 720), &ViewOptions::default(), false)
         }
         Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference }) => {
-            render_command(scene.as_deref(), &output, size, ViewOptions { camera, hide_light_meshes }, reference)
+            render_command(scene.as_deref(), &output, size, &ViewOptions { camera, hide_light_meshes }, reference)
         }
-        Some(Command::Accuracy { scene, size, camera, heatmap }) => {
-            accuracy_command(scene.as_deref(), size, ViewOptions { camera, hide_light_meshes: false }, heatmap.as_deref())
-        }
+        Some(Command::Accuracy { scene, size, camera, heatmap }) => accuracy_command(
+            scene.as_deref(),
+            size,
+            &ViewOptions { camera, hide_light_meshes: false },
+            heatmap.as_deref(),
+        ),
     }
 }
 
@@ -140,11 +148,11 @@ fn render_command(
     scene: Option<&Path>,
     output: &Path,
     (width, height): (u32, u32),
-    options: ViewOptions,
+    options: &ViewOptions,
     force_reference: bool,
 ) -> anyhow::Result<()> {
     let file = load_scene(scene)?;
-    let view = scene_view(&file, &options)?;
+    let view = scene_view(&file, options)?;
     let start = Instant::now();
     let (image, renderer) = if force_reference {
         (crate::reference::render(&view, width, height).to_linear_image(), Renderer::Reference { fallback: false })
@@ -164,11 +172,11 @@ fn render_command(
 fn accuracy_command(
     scene: Option<&Path>,
     (width, height): (u32, u32),
-    options: ViewOptions,
+    options: &ViewOptions,
     heatmap: Option<&Path>,
 ) -> anyhow::Result<()> {
     let file = load_scene(scene)?;
-    let view = scene_view(&file, &options)?;
+    let view = scene_view(&file, options)?;
     let mut gpu = match HeadlessRenderer::new() {
         Ok(gpu) => gpu,
         Err(e) => bail!("accuracy compares the GPU with the reference and needs a GPU adapter: {e}"),

@@ -1,5 +1,5 @@
 //! Images as renderers produce them (linear float RGBA) and their files: 8-bit sRGB PNG and
-//! linear float OpenEXR, both written atomically.
+//! linear float `OpenEXR`, both written atomically.
 
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -35,7 +35,12 @@ impl LinearImage {
         image::RgbaImage::from_fn(self.width, self.height, |x, y| {
             let [r, g, b, a] = self.pixel(x, y);
             let alpha = (f64::from(a).clamp(0.0, 1.0) * 255.0).round() as u8;
-            image::Rgba([linear_to_srgb8(f64::from(r)), linear_to_srgb8(f64::from(g)), linear_to_srgb8(f64::from(b)), alpha])
+            image::Rgba([
+                linear_to_srgb8(f64::from(r)),
+                linear_to_srgb8(f64::from(g)),
+                linear_to_srgb8(f64::from(b)),
+                alpha,
+            ])
         })
     }
 
@@ -58,6 +63,7 @@ impl LinearImage {
             _ => return Err(ImageError::UnknownExtension { path: path.into() }),
         };
         encoded.map_err(|source| ImageError::Encode { path: path.into(), source })?;
-        crate::atomic_write::write_atomic(path, &bytes).map_err(|source| ImageError::Write { path: path.into(), source })
+        crate::atomic_write::write_atomic(path, &bytes)
+            .map_err(|source| ImageError::Write { path: path.into(), source })
     }
 }

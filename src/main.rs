@@ -5,7 +5,8 @@ use clap::Parser as _;
 fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,wgpu_hal=error,wgpu_core=error".into()),
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "warn,wgpu_hal=error,wgpu_core=error".into()),
         )
         .with_writer(std::io::stderr)
         .init();

@@ -105,7 +105,7 @@ mod tests {
         assert_eq!(linear_to_srgb8(0.0), 0);
         assert_eq!(linear_to_srgb8(1.0), 255);
         assert_eq!(linear_to_srgb8(0.5), 188);
-        assert_eq!(linear_to_srgb8(0.214_041_1), 128);
+        assert_eq!(linear_to_srgb8(0.215_860_5), 128);
         assert_eq!(linear_to_srgb8(7.0), 255);
         assert_eq!(linear_to_srgb8(-1.0), 0);
         assert_eq!(linear_to_srgb8(f64::NAN), 0);

@@ -139,10 +139,13 @@ fn spot_cone_on_a_plane() {
 #[test]
 fn ambient_only_furnace() {
     let k_a = DVec3::new(0.6, 0.4, 0.2);
-    let material = PhongMaterial { ambient: k_a, diffuse: DVec3::ZERO, specular: DVec3::ZERO, ..PhongMaterial::default() };
+    let material =
+        PhongMaterial { ambient: k_a, diffuse: DVec3::ZERO, specular: DVec3::ZERO, ..PhongMaterial::default() };
     let mut builder = Builder::new();
-    for (shape, x) in [(Shape::Sphere { segments: 32 }, -1.5), (Shape::Cube, 0.0), (Shape::Cone { segments: 24 }, 1.5)] {
-        let transform = Transform { translation: DVec3::new(x, 0.0, 0.0), scale: DVec3::splat(1.4), ..Transform::IDENTITY };
+    for (shape, x) in [(Shape::Sphere { segments: 32 }, -1.5), (Shape::Cube, 0.0), (Shape::Cone { segments: 24 }, 1.5)]
+    {
+        let transform =
+            Transform { translation: DVec3::new(x, 0.0, 0.0), scale: DVec3::splat(1.4), ..Transform::IDENTITY };
         builder.mesh(shape, transform, material.clone());
     }
     let colors = [DVec3::new(0.5, 0.5, 0.5), DVec3::new(0.25, 0.5, 1.0)];

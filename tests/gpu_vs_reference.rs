@@ -1,6 +1,8 @@
 //! The GPU renderer against the f64 reference on the default scene, and the image following the
 //! light entities as they move and turn.
 
+#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
+
 mod common;
 
 use common::{Builder, assert_gpu_matches_reference, facing, gpu};
@@ -30,7 +32,8 @@ fn default_scene_far_from_the_origin_matches_the_reference() {
     let file = SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
     let mut scene = file.to_scene();
     let offset = DVec3::new(1e5, -3e4, 2e5);
-    let mut roots = scene.world.query_filtered::<&mut Transform, bevy_ecs::query::Without<bevy_ecs::hierarchy::ChildOf>>();
+    let mut roots =
+        scene.world.query_filtered::<&mut Transform, bevy_ecs::query::Without<bevy_ecs::hierarchy::ChildOf>>();
     for mut transform in roots.iter_mut(&mut scene.world) {
         transform.translation += offset;
     }
@@ -95,7 +98,8 @@ fn turning_a_directional_light_90_degrees_leaves_only_ambient() {
 fn moving_a_point_light_follows_the_attenuation() {
     let Some(mut gpu) = gpu() else { return };
     let attenuation = Attenuation { constant: 0.2, linear: 0.0, quadratic: 0.5 };
-    let mut plane = LitPlane::new(LightKind::Point, attenuation, Transform::from_translation(DVec3::new(0.0, 1.0, 0.0)));
+    let mut plane =
+        LitPlane::new(LightKind::Point, attenuation, Transform::from_translation(DVec3::new(0.0, 1.0, 0.0)));
     for h in [1.0, 2.0, 3.5] {
         plane.transform().translation.y = h;
         let expected = (K_D + K_A) / (attenuation.constant + attenuation.quadratic * h * h);

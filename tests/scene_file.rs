@@ -1,5 +1,7 @@
 //! Scene files: round trips, the default scene, and every load error with its message.
 
+#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
+
 use lantern::scene::SceneFile;
 
 const DEFAULT_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/default.lantern.ron");
@@ -75,10 +77,7 @@ fn unknown_fields_are_refused_with_their_place() {
 #[test]
 fn wrong_types_are_refused_with_their_place() {
     assert_error("(format_version: 1, entities: [(id: \"one\")])", &["test.lantern.ron:1:36", "Expected integer"]);
-    assert_error(
-        "(format_version: 1,\nentities: [(id: 1,\n translation: (1.0, 2.0))])",
-        &["test.lantern.ron:3:"],
-    );
+    assert_error("(format_version: 1,\nentities: [(id: 1,\n translation: (1.0, 2.0))])", &["test.lantern.ron:3:"]);
 }
 
 #[test]
@@ -123,7 +122,10 @@ fn broken_hierarchies_and_ids_are_refused_with_the_entity() {
         "(format_version: 1, entities: [\n(\nid: 1),\n(\nid: 1)])",
         &["test.lantern.ron:5: entity 1", "unique"],
     );
-    assert_error("(format_version: 1, entities: [(id: 1, parent: Some(7))])", &["test.lantern.ron:1: entity 1", "parent 7"]);
+    assert_error(
+        "(format_version: 1, entities: [(id: 1, parent: Some(7))])",
+        &["test.lantern.ron:1: entity 1", "parent 7"],
+    );
     assert_error(
         "(format_version: 1, entities: [(id: 1, parent: Some(2)), (id: 2, parent: Some(1))])",
         &["entity 1", "loops"],

@@ -97,10 +97,7 @@ pub struct MeshLibrary {
 impl MeshLibrary {
     /// The mesh for `key`, generating built-in shapes the first time they are asked for.
     pub fn get_or_build(&mut self, key: &MeshKey) -> Arc<MeshData> {
-        self.meshes
-            .entry(key.clone())
-            .or_insert_with(|| Arc::new(build_mesh(key)))
-            .clone()
+        self.meshes.entry(key.clone()).or_insert_with(|| Arc::new(build_mesh(key))).clone()
     }
 
     /// The mesh for `key` if it has been built.

@@ -54,13 +54,12 @@ pub fn cube() -> MeshData {
         (Vec3::Z, Vec3::X, Vec3::Y),
         (Vec3::NEG_Z, Vec3::Y, Vec3::X),
     ];
-    let index_of = |p: Vec3| -> u32 {
-        u32::from(p.x > 0.0) | (u32::from(p.y > 0.0) << 1) | (u32::from(p.z > 0.0) << 2)
-    };
+    let index_of =
+        |p: Vec3| -> u32 { u32::from(p.x > 0.0) | (u32::from(p.y > 0.0) << 1) | (u32::from(p.z > 0.0) << 2) };
     for (n, u, v) in faces {
         let c = n * 0.5;
-        let quad = [c - u * 0.5 - v * 0.5, c + u * 0.5 - v * 0.5, c + u * 0.5 + v * 0.5, c - u * 0.5 + v * 0.5]
-            .map(index_of);
+        let quad =
+            [c - u * 0.5 - v * 0.5, c + u * 0.5 - v * 0.5, c + u * 0.5 + v * 0.5, c - u * 0.5 + v * 0.5].map(index_of);
         mesh.push_triangle(quad[0], quad[1], quad[2]);
         mesh.push_triangle(quad[0], quad[2], quad[3]);
     }
@@ -214,7 +213,7 @@ mod tests {
     fn triangles_wind_counter_clockwise_towards_their_normals() {
         for (name, mesh) in all_meshes() {
             for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
-                let p = tri.map(|i| Vec3::from(mesh.positions[i as usize]));
+                let p = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(mesh.positions[i as usize]));
                 let face = (p[1] - p[0]).cross(p[2] - p[0]);
                 assert!(face.length() > 1e-7, "{name}: triangle {t} is degenerate");
                 let mean_normal: Vec3 = tri.iter().map(|&i| Vec3::from(mesh.normals[i as usize])).sum();
@@ -227,7 +226,10 @@ mod tests {
     fn primitives_fill_the_unit_cube() {
         for (name, mesh) in all_meshes().into_iter().take(5) {
             let (lo, hi) = mesh.bounds().unwrap();
-            assert!(lo.abs_diff_eq(Vec3::new(-0.5, if name == "plane" { 0.0 } else { -0.5 }, -0.5), 1e-6), "{name}: {lo}");
+            assert!(
+                lo.abs_diff_eq(Vec3::new(-0.5, if name == "plane" { 0.0 } else { -0.5 }, -0.5), 1e-6),
+                "{name}: {lo}"
+            );
             assert!(hi.abs_diff_eq(Vec3::new(0.5, if name == "plane" { 0.0 } else { 0.5 }, 0.5), 1e-6), "{name}: {hi}");
         }
     }

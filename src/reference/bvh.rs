@@ -112,11 +112,12 @@ impl Bvh {
             }
             if node.count > 0 {
                 for k in node.index..node.index + node.count {
-                    if let Some((t, u, v)) = self.triangles[k as usize].intersect(origin, dir) {
-                        if t >= t_min && t <= far {
-                            far = t;
-                            best = Some(Hit { t, u, v, triangle: k });
-                        }
+                    if let Some((t, u, v)) = self.triangles[k as usize].intersect(origin, dir)
+                        && t >= t_min
+                        && t <= far
+                    {
+                        far = t;
+                        best = Some(Hit { t, u, v, triangle: k });
                     }
                 }
             } else {

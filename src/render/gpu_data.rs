@@ -20,7 +20,7 @@ pub struct GpuFrame {
     pub camera_back: Vec4,
     pub counts: [u32; 4],
 }
-const _: () = assert!(size_of::<GpuFrame>() % 16 == 0);
+const _: () = assert!(size_of::<GpuFrame>().is_multiple_of(16));
 
 /// Per-object data (`Object` in the shader): transform and material, independent of the camera.
 #[repr(C)]
@@ -34,7 +34,7 @@ pub struct GpuObject {
     pub diffuse: Vec4,
     pub specular: Vec4,
 }
-const _: () = assert!(size_of::<GpuObject>() % 16 == 0);
+const _: () = assert!(size_of::<GpuObject>().is_multiple_of(16));
 
 /// Light kinds as the shader numbers them.
 pub const LIGHT_DIRECTIONAL: f32 = 0.0;
@@ -51,7 +51,7 @@ pub struct GpuLight {
     pub direction: Vec4,
     pub spot: Vec4,
 }
-const _: () = assert!(size_of::<GpuLight>() % 16 == 0);
+const _: () = assert!(size_of::<GpuLight>().is_multiple_of(16));
 
 /// One vertex of a mesh buffer.
 #[repr(C)]

@@ -53,7 +53,8 @@ impl HeadlessRenderer {
 
         let color_view = target.color.create_view(&wgpu::TextureViewDescriptor::default());
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
         {
             let bg = view.background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -100,9 +101,7 @@ impl HeadlessRenderer {
         slice.map_async(wgpu::MapMode::Read, move |result| {
             sender.send(result).ok();
         });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
         receiver
             .recv()
             .map_err(|e| RenderError::Readback(e.to_string()))?

@@ -10,7 +10,9 @@ use std::ops::Range;
 use glam::{DMat4, Vec4};
 use wgpu::util::DeviceExt as _;
 
-use super::gpu_data::{GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64};
+use super::gpu_data::{
+    GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64,
+};
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{DrawShading, SceneView, normal_matrix};
@@ -178,53 +180,10 @@ impl PhongPass {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let create_pipeline = |faces: Faces| device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(match faces {
-                Faces::TwoSided => "phong::pipeline_two_sided",
-                Faces::CullBack => "phong::pipeline_cull_back",
-                Faces::CullFront => "phong::pipeline_cull_front",
-            }),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[wgpu::VertexBufferLayout {
-                    array_stride: size_of::<GpuVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-                }],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Always counter-clockwise, so the shader's `front_facing` means the same in every
-                // pipeline; mirrored transforms choose which face to cull instead.
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: faces.cull_mode(),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            }),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let pipelines = Faces::ALL.into_iter().map(|faces| (faces, create_pipeline(faces))).collect();
+        let pipelines = Faces::ALL
+            .into_iter()
+            .map(|faces| (faces, create_pipeline(device, &layout, &shader, color_format, faces)))
+            .collect();
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("phong::frame"),
             size: size_of::<GpuFrame>() as u64,
@@ -332,13 +291,64 @@ impl PhongPass {
     }
 }
 
+fn create_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    color_format: wgpu::TextureFormat,
+    faces: Faces,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(match faces {
+            Faces::TwoSided => "phong::pipeline_two_sided",
+            Faces::CullBack => "phong::pipeline_cull_back",
+            Faces::CullFront => "phong::pipeline_cull_front",
+        }),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[wgpu::VertexBufferLayout {
+                array_stride: size_of::<GpuVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            // Always counter-clockwise, so the shader's `front_facing` means the same in every
+            // pipeline; mirrored transforms choose which face to cull instead.
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: faces.cull_mode(),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some("fs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: color_format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
-    let vertices: Vec<GpuVertex> = mesh
-        .positions
-        .iter()
-        .zip(&mesh.normals)
-        .map(|(&position, &normal)| GpuVertex { position, normal })
-        .collect();
+    let vertices: Vec<GpuVertex> =
+        mesh.positions.iter().zip(&mesh.normals).map(|(&position, &normal)| GpuVertex { position, normal }).collect();
     // wgpu refuses zero-sized vertex buffers; an empty mesh draws nothing either way.
     let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 24] } else { bytemuck::cast_slice(&vertices) };
     let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };

@@ -31,17 +31,10 @@ impl Default for Transform {
 }
 
 impl Transform {
-    pub const IDENTITY: Self = Self {
-        translation: DVec3::ZERO,
-        rotation: DQuat::IDENTITY,
-        scale: DVec3::ONE,
-    };
+    pub const IDENTITY: Self = Self { translation: DVec3::ZERO, rotation: DQuat::IDENTITY, scale: DVec3::ONE };
 
     pub fn from_translation(translation: DVec3) -> Self {
-        Self {
-            translation,
-            ..Self::IDENTITY
-        }
+        Self { translation, ..Self::IDENTITY }
     }
 
     /// `parent_from_local` as an affine matrix.
@@ -102,11 +95,7 @@ impl Default for Attenuation {
 
 impl Attenuation {
     /// No falloff with distance.
-    pub const NONE: Self = Self {
-        constant: 1.0,
-        linear: 0.0,
-        quadratic: 0.0,
-    };
+    pub const NONE: Self = Self { constant: 1.0, linear: 0.0, quadratic: 0.0 };
 }
 
 /// The three light types of the course notes.
@@ -158,12 +147,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self {
-            projection: Projection::Perspective {
-                fov_y_deg: 50.0,
-                near: 0.05,
-            },
-        }
+        Self { projection: Projection::Perspective { fov_y_deg: 50.0, near: 0.05 } }
     }
 }
 

@@ -11,12 +11,12 @@ use bevy_ecs::prelude::*;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
+use super::Scene;
 use super::components::{
-    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial,
-    Projection, Transform,
+    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
+    Transform,
 };
 use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
-use super::Scene;
 
 /// The version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -31,7 +31,9 @@ pub enum SceneFileError {
     #[error("{path}: cannot save the scene file (the previous file is unchanged): {source}")]
     Write { path: PathBuf, source: std::io::Error },
     /// The file holds nothing but white space.
-    #[error("{origin}:1:1: the file is empty; expected a Lantern scene such as `(format_version: {FORMAT_VERSION}, entities: [])`")]
+    #[error(
+        "{origin}:1:1: the file is empty; expected a Lantern scene such as `(format_version: {FORMAT_VERSION}, entities: [])`"
+    )]
     Empty { origin: String },
     /// RON syntax, an unknown field, a wrong type or an out-of-range value.
     #[error("{origin}:{line}:{col}: {message}")]
@@ -251,6 +253,7 @@ fn is_default_specular(c: &ColorFile) -> bool {
 fn default_shininess() -> NonNegative {
     NonNegative(PhongMaterial::default().shininess)
 }
+#[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
 fn is_default_shininess(p: &NonNegative) -> bool {
     *p == default_shininess()
 }
@@ -300,12 +303,14 @@ impl Default for AttenuationFile {
 fn one() -> NonNegative {
     NonNegative(1.0)
 }
+#[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
 fn is_one(v: &NonNegative) -> bool {
     v.0 == 1.0
 }
 fn zero() -> NonNegative {
     NonNegative(0.0)
 }
+#[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
 fn is_zero(v: &NonNegative) -> bool {
     v.0 == 0.0
 }
@@ -361,8 +366,8 @@ impl SceneFile {
 
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneFileError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneFileError::Read { path: path.into(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| SceneFileError::Read { path: path.into(), source })?;
         Self::from_ron_str(&text, &path.display().to_string())
     }
 
@@ -416,27 +421,27 @@ impl SceneFile {
             if DQuat::from_xyzw(x.0, y.0, z.0, w.0).length_squared() < 1e-24 {
                 return Err(fail(entity.id, "rotation is a zero quaternion; expected (x, y, z, w) of length 1".into()));
             }
-            if let Some(MeshRef::Primitive { shape, .. }) = &entity.mesh {
-                if let Some(segments) = shape.segments().filter(|s| !(MIN_SEGMENTS..=MAX_SEGMENTS).contains(s)) {
-                    return Err(fail(
-                        entity.id,
-                        format!("mesh has {segments} segments; expected {MIN_SEGMENTS} to {MAX_SEGMENTS}"),
-                    ));
-                }
+            if let Some(MeshRef::Primitive { shape, .. }) = &entity.mesh
+                && let Some(segments) = shape.segments().filter(|s| !(MIN_SEGMENTS..=MAX_SEGMENTS).contains(s))
+            {
+                return Err(fail(
+                    entity.id,
+                    format!("mesh has {segments} segments; expected {MIN_SEGMENTS} to {MAX_SEGMENTS}"),
+                ));
             }
-            if let Some(CameraFile::Orthographic { near, far, .. }) = &entity.camera {
-                if far.0 <= near.0 {
-                    return Err(fail(entity.id, format!("orthographic far {} must be beyond near {}", far.0, near.0)));
-                }
+            if let Some(CameraFile::Orthographic { near, far, .. }) = &entity.camera
+                && far.0 <= near.0
+            {
+                return Err(fail(entity.id, format!("orthographic far {} must be beyond near {}", far.0, near.0)));
             }
         }
-        if let Some(name) = &self.settings.active_camera {
-            if !self.entities.iter().any(|e| e.camera.is_some() && e.name == *name) {
-                return Err(SceneFileError::Settings {
-                    origin: origin.into(),
-                    message: format!("active_camera {name:?} is not the name of a camera in this file"),
-                });
-            }
+        if let Some(name) = &self.settings.active_camera
+            && !self.entities.iter().any(|e| e.camera.is_some() && e.name == *name)
+        {
+            return Err(SceneFileError::Settings {
+                origin: origin.into(),
+                message: format!("active_camera {name:?} is not the name of a camera in this file"),
+            });
         }
         Ok(())
     }
@@ -561,7 +566,11 @@ fn attenuation_from(a: AttenuationFile) -> Attenuation {
 }
 
 fn attenuation_to(a: Attenuation) -> AttenuationFile {
-    AttenuationFile { constant: NonNegative(a.constant), linear: NonNegative(a.linear), quadratic: NonNegative(a.quadratic) }
+    AttenuationFile {
+        constant: NonNegative(a.constant),
+        linear: NonNegative(a.linear),
+        quadratic: NonNegative(a.quadratic),
+    }
 }
 
 fn light_from_file(light: &LightFile) -> Light {
@@ -586,20 +595,15 @@ fn light_to_file(light: &Light) -> LightFile {
     match light.kind {
         LightKind::Directional => LightFile::Directional { color },
         LightKind::Point => LightFile::Point { color, attenuation },
-        LightKind::Spot { cutoff_deg, exponent } => LightFile::Spot {
-            color,
-            attenuation,
-            cutoff_deg: CutoffDeg(cutoff_deg),
-            exponent: NonNegative(exponent),
-        },
+        LightKind::Spot { cutoff_deg, exponent } => {
+            LightFile::Spot { color, attenuation, cutoff_deg: CutoffDeg(cutoff_deg), exponent: NonNegative(exponent) }
+        }
     }
 }
 
 fn camera_from_file(camera: &CameraFile) -> Camera {
     let projection = match *camera {
-        CameraFile::Perspective { fov_y_deg, near } => {
-            Projection::Perspective { fov_y_deg: fov_y_deg.0, near: near.0 }
-        }
+        CameraFile::Perspective { fov_y_deg, near } => Projection::Perspective { fov_y_deg: fov_y_deg.0, near: near.0 },
         CameraFile::Orthographic { height, near, far } => {
             Projection::Orthographic { height: height.0, near: near.0, far: far.0 }
         }

@@ -71,6 +71,7 @@ pub enum Shading {
 }
 
 impl Shading {
+    #[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
     fn is_default(&self) -> bool {
         *self == Self::default()
     }

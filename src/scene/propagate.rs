@@ -9,10 +9,14 @@ use glam::DAffine3;
 
 use super::components::{GlobalTransform, Transform};
 
+/// What propagation reads and writes at each node of the hierarchy.
+type NodeData =
+    (Ref<'static, Transform>, Option<Ref<'static, ChildOf>>, &'static mut GlobalTransform, Option<&'static Children>);
+
 /// Recomputes [`GlobalTransform`] wherever a local transform or the hierarchy changed.
 pub fn propagate_transforms(
     roots: Query<Entity, (With<Transform>, Without<ChildOf>)>,
-    mut nodes: Query<(Ref<Transform>, Option<Ref<ChildOf>>, &mut GlobalTransform, Option<&Children>)>,
+    mut nodes: Query<NodeData>,
     mut orphaned: RemovedComponents<ChildOf>,
 ) {
     let orphaned: Vec<Entity> = orphaned.read().collect();
@@ -22,10 +26,8 @@ pub fn propagate_transforms(
         let Ok((transform, child_of, mut global, children)) = nodes.get_mut(entity) else {
             continue;
         };
-        let changed = parent_changed
-            || transform.is_changed()
-            || child_of.is_some_and(|c| c.is_changed())
-            || global.is_added();
+        let changed =
+            parent_changed || transform.is_changed() || child_of.is_some_and(|c| c.is_changed()) || global.is_added();
         if changed {
             global.set_if_neq(GlobalTransform(world_from_parent * transform.to_affine()));
         }
@@ -62,9 +64,8 @@ mod tests {
                 GlobalTransform::default(),
             ))
             .id();
-        let child = world
-            .spawn((Transform::from_translation(DVec3::X), GlobalTransform::default(), ChildOf(parent)))
-            .id();
+        let child =
+            world.spawn((Transform::from_translation(DVec3::X), GlobalTransform::default(), ChildOf(parent))).id();
         run(&mut world, &mut schedule);
         let at = world.get::<GlobalTransform>(child).unwrap().0.translation;
         assert!(at.abs_diff_eq(DVec3::new(10.0, 0.0, -2.0), 1e-12), "{at}");

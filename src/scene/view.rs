@@ -156,7 +156,8 @@ impl SceneView {
         let mut lights = Vec::new();
         let mut light_query = world.query::<(&EntityId, &GlobalTransform, &Light)>();
         for (id, global, light) in light_query.iter(world) {
-            let direction = global.0.transform_vector3(Light::FORWARD_LOCAL).try_normalize().unwrap_or(Light::FORWARD_LOCAL);
+            let direction =
+                global.0.transform_vector3(Light::FORWARD_LOCAL).try_normalize().unwrap_or(Light::FORWARD_LOCAL);
             let a = light.attenuation;
             lights.push(LightView {
                 kind: light.kind,

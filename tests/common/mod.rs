@@ -1,5 +1,6 @@
 //! Shared test helpers: a GPU renderer or a loud skip, small scene builders, artefact output.
 
+#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 use std::path::PathBuf;
@@ -60,7 +61,13 @@ impl Builder {
             .id()
     }
 
-    pub fn light(&mut self, kind: LightKind, color: DVec3, attenuation: Attenuation, transform: Transform) -> bevy_ecs::entity::Entity {
+    pub fn light(
+        &mut self,
+        kind: LightKind,
+        color: DVec3,
+        attenuation: Attenuation,
+        transform: Transform,
+    ) -> bevy_ecs::entity::Entity {
         self.spawn(transform).insert(Light { kind, color, attenuation }).id()
     }
 
@@ -110,7 +117,13 @@ pub fn artifact_dir() -> PathBuf {
 
 /// Renders `view` on the GPU and with the reference, asserts the 1-step bound, and writes
 /// `NAME-actual.png`, `NAME-reference.png` and `NAME-diff.png` when it fails.
-pub fn assert_gpu_matches_reference(gpu: &mut HeadlessRenderer, name: &str, view: &SceneView, width: u32, height: u32) -> (LinearImage, ReferenceImage) {
+pub fn assert_gpu_matches_reference(
+    gpu: &mut HeadlessRenderer,
+    name: &str,
+    view: &SceneView,
+    width: u32,
+    height: u32,
+) -> (LinearImage, ReferenceImage) {
     let image = gpu.render(view, width, height).unwrap();
     let tracer = lantern::reference::Tracer::new(view, width, height);
     let reference = tracer.render();
