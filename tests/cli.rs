@@ -85,3 +85,32 @@ fn bad_input_exits_non_zero_with_a_clear_message() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn accuracy_prints_every_figure_and_writes_a_heatmap() {
+    if lantern::render::headless::HeadlessRenderer::new().is_err() && std::env::var_os("CI").is_none() {
+        eprintln!("\n!!! SKIPPING GPU TEST: no GPU adapter on this machine; under CI this is a failure.\n");
+        return;
+    }
+    let dir = temp_dir("accuracy");
+    let heatmap = dir.join("heat.png");
+    let output =
+        lantern().args(["accuracy", "--size", "128x72", "--heatmap", heatmap.to_str().unwrap()]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    for figure in [
+        "GPU (",
+        "reference (f64",
+        "max error: ",
+        "99.9th percentile error: ",
+        "mean error: ",
+        "PSNR: ",
+        "NaN/Inf pixels: 0",
+        "pixels compared: 9216",
+        "interior within 1 step: ",
+    ] {
+        assert!(stdout.contains(figure), "{stdout:?} lacks {figure:?}");
+    }
+    assert_eq!(image::open(&heatmap).unwrap().width(), 128);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
