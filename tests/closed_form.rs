@@ -58,6 +58,7 @@ fn plane_under_point_light(name: &str, attenuation: Attenuation) {
     let (h, k_d) = (1.5, 0.8);
     let mut builder = ground_scene(k_d);
     builder.light(LightKind::Point, DVec3::ONE, attenuation, light_at(h, DVec3::NEG_Y));
+    builder.check_scene_file(name);
     let view = builder.view(true);
     let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
     let formula = |x: f64, z: f64| {
@@ -96,6 +97,7 @@ fn sphere_under_a_directional_light_seen_along_the_light() {
     builder.mesh(Shape::Sphere { segments: 256 }, sphere, diffuse(1.0));
     builder.light(LightKind::Directional, DVec3::ONE, Attenuation::NONE, light_at(5.0, DVec3::NEG_Y));
     builder.top_down_camera(10.0, VIEW_HEIGHT);
+    builder.check_scene_file("sphere-directional");
     let view = builder.view(true);
     let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
     // The tessellated sphere departs from the true one by its chord error: with 256 segments a
@@ -119,6 +121,7 @@ fn spot_cone_on_a_plane() {
     let mut builder = ground_scene(1.0);
     let kind = LightKind::Spot { cutoff_deg, exponent };
     builder.light(kind, DVec3::ONE, Attenuation::NONE, light_at(h, DVec3::NEG_Y));
+    builder.check_scene_file("spot-cone");
     let view = builder.view(true);
     let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
     let edge_radius = h * cutoff_deg.to_radians().tan();
@@ -154,6 +157,7 @@ fn ambient_only_furnace() {
         builder.light(LightKind::Directional, *color, Attenuation::NONE, light_at(3.0, direction));
     }
     builder.top_down_camera(10.0, VIEW_HEIGHT);
+    builder.check_scene_file("furnace");
     let view = builder.view(true);
     let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
     let expected = (colors[0] + colors[1]) * k_a;

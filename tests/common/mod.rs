@@ -83,6 +83,21 @@ impl Builder {
         )
     }
 
+    /// Keeps `assets/scenes/closed-form/NAME.lantern.ron` identical to this scene (with light
+    /// meshes hidden), so `lantern accuracy` can be run on it; `UPDATE_SCENES=1` rewrites it.
+    pub fn check_scene_file(&mut self, name: &str) {
+        self.scene.world.resource_mut::<lantern::scene::SceneSettings>().show_light_meshes = false;
+        let text = lantern::scene::SceneFile::from_scene(&mut self.scene).to_ron_string();
+        let path =
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenes/closed-form/{name}.lantern.ron"));
+        if std::env::var_os("UPDATE_SCENES").is_some() {
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, &text).unwrap();
+        }
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert_eq!(on_disk, text, "{} is out of date; rerun with UPDATE_SCENES=1", path.display());
+    }
+
     pub fn view(&mut self, hide_light_meshes: bool) -> SceneView {
         let mut library = MeshLibrary::default();
         SceneView::extract(&mut self.scene, &mut library, &ViewOptions { camera: None, hide_light_meshes }).unwrap()
