@@ -136,3 +136,47 @@ fn a_static_scene_uploads_nothing_and_a_moved_light_uploads_only_itself() {
     let expected = size_of::<lantern::render::gpu_data::GpuLight>() + size_of::<lantern::render::gpu_data::GpuObject>();
     assert_eq!(gpu.stats().bytes_uploaded, expected as u64, "the light and its mesh, nothing else");
 }
+
+#[test]
+fn degenerate_parameters_give_no_nan_and_still_match_the_reference() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut builder = Builder::new();
+    // Shininess 0 (x^0 = 1, including 0^0) on a plane lit from exactly on its surface (distance 0,
+    // zero constant attenuation: the denominator floor keeps it finite).
+    let shiny = PhongMaterial { shininess: 0.0, specular: DVec3::splat(0.3), ..PhongMaterial::default() };
+    builder.mesh(Shape::Plane, Transform { scale: DVec3::splat(20.0), ..Transform::IDENTITY }, shiny);
+    let on_surface = Attenuation { constant: 0.0, linear: 0.0, quadratic: 1.0 };
+    builder.light(
+        LightKind::Point,
+        DVec3::splat(0.2),
+        on_surface,
+        Transform::from_translation(DVec3::new(1.0, 0.0, 0.5)),
+    );
+    // A sphere squashed flat (scale 0 on Y: singular normal matrix) and one mirrored.
+    let flat =
+        Transform { translation: DVec3::new(-1.0, 0.3, 0.0), scale: DVec3::new(1.0, 0.0, 1.0), ..Transform::IDENTITY };
+    builder.mesh(Shape::Sphere { segments: 24 }, flat, PhongMaterial::default());
+    let mirrored =
+        Transform { translation: DVec3::new(0.5, 0.5, -1.0), scale: DVec3::new(-1.0, 1.0, 1.0), ..Transform::IDENTITY };
+    builder.mesh(Shape::Cube, mirrored, PhongMaterial::default());
+    // Spots at both ends of the cutoff range, one with a huge exponent.
+    let down =
+        |x: f64| Transform { translation: DVec3::new(x, 2.0, 0.0), rotation: facing(DVec3::NEG_Y), scale: DVec3::ONE };
+    builder.light(
+        LightKind::Spot { cutoff_deg: 180.0, exponent: 0.0 },
+        DVec3::splat(0.2),
+        Attenuation::NONE,
+        down(-1.0),
+    );
+    builder.light(LightKind::Spot { cutoff_deg: 0.001, exponent: 1e4 }, DVec3::ONE, Attenuation::NONE, down(0.0));
+    builder.light(
+        LightKind::Spot { cutoff_deg: 120.0, exponent: 3.0 },
+        DVec3::splat(0.3),
+        Attenuation::NONE,
+        down(1.0),
+    );
+    builder.top_down_camera(10.0, 6.0);
+    let view = builder.view(false);
+    let (image, _) = assert_gpu_matches_reference(&mut gpu, "degenerate", &view, 128, 128);
+    assert_eq!(image.non_finite_count(), 0);
+}
