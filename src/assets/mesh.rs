@@ -99,11 +99,6 @@ impl MeshLibrary {
     pub fn get_or_build(&mut self, key: &MeshKey) -> Arc<MeshData> {
         self.meshes.entry(key.clone()).or_insert_with(|| Arc::new(build_mesh(key))).clone()
     }
-
-    /// The mesh for `key` if it has been built.
-    pub fn get(&self, key: &MeshKey) -> Option<&Arc<MeshData>> {
-        self.meshes.get(key)
-    }
 }
 
 fn build_mesh(key: &MeshKey) -> MeshData {

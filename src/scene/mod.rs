@@ -65,10 +65,4 @@ impl Scene {
     pub fn settings(&self) -> &SceneSettings {
         self.world.resource::<SceneSettings>()
     }
-
-    /// The entity with the given name, if any.
-    pub fn find_by_name(&mut self, name: &str) -> Option<Entity> {
-        let mut query = self.world.query::<(Entity, &components::Name)>();
-        query.iter(&self.world).find(|(_, n)| n.0 == name).map(|(e, _)| e)
-    }
 }

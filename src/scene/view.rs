@@ -45,13 +45,6 @@ impl CameraView {
             }
         }
     }
-
-    /// A perspective camera at `eye` looking at `target` with +Y up.
-    pub fn looking_at(eye: DVec3, target: DVec3, projection: Projection) -> Self {
-        let up = if (target - eye).cross(DVec3::Y).length_squared() < 1e-12 { DVec3::Z } else { DVec3::Y };
-        let view_from_world = DAffine3::look_at_rh(eye, target, up);
-        Self { world_from_view: view_from_world.inverse(), projection }
-    }
 }
 
 /// How a draw is shaded.
