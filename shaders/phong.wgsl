@@ -35,6 +35,13 @@ struct Object {
     diffuse: vec4<f32>,
     // rgb: k_s; w: shininess p.
     specular: vec4<f32>,
+    // rgb: emitted colour, added to the lit colour.
+    emissive: vec4<f32>,
+    // x: first texel of level 0 in `texels`; y, z: width, height; w: flags (see texture_flags in gpu_data.rs).
+    texture: vec4<u32>,
+    // Rows of the texture-coordinate transform: uv' = (dot(row_0.xyz, (u, v, 1)), dot(row_1.xyz, (u, v, 1))).
+    uv_row_0: vec4<f32>,
+    uv_row_1: vec4<f32>,
 }
 
 struct Light {
@@ -58,10 +65,16 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> objects: array<Object>;
 @group(0) @binding(2) var<storage, read> lights: array<Light>;
+// Every texture's mip chain, level after level, rows top to bottom, RGBA8 with sRGB colour.
+@group(0) @binding(3) var<storage, read> texels: array<u32>;
+
+const TEXTURE_ENABLED: u32 = 65536u;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec3<f32>,
 }
 
 struct VertexOut {
@@ -70,6 +83,8 @@ struct VertexOut {
     @location(0) camera_relative_position: vec3<f32>,
     @location(1) world_normal: vec3<f32>,
     @location(2) @interpolate(flat) object_index: u32,
+    @location(3) uv: vec2<f32>,
+    @location(4) color: vec3<f32>,
 }
 
 /// `v / |v|`, or zero for a zero (or non-finite-length) vector: never NaN from a zero normal.
@@ -106,12 +121,105 @@ fn vs_main(in: VertexIn, @builtin(instance_index) object_index: u32) -> VertexOu
     out.camera_relative_position = position;
     out.world_normal = normalize_or_zero(normal_from_local * in.normal);
     out.object_index = object_index;
+    out.uv = in.uv;
+    out.color = in.color;
     return out;
 }
 
-/// The light model of docs/lighting.md at one point (camera-relative position `p`).
-fn shade(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
-    var color = vec3<f32>(0.0);
+// Texture sampling, done here rather than by a hardware sampler so the f64 reference can follow
+// the same arithmetic (src/assets/texture.rs, docs/import.md).
+
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        return c / 12.92;
+    }
+    return pow((c + 0.055) / 1.055, 2.4);
+}
+
+/// Folds texel index `i` into 0..size: 0 repeat, 1 mirrored repeat, 2 clamp to edge.
+fn wrap_index(i: i32, size: i32, mode: u32) -> i32 {
+    if mode == 2u {
+        return clamp(i, 0, size - 1);
+    }
+    if mode == 1u {
+        let period = 2 * size;
+        let m = ((i % period) + period) % period;
+        return select(period - 1 - m, m, m < size);
+    }
+    return ((i % size) + size) % size;
+}
+
+struct Level {
+    offset: u32,
+    width: u32,
+    height: u32,
+}
+
+fn texture_level(t: vec4<u32>, level: u32) -> Level {
+    var l = Level(t.x, t.y, t.z);
+    for (var i = 0u; i < level; i++) {
+        l.offset += l.width * l.height;
+        l.width = max(l.width / 2u, 1u);
+        l.height = max(l.height / 2u, 1u);
+    }
+    return l;
+}
+
+fn fetch(t: vec4<u32>, level: Level, x: i32, y: i32) -> vec3<f32> {
+    let xi = wrap_index(x, i32(level.width), (t.w >> 8u) & 3u);
+    let yi = wrap_index(y, i32(level.height), (t.w >> 10u) & 3u);
+    let c = unpack4x8unorm(texels[level.offset + u32(yi) * level.width + u32(xi)]);
+    return vec3<f32>(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z));
+}
+
+fn sample_level(t: vec4<u32>, level_index: u32, uv: vec2<f32>, linear: bool) -> vec3<f32> {
+    let level = texture_level(t, level_index);
+    let texel = uv * vec2<f32>(f32(level.width), f32(level.height));
+    if !linear {
+        return fetch(t, level, i32(floor(texel.x)), i32(floor(texel.y)));
+    }
+    let f = texel - 0.5;
+    let base = floor(f);
+    let w = f - base;
+    let x = i32(base.x);
+    let y = i32(base.y);
+    let top = mix(fetch(t, level, x, y), fetch(t, level, x + 1, y), w.x);
+    let bottom = mix(fetch(t, level, x, y + 1), fetch(t, level, x + 1, y + 1), w.x);
+    return mix(top, bottom, w.y);
+}
+
+/// Linear RGB of texture `t` at `uv` with level of detail `lod` (log2 texels per pixel).
+fn sample_texture(t: vec4<u32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
+    let levels = t.w & 255u;
+    let mag_linear = (t.w & 4096u) != 0u;
+    let min_linear = (t.w & 8192u) != 0u;
+    let mipmap = (t.w >> 14u) & 3u;
+    if lod <= 0.0 || levels == 1u {
+        return sample_level(t, 0u, uv, select(min_linear, mag_linear, lod <= 0.0));
+    }
+    let last = f32(levels - 1u);
+    if mipmap == 0u {
+        return sample_level(t, 0u, uv, min_linear);
+    }
+    if mipmap == 1u {
+        return sample_level(t, u32(min(floor(lod + 0.5), last)), uv, min_linear);
+    }
+    let clamped = min(lod, last);
+    let lower = floor(clamped);
+    let a = sample_level(t, u32(lower), uv, min_linear);
+    let w = clamped - lower;
+    if w == 0.0 {
+        return a;
+    }
+    return mix(a, sample_level(t, u32(lower) + 1u, uv, min_linear), w);
+}
+
+/// The light model of docs/lighting.md at one point (camera-relative position `p`), with
+/// `surface` (texture times vertex colour) multiplying k_a and k_d.
+fn shade(o: Object, surface: vec3<f32>, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
+    let k_a = o.ambient.rgb * surface;
+    let k_d = o.diffuse.rgb * surface;
+    var color = o.emissive.rgb;
     for (var i = 0u; i < frame.counts.x; i++) {
         let light = lights[i];
         let kind = light.color.w;
@@ -141,7 +249,7 @@ fn shade(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
             let r = 2.0 * n_dot_l * n - l;
             specular = o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
         }
-        color += radiance * (o.diffuse.rgb * max(n_dot_l, 0.0) + specular + o.ambient.rgb);
+        color += radiance * (k_d * max(n_dot_l, 0.0) + specular + k_a);
     }
     return color;
 }
@@ -149,8 +257,23 @@ fn shade(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let o = objects[in.object_index];
+    // Derivatives first, in uniform control flow: fine (per-pixel) differences across the 2x2
+    // quad, which the reference reproduces exactly.
+    let uv = vec2<f32>(dot(o.uv_row_0.xyz, vec3<f32>(in.uv, 1.0)), dot(o.uv_row_1.xyz, vec3<f32>(in.uv, 1.0)));
+    let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
+    let duv_dx = dpdxFine(uv) * size;
+    let duv_dy = dpdyFine(uv) * size;
     if o.translation_lo.w != 0.0 {
         return vec4<f32>(o.diffuse.rgb, 1.0);
+    }
+    var surface = in.color;
+    if (o.texture.w & TEXTURE_ENABLED) != 0u {
+        let rho_squared = max(dot(duv_dx, duv_dx), dot(duv_dy, duv_dy));
+        var lod = -1.0;
+        if rho_squared > 0.0 {
+            lod = 0.5 * log2(rho_squared);
+        }
+        surface *= sample_texture(o.texture, uv, lod);
     }
     var n = normalize_or_zero(in.world_normal);
     // Two-sided: seen from behind (winding flipped back for mirrored objects), the normal turns round.
@@ -164,5 +287,5 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     } else {
         e = normalize_or_zero(-in.camera_relative_position);
     }
-    return vec4<f32>(shade(o, in.camera_relative_position, n, e), 1.0);
+    return vec4<f32>(shade(o, surface, in.camera_relative_position, n, e), 1.0);
 }

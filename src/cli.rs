@@ -7,7 +7,6 @@ use anyhow::{Context as _, bail};
 use clap::{Parser, Subcommand};
 
 use crate::accuracy::Comparison;
-use crate::assets::mesh::MeshLibrary;
 use crate::image_io::LinearImage;
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
@@ -83,8 +82,7 @@ pub fn load_scene(path: Option<&Path>) -> anyhow::Result<SceneFile> {
 /// Extracts the view to render.
 pub fn scene_view(file: &SceneFile, options: &ViewOptions) -> anyhow::Result<SceneView> {
     let mut scene = file.to_scene();
-    let mut library = MeshLibrary::default();
-    Ok(SceneView::extract(&mut scene, &mut library, options)?)
+    Ok(SceneView::extract(&mut scene, options)?)
 }
 
 /// Which renderer produced an image.

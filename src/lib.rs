@@ -3,7 +3,8 @@
 //!
 //! Layers, each knowing only the ones above it in this list:
 //! - [`scene`]: ECS components, hierarchy, scene files, the per-frame [`scene::view::SceneView`].
-//! - [`assets`]: meshes on the CPU, built-in primitives.
+//! - [`assets`]: meshes and textures on the CPU, built-in primitives.
+//! - [`import`]: OBJ/MTL and glTF models into plain node trees the scene instantiates.
 //! - [`shading`]: the light model in f64, and sRGB encoding.
 //! - [`render`]: the wgpu renderer (no egui).
 //! - [`reference`]: the f64 ray-traced reference renderer.
@@ -14,6 +15,7 @@ pub mod assets;
 pub mod atomic_write;
 pub mod cli;
 pub mod image_io;
+pub mod import;
 pub mod reference;
 pub mod render;
 pub mod scene;

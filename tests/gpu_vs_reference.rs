@@ -7,7 +7,6 @@ mod common;
 
 use common::{Builder, assert_gpu_matches_reference, facing, gpu};
 use glam::{DQuat, DVec3};
-use lantern::assets::mesh::MeshLibrary;
 use lantern::scene::mesh_ref::Shape;
 use lantern::scene::view::{SceneView, ViewOptions};
 use lantern::scene::{Attenuation, LightKind, PhongMaterial, SceneFile, Transform};
@@ -20,7 +19,7 @@ fn default_scene_matches_the_reference() {
     let mut scene = file.to_scene();
     for hide_light_meshes in [false, true] {
         let options = ViewOptions { camera: None, hide_light_meshes };
-        let view = SceneView::extract(&mut scene, &mut MeshLibrary::default(), &options).unwrap();
+        let view = SceneView::extract(&mut scene, &options).unwrap();
         let name = if hide_light_meshes { "default-no-light-meshes" } else { "default" };
         assert_gpu_matches_reference(&mut gpu, name, &view, 320, 180);
     }
@@ -37,7 +36,7 @@ fn default_scene_far_from_the_origin_matches_the_reference() {
     for mut transform in roots.iter_mut(&mut scene.world) {
         transform.translation += offset;
     }
-    let view = SceneView::extract(&mut scene, &mut MeshLibrary::default(), &ViewOptions::default()).unwrap();
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
     assert_gpu_matches_reference(&mut gpu, "default-far", &view, 320, 180);
 }
 

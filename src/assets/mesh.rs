@@ -1,6 +1,7 @@
 //! Triangle meshes on the CPU: the data both the GPU renderer and the reference renderer draw.
 
 use std::collections::HashMap;
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -16,6 +17,11 @@ pub struct MeshData {
     pub positions: Vec<[f32; 3]>,
     /// One per position; need not be unit length (zero means "no normal").
     pub normals: Vec<[f32; 3]>,
+    /// Texture coordinates, one per position, or empty (all zero). `(0, 0)` is the image's
+    /// top-left corner, as in glTF; the OBJ importer flips `v`.
+    pub uvs: Vec<[f32; 2]>,
+    /// Linear vertex colours multiplying `k_a` and `k_d`, one per position, or empty (all white).
+    pub colors: Vec<[f32; 3]>,
     /// Three per triangle, counter-clockwise seen from the front.
     pub indices: Vec<u32>,
     /// The surface encloses a volume, so its back faces are never seen from outside: both
@@ -45,12 +51,22 @@ impl MeshData {
     /// The same surface with one vertex per triangle corner and the face normal on each.
     pub fn to_flat(&self) -> Self {
         let mut flat = Self { closed: self.closed, ..Self::default() };
+        let has_uvs = !self.uvs.is_empty();
+        let has_colors = !self.colors.is_empty();
         for tri in self.indices.chunks_exact(3) {
             let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(self.positions[tri[k] as usize]));
             let normal = (b - a).cross(c - a).normalize_or_zero();
             let ia = flat.push_vertex(a, normal);
             let ib = flat.push_vertex(b, normal);
             let ic = flat.push_vertex(c, normal);
+            for &k in tri {
+                if has_uvs {
+                    flat.uvs.push(self.uv(k));
+                }
+                if has_colors {
+                    flat.colors.push(self.color(k));
+                }
+            }
             flat.push_triangle(ia, ib, ic);
         }
         flat
@@ -73,6 +89,45 @@ impl MeshData {
         let first = iter.next()?;
         Some(iter.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
+
+    /// Texture coordinate of vertex `i` (zero when the mesh has none).
+    pub fn uv(&self, i: u32) -> [f32; 2] {
+        self.uvs.get(i as usize).copied().unwrap_or([0.0; 2])
+    }
+
+    /// Vertex colour of vertex `i` (white when the mesh has none).
+    pub fn color(&self, i: u32) -> [f32; 3] {
+        self.colors.get(i as usize).copied().unwrap_or([1.0; 3])
+    }
+
+    /// Whether the triangles enclose a volume: every edge, with vertices welded by exact
+    /// position, is used exactly once in each direction. Only then may back faces be culled.
+    pub fn is_closed_surface(&self) -> bool {
+        if self.indices.is_empty() {
+            return false;
+        }
+        let mut welded: HashMap<[u32; 3], u32> = HashMap::new();
+        let ids: Vec<u32> = self
+            .positions
+            .iter()
+            .map(|p| {
+                let next = welded.len() as u32;
+                *welded.entry(p.map(f32::to_bits)).or_insert(next)
+            })
+            .collect();
+        let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+        for tri in self.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| ids[tri[k] as usize]);
+            if a == b || b == c || c == a {
+                return false;
+            }
+            for (from, to) in [(a, b), (b, c), (c, a)] {
+                let (key, step) = if from < to { ((from, to), 1) } else { ((to, from), 1 << 16) };
+                *edges.entry(key).or_insert(0) += step;
+            }
+        }
+        edges.values().all(|&count| count == 1 + (1 << 16))
+    }
 }
 
 /// Identifies a mesh in the [`MeshLibrary`]: what the renderers share and upload once.
@@ -86,6 +141,10 @@ pub enum MeshKey {
     LightSpot,
     /// The arrow drawn at a directional light, pointing along local -Z.
     LightDirectional,
+    /// Mesh `index` of an imported model file (canonical path), inserted by the loader.
+    Model { model: Arc<Path>, index: u32 },
+    /// Stands in for a model mesh whose file is missing or no longer has that mesh.
+    Placeholder,
 }
 
 /// Every mesh the scene draws, built on first use and shared by all instances.
@@ -96,8 +155,19 @@ pub struct MeshLibrary {
 
 impl MeshLibrary {
     /// The mesh for `key`, generating built-in shapes the first time they are asked for.
+    /// A model mesh that was never inserted gets the placeholder.
     pub fn get_or_build(&mut self, key: &MeshKey) -> Arc<MeshData> {
         self.meshes.entry(key.clone()).or_insert_with(|| Arc::new(build_mesh(key))).clone()
+    }
+
+    /// Adds (or replaces) a mesh, as the model importer does.
+    pub fn insert(&mut self, key: MeshKey, mesh: Arc<MeshData>) {
+        self.meshes.insert(key, mesh);
+    }
+
+    /// Forgets every mesh of `model`, so a reload inserts fresh ones.
+    pub fn remove_model(&mut self, model: &Path) {
+        self.meshes.retain(|key, _| !matches!(key, MeshKey::Model { model: m, .. } if &**m == model));
     }
 }
 
@@ -114,5 +184,6 @@ fn build_mesh(key: &MeshKey) -> MeshData {
         MeshKey::LightPoint => primitives::light_point(),
         MeshKey::LightSpot => primitives::light_spot(),
         MeshKey::LightDirectional => primitives::light_directional(),
+        MeshKey::Model { .. } | MeshKey::Placeholder => primitives::placeholder(),
     }
 }

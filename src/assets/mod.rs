@@ -2,3 +2,4 @@
 
 pub mod mesh;
 pub mod primitives;
+pub mod texture;

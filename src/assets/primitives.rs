@@ -175,6 +175,11 @@ fn closed(mesh: MeshData) -> MeshData {
     MeshData { closed: true, ..mesh }
 }
 
+/// Drawn where a model's mesh is missing: the unit cube (drawn unlit in a warning colour).
+pub fn placeholder() -> MeshData {
+    cube()
+}
+
 /// Point light: a small sphere.
 pub fn light_point() -> MeshData {
     closed(uv_sphere(16, 0.08))

@@ -15,6 +15,8 @@ pub struct Triangle {
     pub det_sign: f64,
     /// Skip the triangle when seen from behind (it belongs to a closed mesh).
     pub cull_back: bool,
+    /// The mesh vertices of its corners, for texture coordinates and colours.
+    pub vertices: [u32; 3],
 }
 
 impl Triangle {
@@ -31,6 +33,18 @@ impl Triangle {
     /// after the draw's transform).
     pub fn faces(&self, dir: DVec3) -> bool {
         self.edge1.cross(self.edge2).dot(dir) * self.det_sign < 0.0
+    }
+
+    /// Barycentrics `(u, v)` where the ray meets the triangle's plane, inside the triangle or
+    /// not: how the rasteriser extrapolates attributes to a quad's helper pixels.
+    pub fn plane_barycentrics(&self, origin: DVec3, dir: DVec3) -> Option<(f64, f64)> {
+        let p = dir.cross(self.edge2);
+        let det = self.edge1.dot(p);
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let s = origin - self.p0;
+        Some((s.dot(p) / det, dir.dot(s.cross(self.edge1)) / det))
     }
 
     /// Möller-Trumbore: `(t, u, v)` with the hit at `p0 + u edge1 + v edge2`. Back faces of
@@ -179,7 +193,16 @@ mod tests {
     use super::*;
 
     fn triangle(p0: DVec3, p1: DVec3, p2: DVec3, draw: u32) -> Triangle {
-        Triangle { p0, edge1: p1 - p0, edge2: p2 - p0, normals: [DVec3::Z; 3], draw, det_sign: 1.0, cull_back: false }
+        Triangle {
+            p0,
+            edge1: p1 - p0,
+            edge2: p2 - p0,
+            normals: [DVec3::Z; 3],
+            draw,
+            det_sign: 1.0,
+            cull_back: false,
+            vertices: [0, 1, 2],
+        }
     }
 
     #[test]

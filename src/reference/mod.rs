@@ -4,12 +4,12 @@
 
 pub mod bvh;
 
-use glam::{DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::image_io::LinearImage;
 use crate::scene::components::{LightKind, Projection};
-use crate::scene::view::{DrawShading, SceneView, normal_matrix};
+use crate::scene::view::{DrawShading, DrawTexture, SceneView, normal_matrix};
 use crate::shading::{Material, cos_cutoff, shade};
 use bvh::{Bvh, Triangle};
 
@@ -72,6 +72,7 @@ fn world_triangles(view: &SceneView) -> Vec<Triangle> {
                 draw: draw_index as u32,
                 det_sign,
                 cull_back: mesh.closed,
+                vertices: [tri[0], tri[1], tri[2]],
             });
         }
     }
@@ -102,17 +103,16 @@ impl<'a> Tracer<'a> {
         Self { view, bvh: Bvh::build(world_triangles(view)), width, height, spots }
     }
 
-    /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
-    /// (pixel centres are at `x + 0.5`).
-    pub fn trace(&self, px: f64, py: f64) -> (DVec3, PixelHit) {
-        let view = self.view;
-        let camera = &view.camera;
+    /// The ray through image position (`px`, `py`): origin, direction, and the range of the
+    /// ray parameter between the near and far planes.
+    fn ray(&self, px: f64, py: f64) -> (DVec3, DVec3, f64, f64) {
+        let camera = &self.view.camera;
         let rotation = camera.world_from_view_rotation();
         let aspect = f64::from(self.width) / f64::from(self.height);
         let ndc_x = 2.0 * px / f64::from(self.width) - 1.0;
         let ndc_y = 1.0 - 2.0 * py / f64::from(self.height);
         // Directions have view-space z = -1 so the ray parameter t is the view depth.
-        let (origin, dir, t_min, t_max) = match camera.projection {
+        match camera.projection {
             Projection::Perspective { fov_y_deg, near } => {
                 let tan_half = (fov_y_deg.to_radians() / 2.0).tan();
                 let dir_view = DVec3::new(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
@@ -122,20 +122,61 @@ impl<'a> Tracer<'a> {
                 let offset = DVec3::new(ndc_x * height / 2.0 * aspect, ndc_y * height / 2.0, 0.0);
                 (camera.position() + rotation * offset, rotation * DVec3::NEG_Z, near, far)
             }
+        }
+    }
+
+    /// Interpolated texture coordinate (after the draw's transform of them) where the ray
+    /// through (`px`, `py`) meets the plane of `tri`.
+    fn uv_at(&self, tri: &Triangle, texture: &DrawTexture, px: f64, py: f64) -> Option<DVec2> {
+        let (origin, dir, _, _) = self.ray(px, py);
+        let (u, v) = tri.plane_barycentrics(origin, dir)?;
+        let mesh = &self.view.meshes[&self.view.draws[tri.draw as usize].mesh];
+        let [a, b, c] = tri.vertices.map(|i| glam::Vec2::from(mesh.uv(i)).as_dvec2());
+        Some(texture.uv_transform.apply(a * (1.0 - u - v) + b * u + c * v))
+    }
+
+    /// The texture's colour at the hit, with the level of detail the GPU computes: fine
+    /// differences across the 2x2 pixel quad holding (`px`, `py`), in texels of level 0.
+    fn texture_color(&self, tri: &Triangle, texture: &DrawTexture, px: f64, py: f64) -> DVec3 {
+        let data = &self.view.textures[texture.index as usize];
+        let Some(uv) = self.uv_at(tri, texture, px, py) else {
+            return DVec3::ONE;
         };
+        let quad_left = px - f64::from(px.floor() as i64 as i32 & 1);
+        let quad_top = py - f64::from(py.floor() as i64 as i32 & 1);
+        let size = DVec2::new(data.width().into(), data.height().into());
+        let difference = |a: Option<DVec2>, b: Option<DVec2>| a.zip(b).map_or(DVec2::ZERO, |(a, b)| (b - a) * size);
+        let dx = difference(self.uv_at(tri, texture, quad_left, py), self.uv_at(tri, texture, quad_left + 1.0, py));
+        let dy = difference(self.uv_at(tri, texture, px, quad_top), self.uv_at(tri, texture, px, quad_top + 1.0));
+        let rho_squared = dx.length_squared().max(dy.length_squared());
+        let lod = if rho_squared > 0.0 { 0.5 * rho_squared.log2() } else { -1.0 };
+        data.sample(&texture.sampler, uv, lod)
+    }
+
+    /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
+    /// (pixel centres are at `x + 0.5`).
+    pub fn trace(&self, px: f64, py: f64) -> (DVec3, PixelHit) {
+        let view = self.view;
+        let (origin, dir, t_min, t_max) = self.ray(px, py);
         let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
             return (view.background, PixelHit { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0 });
         };
         let tri = &self.bvh.triangles[hit.triangle as usize];
-        let material = match view.draws[tri.draw as usize].shading {
+        let w = 1.0 - hit.u - hit.v;
+        let (material, emissive) = match view.draws[tri.draw as usize].shading {
             DrawShading::Unlit { color } => {
                 return (color, PixelHit { draw: tri.draw, normal: Vec3::ZERO, spot_mask: 0 });
             }
-            DrawShading::Phong { ambient, diffuse, specular, shininess } => {
-                Material { ambient, diffuse, specular, shininess }
+            DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture } => {
+                let mesh = &view.meshes[&view.draws[tri.draw as usize].mesh];
+                let [a, b, c] = tri.vertices.map(|i| Vec3::from(mesh.color(i)).as_dvec3());
+                let mut surface = a * w + b * hit.u + c * hit.v;
+                if let Some(texture) = texture {
+                    surface *= self.texture_color(tri, &texture, px, py);
+                }
+                (Material { ambient: ambient * surface, diffuse: diffuse * surface, specular, shininess }, emissive)
             }
         };
-        let w = 1.0 - hit.u - hit.v;
         let mut n = (tri.normals[0] * w + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or_zero();
         // Two-sided: seen from behind, the normal turns round, as in the shader.
         if !tri.faces(dir) {
@@ -143,7 +184,7 @@ impl<'a> Tracer<'a> {
         }
         let p = origin + dir * hit.t;
         let e = (-dir).normalize_or_zero();
-        let color = shade(&material, &view.lights, p, n, e);
+        let color = emissive + shade(&material, &view.lights, p, n, e);
         let mut spot_mask = 0;
         for (bit, &i) in self.spots.iter().enumerate() {
             let light = &view.lights[i];

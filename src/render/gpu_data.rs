@@ -33,8 +33,42 @@ pub struct GpuObject {
     pub ambient: Vec4,
     pub diffuse: Vec4,
     pub specular: Vec4,
+    pub emissive: Vec4,
+    /// Offset of level 0 in the texel buffer, width, height, and [`texture_flags`].
+    pub texture: [u32; 4],
+    /// Rows of the texture-coordinate transform (KHR_texture_transform).
+    pub uv_row_0: Vec4,
+    pub uv_row_1: Vec4,
 }
 const _: () = assert!(size_of::<GpuObject>().is_multiple_of(16));
+
+/// Bit 16 of [`GpuObject::texture`]'s flags: the object samples a texture.
+pub const TEXTURE_ENABLED: u32 = 1 << 16;
+
+/// Packs sampler state and the mip level count as the shader reads them: bits 0-7 levels,
+/// 8-9 wrap u, 10-11 wrap v (0 repeat, 1 mirrored repeat, 2 clamp), 12 magnification linear,
+/// 13 minification linear, 14-15 mipmaps (0 none, 1 nearest, 2 linear), 16 enabled.
+pub fn texture_flags(levels: u32, sampler: &crate::assets::texture::Sampler) -> u32 {
+    use crate::assets::texture::{Filter, Wrap};
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => 0,
+        Wrap::MirroredRepeat => 1,
+        Wrap::ClampToEdge => 2,
+    };
+    let linear = |f: Filter| u32::from(f == Filter::Linear);
+    let mipmap = match sampler.mipmap {
+        None => 0,
+        Some(Filter::Nearest) => 1,
+        Some(Filter::Linear) => 2,
+    };
+    levels.min(255)
+        | wrap(sampler.wrap_u) << 8
+        | wrap(sampler.wrap_v) << 10
+        | linear(sampler.mag) << 12
+        | linear(sampler.min) << 13
+        | mipmap << 14
+        | TEXTURE_ENABLED
+}
 
 /// Light kinds as the shader numbers them.
 pub const LIGHT_DIRECTIONAL: f32 = 0.0;
@@ -59,4 +93,6 @@ const _: () = assert!(size_of::<GpuLight>().is_multiple_of(16));
 pub struct GpuVertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    pub color: [f32; 3],
 }

@@ -10,10 +10,13 @@ use std::ops::Range;
 use glam::{DMat4, Vec4};
 use wgpu::util::DeviceExt as _;
 
+use std::sync::Arc;
+
 use super::gpu_data::{
-    GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64,
+    GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
 use crate::assets::mesh::{MeshData, MeshKey};
+use crate::assets::texture::TextureData;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{DrawShading, SceneView, normal_matrix};
 use crate::shading::cos_cutoff;
@@ -136,6 +139,10 @@ pub struct PhongPass {
     frame_contents: Option<GpuFrame>,
     objects: MirroredBuffer<GpuObject>,
     lights: MirroredBuffer<GpuLight>,
+    /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
+    texels: wgpu::Buffer,
+    texel_textures: Vec<Arc<TextureData>>,
+    texel_offsets: Vec<u32>,
     bind_group: wgpu::BindGroup,
     meshes: HashMap<MeshKey, GpuMesh>,
     batches: Vec<Batch>,
@@ -173,6 +180,7 @@ impl PhongPass {
                 },
                 storage_entry(1),
                 storage_entry(2),
+                storage_entry(3),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -192,7 +200,9 @@ impl PhongPass {
         });
         let objects = MirroredBuffer::new(device, "phong::objects", 64);
         let lights = MirroredBuffer::new(device, "phong::lights", 8);
-        let bind_group = Self::bind_group(device, &bind_group_layout, &frame_buffer, &objects.buffer, &lights.buffer);
+        let texels = Self::texel_buffer(device, &[0]);
+        let bind_group =
+            Self::bind_group(device, &bind_group_layout, [&frame_buffer, &objects.buffer, &lights.buffer, &texels]);
         Self {
             pipelines,
             bind_group_layout,
@@ -200,6 +210,9 @@ impl PhongPass {
             frame_contents: None,
             objects,
             lights,
+            texels,
+            texel_textures: Vec::new(),
+            texel_offsets: Vec::new(),
             bind_group,
             meshes: HashMap::new(),
             batches: Vec::new(),
@@ -207,22 +220,57 @@ impl PhongPass {
         }
     }
 
+    /// Frame uniform, objects, lights and texels, in binding order.
     fn bind_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        frame: &wgpu::Buffer,
-        objects: &wgpu::Buffer,
-        lights: &wgpu::Buffer,
+        buffers: [&wgpu::Buffer; 4],
     ) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(binding, buffer)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("phong::bind_group"),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: objects.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: lights.as_entire_binding() },
-            ],
+            entries: &entries,
         })
+    }
+
+    fn texel_buffer(device: &wgpu::Device, texels: &[u32]) -> wgpu::Buffer {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("phong::texels"),
+            contents: bytemuck::cast_slice(texels),
+            usage: wgpu::BufferUsages::STORAGE,
+        })
+    }
+
+    /// Rebuilds the texel buffer when the set of textures changed; returns the bytes uploaded
+    /// and whether the buffer is new.
+    fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool) {
+        let same = textures.len() == self.texel_textures.len()
+            && textures.iter().zip(&self.texel_textures).all(|(a, b)| Arc::ptr_eq(a, b));
+        if same {
+            return (0, false);
+        }
+        let mut texels: Vec<u32> = Vec::with_capacity(textures.iter().map(|t| t.texel_count()).sum::<usize>().max(1));
+        self.texel_offsets.clear();
+        for texture in textures {
+            self.texel_offsets.push(texels.len() as u32);
+            for level in &texture.levels {
+                texels.extend(level.texels.iter().map(|t| u32::from_le_bytes(*t)));
+            }
+        }
+        if texels.is_empty() {
+            texels.push(0);
+        }
+        self.texels = Self::texel_buffer(device, &texels);
+        self.texel_textures = textures.to_vec();
+        ((texels.len() * 4) as u64, true)
     }
 
     /// Uploads what changed since the last call: meshes not yet on the GPU, the frame uniform,
@@ -244,18 +292,17 @@ impl PhongPass {
             self.frame_contents = Some(frame);
         }
 
-        let objects: Vec<GpuObject> = view.draws.iter().map(gpu_object).collect();
+        let (texel_bytes, texels_moved) = self.update_texels(device, &view.textures);
+        let objects: Vec<GpuObject> = view.draws.iter().map(|d| gpu_object(d, view, &self.texel_offsets)).collect();
         let lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
         let (object_bytes, objects_moved) = self.objects.update(device, queue, &objects);
         let (light_bytes, lights_moved) = self.lights.update(device, queue, &lights);
-        bytes += object_bytes + light_bytes;
-        if objects_moved || lights_moved {
+        bytes += object_bytes + light_bytes + texel_bytes;
+        if objects_moved || lights_moved || texels_moved {
             self.bind_group = Self::bind_group(
                 device,
                 &self.bind_group_layout,
-                &self.frame_buffer,
-                &self.objects.buffer,
-                &self.lights.buffer,
+                [&self.frame_buffer, &self.objects.buffer, &self.lights.buffer, &self.texels],
             );
         }
 
@@ -312,7 +359,7 @@ fn create_pipeline(
             buffers: &[wgpu::VertexBufferLayout {
                 array_stride: size_of::<GpuVertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3],
             }],
         },
         primitive: wgpu::PrimitiveState {
@@ -347,10 +394,17 @@ fn create_pipeline(
 }
 
 fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
-    let vertices: Vec<GpuVertex> =
-        mesh.positions.iter().zip(&mesh.normals).map(|(&position, &normal)| GpuVertex { position, normal }).collect();
+    let vertices: Vec<GpuVertex> = (0..mesh.positions.len() as u32)
+        .map(|i| GpuVertex {
+            position: mesh.positions[i as usize],
+            normal: mesh.normals[i as usize],
+            uv: mesh.uv(i),
+            color: mesh.color(i),
+        })
+        .collect();
     // wgpu refuses zero-sized vertex buffers; an empty mesh draws nothing either way.
-    let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 24] } else { bytemuck::cast_slice(&vertices) };
+    let vertex_bytes: &[u8] =
+        if vertices.is_empty() { &[0; size_of::<GpuVertex>()] } else { bytemuck::cast_slice(&vertices) };
     let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
     GpuMesh {
         vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -383,17 +437,29 @@ fn gpu_frame(view: &SceneView, aspect: f64) -> GpuFrame {
     }
 }
 
-fn gpu_object(draw: &crate::scene::view::DrawItem) -> GpuObject {
+fn gpu_object(draw: &crate::scene::view::DrawItem, view: &SceneView, texel_offsets: &[u32]) -> GpuObject {
     let linear = draw.world_from_local.matrix3;
     let normal = normal_matrix(linear);
     let (hi, lo) = split_f64(draw.world_from_local.translation);
     let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
     let column = |c: glam::DVec3| c.as_vec3().extend(0.0);
-    let (unlit, ambient, diffuse, specular) = match draw.shading {
-        DrawShading::Phong { ambient, diffuse, specular, shininess } => {
-            (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32))
+    let mut texture = [0; 4];
+    let mut uv_rows = [Vec4::X, Vec4::Y];
+    let (unlit, ambient, diffuse, specular, emissive) = match draw.shading {
+        DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture: sampled } => {
+            if let Some(t) = sampled {
+                let data = &view.textures[t.index as usize];
+                texture = [
+                    texel_offsets[t.index as usize],
+                    data.width(),
+                    data.height(),
+                    texture_flags(data.levels.len() as u32, &t.sampler),
+                ];
+                uv_rows = t.uv_transform.rows.map(|r| glam::DVec3::from(r).as_vec3().extend(0.0));
+            }
+            (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32), column(emissive))
         }
-        DrawShading::Unlit { color } => (1.0, Vec4::ZERO, column(color), Vec4::ZERO),
+        DrawShading::Unlit { color } => (1.0, Vec4::ZERO, column(color), Vec4::ZERO, Vec4::ZERO),
     };
     GpuObject {
         world_from_local: [column(linear.x_axis), column(linear.y_axis), column(linear.z_axis)],
@@ -403,6 +469,10 @@ fn gpu_object(draw: &crate::scene::view::DrawItem) -> GpuObject {
         ambient,
         diffuse,
         specular,
+        emissive,
+        texture,
+        uv_row_0: uv_rows[0],
+        uv_row_1: uv_rows[1],
     }
 }
 

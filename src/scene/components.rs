@@ -3,10 +3,13 @@
 //! Transforms are f64 so that a scene far from the origin keeps its precision until the renderer
 //! subtracts the camera position.
 
+use std::sync::Arc;
+
 use bevy_ecs::prelude::*;
 use glam::{DAffine3, DQuat, DVec3};
 
-use super::mesh_ref::MeshRef;
+use crate::assets::mesh::MeshKey;
+use crate::assets::texture::{Sampler, TextureData, UvTransform};
 
 /// Stable identity of an entity in the scene file. Never reused within a file.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -56,15 +59,18 @@ impl Default for GlobalTransform {
 /// RGB colour or reflectance, linear, each channel >= 0.
 pub type Rgb = DVec3;
 
-/// Classic Phong material: `k_a`, `k_d`, `k_s` and shininess `p` (see `docs/lighting.md`).
+/// Classic Phong material: `k_a`, `k_d`, `k_s` and shininess `p`, plus an emitted colour
+/// (see `docs/lighting.md`).
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct PhongMaterial {
     pub ambient: Rgb,
     pub diffuse: Rgb,
     pub specular: Rgb,
     pub shininess: f64,
-    /// Diffuse texture, relative to the scene file. Filled in by the importer; sampled for `k_d`.
-    pub diffuse_texture: Option<String>,
+    /// Added to the lit colour, independent of lights (glTF and MTL emission).
+    pub emissive: Rgb,
+    /// Texture whose colour multiplies `k_a` and `k_d`.
+    pub diffuse_texture: Option<TextureBinding>,
 }
 
 impl Default for PhongMaterial {
@@ -74,8 +80,29 @@ impl Default for PhongMaterial {
             diffuse: DVec3::splat(0.8),
             specular: DVec3::splat(0.2),
             shininess: 32.0,
+            emissive: DVec3::ZERO,
             diffuse_texture: None,
         }
+    }
+}
+
+/// A texture as a material uses it.
+#[derive(Clone, Debug)]
+pub struct TextureBinding {
+    pub texture: Arc<TextureData>,
+    /// The path as the scene file writes it (relative to the scene); `None` for a texture that
+    /// belongs to an imported model and is found again through the model.
+    pub path: Option<String>,
+    pub sampler: Sampler,
+    pub uv_transform: UvTransform,
+}
+
+impl PartialEq for TextureBinding {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.texture, &other.texture)
+            && self.path == other.path
+            && self.sampler == other.sampler
+            && self.uv_transform == other.uv_transform
     }
 }
 
@@ -151,6 +178,10 @@ impl Default for Camera {
     }
 }
 
-/// The mesh an entity draws.
+/// The mesh an entity draws: a built-in primitive (`MeshKey::Ref`) or an imported model's mesh.
 #[derive(Component, Clone, Debug, PartialEq)]
-pub struct MeshComponent(pub MeshRef);
+pub struct MeshComponent(pub MeshKey);
+
+/// Warnings from loading a scene and its models, for the log and `lantern inspect`.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct SceneWarnings(pub Vec<String>);

@@ -14,9 +14,12 @@ use serde::{Deserialize, Serialize};
 use super::Scene;
 use super::components::{
     Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
-    Transform,
+    SceneWarnings, TextureBinding, Transform,
 };
 use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
+use super::model::{LoadContext, ModelNodeOf, ModelRoot, NodeOverride, instantiate, node_override, spawn_missing_node};
+use crate::assets::mesh::MeshKey;
+use crate::assets::texture::{Sampler, UvTransform};
 
 /// The version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -195,6 +198,69 @@ pub struct EntityFile {
     pub light: Option<LightFile>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraFile>,
+    /// The entity is the root of an imported model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelFile>,
+}
+
+/// An imported model: the file, and what the user changed in it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// Relative to the scene file's folder, with `/` separators.
+    pub path: String,
+    /// Keys of nodes the user deleted, with everything below them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub deleted: Vec<String>,
+    /// Nodes with changed values, or with children the user added, by key.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub nodes: Vec<NodeFile>,
+}
+
+/// What the scene changes in one model node; absent values are the model's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeFile {
+    /// The node's key in the model (`lantern inspect` lists them).
+    pub node: String,
+    /// The entity id the node has in this scene.
+    pub id: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform: Option<TransformFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialFile>,
+}
+
+/// A transform written on its own.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformFile {
+    #[serde(default = "zero3", skip_serializing_if = "is_zero3")]
+    pub translation: Vec3File,
+    #[serde(default = "identity_quat", skip_serializing_if = "is_identity_quat")]
+    pub rotation: QuatFile,
+    #[serde(default = "one3", skip_serializing_if = "is_one3")]
+    pub scale: Vec3File,
+}
+
+fn transform_file(t: &Transform) -> TransformFile {
+    let q = t.rotation;
+    TransformFile {
+        translation: vec3_file(t.translation),
+        rotation: (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w)),
+        scale: vec3_file(t.scale),
+    }
+}
+
+fn transform_from(t: &TransformFile) -> Transform {
+    let (x, y, z, w) = t.rotation;
+    Transform {
+        translation: vec3_from(t.translation),
+        rotation: normalized_once(DQuat::from_xyzw(x.0, y.0, z.0, w.0)),
+        scale: vec3_from(t.scale),
+    }
 }
 
 fn zero3() -> Vec3File {
@@ -228,8 +294,47 @@ pub struct MaterialFile {
     pub specular: ColorFile,
     #[serde(default = "default_shininess", skip_serializing_if = "is_default_shininess")]
     pub shininess: NonNegative,
+    #[serde(default = "black", skip_serializing_if = "is_black")]
+    pub emissive: ColorFile,
+    /// Image file relative to the scene's folder; its colour multiplies `k_a` and `k_d`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diffuse_texture: Option<String>,
+}
+
+fn black() -> ColorFile {
+    color_file(DVec3::ZERO)
+}
+fn is_black(c: &ColorFile) -> bool {
+    *c == black()
+}
+
+fn material_file(m: &PhongMaterial) -> MaterialFile {
+    MaterialFile {
+        ambient: color_file(m.ambient),
+        diffuse: color_file(m.diffuse),
+        specular: color_file(m.specular),
+        shininess: NonNegative(m.shininess),
+        emissive: color_file(m.emissive),
+        diffuse_texture: m.diffuse_texture.as_ref().and_then(|t| t.path.clone()),
+    }
+}
+
+fn material_from(m: &MaterialFile, context: &mut LoadContext) -> PhongMaterial {
+    PhongMaterial {
+        ambient: color_from(m.ambient),
+        diffuse: color_from(m.diffuse),
+        specular: color_from(m.specular),
+        shininess: m.shininess.0,
+        emissive: color_from(m.emissive),
+        diffuse_texture: m.diffuse_texture.as_ref().and_then(|path| {
+            Some(TextureBinding {
+                texture: context.texture(path)?,
+                path: Some(path.clone()),
+                sampler: Sampler::default(),
+                uv_transform: UvTransform::default(),
+            })
+        }),
+    }
 }
 
 fn default_ambient() -> ColorFile {
@@ -402,6 +507,11 @@ impl SceneFile {
             if parent_of.insert(entity.id, entity.parent).is_some() {
                 return Err(fail_at(entity.id, 1, "the id is used by an earlier entity; ids must be unique".into()));
             }
+            for node in entity.model.iter().flat_map(|m| &m.nodes) {
+                if parent_of.insert(node.id, Some(entity.id)).is_some() {
+                    return Err(fail_at(node.id, 1, "the id is used by an earlier entity; ids must be unique".into()));
+                }
+            }
         }
         for entity in &self.entities {
             if let Some(parent) = entity.parent {
@@ -429,6 +539,27 @@ impl SceneFile {
                     format!("mesh has {segments} segments; expected {MIN_SEGMENTS} to {MAX_SEGMENTS}"),
                 ));
             }
+            if let Some(model) = &entity.model {
+                if model.path.trim().is_empty() {
+                    return Err(fail(entity.id, "model path is empty; expected a .obj, .gltf or .glb file".into()));
+                }
+                let mut keys = HashSet::new();
+                for node in &model.nodes {
+                    if !keys.insert(node.node.as_str()) {
+                        return Err(fail_at(node.id, 0, format!("node {:?} is listed twice", node.node)));
+                    }
+                    let rotation = node.transform.map(|t| t.rotation);
+                    if let Some((x, y, z, w)) = rotation
+                        && DQuat::from_xyzw(x.0, y.0, z.0, w.0).length_squared() < 1e-24
+                    {
+                        return Err(fail_at(
+                            node.id,
+                            0,
+                            "rotation is a zero quaternion; expected (x, y, z, w) of length 1".into(),
+                        ));
+                    }
+                }
+            }
             if let Some(CameraFile::Orthographic { near, far, .. }) = &entity.camera
                 && far.0 <= near.0
             {
@@ -446,11 +577,30 @@ impl SceneFile {
         Ok(())
     }
 
-    /// Builds the scene's entities in a fresh [`Scene`] and brings world transforms up to date.
+    /// Builds the scene's entities in a fresh [`Scene`], with paths relative to the current
+    /// folder, and brings world transforms up to date.
     pub fn to_scene(&self) -> Scene {
+        self.to_scene_with(&mut LoadContext::new("."))
+    }
+
+    /// Builds the scene with model and texture paths resolved against `base_dir` (the scene
+    /// file's folder).
+    pub fn to_scene_at(&self, base_dir: &Path) -> Scene {
+        self.to_scene_with(&mut LoadContext::new(base_dir))
+    }
+
+    /// Builds the scene, loading models and textures through `context`. What cannot be loaded
+    /// becomes a placeholder and a warning in [`SceneWarnings`]; the rest of the scene is intact.
+    pub fn to_scene_with(&self, context: &mut LoadContext) -> Scene {
         let mut scene = Scene::new();
         scene.world.insert_resource(self.settings.clone());
         let mut entity_of = HashMap::new();
+        let mut next_id = self
+            .entities
+            .iter()
+            .flat_map(|e| std::iter::once(e.id).chain(e.model.iter().flat_map(|m| m.nodes.iter().map(|n| n.id))))
+            .max()
+            .map_or(1, |m| m + 1);
         for file in &self.entities {
             let (x, y, z, w) = file.rotation;
             let transform = Transform {
@@ -458,21 +608,16 @@ impl SceneFile {
                 rotation: normalized_once(DQuat::from_xyzw(x.0, y.0, z.0, w.0)),
                 scale: vec3_from(file.scale),
             };
+            let material = file.material.as_ref().map(|m| material_from(m, context));
             let mut entity = scene.world.spawn((EntityId(file.id), transform, GlobalTransform::default()));
             if !file.name.is_empty() {
                 entity.insert(Name(file.name.clone()));
             }
             if let Some(mesh) = &file.mesh {
-                entity.insert(MeshComponent(mesh.clone()));
+                entity.insert(MeshComponent(MeshKey::Ref(mesh.clone())));
             }
-            if let Some(m) = &file.material {
-                entity.insert(PhongMaterial {
-                    ambient: color_from(m.ambient),
-                    diffuse: color_from(m.diffuse),
-                    specular: color_from(m.specular),
-                    shininess: m.shininess.0,
-                    diffuse_texture: m.diffuse_texture.clone(),
-                });
+            if let Some(m) = material {
+                entity.insert(m);
             }
             if let Some(light) = &file.light {
                 entity.insert(light_from_file(light));
@@ -483,35 +628,145 @@ impl SceneFile {
             entity_of.insert(file.id, entity.id());
         }
         for file in &self.entities {
+            if let Some(model) = &file.model {
+                let nodes =
+                    self.load_model_entities(&mut scene, file.id, entity_of[&file.id], model, context, &mut next_id);
+                entity_of.extend(nodes);
+            }
+        }
+        for file in &self.entities {
             if let Some(parent) = file.parent {
                 scene.world.entity_mut(entity_of[&file.id]).insert(ChildOf(entity_of[&parent]));
             }
         }
+        scene.world.resource_mut::<SceneWarnings>().0.extend(context.warnings.drain(..));
         scene.update();
         scene
     }
 
-    /// The file for a scene: entities sorted by id, defaults left out.
+    /// Imports `model` under entity `root` and applies the file's changes; returns the entity
+    /// of every node id the file names.
+    fn load_model_entities(
+        &self,
+        scene: &mut Scene,
+        root_id: u64,
+        root: Entity,
+        model: &ModelFile,
+        context: &mut LoadContext,
+        next_id: &mut u64,
+    ) -> HashMap<u64, Entity> {
+        let resolved: std::sync::Arc<Path> = context.resolve(&model.path).into();
+        let overrides: HashMap<String, (u64, NodeOverride)> = model
+            .nodes
+            .iter()
+            .map(|n| {
+                let change = NodeOverride {
+                    name: n.name.clone(),
+                    transform: n.transform.as_ref().map(transform_from),
+                    material: n.material.as_ref().map(|m| material_from(m, context)),
+                };
+                (n.node.clone(), (n.id, change))
+            })
+            .collect();
+        let world = &mut scene.world;
+        let (by_key, keys, missing) = match context.model(&resolved) {
+            Ok(imported) => {
+                let by_key =
+                    instantiate(world, root, root_id, &resolved, &imported, &model.deleted, &overrides, next_id);
+                let keys = imported.nodes.iter().map(|n| (n.key.clone(), n.parent)).collect();
+                (by_key, keys, None)
+            }
+            Err(message) => {
+                world.entity_mut(root).insert(MeshComponent(MeshKey::Placeholder));
+                context.warnings.push(format!(
+                    "entity {root_id}: model {:?} could not be loaded, so a placeholder stands in for it and the \
+                     scene keeps its changes to the model: {message}",
+                    model.path
+                ));
+                (HashMap::new(), Vec::new(), Some(message))
+            }
+        };
+        let mut ids = HashMap::new();
+        for node in &model.nodes {
+            let entity = match by_key.get(&node.node) {
+                Some(&e) => e,
+                None => {
+                    if missing.is_none() {
+                        context.warnings.push(format!(
+                            "{}: node {:?} (entity {}) is no longer in the model; kept as an empty entity",
+                            resolved.display(),
+                            node.node,
+                            node.id
+                        ));
+                    }
+                    spawn_missing_node(world, root, root_id, &node.node, node.id, overrides[&node.node].1.clone())
+                }
+            };
+            ids.insert(node.id, entity);
+        }
+        world.entity_mut(root).insert(ModelRoot {
+            path: model.path.clone(),
+            resolved,
+            keys,
+            deleted: model.deleted.clone(),
+            missing,
+        });
+        ids
+    }
+
+    /// The file for a scene: entities sorted by id, defaults left out, model nodes reduced to
+    /// what differs from the model.
     pub fn from_scene(scene: &mut Scene) -> Self {
         type Row<'a> = (
+            Entity,
             &'a EntityId,
             Option<&'a Name>,
             &'a Transform,
             Option<&'a ChildOf>,
-            Option<&'a MeshComponent>,
-            Option<&'a PhongMaterial>,
+            (Option<&'a MeshComponent>, Option<&'a PhongMaterial>),
             Option<&'a Light>,
             Option<&'a Camera>,
+            (Option<&'a ModelRoot>, Option<&'a ModelNodeOf>),
         );
         let world = &mut scene.world;
         let ids: HashMap<Entity, u64> =
             world.query::<(Entity, &EntityId)>().iter(world).map(|(e, id)| (e, id.0)).collect();
-        let mut entities: Vec<EntityFile> = world
-            .query::<Row>()
+        let node_entities: HashSet<Entity> = world.query_filtered::<Entity, With<ModelNodeOf>>().iter(world).collect();
+        let mut entities = Vec::new();
+        let mut nodes_of_root: HashMap<u64, Vec<NodeFile>> = HashMap::new();
+        let mut present_keys: HashMap<u64, HashSet<String>> = HashMap::new();
+        // Model nodes that must be written so a saved entity can name them as its parent.
+        let pinned: HashSet<Entity> = world
+            .query_filtered::<&ChildOf, Without<ModelNodeOf>>()
             .iter(world)
-            .map(|(id, name, t, child_of, mesh, material, light, camera)| EntityFile {
+            .map(ChildOf::parent)
+            .filter(|p| node_entities.contains(p))
+            .collect();
+        let mut roots = Vec::new();
+        for (entity, id, name, t, child_of, (mesh, material), light, camera, (root, node)) in
+            world.query::<Row>().iter(world)
+        {
+            let name = name.map(|n| n.0.clone()).unwrap_or_default();
+            if let Some(node) = node {
+                present_keys.entry(node.root).or_default().insert(node.key.clone());
+                let change = node_override(node, &name, t, material);
+                if change != NodeOverride::default() || pinned.contains(&entity) || node.base.is_none() {
+                    nodes_of_root.entry(node.root).or_default().push(NodeFile {
+                        node: node.key.clone(),
+                        id: id.0,
+                        name: change.name,
+                        transform: change.transform.as_ref().map(transform_file),
+                        material: change.material.as_ref().map(material_file),
+                    });
+                }
+                continue;
+            }
+            if let Some(root) = root {
+                roots.push((id.0, root.clone()));
+            }
+            entities.push(EntityFile {
                 id: id.0,
-                name: name.map(|n| n.0.clone()).unwrap_or_default(),
+                name,
                 parent: child_of.and_then(|c| ids.get(&c.parent()).copied()),
                 translation: vec3_file(t.translation),
                 rotation: {
@@ -519,18 +774,34 @@ impl SceneFile {
                     (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
                 },
                 scale: vec3_file(t.scale),
-                mesh: mesh.map(|m| m.0.clone()),
-                material: material.map(|m| MaterialFile {
-                    ambient: color_file(m.ambient),
-                    diffuse: color_file(m.diffuse),
-                    specular: color_file(m.specular),
-                    shininess: NonNegative(m.shininess),
-                    diffuse_texture: m.diffuse_texture.clone(),
+                mesh: mesh.and_then(|m| match &m.0 {
+                    MeshKey::Ref(r) => Some(r.clone()),
+                    _ => None,
                 }),
+                material: material.map(material_file),
                 light: light.map(light_to_file),
                 camera: camera.map(camera_to_file),
-            })
-            .collect();
+                model: None,
+            });
+        }
+        for (root_id, root) in roots {
+            let present = present_keys.remove(&root_id).unwrap_or_default();
+            let mut deleted = root.deleted.clone();
+            // A node is deleted when its entity is gone; only the top of a deleted subtree is written.
+            let mut gone = vec![false; root.keys.len()];
+            for (i, (key, parent)) in root.keys.iter().enumerate() {
+                gone[i] = !present.contains(key);
+                let parent_gone = parent.is_some_and(|p| gone[p]);
+                if gone[i] && !parent_gone && !deleted.contains(key) {
+                    deleted.push(key.clone());
+                }
+            }
+            let mut nodes = nodes_of_root.remove(&root_id).unwrap_or_default();
+            nodes.sort_by_key(|n| n.id);
+            if let Some(e) = entities.iter_mut().find(|e| e.id == root_id) {
+                e.model = Some(ModelFile { path: root.path.clone(), deleted, nodes });
+            }
+        }
         entities.sort_by_key(|e| e.id);
         Self { format_version: FORMAT_VERSION, settings: world.resource::<SceneSettings>().clone(), entities }
     }

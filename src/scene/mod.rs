@@ -5,6 +5,7 @@
 pub mod components;
 pub mod file;
 pub mod mesh_ref;
+pub mod model;
 pub mod propagate;
 pub mod view;
 
@@ -48,6 +49,8 @@ impl Scene {
     pub fn new() -> Self {
         let mut world = World::new();
         world.insert_resource(SceneSettings::default());
+        world.insert_resource(crate::assets::mesh::MeshLibrary::default());
+        world.insert_resource(SceneWarnings::default());
         let mut schedule = Schedule::new(SceneUpdate);
         schedule.configure_sets(
             (SceneSystems::Input, SceneSystems::Edit, SceneSystems::Propagate, SceneSystems::PrepareRender).chain(),
@@ -64,5 +67,31 @@ impl Scene {
     /// The scene's settings.
     pub fn settings(&self) -> &SceneSettings {
         self.world.resource::<SceneSettings>()
+    }
+
+    /// Warnings from loading the scene and its models.
+    pub fn warnings(&self) -> &[String] {
+        &self.world.resource::<SceneWarnings>().0
+    }
+
+    /// Triangles drawn by meshes (not light meshes), every instance counted, and the world-space
+    /// box over their vertices (`None` when nothing is drawn).
+    pub fn mesh_stats(&mut self) -> (usize, Option<(glam::DVec3, glam::DVec3)>) {
+        self.update();
+        let world = &mut self.world;
+        let draws: Vec<(glam::DAffine3, crate::assets::mesh::MeshKey)> =
+            world.query::<(&GlobalTransform, &MeshComponent)>().iter(world).map(|(g, m)| (g.0, m.0.clone())).collect();
+        let mut library = world.resource_mut::<crate::assets::mesh::MeshLibrary>();
+        let mut triangles = 0;
+        let mut bounds: Option<(glam::DVec3, glam::DVec3)> = None;
+        for (world_from_local, key) in draws {
+            let mesh = library.get_or_build(&key);
+            triangles += mesh.triangle_count();
+            for &i in &mesh.indices {
+                let p = world_from_local.transform_point3(glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
+                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            }
+        }
+        (triangles, bounds)
     }
 }

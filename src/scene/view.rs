@@ -13,6 +13,7 @@ use glam::{DAffine3, DMat3, DMat4, DVec3};
 use super::components::{Camera, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection};
 use super::{EntityId, Scene, SceneSettings};
 use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::texture::{Sampler, TextureData, UvTransform};
 
 /// A camera placed in the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,10 +52,29 @@ impl CameraView {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DrawShading {
     /// The Phong light model with this material.
-    Phong { ambient: DVec3, diffuse: DVec3, specular: DVec3, shininess: f64 },
-    /// A flat colour, not lit (light meshes).
+    Phong {
+        ambient: DVec3,
+        diffuse: DVec3,
+        specular: DVec3,
+        shininess: f64,
+        emissive: DVec3,
+        texture: Option<DrawTexture>,
+    },
+    /// A flat colour, not lit (light meshes, placeholders).
     Unlit { color: DVec3 },
 }
+
+/// A texture as one draw samples it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawTexture {
+    /// Index into [`SceneView::textures`].
+    pub index: u32,
+    pub sampler: Sampler,
+    pub uv_transform: UvTransform,
+}
+
+/// Colour of placeholders for missing models: a warning magenta.
+pub const PLACEHOLDER_COLOR: DVec3 = DVec3::new(1.0, 0.0, 1.0);
 
 /// One mesh instance to draw.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,6 +107,8 @@ pub struct SceneView {
     pub lights: Vec<LightView>,
     pub background: DVec3,
     pub meshes: HashMap<MeshKey, Arc<MeshData>>,
+    /// Every texture a draw samples, each once.
+    pub textures: Vec<Arc<TextureData>>,
 }
 
 /// Choices made when extracting a view.
@@ -121,28 +143,39 @@ pub fn normal_matrix(m: DMat3) -> DMat3 {
 }
 
 impl SceneView {
-    /// Extracts the view of `scene`, building the meshes it uses in `library`.
-    pub fn extract(scene: &mut Scene, library: &mut MeshLibrary, options: &ViewOptions) -> Result<Self, ViewError> {
+    /// Extracts the view of `scene`, building the meshes it uses in its [`MeshLibrary`].
+    pub fn extract(scene: &mut Scene, options: &ViewOptions) -> Result<Self, ViewError> {
         scene.update();
         let settings = scene.world.resource::<SceneSettings>().clone();
         let camera = find_camera(scene, options.camera.as_deref().or(settings.active_camera.as_deref()))?;
         let world = &mut scene.world;
 
         let mut draws = Vec::new();
+        let mut textures: Vec<Arc<TextureData>> = Vec::new();
         let mut mesh_query = world.query::<(&EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>();
         for (id, global, mesh, material) in mesh_query.iter(world) {
-            let m = material.cloned().unwrap_or_default();
-            draws.push(DrawItem {
-                mesh: MeshKey::Ref(mesh.0.clone()),
-                world_from_local: global.0,
-                shading: DrawShading::Phong {
+            let default = PhongMaterial::default();
+            let m = material.unwrap_or(&default);
+            let texture = m.diffuse_texture.as_ref().map(|binding| {
+                let index = textures.iter().position(|t| Arc::ptr_eq(t, &binding.texture)).unwrap_or_else(|| {
+                    textures.push(binding.texture.clone());
+                    textures.len() - 1
+                });
+                DrawTexture { index: index as u32, sampler: binding.sampler, uv_transform: binding.uv_transform }
+            });
+            let shading = if mesh.0 == MeshKey::Placeholder {
+                DrawShading::Unlit { color: PLACEHOLDER_COLOR }
+            } else {
+                DrawShading::Phong {
                     ambient: m.ambient,
                     diffuse: m.diffuse,
                     specular: m.specular,
                     shininess: m.shininess,
-                },
-                entity_id: id.0,
-            });
+                    emissive: m.emissive,
+                    texture,
+                }
+            };
+            draws.push(DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 });
         }
 
         let show_light_meshes = settings.show_light_meshes && !options.hide_light_meshes;
@@ -178,8 +211,9 @@ impl SceneView {
         // Query order is an ECS detail; renderers see draws in a stable order.
         draws.sort_by_key(|d| d.entity_id);
 
+        let mut library = world.resource_mut::<MeshLibrary>();
         let meshes = draws.iter().map(|d| (d.mesh.clone(), library.get_or_build(&d.mesh))).collect();
-        Ok(Self { camera, draws, lights, background: settings.background_rgb(), meshes })
+        Ok(Self { camera, draws, lights, background: settings.background_rgb(), meshes, textures })
     }
 
     /// Total triangles drawn.

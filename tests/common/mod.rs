@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use glam::{DQuat, DVec3};
 use lantern::accuracy::Comparison;
-use lantern::assets::mesh::MeshLibrary;
+use lantern::assets::mesh::MeshKey;
 use lantern::image_io::LinearImage;
 use lantern::reference::ReferenceImage;
 use lantern::render::RenderError;
@@ -57,7 +57,7 @@ impl Builder {
 
     pub fn mesh(&mut self, shape: Shape, transform: Transform, material: PhongMaterial) -> bevy_ecs::entity::Entity {
         self.spawn(transform)
-            .insert((MeshComponent(MeshRef::Primitive { shape, shading: Shading::Smooth }), material))
+            .insert((MeshComponent(MeshKey::Ref(MeshRef::Primitive { shape, shading: Shading::Smooth })), material))
             .id()
     }
 
@@ -99,8 +99,7 @@ impl Builder {
     }
 
     pub fn view(&mut self, hide_light_meshes: bool) -> SceneView {
-        let mut library = MeshLibrary::default();
-        SceneView::extract(&mut self.scene, &mut library, &ViewOptions { camera: None, hide_light_meshes }).unwrap()
+        SceneView::extract(&mut self.scene, &ViewOptions { camera: None, hide_light_meshes }).unwrap()
     }
 }
 
@@ -111,6 +110,7 @@ pub fn diffuse(k_d: f64) -> PhongMaterial {
         diffuse: DVec3::splat(k_d),
         specular: DVec3::ZERO,
         shininess: 1.0,
+        emissive: DVec3::ZERO,
         diffuse_texture: None,
     }
 }

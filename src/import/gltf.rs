@@ -1,0 +1,509 @@
+//! glTF 2.0 import (`.gltf` with external or data-URI buffers, `.glb`): the default scene's node
+//! tree, meshes shared between nodes, metallic-roughness materials mapped to Phong, base-colour
+//! textures, cameras and KHR_lights_punctual lights.
+//!
+//! The `gltf` crate parses and validates the JSON; it does not check that accessors fit their
+//! buffers or that indices fit their vertices, so this module checks both before reading.
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+use std::sync::Arc;
+
+use base64::Engine as _;
+use glam::{DQuat, DVec2, DVec3, Vec3};
+
+use super::{ImportError, ImportOptions, MAX_DATA_URI_BYTES, Model, ModelNode, resolve_reference};
+use crate::assets::mesh::MeshData;
+use crate::assets::texture::{Filter, Sampler, TextureData, UvTransform, Wrap};
+use crate::scene::components::{
+    Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, TextureBinding, Transform,
+};
+
+/// Ambient reflectance as a fraction of the base colour (glTF has no ambient term).
+pub const AMBIENT_FRACTION: f64 = 0.1;
+/// Spot light exponent rule: the factor `(-L.d)^f` is this at the middle of the glTF cone edge.
+pub const SPOT_FACTOR_AT_MID_EDGE: f64 = 0.5;
+
+struct Loader<'a> {
+    path: &'a Path,
+    options: &'a ImportOptions,
+    document: gltf::Document,
+    buffers: Vec<Vec<u8>>,
+    textures: HashMap<usize, Option<Arc<TextureData>>>,
+    warnings: Vec<String>,
+}
+
+pub(super) fn load(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ImportError::invalid(path, "", describe_gltf_error(&e)))?;
+    let gltf::Gltf { document, blob } = gltf;
+    let mut loader =
+        Loader { path, options, document, buffers: Vec::new(), textures: HashMap::new(), warnings: Vec::new() };
+    loader.load_buffers(blob)?;
+    loader.check_views()?;
+    loader.build()
+}
+
+fn describe_gltf_error(error: &gltf::Error) -> String {
+    match error {
+        gltf::Error::Validation(errors) => {
+            let list: Vec<String> = errors.iter().take(5).map(|(path, e)| format!("{path}: {e}")).collect();
+            format!("invalid glTF: {}", list.join("; "))
+        }
+        other => format!("not a readable glTF file: {other}"),
+    }
+}
+
+/// The bytes of a `data:` URI, refusing anything over [`MAX_DATA_URI_BYTES`].
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    let (header, data) = uri.split_once(',').ok_or("a data URI without a comma")?;
+    if !header.ends_with(";base64") {
+        return Err("a data URI that is not base64".into());
+    }
+    if data.len() / 4 * 3 > MAX_DATA_URI_BYTES {
+        return Err(format!("a data URI of about {} bytes; the limit is {MAX_DATA_URI_BYTES}", data.len() / 4 * 3));
+    }
+    base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| format!("bad base64 in a data URI: {e}"))
+}
+
+impl Loader<'_> {
+    fn fail(&self, place: String, message: impl Into<String>) -> ImportError {
+        ImportError::invalid(self.path, format!(": {place}"), message)
+    }
+
+    fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
+        if uri.starts_with("data:") {
+            return decode_data_uri(uri);
+        }
+        let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
+        let file = resolve_reference(self.path, &decoded, self.options)?;
+        std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+    }
+
+    fn load_buffers(&mut self, mut blob: Option<Vec<u8>>) -> Result<(), ImportError> {
+        for buffer in self.document.buffers() {
+            let place = format!("buffer {}", buffer.index());
+            let data = match buffer.source() {
+                gltf::buffer::Source::Bin => blob
+                    .take()
+                    .ok_or_else(|| self.fail(place.clone(), "refers to the GLB binary chunk, which is missing"))?,
+                gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|m| self.fail(place.clone(), m))?,
+            };
+            if data.len() < buffer.length() {
+                return Err(self.fail(place, format!("declares {} bytes but holds {}", buffer.length(), data.len())));
+            }
+            self.buffers.push(data);
+        }
+        Ok(())
+    }
+
+    fn check_views(&self) -> Result<(), ImportError> {
+        for view in self.document.views() {
+            let length = self.buffers[view.buffer().index()].len();
+            if view.offset().checked_add(view.length()).is_none_or(|end| end > length) {
+                return Err(self.fail(
+                    format!("bufferView {}", view.index()),
+                    format!(
+                        "bytes {}..{} lie outside buffer {} of {length} bytes",
+                        view.offset(),
+                        view.offset().saturating_add(view.length()),
+                        view.buffer().index()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that every element of `accessor` lies inside its buffer view.
+    fn check_accessor(&self, accessor: &gltf::Accessor, place: &str) -> Result<(), ImportError> {
+        let place = format!("{place} accessor {}", accessor.index());
+        let element = accessor.size();
+        let fits = |view: &gltf::buffer::View, offset: usize, count: usize, element: usize| {
+            let stride = view.stride().unwrap_or(element).max(element);
+            count == 0
+                || stride
+                    .checked_mul(count - 1)
+                    .and_then(|s| s.checked_add(offset))
+                    .and_then(|s| s.checked_add(element))
+                    .is_some_and(|end| end <= view.length())
+        };
+        if let Some(view) = accessor.view()
+            && !fits(&view, accessor.offset(), accessor.count(), element)
+        {
+            return Err(self.fail(
+                place,
+                format!(
+                    "{} elements of {element} bytes from offset {} do not fit bufferView {} of {} bytes",
+                    accessor.count(),
+                    accessor.offset(),
+                    view.index(),
+                    view.length()
+                ),
+            ));
+        }
+        if let Some(sparse) = accessor.sparse() {
+            let count = sparse.count();
+            let index_size = sparse.indices().index_type().size();
+            if !fits(&sparse.indices().view(), sparse.indices().offset() as usize, count, index_size)
+                || !fits(&sparse.values().view(), sparse.values().offset() as usize, count, element)
+            {
+                return Err(self.fail(place, "its sparse indices or values do not fit their buffer views"));
+            }
+        }
+        Ok(())
+    }
+
+    fn build(mut self) -> Result<Model, ImportError> {
+        let mut model = Model::default();
+        let document = self.document.clone();
+        // Mesh index -> (first model mesh, material per primitive) so nodes share meshes.
+        let mut meshes: HashMap<usize, Vec<(u32, PhongMaterial)>> = HashMap::new();
+        let scene = document.default_scene().or_else(|| document.scenes().next());
+        let Some(scene) = scene else {
+            self.warnings.push(format!("{}: the file has no scene; nothing to draw", self.path.display()));
+            model.warnings = self.warnings;
+            return Ok(model);
+        };
+        if document.scenes().len() > 1 {
+            self.warnings.push(format!(
+                "{}: {} scenes; imported scene {} (the default)",
+                self.path.display(),
+                document.scenes().len(),
+                scene.index()
+            ));
+        }
+        let mut visited = HashSet::new();
+        let mut stack: Vec<(gltf::Node, Option<usize>)> = scene.nodes().map(|n| (n, None)).collect();
+        stack.reverse();
+        while let Some((node, parent)) = stack.pop() {
+            if !visited.insert(node.index()) {
+                return Err(self.fail(
+                    format!("node {}", node.index()),
+                    "appears twice in the scene's hierarchy; a node may have one parent only",
+                ));
+            }
+            let index = model.nodes.len();
+            let (t, r, s) = node.transform().decomposed();
+            let rotation = DQuat::from_xyzw(r[0].into(), r[1].into(), r[2].into(), r[3].into());
+            let transform = Transform {
+                translation: Vec3::from(t).as_dvec3(),
+                rotation: if rotation.length_squared() > 1e-24 { rotation.normalize() } else { DQuat::IDENTITY },
+                scale: Vec3::from(s).as_dvec3(),
+            };
+            let name = node.name().map_or_else(|| format!("Node {}", node.index()), str::to_owned);
+            let key = format!("node{}", node.index());
+            let mut this = ModelNode {
+                key: key.clone(),
+                name: name.clone(),
+                parent,
+                transform,
+                mesh: None,
+                camera: node.camera().map(|c| camera(&c)),
+                light: node.light().map(|l| light(&l)),
+            };
+            let mut primitive_nodes = Vec::new();
+            if let Some(mesh) = node.mesh() {
+                if !meshes.contains_key(&mesh.index()) {
+                    let built = self.mesh(&mesh, &mut model)?;
+                    meshes.insert(mesh.index(), built);
+                }
+                let parts = &meshes[&mesh.index()];
+                match parts.as_slice() {
+                    [single] => this.mesh = Some(single.clone()),
+                    parts => {
+                        for (p, part) in parts.iter().enumerate() {
+                            primitive_nodes.push(ModelNode {
+                                key: format!("{key}/p{p}"),
+                                name: format!("{name} primitive {p}"),
+                                parent: Some(index),
+                                transform: Transform::IDENTITY,
+                                mesh: Some(part.clone()),
+                                camera: None,
+                                light: None,
+                            });
+                        }
+                    }
+                }
+            }
+            model.nodes.push(this);
+            model.nodes.extend(primitive_nodes);
+            for child in node.children().collect::<Vec<_>>().into_iter().rev() {
+                stack.push((child, Some(index)));
+            }
+        }
+        let path = self.path.display();
+        if document.skins().len() > 0 {
+            self.warnings
+                .push(format!("{path}: {} skins: drawn in the rest pose, not animated", document.skins().len()));
+        }
+        if document.animations().len() > 0 {
+            self.warnings.push(format!("{path}: {} animations: not played", document.animations().len()));
+        }
+        model.warnings = self.warnings;
+        Ok(model)
+    }
+
+    /// Builds every drawable primitive of `mesh` into `model.meshes`.
+    fn mesh(&mut self, mesh: &gltf::Mesh, model: &mut Model) -> Result<Vec<(u32, PhongMaterial)>, ImportError> {
+        let mut parts = Vec::new();
+        for primitive in mesh.primitives() {
+            let place = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+            let Some(data) = self.primitive(&primitive, &place)? else {
+                continue;
+            };
+            let material = self.material(&primitive.material(), &place);
+            let index = model.meshes.len() as u32;
+            model.meshes.push(Arc::new(data));
+            parts.push((index, material));
+        }
+        Ok(parts)
+    }
+
+    fn primitive(&mut self, primitive: &gltf::Primitive, place: &str) -> Result<Option<MeshData>, ImportError> {
+        use gltf::mesh::Mode;
+        let mode = primitive.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            self.warnings
+                .push(format!("{}: {place}: {mode:?} skipped; Lantern draws only triangles", self.path.display()));
+            return Ok(None);
+        }
+        for (_, accessor) in primitive.attributes() {
+            self.check_accessor(&accessor, place)?;
+        }
+        if let Some(indices) = primitive.indices() {
+            self.check_accessor(&indices, place)?;
+        }
+        if primitive.morph_targets().len() > 0 {
+            self.warnings.push(format!(
+                "{}: {place}: {} morph targets ignored; the base shape is drawn",
+                self.path.display(),
+                primitive.morph_targets().len()
+            ));
+        }
+        let buffers = &self.buffers;
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+        let position_accessor = primitive
+            .get(&gltf::Semantic::Positions)
+            .ok_or_else(|| self.fail(place.into(), "has no POSITION attribute"))?;
+        let positions: Vec<[f32; 3]> = reader
+            .read_positions()
+            .ok_or_else(|| self.fail(format!("{place} accessor {}", position_accessor.index()), "cannot be read"))?
+            .collect();
+        let count = positions.len();
+        let read_or_fail = |semantic: gltf::Semantic, len: usize| -> Result<(), ImportError> {
+            if let Some(a) = primitive.get(&semantic)
+                && len != count
+            {
+                return Err(self.fail(
+                    format!("{place} accessor {}", a.index()),
+                    format!("{semantic:?} has {len} elements but POSITION has {count}"),
+                ));
+            }
+            Ok(())
+        };
+        let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(Iterator::collect);
+        let uvs: Option<Vec<[f32; 2]>> = reader.read_tex_coords(0).map(|t| t.into_f32().collect());
+        let colors: Option<Vec<[f32; 3]>> = reader.read_colors(0).map(|c| c.into_rgb_f32().collect());
+        read_or_fail(gltf::Semantic::Normals, normals.as_ref().map_or(count, Vec::len))?;
+        read_or_fail(gltf::Semantic::TexCoords(0), uvs.as_ref().map_or(count, Vec::len))?;
+        read_or_fail(gltf::Semantic::Colors(0), colors.as_ref().map_or(count, Vec::len))?;
+
+        let indices: Vec<u32> = match primitive.indices() {
+            Some(accessor) => {
+                let read: Vec<u32> = reader
+                    .read_indices()
+                    .ok_or_else(|| self.fail(format!("{place} accessor {}", accessor.index()), "cannot be read"))?
+                    .into_u32()
+                    .collect();
+                if let Some((at, bad)) = read.iter().enumerate().find(|(_, i)| **i as usize >= count) {
+                    return Err(self.fail(
+                        format!("{place} accessor {}", accessor.index()),
+                        format!("index {bad} at position {at} is out of range for {count} vertices"),
+                    ));
+                }
+                read
+            }
+            None => (0..count as u32).collect(),
+        };
+        let triangles: Vec<u32> = match mode {
+            Mode::TriangleStrip => (2..indices.len())
+                .flat_map(|i| {
+                    if i % 2 == 0 {
+                        [indices[i - 2], indices[i - 1], indices[i]]
+                    } else {
+                        [indices[i - 1], indices[i - 2], indices[i]]
+                    }
+                })
+                .collect(),
+            Mode::TriangleFan => (2..indices.len()).flat_map(|i| [indices[0], indices[i - 1], indices[i]]).collect(),
+            _ => indices[..indices.len() / 3 * 3].to_vec(),
+        };
+        let mut mesh = MeshData {
+            positions,
+            normals: normals.clone().unwrap_or_default(),
+            uvs: uvs.unwrap_or_default(),
+            colors: colors.unwrap_or_default(),
+            indices: triangles,
+            closed: false,
+        };
+        for n in &mut mesh.normals {
+            if !n.iter().all(|c| c.is_finite()) {
+                *n = [0.0; 3];
+            }
+        }
+        if normals.is_none() {
+            // The glTF specification: without normals, use flat normals.
+            mesh = mesh.to_flat();
+        }
+        mesh.closed = mesh.is_closed_surface();
+        Ok(Some(mesh))
+    }
+
+    /// Metallic-roughness to Phong, by the rule in `docs/import.md`.
+    fn material(&mut self, material: &gltf::Material, place: &str) -> PhongMaterial {
+        let pbr = material.pbr_metallic_roughness();
+        let [r, g, b, _] = pbr.base_color_factor();
+        let base = DVec3::new(r.into(), g.into(), b.into()).max(DVec3::ZERO);
+        let metallic = f64::from(pbr.metallic_factor()).clamp(0.0, 1.0);
+        let roughness = f64::from(pbr.roughness_factor()).clamp(0.0, 1.0);
+        let emissive_strength = f64::from(material.emissive_strength().unwrap_or(1.0));
+        let emissive = Vec3::from(material.emissive_factor()).as_dvec3() * emissive_strength;
+        let diffuse_texture = pbr.base_color_texture().and_then(|info| self.texture_binding(&info, place));
+        if material.alpha_mode() != gltf::material::AlphaMode::Opaque {
+            self.warnings.push(format!(
+                "{}: {place}: alpha mode {:?} drawn opaque",
+                self.path.display(),
+                material.alpha_mode()
+            ));
+        }
+        PhongMaterial {
+            ambient: base * AMBIENT_FRACTION,
+            diffuse: base * (1.0 - metallic),
+            specular: DVec3::splat(0.04).lerp(base, metallic),
+            shininess: shininess_from_roughness(roughness),
+            emissive: emissive.max(DVec3::ZERO),
+            diffuse_texture,
+        }
+    }
+
+    fn texture_binding(&mut self, info: &gltf::texture::Info, place: &str) -> Option<TextureBinding> {
+        let texture = info.texture();
+        let image = texture.source();
+        if !self.textures.contains_key(&image.index()) {
+            let bytes = match image.source() {
+                gltf::image::Source::View { view, .. } => {
+                    let start = view.offset();
+                    Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
+                }
+                gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
+            };
+            let label = image.name().map_or_else(|| format!("image {}", image.index()), str::to_owned);
+            let loaded = match bytes.and_then(|b| TextureData::decode(&b, label).map_err(|e| e.to_string())) {
+                Ok(data) => Some(Arc::new(data)),
+                Err(message) => {
+                    self.warnings.push(format!(
+                        "{}: {place}: image {}: {message}; drawn without the texture",
+                        self.path.display(),
+                        image.index()
+                    ));
+                    None
+                }
+            };
+            self.textures.insert(image.index(), loaded);
+        }
+        let texture_data = self.textures[&image.index()].clone()?;
+        let mut tex_coord = info.tex_coord();
+        let mut uv_transform = UvTransform::default();
+        if let Some(t) = info.texture_transform() {
+            let [ox, oy] = t.offset();
+            let [sx, sy] = t.scale();
+            uv_transform = UvTransform::from_offset_rotation_scale(
+                DVec2::new(ox.into(), oy.into()),
+                t.rotation().into(),
+                DVec2::new(sx.into(), sy.into()),
+            );
+            tex_coord = t.tex_coord().unwrap_or(tex_coord);
+        }
+        if tex_coord != 0 {
+            self.warnings.push(format!(
+                "{}: {place}: texture uses TEXCOORD_{tex_coord}; Lantern reads TEXCOORD_0",
+                self.path.display()
+            ));
+        }
+        Some(TextureBinding { texture: texture_data, path: None, sampler: sampler(&texture.sampler()), uv_transform })
+    }
+}
+
+/// The Phong exponent with the highlight width of GGX roughness `r`: Blinn-Phong's
+/// `2 / alpha^2 - 2` with `alpha = r^2`, divided by 4 because `R.e` spreads twice the angle
+/// of `N.H`, clamped to [1, 10000].
+pub fn shininess_from_roughness(roughness: f64) -> f64 {
+    let alpha = (roughness * roughness).max(1e-4);
+    ((2.0 / (alpha * alpha) - 2.0) / 4.0).clamp(1.0, 1e4)
+}
+
+fn sampler(s: &gltf::texture::Sampler) -> Sampler {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min, mipmap) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) | None => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler { wrap_u: wrap(s.wrap_s()), wrap_v: wrap(s.wrap_t()), mag, min, mipmap }
+}
+
+fn camera(camera: &gltf::Camera) -> Camera {
+    let projection = match camera.projection() {
+        gltf::camera::Projection::Perspective(p) => Projection::Perspective {
+            fov_y_deg: f64::from(p.yfov()).to_degrees().clamp(1e-3, 179.0),
+            near: f64::from(p.znear()).max(1e-6),
+        },
+        gltf::camera::Projection::Orthographic(o) => {
+            let near = f64::from(o.znear());
+            Projection::Orthographic {
+                height: (2.0 * f64::from(o.ymag())).abs().max(1e-6),
+                near,
+                far: f64::from(o.zfar()).max(near + 1e-6),
+            }
+        }
+    };
+    Camera { projection }
+}
+
+fn light(light: &gltf::khr_lights_punctual::Light) -> Light {
+    use gltf::khr_lights_punctual::Kind;
+    let color = Vec3::from(light.color()).as_dvec3().max(DVec3::ZERO) * f64::from(light.intensity()).max(0.0);
+    // Inverse-square falloff as glTF asks, with k_c = 1 keeping the light finite at distance 0.
+    let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
+    match light.kind() {
+        Kind::Directional => Light { kind: LightKind::Directional, color, attenuation: Attenuation::NONE },
+        Kind::Point => Light { kind: LightKind::Point, color, attenuation },
+        Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+            let (cutoff_deg, exponent) = spot_from_cones(inner_cone_angle.into(), outer_cone_angle.into());
+            Light { kind: LightKind::Spot { cutoff_deg, exponent }, color, attenuation }
+        }
+    }
+}
+
+/// glTF's inner and outer cone angles (radians) to cutoff (degrees) and exponent: the cutoff
+/// is the outer angle; the exponent makes `cos(angle)^f` equal [`SPOT_FACTOR_AT_MID_EDGE`]
+/// halfway between inner and outer.
+pub fn spot_from_cones(inner_rad: f64, outer_rad: f64) -> (f64, f64) {
+    let outer = outer_rad.clamp(1e-4, std::f64::consts::FRAC_PI_2);
+    let inner = inner_rad.clamp(0.0, outer);
+    let mid_cos = ((inner + outer) / 2.0).cos();
+    let exponent = if mid_cos < 1.0 { SPOT_FACTOR_AT_MID_EDGE.ln() / mid_cos.ln() } else { 0.0 };
+    (outer.to_degrees(), exponent.clamp(0.0, 1e4))
+}

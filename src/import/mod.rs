@@ -1,0 +1,118 @@
+//! Model import: OBJ/MTL (through `tobj`) and glTF 2.0 (through `gltf`) into a [`Model`], a
+//! plain tree of nodes with meshes, Phong materials, cameras and lights that the scene turns into
+//! entities. `docs/import.md` gives every mapping rule.
+//!
+//! Import never trusts the file: every index is checked against what it indexes, and an error
+//! names the file and the place in it (line, or mesh/primitive/accessor). What can be drawn
+//! anyway (a missing MTL file, a missing texture, skins and animations) becomes a warning.
+
+mod gltf;
+pub mod mesh_build;
+mod obj;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::assets::mesh::MeshData;
+use crate::scene::components::{Camera, Light, PhongMaterial, Transform};
+
+/// A node of an imported model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelNode {
+    /// Stable name of the node within the model, used by scene files to refer to it.
+    pub key: String,
+    pub name: String,
+    /// Index of the parent in [`Model::nodes`] (always earlier), `None` for a top-level node.
+    pub parent: Option<usize>,
+    pub transform: Transform,
+    /// Index into [`Model::meshes`] and the material it is drawn with.
+    pub mesh: Option<(u32, PhongMaterial)>,
+    pub camera: Option<Camera>,
+    pub light: Option<Light>,
+}
+
+/// An imported model: its nodes (parents before children) and the meshes they share.
+#[derive(Clone, Debug, Default)]
+pub struct Model {
+    pub meshes: Vec<Arc<MeshData>>,
+    pub nodes: Vec<ModelNode>,
+    /// What was skipped or replaced, each naming the file.
+    pub warnings: Vec<String>,
+}
+
+impl Model {
+    /// Triangles drawn, every instance counted.
+    pub fn triangle_count(&self) -> usize {
+        self.nodes.iter().filter_map(|n| n.mesh.as_ref()).map(|(m, _)| self.meshes[*m as usize].triangle_count()).sum()
+    }
+}
+
+/// Why a model could not be imported.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("{path}: cannot read the model: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{path}: unknown model format; expected a .obj, .gltf or .glb file")]
+    UnknownFormat { path: PathBuf },
+    /// An error at a place in the file: `place` is `:LINE` for OBJ, `: mesh 0 primitive 1 ...`
+    /// for glTF, or empty.
+    #[error("{path}{place}: {message}")]
+    Invalid { path: PathBuf, place: String, message: String },
+}
+
+impl ImportError {
+    fn invalid(path: &Path, place: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Invalid { path: path.into(), place: place.into(), message: message.into() }
+    }
+}
+
+/// Choices about what an import may do.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ImportOptions {
+    /// Let a model refer to files outside its own folder (`..` or absolute paths).
+    pub allow_outside_paths: bool,
+}
+
+/// Most bytes a data URI may decode to.
+pub const MAX_DATA_URI_BYTES: usize = 256 << 20;
+
+/// Whether `path` names a model file this build imports.
+pub fn is_model_path(path: &Path) -> bool {
+    matches!(extension(path).as_deref(), Some("obj" | "gltf" | "glb"))
+}
+
+fn extension(path: &Path) -> Option<String> {
+    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase())
+}
+
+/// Imports the model at `path`, choosing the importer by extension.
+pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
+    load_model_bytes(path, &bytes, options)
+}
+
+/// Imports model bytes as if read from `path` (which names it and locates its other files).
+pub fn load_model_bytes(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
+    match extension(path).as_deref() {
+        Some("obj") => obj::load(path, bytes, options),
+        Some("gltf" | "glb") => gltf::load(path, bytes, options),
+        _ => Err(ImportError::UnknownFormat { path: path.into() }),
+    }
+}
+
+/// Resolves `reference`, a file a model names, against the model's folder under the rule of
+/// `docs/import.md`: files outside the folder are refused unless the options allow them.
+fn resolve_reference(model: &Path, reference: &str, options: &ImportOptions) -> Result<PathBuf, String> {
+    let dir = model.parent().unwrap_or(Path::new(""));
+    let relative = Path::new(reference);
+    let escapes = relative.is_absolute()
+        || relative
+            .components()
+            .any(|c| matches!(c, std::path::Component::ParentDir | std::path::Component::Prefix(_)));
+    if escapes && !options.allow_outside_paths {
+        return Err(format!(
+            "{reference:?} is outside the model's folder; Lantern only reads files beside the model or below it"
+        ));
+    }
+    Ok(dir.join(relative))
+}

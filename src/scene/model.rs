@@ -1,0 +1,271 @@
+//! Imported models inside a scene: a root entity that names the model file, and one entity per
+//! model node below it, each remembering the values it was imported with so that a scene file
+//! stores only what the user changed.
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use bevy_ecs::prelude::*;
+
+use super::components::{
+    EntityId, GlobalTransform, MeshComponent, Name, PhongMaterial, SceneWarnings, TextureBinding, Transform,
+};
+use crate::assets::mesh::{MeshKey, MeshLibrary};
+use crate::assets::texture::TextureData;
+use crate::import::{ImportOptions, Model, load_model};
+
+/// The root entity of an imported model.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct ModelRoot {
+    /// The path as the scene file writes it: relative to the scene's folder.
+    pub path: String,
+    /// The file it was loaded from; the key of its meshes in the [`MeshLibrary`].
+    pub resolved: Arc<Path>,
+    /// Every node key the model had when it was loaded, with the index of its parent node
+    /// (empty when the file is missing).
+    pub keys: Vec<(String, Option<usize>)>,
+    /// Nodes the user deleted (with their subtrees), kept when the model changes or goes missing.
+    pub deleted: Vec<String>,
+    /// Why the model could not be loaded; the scene keeps everything else and a placeholder.
+    pub missing: Option<String>,
+}
+
+/// The values a model node was imported with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeBase {
+    pub name: String,
+    pub transform: Transform,
+    pub material: Option<PhongMaterial>,
+}
+
+/// Which of a model node's values the scene file overrides.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NodeOverride {
+    pub name: Option<String>,
+    pub transform: Option<Transform>,
+    pub material: Option<PhongMaterial>,
+}
+
+/// An entity made from a node of the model under entity `root`.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct ModelNodeOf {
+    pub root: u64,
+    pub key: String,
+    /// The node's values in the model; `None` when the node is no longer in the model (the
+    /// entity then keeps what the scene file said, and saving writes it back).
+    pub base: Option<NodeBase>,
+    /// What the scene file overrode when it was loaded, written back for a missing node.
+    pub loaded_override: NodeOverride,
+}
+
+/// Loads the files a scene refers to, each once, and collects warnings.
+pub struct LoadContext {
+    /// The scene file's folder: model and texture paths are relative to it.
+    pub base_dir: PathBuf,
+    pub import: ImportOptions,
+    pub warnings: Vec<String>,
+    models: HashMap<PathBuf, Result<Arc<Model>, String>>,
+    textures: HashMap<PathBuf, Option<Arc<TextureData>>>,
+}
+
+impl LoadContext {
+    pub fn new(base_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            base_dir: base_dir.into(),
+            import: ImportOptions::default(),
+            warnings: Vec::new(),
+            models: HashMap::new(),
+            textures: HashMap::new(),
+        }
+    }
+
+    /// Where a path written in the scene file points.
+    pub fn resolve(&self, path: &str) -> PathBuf {
+        let path = Path::new(path);
+        let joined = if path.is_absolute() { path.to_path_buf() } else { self.base_dir.join(path) };
+        std::fs::canonicalize(&joined).unwrap_or(joined)
+    }
+
+    /// The model at `resolved`, imported once; its warnings go to the context's list.
+    pub fn model(&mut self, resolved: &Path) -> Result<Arc<Model>, String> {
+        if let Some(loaded) = self.models.get(resolved) {
+            return loaded.clone();
+        }
+        let loaded = load_model(resolved, &self.import).map(Arc::new).map_err(|e| e.to_string());
+        if let Ok(model) = &loaded {
+            self.warnings.extend(model.warnings.iter().cloned());
+        }
+        self.models.insert(resolved.to_path_buf(), loaded.clone());
+        loaded
+    }
+
+    /// Supplies an already imported model, so it is not read again.
+    pub fn preload(&mut self, resolved: PathBuf, model: Arc<Model>) {
+        self.warnings.extend(model.warnings.iter().cloned());
+        self.models.insert(resolved, Ok(model));
+    }
+
+    /// The texture a scene file names, or `None` with a warning.
+    pub fn texture(&mut self, path: &str) -> Option<Arc<TextureData>> {
+        let resolved = self.resolve(path);
+        if let Some(t) = self.textures.get(&resolved) {
+            return t.clone();
+        }
+        let loaded = std::fs::read(&resolved)
+            .map_err(|e| e.to_string())
+            .and_then(|bytes| TextureData::decode(&bytes, path.to_owned()).map_err(|e| e.to_string()));
+        let texture = match loaded {
+            Ok(t) => Some(Arc::new(t)),
+            Err(message) => {
+                self.warnings.push(format!("{}: texture: {message}; drawn without it", resolved.display()));
+                None
+            }
+        };
+        self.textures.insert(resolved, texture.clone());
+        texture
+    }
+}
+
+/// Builds the entities of `model` under `root`. Nodes in `deleted` (and their subtrees) are
+/// left out; `overrides` (by node key) set ids and changed values. Returns the entity of each
+/// node key made, and the keys in `overrides` the model does not have.
+#[expect(clippy::too_many_arguments, reason = "one call site, each argument a distinct input")]
+pub fn instantiate(
+    world: &mut World,
+    root: Entity,
+    root_id: u64,
+    resolved: &Arc<Path>,
+    model: &Model,
+    deleted: &[String],
+    overrides: &HashMap<String, (u64, NodeOverride)>,
+    next_id: &mut u64,
+) -> HashMap<String, Entity> {
+    {
+        let mut library = world.resource_mut::<MeshLibrary>();
+        library.remove_model(resolved);
+        for (index, mesh) in model.meshes.iter().enumerate() {
+            library.insert(MeshKey::Model { model: resolved.clone(), index: index as u32 }, mesh.clone());
+        }
+    }
+    let deleted: HashSet<&str> = deleted.iter().map(String::as_str).collect();
+    let mut made: Vec<Option<Entity>> = Vec::with_capacity(model.nodes.len());
+    let mut by_key = HashMap::new();
+    for node in &model.nodes {
+        let parent = match node.parent {
+            Some(p) => made[p],
+            None => Some(root),
+        };
+        let Some(parent) = parent.filter(|_| !deleted.contains(node.key.as_str())) else {
+            made.push(None);
+            continue;
+        };
+        let (id, change) = overrides.get(&node.key).cloned().unwrap_or_else(|| {
+            let id = *next_id;
+            *next_id += 1;
+            (id, NodeOverride::default())
+        });
+        let base = NodeBase {
+            name: node.name.clone(),
+            transform: node.transform,
+            material: node.mesh.as_ref().map(|(_, m)| m.clone()),
+        };
+        let mut entity = world.spawn((
+            EntityId(id),
+            Name(change.name.clone().unwrap_or_else(|| base.name.clone())),
+            change.transform.unwrap_or(base.transform),
+            GlobalTransform::default(),
+            ChildOf(parent),
+        ));
+        if let Some((mesh, material)) = &node.mesh {
+            entity.insert((
+                MeshComponent(MeshKey::Model { model: resolved.clone(), index: *mesh }),
+                change.material.clone().map_or_else(|| material.clone(), |m| keep_model_texture(m, material)),
+            ));
+        }
+        if let Some(camera) = node.camera {
+            entity.insert(camera);
+        }
+        if let Some(light) = node.light {
+            entity.insert(light);
+        }
+        entity.insert(ModelNodeOf { root: root_id, key: node.key.clone(), base: Some(base), loaded_override: change });
+        made.push(Some(entity.id()));
+        by_key.insert(node.key.clone(), entity.id());
+    }
+    by_key
+}
+
+/// A material override from the scene file keeps the model's texture unless it names its own.
+fn keep_model_texture(mut changed: PhongMaterial, model: &PhongMaterial) -> PhongMaterial {
+    if changed.diffuse_texture.is_none() {
+        changed.diffuse_texture.clone_from(&model.diffuse_texture);
+    }
+    changed
+}
+
+/// Spawns a stand-in for a node the scene file mentions but the model no longer has: an empty
+/// entity under the root with the file's values, so children the user added keep their parent.
+pub fn spawn_missing_node(
+    world: &mut World,
+    root: Entity,
+    root_id: u64,
+    key: &str,
+    id: u64,
+    change: NodeOverride,
+) -> Entity {
+    let mut entity = world.spawn((
+        EntityId(id),
+        Name(change.name.clone().unwrap_or_else(|| format!("{key} (missing)"))),
+        change.transform.unwrap_or_default(),
+        GlobalTransform::default(),
+        ChildOf(root),
+    ));
+    if let Some(material) = &change.material {
+        entity.insert(material.clone());
+    }
+    entity.insert(ModelNodeOf { root: root_id, key: key.to_owned(), base: None, loaded_override: change });
+    entity.id()
+}
+
+/// What the scene file should store for a model node entity: the values that differ from the
+/// model's, or for a missing node the values the file had (updated to the current ones).
+pub fn node_override(
+    node: &ModelNodeOf,
+    name: &str,
+    transform: &Transform,
+    material: Option<&PhongMaterial>,
+) -> NodeOverride {
+    match &node.base {
+        Some(base) => NodeOverride {
+            name: (name != base.name).then(|| name.to_owned()),
+            transform: (*transform != base.transform).then_some(*transform),
+            material: material.filter(|m| Some(*m) != base.material.as_ref()).map(|m| without_model_texture(m, base)),
+        },
+        None => {
+            let kept = &node.loaded_override;
+            NodeOverride {
+                name: kept.name.as_ref().map(|_| name.to_owned()),
+                transform: kept.transform.map(|_| *transform),
+                material: kept.material.as_ref().and(material).cloned(),
+            }
+        }
+    }
+}
+
+fn without_model_texture(material: &PhongMaterial, base: &NodeBase) -> PhongMaterial {
+    let mut m = material.clone();
+    let model_texture = base.material.as_ref().and_then(|b| b.diffuse_texture.as_ref());
+    if m.diffuse_texture.as_ref().is_some_and(|t: &TextureBinding| t.path.is_none())
+        || m.diffuse_texture.as_ref() == model_texture
+    {
+        m.diffuse_texture = None;
+    }
+    m
+}
+
+/// Records a warning on the scene.
+pub fn warn(world: &mut World, message: String) {
+    tracing::warn!("{message}");
+    world.get_resource_or_insert_with(SceneWarnings::default).0.push(message);
+}
