@@ -18,8 +18,8 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn reference_of_default_scene(width: u32, height: u32) -> lantern::image_io::LinearImage {
-    let file = lantern::cli::load_scene(None).unwrap();
-    let view = lantern::cli::scene_view(&file, &lantern::scene::view::ViewOptions::default()).unwrap();
+    let mut scene = lantern::cli::load_scene(None).unwrap();
+    let view = lantern::cli::scene_view(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
     lantern::reference::render(&view, width, height).to_linear_image()
 }
 

@@ -251,7 +251,14 @@ impl Loader<'_> {
             let Some(data) = self.primitive(&primitive, &place)? else {
                 continue;
             };
-            let material = self.material(&primitive.material(), &place);
+            // Without a material, Lantern's default (grey, plastic) rather than glTF's default
+            // (white metal), which the Phong model would draw nearly black.
+            let gltf_material = primitive.material();
+            let material = if gltf_material.index().is_none() {
+                PhongMaterial::default()
+            } else {
+                self.material(&gltf_material, &place)
+            };
             let index = model.meshes.len() as u32;
             model.meshes.push(Arc::new(data));
             parts.push((index, material));

@@ -45,6 +45,30 @@ impl Model {
     pub fn triangle_count(&self) -> usize {
         self.nodes.iter().filter_map(|n| n.mesh.as_ref()).map(|(m, _)| self.meshes[*m as usize].triangle_count()).sum()
     }
+
+    /// Each node's transform from its own frame to the model's root frame.
+    pub fn root_from_node(&self) -> Vec<glam::DAffine3> {
+        let mut out: Vec<glam::DAffine3> = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let parent = node.parent.map_or(glam::DAffine3::IDENTITY, |p| out[p]);
+            out.push(parent * node.transform.to_affine());
+        }
+        out
+    }
+
+    /// The box over every drawn triangle's vertices in the model's root frame.
+    pub fn bounds(&self) -> Option<(glam::DVec3, glam::DVec3)> {
+        let mut bounds: Option<(glam::DVec3, glam::DVec3)> = None;
+        for (node, root_from_node) in self.nodes.iter().zip(self.root_from_node()) {
+            let Some((mesh, _)) = &node.mesh else { continue };
+            let mesh = &self.meshes[*mesh as usize];
+            for &i in &mesh.indices {
+                let p = root_from_node.transform_point3(glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
+                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            }
+        }
+        bounds
+    }
 }
 
 /// Why a model could not be imported.

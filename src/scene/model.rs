@@ -269,3 +269,90 @@ pub fn warn(world: &mut World, message: String) {
     tracing::warn!("{message}");
     world.get_resource_or_insert_with(SceneWarnings::default).0.push(message);
 }
+
+/// A scene holding one model: its root entity at the origin, and when `frame` is set a camera
+/// and two lights placed from the model's bounds so the whole model is in view.
+///
+/// The model path is written relative to `scene_dir`, where the scene file will live.
+pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame: bool) -> super::file::SceneFile {
+    use super::file::{CameraFile, EntityFile, FovDeg, LightFile, ModelFile, Positive, SceneFile, SceneSettings};
+    use glam::{DQuat, DVec3};
+
+    let absolute = std::fs::canonicalize(model_path).unwrap_or_else(|_| model_path.to_path_buf());
+    let base = std::fs::canonicalize(scene_dir).unwrap_or_else(|_| scene_dir.to_path_buf());
+    let relative = pathdiff::diff_paths(&absolute, &base).unwrap_or(absolute);
+    let path = relative.to_string_lossy().replace('\\', "/");
+    let name = model_path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
+    let entity = |id: u64, name: &str| EntityFile {
+        id,
+        name: name.to_owned(),
+        parent: None,
+        translation: vec3(DVec3::ZERO),
+        rotation: quat(DQuat::IDENTITY),
+        scale: vec3(DVec3::ONE),
+        mesh: None,
+        material: None,
+        light: None,
+        camera: None,
+        model: None,
+    };
+    let mut entities = vec![EntityFile {
+        model: Some(ModelFile { path, deleted: Vec::new(), nodes: Vec::new() }),
+        ..entity(1, &name)
+    }];
+    let mut settings = SceneSettings::default();
+    if frame {
+        let (lo, hi) = model.bounds().unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)));
+        let center = (lo + hi) / 2.0;
+        let radius = ((hi - lo).length() / 2.0).max(1e-6);
+        let fov_y_deg: f64 = 40.0;
+        let distance = radius / (fov_y_deg.to_radians() / 2.0).sin() * 1.15;
+        let looking = |from: DVec3| {
+            // Rotation taking -Z onto the direction from `from` towards the centre, +Y kept up.
+            let forward = (center - from).normalize();
+            let right = forward.cross(DVec3::Y).try_normalize().unwrap_or(DVec3::X);
+            let up = right.cross(forward);
+            DQuat::from_mat3(&glam::DMat3::from_cols(right, up, -forward))
+        };
+        let eye = center + DVec3::new(0.55, 0.45, 1.0).normalize() * distance;
+        entities.push(EntityFile {
+            translation: vec3(eye),
+            rotation: quat(looking(eye)),
+            camera: Some(CameraFile::Perspective {
+                fov_y_deg: FovDeg(fov_y_deg),
+                near: Positive((distance - radius * 1.5).max(distance * 1e-3)),
+            }),
+            ..entity(2, "Camera")
+        });
+        for (id, name, from, color) in [
+            (3, "Key light", DVec3::new(0.6, 1.0, 0.8), DVec3::new(0.95, 0.92, 0.85)),
+            (4, "Fill light", DVec3::new(-0.9, 0.3, -0.4), DVec3::new(0.25, 0.28, 0.35)),
+        ] {
+            let at = center + from.normalize() * radius * 1.3;
+            entities.push(EntityFile {
+                translation: vec3(at),
+                rotation: quat(looking(at)),
+                scale: vec3(DVec3::splat(radius * 0.4)),
+                light: Some(LightFile::Directional { color: color_tuple(color) }),
+                ..entity(id, name)
+            });
+        }
+        settings.active_camera = Some("Camera".into());
+    }
+    SceneFile { format_version: super::file::FORMAT_VERSION, settings, entities }
+}
+
+fn vec3(v: glam::DVec3) -> super::file::Vec3File {
+    use super::file::Finite;
+    (Finite(v.x), Finite(v.y), Finite(v.z))
+}
+
+fn quat(q: glam::DQuat) -> super::file::QuatFile {
+    use super::file::Finite;
+    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
+}
+
+fn color_tuple(c: glam::DVec3) -> super::file::ColorFile {
+    use super::file::NonNegative;
+    (NonNegative(c.x), NonNegative(c.y), NonNegative(c.z))
+}

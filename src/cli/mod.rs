@@ -1,6 +1,10 @@
-//! The command line: `lantern render`, `lantern accuracy`, and what runs with no command.
+//! The command line: `lantern render`, `accuracy`, `import`, `inspect`, and what runs with no
+//! command.
+
+mod inspect;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, bail};
@@ -8,10 +12,12 @@ use clap::{Parser, Subcommand};
 
 use crate::accuracy::Comparison;
 use crate::image_io::LinearImage;
+use crate::import::{ImportOptions, is_model_path, load_model};
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
-use crate::scene::SceneFile;
+use crate::scene::model::{LoadContext, scene_for_model};
 use crate::scene::view::{SceneView, ViewOptions};
+use crate::scene::{Scene, SceneFile};
 
 /// Lantern: light 3D scenes by hand with a classic Phong model, measured against an f64 reference.
 #[derive(Parser, Debug)]
@@ -23,9 +29,11 @@ pub struct Args {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Render a scene file (or the built-in default scene) to PNG (8-bit sRGB) or EXR (linear float).
+    /// Render a scene or model file (or the built-in default scene) to PNG (8-bit sRGB) or EXR
+    /// (linear float). A model is framed by a camera and two lights.
     Render {
-        /// Scene file; the built-in default scene when left out.
+        /// Scene file (`.lantern.ron`) or model (`.obj`, `.gltf`, `.glb`); the built-in default
+        /// scene when left out.
         scene: Option<PathBuf>,
         /// Output image: `.png` or `.exr`.
         #[arg(short, long, default_value = "lantern.png")]
@@ -45,7 +53,7 @@ pub enum Command {
     },
     /// Render on the GPU and with the f64 reference renderer, and report the difference.
     Accuracy {
-        /// Scene file; the built-in default scene when left out.
+        /// Scene or model file; the built-in default scene when left out.
         scene: Option<PathBuf>,
         /// Image size as `WIDTHxHEIGHT`.
         #[arg(long, default_value = "512x288", value_parser = parse_size)]
@@ -56,6 +64,22 @@ pub enum Command {
         /// Write a picture of the per-pixel error here (PNG).
         #[arg(long)]
         heatmap: Option<PathBuf>,
+    },
+    /// Make a scene file from a model: the model by reference, a camera and two lights framing it.
+    Import {
+        /// Model file: `.obj`, `.gltf` or `.glb`.
+        model: PathBuf,
+        /// Scene file to write (default: beside the model, named after it, `.lantern.ron`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Print a scene's or model's entity tree, materials, lights, warnings, triangle count and bounds.
+    Inspect {
+        /// Scene or model file.
+        file: PathBuf,
+        /// Print JSON for scripts instead of text.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -71,18 +95,38 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// The scene file at `path`, or the built-in default scene.
-pub fn load_scene(path: Option<&Path>) -> anyhow::Result<SceneFile> {
-    match path {
-        Some(path) => Ok(SceneFile::load(path)?),
-        None => Ok(SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "<built-in default scene>")?),
+/// The folder holding `path` ("." for a bare file name).
+fn folder_of(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
+/// A model as a scene: the model alone, or framed by a camera and lights.
+pub fn model_scene(path: &Path, frame: bool) -> anyhow::Result<Scene> {
+    let model = Arc::new(load_model(path, &ImportOptions::default())?);
+    let dir = folder_of(path);
+    let file = scene_for_model(path, &model, dir, frame);
+    let mut context = LoadContext::new(dir);
+    context.preload(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()), model);
+    Ok(file.to_scene_with(&mut context))
+}
+
+/// The scene at `path` (a scene file, or a model framed by a camera and lights), or the built-in
+/// default scene. Warnings go to stderr.
+pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    let scene = match path {
+        None => SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "<built-in default scene>")?.to_scene(),
+        Some(path) if is_model_path(path) => model_scene(path, true)?,
+        Some(path) => SceneFile::load(path)?.to_scene_at(folder_of(path)),
+    };
+    for warning in scene.warnings() {
+        eprintln!("warning: {warning}");
     }
+    Ok(scene)
 }
 
 /// Extracts the view to render.
-pub fn scene_view(file: &SceneFile, options: &ViewOptions) -> anyhow::Result<SceneView> {
-    let mut scene = file.to_scene();
-    Ok(SceneView::extract(&mut scene, options)?)
+pub fn scene_view(scene: &mut Scene, options: &ViewOptions) -> anyhow::Result<SceneView> {
+    Ok(SceneView::extract(scene, options)?)
 }
 
 /// Which renderer produced an image.
@@ -139,7 +183,36 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             &ViewOptions { camera, hide_light_meshes: false },
             heatmap.as_deref(),
         ),
+        Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
+        Some(Command::Inspect { file, json }) => inspect::run(&file, json),
     }
+}
+
+fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()> {
+    if !is_model_path(model_path) {
+        bail!("{}: not a model file; expected a .obj, .gltf or .glb file", model_path.display());
+    }
+    let model = load_model(model_path, &ImportOptions::default())?;
+    for warning in &model.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let output = output.map_or_else(
+        || {
+            let stem = model_path.file_stem().unwrap_or_default().to_string_lossy();
+            folder_of(model_path).join(format!("{stem}.lantern.ron"))
+        },
+        Path::to_path_buf,
+    );
+    let file = scene_for_model(model_path, &model, folder_of(&output), true);
+    file.save(&output)?;
+    println!(
+        "wrote {} ({} nodes, {} triangles, referring to {})",
+        output.display(),
+        model.nodes.len(),
+        model.triangle_count(),
+        file.entities[0].model.as_ref().map_or("", |m| m.path.as_str())
+    );
+    Ok(())
 }
 
 fn render_command(
@@ -149,8 +222,8 @@ fn render_command(
     options: &ViewOptions,
     force_reference: bool,
 ) -> anyhow::Result<()> {
-    let file = load_scene(scene)?;
-    let view = scene_view(&file, options)?;
+    let mut loaded = load_scene(scene)?;
+    let view = scene_view(&mut loaded, options)?;
     let start = Instant::now();
     let (image, renderer) = if force_reference {
         (crate::reference::render(&view, width, height).to_linear_image(), Renderer::Reference { fallback: false })
@@ -173,8 +246,8 @@ fn accuracy_command(
     options: &ViewOptions,
     heatmap: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let file = load_scene(scene)?;
-    let view = scene_view(&file, options)?;
+    let mut loaded = load_scene(scene)?;
+    let view = scene_view(&mut loaded, options)?;
     let mut gpu = match HeadlessRenderer::new() {
         Ok(gpu) => gpu,
         Err(e) => bail!("accuracy compares the GPU with the reference and needs a GPU adapter: {e}"),

@@ -1,0 +1,207 @@
+//! `lantern inspect FILE [--json]`: what a scene or model holds, for people and for scripts.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use bevy_ecs::prelude::*;
+use serde_json::{Value, json};
+
+use crate::assets::mesh::{MeshKey, MeshLibrary};
+use crate::import::is_model_path;
+use crate::scene::components::{Camera, EntityId, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection};
+use crate::scene::model::{ModelNodeOf, ModelRoot};
+use crate::scene::{Scene, SceneFile};
+
+fn rgb(c: glam::DVec3) -> Value {
+    json!([c.x, c.y, c.z])
+}
+
+/// One entity as the report shows it.
+fn entity_json(world: &World, entity: Entity, library: &mut MeshLibrary) -> Value {
+    let e = world.entity(entity);
+    let mut out = serde_json::Map::new();
+    out.insert("id".into(), json!(e.get::<EntityId>().map(|i| i.0)));
+    out.insert("name".into(), json!(e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default()));
+    if let Some(node) = e.get::<ModelNodeOf>() {
+        out.insert("model_node".into(), json!(node.key));
+        if node.base.is_none() {
+            out.insert("missing".into(), json!(true));
+        }
+    }
+    if let Some(root) = e.get::<ModelRoot>() {
+        out.insert(
+            "model".into(),
+            json!({ "path": root.path, "resolved": root.resolved.display().to_string(), "missing": root.missing }),
+        );
+    }
+    if let Some(mesh) = e.get::<MeshComponent>() {
+        let data = library.get_or_build(&mesh.0);
+        let label = match &mesh.0 {
+            MeshKey::Ref(r) => format!("{r:?}"),
+            MeshKey::Model { index, .. } => format!("model mesh {index}"),
+            other => format!("{other:?}"),
+        };
+        out.insert(
+            "mesh".into(),
+            json!({ "label": label, "triangles": data.triangle_count(), "vertices": data.positions.len(), "closed": data.closed }),
+        );
+    }
+    if let Some(m) = e.get::<PhongMaterial>() {
+        out.insert(
+            "material".into(),
+            json!({
+                "ambient": rgb(m.ambient), "diffuse": rgb(m.diffuse), "specular": rgb(m.specular),
+                "shininess": m.shininess, "emissive": rgb(m.emissive),
+                "diffuse_texture": m.diffuse_texture.as_ref().map(|t| json!({
+                    "label": t.texture.label, "width": t.texture.width(), "height": t.texture.height(),
+                    "levels": t.texture.levels.len(),
+                })),
+            }),
+        );
+    }
+    if let Some(light) = e.get::<Light>() {
+        let kind = match light.kind {
+            LightKind::Directional => json!({ "type": "directional" }),
+            LightKind::Point => json!({ "type": "point" }),
+            LightKind::Spot { cutoff_deg, exponent } => {
+                json!({ "type": "spot", "cutoff_deg": cutoff_deg, "exponent": exponent })
+            }
+        };
+        let a = light.attenuation;
+        out.insert(
+            "light".into(),
+            json!({ "kind": kind, "color": rgb(light.color), "attenuation": [a.constant, a.linear, a.quadratic] }),
+        );
+    }
+    if let Some(camera) = e.get::<Camera>() {
+        let c = match camera.projection {
+            Projection::Perspective { fov_y_deg, near } => {
+                json!({ "perspective": { "fov_y_deg": fov_y_deg, "near": near } })
+            }
+            Projection::Orthographic { height, near, far } => {
+                json!({ "orthographic": { "height": height, "near": near, "far": far } })
+            }
+        };
+        out.insert("camera".into(), c);
+    }
+    Value::Object(out)
+}
+
+/// The whole report.
+pub fn report(path: &Path, scene: &mut Scene) -> Value {
+    let (triangles, bounds) = scene.mesh_stats();
+    let world = &mut scene.world;
+    let mut rows: Vec<(u64, Entity, Option<Entity>)> = world
+        .query::<(Entity, &EntityId, Option<&ChildOf>)>()
+        .iter(world)
+        .map(|(e, id, parent)| (id.0, e, parent.map(ChildOf::parent)))
+        .collect();
+    rows.sort_by_key(|r| r.0);
+    let mut children: HashMap<Option<Entity>, Vec<Entity>> = HashMap::new();
+    for (_, e, parent) in &rows {
+        children.entry(*parent).or_default().push(*e);
+    }
+    let mut library = std::mem::take(&mut *world.resource_mut::<MeshLibrary>());
+    fn tree(
+        world: &World,
+        at: Option<Entity>,
+        children: &HashMap<Option<Entity>, Vec<Entity>>,
+        library: &mut MeshLibrary,
+    ) -> Vec<Value> {
+        children
+            .get(&at)
+            .map(|list| {
+                list.iter()
+                    .map(|&e| {
+                        let mut v = entity_json(world, e, library);
+                        let kids = tree(world, Some(e), children, library);
+                        if !kids.is_empty() {
+                            v["children"] = Value::Array(kids);
+                        }
+                        v
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+    let entities = tree(world, None, &children, &mut library);
+    *world.resource_mut::<MeshLibrary>() = library;
+    let lights = world.query::<&Light>().iter(world).count();
+    let cameras = world.query::<&Camera>().iter(world).count();
+    json!({
+        "file": path.display().to_string(),
+        "kind": if is_model_path(path) { "model" } else { "scene" },
+        "triangles": triangles,
+        "bounds": bounds.map(|(lo, hi)| json!({ "min": [lo.x, lo.y, lo.z], "max": [hi.x, hi.y, hi.z] })),
+        "entity_count": rows.len(),
+        "lights": lights,
+        "cameras": cameras,
+        "entities": entities,
+        "warnings": scene.warnings(),
+    })
+}
+
+fn print_tree(entities: &[Value], depth: usize) {
+    for e in entities {
+        let mut line =
+            format!("{:indent$}- {} (id {})", "", e["name"].as_str().unwrap_or(""), e["id"], indent = depth * 2);
+        if let Some(key) = e["model_node"].as_str() {
+            line += &format!(" [node {key}]");
+        }
+        if e["missing"].as_bool() == Some(true) {
+            line += " MISSING";
+        }
+        if let Some(model) = e.get("model") {
+            line += &format!(" model {}", model["path"]);
+            if !model["missing"].is_null() {
+                line += " (could not be loaded)";
+            }
+        }
+        if let Some(mesh) = e.get("mesh") {
+            line += &format!(" mesh: {} ({} triangles)", mesh["label"].as_str().unwrap_or(""), mesh["triangles"]);
+        }
+        if let Some(m) = e.get("material") {
+            line += &format!(" k_d {} k_s {} p {}", m["diffuse"], m["specular"], m["shininess"]);
+            if let Some(t) = m["diffuse_texture"].as_object() {
+                line += &format!(" texture {} {}x{}", t["label"], t["width"], t["height"]);
+            }
+        }
+        if let Some(l) = e.get("light") {
+            line += &format!(" light {} colour {}", l["kind"], l["color"]);
+        }
+        if let Some(c) = e.get("camera") {
+            line += &format!(" camera {c}");
+        }
+        println!("{line}");
+        if let Some(kids) = e["children"].as_array() {
+            print_tree(kids, depth + 1);
+        }
+    }
+}
+
+/// Runs `lantern inspect`.
+pub fn run(path: &Path, json_output: bool) -> anyhow::Result<()> {
+    let mut scene = if is_model_path(path) {
+        super::model_scene(path, false)?
+    } else {
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        SceneFile::load(path)?.to_scene_at(dir)
+    };
+    let report = report(path, &mut scene);
+    if json_output {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("{} ({})", path.display(), report["kind"].as_str().unwrap_or(""));
+    print_tree(report["entities"].as_array().map_or(&[], Vec::as_slice), 0);
+    println!("triangles: {}", report["triangles"]);
+    match report["bounds"].as_object() {
+        Some(b) => println!("bounds: min {} max {}", b["min"], b["max"]),
+        None => println!("bounds: none (nothing drawn)"),
+    }
+    println!("lights: {}, cameras: {}", report["lights"], report["cameras"]);
+    for warning in report["warnings"].as_array().into_iter().flatten() {
+        println!("warning: {}", warning.as_str().unwrap_or(""));
+    }
+    Ok(())
+}
