@@ -258,11 +258,16 @@ fn shade(o: Object, surface: vec3<f32>, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let o = objects[in.object_index];
     // Derivatives first, in uniform control flow: fine (per-pixel) differences across the 2x2
-    // quad, which the reference reproduces exactly.
-    let uv = vec2<f32>(dot(o.uv_row_0.xyz, vec3<f32>(in.uv, 1.0)), dot(o.uv_row_1.xyz, vec3<f32>(in.uv, 1.0)));
+    // quad, which the reference reproduces exactly. They are taken of the interpolated input
+    // only: helper invocations may not load from storage buffers (llvmpipe returns zero), so a
+    // value computed from `o` would be wrong in them.
+    let duv_dx_mesh = dpdxFine(in.uv);
+    let duv_dy_mesh = dpdyFine(in.uv);
+    let uv_linear = mat2x2<f32>(vec2<f32>(o.uv_row_0.x, o.uv_row_1.x), vec2<f32>(o.uv_row_0.y, o.uv_row_1.y));
+    let uv = uv_linear * in.uv + vec2<f32>(o.uv_row_0.z, o.uv_row_1.z);
     let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
-    let duv_dx = dpdxFine(uv) * size;
-    let duv_dy = dpdyFine(uv) * size;
+    let duv_dx = (uv_linear * duv_dx_mesh) * size;
+    let duv_dy = (uv_linear * duv_dy_mesh) * size;
     if o.translation_lo.w != 0.0 {
         return vec4<f32>(o.diffuse.rgb, 1.0);
     }

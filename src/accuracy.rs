@@ -2,7 +2,7 @@
 //! and the tests.
 //!
 //! Interior pixels are compared directly. An edge pixel (one whose 3x3 neighbourhood in the
-//! reference crosses a silhouette, a crease or a spot cone's rim) may legitimately show what lies
+//! reference crosses a silhouette, a crease, a texture seam or a spot cone's rim) may legitimately show what lies
 //! up to a pixel away, since the rasteriser snaps vertices to a sub-pixel grid where the ray does
 //! not: it is compared with the best of its reference neighbours, and if none is within 1 step,
 //! with the reference traced on a 1/16-pixel grid over the square 1 pixel around its centre.
@@ -41,10 +41,18 @@ fn channel_errors(gpu: [i32; 3], reference: [i32; 3]) -> [i32; 3] {
     [0, 1, 2].map(|k| (gpu[k] - reference[k]).abs())
 }
 
+/// Neighbouring pixels whose texture positions are further apart than this many times their
+/// texels per pixel (at least 1) lie on two sides of a texture seam.
+const SEAM_STEPS: f32 = 4.0;
+
 /// Whether `a` and `b` lie on the same smooth piece of the image function.
 fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
+    let seam = a.texel_step > 0.0
+        && b.texel_step > 0.0
+        && a.texel.distance(b.texel) > SEAM_STEPS * a.texel_step.max(b.texel_step).max(1.0);
     a.draw == b.draw
         && a.spot_mask == b.spot_mask
+        && !seam
         && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
 }
 

@@ -25,6 +25,16 @@ pub struct PixelHit {
     pub normal: Vec3,
     /// Bit `k` set where the k-th spot light (of the first 32) reaches the point.
     pub spot_mask: u32,
+    /// Texture position in texels of level 0 (zero when untextured): a jump between
+    /// neighbours marks a texture seam.
+    pub texel: glam::Vec2,
+    /// Texels per pixel there (0 when untextured).
+    pub texel_step: f32,
+}
+
+impl PixelHit {
+    const NOTHING: Self =
+        Self { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0, texel: glam::Vec2::ZERO, texel_step: 0.0 };
 }
 
 /// A reference render: linear f64 colour and what each pixel hit.
@@ -136,11 +146,12 @@ impl<'a> Tracer<'a> {
     }
 
     /// The texture's colour at the hit, with the level of detail the GPU computes: fine
-    /// differences across the 2x2 pixel quad holding (`px`, `py`), in texels of level 0.
-    fn texture_color(&self, tri: &Triangle, texture: &DrawTexture, px: f64, py: f64) -> DVec3 {
+    /// differences across the 2x2 pixel quad holding (`px`, `py`), in texels of level 0. Also
+    /// returns the texel position and the texels per pixel.
+    fn texture_color(&self, tri: &Triangle, texture: &DrawTexture, px: f64, py: f64) -> (DVec3, DVec2, f64) {
         let data = &self.view.textures[texture.index as usize];
         let Some(uv) = self.uv_at(tri, texture, px, py) else {
-            return DVec3::ONE;
+            return (DVec3::ONE, DVec2::ZERO, 0.0);
         };
         let quad_left = px - f64::from(px.floor() as i64 as i32 & 1);
         let quad_top = py - f64::from(py.floor() as i64 as i32 & 1);
@@ -150,7 +161,7 @@ impl<'a> Tracer<'a> {
         let dy = difference(self.uv_at(tri, texture, px, quad_top), self.uv_at(tri, texture, px, quad_top + 1.0));
         let rho_squared = dx.length_squared().max(dy.length_squared());
         let lod = if rho_squared > 0.0 { 0.5 * rho_squared.log2() } else { -1.0 };
-        data.sample(&texture.sampler, uv, lod)
+        (data.sample(&texture.sampler, uv, lod), uv * size, rho_squared.sqrt())
     }
 
     /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
@@ -159,20 +170,23 @@ impl<'a> Tracer<'a> {
         let view = self.view;
         let (origin, dir, t_min, t_max) = self.ray(px, py);
         let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
-            return (view.background, PixelHit { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0 });
+            return (view.background, PixelHit::NOTHING);
         };
         let tri = &self.bvh.triangles[hit.triangle as usize];
         let w = 1.0 - hit.u - hit.v;
+        let (mut texel, mut texel_step) = (DVec2::ZERO, 0.0);
         let (material, emissive) = match view.draws[tri.draw as usize].shading {
             DrawShading::Unlit { color } => {
-                return (color, PixelHit { draw: tri.draw, normal: Vec3::ZERO, spot_mask: 0 });
+                return (color, PixelHit { draw: tri.draw, ..PixelHit::NOTHING });
             }
             DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture } => {
                 let mesh = &view.meshes[&view.draws[tri.draw as usize].mesh];
                 let [a, b, c] = tri.vertices.map(|i| Vec3::from(mesh.color(i)).as_dvec3());
                 let mut surface = a * w + b * hit.u + c * hit.v;
                 if let Some(texture) = texture {
-                    surface *= self.texture_color(tri, &texture, px, py);
+                    let (color, at, step) = self.texture_color(tri, &texture, px, py);
+                    surface *= color;
+                    (texel, texel_step) = (at, step);
                 }
                 (Material { ambient: ambient * surface, diffuse: diffuse * surface, specular, shininess }, emissive)
             }
@@ -195,7 +209,8 @@ impl<'a> Tracer<'a> {
                 }
             }
         }
-        (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask })
+        let texel = texel.as_vec2();
+        (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask, texel, texel_step: texel_step as f32 })
     }
 
     /// Renders every pixel centre, rows in parallel.
