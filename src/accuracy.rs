@@ -4,8 +4,11 @@
 //! Interior pixels are compared directly. An edge pixel (one whose 3x3 neighbourhood in the
 //! reference crosses a silhouette, a crease, a texture seam or a spot cone's rim) may legitimately show what lies
 //! up to a pixel away, since the rasteriser snaps vertices to a sub-pixel grid where the ray does
-//! not: it is compared with the best of its reference neighbours, and if none is within 1 step,
-//! with the reference traced on a 1/16-pixel grid over the square 1 pixel around its centre.
+//! not: it is compared with the best of its reference neighbours; if none is within 1 step, with
+//! the reference traced on a 1/16-pixel grid over the square 1 pixel around its centre; and if
+//! still none is, with every surface passing within 1 pixel of its centre, shaded at its point
+//! nearest to the centre (slivers seen edge-on, thinner than the grid, that the rasteriser may
+//! cover after snapping).
 
 use glam::DVec3;
 
@@ -102,6 +105,14 @@ impl Comparison {
                     .expect("a pixel is its own neighbour");
                 if is_edge && worst(&best) > 1 {
                     best = subpixel_best(tracer, gpu8, x, y)
+                        .min_by_key(worst)
+                        .map_or(best, |e| if worst(&e) < worst(&best) { e } else { best });
+                }
+                if is_edge && worst(&best) > 1 {
+                    best = tracer
+                        .nearby_colors(x as f64 + 0.5, y as f64 + 0.5, 1.0)
+                        .into_iter()
+                        .map(|c| channel_errors(gpu8, srgb8(c)))
                         .min_by_key(worst)
                         .map_or(best, |e| if worst(&e) < worst(&best) { e } else { best });
                 }

@@ -143,6 +143,35 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Triangles whose bounds come within `pad(distance)` of the ray, where `distance` bounds
+    /// how far from `origin` the box reaches: candidates for what lies near a pixel.
+    pub fn near_ray(&self, origin: DVec3, dir: DVec3, pad: impl Fn(f64) -> f64) -> Vec<u32> {
+        let mut out = Vec::new();
+        if self.nodes.is_empty() {
+            return out;
+        }
+        let inv_dir = dir.recip();
+        let mut stack = vec![0u32];
+        while let Some(index) = stack.pop() {
+            let node = &self.nodes[index as usize];
+            let centre = (node.min + node.max) / 2.0;
+            let reach = (centre - origin).length() + (node.max - node.min).length() / 2.0;
+            let grow = DVec3::splat(pad(reach));
+            if !slab_test(node.min - grow, node.max + grow, origin, inv_dir, 0.0, f64::INFINITY) {
+                continue;
+            }
+            if node.count > 0 {
+                out.extend(node.index..node.index + node.count);
+            } else {
+                stack.push(node.index);
+                stack.push(index + 1);
+            }
+        }
+        out
+    }
+}
+
 fn build_node(triangles: &mut [Triangle], first: u32, nodes: &mut Vec<Node>) {
     let (mut min, mut max) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
     let (mut cmin, mut cmax) = (DVec3::INFINITY, DVec3::NEG_INFINITY);

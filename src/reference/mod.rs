@@ -167,13 +167,20 @@ impl<'a> Tracer<'a> {
     /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
     /// (pixel centres are at `x + 0.5`).
     pub fn trace(&self, px: f64, py: f64) -> (DVec3, PixelHit) {
-        let view = self.view;
         let (origin, dir, t_min, t_max) = self.ray(px, py);
         let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
-            return (view.background, PixelHit::NOTHING);
+            return (self.view.background, PixelHit::NOTHING);
         };
-        let tri = &self.bvh.triangles[hit.triangle as usize];
-        let w = 1.0 - hit.u - hit.v;
+        self.shade_triangle(hit.triangle, hit.u, hit.v, origin + dir * hit.t, dir, px, py)
+    }
+
+    /// Shades triangle `k` at barycentrics (`u`, `v`), point `p`, seen along `dir` from the
+    /// camera, at image position (`px`, `py`) (for the texture's level of detail).
+    #[expect(clippy::too_many_arguments, reason = "the hit, the ray and the pixel, each needed")]
+    fn shade_triangle(&self, k: u32, u: f64, v: f64, p: DVec3, dir: DVec3, px: f64, py: f64) -> (DVec3, PixelHit) {
+        let view = self.view;
+        let tri = &self.bvh.triangles[k as usize];
+        let w = 1.0 - u - v;
         let (mut texel, mut texel_step) = (DVec2::ZERO, 0.0);
         let (material, emissive) = match view.draws[tri.draw as usize].shading {
             DrawShading::Unlit { color } => {
@@ -182,7 +189,7 @@ impl<'a> Tracer<'a> {
             DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture } => {
                 let mesh = &view.meshes[&view.draws[tri.draw as usize].mesh];
                 let [a, b, c] = tri.vertices.map(|i| Vec3::from(mesh.color(i)).as_dvec3());
-                let mut surface = a * w + b * hit.u + c * hit.v;
+                let mut surface = a * w + b * u + c * v;
                 if let Some(texture) = texture {
                     let (color, at, step) = self.texture_color(tri, &texture, px, py);
                     surface *= color;
@@ -191,12 +198,11 @@ impl<'a> Tracer<'a> {
                 (Material { ambient: ambient * surface, diffuse: diffuse * surface, specular, shininess }, emissive)
             }
         };
-        let mut n = (tri.normals[0] * w + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or_zero();
+        let mut n = (tri.normals[0] * w + tri.normals[1] * u + tri.normals[2] * v).normalize_or_zero();
         // Two-sided: seen from behind, the normal turns round, as in the shader.
         if !tri.faces(dir) {
             n = -n;
         }
-        let p = origin + dir * hit.t;
         let e = (-dir).normalize_or_zero();
         let color = emissive + shade(&material, &view.lights, p, n, e);
         let mut spot_mask = 0;
@@ -213,6 +219,75 @@ impl<'a> Tracer<'a> {
         (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask, texel, texel_step: texel_step as f32 })
     }
 
+    /// Image position (pixels from the top-left) and view depth of world point `p`, or `None`
+    /// in front of the near plane.
+    fn project(&self, p: DVec3) -> Option<(DVec2, f64)> {
+        let camera = &self.view.camera;
+        let local = camera.world_from_view_rotation().transpose() * (p - camera.position());
+        let depth = -local.z;
+        let aspect = f64::from(self.width) / f64::from(self.height);
+        let ndc = match camera.projection {
+            Projection::Perspective { fov_y_deg, near } => {
+                if depth < near {
+                    return None;
+                }
+                let tan_half = (fov_y_deg.to_radians() / 2.0).tan();
+                DVec2::new(local.x / (depth * tan_half * aspect), local.y / (depth * tan_half))
+            }
+            Projection::Orthographic { height, .. } => {
+                DVec2::new(local.x / (height / 2.0 * aspect), local.y / (height / 2.0))
+            }
+        };
+        let pixel =
+            DVec2::new((ndc.x + 1.0) / 2.0 * f64::from(self.width), (1.0 - ndc.y) / 2.0 * f64::from(self.height));
+        Some((pixel, depth))
+    }
+
+    /// Colours of the surfaces that pass within `radius` pixels of image position (`px`, `py`),
+    /// each shaded at its point nearest to it: what a rasteriser may show at a silhouette, where
+    /// it snaps vertices to a sub-pixel grid and may cover a pixel centre that a sliver of a
+    /// triangle, seen almost edge-on, only grazes.
+    pub fn nearby_colors(&self, px: f64, py: f64, radius: f64) -> Vec<DVec3> {
+        let camera = &self.view.camera;
+        let (origin, dir, _, _) = self.ray(px, py);
+        let pixel_size = match camera.projection {
+            Projection::Perspective { fov_y_deg, .. } => {
+                2.0 * (fov_y_deg.to_radians() / 2.0).tan() / f64::from(self.height)
+            }
+            Projection::Orthographic { height, .. } => height / f64::from(self.height),
+        };
+        let orthographic = matches!(camera.projection, Projection::Orthographic { .. });
+        let pad = |distance: f64| radius * 2.0 * pixel_size * if orthographic { 1.0 } else { distance };
+        let mut colors = Vec::new();
+        let centre = DVec2::new(px, py);
+        for k in self.bvh.near_ray(origin, dir, pad) {
+            let tri = &self.bvh.triangles[k as usize];
+            let corners = [tri.p0, tri.p0 + tri.edge1, tri.p0 + tri.edge2];
+            let Some(projected) = corners.iter().map(|&c| self.project(c)).collect::<Option<Vec<_>>>() else {
+                continue;
+            };
+            let screen = [projected[0].0, projected[1].0, projected[2].0];
+            let (nearest, b) = closest_point_on_triangle_2d(screen, centre);
+            if nearest.distance(centre) > radius {
+                continue;
+            }
+            // Screen-space barycentrics to the triangle's own (perspective-correct) ones.
+            let weights = [0, 1, 2].map(|i| b[i] / projected[i].1);
+            let sum: f64 = weights.iter().sum();
+            if sum <= 0.0 || !sum.is_finite() {
+                continue;
+            }
+            let (u, v) = (weights[1] / sum, weights[2] / sum);
+            let q = tri.p0 + tri.edge1 * u + tri.edge2 * v;
+            let view_dir = if orthographic { dir } else { q - camera.position() };
+            if tri.cull_back && !tri.faces(view_dir) {
+                continue;
+            }
+            colors.push(self.shade_triangle(k, u, v, q, view_dir, nearest.x, nearest.y).0);
+        }
+        colors
+    }
+
     /// Renders every pixel centre, rows in parallel.
     pub fn render(&self) -> ReferenceImage {
         let rows: Vec<Vec<(DVec3, PixelHit)>> = (0..self.height)
@@ -222,6 +297,39 @@ impl<'a> Tracer<'a> {
         let (linear, hits) = rows.into_iter().flatten().unzip();
         ReferenceImage { width: self.width, height: self.height, linear, hits }
     }
+}
+
+/// The point of 2D triangle `t` nearest to `p`, and its barycentrics. Degenerate triangles
+/// (segments, points) are handled through their edges.
+fn closest_point_on_triangle_2d(t: [DVec2; 3], p: DVec2) -> (DVec2, [f64; 3]) {
+    let [a, b, c] = t;
+    let area = (b - a).perp_dot(c - a);
+    if area != 0.0 {
+        // Barycentrics by sub-areas: inside when all have the sign of the whole.
+        let w0 = (c - b).perp_dot(p - b) / area;
+        let w1 = (a - c).perp_dot(p - c) / area;
+        let w2 = (b - a).perp_dot(p - a) / area;
+        if w0 >= 0.0 && w1 >= 0.0 && w2 >= 0.0 {
+            return (p, [w0, w1, w2]);
+        }
+    }
+    let mut best = (a, [1.0, 0.0, 0.0]);
+    let mut best_distance = f64::INFINITY;
+    for (i, j) in [(0, 1), (1, 2), (2, 0)] {
+        let (from, to) = (t[i], t[j]);
+        let d = to - from;
+        let s = if d.length_squared() > 0.0 { ((p - from).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        let q = from + d * s;
+        let distance = q.distance_squared(p);
+        if distance < best_distance {
+            best_distance = distance;
+            let mut weights = [0.0; 3];
+            weights[i] = 1.0 - s;
+            weights[j] = s;
+            best = (q, weights);
+        }
+    }
+    best
 }
 
 /// Renders `view` at `width` x `height`.
