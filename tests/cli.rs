@@ -114,3 +114,75 @@ fn accuracy_prints_every_figure_and_writes_a_heatmap() {
     assert_eq!(image::open(&heatmap).unwrap().width(), 128);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models");
+
+#[test]
+fn inspect_json_reports_triangles_and_bounds_a_script_can_read() {
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(format!("{MODELS}/expected.json")).unwrap()).unwrap();
+    for relative in [
+        "gltf/Box/glTF/Box.gltf",
+        "gltf/SimpleMeshes/glTF-Embedded/SimpleMeshes.gltf",
+        "gltf/MultipleScenes/glTF-Embedded/MultipleScenes.gltf",
+        "obj/TwoObjects/two_objects.obj",
+        "obj/TorusCreasesPixar/catmark_torus_creases0.obj",
+    ] {
+        let out = lantern().args(["inspect", "--json", &format!("{MODELS}/{relative}")]).output().unwrap();
+        assert!(out.status.success(), "{relative}: {}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let want = &expected[relative];
+        assert_eq!(report["triangles"], want["triangles"], "{relative}");
+        for key in ["min", "max"] {
+            for axis in 0..3 {
+                let (got, want) =
+                    (report["bounds"][key][axis].as_f64().unwrap(), want["aabb"][key][axis].as_f64().unwrap());
+                assert!((got - want).abs() <= 1e-4 * want.abs().max(1.0), "{relative} {key}[{axis}]: {got} vs {want}");
+            }
+        }
+        assert!(report["entities"][0]["model"]["path"].is_string(), "{relative}: the root names its model");
+    }
+}
+
+#[test]
+fn invalid_models_exit_non_zero_with_the_message_on_stderr() {
+    for relative in [
+        "obj/Invalid_TobjIndexOutOfRange/invalid_index.obj",
+        "gltf/Invalid_IndexOutOfRange/AllIndicesOutOfRange.gltf",
+        "gltf/Invalid_MissingBin/BoxTextured.gltf",
+    ] {
+        for command in ["inspect", "render", "import"] {
+            let dir = temp_dir("invalid");
+            let out = lantern().current_dir(&dir).args([command, &format!("{MODELS}/{relative}")]).output().unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!out.status.success(), "{command} {relative} must fail");
+            let name = std::path::Path::new(relative).file_name().unwrap().to_string_lossy().into_owned();
+            assert!(stderr.contains(&name) && !stderr.contains("panicked"), "{command} {relative}: {stderr}");
+            assert!(out.stdout.is_empty() || !String::from_utf8_lossy(&out.stdout).contains("wrote"));
+        }
+    }
+}
+
+#[test]
+fn import_writes_a_scene_that_renders_like_the_model_itself() {
+    let dir = temp_dir("import");
+    let model = format!("{MODELS}/gltf/BoxTextured/glTF-Binary/BoxTextured.glb");
+    let scene = dir.join("box.lantern.ron");
+    let out = lantern().args(["import", &model, "-o"]).arg(&scene).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&scene).unwrap();
+    assert!(text.contains("BoxTextured.glb") && text.contains("Camera") && text.contains("Directional"), "{text}");
+
+    let (from_scene, from_model) = (dir.join("scene.exr"), dir.join("model.exr"));
+    for (input, output) in [(scene.to_string_lossy().into_owned(), &from_scene), (model.clone(), &from_model)] {
+        let out = lantern().args(["render", &input, "--size", "160x120", "-o"]).arg(output).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let a = image::open(&from_scene).unwrap().to_rgba32f();
+    let b = image::open(&from_model).unwrap().to_rgba32f();
+    assert_eq!(a.as_raw(), b.as_raw(), "a model renders the same directly and through its scene");
+    // The box fills the middle of the frame: the centre is not background.
+    let centre = a.get_pixel(80, 60).0;
+    assert!(centre[0] + centre[1] + centre[2] > 0.2, "{centre:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

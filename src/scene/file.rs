@@ -209,6 +209,9 @@ pub struct EntityFile {
 pub struct ModelFile {
     /// Relative to the scene file's folder, with `/` separators.
     pub path: String,
+    /// Model node `i` (in the order `lantern inspect` lists them) has entity id `first_id + i`,
+    /// unless `nodes` gives it another; ids stay the same each time the scene is opened.
+    pub first_id: u64,
     /// Keys of nodes the user deleted, with everything below them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub deleted: Vec<String>,
@@ -595,12 +598,13 @@ impl SceneFile {
         let mut scene = Scene::new();
         scene.world.insert_resource(self.settings.clone());
         let mut entity_of = HashMap::new();
-        let mut next_id = self
+        let used: HashSet<u64> = self
             .entities
             .iter()
             .flat_map(|e| std::iter::once(e.id).chain(e.model.iter().flat_map(|m| m.nodes.iter().map(|n| n.id))))
-            .max()
-            .map_or(1, |m| m + 1);
+            .collect();
+        let mut ids = IdAllocator { used, next: 0 };
+        ids.next = ids.used.iter().max().map_or(1, |m| m + 1);
         for file in &self.entities {
             let (x, y, z, w) = file.rotation;
             let transform = Transform {
@@ -630,7 +634,7 @@ impl SceneFile {
         for file in &self.entities {
             if let Some(model) = &file.model {
                 let nodes =
-                    self.load_model_entities(&mut scene, file.id, entity_of[&file.id], model, context, &mut next_id);
+                    self.load_model_entities(&mut scene, file.id, entity_of[&file.id], model, context, &mut ids);
                 entity_of.extend(nodes);
             }
         }
@@ -653,7 +657,7 @@ impl SceneFile {
         root: Entity,
         model: &ModelFile,
         context: &mut LoadContext,
-        next_id: &mut u64,
+        ids: &mut IdAllocator,
     ) -> HashMap<u64, Entity> {
         let resolved: std::sync::Arc<Path> = context.resolve(&model.path).into();
         let overrides: HashMap<String, (u64, NodeOverride)> = model
@@ -671,8 +675,9 @@ impl SceneFile {
         let world = &mut scene.world;
         let (by_key, keys, missing) = match context.model(&resolved) {
             Ok(imported) => {
+                let mut id_of = |index: usize| ids.take(model.first_id.saturating_add(index as u64));
                 let by_key =
-                    instantiate(world, root, root_id, &resolved, &imported, &model.deleted, &overrides, next_id);
+                    instantiate(world, root, root_id, &resolved, &imported, &model.deleted, &overrides, &mut id_of);
                 let keys = imported.nodes.iter().map(|n| (n.key.clone(), n.parent)).collect();
                 (by_key, keys, None)
             }
@@ -686,7 +691,7 @@ impl SceneFile {
                 (HashMap::new(), Vec::new(), Some(message))
             }
         };
-        let mut ids = HashMap::new();
+        let mut entity_of_id = HashMap::new();
         for node in &model.nodes {
             let entity = match by_key.get(&node.node) {
                 Some(&e) => e,
@@ -702,16 +707,17 @@ impl SceneFile {
                     spawn_missing_node(world, root, root_id, &node.node, node.id, overrides[&node.node].1.clone())
                 }
             };
-            ids.insert(node.id, entity);
+            entity_of_id.insert(node.id, entity);
         }
         world.entity_mut(root).insert(ModelRoot {
             path: model.path.clone(),
             resolved,
             keys,
             deleted: model.deleted.clone(),
+            first_id: model.first_id,
             missing,
         });
-        ids
+        entity_of_id
     }
 
     /// The file for a scene: entities sorted by id, defaults left out, model nodes reduced to
@@ -799,11 +805,32 @@ impl SceneFile {
             let mut nodes = nodes_of_root.remove(&root_id).unwrap_or_default();
             nodes.sort_by_key(|n| n.id);
             if let Some(e) = entities.iter_mut().find(|e| e.id == root_id) {
-                e.model = Some(ModelFile { path: root.path.clone(), deleted, nodes });
+                e.model = Some(ModelFile { path: root.path.clone(), first_id: root.first_id, deleted, nodes });
             }
         }
         entities.sort_by_key(|e| e.id);
         Self { format_version: FORMAT_VERSION, settings: world.resource::<SceneSettings>().clone(), entities }
+    }
+}
+
+/// Entity ids for model nodes: the one asked for when it is free, else a fresh one.
+struct IdAllocator {
+    used: HashSet<u64>,
+    next: u64,
+}
+
+impl IdAllocator {
+    fn take(&mut self, wanted: u64) -> u64 {
+        let id = if self.used.contains(&wanted) || wanted == 0 {
+            while self.used.contains(&self.next) {
+                self.next += 1;
+            }
+            self.next
+        } else {
+            wanted
+        };
+        self.used.insert(id);
+        id
     }
 }
 

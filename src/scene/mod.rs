@@ -9,7 +9,7 @@ pub mod model;
 pub mod propagate;
 pub mod view;
 
-use bevy_ecs::prelude::*;
+use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
 use bevy_ecs::schedule::ScheduleLabel;
 
 pub use components::*;

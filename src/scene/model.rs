@@ -27,6 +27,8 @@ pub struct ModelRoot {
     pub keys: Vec<(String, Option<usize>)>,
     /// Nodes the user deleted (with their subtrees), kept when the model changes or goes missing.
     pub deleted: Vec<String>,
+    /// Node `i` has entity id `first_id + i` unless the scene file says otherwise.
+    pub first_id: u64,
     /// Why the model could not be loaded; the scene keeps everything else and a placeholder.
     pub missing: Option<String>,
 }
@@ -128,8 +130,8 @@ impl LoadContext {
 }
 
 /// Builds the entities of `model` under `root`. Nodes in `deleted` (and their subtrees) are
-/// left out; `overrides` (by node key) set ids and changed values. Returns the entity of each
-/// node key made, and the keys in `overrides` the model does not have.
+/// left out; `overrides` (by node key) set ids and changed values; other nodes get the id
+/// `id_of(node index)`. Returns the entity of each node key made.
 #[expect(clippy::too_many_arguments, reason = "one call site, each argument a distinct input")]
 pub fn instantiate(
     world: &mut World,
@@ -139,7 +141,7 @@ pub fn instantiate(
     model: &Model,
     deleted: &[String],
     overrides: &HashMap<String, (u64, NodeOverride)>,
-    next_id: &mut u64,
+    id_of: &mut dyn FnMut(usize) -> u64,
 ) -> HashMap<String, Entity> {
     {
         let mut library = world.resource_mut::<MeshLibrary>();
@@ -151,7 +153,7 @@ pub fn instantiate(
     let deleted: HashSet<&str> = deleted.iter().map(String::as_str).collect();
     let mut made: Vec<Option<Entity>> = Vec::with_capacity(model.nodes.len());
     let mut by_key = HashMap::new();
-    for node in &model.nodes {
+    for (index, node) in model.nodes.iter().enumerate() {
         let parent = match node.parent {
             Some(p) => made[p],
             None => Some(root),
@@ -160,11 +162,7 @@ pub fn instantiate(
             made.push(None);
             continue;
         };
-        let (id, change) = overrides.get(&node.key).cloned().unwrap_or_else(|| {
-            let id = *next_id;
-            *next_id += 1;
-            (id, NodeOverride::default())
-        });
+        let (id, change) = overrides.get(&node.key).cloned().unwrap_or_else(|| (id_of(index), NodeOverride::default()));
         let base = NodeBase {
             name: node.name.clone(),
             transform: node.transform,
@@ -296,8 +294,11 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
         camera: None,
         model: None,
     };
+    // The root is 1, its nodes 2, 3, ...; the camera and lights follow.
+    let first_id = 2;
+    let after_nodes = first_id + model.nodes.len() as u64;
     let mut entities = vec![EntityFile {
-        model: Some(ModelFile { path, deleted: Vec::new(), nodes: Vec::new() }),
+        model: Some(ModelFile { path, first_id, deleted: Vec::new(), nodes: Vec::new() }),
         ..entity(1, &name)
     }];
     let mut settings = SceneSettings::default();
@@ -322,11 +323,11 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
                 fov_y_deg: FovDeg(fov_y_deg),
                 near: Positive((distance - radius * 1.5).max(distance * 1e-3)),
             }),
-            ..entity(2, "Camera")
+            ..entity(after_nodes, "Camera")
         });
         for (id, name, from, color) in [
-            (3, "Key light", DVec3::new(0.6, 1.0, 0.8), DVec3::new(0.95, 0.92, 0.85)),
-            (4, "Fill light", DVec3::new(-0.9, 0.3, -0.4), DVec3::new(0.25, 0.28, 0.35)),
+            (after_nodes + 1, "Key light", DVec3::new(0.6, 1.0, 0.8), DVec3::new(0.95, 0.92, 0.85)),
+            (after_nodes + 2, "Fill light", DVec3::new(-0.9, 0.3, -0.4), DVec3::new(0.25, 0.28, 0.35)),
         ] {
             let at = center + from.normalize() * radius * 1.3;
             entities.push(EntityFile {
