@@ -1,6 +1,8 @@
 //! The importers on real files: every figure in `assets/models/expected.json`, every refused
 //! file refused with a clear message, and the features each test asset exercises.
 
+#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
+
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
@@ -342,7 +344,7 @@ fn gltf_textures_keep_their_sampler_and_transform() {
         .nodes
         .iter()
         .filter_map(|n| n.mesh.as_ref()?.1.diffuse_texture.as_ref())
-        .filter(|t| t.uv_transform != Default::default())
+        .filter(|t| t.uv_transform != lantern::assets::texture::UvTransform::default())
         .count();
     assert!(moved >= 6, "{moved} texture transforms");
 }

@@ -42,8 +42,11 @@ fn entity_named(scene: &mut Scene, name: &str) -> Entity {
     query.iter(world).find(|(_, n)| n.0 == name).unwrap_or_else(|| panic!("no entity {name:?}")).0
 }
 
-/// Name, id, translation and diffuse colour of every entity, sorted: what a user sees.
-fn state(scene: &mut Scene) -> Vec<(String, u64, [i64; 3], Option<[i64; 3]>)> {
+/// Name, id, translation and diffuse colour (both in millionths) of one entity.
+type EntityState = (String, u64, [i64; 3], Option<[i64; 3]>);
+
+/// The state of every entity, sorted: what a user sees.
+fn state(scene: &mut Scene) -> Vec<EntityState> {
     let world = &mut scene.world;
     let mut rows: Vec<_> = world
         .query::<(&EntityId, Option<&Name>, &Transform, Option<&PhongMaterial>)>()
@@ -79,7 +82,7 @@ fn edited_scene(scene_path: &Path, model_path: &Path) -> Scene {
         lantern::scene::GlobalTransform::default(),
         MeshComponent(MeshKey::Ref(lantern::scene::mesh_ref::MeshRef::Primitive {
             shape: lantern::scene::mesh_ref::Shape::Cube,
-            shading: Default::default(),
+            shading: lantern::scene::mesh_ref::Shading::default(),
         })),
         ChildOf(left),
     ));

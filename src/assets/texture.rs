@@ -128,24 +128,24 @@ impl TextureData {
     pub fn sample(&self, sampler: &Sampler, uv: DVec2, lod: f64) -> DVec3 {
         if lod <= 0.0 || self.levels.len() == 1 {
             let filter = if lod <= 0.0 { sampler.mag } else { sampler.min };
-            return sample_level(&self.levels[0], sampler, uv, filter);
+            return sample_level(&self.levels[0], *sampler, uv, filter);
         }
         let last = (self.levels.len() - 1) as f64;
         match sampler.mipmap {
-            None => sample_level(&self.levels[0], sampler, uv, sampler.min),
+            None => sample_level(&self.levels[0], *sampler, uv, sampler.min),
             Some(Filter::Nearest) => {
                 let level = (lod + 0.5).floor().min(last) as usize;
-                sample_level(&self.levels[level], sampler, uv, sampler.min)
+                sample_level(&self.levels[level], *sampler, uv, sampler.min)
             }
             Some(Filter::Linear) => {
                 let lod = lod.min(last);
                 let lower = lod.floor();
                 let t = lod - lower;
-                let a = sample_level(&self.levels[lower as usize], sampler, uv, sampler.min);
+                let a = sample_level(&self.levels[lower as usize], *sampler, uv, sampler.min);
                 if t == 0.0 {
                     return a;
                 }
-                let b = sample_level(&self.levels[lower as usize + 1], sampler, uv, sampler.min);
+                let b = sample_level(&self.levels[lower as usize + 1], *sampler, uv, sampler.min);
                 a + (b - a) * t
             }
         }
@@ -164,14 +164,14 @@ pub fn wrap_index(i: i64, size: i64, wrap: Wrap) -> i64 {
     }
 }
 
-fn fetch(level: &TextureLevel, sampler: &Sampler, x: i64, y: i64) -> DVec3 {
+fn fetch(level: &TextureLevel, sampler: Sampler, x: i64, y: i64) -> DVec3 {
     let x = wrap_index(x, i64::from(level.width), sampler.wrap_u);
     let y = wrap_index(y, i64::from(level.height), sampler.wrap_v);
     let t = level.texels[(y * i64::from(level.width) + x) as usize];
     DVec3::new(t[0].into(), t[1].into(), t[2].into()).map(|c| srgb_to_linear(c / 255.0))
 }
 
-fn sample_level(level: &TextureLevel, sampler: &Sampler, uv: DVec2, filter: Filter) -> DVec3 {
+fn sample_level(level: &TextureLevel, sampler: Sampler, uv: DVec2, filter: Filter) -> DVec3 {
     let size = DVec2::new(level.width.into(), level.height.into());
     let texel = uv * size;
     match filter {
@@ -213,7 +213,7 @@ fn downsample(level: &TextureLevel) -> TextureLevel {
     TextureLevel { width, height, texels }
 }
 
-/// A 2D affine map of texture coordinates (KHR_texture_transform): `uv' = m * (u, v, 1)`.
+/// A 2D affine map of texture coordinates (`KHR_texture_transform`): `uv' = m * (u, v, 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
     pub rows: [[f64; 3]; 2],
@@ -226,7 +226,7 @@ impl Default for UvTransform {
 }
 
 impl UvTransform {
-    /// `translation * rotation * scale`, as KHR_texture_transform defines it.
+    /// `translation * rotation * scale`, as `KHR_texture_transform` defines it.
     pub fn from_offset_rotation_scale(offset: DVec2, rotation_rad: f64, scale: DVec2) -> Self {
         let (s, c) = rotation_rad.sin_cos();
         // The extension's GLSL builds the rotation column by column: (cos, sin), (-sin, cos).

@@ -1,6 +1,7 @@
 //! `lantern inspect FILE [--json]`: what a scene or model holds, for people and for scripts.
 
 use std::collections::HashMap;
+use std::fmt::Write as _;
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
@@ -87,6 +88,30 @@ fn entity_json(world: &World, entity: Entity, library: &mut MeshLibrary) -> Valu
     Value::Object(out)
 }
 
+/// Entities below `at` (roots for `None`), each with its children.
+fn tree(
+    world: &World,
+    at: Option<Entity>,
+    children: &HashMap<Option<Entity>, Vec<Entity>>,
+    library: &mut MeshLibrary,
+) -> Vec<Value> {
+    children
+        .get(&at)
+        .map(|list| {
+            list.iter()
+                .map(|&e| {
+                    let mut v = entity_json(world, e, library);
+                    let kids = tree(world, Some(e), children, library);
+                    if !kids.is_empty() {
+                        v["children"] = Value::Array(kids);
+                    }
+                    v
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 /// The whole report.
 pub fn report(path: &Path, scene: &mut Scene) -> Value {
     let (triangles, bounds) = scene.mesh_stats();
@@ -102,28 +127,6 @@ pub fn report(path: &Path, scene: &mut Scene) -> Value {
         children.entry(*parent).or_default().push(*e);
     }
     let mut library = std::mem::take(&mut *world.resource_mut::<MeshLibrary>());
-    fn tree(
-        world: &World,
-        at: Option<Entity>,
-        children: &HashMap<Option<Entity>, Vec<Entity>>,
-        library: &mut MeshLibrary,
-    ) -> Vec<Value> {
-        children
-            .get(&at)
-            .map(|list| {
-                list.iter()
-                    .map(|&e| {
-                        let mut v = entity_json(world, e, library);
-                        let kids = tree(world, Some(e), children, library);
-                        if !kids.is_empty() {
-                            v["children"] = Value::Array(kids);
-                        }
-                        v
-                    })
-                    .collect()
-            })
-            .unwrap_or_default()
-    }
     let entities = tree(world, None, &children, &mut library);
     *world.resource_mut::<MeshLibrary>() = library;
     let lights = world.query::<&Light>().iter(world).count();
@@ -146,31 +149,31 @@ fn print_tree(entities: &[Value], depth: usize) {
         let mut line =
             format!("{:indent$}- {} (id {})", "", e["name"].as_str().unwrap_or(""), e["id"], indent = depth * 2);
         if let Some(key) = e["model_node"].as_str() {
-            line += &format!(" [node {key}]");
+            let _ = write!(line, " [node {key}]");
         }
         if e["missing"].as_bool() == Some(true) {
-            line += " MISSING";
+            line.push_str(" MISSING");
         }
         if let Some(model) = e.get("model") {
-            line += &format!(" model {}", model["path"]);
+            let _ = write!(line, " model {}", model["path"]);
             if !model["missing"].is_null() {
-                line += " (could not be loaded)";
+                line.push_str(" (could not be loaded)");
             }
         }
         if let Some(mesh) = e.get("mesh") {
-            line += &format!(" mesh: {} ({} triangles)", mesh["label"].as_str().unwrap_or(""), mesh["triangles"]);
+            let _ = write!(line, " mesh: {} ({} triangles)", mesh["label"].as_str().unwrap_or(""), mesh["triangles"]);
         }
         if let Some(m) = e.get("material") {
-            line += &format!(" k_d {} k_s {} p {}", m["diffuse"], m["specular"], m["shininess"]);
+            let _ = write!(line, " k_d {} k_s {} p {}", m["diffuse"], m["specular"], m["shininess"]);
             if let Some(t) = m["diffuse_texture"].as_object() {
-                line += &format!(" texture {} {}x{}", t["label"], t["width"], t["height"]);
+                let _ = write!(line, " texture {} {}x{}", t["label"], t["width"], t["height"]);
             }
         }
         if let Some(l) = e.get("light") {
-            line += &format!(" light {} colour {}", l["kind"], l["color"]);
+            let _ = write!(line, " light {} colour {}", l["kind"], l["color"]);
         }
         if let Some(c) = e.get("camera") {
-            line += &format!(" camera {c}");
+            let _ = write!(line, " camera {c}");
         }
         println!("{line}");
         if let Some(kids) = e["children"].as_array() {

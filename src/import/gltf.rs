@@ -1,6 +1,6 @@
 //! glTF 2.0 import (`.gltf` with external or data-URI buffers, `.glb`): the default scene's node
 //! tree, meshes shared between nodes, metallic-roughness materials mapped to Phong, base-colour
-//! textures, cameras and KHR_lights_punctual lights.
+//! textures, cameras and `KHR_lights_punctual` lights.
 //!
 //! The `gltf` crate parses and validates the JSON; it does not check that accessors fit their
 //! buffers or that indices fit their vertices, so this module checks both before reading.
@@ -26,14 +26,14 @@ pub const SPOT_FACTOR_AT_MID_EDGE: f64 = 0.5;
 
 struct Loader<'a> {
     path: &'a Path,
-    options: &'a ImportOptions,
+    options: ImportOptions,
     document: gltf::Document,
     buffers: Vec<Vec<u8>>,
     textures: HashMap<usize, Option<Arc<TextureData>>>,
     warnings: Vec<String>,
 }
 
-pub(super) fn load(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
+pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ImportError::invalid(path, "", describe_gltf_error(&e)))?;
     let gltf::Gltf { document, blob } = gltf;
     let mut loader =
@@ -66,7 +66,7 @@ fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
 }
 
 impl Loader<'_> {
-    fn fail(&self, place: String, message: impl Into<String>) -> ImportError {
+    fn fail(&self, place: impl std::fmt::Display, message: impl Into<String>) -> ImportError {
         ImportError::invalid(self.path, format!(": {place}"), message)
     }
 
@@ -83,10 +83,10 @@ impl Loader<'_> {
         for buffer in self.document.buffers() {
             let place = format!("buffer {}", buffer.index());
             let data = match buffer.source() {
-                gltf::buffer::Source::Bin => blob
-                    .take()
-                    .ok_or_else(|| self.fail(place.clone(), "refers to the GLB binary chunk, which is missing"))?,
-                gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|m| self.fail(place.clone(), m))?,
+                gltf::buffer::Source::Bin => {
+                    blob.take().ok_or_else(|| self.fail(&place, "refers to the GLB binary chunk, which is missing"))?
+                }
+                gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|m| self.fail(&place, m))?,
             };
             if data.len() < buffer.length() {
                 return Err(self.fail(place, format!("declares {} bytes but holds {}", buffer.length(), data.len())));
@@ -144,8 +144,8 @@ impl Loader<'_> {
         if let Some(sparse) = accessor.sparse() {
             let count = sparse.count();
             let index_size = sparse.indices().index_type().size();
-            if !fits(&sparse.indices().view(), sparse.indices().offset() as usize, count, index_size)
-                || !fits(&sparse.values().view(), sparse.values().offset() as usize, count, element)
+            if !fits(&sparse.indices().view(), sparse.indices().offset(), count, index_size)
+                || !fits(&sparse.values().view(), sparse.values().offset(), count, element)
             {
                 return Err(self.fail(place, "its sparse indices or values do not fit their buffer views"));
             }
@@ -203,9 +203,8 @@ impl Loader<'_> {
             };
             let mut primitive_nodes = Vec::new();
             if let Some(mesh) = node.mesh() {
-                if !meshes.contains_key(&mesh.index()) {
-                    let built = self.mesh(&mesh, &mut model)?;
-                    meshes.insert(mesh.index(), built);
+                if let std::collections::hash_map::Entry::Vacant(slot) = meshes.entry(mesh.index()) {
+                    slot.insert(self.mesh(&mesh, &mut model)?);
                 }
                 let parts = &meshes[&mesh.index()];
                 match parts.as_slice() {
@@ -289,9 +288,8 @@ impl Loader<'_> {
         }
         let buffers = &self.buffers;
         let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-        let position_accessor = primitive
-            .get(&gltf::Semantic::Positions)
-            .ok_or_else(|| self.fail(place.into(), "has no POSITION attribute"))?;
+        let position_accessor =
+            primitive.get(&gltf::Semantic::Positions).ok_or_else(|| self.fail(place, "has no POSITION attribute"))?;
         let positions: Vec<[f32; 3]> = reader
             .read_positions()
             .ok_or_else(|| self.fail(format!("{place} accessor {}", position_accessor.index()), "cannot be read"))?
@@ -510,7 +508,7 @@ fn light(light: &gltf::khr_lights_punctual::Light) -> Light {
 pub fn spot_from_cones(inner_rad: f64, outer_rad: f64) -> (f64, f64) {
     let outer = outer_rad.clamp(1e-4, std::f64::consts::FRAC_PI_2);
     let inner = inner_rad.clamp(0.0, outer);
-    let mid_cos = ((inner + outer) / 2.0).cos();
+    let mid_cos = f64::midpoint(inner, outer).cos();
     let exponent = if mid_cos < 1.0 { SPOT_FACTOR_AT_MID_EDGE.ln() / mid_cos.ln() } else { 0.0 };
     (outer.to_degrees(), exponent.clamp(0.0, 1e4))
 }

@@ -118,15 +118,15 @@ pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportE
 /// Imports model bytes as if read from `path` (which names it and locates its other files).
 pub fn load_model_bytes(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
     match extension(path).as_deref() {
-        Some("obj") => obj::load(path, bytes, options),
-        Some("gltf" | "glb") => gltf::load(path, bytes, options),
+        Some("obj") => obj::load(path, bytes, *options),
+        Some("gltf" | "glb") => gltf::load(path, bytes, *options),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }
 }
 
 /// Resolves `reference`, a file a model names, against the model's folder under the rule of
 /// `docs/import.md`: files outside the folder are refused unless the options allow them.
-fn resolve_reference(model: &Path, reference: &str, options: &ImportOptions) -> Result<PathBuf, String> {
+fn resolve_reference(model: &Path, reference: &str, options: ImportOptions) -> Result<PathBuf, String> {
     let dir = model.parent().unwrap_or(Path::new(""));
     let relative = Path::new(reference);
     let escapes = relative.is_absolute()

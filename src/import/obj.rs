@@ -71,7 +71,7 @@ enum NormalSource {
     Flat(u32),
 }
 
-pub(super) fn load(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
+pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| ImportError::invalid(path, format!(":{}", line_at(bytes, e.valid_up_to())), "not UTF-8 text"))?;
     let scan = scan(text);
@@ -187,15 +187,16 @@ fn unique_key(keys: &mut HashMap<String, usize>, base: &str) -> String {
 }
 
 fn line_at(bytes: &[u8], offset: usize) -> usize {
-    bytes[..offset].iter().filter(|&&b| b == b'\n').count() + 1
+    bytes[..offset].split(|&b| b == b'\n').count()
 }
 
 /// Loads every file an `mtllib` statement names. tobj passes the whole rest of the line, so
 /// `mtllib a.mtl b.mtl` arrives as one name: try it whole (names may hold spaces), then split.
+#[expect(clippy::unnecessary_wraps, reason = "the signature of tobj's material loader")]
 fn load_mtl_files(
     obj: &Path,
     names: &Path,
-    options: &ImportOptions,
+    options: ImportOptions,
     warnings: &RefCell<Vec<String>>,
 ) -> tobj::MTLLoadResult {
     let whole = names.to_string_lossy().into_owned();
@@ -226,11 +227,11 @@ fn load_mtl_files(
     Ok((materials, by_name))
 }
 
-/// MTL to Phong: Ka, Kd, Ks, Ns and Ke as they are; map_Kd becomes the diffuse texture.
+/// MTL to Phong: `Ka`, `Kd`, `Ks`, `Ns` and `Ke` as they are; `map_Kd` becomes the diffuse texture.
 fn material(
     obj: &Path,
     m: &tobj::Material,
-    options: &ImportOptions,
+    options: ImportOptions,
     textures: &mut HashMap<String, Option<Arc<TextureData>>>,
     warnings: &mut Vec<String>,
 ) -> PhongMaterial {

@@ -239,7 +239,7 @@ impl<'a> Tracer<'a> {
             }
         };
         let pixel =
-            DVec2::new((ndc.x + 1.0) / 2.0 * f64::from(self.width), (1.0 - ndc.y) / 2.0 * f64::from(self.height));
+            DVec2::new(f64::midpoint(ndc.x, 1.0) * f64::from(self.width), (1.0 - ndc.y) / 2.0 * f64::from(self.height));
         Some((pixel, depth))
     }
 

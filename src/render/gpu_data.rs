@@ -36,7 +36,7 @@ pub struct GpuObject {
     pub emissive: Vec4,
     /// Offset of level 0 in the texel buffer, width, height, and [`texture_flags`].
     pub texture: [u32; 4],
-    /// Rows of the texture-coordinate transform (KHR_texture_transform).
+    /// Rows of the texture-coordinate transform (`KHR_texture_transform`).
     pub uv_row_0: Vec4,
     pub uv_row_1: Vec4,
 }

@@ -634,7 +634,7 @@ impl SceneFile {
         for file in &self.entities {
             if let Some(model) = &file.model {
                 let nodes =
-                    self.load_model_entities(&mut scene, file.id, entity_of[&file.id], model, context, &mut ids);
+                    Self::load_model_entities(&mut scene, file.id, entity_of[&file.id], model, context, &mut ids);
                 entity_of.extend(nodes);
             }
         }
@@ -643,7 +643,7 @@ impl SceneFile {
                 scene.world.entity_mut(entity_of[&file.id]).insert(ChildOf(entity_of[&parent]));
             }
         }
-        scene.world.resource_mut::<SceneWarnings>().0.extend(context.warnings.drain(..));
+        scene.world.resource_mut::<SceneWarnings>().0.append(&mut context.warnings);
         scene.update();
         scene
     }
@@ -651,7 +651,6 @@ impl SceneFile {
     /// Imports `model` under entity `root` and applies the file's changes; returns the entity
     /// of every node id the file names.
     fn load_model_entities(
-        &self,
         scene: &mut Scene,
         root_id: u64,
         root: Entity,
@@ -693,19 +692,18 @@ impl SceneFile {
         };
         let mut entity_of_id = HashMap::new();
         for node in &model.nodes {
-            let entity = match by_key.get(&node.node) {
-                Some(&e) => e,
-                None => {
-                    if missing.is_none() {
-                        context.warnings.push(format!(
-                            "{}: node {:?} (entity {}) is no longer in the model; kept as an empty entity",
-                            resolved.display(),
-                            node.node,
-                            node.id
-                        ));
-                    }
-                    spawn_missing_node(world, root, root_id, &node.node, node.id, overrides[&node.node].1.clone())
+            let entity = if let Some(&e) = by_key.get(&node.node) {
+                e
+            } else {
+                if missing.is_none() {
+                    context.warnings.push(format!(
+                        "{}: node {:?} (entity {}) is no longer in the model; kept as an empty entity",
+                        resolved.display(),
+                        node.node,
+                        node.id
+                    ));
                 }
+                spawn_missing_node(world, root, root_id, &node.node, node.id, overrides[&node.node].1.clone())
             };
             entity_of_id.insert(node.id, entity);
         }

@@ -133,6 +133,7 @@ impl LoadContext {
 /// left out; `overrides` (by node key) set ids and changed values; other nodes get the id
 /// `id_of(node index)`. Returns the entity of each node key made.
 #[expect(clippy::too_many_arguments, reason = "one call site, each argument a distinct input")]
+#[expect(clippy::implicit_hasher, reason = "one call site, with the standard hasher")]
 pub fn instantiate(
     world: &mut World,
     root: Entity,
@@ -234,19 +235,18 @@ pub fn node_override(
     transform: &Transform,
     material: Option<&PhongMaterial>,
 ) -> NodeOverride {
-    match &node.base {
-        Some(base) => NodeOverride {
+    if let Some(base) = &node.base {
+        NodeOverride {
             name: (name != base.name).then(|| name.to_owned()),
             transform: (*transform != base.transform).then_some(*transform),
             material: material.filter(|m| Some(*m) != base.material.as_ref()).map(|m| without_model_texture(m, base)),
-        },
-        None => {
-            let kept = &node.loaded_override;
-            NodeOverride {
-                name: kept.name.as_ref().map(|_| name.to_owned()),
-                transform: kept.transform.map(|_| *transform),
-                material: kept.material.as_ref().and(material).cloned(),
-            }
+        }
+    } else {
+        let kept = &node.loaded_override;
+        NodeOverride {
+            name: kept.name.as_ref().map(|_| name.to_owned()),
+            transform: kept.transform.map(|_| *transform),
+            material: kept.material.as_ref().and(material).cloned(),
         }
     }
 }
