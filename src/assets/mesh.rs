@@ -106,7 +106,8 @@ impl MeshData {
         if self.indices.is_empty() {
             return false;
         }
-        let mut welded: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut welded: rustc_hash::FxHashMap<[u32; 3], u32> = rustc_hash::FxHashMap::default();
+        welded.reserve(self.positions.len());
         let ids: Vec<u32> = self
             .positions
             .iter()
@@ -115,7 +116,8 @@ impl MeshData {
                 *welded.entry(p.map(f32::to_bits)).or_insert(next)
             })
             .collect();
-        let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+        let mut edges: rustc_hash::FxHashMap<u64, i32> = rustc_hash::FxHashMap::default();
+        edges.reserve(self.indices.len() / 2 + 1);
         for tri in self.indices.chunks_exact(3) {
             let [a, b, c] = [0, 1, 2].map(|k| ids[tri[k] as usize]);
             if a == b || b == c || c == a {
@@ -123,7 +125,7 @@ impl MeshData {
             }
             for (from, to) in [(a, b), (b, c), (c, a)] {
                 let (key, step) = if from < to { ((from, to), 1) } else { ((to, from), 1 << 16) };
-                *edges.entry(key).or_insert(0) += step;
+                *edges.entry(u64::from(key.0) << 32 | u64::from(key.1)).or_insert(0) += step;
             }
         }
         edges.values().all(|&count| count == 1 + (1 << 16))

@@ -1,9 +1,6 @@
-//! Geometry helpers the importers share: polygon triangulation by ear clipping (`earcut`) and
-//! generated normals (angle weighted, split by smoothing group).
+//! Geometry helpers for the importers: polygon triangulation by ear clipping (`earcut`).
 
-use std::collections::HashMap;
-
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 
 /// The polygon's normal by Newell's method: robust for concave and slightly non-planar
 /// polygons; its length is twice the polygon's area.
@@ -53,41 +50,6 @@ pub fn triangulate_polygon(corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool
     true
 }
 
-/// The angle at corner `b` of the triangle `a b c`, in radians (0 when degenerate).
-pub fn corner_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    let (u, v) = (a - b, c - b);
-    let denominator = u.length() * v.length();
-    if denominator > 0.0 { (u.dot(v) / denominator).clamp(-1.0, 1.0).acos() } else { 0.0 }
-}
-
-/// Accumulates angle-weighted face normals per (welded position, smoothing group).
-#[derive(Default)]
-pub struct SmoothNormals {
-    sums: HashMap<([u32; 3], u32), DVec3>,
-}
-
-impl SmoothNormals {
-    fn key(position: Vec3, group: u32) -> ([u32; 3], u32) {
-        (position.to_array().map(f32::to_bits), group)
-    }
-
-    /// Adds triangle `a b c` (positions) in smoothing `group`.
-    pub fn add_triangle(&mut self, [a, b, c]: [Vec3; 3], group: u32) {
-        let [da, db, dc] = [a, b, c].map(Vec3::as_dvec3);
-        let Some(face) = (db - da).cross(dc - da).try_normalize() else {
-            return;
-        };
-        for (p, w) in [(a, corner_angle(dc, da, db)), (b, corner_angle(da, db, dc)), (c, corner_angle(db, dc, da))] {
-            *self.sums.entry(Self::key(p, group)).or_insert(DVec3::ZERO) += face * w;
-        }
-    }
-
-    /// The smooth normal at `position` in `group` (zero where every face there is degenerate).
-    pub fn normal(&self, position: Vec3, group: u32) -> Vec3 {
-        self.sums.get(&Self::key(position, group)).map_or(Vec3::ZERO, |n| n.normalize_or_zero().as_vec3())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,18 +71,5 @@ mod tests {
             })
             .sum();
         assert!((area - 3.0).abs() < 1e-12, "area {area}");
-    }
-
-    #[test]
-    fn smooth_normals_are_angle_weighted() {
-        // A corner of a cube: three faces meet at the origin, equal angles, so the normal is the diagonal.
-        let mut s = SmoothNormals::default();
-        let o = Vec3::ZERO;
-        s.add_triangle([o, Vec3::Y, Vec3::X], 1);
-        s.add_triangle([o, Vec3::Z, Vec3::Y], 1);
-        s.add_triangle([o, Vec3::X, Vec3::Z], 1);
-        let n = s.normal(o, 1);
-        assert!(n.abs_diff_eq(-Vec3::ONE.normalize(), 1e-6), "{n}");
-        assert_eq!(s.normal(o, 2), Vec3::ZERO);
     }
 }

@@ -12,7 +12,9 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 
-use super::mesh_build::{SmoothNormals, triangulate_polygon};
+use rustc_hash::FxHashMap;
+
+use super::mesh_build::triangulate_polygon;
 use super::{ImportError, ImportOptions, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Sampler, TextureData, UvTransform};
@@ -29,59 +31,62 @@ struct Scan {
     points: usize,
 }
 
-fn scan(text: &str) -> Scan {
+/// Scans the bytes (no UTF-8 check: only ASCII keywords matter) line by line. Lines are found
+/// with `memchr` and most (`v`, `vt`, `vn`) are dismissed by their first bytes.
+fn scan(bytes: &[u8]) -> Scan {
     let mut scan = Scan::default();
     let mut group = 1;
-    for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("f") => match words.count() {
+    let mut start = 0;
+    let mut line_number = 0;
+    let ends = memchr::memchr_iter(b'\n', bytes).chain(std::iter::once(bytes.len()));
+    for end in ends {
+        line_number += 1;
+        let line = &bytes[start..end];
+        start = end + 1;
+        let line = line.trim_ascii_start();
+        let (Some(&keyword), rest) = (line.first(), line.get(1..).unwrap_or_default()) else {
+            continue;
+        };
+        if !matches!(keyword, b'f' | b'l' | b'p' | b's') || !rest.first().is_none_or(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let mut words = rest.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty());
+        match keyword {
+            b'f' => match words.take(3).count() {
                 0 => {}
                 1 => scan.points += 1,
                 2 => scan.lines += 1,
-                _ => scan.faces.push((i + 1, group)),
+                _ => scan.faces.push((line_number, group)),
             },
-            Some("l") => scan.lines += 1,
-            Some("p") => scan.points += 1,
-            Some("s") => {
+            b'l' => scan.lines += 1,
+            b'p' => scan.points += 1,
+            _ => {
                 scan.has_smoothing_groups = true;
                 group = match words.next() {
-                    None | Some("off" | "0") => 0,
-                    Some(n) => n.parse().unwrap_or(1),
+                    None | Some(b"off" | b"0") => 0,
+                    Some(n) => std::str::from_utf8(n).ok().and_then(|n| n.parse().ok()).unwrap_or(1),
                 };
             }
-            _ => {}
         }
     }
     scan
 }
 
-/// One corner of a face: indices into tobj's per-model arrays.
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
-struct Corner {
-    position: u32,
-    uv: Option<u32>,
-    normal: NormalSource,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
-enum NormalSource {
-    File(u32),
-    Smooth(u32),
-    Flat(u32),
-}
-
 pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| ImportError::invalid(path, format!(":{}", line_at(bytes, e.valid_up_to())), "not UTF-8 text"))?;
-    let scan = scan(text);
+    // Most files have no smoothing groups, lines or points: then the scan is not needed.
+    let mentions =
+        |keyword: u8| bytes.first() == Some(&keyword) || memchr::memmem::find(bytes, &[b'\n', keyword]).is_some();
+    let scan = if mentions(b's') || mentions(b'l') || mentions(b'p') { scan(bytes) } else { Scan::default() };
     let warnings = RefCell::new(Vec::new());
     let load_options =
         tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
     let (models, materials) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &load_options, |name| {
         load_mtl_files(path, name, options, &warnings)
     })
-    .map_err(|e| locate_error(path, text, e))?;
+    .map_err(|e| match std::str::from_utf8(bytes) {
+        Ok(text) => locate_error(path, text, e),
+        Err(bad) => ImportError::invalid(path, format!(":{}", line_at(bytes, bad.valid_up_to())), "not UTF-8 text"),
+    })?;
     let mut warnings = warnings.into_inner();
     let materials = materials.unwrap_or_default();
     if scan.lines > 0 || scan.points > 0 {
@@ -95,7 +100,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
 
     let face_total: usize = models.iter().map(|m| face_count(&m.mesh)).sum();
     let groups_usable = face_total == scan.faces.len();
-    if !groups_usable {
+    if scan.has_smoothing_groups && !groups_usable {
         warnings.push(format!(
             "{}: could not match {} faces read by tobj to the {} face lines; smoothing groups ignored",
             path.display(),
@@ -275,6 +280,9 @@ fn material(
 
 /// Builds one mesh from a tobj model: polygons triangulated, vertices split where position,
 /// texture coordinate or normal differ, normals generated where the file has none.
+///
+/// This runs once per model on every import, so it avoids hashing per corner: vertices are
+/// found through a chain per position index, and smooth normals are summed per welded position.
 fn build_mesh(
     path: &Path,
     mesh: &tobj::Mesh,
@@ -282,13 +290,8 @@ fn build_mesh(
     has_smoothing_groups: bool,
     warnings: &mut Vec<String>,
 ) -> MeshData {
-    let position = |i: u32| {
-        Vec3::new(
-            mesh.positions[3 * i as usize],
-            mesh.positions[3 * i as usize + 1],
-            mesh.positions[3 * i as usize + 2],
-        )
-    };
+    let position = |i: u32| Vec3::from_slice(&mesh.positions[3 * i as usize..3 * i as usize + 3]);
+    let position_count = mesh.positions.len() / 3;
     let normal_count = (mesh.normals.len() / 3) as u32;
     let uv_count = (mesh.texcoords.len() / 2) as u32;
     let has_file_normals = !mesh.normal_indices.is_empty()
@@ -303,11 +306,12 @@ fn build_mesh(
         && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
     let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
 
-    // Faces as corner ranges, and each one's triangles (indices into `mesh.indices`).
-    let mut triangles: Vec<([usize; 3], u32, u32)> = Vec::new(); // corners, group, face
-    let mut start = 0;
+    // Triangles as corner indices (into `mesh.indices`), with their smoothing group.
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
+    let mut triangle_groups: Vec<u32> = Vec::with_capacity(mesh.indices.len());
+    let mut polygon = Polygon::default();
+    let mut start = 0usize;
     let mut fan_faces = 0;
-    let mut local = Vec::new();
     for face in 0..face_count(mesh) {
         let arity = if mesh.face_arities.is_empty() { 3 } else { mesh.face_arities[face] as usize };
         // Without `s` statements (or when they cannot be matched) every face is smooth.
@@ -315,14 +319,11 @@ fn build_mesh(
             Some(g) if has_smoothing_groups => g[face].1,
             _ => 1,
         };
-        let corners: Vec<DVec3> = (start..start + arity).map(|k| position(mesh.indices[k]).as_dvec3()).collect();
-        local.clear();
-        if arity >= 3 && !triangulate_polygon(&corners, &mut local) {
+        let first = triangles.len();
+        if !polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
             fan_faces += 1;
         }
-        for t in &local {
-            triangles.push(([start + t[0], start + t[1], start + t[2]], group, face as u32));
-        }
+        triangle_groups.resize(triangle_groups.len() + triangles.len() - first, group);
         start += arity;
     }
     if fan_faces > 0 {
@@ -332,55 +333,186 @@ fn build_mesh(
         ));
     }
 
-    let mut smooth = SmoothNormals::default();
+    // Positions welded by exact value, so smooth normals also blend across duplicated
+    // positions (unwelded seams, as in the Utah teapot).
+    let mut welded_of_bits: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    welded_of_bits.reserve(position_count);
+    let weld: Vec<u32> = (0..position_count as u32)
+        .map(|i| {
+            let next = welded_of_bits.len() as u32;
+            *welded_of_bits.entry(position(i).to_array().map(f32::to_bits)).or_insert(next)
+        })
+        .collect();
+    let face_normals: Vec<Vec3> = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|k| position(mesh.indices[k as usize]));
+            (b - a).cross(c - a)
+        })
+        .collect();
+    // Area-weighted sums per (welded position, group): one slot per welded position for the
+    // first group seen there, a map for the rare positions shared by several groups.
+    let mut smooth_first: Vec<(u32, Vec3)> = vec![(u32::MAX, Vec3::ZERO); welded_of_bits.len()];
+    let mut smooth_more: FxHashMap<(u32, u32), Vec3> = FxHashMap::default();
     if !has_file_normals {
-        for (corners, group, _) in &triangles {
-            if *group != 0 {
-                smooth.add_triangle(corners.map(|k| position(mesh.indices[k])), *group);
+        for (t, (&group, &n)) in triangles.iter().zip(triangle_groups.iter().zip(&face_normals)) {
+            if group == 0 {
+                continue;
+            }
+            for &k in t {
+                let w = weld[mesh.indices[k as usize] as usize];
+                let slot = &mut smooth_first[w as usize];
+                if slot.0 == u32::MAX || slot.0 == group {
+                    *slot = (group, slot.1 + n);
+                } else {
+                    *smooth_more.entry((w, group)).or_insert(Vec3::ZERO) += n;
+                }
             }
         }
     }
+    let smooth_normal = |w: u32, group: u32| {
+        let slot = smooth_first[w as usize];
+        let sum = if slot.0 == group { slot.1 } else { smooth_more.get(&(w, group)).copied().unwrap_or(Vec3::ZERO) };
+        sum.normalize_or_zero()
+    };
+
+    // Vertices: a chain per position index of the (uv, normal) variants made so far.
     let mut out = MeshData::default();
-    let mut vertex_of: HashMap<Corner, u32> = HashMap::new();
-    let mut face_normals: HashMap<u32, Vec3> = HashMap::new();
-    for (corners, group, face) in &triangles {
-        let flat = || {
-            let [a, b, c] = corners.map(|k| position(mesh.indices[k]));
-            (b - a).cross(c - a).normalize_or_zero()
-        };
-        let mut tri = [0; 3];
-        for (slot, &k) in corners.iter().enumerate() {
+    let mut head: Vec<u32> = vec![u32::MAX; position_count];
+    let mut variants: Vec<(u32, u32, u32)> = Vec::with_capacity(position_count); // (uv, normal key, next)
+    for (t, (&group, &face_normal)) in triangles.iter().zip(triangle_groups.iter().zip(&face_normals)) {
+        let mut tri = [0u32; 3];
+        for (slot, &k) in t.iter().enumerate() {
+            let k = k as usize;
             let p = mesh.indices[k];
-            let normal = if has_file_normals {
-                NormalSource::File(mesh.normal_indices[k])
-            } else if *group == 0 {
-                NormalSource::Flat(*face)
+            let uv = if has_uvs { mesh.texcoord_indices[k] } else { u32::MAX };
+            // Normal keys: file normal index; or group (smooth); or a flat face, keyed by its
+            // triangle index with the top bit set.
+            let triangle_index = out.indices.len() / 3;
+            let normal_key = if has_file_normals {
+                mesh.normal_indices[k]
+            } else if group == 0 {
+                (1 << 31) | triangle_index as u32
             } else {
-                NormalSource::Smooth(*group)
+                group
             };
-            let corner = Corner { position: p, uv: has_uvs.then(|| mesh.texcoord_indices[k]), normal };
-            tri[slot] = *vertex_of.entry(corner).or_insert_with(|| {
-                let n = match normal {
-                    NormalSource::File(n) => Vec3::from_slice(&mesh.normals[3 * n as usize..3 * n as usize + 3]),
-                    NormalSource::Smooth(g) => smooth.normal(position(p), g),
-                    NormalSource::Flat(f) => *face_normals.entry(f).or_insert_with(flat),
+            let mut at = head[p as usize];
+            while at != u32::MAX && (variants[at as usize].0 != uv || variants[at as usize].1 != normal_key) {
+                at = variants[at as usize].2;
+            }
+            if at == u32::MAX {
+                let n = if has_file_normals {
+                    let n = mesh.normal_indices[k] as usize;
+                    Vec3::from_slice(&mesh.normals[3 * n..3 * n + 3])
+                } else if group == 0 {
+                    face_normal.normalize_or_zero()
+                } else {
+                    smooth_normal(weld[p as usize], group)
                 };
-                let index = out.push_vertex(position(p), if n.is_finite() { n } else { Vec3::ZERO });
-                if let Some(t) = corner.uv {
-                    let (u, v) = (mesh.texcoords[2 * t as usize], mesh.texcoords[2 * t as usize + 1]);
+                at = out.push_vertex(position(p), if n.is_finite() { n } else { Vec3::ZERO });
+                variants.push((uv, normal_key, head[p as usize]));
+                head[p as usize] = at;
+                if has_uvs {
+                    let (u, v) = (mesh.texcoords[2 * uv as usize], mesh.texcoords[2 * uv as usize + 1]);
                     // OBJ puts v = 0 at the bottom of the image; Lantern at the top.
                     out.uvs.push([u, 1.0 - v]);
                 }
                 if has_colors {
                     out.colors.push([0, 1, 2].map(|c| mesh.vertex_color[3 * p as usize + c]));
                 }
-                index
-            });
+            }
+            tri[slot] = at;
         }
         out.push_triangle(tri[0], tri[1], tri[2]);
     }
-    out.closed = out.is_closed_surface();
+    out.closed = closed_surface(&triangles, |k| weld[mesh.indices[k as usize] as usize], welded_of_bits.len());
     out
+}
+
+/// [`MeshData::is_closed_surface`] on corner triangles, with positions already welded: every
+/// directed edge a -> b appears once, and so does b -> a. Checked through each vertex's list
+/// of outgoing edges (compressed rows), which needs no hashing.
+fn closed_surface(triangles: &[[u32; 3]], welded: impl Fn(u32) -> u32, vertex_count: usize) -> bool {
+    if triangles.is_empty() {
+        return false;
+    }
+    let mut row_start = vec![0u32; vertex_count + 1];
+    for t in triangles {
+        let [a, b, c] = t.map(&welded);
+        if a == b || b == c || c == a {
+            return false;
+        }
+        for v in [a, b, c] {
+            row_start[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        row_start[v + 1] += row_start[v];
+    }
+    let mut fill = row_start.clone();
+    let mut targets = vec![0u32; triangles.len() * 3];
+    for t in triangles {
+        let [a, b, c] = t.map(&welded);
+        for (from, to) in [(a, b), (b, c), (c, a)] {
+            targets[fill[from as usize] as usize] = to;
+            fill[from as usize] += 1;
+        }
+    }
+    let row = |v: u32| &targets[row_start[v as usize] as usize..row_start[v as usize + 1] as usize];
+    (0..vertex_count as u32).all(|a| {
+        row(a).iter().all(|&b| {
+            row(a).iter().filter(|&&x| x == b).count() == 1 && row(b).iter().filter(|&&x| x == a).count() == 1
+        })
+    })
+}
+
+/// Triangulates one face, reusing buffers between faces.
+#[derive(Default)]
+struct Polygon {
+    corners: Vec<DVec3>,
+    triangles: Vec<[usize; 3]>,
+}
+
+impl Polygon {
+    /// Appends the triangles of the face whose corners are `start..start + arity` (as corner
+    /// indices). Returns `false` when a polygon had to be cut as a fan.
+    fn triangulate(
+        &mut self,
+        start: usize,
+        arity: usize,
+        position: impl Fn(usize) -> Vec3,
+        out: &mut Vec<[u32; 3]>,
+    ) -> bool {
+        let corner = |i: usize| (start + i) as u32;
+        match arity {
+            0..=2 => true,
+            3 => {
+                out.push([corner(0), corner(1), corner(2)]);
+                true
+            }
+            4 => {
+                // A quad is cut along the diagonal whose two triangles both face the quad's
+                // way; for a concave quad only the diagonal through its reflex corner does.
+                let [a, b, c, d] = [0, 1, 2, 3].map(|i| position(start + i));
+                let normal = (c - a).cross(d - b);
+                let first = (b - a).cross(c - a).dot(normal) > 0.0 && (c - a).cross(d - a).dot(normal) > 0.0;
+                if first {
+                    out.extend([[corner(0), corner(1), corner(2)], [corner(0), corner(2), corner(3)]]);
+                } else {
+                    out.extend([[corner(1), corner(2), corner(3)], [corner(1), corner(3), corner(0)]]);
+                }
+                true
+            }
+            _ => {
+                self.corners.clear();
+                self.corners.extend((0..arity).map(|i| position(start + i).as_dvec3()));
+                self.triangles.clear();
+                let simple = triangulate_polygon(&self.corners, &mut self.triangles);
+                out.extend(self.triangles.iter().map(|t| t.map(corner)));
+                simple
+            }
+        }
+    }
 }
 
 /// Turns a tobj error into one naming the line, found by checking the text again.
