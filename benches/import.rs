@@ -1,6 +1,6 @@
 //! Import speed: Lantern's OBJ import against tobj's parse alone on the same file (the
 //! overhead is triangulation, normals, vertex welding and checks), and glTF import of
-//! FlightHelmet (95k triangles, 15 PNG textures of which 5 are decoded, with mipmaps).
+//! `FlightHelmet` (95k triangles, 15 PNG textures of which 5 are decoded, with mipmaps).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -24,7 +24,7 @@ fn obj(c: &mut Criterion) {
                     ignore_lines: true,
                 };
                 black_box(tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &options, |_| {
-                    Ok((Vec::new(), Default::default()))
+                    Ok((Vec::new(), std::collections::HashMap::default()))
                 }))
             });
         });

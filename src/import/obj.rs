@@ -111,7 +111,22 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
     let mut textures: HashMap<String, Option<Arc<TextureData>>> = HashMap::new();
     let phong: Vec<PhongMaterial> =
         materials.iter().map(|m| material(path, m, options, &mut textures, &mut warnings)).collect();
+    let groups = groups_usable.then_some(&scan);
+    let mut model = build_nodes(path, &models, &materials, &phong, groups, &mut warnings);
+    model.warnings = warnings;
+    Ok(model)
+}
 
+/// One node per object (tobj model name) and, where an object's faces change material, a child
+/// per material. `scan` is `Some` when its faces match tobj's, for smoothing groups.
+fn build_nodes(
+    path: &Path,
+    models: &[tobj::Model],
+    materials: &[tobj::Material],
+    phong: &[PhongMaterial],
+    scan: Option<&Scan>,
+    warnings: &mut Vec<String>,
+) -> Model {
     let mut model = Model::default();
     let mut keys: HashMap<String, usize> = HashMap::new();
     let mut face_base = 0;
@@ -152,8 +167,9 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
             light: None,
         });
         for (part, face_start) in parts.iter().zip(part_bases) {
-            let groups = groups_usable.then(|| &scan.faces[face_start..face_start + face_count(&part.mesh)]);
-            let mesh = build_mesh(path, &part.mesh, groups, scan.has_smoothing_groups, &mut warnings);
+            let face_groups = scan.map(|s| &s.faces[face_start..face_start + face_count(&part.mesh)]);
+            let mesh =
+                build_mesh(path, &part.mesh, face_groups, scan.is_some_and(|s| s.has_smoothing_groups), warnings);
             let material = match part.mesh.material_id {
                 Some(id) if id < phong.len() => phong[id].clone(),
                 _ => PhongMaterial::default(),
@@ -177,8 +193,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
             }
         }
     }
-    model.warnings = warnings;
-    Ok(model)
+    model
 }
 
 fn face_count(mesh: &tobj::Mesh) -> usize {
@@ -306,26 +321,7 @@ fn build_mesh(
         && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
     let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
 
-    // Triangles as corner indices (into `mesh.indices`), with their smoothing group.
-    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
-    let mut triangle_groups: Vec<u32> = Vec::with_capacity(mesh.indices.len());
-    let mut polygon = Polygon::default();
-    let mut start = 0usize;
-    let mut fan_faces = 0;
-    for face in 0..face_count(mesh) {
-        let arity = if mesh.face_arities.is_empty() { 3 } else { mesh.face_arities[face] as usize };
-        // Without `s` statements (or when they cannot be matched) every face is smooth.
-        let group = match groups {
-            Some(g) if has_smoothing_groups => g[face].1,
-            _ => 1,
-        };
-        let first = triangles.len();
-        if !polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
-            fan_faces += 1;
-        }
-        triangle_groups.resize(triangle_groups.len() + triangles.len() - first, group);
-        start += arity;
-    }
+    let (triangles, triangle_groups, fan_faces) = triangulate_faces(mesh, groups, has_smoothing_groups);
     if fan_faces > 0 {
         warnings.push(format!(
             "{}: {fan_faces} self-intersecting or degenerate polygons triangulated as fans",
@@ -350,30 +346,12 @@ fn build_mesh(
             (b - a).cross(c - a)
         })
         .collect();
-    // Area-weighted sums per (welded position, group): one slot per welded position for the
-    // first group seen there, a map for the rare positions shared by several groups.
-    let mut smooth_first: Vec<(u32, Vec3)> = vec![(u32::MAX, Vec3::ZERO); welded_of_bits.len()];
-    let mut smooth_more: FxHashMap<(u32, u32), Vec3> = FxHashMap::default();
-    if !has_file_normals {
-        for (t, (&group, &n)) in triangles.iter().zip(triangle_groups.iter().zip(&face_normals)) {
-            if group == 0 {
-                continue;
-            }
-            for &k in t {
-                let w = weld[mesh.indices[k as usize] as usize];
-                let slot = &mut smooth_first[w as usize];
-                if slot.0 == u32::MAX || slot.0 == group {
-                    *slot = (group, slot.1 + n);
-                } else {
-                    *smooth_more.entry((w, group)).or_insert(Vec3::ZERO) += n;
-                }
-            }
-        }
-    }
-    let smooth_normal = |w: u32, group: u32| {
-        let slot = smooth_first[w as usize];
-        let sum = if slot.0 == group { slot.1 } else { smooth_more.get(&(w, group)).copied().unwrap_or(Vec3::ZERO) };
-        sum.normalize_or_zero()
+    let smooth = if has_file_normals {
+        SmoothNormals::default()
+    } else {
+        SmoothNormals::new(&triangles, &triangle_groups, &face_normals, welded_of_bits.len(), |k| {
+            weld[mesh.indices[k as usize] as usize]
+        })
     };
 
     // Vertices: a chain per position index of the (uv, normal) variants made so far.
@@ -407,7 +385,7 @@ fn build_mesh(
                 } else if group == 0 {
                     face_normal.normalize_or_zero()
                 } else {
-                    smooth_normal(weld[p as usize], group)
+                    smooth.normal(weld[p as usize], group)
                 };
                 at = out.push_vertex(position(p), if n.is_finite() { n } else { Vec3::ZERO });
                 variants.push((uv, normal_key, head[p as usize]));
@@ -464,6 +442,78 @@ fn closed_surface(triangles: &[[u32; 3]], welded: impl Fn(u32) -> u32, vertex_co
             row(a).iter().filter(|&&x| x == b).count() == 1 && row(b).iter().filter(|&&x| x == a).count() == 1
         })
     })
+}
+
+/// Area-weighted sums of face normals per (welded position, smoothing group): one slot per
+/// welded position for the first group seen there, a map for the rare positions shared by
+/// several groups. Group 0 (`s off`) is flat and not summed.
+#[derive(Default)]
+struct SmoothNormals {
+    first: Vec<(u32, Vec3)>,
+    more: FxHashMap<(u32, u32), Vec3>,
+}
+
+impl SmoothNormals {
+    fn new(
+        triangles: &[[u32; 3]],
+        groups: &[u32],
+        face_normals: &[Vec3],
+        welded_count: usize,
+        welded: impl Fn(u32) -> u32,
+    ) -> Self {
+        let mut sums = Self { first: vec![(u32::MAX, Vec3::ZERO); welded_count], more: FxHashMap::default() };
+        for (t, (&group, &n)) in triangles.iter().zip(groups.iter().zip(face_normals)) {
+            if group == 0 {
+                continue;
+            }
+            for &k in t {
+                let w = welded(k);
+                let slot = &mut sums.first[w as usize];
+                if slot.0 == u32::MAX || slot.0 == group {
+                    *slot = (group, slot.1 + n);
+                } else {
+                    *sums.more.entry((w, group)).or_insert(Vec3::ZERO) += n;
+                }
+            }
+        }
+        sums
+    }
+
+    fn normal(&self, welded: u32, group: u32) -> Vec3 {
+        let slot = self.first[welded as usize];
+        let sum = if slot.0 == group { slot.1 } else { self.more.get(&(welded, group)).copied().unwrap_or(Vec3::ZERO) };
+        sum.normalize_or_zero()
+    }
+}
+
+/// Every face of `mesh` as triangles of corner indices (into `mesh.indices`), each with its
+/// smoothing group, and how many polygons had to be cut as fans.
+fn triangulate_faces(
+    mesh: &tobj::Mesh,
+    groups: Option<&[(usize, u32)]>,
+    has_smoothing_groups: bool,
+) -> (Vec<[u32; 3]>, Vec<u32>, usize) {
+    let position = |i: u32| Vec3::from_slice(&mesh.positions[3 * i as usize..3 * i as usize + 3]);
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
+    let mut triangle_groups: Vec<u32> = Vec::with_capacity(mesh.indices.len());
+    let mut polygon = Polygon::default();
+    let mut start = 0usize;
+    let mut fan_faces = 0;
+    for face in 0..face_count(mesh) {
+        let arity = if mesh.face_arities.is_empty() { 3 } else { mesh.face_arities[face] as usize };
+        // Without `s` statements (or when they cannot be matched) every face is smooth.
+        let group = match groups {
+            Some(g) if has_smoothing_groups => g[face].1,
+            _ => 1,
+        };
+        let first = triangles.len();
+        if !polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
+            fan_faces += 1;
+        }
+        triangle_groups.resize(triangle_groups.len() + triangles.len() - first, group);
+        start += arity;
+    }
+    (triangles, triangle_groups, fan_faces)
 }
 
 /// Triangulates one face, reusing buffers between faces.
