@@ -229,8 +229,10 @@ impl UvTransform {
     /// `translation * rotation * scale`, as `KHR_texture_transform` defines it.
     pub fn from_offset_rotation_scale(offset: DVec2, rotation_rad: f64, scale: DVec2) -> Self {
         let (s, c) = rotation_rad.sin_cos();
-        // The extension's GLSL builds the rotation column by column: (cos, sin), (-sin, cos).
-        Self { rows: [[c * scale.x, -s * scale.y, offset.x], [s * scale.x, c * scale.y, offset.y]] }
+        // The ratified extension's rotation has rows (cos, sin), (-sin, cos): with v pointing
+        // down the image, a positive angle turns the texture counter-clockwise on screen. The
+        // sample model TextureTransformTest shows which way is right (its green markers).
+        Self { rows: [[c * scale.x, s * scale.y, offset.x], [-s * scale.x, c * scale.y, offset.y]] }
     }
 
     pub fn apply(&self, uv: DVec2) -> DVec2 {
@@ -282,7 +284,7 @@ mod tests {
     #[test]
     fn texture_transform_matches_the_extension_definition() {
         let m = UvTransform::from_offset_rotation_scale(DVec2::new(0.5, 0.0), std::f64::consts::FRAC_PI_2, DVec2::ONE);
-        // Rotation by +90 degrees maps (1, 0) to (0, 1), then the offset.
-        assert!(m.apply(DVec2::new(1.0, 0.0)).abs_diff_eq(DVec2::new(0.5, 1.0), 1e-12));
+        // Rotation by +90 degrees maps (1, 0) to (0, -1), then the offset.
+        assert!(m.apply(DVec2::new(1.0, 0.0)).abs_diff_eq(DVec2::new(0.5, -1.0), 1e-12));
     }
 }
