@@ -149,6 +149,13 @@ pub enum MeshKey {
     Placeholder,
 }
 
+impl MeshKey {
+    /// Whether this is one of the meshes drawn at lights.
+    pub fn is_light_mesh(&self) -> bool {
+        matches!(self, Self::LightPoint | Self::LightSpot | Self::LightDirectional)
+    }
+}
+
 /// Every mesh the scene draws, built on first use and shared by all instances.
 #[derive(Default, bevy_ecs::prelude::Resource)]
 pub struct MeshLibrary {

@@ -7,6 +7,7 @@ pub mod file;
 pub mod mesh_ref;
 pub mod model;
 pub mod propagate;
+pub mod render_sync;
 pub mod view;
 
 use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
@@ -51,11 +52,13 @@ impl Scene {
         world.insert_resource(SceneSettings::default());
         world.insert_resource(crate::assets::mesh::MeshLibrary::default());
         world.insert_resource(SceneWarnings::default());
+        world.insert_resource(render_sync::DrawSlots::default());
         let mut schedule = Schedule::new(SceneUpdate);
         schedule.configure_sets(
             (SceneSystems::Input, SceneSystems::Edit, SceneSystems::Propagate, SceneSystems::PrepareRender).chain(),
         );
         schedule.add_systems(propagate::propagate_transforms.in_set(SceneSystems::Propagate));
+        schedule.add_systems(render_sync::sync_draws.in_set(SceneSystems::PrepareRender));
         Self { world, schedule }
     }
 

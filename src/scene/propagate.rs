@@ -2,7 +2,7 @@
 //!
 //! Driven by change detection: a subtree is recomputed only below an entity whose [`Transform`]
 //! or parent changed, and [`GlobalTransform`] is written only when its value changes, so a static
-//! scene marks nothing changed and the renderer uploads nothing.
+//! scene costs nothing, marks nothing changed, and the renderer uploads nothing.
 
 use bevy_ecs::prelude::*;
 use glam::DAffine3;
@@ -10,30 +10,41 @@ use glam::DAffine3;
 use super::components::{GlobalTransform, Transform};
 
 /// What propagation reads and writes at each node of the hierarchy.
-type NodeData =
-    (Ref<'static, Transform>, Option<Ref<'static, ChildOf>>, &'static mut GlobalTransform, Option<&'static Children>);
+type NodeData = (&'static Transform, Option<&'static ChildOf>, &'static mut GlobalTransform, Option<&'static Children>);
+
+/// Entities whose subtree must be recomputed: their own transform or parent changed, or they
+/// are new.
+type Dirty = Or<(Changed<Transform>, Changed<ChildOf>, Added<GlobalTransform>)>;
 
 /// Recomputes [`GlobalTransform`] wherever a local transform or the hierarchy changed.
+///
+/// The work follows what changed, not the size of the scene: only the subtrees below changed
+/// entities are walked (a subtree below two changed entities is walked twice, which gives the
+/// same result). Each walk starts from the parent's current world transform.
 pub fn propagate_transforms(
-    roots: Query<Entity, (With<Transform>, Without<ChildOf>)>,
-    mut nodes: Query<NodeData>,
+    mut queries: ParamSet<(Query<Entity, (With<Transform>, Dirty)>, Query<NodeData>)>,
     mut orphaned: RemovedComponents<ChildOf>,
 ) {
-    let orphaned: Vec<Entity> = orphaned.read().collect();
-    let mut stack: Vec<(Entity, DAffine3, bool)> =
-        roots.iter().map(|root| (root, DAffine3::IDENTITY, orphaned.contains(&root))).collect();
-    while let Some((entity, world_from_parent, parent_changed)) = stack.pop() {
-        let Ok((transform, child_of, mut global, children)) = nodes.get_mut(entity) else {
+    let mut starts: Vec<Entity> = queries.p0().iter().collect();
+    let mut nodes = queries.p1();
+    starts.extend(orphaned.read().filter(|e| nodes.contains(*e)));
+    let mut stack: Vec<(Entity, DAffine3)> = Vec::new();
+    for start in starts {
+        let Ok((_, child_of, _, _)) = nodes.get(start) else {
             continue;
         };
-        let changed =
-            parent_changed || transform.is_changed() || child_of.is_some_and(|c| c.is_changed()) || global.is_added();
-        if changed {
+        let parent = child_of.map(ChildOf::parent);
+        let world_from_parent = parent.and_then(|p| nodes.get(p).ok()).map_or(DAffine3::IDENTITY, |(_, _, g, _)| g.0);
+        stack.push((start, world_from_parent));
+        while let Some((entity, world_from_parent)) = stack.pop() {
+            let Ok((transform, _, mut global, children)) = nodes.get_mut(entity) else {
+                continue;
+            };
             global.set_if_neq(GlobalTransform(world_from_parent * transform.to_affine()));
-        }
-        let world_from_local = global.0;
-        if let Some(children) = children {
-            stack.extend(children.iter().map(|child| (child, world_from_local, changed)));
+            let world_from_local = global.0;
+            if let Some(children) = children {
+                stack.extend(children.iter().map(|child| (child, world_from_local)));
+            }
         }
     }
 }

@@ -10,9 +10,10 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::{DAffine3, DMat3, DMat4, DVec3};
 
-use super::components::{Camera, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection};
+use super::components::{Camera, GlobalTransform, LightKind, Name, Projection};
+use super::render_sync::DrawSlots;
 use super::{EntityId, Scene, SceneSettings};
-use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::{Sampler, TextureData, UvTransform};
 
 /// A camera placed in the world.
@@ -150,69 +151,16 @@ impl SceneView {
         let camera = find_camera(scene, options.camera.as_deref().or(settings.active_camera.as_deref()))?;
         let world = &mut scene.world;
 
-        let mut draws = Vec::new();
-        let mut textures: Vec<Arc<TextureData>> = Vec::new();
-        let mut mesh_query = world.query::<(&EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>();
-        for (id, global, mesh, material) in mesh_query.iter(world) {
-            let default = PhongMaterial::default();
-            let m = material.unwrap_or(&default);
-            let texture = m.diffuse_texture.as_ref().map(|binding| {
-                let index = textures.iter().position(|t| Arc::ptr_eq(t, &binding.texture)).unwrap_or_else(|| {
-                    textures.push(binding.texture.clone());
-                    textures.len() - 1
-                });
-                DrawTexture { index: index as u32, sampler: binding.sampler, uv_transform: binding.uv_transform }
-            });
-            let shading = if mesh.0 == MeshKey::Placeholder {
-                DrawShading::Unlit { color: PLACEHOLDER_COLOR }
-            } else {
-                DrawShading::Phong {
-                    ambient: m.ambient,
-                    diffuse: m.diffuse,
-                    specular: m.specular,
-                    shininess: m.shininess,
-                    emissive: m.emissive,
-                    texture,
-                }
-            };
-            draws.push(DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 });
-        }
-
+        let slots = world.resource::<DrawSlots>();
         let show_light_meshes = settings.show_light_meshes && !options.hide_light_meshes;
-        let mut lights = Vec::new();
-        let mut light_query = world.query::<(&EntityId, &GlobalTransform, &Light)>();
-        for (id, global, light) in light_query.iter(world) {
-            let direction =
-                global.0.transform_vector3(Light::FORWARD_LOCAL).try_normalize().unwrap_or(Light::FORWARD_LOCAL);
-            let a = light.attenuation;
-            lights.push(LightView {
-                kind: light.kind,
-                color: light.color,
-                constant: a.constant,
-                linear: a.linear,
-                quadratic: a.quadratic,
-                position: global.0.translation,
-                direction,
-            });
-            if show_light_meshes {
-                let mesh = match light.kind {
-                    LightKind::Directional => MeshKey::LightDirectional,
-                    LightKind::Point => MeshKey::LightPoint,
-                    LightKind::Spot { .. } => MeshKey::LightSpot,
-                };
-                draws.push(DrawItem {
-                    mesh,
-                    world_from_local: global.0,
-                    shading: DrawShading::Unlit { color: light.color },
-                    entity_id: id.0,
-                });
-            }
-        }
-        // Query order is an ECS detail; renderers see draws in a stable order.
-        draws.sort_by_key(|d| d.entity_id);
-
-        let mut library = world.resource_mut::<MeshLibrary>();
-        let meshes = draws.iter().map(|d| (d.mesh.clone(), library.get_or_build(&d.mesh))).collect();
+        let mut draws: Vec<DrawItem> =
+            slots.items.iter().flatten().filter(|d| show_light_meshes || !d.mesh.is_light_mesh()).cloned().collect();
+        // Slot order is an ECS detail; renderers see draws in a stable order (objects before
+        // the light mesh of the same entity).
+        draws.sort_by_key(|d| (d.entity_id, d.mesh.is_light_mesh()));
+        let meshes = draws.iter().map(|d| (d.mesh.clone(), slots.meshes[&d.mesh].clone())).collect();
+        let lights = slots.lights.clone();
+        let textures = slots.textures.clone();
         Ok(Self { camera, draws, lights, background: settings.background_rgb(), meshes, textures })
     }
 

@@ -1,0 +1,223 @@
+//! What renderers draw, kept between frames and updated from change detection: one slot per
+//! drawn mesh (objects and light meshes), written only when its entity's world transform, mesh
+//! or material changed, and the light list, rebuilt only when a light changed.
+//!
+//! The GPU renderer uploads exactly the slots marked dirty, so a static scene costs nothing.
+//! [`super::view::SceneView::extract`] builds its one-shot view from the same slots, so both
+//! paths agree on what is drawn.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use bevy_ecs::prelude::*;
+
+use super::components::{EntityId, GlobalTransform, Light, LightKind, MeshComponent, PhongMaterial};
+use super::view::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
+use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::texture::TextureData;
+
+/// Which draw of an entity a slot holds: its mesh, or the mesh that shows its light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DrawPart {
+    Mesh,
+    LightMesh,
+}
+
+/// The draws and lights of a scene, slot by slot.
+#[derive(Resource, Default)]
+pub struct DrawSlots {
+    slot_of: HashMap<(Entity, DrawPart), u32>,
+    free: Vec<u32>,
+    /// The draw in each slot; `None` for a free slot.
+    pub items: Vec<Option<DrawItem>>,
+    /// Slots written since [`DrawSlots::take_dirty`] was last called (may repeat).
+    dirty: Vec<u32>,
+    /// Every texture a draw has used; [`DrawTexture::index`] points here.
+    pub textures: Vec<Arc<TextureData>>,
+    /// Texture index by the address of its data (compared, never dereferenced).
+    texture_index: HashMap<usize, u32>,
+    /// The mesh data of every mesh key in use.
+    pub meshes: HashMap<MeshKey, Arc<MeshData>>,
+    /// Lights in entity-id order.
+    pub lights: Vec<LightView>,
+    /// Bumped whenever `lights` changes.
+    pub lights_generation: u64,
+}
+
+impl DrawSlots {
+    /// Slots written since the last call, each once, in increasing order.
+    pub fn take_dirty(&mut self) -> Vec<u32> {
+        let mut dirty = std::mem::take(&mut self.dirty);
+        dirty.sort_unstable();
+        dirty.dedup();
+        dirty
+    }
+
+    /// Number of slots (used and free).
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    fn set(&mut self, key: (Entity, DrawPart), item: DrawItem) {
+        let slot = match self.slot_of.get(&key) {
+            Some(&slot) => slot,
+            None => {
+                let slot = self.free.pop().unwrap_or_else(|| {
+                    self.items.push(None);
+                    (self.items.len() - 1) as u32
+                });
+                self.slot_of.insert(key, slot);
+                slot
+            }
+        };
+        self.items[slot as usize] = Some(item);
+        self.dirty.push(slot);
+    }
+
+    fn clear(&mut self, key: (Entity, DrawPart)) {
+        if let Some(slot) = self.slot_of.remove(&key) {
+            self.items[slot as usize] = None;
+            self.free.push(slot);
+            self.dirty.push(slot);
+        }
+    }
+
+    fn texture(&mut self, texture: &Arc<TextureData>) -> u32 {
+        let key = Arc::as_ptr(texture) as usize;
+        if let Some(&index) = self.texture_index.get(&key) {
+            return index;
+        }
+        let index = self.textures.len() as u32;
+        self.textures.push(texture.clone());
+        self.texture_index.insert(key, index);
+        index
+    }
+
+    fn mesh(&mut self, key: &MeshKey, library: &mut MeshLibrary) {
+        if !self.meshes.contains_key(key) {
+            self.meshes.insert(key.clone(), library.get_or_build(key));
+        }
+    }
+}
+
+/// How an entity's mesh is shaded.
+fn shading(slots: &mut DrawSlots, mesh: &MeshKey, material: Option<&PhongMaterial>) -> DrawShading {
+    if *mesh == MeshKey::Placeholder {
+        return DrawShading::Unlit { color: PLACEHOLDER_COLOR };
+    }
+    let default = PhongMaterial::default();
+    let m = material.unwrap_or(&default);
+    let texture = m.diffuse_texture.as_ref().map(|binding| DrawTexture {
+        index: slots.texture(&binding.texture),
+        sampler: binding.sampler,
+        uv_transform: binding.uv_transform,
+    });
+    DrawShading::Phong {
+        ambient: m.ambient,
+        diffuse: m.diffuse,
+        specular: m.specular,
+        shininess: m.shininess,
+        emissive: m.emissive,
+        texture,
+    }
+}
+
+/// The light in world space.
+pub fn light_view(global: &GlobalTransform, light: &Light) -> LightView {
+    let direction = global.0.transform_vector3(Light::FORWARD_LOCAL).try_normalize().unwrap_or(Light::FORWARD_LOCAL);
+    let a = light.attenuation;
+    LightView {
+        kind: light.kind,
+        color: light.color,
+        constant: a.constant,
+        linear: a.linear,
+        quadratic: a.quadratic,
+        position: global.0.translation,
+        direction,
+    }
+}
+
+/// The mesh drawn at a light.
+pub fn light_mesh(kind: LightKind) -> MeshKey {
+    match kind {
+        LightKind::Directional => MeshKey::LightDirectional,
+        LightKind::Point => MeshKey::LightPoint,
+        LightKind::Spot { .. } => MeshKey::LightSpot,
+    }
+}
+
+type ChangedMesh = Or<(Changed<GlobalTransform>, Changed<MeshComponent>, Changed<PhongMaterial>)>;
+type ChangedLight = Or<(Changed<GlobalTransform>, Changed<Light>)>;
+
+/// Brings [`DrawSlots`] up to date with what changed since it last ran.
+#[expect(clippy::too_many_arguments, reason = "a system: each query is one kind of change")]
+#[expect(clippy::needless_pass_by_value, reason = "systems take their parameters by value")]
+pub fn sync_draws(
+    meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>), ChangedMesh>,
+    all_meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>,
+    mut removed_meshes: RemovedComponents<MeshComponent>,
+    mut removed_materials: RemovedComponents<PhongMaterial>,
+    lights: Query<(Entity, &EntityId, &GlobalTransform, &Light)>,
+    changed_lights: Query<(Entity, &EntityId, &GlobalTransform, &Light), ChangedLight>,
+    mut removed_lights: RemovedComponents<Light>,
+    mut library: ResMut<MeshLibrary>,
+    mut slots: ResMut<DrawSlots>,
+) {
+    let slots = &mut *slots;
+    for entity in removed_meshes.read() {
+        if !all_meshes.contains(entity) {
+            slots.clear((entity, DrawPart::Mesh));
+        }
+    }
+    let mut write_mesh = |slots: &mut DrawSlots,
+                          (entity, id, global, mesh, material): (
+        Entity,
+        &EntityId,
+        &GlobalTransform,
+        &MeshComponent,
+        Option<&PhongMaterial>,
+    )| {
+        slots.mesh(&mesh.0, &mut library);
+        let shading = shading(slots, &mesh.0, material);
+        let item = DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 };
+        slots.set((entity, DrawPart::Mesh), item);
+    };
+    for row in &meshes {
+        write_mesh(slots, row);
+    }
+    for entity in removed_materials.read() {
+        if let Ok(row) = all_meshes.get(entity) {
+            write_mesh(slots, row);
+        }
+    }
+
+    let mut lights_changed = false;
+    for entity in removed_lights.read() {
+        if !lights.contains(entity) {
+            slots.clear((entity, DrawPart::LightMesh));
+            lights_changed = true;
+        }
+    }
+    for (entity, id, global, light) in &changed_lights {
+        lights_changed = true;
+        let mesh = light_mesh(light.kind);
+        slots.mesh(&mesh, &mut library);
+        let item = DrawItem {
+            mesh,
+            world_from_local: global.0,
+            shading: DrawShading::Unlit { color: light.color },
+            entity_id: id.0,
+        };
+        slots.set((entity, DrawPart::LightMesh), item);
+    }
+    if lights_changed {
+        let mut all: Vec<(u64, LightView)> = lights.iter().map(|(_, id, g, l)| (id.0, light_view(g, l))).collect();
+        all.sort_by_key(|(id, _)| *id);
+        slots.lights = all.into_iter().map(|(_, l)| l).collect();
+        slots.lights_generation += 1;
+    }
+}
