@@ -15,6 +15,8 @@ type NodeData = (&'static Transform, Option<&'static ChildOf>, &'static mut Glob
 /// Entities whose subtree must be recomputed: their own transform or parent changed, or they
 /// are new.
 type Dirty = Or<(Changed<Transform>, Changed<ChildOf>, Added<GlobalTransform>)>;
+/// A transformed entity that is [`Dirty`].
+type DirtyNode = (With<Transform>, Dirty);
 
 /// Recomputes [`GlobalTransform`] wherever a local transform or the hierarchy changed.
 ///
@@ -22,7 +24,7 @@ type Dirty = Or<(Changed<Transform>, Changed<ChildOf>, Added<GlobalTransform>)>;
 /// entities are walked (a subtree below two changed entities is walked twice, which gives the
 /// same result). Each walk starts from the parent's current world transform.
 pub fn propagate_transforms(
-    mut queries: ParamSet<(Query<Entity, (With<Transform>, Dirty)>, Query<NodeData>)>,
+    mut queries: ParamSet<(Query<Entity, DirtyNode>, Query<NodeData>)>,
     mut orphaned: RemovedComponents<ChildOf>,
 ) {
     let mut starts: Vec<Entity> = queries.p0().iter().collect();

@@ -63,16 +63,15 @@ impl DrawSlots {
     }
 
     fn set(&mut self, key: (Entity, DrawPart), item: DrawItem) {
-        let slot = match self.slot_of.get(&key) {
-            Some(&slot) => slot,
-            None => {
-                let slot = self.free.pop().unwrap_or_else(|| {
-                    self.items.push(None);
-                    (self.items.len() - 1) as u32
-                });
-                self.slot_of.insert(key, slot);
-                slot
-            }
+        let slot = if let Some(&slot) = self.slot_of.get(&key) {
+            slot
+        } else {
+            let slot = self.free.pop().unwrap_or_else(|| {
+                self.items.push(None);
+                (self.items.len() - 1) as u32
+            });
+            self.slot_of.insert(key, slot);
+            slot
         };
         self.items[slot as usize] = Some(item);
         self.dirty.push(slot);
@@ -155,7 +154,6 @@ type ChangedLight = Or<(Changed<GlobalTransform>, Changed<Light>)>;
 
 /// Brings [`DrawSlots`] up to date with what changed since it last ran.
 #[expect(clippy::too_many_arguments, reason = "a system: each query is one kind of change")]
-#[expect(clippy::needless_pass_by_value, reason = "systems take their parameters by value")]
 pub fn sync_draws(
     meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>), ChangedMesh>,
     all_meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>,
