@@ -42,6 +42,10 @@ struct Object {
     // Rows of the texture-coordinate transform: uv' = (dot(row_0.xyz, (u, v, 1)), dot(row_1.xyz, (u, v, 1))).
     uv_row_0: vec4<f32>,
     uv_row_1: vec4<f32>,
+    // Bit i of the 256: light i may reach this object (see src/render/culling.rs). Lights past
+    // 256 are always evaluated.
+    light_mask_0: vec4<u32>,
+    light_mask_1: vec4<u32>,
 }
 
 struct Light {
@@ -67,6 +71,16 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 @group(0) @binding(2) var<storage, read> lights: array<Light>;
 // Every texture's mip chain, level after level, rows top to bottom, RGBA8 with sRGB colour.
 @group(0) @binding(3) var<storage, read> texels: array<u32>;
+// The object slot of each instance: batches list their visible objects here.
+@group(0) @binding(4) var<storage, read> instance_slots: array<u32>;
+
+// Pipeline specialisations (src/render/phong.rs): features the draw's material has and light
+// types the frame has. Off, their code is compiled out.
+override SPECULAR: bool = true;
+override TEXTURE: bool = true;
+override DIRECTIONAL_LIGHTS: bool = true;
+override POINT_LIGHTS: bool = true;
+override SPOT_LIGHTS: bool = true;
 
 const TEXTURE_ENABLED: u32 = 65536u;
 
@@ -107,19 +121,40 @@ fn pow_safe(x: f32, p: f32) -> f32 {
     return exp2(p * log2(x));
 }
 
-@vertex
-fn vs_main(in: VertexIn, @builtin(instance_index) object_index: u32) -> VertexOut {
-    let o = objects[object_index];
+/// A vertex in camera-relative world space.
+struct Placed {
+    clip_position: vec4<f32>,
+    position: vec3<f32>,
+    normal: vec3<f32>,
+}
+
+fn place(o: Object, in: VertexIn) -> Placed {
     let linear = mat3x3<f32>(o.world_from_local_0.xyz, o.world_from_local_1.xyz, o.world_from_local_2.xyz);
     let normal_from_local =
         mat3x3<f32>(o.normal_from_local_0.xyz, o.normal_from_local_1.xyz, o.normal_from_local_2.xyz);
     let translation = (o.translation_hi.xyz - frame.camera_position_hi.xyz)
         + (o.translation_lo.xyz - frame.camera_position_lo.xyz);
     let position = linear * in.position + translation;
+    let clip = frame.clip_from_camera_relative * vec4<f32>(position, 1.0);
+    return Placed(clip, position, normalize_or_zero(normal_from_local * in.normal));
+}
+
+/// The unit vector from a camera-relative point towards the eye.
+fn eye_vector(p: vec3<f32>) -> vec3<f32> {
+    if frame.camera_back.w != 0.0 {
+        return frame.camera_back.xyz;
+    }
+    return normalize_or_zero(-p);
+}
+
+@vertex
+fn vs_main(in: VertexIn, @builtin(instance_index) instance: u32) -> VertexOut {
+    let object_index = instance_slots[instance];
+    let placed = place(objects[object_index], in);
     var out: VertexOut;
-    out.clip_position = frame.clip_from_camera_relative * vec4<f32>(position, 1.0);
-    out.camera_relative_position = position;
-    out.world_normal = normalize_or_zero(normal_from_local * in.normal);
+    out.clip_position = placed.clip_position;
+    out.camera_relative_position = placed.position;
+    out.world_normal = placed.normal;
     out.object_index = object_index;
     out.uv = in.uv;
     out.color = in.color;
@@ -214,44 +249,89 @@ fn sample_texture(t: vec4<u32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
     return mix(a, sample_level(t, u32(lower) + 1u, uv, min_linear), w);
 }
 
-/// The light model of docs/lighting.md at one point (camera-relative position `p`), with
-/// `surface` (texture times vertex colour) multiplying k_a and k_d.
-fn shade(o: Object, surface: vec3<f32>, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
-    let k_a = o.ambient.rgb * surface;
-    let k_d = o.diffuse.rgb * surface;
-    var color = o.emissive.rgb;
-    for (var i = 0u; i < frame.counts.x; i++) {
-        let light = lights[i];
-        let kind = light.color.w;
-        var l: vec3<f32>;
-        var radiance = light.color.rgb;
-        if kind == LIGHT_DIRECTIONAL {
-            l = -light.direction.xyz;
+/// The light sums at a point, before the surface colour (texture times vertex colour), which
+/// multiplies k_a and k_d, is applied: colour = emissive + surface * diffuse_ambient + specular.
+struct Lit {
+    diffuse_ambient: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+/// Adds light `i` at camera-relative point `p` with normal `n` seen along `e`.
+fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) {
+    let light = lights[i];
+    let kind = light.color.w;
+    var l: vec3<f32>;
+    var radiance = light.color.rgb;
+    if kind == LIGHT_DIRECTIONAL {
+        if !DIRECTIONAL_LIGHTS {
+            return;
+        }
+        l = -light.direction.xyz;
+    } else {
+        if (kind == LIGHT_POINT && !POINT_LIGHTS) || (kind != LIGHT_POINT && !SPOT_LIGHTS) {
+            return;
+        }
+        let light_position = (light.position_hi.xyz - frame.camera_position_hi.xyz)
+            + (light.position_lo.xyz - frame.camera_position_lo.xyz);
+        let to_light = light_position - p;
+        let d = length(to_light);
+        l = normalize_or_zero(to_light);
+        let denominator = light.position_hi.w + light.position_lo.w * d + light.direction.w * d * d;
+        radiance /= max(denominator, ATTENUATION_DENOMINATOR_MIN);
+        if kind != LIGHT_POINT {
+            let cos_angle = dot(-l, light.direction.xyz);
+            if cos_angle <= light.spot.x {
+                return;
+            }
+            radiance *= pow_safe(clamp(cos_angle, 0.0, 1.0), light.spot.y);
+        }
+    }
+    let n_dot_l = dot(n, l);
+    if SPECULAR && n_dot_l > 0.0 {
+        let r = 2.0 * n_dot_l * n - l;
+        (*lit).specular += radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
+    }
+    (*lit).diffuse_ambient += radiance * (o.diffuse.rgb * max(n_dot_l, 0.0) + o.ambient.rgb);
+}
+
+/// The light model of docs/lighting.md at one point: the lights in the object's mask, then any
+/// past the first 256.
+fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> Lit {
+    var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
+    let count = frame.counts.x;
+    let masked = min(count, 256u);
+    for (var word = 0u; word * 32u < masked; word++) {
+        var bits: u32;
+        if word < 4u {
+            bits = o.light_mask_0[word];
         } else {
-            let light_position = (light.position_hi.xyz - frame.camera_position_hi.xyz)
-                + (light.position_lo.xyz - frame.camera_position_lo.xyz);
-            let to_light = light_position - p;
-            let d = length(to_light);
-            l = normalize_or_zero(to_light);
-            let denominator = light.position_hi.w + light.position_lo.w * d + light.direction.w * d * d;
-            radiance /= max(denominator, ATTENUATION_DENOMINATOR_MIN);
-            if kind != LIGHT_POINT {
-                let cos_angle = dot(-l, light.direction.xyz);
-                if cos_angle <= light.spot.x {
-                    continue;
-                }
-                radiance *= pow_safe(clamp(cos_angle, 0.0, 1.0), light.spot.y);
+            bits = o.light_mask_1[word - 4u];
+        }
+        while bits != 0u {
+            let i = word * 32u + firstTrailingBit(bits);
+            bits &= bits - 1u;
+            if i < masked {
+                add_light(&lit, o, i, p, n, e);
             }
         }
-        let n_dot_l = dot(n, l);
-        var specular = vec3<f32>(0.0);
-        if n_dot_l > 0.0 {
-            let r = 2.0 * n_dot_l * n - l;
-            specular = o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
-        }
-        color += radiance * (k_d * max(n_dot_l, 0.0) + specular + k_a);
     }
-    return color;
+    for (var i = 256u; i < count; i++) {
+        add_light(&lit, o, i, p, n, e);
+    }
+    return lit;
+}
+
+/// The texture's colour at this fragment, or white. `duv_dx`, `duv_dy`: texel derivatives.
+fn texture_color(o: Object, uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>) -> vec3<f32> {
+    if !TEXTURE || (o.texture.w & TEXTURE_ENABLED) == 0u {
+        return vec3<f32>(1.0);
+    }
+    let rho_squared = max(dot(duv_dx, duv_dx), dot(duv_dy, duv_dy));
+    var lod = -1.0;
+    if rho_squared > 0.0 {
+        lod = 0.5 * log2(rho_squared);
+    }
+    return sample_texture(o.texture, uv, lod);
 }
 
 @fragment
@@ -271,26 +351,64 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     if o.translation_lo.w != 0.0 {
         return vec4<f32>(o.diffuse.rgb, 1.0);
     }
-    var surface = in.color;
-    if (o.texture.w & TEXTURE_ENABLED) != 0u {
-        let rho_squared = max(dot(duv_dx, duv_dx), dot(duv_dy, duv_dy));
-        var lod = -1.0;
-        if rho_squared > 0.0 {
-            lod = 0.5 * log2(rho_squared);
-        }
-        surface *= sample_texture(o.texture, uv, lod);
-    }
+    let surface = in.color * texture_color(o, uv, duv_dx, duv_dy);
     var n = normalize_or_zero(in.world_normal);
     // Two-sided: seen from behind (winding flipped back for mirrored objects), the normal turns round.
     let outside = front_facing != (o.translation_hi.w < 0.0);
     if !outside {
         n = -n;
     }
-    var e: vec3<f32>;
-    if frame.camera_back.w != 0.0 {
-        e = frame.camera_back.xyz;
-    } else {
-        e = normalize_or_zero(-in.camera_relative_position);
+    let p = in.camera_relative_position;
+    let lit = light_sums(o, p, n, eye_vector(p));
+    return vec4<f32>(o.emissive.rgb + surface * lit.diffuse_ambient + lit.specular, 1.0);
+}
+
+// Gouraud shading (a quality setting): the light sums at the vertices, for both sides of the
+// surface, interpolated; texture and vertex colour still per fragment.
+
+struct GouraudOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) @interpolate(flat) object_index: u32,
+    @location(1) uv: vec2<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) front_diffuse_ambient: vec3<f32>,
+    @location(4) front_specular: vec3<f32>,
+    @location(5) back_diffuse_ambient: vec3<f32>,
+    @location(6) back_specular: vec3<f32>,
+}
+
+@vertex
+fn vs_gouraud(in: VertexIn, @builtin(instance_index) instance: u32) -> GouraudOut {
+    let object_index = instance_slots[instance];
+    let o = objects[object_index];
+    let placed = place(o, in);
+    let e = eye_vector(placed.position);
+    let front = light_sums(o, placed.position, placed.normal, e);
+    let back = light_sums(o, placed.position, -placed.normal, e);
+    return GouraudOut(
+        placed.clip_position, object_index, in.uv, in.color,
+        front.diffuse_ambient, front.specular, back.diffuse_ambient, back.specular,
+    );
+}
+
+@fragment
+fn fs_gouraud(in: GouraudOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let o = objects[in.object_index];
+    let duv_dx_mesh = dpdxFine(in.uv);
+    let duv_dy_mesh = dpdyFine(in.uv);
+    let uv_linear = mat2x2<f32>(vec2<f32>(o.uv_row_0.x, o.uv_row_1.x), vec2<f32>(o.uv_row_0.y, o.uv_row_1.y));
+    let uv = uv_linear * in.uv + vec2<f32>(o.uv_row_0.z, o.uv_row_1.z);
+    let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
+    if o.translation_lo.w != 0.0 {
+        return vec4<f32>(o.diffuse.rgb, 1.0);
     }
-    return vec4<f32>(shade(o, surface, in.camera_relative_position, n, e), 1.0);
+    let surface = in.color * texture_color(o, uv, (uv_linear * duv_dx_mesh) * size, (uv_linear * duv_dy_mesh) * size);
+    let outside = front_facing != (o.translation_hi.w < 0.0);
+    var diffuse_ambient = in.front_diffuse_ambient;
+    var specular = in.front_specular;
+    if !outside {
+        diffuse_ambient = in.back_diffuse_ambient;
+        specular = in.back_specular;
+    }
+    return vec4<f32>(o.emissive.rgb + surface * diffuse_ambient + specular, 1.0);
 }

@@ -24,7 +24,7 @@ const _: () = assert!(size_of::<GpuFrame>().is_multiple_of(16));
 
 /// Per-object data (`Object` in the shader): transform and material, independent of the camera.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuObject {
     pub world_from_local: [Vec4; 3],
     pub translation_hi: Vec4,
@@ -39,6 +39,8 @@ pub struct GpuObject {
     /// Rows of the texture-coordinate transform (`KHR_texture_transform`).
     pub uv_row_0: Vec4,
     pub uv_row_1: Vec4,
+    /// Bit `i`: light `i` (of the first 256) may reach this object; the rest are always evaluated.
+    pub light_mask: [u32; 8],
 }
 const _: () = assert!(size_of::<GpuObject>().is_multiple_of(16));
 
@@ -77,7 +79,7 @@ pub const LIGHT_SPOT: f32 = 2.0;
 
 /// One light (`Light` in the shader).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuLight {
     pub color: Vec4,
     pub position_hi: Vec4,

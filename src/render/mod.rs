@@ -3,6 +3,7 @@
 //! It reads plain [`crate::scene::view::SceneView`] data and owns every GPU resource; it knows
 //! nothing of egui.
 
+pub mod culling;
 pub mod gpu_data;
 pub mod headless;
 pub mod phong;

@@ -1,24 +1,32 @@
-//! The Phong pass: one pipeline drawing lit objects and unlit light meshes into a colour and a
-//! reverse-Z depth target.
+//! The Phong pass: lit objects and unlit light meshes into a colour and a reverse-Z depth target.
 //!
-//! `new` builds layouts and the pipeline once; `prepare` only uploads, and only what changed
-//! since the last frame (a CPU copy of every GPU buffer is compared first); `draw` only records.
+//! Work follows what changed and what is visible:
+//! - Objects live in one storage buffer, one slot each; only slots whose draw changed are
+//!   written (from `bevy_ecs` change detection through [`DrawSlots`], or by comparison for a
+//!   one-shot [`SceneView`]). A static scene uploads 0 bytes.
+//! - Draws are grouped by (mesh, pipeline) into instanced batches; an instance buffer lists the
+//!   visible slots of each batch, so an object outside the frustum costs no draw.
+//! - Each object carries a mask of the lights that can reach it (see [`super::culling`]); the
+//!   shader skips the others, and black lights.
+//! - Pipelines are specialised with WGSL override constants for the light types present and
+//!   for materials without specular or texture, built on first use and cached.
 
 use std::collections::HashMap;
 use std::ops::Range;
-
-use glam::{DMat4, Vec4};
-use wgpu::util::DeviceExt as _;
-
 use std::sync::Arc;
 
+use glam::{DMat4, DVec3, Vec4};
+use wgpu::util::DeviceExt as _;
+
+use super::culling::{Frustum, LightReach, light_mask, light_reaches, world_bounds};
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::TextureData;
 use crate::scene::components::{LightKind, Projection};
-use crate::scene::view::{DrawShading, SceneView, normal_matrix};
+use crate::scene::render_sync::DrawSlots;
+use crate::scene::view::{CameraView, DrawItem, DrawShading, LightView, SceneView, normal_matrix};
 use crate::shading::cos_cutoff;
 
 /// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
@@ -27,10 +35,52 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The WGSL source, validated by `tests/shader_validation.rs`.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
 
+/// Where the light model is evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShadingModel {
+    /// Per fragment (Phong shading): the reference's model.
+    #[default]
+    PerFragment,
+    /// Per vertex, colours interpolated (Gouraud shading): cheaper, less accurate.
+    PerVertex,
+}
+
+/// Quality settings; `docs/performance.md` measures each for time and error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub shading: ShadingModel,
+    /// Skip lights whose contribution stays under this many half 8-bit steps in all (1 keeps
+    /// the 1-step bound; 0 evaluates every light everywhere).
+    pub light_range_scale: f64,
+    /// Skip objects outside the view frustum.
+    pub frustum_culling: bool,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self { shading: ShadingModel::PerFragment, light_range_scale: 1.0, frustum_culling: true }
+    }
+}
+
+/// What the last `prepare` did, for the Stats panel and the benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PrepareStats {
+    pub bytes_uploaded: u64,
+    pub draw_calls: u32,
+    /// Triangles drawn, every visible instance counted.
+    pub triangles: u64,
+    pub visible_objects: u32,
+    pub culled_objects: u32,
+    /// Pipelines built so far (each specialisation once).
+    pub pipelines: u32,
+}
+
 struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    bounds: (DVec3, DVec3),
+    closed: bool,
 }
 
 /// A storage buffer with a CPU copy of what it holds, so only changed elements are written.
@@ -41,7 +91,7 @@ struct MirroredBuffer<T> {
     contents: Vec<T>,
 }
 
-impl<T: bytemuck::Pod + PartialEq> MirroredBuffer<T> {
+impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
     fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
         Self { label, buffer: Self::allocate(device, label, capacity), capacity, contents: Vec::new() }
     }
@@ -55,15 +105,22 @@ impl<T: bytemuck::Pod + PartialEq> MirroredBuffer<T> {
         })
     }
 
-    /// Makes the buffer hold `new`, writing only runs of elements that differ. Returns the bytes
-    /// written and whether the buffer was reallocated (its bind group must then be rebuilt).
-    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
-        let reallocated = new.len() > self.capacity;
-        if reallocated {
-            self.capacity = new.len().next_power_of_two();
-            self.buffer = Self::allocate(device, self.label, self.capacity);
-            self.contents.clear();
+    /// Grows the buffer to hold `len` elements; returns whether it was reallocated (its bind
+    /// group must then be rebuilt, and everything is written again).
+    fn reserve(&mut self, device: &wgpu::Device, len: usize) -> bool {
+        if len <= self.capacity {
+            return false;
         }
+        self.capacity = len.next_power_of_two();
+        self.buffer = Self::allocate(device, self.label, self.capacity);
+        self.contents.clear();
+        true
+    }
+
+    /// Makes the buffer hold `new`, writing only runs of elements that differ. Returns the
+    /// bytes written and whether the buffer was reallocated.
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
+        let reallocated = self.reserve(device, new.len());
         let mut bytes = 0;
         let mut i = 0;
         while i < new.len() {
@@ -75,13 +132,49 @@ impl<T: bytemuck::Pod + PartialEq> MirroredBuffer<T> {
             while i < new.len() && self.contents.get(i) != Some(&new[i]) {
                 i += 1;
             }
-            let run = bytemuck::cast_slice(&new[start..i]);
+            bytes += self.write(queue, start, &new[start..i]);
+        }
+        self.contents.truncate(new.len());
+        (bytes, reallocated)
+    }
+
+    /// Sets element `index` (growing the copy as needed) without writing it yet.
+    fn set(&mut self, index: usize, value: T) -> bool {
+        if self.contents.len() <= index {
+            self.contents.resize(index + 1, T::default());
+        }
+        let changed = self.contents[index] != value;
+        self.contents[index] = value;
+        changed
+    }
+
+    fn write(&mut self, queue: &wgpu::Queue, start: usize, values: &[T]) -> u64 {
+        if self.contents.len() < start + values.len() {
+            self.contents.resize(start + values.len(), T::default());
+        }
+        self.contents[start..start + values.len()].copy_from_slice(values);
+        let bytes: &[u8] = bytemuck::cast_slice(values);
+        queue.write_buffer(&self.buffer, (start * size_of::<T>()) as u64, bytes);
+        bytes.len() as u64
+    }
+
+    /// Writes the runs of `indices` (sorted) from the CPU copy.
+    fn flush(&self, queue: &wgpu::Queue, indices: &[u32]) -> u64 {
+        let mut bytes = 0;
+        let mut k = 0;
+        while k < indices.len() {
+            let start = indices[k] as usize;
+            let mut end = start + 1;
+            while k + 1 < indices.len() && indices[k + 1] as usize == end {
+                k += 1;
+                end += 1;
+            }
+            k += 1;
+            let run: &[u8] = bytemuck::cast_slice(&self.contents[start..end]);
             queue.write_buffer(&self.buffer, (start * size_of::<T>()) as u64, run);
             bytes += run.len() as u64;
         }
-        self.contents.clear();
-        self.contents.extend_from_slice(new);
-        (bytes, reallocated)
+        bytes
     }
 }
 
@@ -97,8 +190,6 @@ enum Faces {
 }
 
 impl Faces {
-    const ALL: [Self; 3] = [Self::TwoSided, Self::CullBack, Self::CullFront];
-
     fn cull_mode(self) -> Option<wgpu::Face> {
         match self {
             Self::TwoSided => None,
@@ -116,41 +207,123 @@ impl Faces {
     }
 }
 
-/// Consecutive objects drawing the same mesh with the same pipeline: one instanced draw.
-struct Batch {
+/// Material features a pipeline is specialised for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct MaterialVariant {
+    specular: bool,
+    texture: bool,
+}
+
+/// Light types present in the frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+struct LightVariant {
+    directional: bool,
+    point: bool,
+    spot: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    faces: Faces,
+    material: MaterialVariant,
+    lights: LightVariant,
+    shading: ShadingModel,
+}
+
+/// Objects drawn with one instanced draw: same mesh, same pipeline.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct BatchKey {
     mesh: MeshKey,
     faces: Faces,
+    material: MaterialVariant,
+}
+
+/// The slots of one batch.
+struct Batch {
+    key: BatchKey,
+    slots: Vec<u32>,
+}
+
+/// What the pass knows about a slot between frames.
+#[derive(Clone, Copy, Debug)]
+struct SlotState {
+    batch: u32,
+    index_in_batch: u32,
+    min: DVec3,
+    max: DVec3,
+    visible: bool,
+    light_mesh: bool,
+    /// Brightest channel of `k_a + k_d + k_s` (0 for unlit draws).
+    brightness: f64,
+}
+
+/// One instanced draw of the last `prepare`.
+struct DrawCall {
+    batch: u32,
     instances: Range<u32>,
+    pipeline: PipelineKey,
 }
 
-/// What the last `prepare` did, for the Stats panel and the benchmarks.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PrepareStats {
-    pub bytes_uploaded: u64,
-    pub draw_calls: u32,
-    pub triangles: u64,
+/// Everything `prepare` reads for one frame.
+struct FrameInput<'a> {
+    items: &'a [Option<DrawItem>],
+    dirty: &'a [u32],
+    lights: &'a [LightView],
+    lights_changed: bool,
+    meshes: &'a HashMap<MeshKey, Arc<MeshData>>,
+    textures: &'a [Arc<TextureData>],
+    camera: &'a CameraView,
+    aspect: f64,
+    show_light_meshes: bool,
 }
 
-/// Renders a [`SceneView`] with the light model of `docs/lighting.md`.
+/// Renders a scene with the light model of `docs/lighting.md`.
 pub struct PhongPass {
-    pipelines: HashMap<Faces, wgpu::RenderPipeline>,
+    shader: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
+    color_format: wgpu::TextureFormat,
+    sample_count: u32,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     bind_group_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_contents: Option<GpuFrame>,
     objects: MirroredBuffer<GpuObject>,
     lights: MirroredBuffer<GpuLight>,
+    instances: MirroredBuffer<u32>,
     /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
     texels: wgpu::Buffer,
     texel_textures: Vec<Arc<TextureData>>,
     texel_offsets: Vec<u32>,
     bind_group: wgpu::BindGroup,
     meshes: HashMap<MeshKey, GpuMesh>,
+    slots: Vec<Option<SlotState>>,
     batches: Vec<Batch>,
+    batch_of: HashMap<BatchKey, u32>,
+    calls: Vec<DrawCall>,
+    reach: Vec<LightReach>,
+    brightest: f64,
+    light_variant: LightVariant,
+    frustum: Option<Frustum>,
+    camera_position: DVec3,
+    /// The last one-shot view's draws, to find what changed (see [`PhongPass::prepare`]).
+    view_items: Vec<Option<DrawItem>>,
+    view_lights: Vec<LightView>,
+    settings: RenderSettings,
     pub stats: PrepareStats,
 }
 
 impl PhongPass {
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
+        Self::with_settings(device, color_format, 1, RenderSettings::default())
+    }
+
+    /// A pass drawing into targets of `sample_count` samples, with quality `settings`.
+    pub fn with_settings(
+        device: &wgpu::Device,
+        color_format: wgpu::TextureFormat,
+        sample_count: u32,
+        settings: RenderSettings,
+    ) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("phong::shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
@@ -181,17 +354,14 @@ impl PhongPass {
                 storage_entry(1),
                 storage_entry(2),
                 storage_entry(3),
+                storage_entry(4),
             ],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("phong::pipeline_layout"),
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let pipelines = Faces::ALL
-            .into_iter()
-            .map(|faces| (faces, create_pipeline(device, &layout, &shader, color_format, faces)))
-            .collect();
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("phong::frame"),
             size: size_of::<GpuFrame>() as u64,
@@ -200,31 +370,51 @@ impl PhongPass {
         });
         let objects = MirroredBuffer::new(device, "phong::objects", 64);
         let lights = MirroredBuffer::new(device, "phong::lights", 8);
+        let instances = MirroredBuffer::new(device, "phong::instances", 64);
         let texels = Self::texel_buffer(device, &[0]);
-        let bind_group =
-            Self::bind_group(device, &bind_group_layout, [&frame_buffer, &objects.buffer, &lights.buffer, &texels]);
+        let bind_group = Self::bind_group(
+            device,
+            &bind_group_layout,
+            [&frame_buffer, &objects.buffer, &lights.buffer, &texels, &instances.buffer],
+        );
         Self {
-            pipelines,
+            shader,
+            pipeline_layout,
+            color_format,
+            sample_count,
+            pipelines: HashMap::new(),
             bind_group_layout,
             frame_buffer,
             frame_contents: None,
             objects,
             lights,
+            instances,
             texels,
             texel_textures: Vec::new(),
             texel_offsets: Vec::new(),
             bind_group,
             meshes: HashMap::new(),
+            slots: Vec::new(),
             batches: Vec::new(),
+            batch_of: HashMap::new(),
+            calls: Vec::new(),
+            reach: Vec::new(),
+            brightest: 0.0,
+            light_variant: LightVariant::default(),
+            frustum: None,
+            camera_position: DVec3::ZERO,
+            view_items: Vec::new(),
+            view_lights: Vec::new(),
+            settings,
             stats: PrepareStats::default(),
         }
     }
 
-    /// Frame uniform, objects, lights and texels, in binding order.
+    /// Frame uniform, objects, lights, texels and instances, in binding order.
     fn bind_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        buffers: [&wgpu::Buffer; 4],
+        buffers: [&wgpu::Buffer; 5],
     ) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
@@ -273,124 +463,384 @@ impl PhongPass {
         ((texels.len() * 4) as u64, true)
     }
 
-    /// Uploads what changed since the last call: meshes not yet on the GPU, the frame uniform,
-    /// and the objects and lights that differ.
+    /// Prepares a one-shot view (tests, `lantern render`): the draws are compared with the last
+    /// view's, so only what changed is uploaded.
     pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, view: &SceneView, aspect: f64) {
+        let items: Vec<Option<DrawItem>> = view.draws.iter().cloned().map(Some).collect();
+        let mut dirty: Vec<u32> = (0..items.len().max(self.view_items.len()) as u32)
+            .filter(|&i| items.get(i as usize) != self.view_items.get(i as usize))
+            .collect();
+        let mut padded = items;
+        padded.resize(padded.len().max(self.view_items.len()), None);
+        dirty.sort_unstable();
+        let lights_changed = view.lights != self.view_lights;
+        self.update(
+            device,
+            queue,
+            &FrameInput {
+                items: &padded,
+                dirty: &dirty,
+                lights: &view.lights,
+                lights_changed,
+                meshes: &view.meshes,
+                textures: &view.textures,
+                camera: &view.camera,
+                aspect,
+                show_light_meshes: true,
+            },
+        );
+        self.view_items = padded;
+        self.view_lights.clone_from(&view.lights);
+    }
+
+    /// Prepares a frame from the scene's [`DrawSlots`], uploading the slots change detection
+    /// marked dirty and nothing else.
+    #[expect(clippy::too_many_arguments, reason = "the device, the scene's draws and the camera")]
+    pub fn prepare_slots(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        slots: &mut DrawSlots,
+        lights_generation_seen: &mut u64,
+        camera: &CameraView,
+        aspect: f64,
+        show_light_meshes: bool,
+    ) {
+        let dirty = slots.take_dirty();
+        let lights_changed = *lights_generation_seen != slots.lights_generation;
+        *lights_generation_seen = slots.lights_generation;
+        self.update(
+            device,
+            queue,
+            &FrameInput {
+                items: &slots.items,
+                dirty: &dirty,
+                lights: &slots.lights,
+                lights_changed,
+                meshes: &slots.meshes,
+                textures: &slots.textures,
+                camera,
+                aspect,
+                show_light_meshes,
+            },
+        );
+    }
+
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
         let mut bytes = 0;
-        for (key, mesh) in &view.meshes {
-            if !self.meshes.contains_key(key) {
-                let gpu = upload_mesh(device, mesh);
+        for &slot in input.dirty {
+            if let Some(Some(item)) = input.items.get(slot as usize)
+                && !self.meshes.contains_key(&item.mesh)
+            {
+                let gpu = upload_mesh(device, &input.meshes[&item.mesh]);
                 bytes += gpu.vertices.size() + gpu.indices.size();
-                self.meshes.insert(key.clone(), gpu);
+                self.meshes.insert(item.mesh.clone(), gpu);
             }
         }
+        let (texel_bytes, texels_moved) = self.update_texels(device, input.textures);
+        bytes += texel_bytes;
 
-        let frame = gpu_frame(view, aspect);
-        if self.frame_contents != Some(frame) {
+        let frame = gpu_frame(input.camera, input.lights.len(), input.aspect);
+        let camera_moved = self.frame_contents != Some(frame);
+        if camera_moved {
             queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
             bytes += size_of::<GpuFrame>() as u64;
             self.frame_contents = Some(frame);
+            let clip = input.camera.clip_from_view(input.aspect)
+                * DMat4::from_mat3(input.camera.world_from_view_rotation().transpose());
+            self.frustum = self.settings.frustum_culling.then(|| Frustum::from_clip(&clip));
+            self.camera_position = input.camera.position();
         }
 
-        let (texel_bytes, texels_moved) = self.update_texels(device, &view.textures);
-        let objects: Vec<GpuObject> = view.draws.iter().map(|d| gpu_object(d, view, &self.texel_offsets)).collect();
-        let lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
-        let (object_bytes, objects_moved) = self.objects.update(device, queue, &objects);
-        let (light_bytes, lights_moved) = self.lights.update(device, queue, &lights);
-        bytes += object_bytes + light_bytes + texel_bytes;
-        if objects_moved || lights_moved || texels_moved {
-            self.bind_group = Self::bind_group(
-                device,
-                &self.bind_group_layout,
-                [&self.frame_buffer, &self.objects.buffer, &self.lights.buffer, &self.texels],
-            );
+        // Slots to recompute: the dirty ones, or all when what every mask depends on changed.
+        if self.slots.len() < input.items.len() {
+            self.slots.resize(input.items.len(), None);
         }
-
-        self.batches.clear();
-        for (i, draw) in view.draws.iter().enumerate() {
-            let i = i as u32;
-            let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;
-            let faces = Faces::for_draw(view.meshes[&draw.mesh].closed, mirrored);
-            match self.batches.last_mut() {
-                Some(batch) if batch.mesh == draw.mesh && batch.faces == faces => batch.instances.end = i + 1,
-                _ => self.batches.push(Batch { mesh: draw.mesh.clone(), faces, instances: i..i + 1 }),
+        let mut recompute_all = false;
+        let brightest = self.brightest_after(input);
+        if input.lights_changed || brightest != self.brightest {
+            self.brightest = brightest;
+            let scale = self.settings.light_range_scale;
+            self.reach = if scale > 0.0 { light_reaches(input.lights, brightest, scale) } else { Vec::new() };
+            self.light_variant = LightVariant {
+                directional: input.lights.iter().any(|l| l.kind == LightKind::Directional),
+                point: input.lights.iter().any(|l| l.kind == LightKind::Point),
+                spot: input.lights.iter().any(|l| matches!(l.kind, LightKind::Spot { .. })),
+            };
+            let gpu_lights: Vec<GpuLight> = input.lights.iter().map(gpu_light).collect();
+            let (light_bytes, lights_moved) = self.lights.update(device, queue, &gpu_lights);
+            bytes += light_bytes;
+            recompute_all = lights_moved || !self.reach.is_empty() || input.lights_changed;
+            if lights_moved {
+                self.rebind(device);
             }
         }
-        self.stats = PrepareStats {
-            bytes_uploaded: bytes,
-            draw_calls: self.batches.len() as u32,
-            triangles: view.triangle_count() as u64,
+        let objects_moved = self.objects.reserve(device, input.items.len());
+        if objects_moved || texels_moved {
+            self.rebind(device);
+            recompute_all = true;
+        }
+        let all: Vec<u32>;
+        let work: &[u32] = if recompute_all {
+            all = (0..input.items.len() as u32).collect();
+            &all
+        } else {
+            input.dirty
         };
+        let mut written = Vec::with_capacity(work.len());
+        for &slot in work {
+            if self.update_slot(slot, input.items.get(slot as usize).and_then(Option::as_ref)) || objects_moved {
+                written.push(slot);
+            }
+        }
+        bytes += self.objects.flush(queue, &written);
+
+        // Visibility: everything when the camera moved, else only what changed.
+        if camera_moved || recompute_all {
+            for slot in 0..self.slots.len() {
+                self.update_visibility(slot, input.show_light_meshes);
+            }
+        } else {
+            for &slot in input.dirty {
+                self.update_visibility(slot as usize, input.show_light_meshes);
+            }
+        }
+
+        bytes += self.build_calls(device, queue);
+        self.stats.bytes_uploaded = bytes;
+        self.stats.pipelines = self.pipelines.len() as u32;
+    }
+
+    fn rebind(&mut self, device: &wgpu::Device) {
+        self.bind_group = Self::bind_group(
+            device,
+            &self.bind_group_layout,
+            [&self.frame_buffer, &self.objects.buffer, &self.lights.buffer, &self.texels, &self.instances.buffer],
+        );
+    }
+
+    /// The brightest material once this frame's changes are in: recomputed over every slot only
+    /// when a changed slot was or becomes the brightest.
+    fn brightest_after(&self, input: &FrameInput<'_>) -> f64 {
+        let mut needs_scan = false;
+        let mut brightest = self.brightest;
+        for &slot in input.dirty {
+            let old = self.slots.get(slot as usize).copied().flatten().map_or(0.0, |s| s.brightness);
+            let new = input.items.get(slot as usize).and_then(Option::as_ref).map_or(0.0, brightness);
+            if new > brightest {
+                brightest = new;
+            } else if old >= self.brightest && new < old {
+                needs_scan = true;
+            }
+        }
+        if needs_scan { input.items.iter().flatten().map(brightness).fold(0.0, f64::max) } else { brightest }
+    }
+
+    /// Recomputes one slot's GPU data, bounds and batch; returns whether its GPU data changed.
+    fn update_slot(&mut self, slot: u32, item: Option<&DrawItem>) -> bool {
+        let index = slot as usize;
+        let old = self.slots[index];
+        let Some(item) = item else {
+            if let Some(old) = old {
+                self.leave_batch(slot, old);
+            }
+            self.slots[index] = None;
+            return false;
+        };
+        let mesh = &self.meshes[&item.mesh];
+        let (min, max) = world_bounds(&item.world_from_local, mesh.bounds.0, mesh.bounds.1);
+        let mirrored = item.world_from_local.matrix3.determinant() < 0.0;
+        let material = match item.shading {
+            DrawShading::Phong { specular, texture, .. } => {
+                MaterialVariant { specular: specular.max_element() > 0.0, texture: texture.is_some() }
+            }
+            DrawShading::Unlit { .. } => MaterialVariant { specular: false, texture: false },
+        };
+        let key = BatchKey { mesh: item.mesh.clone(), faces: Faces::for_draw(mesh.closed, mirrored), material };
+        let unlit = matches!(item.shading, DrawShading::Unlit { .. });
+        let mask = if unlit {
+            [0; 8]
+        } else if self.reach.is_empty() {
+            [u32::MAX; 8]
+        } else {
+            light_mask(&self.reach, min, max)
+        };
+        let gpu = gpu_object(item, &self.texel_textures, &self.texel_offsets, mask);
+        let batch = if let Some(&b) = self.batch_of.get(&key) {
+            b
+        } else {
+            self.batches.push(Batch { key: key.clone(), slots: Vec::new() });
+            let b = (self.batches.len() - 1) as u32;
+            self.batch_of.insert(key, b);
+            b
+        };
+        let mut state = SlotState {
+            batch,
+            index_in_batch: 0,
+            min,
+            max,
+            visible: old.is_some_and(|o| o.visible),
+            light_mesh: item.mesh.is_light_mesh(),
+            brightness: brightness(item),
+        };
+        match old {
+            Some(old) if old.batch == batch => state.index_in_batch = old.index_in_batch,
+            _ => {
+                if let Some(old) = old {
+                    self.leave_batch(slot, old);
+                }
+                let members = &mut self.batches[batch as usize].slots;
+                state.index_in_batch = members.len() as u32;
+                members.push(slot);
+            }
+        }
+        self.slots[index] = Some(state);
+        self.objects.set(index, gpu)
+    }
+
+    fn leave_batch(&mut self, slot: u32, state: SlotState) {
+        let members = &mut self.batches[state.batch as usize].slots;
+        let at = state.index_in_batch as usize;
+        debug_assert_eq!(members[at], slot);
+        members.swap_remove(at);
+        if let Some(&moved) = members.get(at)
+            && let Some(s) = self.slots[moved as usize].as_mut()
+        {
+            s.index_in_batch = at as u32;
+        }
+    }
+
+    fn update_visibility(&mut self, slot: usize, show_light_meshes: bool) {
+        let frustum = self.frustum;
+        let camera = self.camera_position;
+        if let Some(Some(state)) = self.slots.get_mut(slot) {
+            state.visible = (show_light_meshes || !state.light_mesh)
+                && frustum.is_none_or(|f| f.intersects(state.min - camera, state.max - camera));
+        }
+    }
+
+    /// Lists the visible slots batch by batch into the instance buffer; returns the bytes
+    /// written (none when nothing changed).
+    fn build_calls(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> u64 {
+        let mut instances: Vec<u32> = Vec::with_capacity(self.instances.contents.len());
+        self.calls.clear();
+        let mut triangles = 0u64;
+        let mut needed = Vec::new();
+        for (b, batch) in self.batches.iter().enumerate() {
+            let start = instances.len() as u32;
+            instances
+                .extend(batch.slots.iter().copied().filter(|&s| self.slots[s as usize].is_some_and(|s| s.visible)));
+            let end = instances.len() as u32;
+            if end > start {
+                let pipeline = PipelineKey {
+                    faces: batch.key.faces,
+                    material: batch.key.material,
+                    lights: self.light_variant,
+                    shading: self.settings.shading,
+                };
+                needed.push(pipeline);
+                triangles += u64::from(end - start) * u64::from(self.meshes[&batch.key.mesh].index_count / 3);
+                self.calls.push(DrawCall { batch: b as u32, instances: start..end, pipeline });
+            }
+        }
+        for key in needed {
+            if !self.pipelines.contains_key(&key) {
+                let pipeline = self.create_pipeline(device, key);
+                self.pipelines.insert(key, pipeline);
+            }
+        }
+        let visible = instances.len() as u32;
+        let total = self.slots.iter().flatten().count() as u32;
+        let (bytes, moved) = self.instances.update(device, queue, &instances);
+        if moved {
+            self.rebind(device);
+        }
+        self.stats.draw_calls = self.calls.len() as u32;
+        self.stats.triangles = triangles;
+        self.stats.visible_objects = visible;
+        self.stats.culled_objects = total - visible;
+        bytes
     }
 
     /// Records the draws of the last `prepare`.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.push_debug_group("phong");
         pass.set_bind_group(0, &self.bind_group, &[]);
-        for batch in &self.batches {
-            pass.set_pipeline(&self.pipelines[&batch.faces]);
-            let mesh = &self.meshes[&batch.mesh];
+        for call in &self.calls {
+            pass.set_pipeline(&self.pipelines[&call.pipeline]);
+            let mesh = &self.meshes[&self.batches[call.batch as usize].key.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, batch.instances.clone());
+            pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
         }
         pass.pop_debug_group();
     }
+
+    fn create_pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        let constants = [
+            ("SPECULAR", flag(key.material.specular)),
+            ("TEXTURE", flag(key.material.texture)),
+            ("DIRECTIONAL_LIGHTS", flag(key.lights.directional)),
+            ("POINT_LIGHTS", flag(key.lights.point)),
+            ("SPOT_LIGHTS", flag(key.lights.spot)),
+        ];
+        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        let (vertex_entry, fragment_entry) = match key.shading {
+            ShadingModel::PerFragment => ("vs_main", "fs_main"),
+            ShadingModel::PerVertex => ("vs_gouraud", "fs_gouraud"),
+        };
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("phong::pipeline"),
+            layout: Some(&self.pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &self.shader,
+                entry_point: Some(vertex_entry),
+                compilation_options: options.clone(),
+                buffers: &[wgpu::VertexBufferLayout {
+                    array_stride: size_of::<GpuVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3],
+                }],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                // Always counter-clockwise, so the shader's `front_facing` means the same in every
+                // pipeline; mirrored transforms choose which face to cull instead.
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: key.faces.cull_mode(),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: wgpu::MultisampleState { count: self.sample_count, ..Default::default() },
+            fragment: Some(wgpu::FragmentState {
+                module: &self.shader,
+                entry_point: Some(fragment_entry),
+                compilation_options: options,
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
 }
 
-fn create_pipeline(
-    device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    shader: &wgpu::ShaderModule,
-    color_format: wgpu::TextureFormat,
-    faces: Faces,
-) -> wgpu::RenderPipeline {
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(match faces {
-            Faces::TwoSided => "phong::pipeline_two_sided",
-            Faces::CullBack => "phong::pipeline_cull_back",
-            Faces::CullFront => "phong::pipeline_cull_front",
-        }),
-        layout: Some(layout),
-        vertex: wgpu::VertexState {
-            module: shader,
-            entry_point: Some("vs_main"),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
-            buffers: &[wgpu::VertexBufferLayout {
-                array_stride: size_of::<GpuVertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3],
-            }],
-        },
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            // Always counter-clockwise, so the shader's `front_facing` means the same in every
-            // pipeline; mirrored transforms choose which face to cull instead.
-            front_face: wgpu::FrontFace::Ccw,
-            cull_mode: faces.cull_mode(),
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Greater),
-            stencil: wgpu::StencilState::default(),
-            bias: wgpu::DepthBiasState::default(),
-        }),
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: shader,
-            entry_point: Some("fs_main"),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: color_format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
+/// Brightest channel of `k_a + k_d + k_s`: what the light ranges are computed for.
+fn brightness(item: &DrawItem) -> f64 {
+    match item.shading {
+        DrawShading::Phong { ambient, diffuse, specular, .. } => (ambient + diffuse + specular).max_element(),
+        DrawShading::Unlit { .. } => 0.0,
+    }
 }
 
 fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
@@ -406,6 +856,7 @@ fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
     let vertex_bytes: &[u8] =
         if vertices.is_empty() { &[0; size_of::<GpuVertex>()] } else { bytemuck::cast_slice(&vertices) };
     let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
+    let bounds = mesh.bounds().map_or((DVec3::ZERO, DVec3::ZERO), |(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
     GpuMesh {
         vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("phong::mesh_vertices"),
@@ -418,11 +869,12 @@ fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
             usage: wgpu::BufferUsages::INDEX,
         }),
         index_count: mesh.indices.len() as u32,
+        bounds,
+        closed: mesh.closed,
     }
 }
 
-fn gpu_frame(view: &SceneView, aspect: f64) -> GpuFrame {
-    let camera = &view.camera;
+fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64) -> GpuFrame {
     let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
     let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
     let (hi, lo) = split_f64(camera.position());
@@ -433,29 +885,36 @@ fn gpu_frame(view: &SceneView, aspect: f64) -> GpuFrame {
         camera_position_hi: hi.extend(0.0),
         camera_position_lo: lo.extend(0.0),
         camera_back: back.extend(if orthographic { 1.0 } else { 0.0 }),
-        counts: [view.lights.len() as u32, 0, 0, 0],
+        counts: [light_count as u32, 0, 0, 0],
     }
 }
 
-fn gpu_object(draw: &crate::scene::view::DrawItem, view: &SceneView, texel_offsets: &[u32]) -> GpuObject {
+/// One draw's GPU data: transform, normal matrix, material, texture and light mask.
+pub fn gpu_object(
+    draw: &DrawItem,
+    textures: &[Arc<TextureData>],
+    texel_offsets: &[u32],
+    light_mask: [u32; 8],
+) -> GpuObject {
     let linear = draw.world_from_local.matrix3;
     let normal = normal_matrix(linear);
     let (hi, lo) = split_f64(draw.world_from_local.translation);
     let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
-    let column = |c: glam::DVec3| c.as_vec3().extend(0.0);
+    let column = |c: DVec3| c.as_vec3().extend(0.0);
     let mut texture = [0; 4];
     let mut uv_rows = [Vec4::X, Vec4::Y];
     let (unlit, ambient, diffuse, specular, emissive) = match draw.shading {
         DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture: sampled } => {
-            if let Some(t) = sampled {
-                let data = &view.textures[t.index as usize];
+            if let Some(t) = sampled
+                && let Some(data) = textures.get(t.index as usize)
+            {
                 texture = [
                     texel_offsets[t.index as usize],
                     data.width(),
                     data.height(),
                     texture_flags(data.levels.len() as u32, &t.sampler),
                 ];
-                uv_rows = t.uv_transform.rows.map(|r| glam::DVec3::from(r).as_vec3().extend(0.0));
+                uv_rows = t.uv_transform.rows.map(|r| DVec3::from(r).as_vec3().extend(0.0));
             }
             (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32), column(emissive))
         }
@@ -473,10 +932,12 @@ fn gpu_object(draw: &crate::scene::view::DrawItem, view: &SceneView, texel_offse
         texture,
         uv_row_0: uv_rows[0],
         uv_row_1: uv_rows[1],
+        light_mask,
     }
 }
 
-fn gpu_light(light: &crate::scene::view::LightView) -> GpuLight {
+/// One light's GPU data.
+pub fn gpu_light(light: &LightView) -> GpuLight {
     let (kind, cos, exponent) = match light.kind {
         LightKind::Directional => (LIGHT_DIRECTIONAL, 0.0, 0.0),
         LightKind::Point => (LIGHT_POINT, 0.0, 0.0),
