@@ -13,9 +13,11 @@
 pub mod accuracy;
 pub mod assets;
 pub mod atomic_write;
+pub mod bench;
 pub mod cli;
 pub mod image_io;
 pub mod import;
+pub mod plot;
 pub mod reference;
 pub mod render;
 pub mod scene;

@@ -73,6 +73,16 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Measure frame cost against scene size (and against a naive renderer) and run time against
+    /// error for each quality setting; with `--write`, regenerate `docs/performance.md`.
+    Bench {
+        /// Fewer configurations and frames (about a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Write the report here as Markdown (with the plot beside it, `*-pareto.png`).
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
     /// Print a scene's or model's entity tree, materials, lights, warnings, triangle count and bounds.
     Inspect {
         /// Scene or model file.
@@ -185,8 +195,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
         Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
         Some(Command::Inspect { file, json }) => inspect::run(&file, json),
+        Some(Command::Bench { quick, write }) => bench_command(quick, write.as_deref()),
     }
 }
+
+fn bench_command(quick: bool, write: Option<&Path>) -> anyhow::Result<()> {
+    let plot = write.map(|path| {
+        path.with_file_name(format!("{}-pareto.png", path.file_stem().unwrap_or_default().to_string_lossy()))
+    });
+    let report = crate::bench::run(quick, plot.as_deref())?;
+    match write {
+        Some(path) => {
+            let text = format!("{}\n{report}", PERFORMANCE_HEADER.trim_end());
+            crate::atomic_write::write_atomic(path, text.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            println!("wrote {}", path.display());
+        }
+        None => println!("{report}"),
+    }
+    Ok(())
+}
+
+/// The hand-written part of `docs/performance.md`, above the measured tables.
+const PERFORMANCE_HEADER: &str = include_str!("performance_header.md");
 
 fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()> {
     if !is_model_path(model_path) {

@@ -1,5 +1,5 @@
-//! What a frame may skip: objects outside the view frustum, and lights too far from an object
-//! (or outside a spot's cone) to change its colour by half an 8-bit step.
+//! What a frame may skip: objects outside the view frustum, and lights whose contribution to an
+//! object is too small to matter (or zero: black lights, spots whose cone misses it).
 //!
 //! Pure CPU geometry in f64, so it is tested on its own and needs no GPU.
 
@@ -46,94 +46,98 @@ impl Frustum {
     }
 }
 
-/// How far a point or spot light can matter, and its cone.
+/// What light culling needs to know of a light.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightReach {
     pub kind: LightKind,
     pub position: DVec3,
     pub direction: DVec3,
-    /// Beyond this distance the light adds less than the threshold; infinite without falloff.
-    pub range: f64,
-    /// The light is black: it adds nothing anywhere.
-    pub black: bool,
+    /// Brightest channel of the light's colour.
+    pub brightness: f64,
+    pub constant: f64,
+    pub linear: f64,
+    pub quadratic: f64,
 }
 
-/// The distance beyond which `light` adds less than `threshold` (linear) to a material whose
-/// brightest channel of `k_a + k_d + k_s` is `brightest`: the root of
-/// `k_c + k_l d + k_q d^2 = c_max brightest / threshold`.
-pub fn light_range(light: &LightView, brightest: f64, threshold: f64) -> f64 {
-    let bound = light.color.max_element() * brightest / threshold;
-    let (c, l, q) = (light.constant, light.linear, light.quadratic);
-    if c >= bound {
-        return 0.0;
-    }
-    if q > 0.0 {
-        (-l + (l * l + 4.0 * q * (bound - c)).sqrt()) / (2.0 * q)
-    } else if l > 0.0 {
-        (bound - c) / l
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The reach of every light for a scene whose brightest material is `brightest`. The threshold
-/// is half an 8-bit step, times `scale`, shared among the point and spot lights, so that all
-/// the light skipped at a point adds up to at most `scale` half steps.
-pub fn light_reaches(lights: &[LightView], brightest: f64, scale: f64) -> Vec<LightReach> {
-    let local = lights.iter().filter(|l| l.kind != LightKind::Directional).count().max(1);
-    let threshold = HALF_STEP_LINEAR * scale / local as f64;
+/// What light culling needs to know of every light.
+pub fn light_reaches(lights: &[LightView]) -> Vec<LightReach> {
     lights
         .iter()
         .map(|l| LightReach {
             kind: l.kind,
             position: l.position,
             direction: l.direction,
-            range: if l.kind == LightKind::Directional { f64::INFINITY } else { light_range(l, brightest, threshold) },
-            black: l.color.max_element() <= 0.0,
+            brightness: l.color.max_element().max(0.0),
+            constant: l.constant,
+            linear: l.linear,
+            quadratic: l.quadratic,
         })
         .collect()
 }
 
-/// Whether a light may add to any point of the box `(min, max)`.
-pub fn reaches(light: &LightReach, min: DVec3, max: DVec3) -> bool {
-    if light.black {
-        return false;
+/// The most `light` can add to any channel at any point of the box `(min, max)` for a material
+/// whose brightest channel of `k_a + k_d + k_s` is `brightest`: 0 where a spot's cone misses
+/// the box, else the light's colour over its attenuation at the box's nearest point (the spot
+/// factor is at most 1). Infinite for directional lights, which are never skipped.
+pub fn max_contribution(light: &LightReach, brightest: f64, min: DVec3, max: DVec3) -> f64 {
+    if light.brightness <= 0.0 {
+        return 0.0;
     }
     if light.kind == LightKind::Directional {
-        return true;
+        return f64::INFINITY;
     }
-    let nearest = light.position.clamp(min, max);
-    if nearest.distance(light.position) > light.range {
-        return false;
+    if let LightKind::Spot { cutoff_deg, .. } = light.kind
+        && !cone_reaches(light.position, light.direction, cutoff_deg, min, max)
+    {
+        return 0.0;
     }
-    let LightKind::Spot { cutoff_deg, .. } = light.kind else {
-        return true;
-    };
+    let d = light.position.clamp(min, max).distance(light.position);
+    let denominator = light.constant + light.linear * d + light.quadratic * d * d;
+    light.brightness * brightest / denominator.max(crate::shading::ATTENUATION_DENOMINATOR_MIN)
+}
+
+/// Whether a spot's cone may touch the box, tested against the box's bounding sphere.
+fn cone_reaches(apex: DVec3, direction: DVec3, cutoff_deg: f64, min: DVec3, max: DVec3) -> bool {
     if cutoff_deg >= 90.0 {
         // A wide cone reaches nearly everything; not worth testing.
         return true;
     }
-    // The cone against the box's bounding sphere.
     let centre = (min + max) / 2.0;
     let radius = (max - min).length() / 2.0;
-    let to_centre = centre - light.position;
+    let to_centre = centre - apex;
     let distance = to_centre.length();
     if distance <= radius {
         return true;
     }
-    let angle = (to_centre.dot(light.direction) / distance).clamp(-1.0, 1.0).acos();
+    let angle = (to_centre.dot(direction) / distance).clamp(-1.0, 1.0).acos();
     let spread = (radius / distance).clamp(-1.0, 1.0).asin();
     angle - spread < cutoff_deg.to_radians() || cos_cutoff(cutoff_deg) <= -1.0
 }
 
-/// Bit `i` set when light `i` (of the first 256) may reach the box; lights beyond 256 are
-/// always evaluated by the shader.
-pub fn light_mask(reach: &[LightReach], min: DVec3, max: DVec3) -> [u32; 8] {
+/// Bit `i` set when light `i` (of the first 256) is evaluated for the box. Lights that add
+/// nothing there (black, or a spot whose cone misses) are skipped, and then the weakest of the
+/// rest, as long as the most they can add up to stays within `budget` (linear): so skipping
+/// changes no point of the box by more than `budget`. Lights past 256 are always evaluated.
+pub fn light_mask(reach: &[LightReach], brightest: f64, budget: f64, min: DVec3, max: DVec3) -> [u32; 8] {
     let mut mask = [0u32; 8];
+    let mut candidates: Vec<(f64, usize)> = Vec::new();
     for (i, light) in reach.iter().enumerate().take(256) {
-        if reaches(light, min, max) {
+        let most = max_contribution(light, brightest, min, max);
+        if most > 0.0 {
             mask[i / 32] |= 1 << (i % 32);
+            if most.is_finite() && most <= budget {
+                candidates.push((most, i));
+            }
         }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut skipped = 0.0;
+    for (most, i) in candidates {
+        if skipped + most > budget {
+            break;
+        }
+        skipped += most;
+        mask[i / 32] &= !(1 << (i % 32));
     }
     mask
 }
@@ -157,32 +161,32 @@ mod tests {
     }
 
     #[test]
-    fn the_range_is_where_the_light_falls_to_the_threshold() {
-        let light = point(DVec3::ZERO, 0.5);
-        let r = light_range(&light, 1.0, 1e-3);
-        assert!((1.0 / (1.0 + 0.5 * r * r) - 1e-3).abs() < 1e-12, "{r}");
-        let no_falloff = point(DVec3::ZERO, 0.0);
-        assert_eq!(light_range(&no_falloff, 1.0, 1e-3), f64::INFINITY);
-        let dim = LightView { color: DVec3::splat(1e-5), ..light };
-        assert_eq!(light_range(&dim, 1.0, 1e-3), 0.0, "a light below the threshold at distance 0 reaches nothing");
+    fn weak_lights_are_skipped_only_while_their_sum_stays_within_the_budget() {
+        let near = point(DVec3::ZERO, 1.0);
+        let far = point(DVec3::new(100.0, 0.0, 0.0), 1.0);
+        let reach = light_reaches(&[near, far, far, far]);
+        let (min, max) = (DVec3::splat(-0.5), DVec3::splat(0.5));
+        // Each far light adds at most 1 / (1 + 99.5^2) ~ 1.01e-4 to the box.
+        let each = max_contribution(&reach[1], 1.0, min, max);
+        assert!((each - 1.0 / (1.0 + 99.5f64.powi(2))).abs() < 1e-15);
+        assert_eq!(
+            light_mask(&reach, 1.0, 2.5 * each, min, max)[0],
+            0b1001,
+            "two of the three far lights fit the budget"
+        );
+        assert_eq!(light_mask(&reach, 1.0, 0.0, min, max)[0], 0b1111, "a zero budget skips nothing that adds light");
+        let black = LightView { color: DVec3::ZERO, ..near };
+        assert_eq!(light_mask(&light_reaches(&[black]), 1.0, 0.0, min, max)[0], 0, "black lights always skipped");
     }
 
     #[test]
-    fn boxes_beyond_range_or_outside_a_cone_are_not_reached() {
-        let reach = light_reaches(&[point(DVec3::ZERO, 1.0)], 1.0, 1.0)[0];
-        assert!(reaches(&reach, DVec3::splat(1.0), DVec3::splat(2.0)));
-        let far = reach.range * 1.01;
-        assert!(!reaches(&reach, DVec3::new(far, 0.0, 0.0), DVec3::new(far + 1.0, 1.0, 1.0)));
-
-        let spot = LightView {
-            kind: LightKind::Spot { cutoff_deg: 20.0, exponent: 1.0 },
-            quadratic: 0.0,
-            ..point(DVec3::ZERO, 0.0)
-        };
-        let reach = light_reaches(&[spot], 1.0, 1.0)[0];
-        assert!(reaches(&reach, DVec3::new(-0.1, -0.1, -5.1), DVec3::new(0.1, 0.1, -4.9)), "on the axis");
-        assert!(!reaches(&reach, DVec3::new(4.9, -0.1, -0.1), DVec3::new(5.1, 0.1, 0.1)), "at 90 degrees");
-        assert!(!reaches(&reach, DVec3::new(-0.1, -0.1, 4.9), DVec3::new(0.1, 0.1, 5.1)), "behind");
+    fn a_spot_skips_boxes_outside_its_cone() {
+        let spot = LightView { kind: LightKind::Spot { cutoff_deg: 20.0, exponent: 1.0 }, ..point(DVec3::ZERO, 0.0) };
+        let reach = light_reaches(&[spot]);
+        let inside = max_contribution(&reach[0], 1.0, DVec3::new(-0.1, -0.1, -5.1), DVec3::new(0.1, 0.1, -4.9));
+        assert!(inside > 0.0, "on the axis");
+        assert_eq!(max_contribution(&reach[0], 1.0, DVec3::new(4.9, -0.1, -0.1), DVec3::new(5.1, 0.1, 0.1)), 0.0);
+        assert_eq!(max_contribution(&reach[0], 1.0, DVec3::new(-0.1, -0.1, 4.9), DVec3::new(0.1, 0.1, 5.1)), 0.0);
     }
 
     #[test]

@@ -38,25 +38,56 @@ impl HeadlessRenderer {
         self.pass.stats
     }
 
+    /// A renderer whose pass has these quality settings.
+    pub fn with_settings(settings: super::phong::RenderSettings) -> Result<Self, RenderError> {
+        let context = GpuContext::new_headless()?;
+        let pass = PhongPass::with_settings(&context.device, COLOR_FORMAT, 1, settings);
+        Ok(Self { context, pass, target: None })
+    }
+
+    /// The pass, to prepare frames in other ways (the benchmarks).
+    pub fn pass_mut(&mut self) -> &mut PhongPass {
+        &mut self.pass
+    }
+
     /// Renders `view` at `width` x `height` and returns the linear image.
     pub fn render(&mut self, view: &SceneView, width: u32, height: u32) -> Result<LinearImage, RenderError> {
+        self.check_size(width, height)?;
+        let GpuContext { device, queue, .. } = &self.context;
+        self.pass.prepare(device, queue, view, f64::from(width) / f64::from(height));
+        self.draw_prepared(width, height, view.background, true).map(|image| image.expect("read back"))
+    }
+
+    fn check_size(&self, width: u32, height: u32) -> Result<(), RenderError> {
         let max = self.context.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
+        Ok(())
+    }
+
+    /// Draws what the pass last prepared, waits for the GPU to finish, and reads the image
+    /// back when `read_back` is set.
+    pub fn draw_prepared(
+        &mut self,
+        width: u32,
+        height: u32,
+        background: glam::DVec3,
+        read_back: bool,
+    ) -> Result<Option<LinearImage>, RenderError> {
+        self.check_size(width, height)?;
         if self.target.as_ref().is_none_or(|t| t.width != width || t.height != height) {
             self.target = Some(create_target(&self.context.device, width, height));
         }
         let target = self.target.as_ref().expect("created above");
         let GpuContext { device, queue, .. } = &self.context;
-        self.pass.prepare(device, queue, view, f64::from(width) / f64::from(height));
 
         let color_view = target.color.create_view(&wgpu::TextureViewDescriptor::default());
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
         {
-            let bg = view.background;
+            let bg = background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("headless::pass"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -76,6 +107,11 @@ impl HeadlessRenderer {
                 ..Default::default()
             });
             self.pass.draw(&mut pass);
+        }
+        if !read_back {
+            queue.submit([encoder.finish()]);
+            device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+            return Ok(None);
         }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -115,7 +151,7 @@ impl HeadlessRenderer {
             }
         }
         target.readback.unmap();
-        Ok(LinearImage { width, height, pixels })
+        Ok(Some(LinearImage { width, height, pixels }))
     }
 }
 

@@ -18,7 +18,7 @@ use std::sync::Arc;
 use glam::{DMat4, DVec3, Vec4};
 use wgpu::util::DeviceExt as _;
 
-use super::culling::{Frustum, LightReach, light_mask, light_reaches, world_bounds};
+use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_reaches, world_bounds};
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
@@ -49,8 +49,8 @@ pub enum ShadingModel {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     pub shading: ShadingModel,
-    /// Skip lights whose contribution stays under this many half 8-bit steps in all (1 keeps
-    /// the 1-step bound; 0 evaluates every light everywhere).
+    /// Skip, per object, the weakest lights while the most they can add up to stays under this
+    /// many half 8-bit steps (1 keeps the 1-step bound; 0 skips only lights that add nothing).
     pub light_range_scale: f64,
     /// Skip objects outside the view frustum.
     pub frustum_culling: bool,
@@ -308,6 +308,8 @@ pub struct PhongPass {
     /// The last one-shot view's draws, to find what changed (see [`PhongPass::prepare`]).
     view_items: Vec<Option<DrawItem>>,
     view_lights: Vec<LightView>,
+    /// The naive path's draws: one per object, in view order (see [`PhongPass::prepare_naive`]).
+    naive_calls: Vec<(MeshKey, PipelineKey)>,
     settings: RenderSettings,
     pub stats: PrepareStats,
 }
@@ -405,6 +407,7 @@ impl PhongPass {
             camera_position: DVec3::ZERO,
             view_items: Vec::new(),
             view_lights: Vec::new(),
+            naive_calls: Vec::new(),
             settings,
             stats: PrepareStats::default(),
         }
@@ -493,6 +496,65 @@ impl PhongPass {
         self.view_lights.clone_from(&view.lights);
     }
 
+    /// The baseline a first implementation would be, kept to measure against: every object's
+    /// data written with its own `write_buffer` call every frame, one draw call per object, no
+    /// culling of objects or lights, one unspecialised pipeline per face mode.
+    pub fn prepare_naive(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, view: &SceneView, aspect: f64) {
+        let mut bytes = 0;
+        for draw in &view.draws {
+            if !self.meshes.contains_key(&draw.mesh) {
+                let gpu = upload_mesh(device, &view.meshes[&draw.mesh]);
+                bytes += gpu.vertices.size() + gpu.indices.size();
+                self.meshes.insert(draw.mesh.clone(), gpu);
+            }
+        }
+        bytes += self.update_texels(device, &view.textures).0;
+        let frame = gpu_frame(&view.camera, view.lights.len(), aspect);
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        bytes += size_of::<GpuFrame>() as u64;
+        let gpu_lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
+        let mut moved = self.lights.reserve(device, gpu_lights.len());
+        bytes += self.lights.write(queue, 0, &gpu_lights);
+        moved |= self.objects.reserve(device, view.draws.len());
+        moved |= self.instances.reserve(device, view.draws.len());
+        if moved {
+            self.rebind(device);
+        }
+        let identity: Vec<u32> = (0..view.draws.len() as u32).collect();
+        if self.instances.contents != identity {
+            bytes += self.instances.write(queue, 0, &identity);
+        }
+        self.naive_calls.clear();
+        let everything = LightVariant { directional: true, point: true, spot: true };
+        let generic = MaterialVariant { specular: true, texture: true };
+        for (i, draw) in view.draws.iter().enumerate() {
+            let object = gpu_object(draw, &self.texel_textures, &self.texel_offsets, [u32::MAX; 8]);
+            bytes += self.objects.write(queue, i, &[object]);
+            let mesh = &self.meshes[&draw.mesh];
+            let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;
+            let pipeline = PipelineKey {
+                faces: Faces::for_draw(mesh.closed, mirrored),
+                material: generic,
+                lights: everything,
+                shading: ShadingModel::PerFragment,
+            };
+            if !self.pipelines.contains_key(&pipeline) {
+                let created = self.create_pipeline(device, pipeline);
+                self.pipelines.insert(pipeline, created);
+            }
+            self.naive_calls.push((draw.mesh.clone(), pipeline));
+        }
+        self.calls.clear();
+        self.stats = PrepareStats {
+            bytes_uploaded: bytes,
+            draw_calls: self.naive_calls.len() as u32,
+            triangles: view.triangle_count() as u64,
+            visible_objects: view.draws.len() as u32,
+            culled_objects: 0,
+            pipelines: self.pipelines.len() as u32,
+        };
+    }
+
     /// Prepares a frame from the scene's [`DrawSlots`], uploading the slots change detection
     /// marked dirty and nothing else.
     #[expect(clippy::too_many_arguments, reason = "the device, the scene's draws and the camera")]
@@ -527,6 +589,7 @@ impl PhongPass {
     }
 
     fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
+        self.naive_calls.clear();
         let mut bytes = 0;
         for &slot in input.dirty {
             if let Some(Some(item)) = input.items.get(slot as usize)
@@ -560,8 +623,7 @@ impl PhongPass {
         let brightest = self.brightest_after(input);
         if input.lights_changed || brightest != self.brightest {
             self.brightest = brightest;
-            let scale = self.settings.light_range_scale;
-            self.reach = if scale > 0.0 { light_reaches(input.lights, brightest, scale) } else { Vec::new() };
+            self.reach = light_reaches(input.lights);
             self.light_variant = LightVariant {
                 directional: input.lights.iter().any(|l| l.kind == LightKind::Directional),
                 point: input.lights.iter().any(|l| l.kind == LightKind::Point),
@@ -570,7 +632,7 @@ impl PhongPass {
             let gpu_lights: Vec<GpuLight> = input.lights.iter().map(gpu_light).collect();
             let (light_bytes, lights_moved) = self.lights.update(device, queue, &gpu_lights);
             bytes += light_bytes;
-            recompute_all = lights_moved || !self.reach.is_empty() || input.lights_changed;
+            recompute_all = true;
             if lights_moved {
                 self.rebind(device);
             }
@@ -660,10 +722,8 @@ impl PhongPass {
         let unlit = matches!(item.shading, DrawShading::Unlit { .. });
         let mask = if unlit {
             [0; 8]
-        } else if self.reach.is_empty() {
-            [u32::MAX; 8]
         } else {
-            light_mask(&self.reach, min, max)
+            light_mask(&self.reach, self.brightest, HALF_STEP_LINEAR * self.settings.light_range_scale, min, max)
         };
         let gpu = gpu_object(item, &self.texel_textures, &self.texel_offsets, mask);
         let batch = if let Some(&b) = self.batch_of.get(&key) {
@@ -772,6 +832,13 @@ impl PhongPass {
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
+        }
+        for (i, (mesh, pipeline)) in self.naive_calls.iter().enumerate() {
+            pass.set_pipeline(&self.pipelines[pipeline]);
+            let mesh = &self.meshes[mesh];
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, i as u32..i as u32 + 1);
         }
         pass.pop_debug_group();
     }

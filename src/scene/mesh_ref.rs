@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Segment count used when a primitive does not say.
-pub const DEFAULT_SEGMENTS: u32 = 32;
+pub const DEFAULT_SEGMENTS: u32 = 64;
 /// Fewest segments a round primitive may have.
 pub const MIN_SEGMENTS: u32 = 3;
 /// Most segments a round primitive may have (a 1024-segment sphere has about 1M triangles).

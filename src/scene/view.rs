@@ -170,7 +170,8 @@ impl SceneView {
     }
 }
 
-fn find_camera(scene: &mut Scene, name: Option<&str>) -> Result<CameraView, ViewError> {
+/// The camera named `name`, or the first camera by id, placed in the world.
+pub fn find_camera(scene: &mut Scene, name: Option<&str>) -> Result<CameraView, ViewError> {
     let world = &mut scene.world;
     let mut cameras: Vec<(u64, Option<String>, DAffine3, Camera)> = world
         .query::<(&EntityId, Option<&Name>, &GlobalTransform, &Camera)>()

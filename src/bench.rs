@@ -1,0 +1,436 @@
+//! `lantern bench`: frame cost against scene size, the incremental renderer against a naive
+//! one, and run time against error for each quality setting. `docs/performance.md` is its output.
+
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+use glam::{DQuat, DVec3};
+
+use crate::accuracy::Comparison;
+use crate::assets::mesh::MeshKey;
+use crate::render::RenderError;
+use crate::render::headless::HeadlessRenderer;
+use crate::render::phong::{PrepareStats, RenderSettings, ShadingModel};
+use crate::scene::components::{
+    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
+    Transform,
+};
+use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
+use crate::scene::render_sync::DrawSlots;
+use crate::scene::view::{SceneView, ViewOptions, find_camera};
+use crate::scene::{Scene, SceneFile};
+
+/// Image size of every benchmark frame.
+pub const WIDTH: u32 = 640;
+pub const HEIGHT: u32 = 360;
+
+/// A grid of `objects` cubes and spheres on a ground plane, lit by one directional light and
+/// `lights - 1` point lights spread over the grid, seen from one corner so that part of the
+/// grid is out of view.
+pub fn grid_scene(objects: usize, lights: usize, sphere_segments: u32) -> Scene {
+    let mut scene = Scene::new();
+    let side = (objects as f64).sqrt().ceil().max(1.0);
+    let spacing = 1.5;
+    let extent = side * spacing;
+    let mut id = 1;
+    let mut spawn = |scene: &mut Scene, bundle: (Name, Transform)| {
+        let entity = scene.world.spawn((EntityId(id), bundle.0, bundle.1, GlobalTransform::default())).id();
+        id += 1;
+        entity
+    };
+    let camera_at = DVec3::new(-4.0, extent * 0.35 + 4.0, -4.0);
+    let target = DVec3::new(extent * 0.45, 0.0, extent * 0.45);
+    let camera = spawn(
+        &mut scene,
+        (
+            Name("Camera".into()),
+            Transform {
+                translation: camera_at,
+                rotation: DQuat::from_rotation_arc(DVec3::NEG_Z, (target - camera_at).normalize()),
+                scale: DVec3::ONE,
+            },
+        ),
+    );
+    scene
+        .world
+        .entity_mut(camera)
+        .insert(Camera { projection: Projection::Perspective { fov_y_deg: 50.0, near: 0.1 } });
+    let ground = spawn(
+        &mut scene,
+        (
+            Name("Ground".into()),
+            Transform {
+                translation: DVec3::new(extent / 2.0, 0.0, extent / 2.0),
+                rotation: DQuat::IDENTITY,
+                scale: DVec3::new(extent + 4.0, 1.0, extent + 4.0),
+            },
+        ),
+    );
+    scene.world.entity_mut(ground).insert((
+        MeshComponent(MeshKey::Ref(MeshRef::Primitive { shape: Shape::Plane, shading: Shading::Smooth })),
+        PhongMaterial { specular: DVec3::ZERO, diffuse: DVec3::splat(0.5), ..PhongMaterial::default() },
+    ));
+    for i in 0..objects {
+        let (x, z) = ((i as f64 % side) * spacing, (i as f64 / side).floor() * spacing);
+        let entity = spawn(
+            &mut scene,
+            (
+                Name(format!("Object {i}")),
+                Transform {
+                    translation: DVec3::new(x + 0.75, 0.5, z + 0.75),
+                    rotation: DQuat::from_rotation_y(i as f64 * 0.7),
+                    scale: DVec3::splat(0.8),
+                },
+            ),
+        );
+        let shape = if i % 2 == 0 { Shape::Cube } else { Shape::Sphere { segments: sphere_segments } };
+        let hue = DVec3::new(0.3 + 0.6 * ((i * 7) % 10) as f64 / 10.0, 0.5, 0.3 + 0.6 * ((i * 3) % 10) as f64 / 10.0);
+        let specular = if i % 3 == 0 { DVec3::ZERO } else { DVec3::splat(0.3) };
+        scene.world.entity_mut(entity).insert((
+            MeshComponent(MeshKey::Ref(MeshRef::Primitive { shape, shading: Shading::Smooth })),
+            PhongMaterial {
+                ambient: hue * 0.1,
+                diffuse: hue * 0.8,
+                specular,
+                shininess: 24.0,
+                ..PhongMaterial::default()
+            },
+        ));
+    }
+    add_grid_lights(&mut scene, &mut spawn, lights, extent);
+    scene.update();
+    scene
+}
+
+/// One directional light and `lights - 1` point lights spread over a grid `extent` wide.
+fn add_grid_lights(
+    scene: &mut Scene,
+    spawn: &mut impl FnMut(&mut Scene, (Name, Transform)) -> Entity,
+    lights: usize,
+    extent: f64,
+) {
+    let sun = spawn(
+        scene,
+        (
+            Name("Sun".into()),
+            Transform {
+                translation: DVec3::new(extent / 2.0, 6.0, extent / 2.0),
+                rotation: DQuat::from_rotation_arc(DVec3::NEG_Z, DVec3::new(0.3, -1.0, 0.4).normalize()),
+                scale: DVec3::ONE,
+            },
+        ),
+    );
+    scene.world.entity_mut(sun).insert(Light {
+        kind: LightKind::Directional,
+        color: DVec3::splat(0.35),
+        attenuation: Attenuation::NONE,
+    });
+    let lamps = lights.saturating_sub(1);
+    let lamp_side = (lamps as f64).sqrt().ceil().max(1.0);
+    for k in 0..lamps {
+        let (u, v) = ((k as f64 % lamp_side + 0.5) / lamp_side, ((k as f64 / lamp_side).floor() + 0.5) / lamp_side);
+        let lamp = spawn(
+            scene,
+            (Name(format!("Lamp {k}")), Transform::from_translation(DVec3::new(u * extent, 1.6, v * extent))),
+        );
+        let color = DVec3::new(0.9, 0.6 + 0.3 * (k % 2) as f64, 0.4 + 0.5 * (k % 3) as f64 / 2.0);
+        scene.world.entity_mut(lamp).insert(Light {
+            kind: LightKind::Point,
+            color,
+            attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 1.8 },
+        });
+    }
+}
+
+/// Moves `fraction` of the objects a little (frame `frame` of a steady animation).
+fn move_objects(scene: &mut Scene, fraction: f64, frame: usize) {
+    if fraction <= 0.0 {
+        return;
+    }
+    let world = &mut scene.world;
+    let mut query = world.query_filtered::<(&EntityId, &mut Transform), With<MeshComponent>>();
+    let count = query.iter(world).count();
+    let step = ((1.0 / fraction).round() as usize).max(1);
+    for (id, mut transform) in query.iter_mut(world) {
+        if (id.0 as usize + frame).is_multiple_of(step) && count > 1 {
+            transform.translation.y = 0.5 + 0.1 * ((frame as f64) * 0.5 + id.0 as f64).sin();
+        }
+    }
+}
+
+/// Medians of one configuration.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameFigures {
+    pub cpu_prepare: Duration,
+    pub gpu_frame: Duration,
+    pub stats: PrepareStats,
+}
+
+fn median(mut samples: Vec<Duration>) -> Duration {
+    samples.sort_unstable();
+    samples.get(samples.len() / 2).copied().unwrap_or_default()
+}
+
+/// Frames of the incremental renderer: the scene update (propagation, draw slots) and the
+/// pass's prepare are CPU preparation; submit and wait is the GPU frame (wall time).
+pub fn measure_incremental(
+    gpu: &mut HeadlessRenderer,
+    scene: &mut Scene,
+    moving: f64,
+    frames: usize,
+) -> Result<FrameFigures, RenderError> {
+    let camera = find_camera(scene, None).map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut generation = u64::MAX;
+    let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
+    let background = scene.settings().background_rgb();
+    for frame in 0..frames + 3 {
+        move_objects(scene, moving, frame);
+        let start = Instant::now();
+        scene.update();
+        let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
+        {
+            let context = &gpu.context;
+            let (device, queue) = (context.device.clone(), context.queue.clone());
+            gpu.pass_mut().prepare_slots(
+                &device,
+                &queue,
+                &mut slots,
+                &mut generation,
+                &camera,
+                f64::from(WIDTH) / f64::from(HEIGHT),
+                true,
+            );
+        }
+        *scene.world.resource_mut::<DrawSlots>() = slots;
+        let prepared = start.elapsed();
+        let start = Instant::now();
+        gpu.draw_prepared(WIDTH, HEIGHT, background, false)?;
+        if frame >= 3 {
+            cpu.push(prepared);
+            gpu_times.push(start.elapsed());
+            stats = gpu.pass_mut().stats;
+        }
+    }
+    Ok(FrameFigures { cpu_prepare: median(cpu), gpu_frame: median(gpu_times), stats })
+}
+
+/// Frames of the naive baseline: a full extraction of the scene and one write and one draw
+/// per object, every frame.
+pub fn measure_naive(
+    gpu: &mut HeadlessRenderer,
+    scene: &mut Scene,
+    moving: f64,
+    frames: usize,
+) -> Result<FrameFigures, RenderError> {
+    let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
+    let background = scene.settings().background_rgb();
+    for frame in 0..frames + 3 {
+        move_objects(scene, moving, frame);
+        let start = Instant::now();
+        let view =
+            SceneView::extract(scene, &ViewOptions::default()).map_err(|e| RenderError::Readback(e.to_string()))?;
+        {
+            let context = &gpu.context;
+            let (device, queue) = (context.device.clone(), context.queue.clone());
+            gpu.pass_mut().prepare_naive(&device, &queue, &view, f64::from(WIDTH) / f64::from(HEIGHT));
+        }
+        let prepared = start.elapsed();
+        let start = Instant::now();
+        gpu.draw_prepared(WIDTH, HEIGHT, background, false)?;
+        if frame >= 3 {
+            cpu.push(prepared);
+            gpu_times.push(start.elapsed());
+            stats = gpu.pass_mut().stats;
+        }
+    }
+    Ok(FrameFigures { cpu_prepare: median(cpu), gpu_frame: median(gpu_times), stats })
+}
+
+fn ms(d: Duration) -> String {
+    format!("{:.3}", d.as_secs_f64() * 1e3)
+}
+
+/// One quality setting's measurement against the reference.
+#[derive(Clone, Debug)]
+pub struct QualityPoint {
+    pub scene: &'static str,
+    pub setting: String,
+    pub gpu_frame: Duration,
+    pub max_error: u8,
+    pub mean_error: f64,
+    pub within_bound: bool,
+    pub is_default: bool,
+    pub pareto: bool,
+}
+
+/// The quality settings measured: shading model, MSAA is not offered (see the doc), the
+/// light-range threshold and sphere tessellation.
+fn quality_settings() -> Vec<(String, RenderSettings, u32, bool)> {
+    let base = RenderSettings::default();
+    let mut out = vec![("default (per fragment, budget 1, 64 segments)".to_owned(), base, 64, true)];
+    out.push(("per vertex (Gouraud)".into(), RenderSettings { shading: ShadingModel::PerVertex, ..base }, 32, false));
+    for scale in [0.0, 16.0, 256.0, 4096.0] {
+        let label = if scale == 0.0 {
+            "budget 0 (skip only lights adding nothing)".to_owned()
+        } else {
+            format!("light budget x{scale}")
+        };
+        out.push((label, RenderSettings { light_range_scale: scale, ..base }, 32, false));
+    }
+    for segments in [8, 16, 32] {
+        out.push((format!("{segments} segments"), base, segments, false));
+    }
+    out
+}
+
+/// A scene for the quality measurements, its spheres tessellated with `segments`.
+fn quality_scene(name: &str, segments: u32) -> Scene {
+    let mut scene = if name == "default" {
+        SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "default").map_or_else(|_| Scene::new(), |f| f.to_scene())
+    } else {
+        grid_scene(36, 64, segments)
+    };
+    let world = &mut scene.world;
+    for mut mesh in world.query::<&mut MeshComponent>().iter_mut(world) {
+        if let MeshKey::Ref(MeshRef::Primitive { shape: Shape::Sphere { segments: s }, .. }) = &mut mesh.0 {
+            *s = segments;
+        }
+    }
+    scene.update();
+    scene
+}
+
+/// Run time against error for every quality setting on the default scene and a scene with 64
+/// lights. The reference always sees spheres of 256 segments, so tessellation error counts.
+pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> {
+    let (w, h) = (320, 180);
+    let mut points = Vec::new();
+    for scene_name in ["default", "64 lights"] {
+        let mut truth_scene = quality_scene(scene_name, 256);
+        let truth = SceneView::extract(&mut truth_scene, &ViewOptions::default())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let tracer = crate::reference::Tracer::new(&truth, w, h);
+        let reference = tracer.render();
+        for (label, settings, segments, is_default) in quality_settings() {
+            let mut scene = quality_scene(scene_name, segments);
+            let view = SceneView::extract(&mut scene, &ViewOptions::default())
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let mut gpu = HeadlessRenderer::with_settings(settings)?;
+            let image = gpu.render(&view, w, h)?;
+            let mut times = Vec::new();
+            for _ in 0..frames {
+                let start = Instant::now();
+                gpu.draw_prepared(w, h, view.background, false)?;
+                times.push(start.elapsed());
+            }
+            let comparison = Comparison::new(&image, &reference, &tracer);
+            points.push(QualityPoint {
+                scene: if scene_name == "default" { "default" } else { "64 lights" },
+                setting: label,
+                gpu_frame: median(times),
+                max_error: comparison.max_error(),
+                mean_error: comparison.mean_error(),
+                within_bound: comparison.passes_one_step_bound(),
+                is_default,
+                pareto: false,
+            });
+        }
+    }
+    // Pareto front per scene: no other point is at least as fast and at least as accurate, and
+    // strictly better in one.
+    let snapshot = points.clone();
+    for p in &mut points {
+        p.pareto = !snapshot.iter().any(|q| {
+            q.scene == p.scene
+                && q.gpu_frame <= p.gpu_frame
+                && q.mean_error <= p.mean_error
+                && (q.gpu_frame < p.gpu_frame || q.mean_error < p.mean_error)
+        });
+    }
+    Ok(points)
+}
+
+/// Runs the benchmarks and returns the report (Markdown).
+pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String> {
+    let objects: &[usize] = if quick { &[1, 1000, 10_000] } else { &[1, 1000, 10_000, 100_000] };
+    let lights: &[usize] = if quick { &[1, 8] } else { &[1, 8, 64, 256] };
+    let frames = if quick { 8 } else { 20 };
+    let gpu_probe = HeadlessRenderer::new()?;
+    let adapter = gpu_probe.context.describe();
+    let mut report = String::new();
+    let _ = writeln!(
+        report,
+        "Machine: {} CPU threads; GPU adapter: {adapter}.",
+        std::thread::available_parallelism().map_or(1, usize::from)
+    );
+    let _ = writeln!(
+        report,
+        "Frames: {WIDTH}x{HEIGHT}, medians of {frames} frames after 3 warm-up frames. GPU time is wall time around submit and wait (no timestamp queries).\n"
+    );
+    let _ = writeln!(
+        report,
+        "| objects | lights | motion | CPU prepare (ms) | GPU frame (ms) | draw calls | visible | bytes uploaded | naive CPU (ms) | naive GPU (ms) | naive draws | CPU speed-up |"
+    );
+    let _ = writeln!(report, "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for &n in objects {
+        for &l in lights {
+            for (motion, fraction) in [("static", 0.0), ("1% moving", 0.01)] {
+                let mut scene = grid_scene(n, l, 16);
+                let mut gpu = HeadlessRenderer::new()?;
+                let fast = measure_incremental(&mut gpu, &mut scene, fraction, frames)?;
+                let mut scene = grid_scene(n, l, 16);
+                let mut naive_gpu = HeadlessRenderer::new()?;
+                let naive_frames = if n >= 100_000 { frames.min(5) } else { frames };
+                let naive = measure_naive(&mut naive_gpu, &mut scene, fraction, naive_frames)?;
+                let ratio = naive.cpu_prepare.as_secs_f64() / fast.cpu_prepare.as_secs_f64().max(1e-9);
+                let _ = writeln!(
+                    report,
+                    "| {n} | {l} | {motion} | {} | {} | {} | {} | {} | {} | {} | {} | {ratio:.1}x |",
+                    ms(fast.cpu_prepare),
+                    ms(fast.gpu_frame),
+                    fast.stats.draw_calls,
+                    fast.stats.visible_objects,
+                    fast.stats.bytes_uploaded,
+                    ms(naive.cpu_prepare),
+                    ms(naive.gpu_frame),
+                    naive.stats.draw_calls,
+                );
+                eprintln!("bench: {n} objects, {l} lights, {motion}: done");
+            }
+        }
+    }
+    let points = measure_quality(if quick { 5 } else { 15 })?;
+    let _ = writeln!(
+        report,
+        "\n### Run time against error (320x180, against the f64 reference with 256-segment spheres)\n"
+    );
+    let _ = writeln!(
+        report,
+        "| scene | setting | GPU frame (ms) | max error (steps) | mean error (steps) | within 1 step | Pareto front |"
+    );
+    let _ = writeln!(report, "|---|---|---:|---:|---:|---|---|");
+    for p in &points {
+        let _ = writeln!(
+            report,
+            "| {} | {}{} | {} | {} | {:.4} | {} | {} |",
+            p.scene,
+            p.setting,
+            if p.is_default { " **(default)**" } else { "" },
+            ms(p.gpu_frame),
+            p.max_error,
+            p.mean_error,
+            if p.within_bound { "yes" } else { "no" },
+            if p.pareto { "yes" } else { "" },
+        );
+    }
+    if let Some(path) = plot {
+        crate::plot::pareto(path, &points)?;
+        let _ = writeln!(
+            report,
+            "\n![Run time against error]({})",
+            path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        );
+    }
+    Ok(report)
+}
