@@ -26,7 +26,7 @@ pub const WIDTH: u32 = 640;
 pub const HEIGHT: u32 = 360;
 
 /// A grid of `objects` cubes and spheres on a ground plane, lit by one directional light and
-/// `lights - 1` point lights spread over the grid, seen from one corner so that part of the
+/// `lights - 1` point and spot lights spread over the grid, seen from one corner so that part of the
 /// grid is out of view.
 pub fn grid_scene(objects: usize, lights: usize, sphere_segments: u32) -> Scene {
     let mut scene = Scene::new();
@@ -130,13 +130,22 @@ fn add_grid_lights(
     let lamp_side = (lamps as f64).sqrt().ceil().max(1.0);
     for k in 0..lamps {
         let (u, v) = ((k as f64 % lamp_side + 0.5) / lamp_side, ((k as f64 / lamp_side).floor() + 0.5) / lamp_side);
+        // Every other lamp is a spot pointing down: stage lighting, each lighting a small pool.
+        let spot = k % 2 == 0;
         let lamp = spawn(
             scene,
-            (Name(format!("Lamp {k}")), Transform::from_translation(DVec3::new(u * extent, 1.6, v * extent))),
+            (
+                Name(format!("Lamp {k}")),
+                Transform {
+                    translation: DVec3::new(u * extent, if spot { 2.5 } else { 1.6 }, v * extent),
+                    rotation: if spot { DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2) } else { DQuat::IDENTITY },
+                    scale: DVec3::ONE,
+                },
+            ),
         );
         let color = DVec3::new(0.9, 0.6 + 0.3 * (k % 2) as f64, 0.4 + 0.5 * (k % 3) as f64 / 2.0);
         scene.world.entity_mut(lamp).insert(Light {
-            kind: LightKind::Point,
+            kind: if spot { LightKind::Spot { cutoff_deg: 30.0, exponent: 4.0 } } else { LightKind::Point },
             color,
             attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 1.8 },
         });

@@ -73,6 +73,8 @@ pub struct PrepareStats {
     pub culled_objects: u32,
     /// Pipelines built so far (each specialisation once).
     pub pipelines: u32,
+    /// Lights evaluated, summed over visible lit objects (each object's mask).
+    pub light_evaluations: u64,
 }
 
 struct GpuMesh {
@@ -255,6 +257,8 @@ struct SlotState {
     light_mesh: bool,
     /// Brightest channel of `k_a + k_d + k_s` (0 for unlit draws).
     brightness: f64,
+    /// Lights its mask lets through.
+    lights: u32,
 }
 
 /// One instanced draw of the last `prepare`.
@@ -552,6 +556,7 @@ impl PhongPass {
             visible_objects: view.draws.len() as u32,
             culled_objects: 0,
             pipelines: self.pipelines.len() as u32,
+            light_evaluations: (view.draws.len() * view.lights.len()) as u64,
         };
     }
 
@@ -742,6 +747,7 @@ impl PhongPass {
             visible: old.is_some_and(|o| o.visible),
             light_mesh: item.mesh.is_light_mesh(),
             brightness: brightness(item),
+            lights: mask.iter().map(|w| w.count_ones()).sum::<u32>() + self.reach.len().saturating_sub(256) as u32,
         };
         match old {
             Some(old) if old.batch == batch => state.index_in_batch = old.index_in_batch,
@@ -811,6 +817,8 @@ impl PhongPass {
         }
         let visible = instances.len() as u32;
         let total = self.slots.iter().flatten().count() as u32;
+        self.stats.light_evaluations =
+            instances.iter().filter_map(|&s| self.slots[s as usize]).map(|s| u64::from(s.lights)).sum();
         let (bytes, moved) = self.instances.update(device, queue, &instances);
         if moved {
             self.rebind(device);

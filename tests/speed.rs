@@ -1,0 +1,138 @@
+//! What a frame skips, and that skipping changes nothing it must not: uploads follow change
+//! detection, objects out of view cost no draw, light budgets keep the 1-step bound, and
+//! pipeline variants are built once.
+
+#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
+
+mod common;
+
+use std::collections::HashSet;
+
+use bevy_ecs::prelude::*;
+use common::{assert_gpu_matches_reference, gpu};
+use glam::DVec3;
+use lantern::bench::grid_scene;
+use lantern::render::gpu_data::GpuObject;
+use lantern::render::headless::HeadlessRenderer;
+use lantern::render::phong::{RenderSettings, ShadingModel};
+use lantern::scene::render_sync::DrawSlots;
+use lantern::scene::view::{DrawShading, SceneView, ViewOptions, find_camera};
+use lantern::scene::{EntityId, MeshComponent, Scene, Transform};
+
+/// Prepares one frame from the scene's draw slots, as the editor does, and returns the stats.
+fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, generation: &mut u64) -> lantern::render::phong::PrepareStats {
+    scene.update();
+    let camera = find_camera(scene, None).unwrap();
+    let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
+    let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
+    gpu.pass_mut().prepare_slots(&device, &queue, &mut slots, generation, &camera, 16.0 / 9.0, true);
+    *scene.world.resource_mut::<DrawSlots>() = slots;
+    gpu.draw_prepared(160, 90, DVec3::ZERO, false).unwrap();
+    gpu.pass_mut().stats
+}
+
+#[test]
+fn uploads_follow_change_detection() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut scene = grid_scene(400, 8, 16);
+    let mut generation = u64::MAX;
+    let first = frame(&mut gpu, &mut scene, &mut generation);
+    assert!(first.bytes_uploaded > 400 * size_of::<GpuObject>() as u64, "{first:?}");
+    for _ in 0..3 {
+        assert_eq!(frame(&mut gpu, &mut scene, &mut generation).bytes_uploaded, 0, "a static scene uploads nothing");
+    }
+    // One object moves a little (staying in view): exactly its slot is written.
+    let world = &mut scene.world;
+    let mut query = world.query_filtered::<(&EntityId, &mut Transform), With<MeshComponent>>();
+    let (_, mut transform) = query.iter_mut(world).find(|(id, _)| id.0 == 20).unwrap();
+    transform.translation.y += 0.01;
+    let moved = frame(&mut gpu, &mut scene, &mut generation);
+    assert_eq!(moved.bytes_uploaded, size_of::<GpuObject>() as u64, "{moved:?}");
+    assert_eq!(frame(&mut gpu, &mut scene, &mut generation).bytes_uploaded, 0);
+}
+
+#[test]
+fn objects_out_of_view_cost_no_draw_and_change_no_pixel() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut scene = grid_scene(900, 8, 16);
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    let culled = gpu.render(&view, 320, 180).unwrap();
+    let stats = gpu.stats();
+    assert!(stats.culled_objects > 50, "the corner camera sees part of the grid: {stats:?}");
+    // At most one draw per distinct (mesh, pipeline) among the visible objects; here the
+    // pipeline follows the mesh's face mode and the material's specular and texture.
+    let kinds: HashSet<(String, bool)> = view
+        .draws
+        .iter()
+        .map(|d| {
+            let specular = matches!(d.shading, DrawShading::Phong { specular, .. } if specular.max_element() > 0.0);
+            (format!("{:?}", d.mesh), specular)
+        })
+        .collect();
+    assert!(stats.draw_calls as usize <= kinds.len(), "{} draws for {} kinds", stats.draw_calls, kinds.len());
+
+    let mut all =
+        HeadlessRenderer::with_settings(RenderSettings { frustum_culling: false, ..RenderSettings::default() })
+            .unwrap();
+    let everything = all.render(&view, 320, 180).unwrap();
+    assert_eq!(all.stats().culled_objects, 0);
+    assert_eq!(culled.pixels, everything.pixels, "culling changes no pixel");
+    assert_gpu_matches_reference(&mut gpu, "grid-culled", &view, 320, 180);
+}
+
+#[test]
+fn light_budgets_skip_lights_and_keep_the_one_step_bound() {
+    let Some(mut gpu) = gpu() else { return };
+    // Half the 63 lamps are spots lighting small pools; the others fall off with distance.
+    let mut scene = grid_scene(100, 64, 16);
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    assert_gpu_matches_reference(&mut gpu, "grid-64-lights", &view, 320, 180);
+
+    // Counted without frustum culling, over every lit object.
+    let lit = view.draws.iter().filter(|d| matches!(d.shading, DrawShading::Phong { .. })).count() as u64;
+    let every = lit * view.lights.len() as u64;
+    let evaluations = |scale: f64| {
+        let settings = RenderSettings { light_range_scale: scale, frustum_culling: false, ..RenderSettings::default() };
+        let mut renderer = HeadlessRenderer::with_settings(settings).unwrap();
+        let image = renderer.render(&view, 320, 180).unwrap();
+        (renderer.stats().light_evaluations, image)
+    };
+    let (default, _) = evaluations(1.0);
+    assert!(default * 10 < every * 6, "spots' cones and the budget skip over 40%: {default} of {every}");
+    // A larger budget skips more, and the measured error grows: docs/performance.md.
+    let (larger, _) = evaluations(4096.0);
+    assert!(larger < default, "{larger} vs {default}");
+}
+
+#[test]
+fn pipeline_variants_are_built_once() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut scene = grid_scene(50, 8, 16);
+    let mut generation = u64::MAX;
+    let first = frame(&mut gpu, &mut scene, &mut generation);
+    // Cubes and spheres, with and without specular, and the unlit light meshes.
+    assert!(first.pipelines >= 3, "{first:?}");
+    for _ in 0..3 {
+        assert_eq!(frame(&mut gpu, &mut scene, &mut generation).pipelines, first.pipelines);
+    }
+}
+
+#[test]
+fn per_vertex_shading_is_a_coarser_image_of_the_same_scene() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut scene = grid_scene(16, 8, 16);
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    let phong = gpu.render(&view, 160, 90).unwrap();
+    let mut gouraud = HeadlessRenderer::with_settings(RenderSettings {
+        shading: ShadingModel::PerVertex,
+        ..RenderSettings::default()
+    })
+    .unwrap();
+    let coarse = gouraud.render(&view, 160, 90).unwrap();
+    assert_eq!(coarse.non_finite_count(), 0);
+    let (a, b) = (phong.to_srgb8(), coarse.to_srgb8());
+    let differing = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differing > 100, "Gouraud differs where highlights and falloff are interpolated: {differing}");
+    let close = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).all(|c| p.0[c].abs_diff(q.0[c]) <= 40)).count();
+    assert!(close * 10 > 9 * 160 * 90, "but it is the same picture: {close} pixels within 40 steps");
+}
