@@ -273,19 +273,19 @@ pub struct QualityPoint {
     pub pareto: bool,
 }
 
-/// The quality settings measured: shading model, MSAA is not offered (see the doc), the
-/// light-range threshold and sphere tessellation.
+/// The quality settings measured: shading model, MSAA, the light budget and sphere tessellation.
 fn quality_settings() -> Vec<(String, RenderSettings, u32, bool)> {
     let base = RenderSettings::default();
     let mut out = vec![("default (per fragment, budget 1, 64 segments)".to_owned(), base, 64, true)];
-    out.push(("per vertex (Gouraud)".into(), RenderSettings { shading: ShadingModel::PerVertex, ..base }, 32, false));
+    out.push(("per vertex (Gouraud)".into(), RenderSettings { shading: ShadingModel::PerVertex, ..base }, 64, false));
+    out.push(("MSAA 4x".into(), RenderSettings { samples: 4, ..base }, 64, false));
     for scale in [0.0, 16.0, 256.0, 4096.0] {
         let label = if scale == 0.0 {
             "budget 0 (skip only lights adding nothing)".to_owned()
         } else {
             format!("light budget x{scale}")
         };
-        out.push((label, RenderSettings { light_range_scale: scale, ..base }, 32, false));
+        out.push((label, RenderSettings { light_range_scale: scale, ..base }, 64, false));
     }
     for segments in [8, 16, 32] {
         out.push((format!("{segments} segments"), base, segments, false));

@@ -136,3 +136,22 @@ fn per_vertex_shading_is_a_coarser_image_of_the_same_scene() {
     let close = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).all(|c| p.0[c].abs_diff(q.0[c]) <= 40)).count();
     assert!(close * 10 > 9 * 160 * 90, "but it is the same picture: {close} pixels within 40 steps");
 }
+
+#[test]
+fn msaa_blends_edges_and_leaves_interiors_alone() {
+    let Some(mut gpu) = gpu() else { return };
+    let file = lantern::scene::SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
+    let mut scene = file.to_scene();
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    let single = gpu.render(&view, 320, 180).unwrap().to_srgb8();
+    let mut msaa = HeadlessRenderer::with_settings(RenderSettings { samples: 4, ..RenderSettings::default() }).unwrap();
+    let image = msaa.render(&view, 320, 180).unwrap();
+    assert_eq!(image.non_finite_count(), 0);
+    let multi = image.to_srgb8();
+    let within = |steps: u8| {
+        single.pixels().zip(multi.pixels()).filter(|(a, b)| (0..3).all(|c| a.0[c].abs_diff(b.0[c]) <= steps)).count()
+    };
+    let total = 320 * 180;
+    assert!(within(1) * 100 > total * 95, "interiors agree: {} of {total}", within(1));
+    assert!(within(1) < total, "edges are blended");
+}

@@ -120,7 +120,8 @@ fn cone_reaches(apex: DVec3, direction: DVec3, cutoff_deg: f64, min: DVec3, max:
 /// changes no point of the box by more than `budget`. Lights past 256 are always evaluated.
 pub fn light_mask(reach: &[LightReach], brightest: f64, budget: f64, min: DVec3, max: DVec3) -> [u32; 8] {
     let mut mask = [0u32; 8];
-    let mut candidates: Vec<(f64, usize)> = Vec::new();
+    // Few lights are weak enough to be candidates; a small array avoids allocating per object.
+    let mut candidates: smallvec::SmallVec<[(f64, usize); 16]> = smallvec::SmallVec::new();
     for (i, light) in reach.iter().enumerate().take(256) {
         let most = max_contribution(light, brightest, min, max);
         if most > 0.0 {

@@ -10,9 +10,16 @@ use crate::scene::view::SceneView;
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 const BYTES_PER_PIXEL: u32 = 16;
 
+/// The colour format of MSAA renders: WebGPU multisamples and resolves it everywhere (not
+/// `Rgba32Float`), and its 11-bit mantissa is far finer than an 8-bit sRGB step. Read back as
+/// f32.
+pub const MSAA_COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 struct Target {
     width: u32,
     height: u32,
+    /// The multisampled attachment, resolved into `color`, when the pass uses MSAA.
+    multisampled: Option<wgpu::Texture>,
     color: wgpu::Texture,
     depth: wgpu::Texture,
     readback: wgpu::Buffer,
@@ -24,13 +31,14 @@ pub struct HeadlessRenderer {
     pub context: GpuContext,
     pass: PhongPass,
     target: Option<Target>,
+    samples: u32,
 }
 
 impl HeadlessRenderer {
     pub fn new() -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
         let pass = PhongPass::new(&context.device, COLOR_FORMAT);
-        Ok(Self { context, pass, target: None })
+        Ok(Self { context, pass, target: None, samples: 1 })
     }
 
     /// What the last render uploaded and drew.
@@ -41,8 +49,10 @@ impl HeadlessRenderer {
     /// A renderer whose pass has these quality settings.
     pub fn with_settings(settings: super::phong::RenderSettings) -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
-        let pass = PhongPass::with_settings(&context.device, COLOR_FORMAT, 1, settings);
-        Ok(Self { context, pass, target: None })
+        let samples = settings.samples.max(1);
+        let format = if samples > 1 { MSAA_COLOR_FORMAT } else { COLOR_FORMAT };
+        let pass = PhongPass::with_settings(&context.device, format, samples, settings);
+        Ok(Self { context, pass, target: None, samples })
     }
 
     /// The pass, to prepare frames in other ways (the benchmarks).
@@ -77,12 +87,14 @@ impl HeadlessRenderer {
     ) -> Result<Option<LinearImage>, RenderError> {
         self.check_size(width, height)?;
         if self.target.as_ref().is_none_or(|t| t.width != width || t.height != height) {
-            self.target = Some(create_target(&self.context.device, width, height));
+            self.target = Some(create_target(&self.context.device, width, height, self.samples));
         }
         let target = self.target.as_ref().expect("created above");
         let GpuContext { device, queue, .. } = &self.context;
 
         let color_view = target.color.create_view(&wgpu::TextureViewDescriptor::default());
+        let multisampled_view =
+            target.multisampled.as_ref().map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
@@ -91,9 +103,9 @@ impl HeadlessRenderer {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("headless::pass"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color_view,
+                    view: multisampled_view.as_ref().unwrap_or(&color_view),
                     depth_slice: None,
-                    resolve_target: None,
+                    resolve_target: multisampled_view.as_ref().map(|_| &color_view),
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color { r: bg.x, g: bg.y, b: bg.z, a: 1.0 }),
                         store: wgpu::StoreOp::Store,
@@ -146,8 +158,13 @@ impl HeadlessRenderer {
         {
             let data = slice.get_mapped_range();
             for row in data.chunks_exact(target.padded_row_bytes as usize) {
-                let row: &[[f32; 4]] = bytemuck::cast_slice(&row[..(width * BYTES_PER_PIXEL) as usize]);
-                pixels.extend_from_slice(row);
+                if target.multisampled.is_some() {
+                    let row: &[[u16; 4]] = bytemuck::cast_slice(&row[..(width * 8) as usize]);
+                    pixels.extend(row.iter().map(|p| p.map(half_to_f32)));
+                } else {
+                    let row: &[[f32; 4]] = bytemuck::cast_slice(&row[..(width * BYTES_PER_PIXEL) as usize]);
+                    pixels.extend_from_slice(row);
+                }
             }
         }
         target.readback.unmap();
@@ -155,32 +172,52 @@ impl HeadlessRenderer {
     }
 }
 
-fn create_target(device: &wgpu::Device, width: u32, height: u32) -> Target {
+/// IEEE half to f32 (the MSAA read-back; finite values only come out of the shader's clamp-free
+/// sum, and infinities and NaN map to their f32 counterparts).
+fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exponent = i32::from((h >> 10) & 0x1f);
+    let mantissa = f32::from(h & 0x3ff);
+    match exponent {
+        0 => sign * mantissa * 2f32.powi(-24),
+        31 => {
+            if mantissa == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        e => sign * (1.0 + mantissa / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
+fn create_target(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Target {
     let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-    let texture = |label, format, usage| {
+    let format = if samples > 1 { MSAA_COLOR_FORMAT } else { COLOR_FORMAT };
+    let texture = |label, format, usage, sample_count| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
             size,
             mip_level_count: 1,
-            sample_count: 1,
+            sample_count,
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
             view_formats: &[],
         })
     };
-    let color = texture(
-        "headless::color",
-        COLOR_FORMAT,
-        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-    );
-    let depth = texture("headless::depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-    let padded_row_bytes = (width * BYTES_PER_PIXEL).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let color =
+        texture("headless::color", format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC, 1);
+    let multisampled =
+        (samples > 1).then(|| texture("headless::color_msaa", format, wgpu::TextureUsages::RENDER_ATTACHMENT, samples));
+    let depth = texture("headless::depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT, samples);
+    let bytes_per_pixel = if samples > 1 { 8 } else { BYTES_PER_PIXEL };
+    let padded_row_bytes = (width * bytes_per_pixel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let readback = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("headless::readback"),
         size: u64::from(padded_row_bytes) * u64::from(height),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    Target { width, height, color, depth, readback, padded_row_bytes }
+    Target { width, height, multisampled, color, depth, readback, padded_row_bytes }
 }

@@ -54,11 +54,13 @@ pub struct RenderSettings {
     pub light_range_scale: f64,
     /// Skip objects outside the view frustum.
     pub frustum_culling: bool,
+    /// Samples per pixel (1, or 4 for MSAA); used by the renderer that owns the targets.
+    pub samples: u32,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { shading: ShadingModel::PerFragment, light_range_scale: 1.0, frustum_culling: true }
+        Self { shading: ShadingModel::PerFragment, light_range_scale: 1.0, frustum_culling: true, samples: 1 }
     }
 }
 
@@ -309,6 +311,8 @@ pub struct PhongPass {
     light_variant: LightVariant,
     frustum: Option<Frustum>,
     camera_position: DVec3,
+    /// Something the draw list depends on changed (a slot's batch, visibility or lights).
+    calls_dirty: bool,
     /// The last one-shot view's draws, to find what changed (see [`PhongPass::prepare`]).
     view_items: Vec<Option<DrawItem>>,
     view_lights: Vec<LightView>,
@@ -409,6 +413,7 @@ impl PhongPass {
             light_variant: LightVariant::default(),
             frustum: None,
             camera_position: DVec3::ZERO,
+            calls_dirty: true,
             view_items: Vec::new(),
             view_lights: Vec::new(),
             naive_calls: Vec::new(),
@@ -529,6 +534,7 @@ impl PhongPass {
             bytes += self.instances.write(queue, 0, &identity);
         }
         self.naive_calls.clear();
+        self.calls_dirty = true;
         let everything = LightVariant { directional: true, point: true, spot: true };
         let generic = MaterialVariant { specular: true, texture: true };
         for (i, draw) in view.draws.iter().enumerate() {
@@ -638,6 +644,7 @@ impl PhongPass {
             let (light_bytes, lights_moved) = self.lights.update(device, queue, &gpu_lights);
             bytes += light_bytes;
             recompute_all = true;
+            self.calls_dirty = true;
             if lights_moved {
                 self.rebind(device);
             }
@@ -673,7 +680,9 @@ impl PhongPass {
             }
         }
 
-        bytes += self.build_calls(device, queue);
+        if std::mem::take(&mut self.calls_dirty) {
+            bytes += self.build_calls(device, queue);
+        }
         self.stats.bytes_uploaded = bytes;
         self.stats.pipelines = self.pipelines.len() as u32;
     }
@@ -710,6 +719,7 @@ impl PhongPass {
         let Some(item) = item else {
             if let Some(old) = old {
                 self.leave_batch(slot, old);
+                self.calls_dirty = true;
             }
             self.slots[index] = None;
             return false;
@@ -749,6 +759,9 @@ impl PhongPass {
             brightness: brightness(item),
             lights: mask.iter().map(|w| w.count_ones()).sum::<u32>() + self.reach.len().saturating_sub(256) as u32,
         };
+        if old.is_none_or(|o| o.batch != batch || o.lights != state.lights) {
+            self.calls_dirty = true;
+        }
         match old {
             Some(old) if old.batch == batch => state.index_in_batch = old.index_in_batch,
             _ => {
@@ -780,8 +793,12 @@ impl PhongPass {
         let frustum = self.frustum;
         let camera = self.camera_position;
         if let Some(Some(state)) = self.slots.get_mut(slot) {
-            state.visible = (show_light_meshes || !state.light_mesh)
+            let visible = (show_light_meshes || !state.light_mesh)
                 && frustum.is_none_or(|f| f.intersects(state.min - camera, state.max - camera));
+            if visible != state.visible {
+                state.visible = visible;
+                self.calls_dirty = true;
+            }
         }
     }
 
