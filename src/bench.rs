@@ -260,6 +260,9 @@ fn ms(d: Duration) -> String {
     format!("{:.3}", d.as_secs_f64() * 1e3)
 }
 
+/// Relative difference in frame time below which two settings count as equally fast.
+pub const TIME_NOISE: f64 = 0.05;
+
 /// One quality setting's measurement against the reference.
 #[derive(Clone, Debug)]
 pub struct QualityPoint {
@@ -328,6 +331,9 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             let mut gpu = HeadlessRenderer::with_settings(settings)?;
             let image = gpu.render(&view, w, h)?;
             let mut times = Vec::new();
+            for _ in 0..3 {
+                gpu.draw_prepared(w, h, view.background, false)?;
+            }
             for _ in 0..frames {
                 let start = Instant::now();
                 gpu.draw_prepared(w, h, view.background, false)?;
@@ -346,15 +352,17 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             });
         }
     }
-    // Pareto front per scene: no other point is at least as fast and at least as accurate, and
-    // strictly better in one.
+    // Pareto front per scene: no other point is both faster and at least as accurate, or both
+    // more accurate and at least as fast. Times within TIME_NOISE of each other count as equal:
+    // llvmpipe shares the CPU, and a 3% difference between settings doing the same work is noise.
     let snapshot = points.clone();
+    let faster =
+        |q: &QualityPoint, p: &QualityPoint| q.gpu_frame.as_secs_f64() < p.gpu_frame.as_secs_f64() * (1.0 - TIME_NOISE);
+    let no_slower = |q: &QualityPoint, p: &QualityPoint| !faster(p, q);
     for p in &mut points {
         p.pareto = !snapshot.iter().any(|q| {
             q.scene == p.scene
-                && q.gpu_frame <= p.gpu_frame
-                && q.mean_error <= p.mean_error
-                && (q.gpu_frame < p.gpu_frame || q.mean_error < p.mean_error)
+                && ((faster(q, p) && q.mean_error <= p.mean_error) || (no_slower(q, p) && q.mean_error < p.mean_error))
         });
     }
     Ok(points)
