@@ -324,22 +324,28 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             .map_err(|e| RenderError::Readback(e.to_string()))?;
         let tracer = crate::reference::Tracer::new(&truth, w, h);
         let reference = tracer.render();
+        // Render and compare every setting, then time them in interleaved rounds, so drift
+        // (rayon's threads winding down after the reference, the CPU's clock) falls on all alike.
+        let mut runs = Vec::new();
         for (label, settings, segments, is_default) in quality_settings() {
             let mut scene = quality_scene(scene_name, segments);
             let view = SceneView::extract(&mut scene, &ViewOptions::default())
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
             let mut gpu = HeadlessRenderer::with_settings(settings)?;
             let image = gpu.render(&view, w, h)?;
-            let mut times = Vec::new();
-            for _ in 0..3 {
-                gpu.draw_prepared(w, h, view.background, false)?;
-            }
-            for _ in 0..frames {
-                let start = Instant::now();
-                gpu.draw_prepared(w, h, view.background, false)?;
-                times.push(start.elapsed());
-            }
             let comparison = Comparison::new(&image, &reference, &tracer);
+            runs.push((label, is_default, gpu, view.background, comparison, Vec::new()));
+        }
+        for round in 0..frames + 3 {
+            for (_, _, gpu, background, _, times) in &mut runs {
+                let start = Instant::now();
+                gpu.draw_prepared(w, h, *background, false)?;
+                if round >= 3 {
+                    times.push(start.elapsed());
+                }
+            }
+        }
+        for (label, is_default, _, _, comparison, times) in runs {
             points.push(QualityPoint {
                 scene: if scene_name == "default" { "default" } else { "64 lights" },
                 setting: label,
