@@ -7,6 +7,7 @@ pub mod file;
 pub mod mesh_ref;
 pub mod model;
 pub mod propagate;
+pub mod redraw;
 pub mod render_sync;
 pub mod view;
 

@@ -53,6 +53,11 @@ impl DrawSlots {
         dirty
     }
 
+    /// Whether any slot was written since [`DrawSlots::take_dirty`] was last called.
+    pub fn has_dirty(&self) -> bool {
+        !self.dirty.is_empty()
+    }
+
     /// Number of slots (used and free).
     pub fn len(&self) -> usize {
         self.items.len()
