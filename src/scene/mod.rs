@@ -9,6 +9,7 @@ pub mod model;
 pub mod propagate;
 pub mod redraw;
 pub mod render_sync;
+pub mod trackball;
 pub mod view;
 
 use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
