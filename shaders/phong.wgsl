@@ -321,11 +321,17 @@ fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> Lit {
     return lit;
 }
 
-/// The texture's colour at this fragment, or white. `duv_dx`, `duv_dy`: texel derivatives.
-fn texture_color(o: Object, uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>) -> vec3<f32> {
+/// The texture's colour at this fragment, or white: `mesh_uv` is the interpolated texture
+/// coordinate and `d_dx`, `d_dy` its screen derivatives, both before the object's transform.
+fn texture_color(o: Object, mesh_uv: vec2<f32>, d_dx: vec2<f32>, d_dy: vec2<f32>) -> vec3<f32> {
     if !TEXTURE || (o.texture.w & TEXTURE_ENABLED) == 0u {
         return vec3<f32>(1.0);
     }
+    let uv_linear = mat2x2<f32>(vec2<f32>(o.uv_row_0.x, o.uv_row_1.x), vec2<f32>(o.uv_row_0.y, o.uv_row_1.y));
+    let uv = uv_linear * mesh_uv + vec2<f32>(o.uv_row_0.z, o.uv_row_1.z);
+    let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
+    let duv_dx = (uv_linear * d_dx) * size;
+    let duv_dy = (uv_linear * d_dy) * size;
     let rho_squared = max(dot(duv_dx, duv_dx), dot(duv_dy, duv_dy));
     var lod = -1.0;
     if rho_squared > 0.0 {
@@ -341,17 +347,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     // quad, which the reference reproduces exactly. They are taken of the interpolated input
     // only: helper invocations may not load from storage buffers (llvmpipe returns zero), so a
     // value computed from `o` would be wrong in them.
-    let duv_dx_mesh = dpdxFine(in.uv);
-    let duv_dy_mesh = dpdyFine(in.uv);
-    let uv_linear = mat2x2<f32>(vec2<f32>(o.uv_row_0.x, o.uv_row_1.x), vec2<f32>(o.uv_row_0.y, o.uv_row_1.y));
-    let uv = uv_linear * in.uv + vec2<f32>(o.uv_row_0.z, o.uv_row_1.z);
-    let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
-    let duv_dx = (uv_linear * duv_dx_mesh) * size;
-    let duv_dy = (uv_linear * duv_dy_mesh) * size;
+    let duv_dx = dpdxFine(in.uv);
+    let duv_dy = dpdyFine(in.uv);
     if o.translation_lo.w != 0.0 {
         return vec4<f32>(o.diffuse.rgb, 1.0);
     }
-    let surface = in.color * texture_color(o, uv, duv_dx, duv_dy);
+    let surface = in.color * texture_color(o, in.uv, duv_dx, duv_dy);
     var n = normalize_or_zero(in.world_normal);
     // Two-sided: seen from behind (winding flipped back for mirrored objects), the normal turns round.
     let outside = front_facing != (o.translation_hi.w < 0.0);
@@ -394,15 +395,12 @@ fn vs_gouraud(in: VertexIn, @builtin(instance_index) instance: u32) -> GouraudOu
 @fragment
 fn fs_gouraud(in: GouraudOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let o = objects[in.object_index];
-    let duv_dx_mesh = dpdxFine(in.uv);
-    let duv_dy_mesh = dpdyFine(in.uv);
-    let uv_linear = mat2x2<f32>(vec2<f32>(o.uv_row_0.x, o.uv_row_1.x), vec2<f32>(o.uv_row_0.y, o.uv_row_1.y));
-    let uv = uv_linear * in.uv + vec2<f32>(o.uv_row_0.z, o.uv_row_1.z);
-    let size = vec2<f32>(f32(o.texture.y), f32(o.texture.z));
+    let duv_dx = dpdxFine(in.uv);
+    let duv_dy = dpdyFine(in.uv);
     if o.translation_lo.w != 0.0 {
         return vec4<f32>(o.diffuse.rgb, 1.0);
     }
-    let surface = in.color * texture_color(o, uv, (uv_linear * duv_dx_mesh) * size, (uv_linear * duv_dy_mesh) * size);
+    let surface = in.color * texture_color(o, in.uv, duv_dx, duv_dy);
     let outside = front_facing != (o.translation_hi.w < 0.0);
     var diffuse_ambient = in.front_diffuse_ambient;
     var specular = in.front_specular;

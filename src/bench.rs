@@ -181,37 +181,22 @@ fn median(mut samples: Vec<Duration>) -> Duration {
     samples.get(samples.len() / 2).copied().unwrap_or_default()
 }
 
-/// Frames of the incremental renderer: the scene update (propagation, draw slots) and the
-/// pass's prepare are CPU preparation; submit and wait is the GPU frame (wall time).
-pub fn measure_incremental(
+/// Times `frames` frames (after 3 warm-up frames) of `prepare` (the CPU preparation) and of
+/// drawing what it prepared (submit and wait: the GPU frame), moving `moving` of the objects
+/// before each.
+fn measure(
     gpu: &mut HeadlessRenderer,
     scene: &mut Scene,
     moving: f64,
     frames: usize,
+    mut prepare: impl FnMut(&mut HeadlessRenderer, &mut Scene) -> Result<(), RenderError>,
 ) -> Result<FrameFigures, RenderError> {
-    let camera = find_camera(scene, None).map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mut generation = u64::MAX;
     let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
     let background = scene.settings().background_rgb();
     for frame in 0..frames + 3 {
         move_objects(scene, moving, frame);
         let start = Instant::now();
-        scene.update();
-        let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
-        {
-            let context = &gpu.context;
-            let (device, queue) = (context.device.clone(), context.queue.clone());
-            gpu.pass_mut().prepare_slots(
-                &device,
-                &queue,
-                &mut slots,
-                &mut generation,
-                &camera,
-                f64::from(WIDTH) / f64::from(HEIGHT),
-                true,
-            );
-        }
-        *scene.world.resource_mut::<DrawSlots>() = slots;
+        prepare(gpu, scene)?;
         let prepared = start.elapsed();
         let start = Instant::now();
         gpu.draw_prepared(WIDTH, HEIGHT, background, false)?;
@@ -224,6 +209,28 @@ pub fn measure_incremental(
     Ok(FrameFigures { cpu_prepare: median(cpu), gpu_frame: median(gpu_times), stats })
 }
 
+const ASPECT: f64 = WIDTH as f64 / HEIGHT as f64;
+
+/// Frames of the incremental renderer: the scene update (propagation, draw slots) and the
+/// pass's prepare from the slots change detection marked.
+pub fn measure_incremental(
+    gpu: &mut HeadlessRenderer,
+    scene: &mut Scene,
+    moving: f64,
+    frames: usize,
+) -> Result<FrameFigures, RenderError> {
+    let camera = find_camera(scene, None).map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut generation = u64::MAX;
+    measure(gpu, scene, moving, frames, |gpu, scene| {
+        scene.update();
+        let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
+        let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
+        gpu.pass_mut().prepare_slots(&device, &queue, &mut slots, &mut generation, &camera, ASPECT, true);
+        *scene.world.resource_mut::<DrawSlots>() = slots;
+        Ok(())
+    })
+}
+
 /// Frames of the naive baseline: a full extraction of the scene and one write and one draw
 /// per object, every frame.
 pub fn measure_naive(
@@ -232,28 +239,13 @@ pub fn measure_naive(
     moving: f64,
     frames: usize,
 ) -> Result<FrameFigures, RenderError> {
-    let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
-    let background = scene.settings().background_rgb();
-    for frame in 0..frames + 3 {
-        move_objects(scene, moving, frame);
-        let start = Instant::now();
+    measure(gpu, scene, moving, frames, |gpu, scene| {
         let view =
             SceneView::extract(scene, &ViewOptions::default()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        {
-            let context = &gpu.context;
-            let (device, queue) = (context.device.clone(), context.queue.clone());
-            gpu.pass_mut().prepare_naive(&device, &queue, &view, f64::from(WIDTH) / f64::from(HEIGHT));
-        }
-        let prepared = start.elapsed();
-        let start = Instant::now();
-        gpu.draw_prepared(WIDTH, HEIGHT, background, false)?;
-        if frame >= 3 {
-            cpu.push(prepared);
-            gpu_times.push(start.elapsed());
-            stats = gpu.pass_mut().stats;
-        }
-    }
-    Ok(FrameFigures { cpu_prepare: median(cpu), gpu_frame: median(gpu_times), stats })
+        let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
+        gpu.pass_mut().prepare_naive(&device, &queue, &view, ASPECT);
+        Ok(())
+    })
 }
 
 fn ms(d: Duration) -> String {
