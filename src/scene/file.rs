@@ -101,14 +101,17 @@ pub type ColorFile = (NonNegative, NonNegative, NonNegative);
 /// Quaternion `(x, y, z, w)`, normalised on load.
 pub type QuatFile = (Finite, Finite, Finite, Finite);
 
-fn vec3_file(v: DVec3) -> Vec3File {
+pub(super) fn vec3_file(v: DVec3) -> Vec3File {
     (Finite(v.x), Finite(v.y), Finite(v.z))
 }
 fn vec3_from(v: Vec3File) -> DVec3 {
     DVec3::new(v.0.0, v.1.0, v.2.0)
 }
-fn color_file(v: DVec3) -> ColorFile {
+pub(super) fn color_file(v: DVec3) -> ColorFile {
     (NonNegative(v.x), NonNegative(v.y), NonNegative(v.z))
+}
+pub(super) fn quat_file(q: DQuat) -> QuatFile {
+    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
 }
 fn color_from(v: ColorFile) -> DVec3 {
     DVec3::new(v.0.0, v.1.0, v.2.0)
@@ -249,12 +252,7 @@ pub struct TransformFile {
 }
 
 fn transform_file(t: &Transform) -> TransformFile {
-    let q = t.rotation;
-    TransformFile {
-        translation: vec3_file(t.translation),
-        rotation: (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w)),
-        scale: vec3_file(t.scale),
-    }
+    TransformFile { translation: vec3_file(t.translation), rotation: quat_file(t.rotation), scale: vec3_file(t.scale) }
 }
 
 fn transform_from(t: &TransformFile) -> Transform {
@@ -606,12 +604,11 @@ impl SceneFile {
         let mut ids = IdAllocator { used, next: 0 };
         ids.next = ids.used.iter().max().map_or(1, |m| m + 1);
         for file in &self.entities {
-            let (x, y, z, w) = file.rotation;
-            let transform = Transform {
-                translation: vec3_from(file.translation),
-                rotation: normalized_once(DQuat::from_xyzw(x.0, y.0, z.0, w.0)),
-                scale: vec3_from(file.scale),
-            };
+            let transform = transform_from(&TransformFile {
+                translation: file.translation,
+                rotation: file.rotation,
+                scale: file.scale,
+            });
             let material = file.material.as_ref().map(|m| material_from(m, context));
             let mut entity = scene.world.spawn((EntityId(file.id), transform, GlobalTransform::default()));
             if !file.name.is_empty() {
@@ -768,16 +765,14 @@ impl SceneFile {
             if let Some(root) = root {
                 roots.push((id.0, root.clone()));
             }
+            let TransformFile { translation, rotation, scale } = transform_file(t);
             entities.push(EntityFile {
                 id: id.0,
                 name,
                 parent: child_of.and_then(|c| ids.get(&c.parent()).copied()),
-                translation: vec3_file(t.translation),
-                rotation: {
-                    let q = t.rotation;
-                    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
-                },
-                scale: vec3_file(t.scale),
+                translation,
+                rotation,
+                scale,
                 mesh: mesh.and_then(|m| match &m.0 {
                     MeshKey::Ref(r) => Some(r.clone()),
                     _ => None,

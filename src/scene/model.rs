@@ -273,7 +273,10 @@ pub fn warn(world: &mut World, message: String) {
 ///
 /// The model path is written relative to `scene_dir`, where the scene file will live.
 pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame: bool) -> super::file::SceneFile {
-    use super::file::{CameraFile, EntityFile, FovDeg, LightFile, ModelFile, Positive, SceneFile, SceneSettings};
+    use super::file::{
+        CameraFile, EntityFile, FovDeg, LightFile, ModelFile, Positive, SceneFile, SceneSettings, color_file,
+        quat_file, vec3_file,
+    };
     use glam::{DQuat, DVec3};
 
     let absolute = std::fs::canonicalize(model_path).unwrap_or_else(|_| model_path.to_path_buf());
@@ -285,9 +288,9 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
         id,
         name: name.to_owned(),
         parent: None,
-        translation: vec3(DVec3::ZERO),
-        rotation: quat(DQuat::IDENTITY),
-        scale: vec3(DVec3::ONE),
+        translation: vec3_file(DVec3::ZERO),
+        rotation: quat_file(DQuat::IDENTITY),
+        scale: vec3_file(DVec3::ONE),
         mesh: None,
         material: None,
         light: None,
@@ -317,8 +320,8 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
         };
         let eye = center + DVec3::new(0.55, 0.45, 1.0).normalize() * distance;
         entities.push(EntityFile {
-            translation: vec3(eye),
-            rotation: quat(looking(eye)),
+            translation: vec3_file(eye),
+            rotation: quat_file(looking(eye)),
             camera: Some(CameraFile::Perspective {
                 fov_y_deg: FovDeg(fov_y_deg),
                 near: Positive((distance - radius * 1.5).max(distance * 1e-3)),
@@ -331,29 +334,14 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
         ] {
             let at = center + from.normalize() * radius * 1.3;
             entities.push(EntityFile {
-                translation: vec3(at),
-                rotation: quat(looking(at)),
-                scale: vec3(DVec3::splat(radius * 0.4)),
-                light: Some(LightFile::Directional { color: color_tuple(color) }),
+                translation: vec3_file(at),
+                rotation: quat_file(looking(at)),
+                scale: vec3_file(DVec3::splat(radius * 0.4)),
+                light: Some(LightFile::Directional { color: color_file(color) }),
                 ..entity(id, name)
             });
         }
         settings.active_camera = Some("Camera".into());
     }
     SceneFile { format_version: super::file::FORMAT_VERSION, settings, entities }
-}
-
-fn vec3(v: glam::DVec3) -> super::file::Vec3File {
-    use super::file::Finite;
-    (Finite(v.x), Finite(v.y), Finite(v.z))
-}
-
-fn quat(q: glam::DQuat) -> super::file::QuatFile {
-    use super::file::Finite;
-    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
-}
-
-fn color_tuple(c: glam::DVec3) -> super::file::ColorFile {
-    use super::file::NonNegative;
-    (NonNegative(c.x), NonNegative(c.y), NonNegative(c.z))
 }
