@@ -15,6 +15,7 @@ pub mod assets;
 pub mod atomic_write;
 pub mod bench;
 pub mod cli;
+pub mod editor;
 pub mod image_io;
 pub mod import;
 pub mod plot;

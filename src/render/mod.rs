@@ -6,7 +6,9 @@
 pub mod culling;
 pub mod gpu_data;
 pub mod headless;
+pub mod overlay;
 pub mod phong;
+pub mod viewport;
 
 /// Why the GPU renderer could not run.
 #[derive(Debug, thiserror::Error)]

@@ -182,6 +182,11 @@ impl Default for Camera {
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct MeshComponent(pub MeshKey);
 
+/// Hidden by the user (the outliner's eye): neither the entity nor anything below it is drawn,
+/// and a hidden light gives no light, as in Blender, Godot and three.js.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Hidden;
+
 /// Warnings from loading a scene and its models, for the log and `lantern inspect`.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct SceneWarnings(pub Vec<String>);

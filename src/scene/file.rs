@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Scene;
 use super::components::{
+    Hidden,
     Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
     SceneWarnings, TextureBinding, Transform,
 };
@@ -101,16 +102,16 @@ pub type ColorFile = (NonNegative, NonNegative, NonNegative);
 /// Quaternion `(x, y, z, w)`, normalised on load.
 pub type QuatFile = (Finite, Finite, Finite, Finite);
 
-pub(super) fn vec3_file(v: DVec3) -> Vec3File {
+pub fn vec3_file(v: DVec3) -> Vec3File {
     (Finite(v.x), Finite(v.y), Finite(v.z))
 }
 fn vec3_from(v: Vec3File) -> DVec3 {
     DVec3::new(v.0.0, v.1.0, v.2.0)
 }
-pub(super) fn color_file(v: DVec3) -> ColorFile {
+pub fn color_file(v: DVec3) -> ColorFile {
     (NonNegative(v.x), NonNegative(v.y), NonNegative(v.z))
 }
-pub(super) fn quat_file(q: DQuat) -> QuatFile {
+pub fn quat_file(q: DQuat) -> QuatFile {
     (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
 }
 fn color_from(v: ColorFile) -> DVec3 {
@@ -204,6 +205,29 @@ pub struct EntityFile {
     /// The entity is the root of an imported model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<ModelFile>,
+    /// Hidden in the editor and in renders, with everything below it.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub hidden: bool,
+}
+
+impl EntityFile {
+    /// An entity with only an id and a name, at the origin of its parent.
+    pub fn new(id: u64, name: &str) -> Self {
+        Self {
+            id,
+            name: name.to_owned(),
+            parent: None,
+            translation: zero3(),
+            rotation: identity_quat(),
+            scale: one3(),
+            mesh: None,
+            material: None,
+            light: None,
+            camera: None,
+            model: None,
+            hidden: false,
+        }
+    }
 }
 
 /// An imported model: the file, and what the user changed in it.
@@ -237,6 +261,9 @@ pub struct NodeFile {
     pub transform: Option<TransformFile>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<MaterialFile>,
+    /// Hidden, with everything below it.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub hidden: bool,
 }
 
 /// A transform written on its own.
@@ -626,6 +653,9 @@ impl SceneFile {
             if let Some(camera) = &file.camera {
                 entity.insert(camera_from_file(camera));
             }
+            if file.hidden {
+                entity.insert(Hidden);
+            }
             entity_of.insert(file.id, entity.id());
         }
         for file in &self.entities {
@@ -702,6 +732,9 @@ impl SceneFile {
                 }
                 spawn_missing_node(world, root, root_id, &node.node, node.id, overrides[&node.node].1.clone())
             };
+            if node.hidden {
+                world.entity_mut(entity).insert(Hidden);
+            }
             entity_of_id.insert(node.id, entity);
         }
         world.entity_mut(root).insert(ModelRoot {
@@ -727,7 +760,7 @@ impl SceneFile {
             (Option<&'a MeshComponent>, Option<&'a PhongMaterial>),
             Option<&'a Light>,
             Option<&'a Camera>,
-            (Option<&'a ModelRoot>, Option<&'a ModelNodeOf>),
+            (Option<&'a ModelRoot>, Option<&'a ModelNodeOf>, Has<Hidden>),
         );
         let world = &mut scene.world;
         let ids: HashMap<Entity, u64> =
@@ -744,20 +777,21 @@ impl SceneFile {
             .filter(|p| node_entities.contains(p))
             .collect();
         let mut roots = Vec::new();
-        for (entity, id, name, t, child_of, (mesh, material), light, camera, (root, node)) in
+        for (entity, id, name, t, child_of, (mesh, material), light, camera, (root, node, hidden)) in
             world.query::<Row>().iter(world)
         {
             let name = name.map(|n| n.0.clone()).unwrap_or_default();
             if let Some(node) = node {
                 present_keys.entry(node.root).or_default().insert(node.key.clone());
                 let change = node_override(node, &name, t, material);
-                if change != NodeOverride::default() || pinned.contains(&entity) || node.base.is_none() {
+                if change != NodeOverride::default() || pinned.contains(&entity) || node.base.is_none() || hidden {
                     nodes_of_root.entry(node.root).or_default().push(NodeFile {
                         node: node.key.clone(),
                         id: id.0,
                         name: change.name,
                         transform: change.transform.as_ref().map(transform_file),
                         material: change.material.as_ref().map(material_file),
+                        hidden,
                     });
                 }
                 continue;
@@ -781,6 +815,7 @@ impl SceneFile {
                 light: light.map(light_to_file),
                 camera: camera.map(camera_to_file),
                 model: None,
+                hidden,
             });
         }
         for (root_id, root) in roots {

@@ -6,6 +6,7 @@ pub mod components;
 pub mod file;
 pub mod mesh_ref;
 pub mod model;
+pub mod pick;
 pub mod propagate;
 pub mod redraw;
 pub mod render_sync;

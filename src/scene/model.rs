@@ -284,19 +284,7 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
     let relative = pathdiff::diff_paths(&absolute, &base).unwrap_or(absolute);
     let path = relative.to_string_lossy().replace('\\', "/");
     let name = model_path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
-    let entity = |id: u64, name: &str| EntityFile {
-        id,
-        name: name.to_owned(),
-        parent: None,
-        translation: vec3_file(DVec3::ZERO),
-        rotation: quat_file(DQuat::IDENTITY),
-        scale: vec3_file(DVec3::ONE),
-        mesh: None,
-        material: None,
-        light: None,
-        camera: None,
-        model: None,
-    };
+    let entity = EntityFile::new;
     // The root is 1, its nodes 2, 3, ...; the camera and lights follow.
     let first_id = 2;
     let after_nodes = first_id + model.nodes.len() as u64;

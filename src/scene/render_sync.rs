@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
 
-use super::components::{EntityId, GlobalTransform, Light, LightKind, MeshComponent, PhongMaterial};
+use super::components::{EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial};
 use super::view::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
 use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
 use crate::assets::texture::TextureData;
@@ -80,6 +80,10 @@ impl DrawSlots {
         };
         self.items[slot as usize] = Some(item);
         self.dirty.push(slot);
+    }
+
+    fn contains(&self, key: (Entity, DrawPart)) -> bool {
+        self.slot_of.contains_key(&key)
     }
 
     fn clear(&mut self, key: (Entity, DrawPart)) {
@@ -156,8 +160,27 @@ pub fn light_mesh(kind: LightKind) -> MeshKey {
 
 type ChangedMesh = Or<(Changed<GlobalTransform>, Changed<MeshComponent>, Changed<PhongMaterial>)>;
 type ChangedLight = Or<(Changed<GlobalTransform>, Changed<Light>)>;
+type ChangedVisibility = Or<(Changed<Hidden>, Changed<ChildOf>)>;
+
+/// What decides whether an entity is shown: its parent and its own [`Hidden`].
+type Hierarchy<'w, 's> = Query<'w, 's, (Option<&'static ChildOf>, Has<Hidden>)>;
+
+/// Whether `entity` or one of its ancestors is [`Hidden`].
+fn is_hidden(hierarchy: &Hierarchy<'_, '_>, mut entity: Entity) -> bool {
+    while let Ok((parent, hidden)) = hierarchy.get(entity) {
+        if hidden {
+            return true;
+        }
+        let Some(parent) = parent else { return false };
+        entity = parent.parent();
+    }
+    false
+}
 
 /// Brings [`DrawSlots`] up to date with what changed since it last ran.
+///
+/// Hiding or showing an entity, or moving it in the hierarchy, rechecks which entities are
+/// shown; only the slots whose visibility changed are written.
 #[expect(clippy::too_many_arguments, reason = "a system: each query is one kind of change")]
 pub fn sync_draws(
     meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>), ChangedMesh>,
@@ -167,10 +190,18 @@ pub fn sync_draws(
     lights: Query<(Entity, &EntityId, &GlobalTransform, &Light)>,
     changed_lights: Query<(Entity, &EntityId, &GlobalTransform, &Light), ChangedLight>,
     mut removed_lights: RemovedComponents<Light>,
+    (hierarchy, visibility_changed, mut removed_hidden, mut removed_parents): (
+        Hierarchy,
+        Query<(), ChangedVisibility>,
+        RemovedComponents<Hidden>,
+        RemovedComponents<ChildOf>,
+    ),
     mut library: ResMut<MeshLibrary>,
     mut slots: ResMut<DrawSlots>,
 ) {
     let slots = &mut *slots;
+    let recheck_visibility =
+        !visibility_changed.is_empty() | (removed_hidden.read().count() > 0) | (removed_parents.read().count() > 0);
     for entity in removed_meshes.read() {
         if !all_meshes.contains(entity) {
             slots.clear((entity, DrawPart::Mesh));
@@ -184,13 +215,26 @@ pub fn sync_draws(
         &MeshComponent,
         Option<&PhongMaterial>,
     )| {
+        if is_hidden(&hierarchy, entity) {
+            slots.clear((entity, DrawPart::Mesh));
+            return;
+        }
         slots.mesh(&mesh.0, &mut library);
         let shading = shading(slots, &mesh.0, material);
         let item = DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 };
         slots.set((entity, DrawPart::Mesh), item);
     };
-    for row in &meshes {
-        write_mesh(slots, row);
+    if recheck_visibility {
+        for row in &all_meshes {
+            let shown = slots.contains((row.0, DrawPart::Mesh));
+            if shown == is_hidden(&hierarchy, row.0) || meshes.contains(row.0) {
+                write_mesh(slots, row);
+            }
+        }
+    } else {
+        for row in &meshes {
+            write_mesh(slots, row);
+        }
     }
     for entity in removed_materials.read() {
         if let Ok(row) = all_meshes.get(entity) {
@@ -198,15 +242,18 @@ pub fn sync_draws(
         }
     }
 
-    let mut lights_changed = false;
+    let mut lights_changed = recheck_visibility;
     for entity in removed_lights.read() {
         if !lights.contains(entity) {
             slots.clear((entity, DrawPart::LightMesh));
             lights_changed = true;
         }
     }
-    for (entity, id, global, light) in &changed_lights {
-        lights_changed = true;
+    let mut write_light = |slots: &mut DrawSlots, (entity, id, global, light): (Entity, &EntityId, &GlobalTransform, &Light)| {
+        if is_hidden(&hierarchy, entity) {
+            slots.clear((entity, DrawPart::LightMesh));
+            return;
+        }
         let mesh = light_mesh(light.kind);
         slots.mesh(&mesh, &mut library);
         let item = DrawItem {
@@ -216,9 +263,27 @@ pub fn sync_draws(
             entity_id: id.0,
         };
         slots.set((entity, DrawPart::LightMesh), item);
+    };
+    if recheck_visibility {
+        for row in &lights {
+            let shown = slots.contains((row.0, DrawPart::LightMesh));
+            if shown == is_hidden(&hierarchy, row.0) || changed_lights.contains(row.0) {
+                write_light(slots, row);
+            }
+        }
+    }
+    for row in &changed_lights {
+        lights_changed = true;
+        if !recheck_visibility {
+            write_light(slots, row);
+        }
     }
     if lights_changed {
-        let mut all: Vec<(u64, LightView)> = lights.iter().map(|(_, id, g, l)| (id.0, light_view(g, l))).collect();
+        let mut all: Vec<(u64, LightView)> = lights
+            .iter()
+            .filter(|(entity, ..)| !is_hidden(&hierarchy, *entity))
+            .map(|(_, id, g, l)| (id.0, light_view(g, l)))
+            .collect();
         all.sort_by_key(|(id, _)| *id);
         slots.lights = all.into_iter().map(|(_, l)| l).collect();
         slots.lights_generation += 1;
