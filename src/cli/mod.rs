@@ -21,14 +21,19 @@ use crate::scene::{Scene, SceneFile};
 
 /// Lantern: light 3D scenes by hand with a classic Phong model, measured against an f64 reference.
 #[derive(Parser, Debug)]
-#[command(name = "lantern", version)]
+#[command(name = "lantern", version, args_conflicts_with_subcommands = true)]
 pub struct Args {
+    /// With no command: open the editor on this scene or model (the built-in default scene
+    /// when left out).
+    pub file: Option<PathBuf>,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Open the interactive editor on a scene or model (the built-in default scene when left out).
+    Edit { file: Option<PathBuf> },
     /// Render a scene or model file (or the built-in default scene) to PNG (8-bit sRGB) or EXR
     /// (linear float). A model is framed by a camera and two lights.
     Render {
@@ -177,13 +182,8 @@ fn millis(d: Duration) -> String {
 /// Runs the command line; the binary's `main` is a call to this.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
-        None => {
-            eprintln!(
-                "The interactive editor is not built yet; rendering the built-in default scene instead \
-                 (see `lantern --help`)."
-            );
-            render_command(None, Path::new("lantern.png"), (1280, 720), &ViewOptions::default(), false)
-        }
+        None => crate::editor::run(args.file.as_deref()),
+        Some(Command::Edit { file }) => crate::editor::run(file.as_deref()),
         Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference }) => {
             render_command(scene.as_deref(), &output, size, &ViewOptions { camera, hide_light_meshes }, reference)
         }

@@ -90,7 +90,8 @@ impl ViewportCamera {
             let h = self.half_height_at_pivot();
             let offset = DVec3::new(ndc.x * h * aspect, ndc.y * h, 0.0);
             Ray {
-                origin: world_from_view.transform_point3(offset) + world_from_view.matrix3 * DVec3::Z * 100.0 * self.trackball.distance,
+                origin: world_from_view.transform_point3(offset)
+                    + world_from_view.matrix3 * DVec3::Z * 100.0 * self.trackball.distance,
                 direction: world_from_view.matrix3 * DVec3::NEG_Z,
             }
         } else {
@@ -126,7 +127,8 @@ impl ViewportCamera {
     pub fn zoom_at(&mut self, ndc: DVec2, factor: f64, aspect: f64) {
         let factor = factor.clamp(0.01, 100.0);
         let h = self.half_height_at_pivot();
-        let under_cursor = self.trackball.pivot + self.trackball.rotation * DVec3::new(ndc.x * h * aspect, ndc.y * h, 0.0);
+        let under_cursor =
+            self.trackball.pivot + self.trackball.rotation * DVec3::new(ndc.x * h * aspect, ndc.y * h, 0.0);
         self.trackball.pivot = under_cursor + (self.trackball.pivot - under_cursor) * factor;
         self.trackball.distance = (self.trackball.distance * factor).clamp(1e-6, 1e12);
     }

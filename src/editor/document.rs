@@ -289,7 +289,7 @@ impl Document {
         if !names.contains(base) {
             return base.to_owned();
         }
-        (2..).map(|i| format!("{base} {i}")).find(|n| !names.contains(n)).expect("an unused name exists")
+        numbered(base, |n| names.contains(n))
     }
 
     /// Creates an entity at `position` (world space) and selects it.
@@ -459,10 +459,8 @@ impl Document {
                 pasted_roots.push(copy.id);
                 if !copy.name.is_empty() {
                     let base = copy.name.clone();
-                    copy.name = (1..)
-                        .map(|i| if i == 1 { base.clone() } else { format!("{base} {i}") })
-                        .find(|n| !used_names.contains(n))
-                        .expect("an unused name exists");
+                    copy.name =
+                        if used_names.contains(&base) { numbered(&base, |n| used_names.contains(n)) } else { base };
                     used_names.insert(copy.name.clone());
                 }
             }
@@ -582,6 +580,18 @@ impl Document {
             children.insert(entity, kids.into_iter().map(|(_, e)| e).collect());
         }
         (roots.into_iter().map(|(_, e)| e).collect(), children)
+    }
+}
+
+/// `base 2`, `base 3`... the first that `used` says is free.
+fn numbered(base: &str, used: impl Fn(&str) -> bool) -> String {
+    let mut i = 2u64;
+    loop {
+        let name = format!("{base} {i}");
+        if !used(&name) {
+            return name;
+        }
+        i += 1;
     }
 }
 

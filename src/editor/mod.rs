@@ -2,6 +2,14 @@
 //! that Lantern's renderer draws. It drives the scene (`crate::scene`) and the renderer
 //! (`crate::render`); neither knows about it.
 
+pub mod app;
 pub mod camera;
 pub mod document;
 pub mod history;
+pub mod layout;
+pub mod panels;
+pub mod viewport_panel;
+pub mod window;
+
+pub use app::EditorApp;
+pub use window::run;

@@ -13,9 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Scene;
 use super::components::{
-    Hidden,
-    Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
-    SceneWarnings, TextureBinding, Transform,
+    Attenuation, Camera, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial,
+    Projection, SceneWarnings, TextureBinding, Transform,
 };
 use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
 use super::model::{LoadContext, ModelNodeOf, ModelRoot, NodeOverride, instantiate, node_override, spawn_missing_node};

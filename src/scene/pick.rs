@@ -155,7 +155,8 @@ mod tests {
     fn hidden_entities_and_rotated_meshes() {
         let mut scene = scene();
         let world = &mut scene.world;
-        let near = world.query::<(bevy_ecs::entity::Entity, &EntityId)>().iter(world).find(|(_, id)| id.0 == 1).unwrap().0;
+        let near =
+            world.query::<(bevy_ecs::entity::Entity, &EntityId)>().iter(world).find(|(_, id)| id.0 == 1).unwrap().0;
         world.entity_mut(near).insert(Hidden);
         scene.update();
         let slots = scene.world.resource::<DrawSlots>();

@@ -249,21 +249,22 @@ pub fn sync_draws(
             lights_changed = true;
         }
     }
-    let mut write_light = |slots: &mut DrawSlots, (entity, id, global, light): (Entity, &EntityId, &GlobalTransform, &Light)| {
-        if is_hidden(&hierarchy, entity) {
-            slots.clear((entity, DrawPart::LightMesh));
-            return;
-        }
-        let mesh = light_mesh(light.kind);
-        slots.mesh(&mesh, &mut library);
-        let item = DrawItem {
-            mesh,
-            world_from_local: global.0,
-            shading: DrawShading::Unlit { color: light.color },
-            entity_id: id.0,
+    let mut write_light =
+        |slots: &mut DrawSlots, (entity, id, global, light): (Entity, &EntityId, &GlobalTransform, &Light)| {
+            if is_hidden(&hierarchy, entity) {
+                slots.clear((entity, DrawPart::LightMesh));
+                return;
+            }
+            let mesh = light_mesh(light.kind);
+            slots.mesh(&mesh, &mut library);
+            let item = DrawItem {
+                mesh,
+                world_from_local: global.0,
+                shading: DrawShading::Unlit { color: light.color },
+                entity_id: id.0,
+            };
+            slots.set((entity, DrawPart::LightMesh), item);
         };
-        slots.set((entity, DrawPart::LightMesh), item);
-    };
     if recheck_visibility {
         for row in &lights {
             let shown = slots.contains((row.0, DrawPart::LightMesh));

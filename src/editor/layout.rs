@@ -1,0 +1,200 @@
+//! Dock layouts and the editor's settings file. Layouts shipped with Lantern are the files in
+//! `editor_layouts/` (built into the binary); layouts the user saves go to the settings folder
+//! and win over a shipped one of the same name. The settings remember the last layout and the
+//! recent files.
+
+use std::path::{Path, PathBuf};
+
+use egui_dock::{DockState, NodeIndex};
+use serde::{Deserialize, Serialize};
+
+/// The panels of the editor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Tab {
+    Viewport,
+    Outliner,
+    Inspector,
+    Assets,
+    Log,
+    Stats,
+    History,
+}
+
+impl Tab {
+    pub const ALL: [Tab; 7] =
+        [Tab::Viewport, Tab::Outliner, Tab::Inspector, Tab::Assets, Tab::Log, Tab::Stats, Tab::History];
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Tab::Viewport => "Viewport",
+            Tab::Outliner => "Outliner",
+            Tab::Inspector => "Inspector",
+            Tab::Assets => "Assets",
+            Tab::Log => "Log",
+            Tab::Stats => "Stats",
+            Tab::History => "History",
+        }
+    }
+}
+
+/// The layouts shipped in `editor_layouts/`, by name.
+pub const SHIPPED_LAYOUTS: [(&str, &str); 2] = [
+    ("default", include_str!("../../editor_layouts/default.ron")),
+    ("lighting", include_str!("../../editor_layouts/lighting.ron")),
+];
+
+/// The "default" layout as code: the shipped file is this, written out (a test keeps them equal).
+pub fn default_layout() -> DockState<Tab> {
+    let mut dock = DockState::new(vec![Tab::Viewport]);
+    let tree = dock.main_surface_mut();
+    let [viewport, right] = tree.split_right(NodeIndex::root(), 0.74, vec![Tab::Outliner]);
+    tree.split_below(right, 0.4, vec![Tab::Inspector]);
+    tree.split_below(viewport, 0.78, vec![Tab::Log, Tab::Assets, Tab::Stats, Tab::History]);
+    dock
+}
+
+/// The "lighting" layout as code: a large viewport next to the inspector.
+pub fn lighting_layout() -> DockState<Tab> {
+    let mut dock = DockState::new(vec![Tab::Viewport]);
+    let tree = dock.main_surface_mut();
+    let [_, right] = tree.split_right(NodeIndex::root(), 0.7, vec![Tab::Inspector]);
+    tree.split_below(right, 0.65, vec![Tab::Outliner, Tab::Stats, Tab::Log, Tab::History, Tab::Assets]);
+    dock
+}
+
+pub fn to_ron(dock: &DockState<Tab>) -> String {
+    let mut text =
+        ron::ser::to_string_pretty(dock, ron::ser::PrettyConfig::new().indentor("  ")).expect("layouts serialise");
+    text.push('\n');
+    text
+}
+
+pub fn from_ron(text: &str, origin: &str) -> Result<DockState<Tab>, String> {
+    ron::from_str(text).map_err(|e| format!("{origin}: not a layout: {e}"))
+}
+
+/// Where the editor keeps its settings: `$LANTERN_CONFIG_DIR`, else the platform's config
+/// folder (`$XDG_CONFIG_HOME/lantern` or `~/.config/lantern`).
+pub fn config_dir() -> PathBuf {
+    if let Some(dir) = std::env::var_os("LANTERN_CONFIG_DIR") {
+        return dir.into();
+    }
+    if let Some(dir) = std::env::var_os("XDG_CONFIG_HOME") {
+        return PathBuf::from(dir).join("lantern");
+    }
+    std::env::var_os("HOME").map_or_else(|| PathBuf::from(".lantern"), |h| PathBuf::from(h).join(".config/lantern"))
+}
+
+/// What the editor remembers between runs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EditorSettings {
+    /// The layout in use when the editor last closed.
+    pub layout: String,
+    /// Scene files opened or saved, most recent first.
+    pub recent: Vec<PathBuf>,
+}
+
+impl EditorSettings {
+    const RECENT: usize = 10;
+
+    pub fn load(dir: &Path) -> Self {
+        std::fs::read_to_string(dir.join("editor.ron")).ok().and_then(|t| ron::from_str(&t).ok()).unwrap_or_default()
+    }
+
+    pub fn save(&self, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let text = ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::new()).expect("settings serialise");
+        crate::atomic_write::write_atomic(&dir.join("editor.ron"), text.as_bytes())
+    }
+
+    pub fn add_recent(&mut self, path: &Path) {
+        let path = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.recent.retain(|p| *p != path);
+        self.recent.insert(0, path);
+        self.recent.truncate(Self::RECENT);
+    }
+}
+
+/// The names of every layout: shipped ones, then the user's.
+pub fn layout_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = SHIPPED_LAYOUTS.iter().map(|(n, _)| (*n).to_owned()).collect();
+    if let Ok(read) = std::fs::read_dir(dir.join("layouts")) {
+        let mut user: Vec<String> = read
+            .flatten()
+            .filter_map(|e| e.file_name().to_str()?.strip_suffix(".ron").map(str::to_owned))
+            .filter(|n| !names.contains(n))
+            .collect();
+        user.sort();
+        names.extend(user);
+    }
+    names
+}
+
+/// The layout called `name`: the user's file if there is one, else the shipped one.
+pub fn load_layout(dir: &Path, name: &str) -> Result<DockState<Tab>, String> {
+    let user = dir.join("layouts").join(format!("{name}.ron"));
+    if let Ok(text) = std::fs::read_to_string(&user) {
+        return from_ron(&text, &user.display().to_string());
+    }
+    SHIPPED_LAYOUTS.iter().find(|(n, _)| *n == name).map_or_else(
+        || Err(format!("no layout named {name:?}")),
+        |(n, text)| from_ron(text, &format!("editor_layouts/{n}.ron")),
+    )
+}
+
+/// Saves a layout under `name` in the user's layouts folder.
+pub fn save_layout(dir: &Path, name: &str, dock: &DockState<Tab>) -> Result<PathBuf, String> {
+    let valid = !name.is_empty() && name.chars().all(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | ' '));
+    if !valid {
+        return Err(format!("layout name {name:?}: use letters, digits, spaces, '-' and '_'"));
+    }
+    let folder = dir.join("layouts");
+    std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+    let path = folder.join(format!("{name}.ron"));
+    crate::atomic_write::write_atomic(&path, to_ron(dock).as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_layouts_are_the_code_layouts_and_hold_every_tab() {
+        for ((name, text), code) in SHIPPED_LAYOUTS.iter().zip([default_layout(), lighting_layout()]) {
+            if std::env::var_os("UPDATE_LAYOUTS").is_some() {
+                let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("editor_layouts/{name}.ron"));
+                std::fs::write(path, to_ron(&code)).unwrap();
+                continue;
+            }
+            assert_eq!(*text, to_ron(&code), "editor_layouts/{name}.ron differs from the code; regenerate it");
+            let dock = from_ron(text, name).unwrap();
+            let tabs: Vec<Tab> = dock.iter_all_tabs().map(|(_, t)| *t).collect();
+            for tab in Tab::ALL {
+                assert!(tabs.contains(&tab), "{name} lacks {tab:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn user_layouts_and_settings_round_trip() {
+        let dir = std::env::temp_dir().join(format!("lantern-layout-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(save_layout(&dir, "../evil", &default_layout()).is_err());
+        save_layout(&dir, "my layout", &lighting_layout()).unwrap();
+        assert_eq!(layout_names(&dir), ["default", "lighting", "my layout"]);
+        assert_eq!(to_ron(&load_layout(&dir, "my layout").unwrap()), to_ron(&lighting_layout()));
+        assert!(load_layout(&dir, "missing").is_err());
+        let mut settings = EditorSettings { layout: "my layout".into(), recent: Vec::new() };
+        settings.add_recent(Path::new("/a.lantern.ron"));
+        settings.add_recent(Path::new("/b.lantern.ron"));
+        settings.add_recent(Path::new("/a.lantern.ron"));
+        settings.save(&dir).unwrap();
+        let loaded = EditorSettings::load(&dir);
+        assert_eq!(loaded, settings);
+        assert_eq!(loaded.recent[0], Path::new("/a.lantern.ron"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,242 @@
+//! The editor's window: winit events into egui (egui-winit), the UI and the viewport drawn with
+//! wgpu (egui-wgpu). Frames are drawn only when egui or the viewport asks for one: an idle
+//! editor draws nothing.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::window::{Window, WindowId};
+
+use super::app::EditorApp;
+use super::document::Document;
+
+/// Opens the editor on `path` (a scene or a model) or the built-in default scene.
+pub fn run(path: Option<&Path>) -> anyhow::Result<()> {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        anyhow::bail!(
+            "no display: the editor needs a window, and neither DISPLAY nor WAYLAND_DISPLAY is set. \
+             Without a display, render images with `lantern render [SCENE] -o out.png`"
+        );
+    }
+    let doc = match path {
+        Some(p) => Document::open(p)?,
+        None => Document::default_scene(),
+    };
+    let event_loop = EventLoop::new().map_err(|e| {
+        anyhow::anyhow!("could not connect to the display ({e}); without one, use `lantern render [SCENE] -o out.png`")
+    })?;
+    event_loop.set_control_flow(ControlFlow::Wait);
+    let mut handler = Handler {
+        app: EditorApp::new(doc, super::layout::config_dir()),
+        window: None,
+        error: None,
+        next_repaint: None,
+    };
+    event_loop.run_app(&mut handler)?;
+    match handler.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct Handler {
+    app: EditorApp,
+    window: Option<WindowState>,
+    error: Option<anyhow::Error>,
+    /// When egui asked to be repainted after a delay (a tooltip, a blinking cursor).
+    next_repaint: Option<Instant>,
+}
+
+struct WindowState {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    egui: egui_winit::State,
+    renderer: egui_wgpu::Renderer,
+    title: String,
+}
+
+impl WindowState {
+    fn new(event_loop: &ActiveEventLoop, title: &str) -> anyhow::Result<Self> {
+        let attributes =
+            Window::default_attributes().with_title(title).with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
+        let window = Arc::new(event_loop.create_window(attributes)?);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let surface = instance.create_surface(window.clone())?;
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, Some(&surface)))
+            .map_err(|e| anyhow::anyhow!("no GPU adapter can draw to the window: {e}"))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("lantern::editor"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))?;
+        let caps = surface.get_capabilities(&adapter);
+        let format = caps.formats.iter().copied().find(wgpu::TextureFormat::is_srgb).unwrap_or(caps.formats[0]);
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes[0],
+            view_formats: vec![],
+        };
+        surface.configure(&device, &config);
+        let ctx = egui::Context::default();
+        let max_texture_side = device.limits().max_texture_dimension_2d as usize;
+        let egui = egui_winit::State::new(
+            ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(max_texture_side),
+        );
+        let renderer = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+        tracing::info!("editor on {} ({:?})", adapter.get_info().name, adapter.get_info().backend);
+        Ok(Self { window, surface, config, device, queue, egui, renderer, title: title.to_owned() })
+    }
+
+    fn resize(&mut self, width: u32, height: u32) {
+        if width > 0 && height > 0 {
+            self.config.width = width;
+            self.config.height = height;
+            self.surface.configure(&self.device, &self.config);
+        }
+    }
+
+    /// One frame: the UI, the viewport if it changed, then egui on top. Returns egui's wish
+    /// for the next frame.
+    fn frame(&mut self, app: &mut EditorApp) -> Duration {
+        let started = Instant::now();
+        let input = self.egui.take_egui_input(&self.window);
+        let ctx = self.egui.egui_ctx().clone();
+        let output = ctx.run_ui(input, |ui| app.ui(ui));
+        self.egui.handle_platform_output(&self.window, output.platform_output);
+        app.render_viewport(&self.device, &self.queue, &mut self.renderer);
+
+        let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
+        for (id, delta) in &output.textures_delta.set {
+            self.renderer.update_texture(&self.device, &self.queue, *id, delta);
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.config.width, self.config.height],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                None
+            }
+            _ => None,
+        };
+        if let Some(frame) = frame {
+            let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let mut encoder =
+                self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("editor::egui") });
+            let mut commands = self.renderer.update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
+            {
+                let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("editor::egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    ..Default::default()
+                });
+                self.renderer.render(&mut pass.forget_lifetime(), &jobs, &screen);
+            }
+            commands.push(encoder.finish());
+            self.queue.submit(commands);
+            self.window.pre_present_notify();
+            frame.present();
+        }
+        for id in &output.textures_delta.free {
+            self.renderer.free_texture(id);
+        }
+        let title = app.title();
+        if title != self.title {
+            self.window.set_title(&title);
+            self.title = title;
+        }
+        app.state.viewport.frame_ms = started.elapsed().as_secs_f64() * 1e3;
+        output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay)
+    }
+}
+
+impl ApplicationHandler for Handler {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_some() {
+            return;
+        }
+        match WindowState::new(event_loop, &self.app.title()) {
+            Ok(state) => {
+                state.window.request_redraw();
+                self.window = Some(state);
+            }
+            Err(e) => {
+                self.error = Some(e.context("could not open the editor window; without one, use `lantern render`"));
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(state) = &mut self.window else { return };
+        let response = state.egui.on_window_event(&state.window, &event);
+        match event {
+            WindowEvent::CloseRequested => {
+                self.app.request_quit();
+                state.window.request_redraw();
+            }
+            WindowEvent::Resized(size) => {
+                state.resize(size.width, size.height);
+                state.window.request_redraw();
+            }
+            WindowEvent::RedrawRequested => {
+                let delay = state.frame(&mut self.app);
+                self.next_repaint = None;
+                if delay.is_zero() {
+                    state.window.request_redraw();
+                } else if delay < Duration::from_hours(1) {
+                    self.next_repaint = Some(Instant::now() + delay);
+                }
+            }
+            _ => {}
+        }
+        if response.repaint {
+            state.window.request_redraw();
+        }
+        if self.app.state.quit {
+            event_loop.exit();
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        match self.next_repaint {
+            Some(at) if at <= Instant::now() => {
+                self.next_repaint = None;
+                if let Some(state) = &self.window {
+                    state.window.request_redraw();
+                }
+                event_loop.set_control_flow(ControlFlow::Wait);
+            }
+            Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
+            None => event_loop.set_control_flow(ControlFlow::Wait),
+        }
+    }
+}
