@@ -154,6 +154,9 @@ impl EditorApp {
         });
         self.state.dialogs(&ctx);
         self.state.finish_live_edit(&ctx);
+        if let Some(error) = self.state.doc.take_error() {
+            self.state.error(error);
+        }
         if let Some(dock) = self.state.layout_request.take() {
             self.dock = dock;
         }

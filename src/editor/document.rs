@@ -100,6 +100,7 @@ pub struct Document {
     pub selection: Vec<u64>,
     /// Bumped whenever `scene` is rebuilt, so the renderer knows its slots started again.
     pub generation: u64,
+    error: Option<String>,
 }
 
 impl Document {
@@ -115,6 +116,7 @@ impl Document {
             saved: snapshot,
             selection: Vec::new(),
             generation: 0,
+            error: None,
         }
     }
 
@@ -187,9 +189,24 @@ impl Document {
 
     /// Ends a user action: records the scene as it now is as one undo step. An action that
     /// changed nothing records nothing. Returns whether a step was recorded.
+    ///
+    /// A state the scene file would refuse to load is not recorded: the live scene goes back
+    /// to the last step and the reason waits in [`Document::take_error`].
     pub fn commit(&mut self, label: impl Into<String>) -> bool {
+        let label = label.into();
         let snapshot = self.snapshot();
-        self.history.push(label.into(), snapshot, self.selection.clone())
+        if let Err(e) = SceneFile::from_ron_str(&snapshot, "<edit>") {
+            self.error = Some(format!("{label} was undone: it would make the scene file invalid ({e})"));
+            let entry = self.history.current().clone();
+            self.rebuild(&entry.snapshot);
+            return false;
+        }
+        self.history.push(label, snapshot, self.selection.clone())
+    }
+
+    /// The reason the last edit was refused, once.
+    pub fn take_error(&mut self) -> Option<String> {
+        self.error.take()
     }
 
     /// Throws away uncommitted changes to the live scene (a drag cancelled with Escape).
@@ -382,6 +399,7 @@ impl Document {
             }
         }
         self.selection.clear();
+        self.check_active_camera();
         let label = if ids.len() == 1 { "Delete".to_owned() } else { format!("Delete {} entities", ids.len()) };
         self.commit(label);
         Ok(())
@@ -545,9 +563,32 @@ impl Document {
     /// Renames an entity.
     pub fn rename(&mut self, id: u64, name: &str) -> Result<(), EditError> {
         let entity = self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?;
-        self.scene.world.entity_mut(entity).insert(Name(name.to_owned()));
+        self.set_name(entity, name);
         self.commit(format!("Rename to {name}"));
         Ok(())
+    }
+
+    /// Sets an entity's name without recording a step; the scene's active camera, which is
+    /// named, follows its camera.
+    pub fn set_name(&mut self, entity: Entity, name: &str) {
+        let old = self.scene.world.get::<Name>(entity).map(|n| n.0.clone());
+        let is_camera = self.scene.world.get::<Camera>(entity).is_some();
+        self.scene.world.entity_mut(entity).insert(Name(name.to_owned()));
+        let mut settings = self.scene.world.resource_mut::<crate::scene::SceneSettings>();
+        if is_camera && old.is_some() && settings.active_camera == old {
+            settings.active_camera = Some(name.to_owned());
+        }
+    }
+
+    /// Forgets the active camera when no camera has its name any more (it was deleted), so
+    /// the file stays valid and renders use the first camera.
+    fn check_active_camera(&mut self) {
+        let Some(active) = self.scene.settings().active_camera.clone() else { return };
+        let world = &mut self.scene.world;
+        let exists = world.query_filtered::<&Name, With<Camera>>().iter(world).any(|n| n.0 == active);
+        if !exists {
+            world.resource_mut::<crate::scene::SceneSettings>().active_camera = None;
+        }
     }
 
     /// Hides or shows an entity (and what is below it).

@@ -167,7 +167,7 @@ fn name_field(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u6
         ui.label(format!("Id {id}"));
         ui.label("Name");
         if ui.text_edit_singleline(&mut name).changed() {
-            state.doc.scene.world.entity_mut(entity).insert(Name(name.clone()));
+            state.doc.set_name(entity, &name);
             state.pending_edit = Some("Rename".into());
         }
     });

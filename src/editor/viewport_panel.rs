@@ -467,14 +467,13 @@ fn mesh_bounds(mesh: &crate::assets::mesh::MeshData) -> Option<(DVec3, DVec3)> {
     Some(points.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
 }
 
-/// The overlay for this frame: grid and axes, selection boxes, light cones, camera frustums.
-pub fn overlay_lines(state: &mut EditorState) -> Lines {
-    let mut lines = Lines::default();
+/// A grid on the ground whose spacing follows the zoom, and the world axes.
+fn grid_lines(lines: &mut Lines, camera: &super::camera::ViewportCamera) {
     // A grid on the ground whose spacing follows the zoom, in powers of ten.
-    let distance = state.camera.trackball.distance;
+    let distance = camera.trackball.distance;
     let step = 10f64.powf((distance / 2.0).log10().floor()).max(1e-6);
     let count = 20;
-    let centre = (state.camera.trackball.pivot / step).round() * step;
+    let centre = (camera.trackball.pivot / step).round() * step;
     let half = step * f64::from(count);
     let grid = Vec4::new(0.5, 0.5, 0.5, 0.35);
     for i in -count..=count {
@@ -496,7 +495,12 @@ pub fn overlay_lines(state: &mut EditorState) -> Lines {
     lines.line(DVec3::new(-far, 0.0, 0.0), DVec3::new(far, 0.0, 0.0), Vec4::new(0.9, 0.2, 0.2, 0.9), false);
     lines.line(DVec3::new(0.0, 0.0, -far), DVec3::new(0.0, 0.0, far), Vec4::new(0.2, 0.4, 0.95, 0.9), false);
     lines.line(DVec3::ZERO, DVec3::new(0.0, step, 0.0), Vec4::new(0.3, 0.85, 0.3, 0.9), false);
+}
 
+/// The overlay for this frame: grid and axes, selection boxes, light cones, camera frustums.
+pub fn overlay_lines(state: &mut EditorState) -> Lines {
+    let mut lines = Lines::default();
+    grid_lines(&mut lines, &state.camera);
     let eye = state.camera.world_from_view().translation;
     let doc = &mut state.doc;
     doc.scene.update();
