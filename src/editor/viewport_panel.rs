@@ -32,8 +32,8 @@ pub enum GizmoKind {
 }
 
 /// The highlight colour of selected entities (the active one is brighter).
-const SELECTED: Vec4 = Vec4::new(1.0, 0.45, 0.05, 1.0);
-const ACTIVE: Vec4 = Vec4::new(1.0, 0.75, 0.2, 1.0);
+const SELECTED: Vec4 = Vec4::new(1.0, 0.15, 0.0, 1.0);
+const ACTIVE: Vec4 = Vec4::new(1.0, 0.35, 0.0, 1.0);
 
 /// The viewport's interaction state.
 #[expect(clippy::struct_excessive_bools, reason = "independent toggles of the toolbar and the pointer")]

@@ -10,11 +10,15 @@ use crate::scene::view::CameraView;
 /// The viewport texture's format: the GPU encodes the shader's linear colour to sRGB.
 pub const VIEWPORT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// The same bytes read without decoding: sRGB-encoded values, as UIs (egui) expect textures.
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 /// The colour and depth targets of one size.
 struct Targets {
     size: (u32, u32),
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
+    display_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
 }
 
@@ -60,9 +64,10 @@ impl ViewportRenderer {
         self.targets.as_ref().map(|t| &t.color)
     }
 
-    /// The colour texture's view; it changes only when the size does.
+    /// The colour texture as a UI samples it ([`DISPLAY_FORMAT`]: encoded values, no
+    /// decoding); it changes only when the size does.
     pub fn texture_view(&self) -> Option<&wgpu::TextureView> {
-        self.targets.as_ref().map(|t| &t.color_view)
+        self.targets.as_ref().map(|t| &t.display_view)
     }
 
     /// Uploads what changed and draws a frame. Returns whether the target was (re)created, so
@@ -126,7 +131,7 @@ impl ViewportRenderer {
 
 fn create_targets(device: &wgpu::Device, size: (u32, u32)) -> Targets {
     let extent = wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 };
-    let texture = |label, format, usage| {
+    let texture = |label, format, usage, view_formats: &[wgpu::TextureFormat]| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
             size: extent,
@@ -135,18 +140,21 @@ fn create_targets(device: &wgpu::Device, size: (u32, u32)) -> Targets {
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
-            view_formats: &[],
+            view_formats,
         })
     };
     let color = texture(
         "viewport::color",
         VIEWPORT_FORMAT,
         wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        &[DISPLAY_FORMAT],
     );
-    let depth = texture("viewport::depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let depth = texture("viewport::depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT, &[]);
     Targets {
         size,
         color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
+        display_view: color
+            .create_view(&wgpu::TextureViewDescriptor { format: Some(DISPLAY_FORMAT), ..Default::default() }),
         color,
         depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
     }

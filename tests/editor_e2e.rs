@@ -1,0 +1,231 @@
+//! End to end: the real `lantern` binary in a real window under X (Xvfb in CI), driven with
+//! `xdotool` and looked at with ImageMagick's `import`. Screenshot (the default scene with its
+//! light meshes), click the cube (selected), drag the gizmo's Y arrow (moved), Ctrl+S (the file
+//! has it), Ctrl+Z and Ctrl+S (the file is back to the start). State is checked through the
+//! saved file; pixels only loosely. Screenshots go to `tests/artifacts/editor-e2e-*.png`.
+#![allow(clippy::unwrap_used, reason = "tests fail loudly")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use image::RgbImage;
+use lantern::scene::SceneFile;
+
+/// Whether the tools and a display are there; under CI their absence is a failure.
+fn have_display() -> bool {
+    let tools = ["xdotool", "import"].iter().all(|tool| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!("command -v {tool}"))
+            .stdout(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    let ok = tools && std::env::var_os("DISPLAY").is_some();
+    if !ok {
+        assert!(std::env::var_os("CI").is_none(), "CI must provide a display (Xvfb), xdotool and ImageMagick");
+        eprintln!("\n!!! SKIPPING WINDOW TEST: no DISPLAY, xdotool or ImageMagick `import` on this machine.\n");
+    }
+    ok
+}
+
+fn xdotool(args: &[&str]) -> String {
+    let out = Command::new("xdotool").args(args).output().unwrap();
+    String::from_utf8_lossy(&out.stdout).trim().to_owned()
+}
+
+/// Kills the editor when the test ends, however it ends.
+struct Editor(Child);
+
+impl Drop for Editor {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn artifacts() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/artifacts");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The window's pixels (a screenshot of the whole screen, cropped to the window).
+fn screenshot(name: &str, window: (i32, i32, u32, u32)) -> RgbImage {
+    let path = artifacts().join(format!("editor-e2e-{name}.png"));
+    let status = Command::new("import").args(["-window", "root"]).arg(&path).status().unwrap();
+    assert!(status.success(), "import failed");
+    let full = image::open(&path).unwrap().to_rgb8();
+    let (x, y, w, h) = window;
+    let cropped =
+        image::imageops::crop_imm(&full, x.max(0) as u32, y.max(0) as u32, w.min(full.width()), h.min(full.height()))
+            .to_image();
+    cropped.save(&path).unwrap();
+    cropped
+}
+
+/// Pixels that satisfy `test`, and their centre.
+fn find(image: &RgbImage, test: impl Fn([u8; 3]) -> bool) -> (usize, Option<(f64, f64)>) {
+    let (mut n, mut sx, mut sy) = (0usize, 0.0, 0.0);
+    for (x, y, p) in image.enumerate_pixels() {
+        if test(p.0) {
+            n += 1;
+            sx += f64::from(x);
+            sy += f64::from(y);
+        }
+    }
+    (n, (n > 0).then(|| (sx / n as f64, sy / n as f64)))
+}
+
+fn near(p: [u8; 3], want: [u8; 3], tolerance: i32) -> bool {
+    p.iter().zip(want).all(|(a, b)| (i32::from(*a) - i32::from(b)).abs() <= tolerance)
+}
+
+/// The cube's red (lit k_d = (0.75, 0.15, 0.12); about sRGB (223, 108, 98) in front).
+fn is_cube_colour(p: [u8; 3]) -> bool {
+    p[0] > 150 && i32::from(p[0]) - i32::from(p[1]) > 70 && i32::from(p[0]) - i32::from(p[2]) > 70
+}
+
+/// Pixels of a solid red area (the thin red X axis line is not one).
+fn cube_pixels(image: &RgbImage) -> (usize, Option<(f64, f64)>) {
+    let solid = |x: u32, y: u32| {
+        [(0, 0), (3, 0), (0, 3)].iter().all(|(dx, dy)| {
+            image.get_pixel_checked(x + dx, y + dy).is_some_and(|p| is_cube_colour(p.0))
+                && x >= 3
+                && y >= 3
+                && is_cube_colour(image.get_pixel(x - 3, y - 3).0)
+        })
+    };
+    let (mut n, mut sx, mut sy) = (0usize, 0.0, 0.0);
+    for (x, y, _) in image.enumerate_pixels() {
+        if solid(x, y) {
+            n += 1;
+            sx += f64::from(x);
+            sy += f64::from(y);
+        }
+    }
+    (n, (n > 0).then(|| (sx / n as f64, sy / n as f64)))
+}
+
+/// The selection box of the active entity: linear (1, 0.35, 0), sRGB (255, 160, 0).
+fn is_highlight(p: [u8; 3]) -> bool {
+    near(p, [255, 160, 0], 25)
+}
+
+/// The point light's mesh, unlit in its colour: linear (0.9, 0.65, 0.35), sRGB (243, 211, 160).
+fn is_lamp(p: [u8; 3]) -> bool {
+    near(p, [243, 211, 160], 28)
+}
+
+/// The gizmo's Y arrow: (0, 255, 125) blended over the scene.
+fn is_gizmo_y(p: [u8; 3]) -> bool {
+    p[1] > 150 && p[0] < 90 && p[2] > 50 && p[2] < 190
+}
+
+fn cube_y(path: &Path) -> f64 {
+    let file = SceneFile::load(path).unwrap();
+    let cube = file.entities.iter().find(|e| e.name == "Cube").unwrap();
+    cube.translation.1.0
+}
+
+fn wait_for(what: &str, timeout: Duration, mut check: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !check() {
+        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(250));
+    }
+}
+
+#[test]
+fn click_drag_undo_and_save_in_the_real_window() {
+    if !have_display() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("lantern-e2e-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("e2e.lantern.ron");
+    std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
+    let start_y = cube_y(&scene);
+
+    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
+        .arg(&scene)
+        .env("LANTERN_CONFIG_DIR", dir.join("config"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let _editor = Editor(child);
+
+    let mut window = String::new();
+    wait_for("the editor window", Duration::from_secs(60), || {
+        window = xdotool(&["search", "--name", "e2e.lantern.ron - Lantern"]).lines().next().unwrap_or("").to_owned();
+        !window.is_empty()
+    });
+    xdotool(&["windowfocus", "--sync", &window]);
+    let geometry = xdotool(&["getwindowgeometry", "--shell", &window]);
+    let value = |key: &str| -> i64 {
+        geometry.lines().find_map(|l| l.strip_prefix(&format!("{key}="))).unwrap().parse().unwrap()
+    };
+    let rect = (value("X") as i32, value("Y") as i32, value("WIDTH") as u32, value("HEIGHT") as u32);
+    let to_screen = |(x, y): (f64, f64)| (rect.0 + x.round() as i32, rect.1 + y.round() as i32);
+
+    // The default scene, with its light meshes.
+    let mut shot = RgbImage::new(1, 1);
+    wait_for("the viewport's first frame", Duration::from_secs(60), || {
+        shot = screenshot("1-start", rect);
+        cube_pixels(&shot).0 > 500
+    });
+    let (lamp_pixels, _) = find(&shot, is_lamp);
+    assert!(lamp_pixels > 20, "the point light's mesh is drawn ({lamp_pixels} pixels)");
+    assert_eq!(find(&shot, is_highlight).0, 0, "nothing is selected yet");
+    let (_, cube_centre) = cube_pixels(&shot);
+    let cube_centre = cube_centre.unwrap();
+
+    // Click the cube: it is selected (its box and the gizmo appear).
+    let (x, y) = to_screen(cube_centre);
+    xdotool(&["mousemove", &x.to_string(), &y.to_string(), "click", "1"]);
+    wait_for("the selection highlight", Duration::from_secs(30), || {
+        shot = screenshot("2-selected", rect);
+        find(&shot, is_highlight).0 > 50 && find(&shot, is_gizmo_y).0 > 20
+    });
+
+    // Drag the gizmo's Y arrow up: the cube moves up.
+    let (_, arrow) = find(&shot, is_gizmo_y);
+    let (ax, ay) = to_screen(arrow.unwrap());
+    xdotool(&["mousemove", &ax.to_string(), &ay.to_string()]);
+    std::thread::sleep(Duration::from_millis(400));
+    xdotool(&["mousedown", "1"]);
+    for step in 1..=8 {
+        std::thread::sleep(Duration::from_millis(120));
+        xdotool(&["mousemove", &ax.to_string(), &(ay - step * 10).to_string()]);
+    }
+    std::thread::sleep(Duration::from_millis(400));
+    xdotool(&["mouseup", "1"]);
+    std::thread::sleep(Duration::from_millis(600));
+    let moved_shot = screenshot("3-moved", rect);
+    let (_, moved_centre) = cube_pixels(&moved_shot);
+    assert!(moved_centre.unwrap().1 < cube_centre.1 - 10.0, "the cube moved up on screen");
+
+    xdotool(&["windowfocus", "--sync", &window]);
+    xdotool(&["key", "ctrl+s"]);
+    wait_for("the save after the drag", Duration::from_secs(30), || cube_y(&scene) > start_y + 0.1);
+    let moved_y = cube_y(&scene);
+
+    // Undo, save: the file is back where it started.
+    xdotool(&["key", "ctrl+z"]);
+    std::thread::sleep(Duration::from_millis(500));
+    xdotool(&["key", "ctrl+s"]);
+    wait_for("the save after undo", Duration::from_secs(30), || cube_y(&scene) == start_y);
+    let back = screenshot("4-undone", rect);
+    let (_, back_centre) = cube_pixels(&back);
+    assert!((back_centre.unwrap().1 - cube_centre.1).abs() < 3.0, "the cube is back on screen");
+    assert_eq!(
+        std::fs::read_to_string(&scene).unwrap(),
+        lantern::DEFAULT_SCENE_RON,
+        "undo restores the file byte for byte"
+    );
+    eprintln!("cube y: {start_y} -> {moved_y} -> {}", cube_y(&scene));
+    let _ = std::fs::remove_dir_all(&dir);
+}
