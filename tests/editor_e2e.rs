@@ -1,5 +1,5 @@
 //! End to end: the real `lantern` binary in a real window under X (Xvfb in CI), driven with
-//! `xdotool` and looked at with ImageMagick's `import`. Screenshot (the default scene with its
+//! `xdotool` and looked at with `ImageMagick`'s `import`. Screenshot (the default scene with its
 //! light meshes), click the cube (selected), drag the gizmo's Y arrow (moved), Ctrl+S (the file
 //! has it), Ctrl+Z and Ctrl+S (the file is back to the start). State is checked through the
 //! saved file; pixels only loosely. Screenshots go to `tests/artifacts/editor-e2e-*.png`.
@@ -82,7 +82,7 @@ fn near(p: [u8; 3], want: [u8; 3], tolerance: i32) -> bool {
     p.iter().zip(want).all(|(a, b)| (i32::from(*a) - i32::from(b)).abs() <= tolerance)
 }
 
-/// The cube's red (lit k_d = (0.75, 0.15, 0.12); about sRGB (223, 108, 98) in front).
+/// The cube's red (lit `k_d` = (0.75, 0.15, 0.12); about sRGB (223, 108, 98) in front).
 fn is_cube_colour(p: [u8; 3]) -> bool {
     p[0] > 150 && i32::from(p[0]) - i32::from(p[1]) > 70 && i32::from(p[0]) - i32::from(p[2]) > 70
 }
@@ -159,7 +159,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
     let _editor = Editor(child);
 
     let mut window = String::new();
-    wait_for("the editor window", Duration::from_secs(60), || {
+    wait_for("the editor window", Duration::from_mins(1), || {
         window = xdotool(&["search", "--name", "e2e.lantern.ron - Lantern"]).lines().next().unwrap_or("").to_owned();
         !window.is_empty()
     });
@@ -173,7 +173,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
 
     // The default scene, with its light meshes.
     let mut shot = RgbImage::new(1, 1);
-    wait_for("the viewport's first frame", Duration::from_secs(60), || {
+    wait_for("the viewport's first frame", Duration::from_mins(1), || {
         shot = screenshot("1-start", rect);
         cube_pixels(&shot).0 > 500
     });
