@@ -186,3 +186,21 @@ fn import_writes_a_scene_that_renders_like_the_model_itself() {
     assert!(centre[0] + centre[1] + centre[2] > 0.2, "{centre:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn without_a_display_the_editor_says_so_and_points_to_render() {
+    for args in [&[][..], &["edit"][..], &["assets/scenes/default.lantern.ron"][..]] {
+        let output = lantern().env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{args:?}: {stderr}");
+        assert!(stderr.contains("no display") && stderr.contains("lantern render"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn the_editor_refuses_a_missing_file_by_name() {
+    let output = lantern().env("DISPLAY", ":12345").arg("no/such/scene.lantern.ron").output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("no/such/scene.lantern.ron"), "{stderr}");
+}
