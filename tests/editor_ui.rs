@@ -192,3 +192,37 @@ fn layouts_switch_save_and_come_back_on_the_next_start() {
     assert!(Path::new(&config).join("editor.ron").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn closing_with_unsaved_changes_asks_first() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("quit");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.state_mut().request_quit();
+    harness.run();
+    assert!(harness.state().state.quit, "a clean document closes at once");
+
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let gpu = render_state().unwrap();
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.get_by_label("Point light").click();
+    harness.run();
+    harness.state_mut().request_quit();
+    harness.run();
+    assert!(!harness.state().state.quit);
+    harness.get_by_label_contains("Save them before closing Lantern");
+    harness.get_by_label("Cancel").click();
+    harness.run();
+    assert!(!harness.state().state.quit && harness.query_by_label("Don't save").is_none(), "cancel keeps editing");
+    harness.state_mut().request_quit();
+    harness.run();
+    harness.get_by_label("Don't save").click();
+    harness.run();
+    assert!(harness.state().state.quit, "don't save closes");
+    let _ = std::fs::remove_dir_all(&dir);
+}

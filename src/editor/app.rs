@@ -561,8 +561,13 @@ impl EditorState {
                     None => {}
                 }
             } else if !matches!(self.file_dialog.state(), egui_file_dialog::DialogState::Open) {
-                self.dialog_purpose = None;
+                // Cancelled: a save the unsaved-changes question asked for cancels its action too.
+                if self.dialog_purpose.take() == Some(DialogPurpose::SaveAs) {
+                    self.pending = None;
+                }
             }
+            // The question waits while its Save as dialog is open.
+            return;
         }
         let Some(pending) = self.pending.clone() else { return };
         let mut answer = None;
