@@ -151,3 +151,38 @@ fn a_missing_file_names_its_path() {
     let err = SceneFile::load(std::path::Path::new("/nonexistent/x.lantern.ron")).unwrap_err().to_string();
     assert!(err.contains("/nonexistent/x.lantern.ron"), "{err}");
 }
+
+#[test]
+fn hidden_entities_and_their_children_are_not_drawn_and_hidden_lights_give_no_light() {
+    let text = r#"(format_version: 1, entities: [
+        (id: 1, name: "Group", hidden: true),
+        (id: 2, name: "Child", parent: Some(1), mesh: Some(Primitive(shape: Cube))),
+        (id: 3, name: "Shown", mesh: Some(Primitive(shape: Cube))),
+        (id: 4, name: "Off", light: Some(Point(color: (1, 1, 1))), hidden: true),
+        (id: 5, name: "On", light: Some(Point(color: (0.5, 0.5, 0.5)))),
+    ])"#;
+    let file = SceneFile::from_ron_str(text, "hidden").unwrap();
+    let mut scene = file.to_scene();
+    let slots = scene.world.resource::<lantern::scene::render_sync::DrawSlots>();
+    let drawn: Vec<u64> = slots.items.iter().flatten().map(|d| d.entity_id).collect();
+    assert_eq!(drawn.iter().filter(|id| **id == 2 || **id == 4).count(), 0, "{drawn:?}");
+    assert!(drawn.contains(&3) && drawn.contains(&5), "{drawn:?}");
+    assert_eq!(slots.lights.len(), 1);
+    assert_eq!(slots.lights[0].color.x, 0.5);
+    // Saved as loaded.
+    let saved = SceneFile::from_scene(&mut scene);
+    assert!(saved.entities[0].hidden && saved.entities[3].hidden && !saved.entities[1].hidden);
+
+    // Showing the group draws its child again.
+    let group = scene
+        .world
+        .query::<(bevy_ecs::entity::Entity, &lantern::scene::components::EntityId)>()
+        .iter(&scene.world)
+        .find(|(_, id)| id.0 == 1)
+        .unwrap()
+        .0;
+    scene.world.entity_mut(group).remove::<lantern::scene::components::Hidden>();
+    scene.update();
+    let slots = scene.world.resource::<lantern::scene::render_sync::DrawSlots>();
+    assert!(slots.items.iter().flatten().any(|d| d.entity_id == 2));
+}
