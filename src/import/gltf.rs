@@ -351,10 +351,13 @@ impl Loader<'_> {
             indices: triangles,
             closed: false,
         };
-        for n in &mut mesh.normals {
-            if !n.iter().all(|c| c.is_finite()) {
-                *n = [0.0; 3];
-            }
+        let repaired = super::mesh_build::repair_normals(&mut mesh);
+        if repaired > 0 {
+            self.warnings.push(format!(
+                "{}: {place}: {repaired} vertices have zero-length or non-finite normals; the normal of their \
+                 faces is used",
+                self.path.display()
+            ));
         }
         if normals.is_none() {
             // The glTF specification: without normals, use flat normals.

@@ -1,6 +1,7 @@
-//! Geometry helpers for the importers: polygon triangulation by ear clipping (`earcut`).
+//! Geometry helpers for the importers: polygon triangulation by ear clipping (`earcut`), and
+//! repair of unusable normals.
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 /// The polygon's normal by Newell's method: robust for concave and slightly non-planar
 /// polygons; its length is twice the polygon's area.
@@ -50,6 +51,36 @@ pub fn triangulate_polygon(corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool
     true
 }
 
+/// Replaces zero-length and non-finite vertex normals by the area-weighted normal of the
+/// triangles around the vertex (zero when those have no area either). Returns how many
+/// vertices were repaired.
+pub fn repair_normals(mesh: &mut crate::assets::mesh::MeshData) -> usize {
+    let bad = |n: &[f32; 3]| {
+        let v = Vec3::from(*n);
+        !v.is_finite() || v.length_squared() == 0.0
+    };
+    let count = mesh.normals.iter().filter(|n| bad(n)).count();
+    if count == 0 {
+        return 0;
+    }
+    let mut sums = vec![Vec3::ZERO; mesh.normals.len()];
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(mesh.positions[i as usize]));
+        let area_normal = (b - a).cross(c - a);
+        if area_normal.is_finite() {
+            for &i in t {
+                sums[i as usize] += area_normal;
+            }
+        }
+    }
+    for (n, sum) in mesh.normals.iter_mut().zip(sums) {
+        if bad(n) {
+            *n = sum.normalize_or_zero().to_array();
+        }
+    }
+    count
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +102,20 @@ mod tests {
             })
             .sum();
         assert!((area - 3.0).abs() < 1e-12, "area {area}");
+    }
+
+    #[test]
+    fn unusable_normals_take_the_normal_of_their_faces() {
+        let mut mesh = crate::assets::mesh::MeshData {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]],
+            normals: vec![[0.0, 0.0, 0.0], [f32::NAN, 0.0, 1.0], [0.0, 0.5, 0.0]],
+            uvs: Vec::new(),
+            colors: Vec::new(),
+            indices: vec![0, 1, 2],
+            closed: false,
+        };
+        assert_eq!(repair_normals(&mut mesh), 2);
+        assert_eq!(mesh.normals, [[0.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.5, 0.0]]);
+        assert_eq!(repair_normals(&mut mesh), 0, "a usable normal is left as the file has it");
     }
 }

@@ -358,6 +358,7 @@ fn build_mesh(
     let mut out = MeshData::default();
     let mut head: Vec<u32> = vec![u32::MAX; position_count];
     let mut variants: Vec<(u32, u32, u32)> = Vec::with_capacity(position_count); // (uv, normal key, next)
+    let mut bad_normals = 0usize;
     for (t, (&group, &face_normal)) in triangles.iter().zip(triangle_groups.iter().zip(&face_normals)) {
         let mut tri = [0u32; 3];
         for (slot, &k) in t.iter().enumerate() {
@@ -367,9 +368,12 @@ fn build_mesh(
             // Normal keys: file normal index; or group (smooth); or a flat face, keyed by its
             // triangle index with the top bit set.
             let triangle_index = out.indices.len() / 3;
-            let normal_key = if has_file_normals {
+            // A zero-length or non-finite normal in the file is replaced by the face's normal.
+            let file_normal = if has_file_normals { usable_file_normal(mesh, k) } else { None };
+            bad_normals += usize::from(has_file_normals && file_normal.is_none());
+            let normal_key = if file_normal.is_some() {
                 mesh.normal_indices[k]
-            } else if group == 0 {
+            } else if has_file_normals || group == 0 {
                 (1 << 31) | triangle_index as u32
             } else {
                 group
@@ -379,10 +383,9 @@ fn build_mesh(
                 at = variants[at as usize].2;
             }
             if at == u32::MAX {
-                let n = if has_file_normals {
-                    let n = mesh.normal_indices[k] as usize;
-                    Vec3::from_slice(&mesh.normals[3 * n..3 * n + 3])
-                } else if group == 0 {
+                let n = if let Some(n) = file_normal {
+                    n
+                } else if has_file_normals || group == 0 {
                     face_normal.normalize_or_zero()
                 } else {
                     smooth.normal(weld[p as usize], group)
@@ -403,8 +406,18 @@ fn build_mesh(
         }
         out.push_triangle(tri[0], tri[1], tri[2]);
     }
+    if bad_normals > 0 {
+        warnings.push(format!("{}: {bad_normals} face corners have zero-length or non-finite normals in the file; the face's normal is used there", path.display()));
+    }
     out.closed = closed_surface(&triangles, |k| weld[mesh.indices[k as usize] as usize], welded_of_bits.len());
     out
+}
+
+/// The file's normal at face corner `k`, if it is usable (finite and not zero-length).
+fn usable_file_normal(mesh: &tobj::Mesh, k: usize) -> Option<Vec3> {
+    let n = mesh.normal_indices[k] as usize;
+    let normal = Vec3::from_slice(&mesh.normals[3 * n..3 * n + 3]);
+    (normal.is_finite() && normal.length_squared() > 0.0).then_some(normal)
 }
 
 /// [`MeshData::is_closed_surface`] on corner triangles, with positions already welded: every
