@@ -226,3 +226,34 @@ fn closing_with_unsaved_changes_asks_first() {
     assert!(harness.state().state.quit, "don't save closes");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_scene_with_files_outside_its_folder_asks_before_reading_them() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("outside");
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/CubeNoNormals");
+    for file in ["cube.obj", "cube.mtl"] {
+        std::fs::copy(models.join(file), dir.join("models").join(file)).unwrap();
+    }
+    let scene = dir.join("scenes/outside.lantern.ron");
+    std::fs::write(
+        &scene,
+        "(format_version: 1, entities: [(id: 1, name: \"cube\", model: Some((path: \"../models/cube.obj\", first_id: 2)))])",
+    )
+    .unwrap();
+    let app = EditorApp::new(Document::open(&scene).unwrap(), dir.join("config"));
+    assert_eq!(app.state.doc.refused(), ["../models/cube.obj"]);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Files outside the scene's folder");
+    harness.get_by_label("Read them").click();
+    harness.run();
+    assert!(harness.state().state.doc.refused().is_empty(), "reopened reading the model");
+    assert!(harness.query_by_label("Read them").is_none());
+    let world = &mut harness.state_mut().state.doc.scene.world;
+    let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
+    assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "{meshes:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

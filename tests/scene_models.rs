@@ -27,8 +27,11 @@ fn workspace(name: &str) -> (PathBuf, PathBuf) {
     (dir, scene)
 }
 
+/// Opens a scene that keeps its models in a sibling folder (`../models`), which the user allows.
 fn open(path: &Path) -> Scene {
-    SceneFile::load(path).unwrap().to_scene_at(path.parent().unwrap())
+    let mut context = lantern::scene::model::LoadContext::new(path.parent().unwrap());
+    context.import.allow_outside_paths = true;
+    SceneFile::load(path).unwrap().to_scene_with(&mut context)
 }
 
 fn save(scene: &mut Scene, path: &Path) -> String {
@@ -165,5 +168,39 @@ fn a_model_replaced_by_another_shape_keeps_the_rest_of_the_scene() {
         assert!(resaved.contains(needle), "{needle} kept: {resaved}");
     }
     assert!(text.contains("Marker"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn files_outside_the_scene_folder_are_refused_unless_allowed() {
+    let (dir, scene_path) = workspace("outside");
+    let mut scene = edited_scene(&scene_path, &dir.join("models/cube.obj"));
+    let text = save(&mut scene, &scene_path);
+    assert!(text.contains("../models/cube.obj"));
+
+    // By default the model is not read: a placeholder and a warning that names the path.
+    let mut refused = SceneFile::load(&scene_path).unwrap().to_scene_at(scene_path.parent().unwrap());
+    let warnings = refused.warnings().join("\n");
+    assert!(warnings.contains("\"../models/cube.obj\" is outside the scene's folder"), "{warnings}");
+    let root = entity_named(&mut refused, "cube");
+    assert_eq!(refused.world.get::<MeshComponent>(root).unwrap().0, MeshKey::Placeholder);
+    // Nothing the user made is lost: saving the refused scene writes the same file.
+    assert_eq!(SceneFile::from_scene(&mut refused).to_ron_string(), text);
+
+    // An absolute path (here a device that never ends) is refused the same way, and even when
+    // allowed a device is not read.
+    let hostile = text.replace("../models/cube.obj", "/dev/zero");
+    let hostile_file = SceneFile::from_ron_str(&hostile, "hostile").unwrap();
+    let scene = hostile_file.to_scene_at(&dir);
+    assert!(scene.warnings().join("\n").contains("\"/dev/zero\" is outside the scene's folder"));
+    let mut context = lantern::scene::model::LoadContext::new(&dir);
+    context.import.allow_outside_paths = true;
+    let scene = hostile_file.to_scene_with(&mut context);
+    assert!(scene.warnings().join("\n").contains("not a regular file"), "{:?}", scene.warnings());
+
+    // Allowed, the model loads.
+    let mut allowed = open(&scene_path);
+    let front = entity_named(&mut allowed, "front cube");
+    assert_ne!(allowed.world.get::<MeshComponent>(front).unwrap().0, MeshKey::Placeholder);
     std::fs::remove_dir_all(&dir).unwrap();
 }

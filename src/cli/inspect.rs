@@ -183,12 +183,14 @@ fn print_tree(entities: &[Value], depth: usize) {
 }
 
 /// Runs `lantern inspect`.
-pub fn run(path: &Path, json_output: bool) -> anyhow::Result<()> {
+pub fn run(path: &Path, json_output: bool, import: crate::import::ImportOptions) -> anyhow::Result<()> {
     let mut scene = if is_model_path(path) {
-        super::model_scene(path, false)?
+        super::model_scene_with(path, false, import)?
     } else {
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        SceneFile::load(path)?.to_scene_at(dir)
+        let mut context = crate::scene::model::LoadContext::new(dir);
+        context.import = import;
+        SceneFile::load(path)?.to_scene_with(&mut context)
     };
     let report = report(path, &mut scene);
     if json_output {

@@ -26,6 +26,10 @@ pub struct Args {
     /// With no command: open the editor on this scene or model (the built-in default scene
     /// when left out).
     pub file: Option<PathBuf>,
+    /// Read models and textures a scene refers to outside its own folder (absolute paths or
+    /// `..`); without it they are refused with a warning (see docs/robustness.md).
+    #[arg(long, global = true)]
+    pub allow_outside_paths: bool,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -117,10 +121,16 @@ fn folder_of(path: &Path) -> &Path {
 
 /// A model as a scene: the model alone, or framed by a camera and lights.
 pub fn model_scene(path: &Path, frame: bool) -> anyhow::Result<Scene> {
-    let model = Arc::new(load_model(path, &ImportOptions::default())?);
+    model_scene_with(path, frame, ImportOptions::default())
+}
+
+/// [`model_scene`] with import options.
+pub fn model_scene_with(path: &Path, frame: bool, import: ImportOptions) -> anyhow::Result<Scene> {
+    let model = Arc::new(load_model(path, &import)?);
     let dir = folder_of(path);
     let file = scene_for_model(path, &model, dir, frame);
     let mut context = LoadContext::new(dir);
+    context.import = import;
     context.preload(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()), model);
     Ok(file.to_scene_with(&mut context))
 }
@@ -128,10 +138,19 @@ pub fn model_scene(path: &Path, frame: bool) -> anyhow::Result<Scene> {
 /// The scene at `path` (a scene file, or a model framed by a camera and lights), or the built-in
 /// default scene. Warnings go to stderr.
 pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    load_scene_with(path, ImportOptions::default())
+}
+
+/// [`load_scene`] with import options (whether files outside the scene's folder are read).
+pub fn load_scene_with(path: Option<&Path>, import: ImportOptions) -> anyhow::Result<Scene> {
     let scene = match path {
         None => SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "<built-in default scene>")?.to_scene(),
-        Some(path) if is_model_path(path) => model_scene(path, true)?,
-        Some(path) => SceneFile::load(path)?.to_scene_at(folder_of(path)),
+        Some(path) if is_model_path(path) => model_scene_with(path, true, import)?,
+        Some(path) => {
+            let mut context = LoadContext::new(folder_of(path));
+            context.import = import;
+            SceneFile::load(path)?.to_scene_with(&mut context)
+        }
     };
     for warning in scene.warnings() {
         eprintln!("warning: {warning}");
@@ -181,20 +200,25 @@ fn millis(d: Duration) -> String {
 
 /// Runs the command line; the binary's `main` is a call to this.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let import = ImportOptions { allow_outside_paths: args.allow_outside_paths };
     match args.command {
-        None => crate::editor::run(args.file.as_deref()),
-        Some(Command::Edit { file }) => crate::editor::run(file.as_deref()),
-        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference }) => {
-            render_command(scene.as_deref(), &output, size, &ViewOptions { camera, hide_light_meshes }, reference)
-        }
+        None => crate::editor::run(args.file.as_deref(), import),
+        Some(Command::Edit { file }) => crate::editor::run(file.as_deref(), import),
+        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference }) => render_command(
+            load_scene_with(scene.as_deref(), import)?,
+            &output,
+            size,
+            &ViewOptions { camera, hide_light_meshes },
+            reference,
+        ),
         Some(Command::Accuracy { scene, size, camera, heatmap }) => accuracy_command(
-            scene.as_deref(),
+            (load_scene_with(scene.as_deref(), import)?, scene.as_deref()),
             size,
             &ViewOptions { camera, hide_light_meshes: false },
             heatmap.as_deref(),
         ),
         Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
-        Some(Command::Inspect { file, json }) => inspect::run(&file, json),
+        Some(Command::Inspect { file, json }) => inspect::run(&file, json, import),
         Some(Command::Bench { quick, write }) => bench_command(quick, write.as_deref()),
     }
 }
@@ -247,13 +271,12 @@ fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()
 }
 
 fn render_command(
-    scene: Option<&Path>,
+    mut loaded: Scene,
     output: &Path,
     (width, height): (u32, u32),
     options: &ViewOptions,
     force_reference: bool,
 ) -> anyhow::Result<()> {
-    let mut loaded = load_scene(scene)?;
     let view = scene_view(&mut loaded, options)?;
     let start = Instant::now();
     let (image, renderer) = if force_reference {
@@ -272,12 +295,11 @@ fn render_command(
 }
 
 fn accuracy_command(
-    scene: Option<&Path>,
+    (mut loaded, scene): (Scene, Option<&Path>),
     (width, height): (u32, u32),
     options: &ViewOptions,
     heatmap: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let mut loaded = load_scene(scene)?;
     let view = scene_view(&mut loaded, options)?;
     let mut gpu = match HeadlessRenderer::new() {
         Ok(gpu) => gpu,

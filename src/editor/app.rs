@@ -74,6 +74,8 @@ pub struct EditorState {
     dialog_purpose: Option<DialogPurpose>,
     /// A new layout the dock should switch to at the end of the frame.
     layout_request: Option<DockState<Tab>>,
+    /// Files outside the opened scene's folder that were not read, waiting for the user to allow them.
+    pub outside_question: Option<Vec<String>>,
 }
 
 /// The editor: its state and the dock layout of its panels.
@@ -114,6 +116,7 @@ impl EditorApp {
             file_dialog: FileDialog::new(),
             dialog_purpose: None,
             layout_request: None,
+            outside_question: None,
             doc,
         };
         state.document_opened();
@@ -263,6 +266,8 @@ impl EditorState {
             self.settings.add_recent(&path);
             self.save_settings();
         }
+        let refused = self.doc.refused().to_vec();
+        self.outside_question = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
         self.assets = None;
     }
 
@@ -569,6 +574,7 @@ impl EditorState {
             // The question waits while its Save as dialog is open.
             return;
         }
+        self.outside_question(ctx);
         let Some(pending) = self.pending.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_unsaved")).show(ctx, |ui| {
@@ -606,6 +612,44 @@ impl EditorState {
             }
             Some("cancel") => self.pending = None,
             _ => {}
+        }
+    }
+
+    /// Asks whether to read the files outside the scene's folder that it refers to.
+    fn outside_question(&mut self, ctx: &egui::Context) {
+        let Some(paths) = self.outside_question.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_outside")).show(ctx, |ui| {
+            ui.heading("Files outside the scene's folder");
+            ui.label("The scene refers to files outside its folder, which were not read:");
+            for path in &paths {
+                ui.monospace(path);
+            }
+            ui.label("Read them only if you trust where this scene came from.");
+            ui.horizontal(|ui| {
+                if ui.button("Read them").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Keep placeholders").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.outside_question = None;
+                let Some(path) = self.doc.path.clone() else { return };
+                match Document::open_with(&path, crate::import::ImportOptions { allow_outside_paths: true }) {
+                    Ok(doc) => {
+                        self.doc = doc;
+                        self.info(format!("reopened {} reading files outside its folder", path.display()));
+                        self.document_opened();
+                    }
+                    Err(e) => self.error(format!("could not open {}: {e}", path.display())),
+                }
+            }
+            Some(false) => self.outside_question = None,
+            None => {}
         }
     }
 

@@ -155,17 +155,30 @@ impl Document {
     }
 
     /// Opens a scene file, or a model (as an untitled scene framed by a camera and lights).
+    /// Files the scene refers to outside its folder are refused (see [`Document::refused`]).
     pub fn open(path: &Path) -> Result<Self, EditError> {
+        Self::open_with(path, ImportOptions::default())
+    }
+
+    /// [`Document::open`] with import options: `allow_outside_paths` reads files the scene
+    /// refers to outside its folder.
+    pub fn open_with(path: &Path, import: ImportOptions) -> Result<Self, EditError> {
         let dir = folder_of(path);
+        let mut context = LoadContext::new(&dir);
+        context.import = import;
         if is_model_path(path) {
-            let model = Arc::new(load_model(path, &ImportOptions::default())?);
+            let model = Arc::new(load_model(path, &import)?);
             let file = scene_for_model(path, &model, &dir, true);
-            let mut context = LoadContext::new(&dir);
             context.preload(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()), model);
             return Ok(Self::from_file(&file, None, context));
         }
         let file = SceneFile::load(path)?;
-        Ok(Self::from_file(&file, Some(path.to_path_buf()), LoadContext::new(dir)))
+        Ok(Self::from_file(&file, Some(path.to_path_buf()), context))
+    }
+
+    /// Paths the scene refers to outside its folder that were not read (absolute or `..`).
+    pub fn refused(&self) -> &[String] {
+        &self.context.refused
     }
 
     /// The folder paths in the scene are relative to.

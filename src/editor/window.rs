@@ -15,7 +15,7 @@ use super::app::EditorApp;
 use super::document::Document;
 
 /// Opens the editor on `path` (a scene or a model) or the built-in default scene.
-pub fn run(path: Option<&Path>) -> anyhow::Result<()> {
+pub fn run(path: Option<&Path>, import: crate::import::ImportOptions) -> anyhow::Result<()> {
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         anyhow::bail!(
             "no display: the editor needs a window, and neither DISPLAY nor WAYLAND_DISPLAY is set. \
@@ -23,7 +23,7 @@ pub fn run(path: Option<&Path>) -> anyhow::Result<()> {
         );
     }
     let doc = match path {
-        Some(p) => Document::open(p)?,
+        Some(p) => Document::open_with(p, import)?,
         None => Document::default_scene(),
     };
     let event_loop = EventLoop::new().map_err(|e| {

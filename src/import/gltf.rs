@@ -76,7 +76,7 @@ impl Loader<'_> {
         }
         let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
         let file = resolve_reference(self.path, &decoded, self.options)?;
-        std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+        super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
     }
 
     fn load_buffers(&mut self, mut blob: Option<Vec<u8>>) -> Result<(), ImportError> {

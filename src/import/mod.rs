@@ -111,7 +111,7 @@ fn extension(path: &Path) -> Option<String> {
 
 /// Imports the model at `path`, choosing the importer by extension.
 pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
+    let bytes = read_limited(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
     load_model_bytes(path, &bytes, options)
 }
 
@@ -122,6 +122,25 @@ pub fn load_model_bytes(path: &Path, bytes: &[u8], options: &ImportOptions) -> R
         Some("gltf" | "glb") => gltf::load(path, bytes, *options),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }
+}
+
+/// The most bytes Lantern reads from one file (a model, a buffer, an image, a scene).
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
+
+/// Reads a whole file, refusing what is not a regular file (a device such as `/dev/zero`, a
+/// folder, a pipe) and files over [`MAX_FILE_BYTES`], before anything is allocated for it.
+pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
+        ));
+    }
+    std::fs::read(path)
 }
 
 /// Resolves `reference`, a file a model names, against the model's folder under the rule of

@@ -228,7 +228,7 @@ fn load_mtl_files(
     let mut by_name = HashMap::new();
     for name in candidates {
         let loaded = resolve_reference(obj, &name, options).and_then(|file| {
-            let text = std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+            let text = super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
             tobj::load_mtl_buf(&mut std::io::Cursor::new(text)).map_err(|e| format!("cannot parse {name}: {e}"))
         });
         match loaded {
@@ -266,7 +266,8 @@ fn material(
             .entry(file_name.clone())
             .or_insert_with(|| {
                 let loaded = resolve_reference(obj, &file_name, options).and_then(|file| {
-                    let bytes = std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+                    let bytes =
+                        super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
                     TextureData::decode(&bytes, file_name.clone()).map_err(|e| e.to_string())
                 });
                 loaded

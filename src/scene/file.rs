@@ -498,8 +498,11 @@ impl SceneFile {
 
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneFileError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| SceneFileError::Read { path: path.into(), source })?;
+        let text = crate::import::read_limited(path)
+            .and_then(|bytes| {
+                String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+            })
+            .map_err(|source| SceneFileError::Read { path: path.into(), source })?;
         Self::from_ron_str(&text, &path.display().to_string())
     }
 
@@ -698,7 +701,7 @@ impl SceneFile {
             })
             .collect();
         let world = &mut scene.world;
-        let (by_key, keys, missing) = match context.model(&resolved) {
+        let (by_key, keys, missing) = match context.model_at(&model.path, &resolved) {
             Ok(imported) => {
                 let mut id_of = |index: usize| ids.take(model.first_id.saturating_add(index as u64));
                 let by_key =

@@ -69,6 +69,8 @@ pub struct LoadContext {
     pub warnings: Vec<String>,
     models: HashMap<PathBuf, Result<Arc<Model>, String>>,
     textures: HashMap<PathBuf, Option<Arc<TextureData>>>,
+    /// Paths refused by [`LoadContext::refuse_outside`], as the scene file writes them.
+    pub refused: Vec<String>,
 }
 
 impl LoadContext {
@@ -79,6 +81,7 @@ impl LoadContext {
             warnings: Vec::new(),
             models: HashMap::new(),
             textures: HashMap::new(),
+            refused: Vec::new(),
         }
     }
 
@@ -87,6 +90,38 @@ impl LoadContext {
         let path = Path::new(path);
         let joined = if path.is_absolute() { path.to_path_buf() } else { self.base_dir.join(path) };
         std::fs::canonicalize(&joined).unwrap_or(joined)
+    }
+
+    /// Why the scene may not read `written` (a path as the scene file writes it): it is
+    /// absolute or climbs out of the scene's folder with `..`, and the import options do not
+    /// allow that (see `docs/robustness.md`). The refusal is also kept in [`LoadContext::refused`].
+    pub fn refuse_outside(&mut self, written: &str) -> Option<String> {
+        let path = Path::new(written);
+        let escapes = path.is_absolute()
+            || path
+                .components()
+                .any(|c| matches!(c, std::path::Component::ParentDir | std::path::Component::Prefix(_)));
+        if !escapes || self.import.allow_outside_paths {
+            return None;
+        }
+        self.refused.push(written.to_owned());
+        Some(format!(
+            "{written:?} is outside the scene's folder, so it is not read; open the scene allowing files \
+             outside its folder (`--allow-outside-paths`, or the editor's question) to read it"
+        ))
+    }
+
+    /// The model at `resolved` (written as `written` in the scene file), imported once; its
+    /// warnings go to the context's list. A model supplied with [`LoadContext::preload`] (one
+    /// the user chose) is always allowed.
+    pub fn model_at(&mut self, written: &str, resolved: &Path) -> Result<Arc<Model>, String> {
+        if let Some(loaded) = self.models.get(resolved) {
+            return loaded.clone();
+        }
+        if let Some(refusal) = self.refuse_outside(written) {
+            return Err(refusal);
+        }
+        self.model(resolved)
     }
 
     /// The model at `resolved`, imported once; its warnings go to the context's list.
@@ -110,11 +145,15 @@ impl LoadContext {
 
     /// The texture a scene file names, or `None` with a warning.
     pub fn texture(&mut self, path: &str) -> Option<Arc<TextureData>> {
+        if let Some(refusal) = self.refuse_outside(path) {
+            self.warnings.push(format!("texture: {refusal}; drawn without it"));
+            return None;
+        }
         let resolved = self.resolve(path);
         if let Some(t) = self.textures.get(&resolved) {
             return t.clone();
         }
-        let loaded = std::fs::read(&resolved)
+        let loaded = crate::import::read_limited(&resolved)
             .map_err(|e| e.to_string())
             .and_then(|bytes| TextureData::decode(&bytes, path.to_owned()).map_err(|e| e.to_string()));
         let texture = match loaded {
