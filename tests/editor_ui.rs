@@ -257,3 +257,54 @@ fn a_scene_with_files_outside_its_folder_asks_before_reading_them() {
     assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "{meshes:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("recovery");
+    let path = dir.join("scene.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let config = dir.join("config");
+    let recovery_file = lantern::editor::autosave::recovery_path(&config, Some(&path));
+
+    let app = EditorApp::new(Document::open(&path).unwrap(), config.clone());
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.get_by_label("Arrow").click();
+    harness.run();
+    let ctx = harness.ctx.clone();
+    let now = std::time::Instant::now();
+    harness.state_mut().state.autosave_tick(&ctx, now);
+    assert!(!recovery_file.exists(), "not while the user may still be working");
+    harness.state_mut().state.autosave_tick(&ctx, now + std::time::Duration::from_secs(5));
+    assert!(recovery_file.exists(), "written after a few idle seconds");
+    // The editor is killed here: the scene file is untouched, the recovery file is not.
+    drop(harness);
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON);
+
+    let gpu = render_state().unwrap();
+    let app = EditorApp::new(Document::open(&path).unwrap(), config.clone());
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Recover unsaved changes?");
+    harness.get_by_label("Recover").click();
+    harness.run();
+    let world = &mut harness.state_mut().state.doc.scene.world;
+    assert!(world.query::<&Name>().iter(world).any(|n| n.0 == "Arrow"), "the arrow is back");
+    assert!(harness.state().title().contains('*'), "recovered edits are unsaved");
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    harness.run();
+    assert!(!recovery_file.exists(), "saving removes the recovery file");
+    assert!(std::fs::read_to_string(&path).unwrap().contains("Arrow"));
+    drop(harness);
+
+    // No recovery file, no question.
+    let gpu = render_state().unwrap();
+    let app = EditorApp::new(Document::open(&path).unwrap(), config);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    assert!(harness.query_by_label("Recover unsaved changes?").is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}

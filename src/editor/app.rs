@@ -3,6 +3,7 @@
 //! is rendered by [`EditorApp::render_viewport`] with whatever wgpu device the caller has.
 
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use egui::{Key, KeyboardShortcut, Modifiers};
 use egui_dock::{DockArea, DockState};
@@ -76,6 +77,9 @@ pub struct EditorState {
     layout_request: Option<DockState<Tab>>,
     /// Files outside the opened scene's folder that were not read, waiting for the user to allow them.
     pub outside_question: Option<Vec<String>>,
+    pub autosave: super::autosave::Autosave,
+    /// Unsaved edits from a session that ended without saving, waiting for the user's answer.
+    pub recovery_question: Option<super::autosave::Recovery>,
 }
 
 /// The editor: its state and the dock layout of its panels.
@@ -117,6 +121,8 @@ impl EditorApp {
             dialog_purpose: None,
             layout_request: None,
             outside_question: None,
+            autosave: super::autosave::Autosave::default(),
+            recovery_question: None,
             doc,
         };
         state.document_opened();
@@ -157,6 +163,7 @@ impl EditorApp {
         });
         self.state.dialogs(&ctx);
         self.state.finish_live_edit(&ctx);
+        self.state.autosave_tick(&ctx, Instant::now());
         if let Some(error) = self.state.doc.take_error() {
             self.state.error(error);
         }
@@ -266,6 +273,8 @@ impl EditorState {
             self.settings.add_recent(&path);
             self.save_settings();
         }
+        self.autosave = super::autosave::Autosave::default();
+        self.recovery_question = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
         let refused = self.doc.refused().to_vec();
         self.outside_question = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
         self.assets = None;
@@ -338,9 +347,13 @@ impl EditorState {
 
     pub fn save_to(&mut self, path: &Path) -> bool {
         self.finish_live_edit_now();
+        let was = self.doc.path.clone();
         match self.doc.save(path) {
             Ok(()) => {
                 self.info(format!("saved {}", path.display()));
+                super::autosave::Recovery::remove(&self.config_dir, was.as_deref());
+                super::autosave::Recovery::remove(&self.config_dir, Some(path));
+                self.autosave.reset();
                 self.settings.add_recent(path);
                 self.save_settings();
                 true
@@ -575,6 +588,7 @@ impl EditorState {
             return;
         }
         self.outside_question(ctx);
+        self.recovery_question(ctx);
         let Some(pending) = self.pending.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_unsaved")).show(ctx, |ui| {
@@ -608,10 +622,72 @@ impl EditorState {
             }
             Some("discard") => {
                 self.pending = None;
+                super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
                 self.run_pending(pending);
             }
             Some("cancel") => self.pending = None,
             _ => {}
+        }
+    }
+
+    /// Writes the recovery file once the document has unsaved changes and has been idle for a
+    /// few seconds; `now` is passed in so tests can move time on.
+    pub fn autosave_tick(&mut self, ctx: &egui::Context, now: Instant) {
+        let state = self.doc.history.current().snapshot.clone();
+        let (write, wait) = self.autosave.tick(&state, self.doc.is_dirty(), now);
+        if let Some(wait) = wait {
+            ctx.request_repaint_after(wait);
+        }
+        if !write {
+            return;
+        }
+        let recovery = super::autosave::Recovery {
+            original: self.doc.path.clone(),
+            base_dir: self.doc.base_dir().to_path_buf(),
+            saved_at_unix_s: super::autosave::now_unix_s(),
+            scene: state.to_string(),
+        };
+        match super::autosave::write(&self.config_dir, &recovery) {
+            Ok(_) => self.autosave.written(state),
+            Err(e) => {
+                self.autosave.written(state);
+                self.warn(format!("autosave failed: {e}"));
+            }
+        }
+    }
+
+    /// Offers back the edits a previous session autosaved and did not save.
+    fn recovery_question(&mut self, ctx: &egui::Context) {
+        let Some(recovery) = self.recovery_question.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_recovery")).show(ctx, |ui| {
+            ui.heading("Recover unsaved changes?");
+            let what =
+                recovery.original.as_ref().map_or_else(|| "an untitled scene".to_owned(), |p| p.display().to_string());
+            let ago = super::autosave::now_unix_s().saturating_sub(recovery.saved_at_unix_s);
+            ui.label(format!("Lantern closed with unsaved changes to {what}, autosaved {ago} s ago."));
+            ui.horizontal(|ui| {
+                if ui.button("Recover").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Discard").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.recovery_question = None;
+                match self.doc.recover(&recovery.scene) {
+                    Ok(()) => self.info("recovered the autosaved changes; save to keep them"),
+                    Err(e) => self.error(format!("the recovery file could not be read: {e}")),
+                }
+            }
+            Some(false) => {
+                self.recovery_question = None;
+                super::autosave::Recovery::remove(&self.config_dir, recovery.original.as_deref());
+            }
+            None => {}
         }
     }
 

@@ -176,6 +176,14 @@ impl Document {
         Ok(Self::from_file(&file, Some(path.to_path_buf()), context))
     }
 
+    /// Replaces the scene with a recovered state (an autosave) as one undo step, so undo goes
+    /// back to the file as saved.
+    pub fn recover(&mut self, text: &str) -> Result<(), EditError> {
+        let file = SceneFile::from_ron_str(text, "<recovery file>")?;
+        self.apply_file(&file, "Recover unsaved changes".into());
+        Ok(())
+    }
+
     /// Paths the scene refers to outside its folder that were not read (absolute or `..`).
     pub fn refused(&self) -> &[String] {
         &self.context.refused

@@ -3,6 +3,7 @@
 //! (`crate::render`); neither knows about it.
 
 pub mod app;
+pub mod autosave;
 pub mod camera;
 pub mod document;
 pub mod history;
