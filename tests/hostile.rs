@@ -90,3 +90,45 @@ fn scene_file_nonsense_is_an_error_with_a_place() {
         assert!(message.starts_with("hostile.lantern.ron"), "{text}: {message}");
     }
 }
+
+/// In the child process of the test below: a save of 512 MiB, slow enough to be killed halfway.
+const SLOW_SAVE: &str = "LANTERN_TEST_SLOW_SAVE";
+
+#[test]
+fn a_save_killed_halfway_leaves_the_previous_file() {
+    if let Some(path) = std::env::var_os(SLOW_SAVE) {
+        let big = vec![b'x'; 512 << 20];
+        lantern::atomic_write::write_atomic(Path::new(&path), &big).unwrap();
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("lantern-killed-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scene.lantern.ron");
+    lantern::atomic_write::write_atomic(&path, lantern::DEFAULT_SCENE_RON.as_bytes()).unwrap();
+
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["a_save_killed_halfway_leaves_the_previous_file", "--exact", "--nocapture"])
+        .env(SLOW_SAVE, &path)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once the new data is on its way to disk.
+    let started = std::time::Instant::now();
+    let writing = || {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().contains(".tmp-") && e.metadata().is_ok_and(|m| m.len() > 1 << 20))
+    };
+    while !writing() {
+        assert!(started.elapsed().as_secs() < 60, "the child never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "killed before it finished");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON, "the previous file is intact");
+    SceneFile::from_ron_str(&std::fs::read_to_string(&path).unwrap(), "after").unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -49,6 +49,11 @@ fn check_drawing(
         .filter(|&(x, y)| linear_to_srgb8(f64::from(image.pixel(x, y)[0])).abs_diff(background) > 1)
         .count();
     assert!(drawn as f64 >= min_drawn * f64::from(width * height), "{name}: only {drawn} pixels show anything");
+    println!(
+        "stress {name}: max {} steps, PSNR {:.1} dB, {drawn} pixels drawn",
+        comparison.max_error(),
+        comparison.psnr_db()
+    );
     if !comparison.passes_one_step_bound() {
         let dir = artifact_dir();
         image.save(&dir.join(format!("stress-{name}-actual.png"))).unwrap();
@@ -119,8 +124,7 @@ fn extreme_and_degenerate_scales_match_the_reference() {
     for (name, scale) in SCALES {
         let mut b = scaled_sphere(scale);
         let view = b.view(true);
-        let c = check(&mut gpu, &format!("scale-{name}"), &view, SIZE, SIZE);
-        println!("scale {name:>14}: max {} steps, PSNR {:.1} dB", c.max_error(), c.psnr_db());
+        check(&mut gpu, &format!("scale-{name}"), &view, SIZE, SIZE);
     }
 }
 
@@ -213,6 +217,18 @@ fn far_from_the_origin_the_image_stays_within_1_step_of_the_untranslated_one() {
         println!("offset {offset:e}: max {step} steps from the untranslated render");
         assert!(step <= 1, "at {offset:e} the image is {step} steps from the untranslated one");
         check(&mut gpu, &format!("far-{offset:e}"), &view, w, h);
+    }
+    // Beyond: where f64 itself runs out. The scene's positions are f64, and the camera is
+    // subtracted before anything becomes f32, so the image only degrades once the spacing of
+    // f64 at the offset (2^-52 of it) nears the scene's detail; docs/robustness.md has the figures.
+    for offset in [1e9, 1e12, 1e13, 1e14, 1e15] {
+        let view = default_view_at(DVec3::new(offset, -0.37 * offset, 0.81 * offset));
+        let image = gpu.render(&view, w, h).unwrap();
+        assert_eq!(image.non_finite_count(), 0, "no NaN even at {offset:e}");
+        println!(
+            "offset {offset:e}: max {} steps from the untranslated render (measured, not bounded)",
+            max_step(&home, &image)
+        );
     }
 }
 
