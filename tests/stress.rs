@@ -247,15 +247,8 @@ fn plane_and_sphere(
     b
 }
 
-/// [`plane_and_sphere`] seen from above and in front.
-fn lit_plane(
-    kind: LightKind,
-    color: DVec3,
-    attenuation: Attenuation,
-    light: Transform,
-    material: PhongMaterial,
-) -> Builder {
-    let mut b = plane_and_sphere(kind, color, attenuation, light, material);
+/// The scene seen from above and in front.
+fn with_front_camera(mut b: Builder) -> Builder {
     b.camera(
         Projection::Perspective { fov_y_deg: 50.0, near: 0.1 },
         Transform {
@@ -281,32 +274,32 @@ fn extreme_light_parameters_match_the_reference() {
     let falloff = Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 };
     for shininess in [0.0, 1e-4, 1.0, 128.0, 1e4, 1e6] {
         let material = PhongMaterial { shininess, ..shiny() };
-        let mut b = lit_plane(LightKind::Point, DVec3::ONE, falloff, above, material);
+        let mut b = with_front_camera(plane_and_sphere(LightKind::Point, DVec3::ONE, falloff, above, material));
         check(&mut gpu, &format!("shininess-{shininess:e}"), &b.view(true), SIZE, SIZE);
     }
     // A light on the surface and 1e-6 above it: the attenuation denominator is floored
     // (docs/lighting.md), so the point under it is white, never NaN.
     for height in [0.0, 1e-6] {
         let at = Transform::from_translation(DVec3::new(0.0, height, 0.0));
-        let mut b = lit_plane(
+        let mut b = with_front_camera(plane_and_sphere(
             LightKind::Point,
             DVec3::splat(0.5),
             Attenuation { constant: 0.0, linear: 0.0, quadratic: 1.0 },
             at,
             shiny(),
-        );
+        ));
         check(&mut gpu, &format!("touching-{height:e}"), &b.view(true), SIZE, SIZE);
     }
     for cutoff in [0.0, 0.5, 89.9, 90.0, 179.9, 180.0] {
         for exponent in [0.0, 1.0, 1e4] {
             let (kind, at) = spot_down(cutoff, exponent);
-            let mut b = lit_plane(kind, DVec3::ONE, falloff, at, shiny());
+            let mut b = with_front_camera(plane_and_sphere(kind, DVec3::ONE, falloff, at, shiny()));
             check(&mut gpu, &format!("spot-{cutoff}-{exponent:e}"), &b.view(true), SIZE, SIZE);
         }
     }
     // Colours of 0 and 1e6: black adds nothing; 1e6 saturates to white (clamped at encoding).
     for color in [0.0, 1e6] {
-        let mut b = lit_plane(LightKind::Point, DVec3::splat(color), falloff, above, shiny());
+        let mut b = with_front_camera(plane_and_sphere(LightKind::Point, DVec3::splat(color), falloff, above, shiny()));
         let view = b.view(true);
         check(&mut gpu, &format!("color-{color:e}"), &view, SIZE, SIZE);
         let image = gpu.render(&view, SIZE, SIZE).unwrap();
