@@ -221,6 +221,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
     let back = screenshot("4-undone", rect);
     let (_, back_centre) = cube_pixels(&back);
     assert!((back_centre.unwrap().1 - cube_centre.1).abs() < 3.0, "the cube is back on screen");
+    assert!(find(&back, is_highlight).0 > 50, "undo keeps the selection the drag began with");
     assert_eq!(
         std::fs::read_to_string(&scene).unwrap(),
         lantern::DEFAULT_SCENE_RON,

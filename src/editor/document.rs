@@ -101,6 +101,8 @@ pub struct Document {
     /// Bumped whenever `scene` is rebuilt, so the renderer knows its slots started again.
     pub generation: u64,
     error: Option<String>,
+    /// The selection when the action being recorded began, where the action changes it.
+    selection_before: Option<Vec<u64>>,
 }
 
 impl Document {
@@ -117,6 +119,7 @@ impl Document {
             selection: Vec::new(),
             generation: 0,
             error: None,
+            selection_before: None,
         }
     }
 
@@ -215,6 +218,7 @@ impl Document {
     /// to the last step and the reason waits in [`Document::take_error`].
     pub fn commit(&mut self, label: impl Into<String>) -> bool {
         let label = label.into();
+        let before = self.selection_before.take().unwrap_or_else(|| self.selection.clone());
         let snapshot = self.snapshot();
         if let Err(e) = SceneFile::from_ron_str(&snapshot, "<edit>") {
             self.error = Some(format!("{label} was undone: it would make the scene file invalid ({e})"));
@@ -222,7 +226,12 @@ impl Document {
             self.rebuild(&entry.snapshot);
             return false;
         }
-        self.history.push(label, snapshot, self.selection.clone())
+        self.history.push(label, snapshot, before, self.selection.clone())
+    }
+
+    /// Remembers the selection an action that changes it began with (for undo to restore).
+    fn begin(&mut self) {
+        self.selection_before = Some(self.selection.clone());
     }
 
     /// The reason the last edit was refused, once.
@@ -249,9 +258,9 @@ impl Document {
 
     /// Goes to history entry `index` (the History panel), restoring its scene and selection.
     pub fn jump(&mut self, index: usize) -> bool {
-        let Some(entry) = self.history.jump(index).cloned() else { return false };
-        self.rebuild(&entry.snapshot);
-        self.selection = entry.selection.into_iter().filter(|id| self.entity(*id).is_some()).collect();
+        let Some((snapshot, selection)) = self.history.jump(index) else { return false };
+        self.rebuild(&snapshot);
+        self.selection = selection.into_iter().filter(|id| self.entity(*id).is_some()).collect();
         true
     }
 
@@ -290,7 +299,7 @@ impl Document {
             // The rebased file is the state now; it replaces the current entry's text so the
             // document is clean, and undo still goes back to the earlier states.
             let snapshot = self.snapshot();
-            self.history.push("Save As".into(), snapshot, self.selection.clone());
+            self.history.push("Save As".into(), snapshot, self.selection.clone(), self.selection.clone());
         }
         self.saved = self.history.current().snapshot.clone();
         Ok(())
@@ -332,6 +341,7 @@ impl Document {
 
     /// Creates an entity at `position` (world space) and selects it.
     pub fn create(&mut self, kind: NewEntity, position: DVec3) -> u64 {
+        self.begin();
         let id = self.next_id();
         let name = self.unique_name(kind.base_name());
         // Lights and cameras look forward and down, as new lights do in Godot and Blender.
@@ -384,6 +394,7 @@ impl Document {
         self.context.preload(resolved.clone(), model);
         let base = canonical(&self.context.base_dir);
         let relative = pathdiff::diff_paths(&resolved, &base).unwrap_or(resolved);
+        self.begin();
         let id = self.next_id();
         let mut file = self.to_file();
         let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
@@ -414,6 +425,7 @@ impl Document {
         if entities.is_empty() {
             return Err(EditError::Refused("nothing selected to delete".into()));
         }
+        self.begin();
         for entity in &entities {
             if let Ok(entity) = self.scene.world.get_entity_mut(*entity) {
                 entity.despawn();
@@ -472,6 +484,7 @@ impl Document {
         if clipboard.is_empty() {
             return Err(EditError::Refused("the clipboard is empty".into()));
         }
+        self.begin();
         let mut file = self.to_file();
         let existing: HashSet<u64> = file.entities.iter().map(|e| e.id).collect();
         let mut next = self.next_id();
