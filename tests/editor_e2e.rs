@@ -191,6 +191,8 @@ fn click_drag_undo_and_save_in_the_real_window() {
         find(&shot, is_highlight).0 > 50 && find(&shot, is_gizmo_y).0 > 20
     });
 
+    let (_, selected_centre) = cube_pixels(&shot);
+    let selected_centre = selected_centre.unwrap();
     // Drag the gizmo's Y arrow up: the cube moves up.
     let (_, arrow) = find(&shot, is_gizmo_y);
     let (ax, ay) = to_screen(arrow.unwrap());
@@ -220,7 +222,8 @@ fn click_drag_undo_and_save_in_the_real_window() {
     wait_for("the save after undo", Duration::from_secs(30), || cube_y(&scene) == start_y);
     let back = screenshot("4-undone", rect);
     let (_, back_centre) = cube_pixels(&back);
-    assert!((back_centre.unwrap().1 - cube_centre.1).abs() < 3.0, "the cube is back on screen");
+    // Still selected, so compared with the selected picture (the gizmo covers part of it).
+    assert!((back_centre.unwrap().1 - selected_centre.1).abs() < 3.0, "the cube is back on screen");
     assert!(find(&back, is_highlight).0 > 50, "undo keeps the selection the drag began with");
     assert_eq!(
         std::fs::read_to_string(&scene).unwrap(),
