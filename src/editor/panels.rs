@@ -10,7 +10,7 @@ use super::app::{EditorState, Level, Pending};
 use super::viewport_panel::{ViewportGpu, select};
 use crate::import::is_model_path;
 use crate::scene::components::{
-    Attenuation, Camera, EntityId, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
+    Attenuation, Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
 };
 use crate::scene::file::{CutoffDeg, FovDeg, NonNegative, Positive};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
@@ -150,7 +150,7 @@ pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
         }
         if let Some(mesh) = state.doc.scene.world.get::<MeshComponent>(entity) {
             ui.separator();
-            ui.label(format!("Mesh: {:?}", mesh.0));
+            ui.label(format!("Mesh: {}", describe_mesh(&mesh.0)));
         }
         if let Some(root) = state.doc.scene.world.get::<ModelRoot>(entity) {
             ui.label(format!("Model: {}", root.path));
@@ -429,6 +429,34 @@ fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
     });
 }
 
+/// A mesh as the inspector names it.
+fn describe_mesh(mesh: &crate::assets::mesh::MeshKey) -> String {
+    use crate::assets::mesh::MeshKey;
+    use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
+    match mesh {
+        MeshKey::Ref(MeshRef::Primitive { shape, shading }) => {
+            let shape = match shape {
+                Shape::Plane => "plane".to_owned(),
+                Shape::Cube => "cube".to_owned(),
+                Shape::Sphere { segments } => format!("sphere, {segments} segments"),
+                Shape::Cylinder { segments } => format!("cylinder, {segments} segments"),
+                Shape::Cone { segments } => format!("cone, {segments} segments"),
+                Shape::Arrow { segments } => format!("arrow, {segments} segments"),
+            };
+            let shading = if *shading == Shading::Flat { "flat" } else { "smooth" };
+            format!("{shape} ({shading})")
+        }
+        MeshKey::Model { model, index } => {
+            format!(
+                "mesh {index} of {}",
+                model.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            )
+        }
+        MeshKey::Placeholder => "placeholder (the model could not be loaded)".to_owned(),
+        MeshKey::LightPoint | MeshKey::LightSpot | MeshKey::LightDirectional => "light mesh".to_owned(),
+    }
+}
+
 /// Model and scene files under the scene's folder and `assets/`.
 pub fn assets(ui: &mut egui::Ui, state: &mut EditorState) {
     let base = state.doc.base_dir().to_path_buf();
@@ -539,9 +567,4 @@ pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
         state.finish_live_edit_now();
         state.doc.jump(i);
     }
-}
-
-/// The entity's id, for callers that have an entity.
-pub fn entity_id(state: &EditorState, entity: Entity) -> Option<u64> {
-    state.doc.scene.world.get::<EntityId>(entity).map(|id| id.0)
 }

@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use std::time::Instant;
 
 use bevy_ecs::prelude::{ChildOf, Children, Entity};
-use egui::{Color32, PointerButton, Pos2, Rect, Sense, Stroke};
+use egui::{Color32, PointerButton, Pos2, Rect, Sense};
 use glam::{DAffine3, DQuat, DVec2, DVec3, Vec4};
 use transform_gizmo_egui::math::Transform as GizmoTransform;
 use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoInteraction, GizmoMode, GizmoOrientation};
@@ -578,9 +578,4 @@ pub fn overlay_lines(state: &mut EditorState) -> Lines {
         }
     }
     lines
-}
-
-/// A stroke for 2D UI drawing in the viewport's colours.
-pub fn selection_stroke() -> Stroke {
-    Stroke::new(1.5, Color32::from_rgb(255, 115, 13))
 }
