@@ -170,12 +170,18 @@ fn import_writes_a_scene_that_renders_like_the_model_itself() {
     let scene = dir.join("box.lantern.ron");
     let out = lantern().args(["import", &model, "-o"]).arg(&scene).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The scene is in a temporary folder and the model in the repository: outside its folder.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--allow-outside-paths"));
     let text = std::fs::read_to_string(&scene).unwrap();
     assert!(text.contains("BoxTextured.glb") && text.contains("Camera") && text.contains("Directional"), "{text}");
 
     let (from_scene, from_model) = (dir.join("scene.exr"), dir.join("model.exr"));
     for (input, output) in [(scene.to_string_lossy().into_owned(), &from_scene), (model.clone(), &from_model)] {
-        let out = lantern().args(["render", &input, "--size", "160x120", "-o"]).arg(output).output().unwrap();
+        let out = lantern()
+            .args(["render", &input, "--allow-outside-paths", "--size", "160x120", "-o"])
+            .arg(output)
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
     let a = image::open(&from_scene).unwrap().to_rgba32f();

@@ -260,6 +260,13 @@ fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()
     );
     let file = scene_for_model(model_path, &model, folder_of(&output), true);
     file.save(&output)?;
+    let written = file.entities[0].model.as_ref().map_or("", |m| m.path.as_str());
+    if LoadContext::new(".").refuse_outside(written).is_some() {
+        eprintln!(
+            "warning: the model {written:?} is outside the scene's folder; opening the scene will need \
+             --allow-outside-paths (or put the scene beside the model)"
+        );
+    }
     println!(
         "wrote {} ({} nodes, {} triangles, referring to {})",
         output.display(),
