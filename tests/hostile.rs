@@ -132,3 +132,42 @@ fn a_save_killed_halfway_leaves_the_previous_file() {
     SceneFile::from_ron_str(&std::fs::read_to_string(&path).unwrap(), "after").unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Inputs the fuzz targets crashed on, kept as files (`tests/fuzz-regressions/`): each loads
+/// or fails with an error naming it, and never panics.
+#[test]
+fn fuzz_regressions_are_errors_not_crashes() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let result = if name.ends_with(".lantern.ron") {
+            SceneFile::from_ron_str(&String::from_utf8_lossy(&bytes), &name).map(|_| ()).map_err(|e| e.to_string())
+        } else {
+            load_model_bytes(Path::new(&name), &bytes, &ImportOptions::default()).map(|_| ()).map_err(|e| e.to_string())
+        };
+        if let Err(message) = result {
+            assert!(message.starts_with(&name), "{message}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 1);
+}
+
+#[test]
+fn a_relative_index_before_the_start_of_the_file_is_refused_by_line() {
+    let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf -3/-5 -2/-1 -1/-1\n";
+    let message = load_model_bytes(Path::new("relative.obj"), text.as_bytes(), &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(message.starts_with("relative.obj:5"), "{message}");
+    assert!(message.contains("texture coordinate -5"), "{message}");
+    // Relative indices that stay inside the file still load.
+    let ok = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n";
+    assert_eq!(
+        load_model_bytes(Path::new("ok.obj"), ok.as_bytes(), &ImportOptions::default()).unwrap().triangle_count(),
+        1
+    );
+}

@@ -77,6 +77,14 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
     let mentions =
         |keyword: u8| bytes.first() == Some(&keyword) || memchr::memmem::find(bytes, &[b'\n', keyword]).is_some();
     let scan = if mentions(b's') || mentions(b'l') || mentions(b'p') { scan(bytes) } else { Scan::default() };
+    // tobj turns a relative (negative) index past the start of the file into a huge one and
+    // overflows on it (a panic where overflow checks are on): such files are refused first.
+    if has_relative_face_index(bytes)
+        && let Ok(text) = std::str::from_utf8(bytes)
+        && let Some((line, message)) = find_bad_face(text)
+    {
+        return Err(ImportError::invalid(path, format!(":{line}"), message));
+    }
     let warnings = RefCell::new(Vec::new());
     let load_options =
         tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
@@ -580,6 +588,26 @@ impl Polygon {
 }
 
 /// Turns a tobj error into one naming the line, found by checking the text again.
+/// Whether a face, line or point element uses a relative (negative) index: a `-` on an `f`, `l`
+/// or `p` line. Found with `memchr`, so files without them pay one fast pass.
+fn has_relative_face_index(bytes: &[u8]) -> bool {
+    let mut start = 0;
+    while let Some(at) = memchr::memchr(b'-', &bytes[start..]) {
+        let at = start + at;
+        let line_start = memchr::memrchr(b'\n', &bytes[..at]).map_or(0, |n| n + 1);
+        let keyword = bytes[line_start..].iter().position(|b| !b.is_ascii_whitespace()).map(|i| line_start + i);
+        if let Some(k) = keyword
+            && matches!(bytes[k], b'f' | b'l' | b'p')
+            && bytes.get(k + 1).is_some_and(u8::is_ascii_whitespace)
+        {
+            return true;
+        }
+        // Skip to the next line: one check per line is enough.
+        start = memchr::memchr(b'\n', &bytes[at..]).map_or(bytes.len(), |n| at + n + 1);
+    }
+    false
+}
+
 fn locate_error(path: &Path, text: &str, error: tobj::LoadError) -> ImportError {
     use tobj::LoadError as E;
     let keyword = match error {
