@@ -704,3 +704,17 @@ fn find_bad_face(text: &str) -> Option<(usize, String)> {
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::has_relative_face_index;
+
+    #[test]
+    fn relative_face_indices_are_found_and_negative_coordinates_are_not() {
+        assert!(!has_relative_face_index(b"v -1 -2 -3\nvn 0 -1 0\nvt -0.5 1\nf 1 2 3\n"));
+        assert!(has_relative_face_index(b"v -1 -2 -3\nf -1 -2 -3\n"));
+        assert!(has_relative_face_index(b"v 0 0 0\n  f 1/-1 2 3"));
+        assert!(has_relative_face_index(b"l 1 -2"));
+        assert!(!has_relative_face_index(b"# f -1\nusemtl a-b\nfoo -1\n"));
+    }
+}
