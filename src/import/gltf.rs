@@ -398,12 +398,23 @@ impl Loader<'_> {
         let texture = info.texture();
         let image = texture.source();
         if !self.textures.contains_key(&image.index()) {
-            let bytes = match image.source() {
-                gltf::image::Source::View { view, .. } => {
-                    let start = view.offset();
-                    Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
+            // `Image::source` unwraps what the specification requires (a mimeType with a
+            // bufferView, else a uri); a file without them would panic there.
+            let json = &self.document.as_json().images[image.index()];
+            let well_formed = match &json.buffer_view {
+                Some(view) => json.mime_type.is_some() && view.value() < self.document.views().len(),
+                None => json.uri.is_some(),
+            };
+            let bytes = if !well_formed {
+                Err("needs a uri, or a bufferView with a mimeType".to_owned())
+            } else {
+                match image.source() {
+                    gltf::image::Source::View { view, .. } => {
+                        let start = view.offset();
+                        Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
+                    }
+                    gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
                 }
-                gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
             };
             let label = image.name().map_or_else(|| format!("image {}", image.index()), str::to_owned);
             let loaded = match bytes.and_then(|b| TextureData::decode(&b, label).map_err(|e| e.to_string())) {

@@ -80,8 +80,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
     // tobj turns a relative (negative) index past the start of the file into a huge one and
     // overflows on it (a panic where overflow checks are on): such files are refused first.
     if has_relative_face_index(bytes)
-        && let Ok(text) = std::str::from_utf8(bytes)
-        && let Some((line, message)) = find_bad_face(text)
+        && let Some((line, message)) = find_bad_face(&String::from_utf8_lossy(bytes))
     {
         return Err(ImportError::invalid(path, format!(":{line}"), message));
     }
