@@ -405,9 +405,7 @@ impl Loader<'_> {
                 Some(view) => json.mime_type.is_some() && view.value() < self.document.views().len(),
                 None => json.uri.is_some(),
             };
-            let bytes = if !well_formed {
-                Err("needs a uri, or a bufferView with a mimeType".to_owned())
-            } else {
+            let bytes = if well_formed {
                 match image.source() {
                     gltf::image::Source::View { view, .. } => {
                         let start = view.offset();
@@ -415,6 +413,8 @@ impl Loader<'_> {
                     }
                     gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
                 }
+            } else {
+                Err("needs a uri, or a bufferView with a mimeType".to_owned())
             };
             let label = image.name().map_or_else(|| format!("image {}", image.index()), str::to_owned);
             let loaded = match bytes.and_then(|b| TextureData::decode(&b, label).map_err(|e| e.to_string())) {
