@@ -34,7 +34,26 @@ struct Loader<'a> {
 }
 
 pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ImportError::invalid(path, "", describe_gltf_error(&e)))?;
+    let describe = |e: gltf::Error| ImportError::invalid(path, "", describe_gltf_error(&e));
+    // gltf's own validation indexes a primitive's POSITION accessor before checking that it
+    // exists (a panic on a bad index): those indices are checked here first.
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
+    let accessors = unchecked.document.accessors().len();
+    for mesh in unchecked.document.as_json().meshes.iter().enumerate() {
+        for (p, primitive) in mesh.1.primitives.iter().enumerate() {
+            if let Some((semantic, index)) = primitive.attributes.iter().find(|(_, i)| i.value() >= accessors) {
+                return Err(ImportError::invalid(
+                    path,
+                    format!(": mesh {} primitive {p}", mesh.0),
+                    format!(
+                        "attribute {semantic:?} refers to accessor {}, but the file has {accessors}",
+                        index.value()
+                    ),
+                ));
+            }
+        }
+    }
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(describe)?;
     let gltf::Gltf { document, blob } = gltf;
     let mut loader =
         Loader { path, options, document, buffers: Vec::new(), textures: HashMap::new(), warnings: Vec::new() };
