@@ -172,6 +172,38 @@ impl Loader<'_> {
         Ok(())
     }
 
+    /// The accessor has a type the specification allows for its use (`None`: indices). gltf's
+    /// readers assume it does (a panic otherwise), so this is checked before reading.
+    fn check_type(
+        &self,
+        accessor: &gltf::Accessor,
+        semantic: Option<&gltf::Semantic>,
+        place: &str,
+    ) -> Result<(), ImportError> {
+        use gltf::Semantic as S;
+        use gltf::accessor::{DataType as D, Dimensions as N};
+        let (n, d, normalized) = (accessor.dimensions(), accessor.data_type(), accessor.normalized());
+        let ok = match semantic {
+            None => n == N::Scalar && matches!(d, D::U8 | D::U16 | D::U32),
+            Some(S::Positions | S::Normals) => n == N::Vec3 && d == D::F32,
+            Some(S::Tangents) => n == N::Vec4 && d == D::F32,
+            Some(S::TexCoords(_)) => n == N::Vec2 && (d == D::F32 || (normalized && matches!(d, D::U8 | D::U16))),
+            Some(S::Colors(_)) => {
+                matches!(n, N::Vec3 | N::Vec4) && (d == D::F32 || (normalized && matches!(d, D::U8 | D::U16)))
+            }
+            // Joints and weights are not read (skins stay in the rest pose).
+            Some(_) => true,
+        };
+        if ok {
+            return Ok(());
+        }
+        let what = semantic.map_or_else(|| "indices".to_owned(), |s| format!("{s:?}"));
+        Err(self.fail(
+            format!("{place} accessor {}", accessor.index()),
+            format!("{what} cannot be {n:?} of {d:?}{}", if normalized { " (normalized)" } else { "" }),
+        ))
+    }
+
     fn build(mut self) -> Result<Model, ImportError> {
         let mut model = Model::default();
         let document = self.document.clone();
@@ -292,11 +324,13 @@ impl Loader<'_> {
                 .push(format!("{}: {place}: {mode:?} skipped; Lantern draws only triangles", self.path.display()));
             return Ok(None);
         }
-        for (_, accessor) in primitive.attributes() {
+        for (semantic, accessor) in primitive.attributes() {
             self.check_accessor(&accessor, place)?;
+            self.check_type(&accessor, Some(&semantic), place)?;
         }
         if let Some(indices) = primitive.indices() {
             self.check_accessor(&indices, place)?;
+            self.check_type(&indices, None, place)?;
         }
         if primitive.morph_targets().len() > 0 {
             self.warnings.push(format!(
