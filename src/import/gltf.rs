@@ -147,6 +147,15 @@ impl Loader<'_> {
                     .is_some_and(|end| end <= view.length())
         };
         if let Some(view) = accessor.view()
+            && let Some(stride) = view.stride()
+            && stride < element
+        {
+            return Err(self.fail(
+                place,
+                format!("bufferView {} has byteStride {stride}, less than its {element}-byte elements", view.index()),
+            ));
+        }
+        if let Some(view) = accessor.view()
             && !fits(&view, accessor.offset(), accessor.count(), element)
         {
             return Err(self.fail(
