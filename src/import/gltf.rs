@@ -136,6 +136,10 @@ impl Loader<'_> {
     /// Checks that every element of `accessor` lies inside its buffer view.
     fn check_accessor(&self, accessor: &gltf::Accessor, place: &str) -> Result<(), ImportError> {
         let place = format!("{place} accessor {}", accessor.index());
+        // The specification requires at least one element (gltf's readers subtract one).
+        if accessor.count() == 0 || accessor.sparse().is_some_and(|s| s.count() == 0) {
+            return Err(self.fail(place, "has count 0; an accessor has at least one element"));
+        }
         let element = accessor.size();
         let fits = |view: &gltf::buffer::View, offset: usize, count: usize, element: usize| {
             let stride = view.stride().unwrap_or(element).max(element);
