@@ -35,6 +35,17 @@ struct Loader<'a> {
 
 pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
     let describe = |e: gltf::Error| ImportError::invalid(path, "", describe_gltf_error(&e));
+    // gltf subtracts the 12-byte header from the declared length without checking it.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+        if declared.is_none_or(|length| length < 12 || length > bytes.len()) {
+            return Err(ImportError::invalid(
+                path,
+                ": GLB header",
+                format!("declares {declared:?} bytes, but the file has {} (at least 12 are needed)", bytes.len()),
+            ));
+        }
+    }
     // gltf's own validation indexes a primitive's POSITION accessor before checking that it
     // exists (a panic on a bad index): those indices are checked here first.
     let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
