@@ -45,6 +45,37 @@ fn without_an_adapter_render_falls_back_to_the_reference_image() {
 }
 
 #[test]
+fn an_adapter_that_cannot_render_float_targets_is_passed_over_not_a_crash() {
+    // Mesa's OpenGL ES adapter (llvmpipe through EGL) cannot render to `Rgba32Float`; wgpu used
+    // to panic creating the pipeline. Now such an adapter is refused up front with the reason,
+    // and the render falls back; an adapter that can render draws the same image.
+    let dir = temp_dir("gl");
+    let out = dir.join("gl.png");
+    let output = lantern()
+        .env("WGPU_BACKEND", "gl")
+        .args(["render", "-o", out.to_str().unwrap(), "--size", "128x72"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    if stderr.contains("reference renderer") {
+        assert!(stderr.contains("cannot render to") || stderr.contains("no GPU adapter"), "{stderr}");
+        eprintln!("the GL adapter was passed over: {stderr}");
+    }
+    let written = image::open(&out).unwrap().into_rgba8();
+    let expected = reference_of_default_scene(128, 72).to_srgb8();
+    let worst = written
+        .pixels()
+        .zip(expected.pixels())
+        .flat_map(|(a, b)| (0..3).map(move |c| a.0[c].abs_diff(b.0[c])))
+        .max()
+        .unwrap();
+    assert!(worst <= 1, "GL render differs from the reference by {worst} 8-bit steps");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn render_writes_srgb_png_and_hides_light_meshes_on_request() {
     let dir = temp_dir("png");
     let with = dir.join("with.png");

@@ -173,7 +173,8 @@ pub enum Renderer {
     },
 }
 
-/// Renders on the GPU, or with the reference renderer when there is no adapter at all.
+/// Renders on the GPU, or with the reference renderer when no adapter can (see
+/// [`crate::render::headless_shortfall`]).
 pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow::Result<(LinearImage, Renderer)> {
     match HeadlessRenderer::new() {
         Ok(mut gpu) => {
@@ -182,7 +183,7 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
         }
         Err(RenderError::NoAdapter(e)) => {
             eprintln!(
-                "warning: no GPU adapter ({e}); rendering with the f64 reference renderer instead \
+                "warning: no GPU adapter can render Lantern's images ({e}); rendering with the f64 reference renderer instead \
                  (slower, same image). Install mesa-vulkan-drivers for a software GPU."
             );
             Ok((

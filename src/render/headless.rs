@@ -51,6 +51,14 @@ impl HeadlessRenderer {
         let context = GpuContext::new_headless()?;
         let samples = settings.samples.max(1);
         let format = if samples > 1 { MSAA_COLOR_FORMAT } else { COLOR_FORMAT };
+        for format in [format, DEPTH_FORMAT] {
+            if !context.adapter.get_texture_format_features(format).flags.sample_count_supported(samples) {
+                return Err(RenderError::Unsupported {
+                    adapter: context.describe(),
+                    what: format!("draw {format:?} with {samples} samples per pixel"),
+                });
+            }
+        }
         let pass = PhongPass::with_settings(&context.device, format, samples, settings);
         Ok(Self { context, pass, target: None, samples })
     }

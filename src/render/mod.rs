@@ -13,9 +13,15 @@ pub mod viewport;
 /// Why the GPU renderer could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    /// No adapter at all: no GPU and no software rasteriser (install Mesa's lavapipe or llvmpipe).
-    #[error("no GPU adapter found (for a software one install mesa-vulkan-drivers or libgl1-mesa-dri): {0}")]
-    NoAdapter(#[from] wgpu::RequestAdapterError),
+    /// No adapter the headless renderer can use: none at all (no GPU and no software
+    /// rasteriser), or only ones that cannot render its float targets. Says which were seen.
+    #[error(
+        "no GPU adapter found that can render Lantern's images (for a software one install mesa-vulkan-drivers): {0}"
+    )]
+    NoAdapter(String),
+    /// The adapter cannot do what the quality settings ask (a sample count, say).
+    #[error("the GPU adapter {adapter} cannot {what}")]
+    Unsupported { adapter: String, what: String },
     /// The adapter refused to create a device.
     #[error("the GPU adapter could not create a device: {0}")]
     NoDevice(#[from] wgpu::RequestDeviceError),
@@ -35,10 +41,11 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// Opens the first adapter wgpu finds, honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`.
+    /// Opens the adapter wgpu prefers, honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, or else
+    /// the first one that can render the headless targets (see [`headless_shortfall`]).
     pub fn new_headless() -> Result<Self, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))?;
+        let adapter = pollster::block_on(headless_adapter(&instance))?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lantern::device"),
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
@@ -49,7 +56,49 @@ impl GpuContext {
 
     /// The adapter's name and backend, for messages.
     pub fn describe(&self) -> String {
-        let info = self.adapter.get_info();
-        format!("{} ({:?})", info.name, info.backend)
+        describe(&self.adapter)
     }
+}
+
+fn describe(adapter: &wgpu::Adapter) -> String {
+    let info = adapter.get_info();
+    format!("{} ({:?})", info.name, info.backend)
+}
+
+/// Why `adapter` cannot run the headless renderer, or `None` when it can. OpenGL ES adapters
+/// without float colour buffers (llvmpipe through EGL, for one) cannot render to the linear
+/// float targets, and wgpu would only find out when the pipeline is created.
+pub fn headless_shortfall(adapter: &wgpu::Adapter) -> Option<String> {
+    [headless::COLOR_FORMAT, headless::MSAA_COLOR_FORMAT, phong::DEPTH_FORMAT].into_iter().find_map(|format| {
+        let features = adapter.get_texture_format_features(format);
+        (!features.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
+            .then(|| format!("cannot render to {format:?}"))
+    })
+}
+
+/// wgpu's preferred adapter when it can render the headless targets; otherwise, unless the
+/// environment named one, the first adapter of any backend that can.
+async fn headless_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter, RenderError> {
+    let mut passed_over = Vec::new();
+    match wgpu::util::initialize_adapter_from_env_or_default(instance, None).await {
+        Ok(adapter) => match headless_shortfall(&adapter) {
+            None => return Ok(adapter),
+            Some(why) => passed_over.push(format!("{} {why}", describe(&adapter))),
+        },
+        Err(e) => passed_over.push(e.to_string()),
+    }
+    let chosen_by_env = ["WGPU_ADAPTER_NAME", "WGPU_BACKEND"].iter().any(|name| std::env::var_os(name).is_some());
+    if !chosen_by_env {
+        for adapter in instance.enumerate_adapters(wgpu::Backends::all()).await {
+            match headless_shortfall(&adapter) {
+                None => {
+                    tracing::info!("using {}; passed over: {}", describe(&adapter), passed_over.join("; "));
+                    return Ok(adapter);
+                }
+                Some(why) => passed_over.push(format!("{} {why}", describe(&adapter))),
+            }
+        }
+    }
+    passed_over.dedup();
+    Err(RenderError::NoAdapter(passed_over.join("; ")))
 }
