@@ -306,9 +306,8 @@ impl Document {
     }
 
     /// The ECS entity with scene id `id`.
-    pub fn entity(&mut self, id: u64) -> Option<Entity> {
-        let world = &mut self.scene.world;
-        world.query::<(Entity, &EntityId)>().iter(world).find(|(_, e)| e.0 == id).map(|(e, _)| e)
+    pub fn entity(&self, id: u64) -> Option<Entity> {
+        self.scene.entity(id)
     }
 
     /// The scene id of an entity.

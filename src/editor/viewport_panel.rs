@@ -436,7 +436,7 @@ pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
         if !ids.is_empty() && !wanted.contains(&item.entity_id) {
             continue;
         }
-        if let Some((lo, hi)) = slots.meshes.get(&item.mesh).and_then(|m| mesh_bounds(m)) {
+        if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
             for i in 0..8 {
                 let corner = DVec3::new(
                     if i & 1 == 0 { lo.x } else { hi.x },
@@ -459,12 +459,6 @@ pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
         }
     }
     bounds
-}
-
-fn mesh_bounds(mesh: &crate::assets::mesh::MeshData) -> Option<(DVec3, DVec3)> {
-    let mut points = mesh.positions.iter().map(|p| glam::Vec3::from(*p).as_dvec3());
-    let first = points.next()?;
-    Some(points.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
 }
 
 /// A grid on the ground whose spacing follows the zoom, and the world axes.
@@ -514,15 +508,18 @@ pub fn overlay_lines(state: &mut EditorState) -> Lines {
             if !selected.contains(&item.entity_id) {
                 continue;
             }
-            if let Some((lo, hi)) = slots.meshes.get(&item.mesh).and_then(|m| mesh_bounds(m)) {
+            if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
                 lines.oriented_box(item.world_from_local, lo, hi, color_of(item.entity_id), true);
             }
         }
     }
     // Cameras show their frustum; selected lights show their beam.
     let world = &mut doc.scene.world;
-    let mut query =
-        world.query::<(&crate::scene::components::EntityId, &GlobalTransform, Option<&Camera>, Option<&Light>)>();
+    // Only cameras and lights: the filter matches their archetypes, so meshes cost nothing here.
+    let mut query = world.query_filtered::<
+        (&crate::scene::components::EntityId, &GlobalTransform, Option<&Camera>, Option<&Light>),
+        bevy_ecs::query::Or<(bevy_ecs::query::With<Camera>, bevy_ecs::query::With<Light>)>,
+    >();
     for (id, global, camera, light) in query.iter(world) {
         let is_selected = selected.contains(&id.0);
         let m = global.0;

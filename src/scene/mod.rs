@@ -56,6 +56,7 @@ impl Scene {
         world.insert_resource(crate::assets::mesh::MeshLibrary::default());
         world.insert_resource(SceneWarnings::default());
         world.insert_resource(render_sync::DrawSlots::default());
+        world.insert_resource(components::EntityIndex::default());
         let mut schedule = Schedule::new(SceneUpdate);
         schedule.configure_sets(
             (SceneSystems::Input, SceneSystems::Edit, SceneSystems::Propagate, SceneSystems::PrepareRender).chain(),
@@ -68,6 +69,11 @@ impl Scene {
     /// Runs the systems once, so derived data (world transforms) is up to date.
     pub fn update(&mut self) {
         self.schedule.run(&mut self.world);
+    }
+
+    /// The entity with scene id `id`.
+    pub fn entity(&self, id: u64) -> Option<bevy_ecs::entity::Entity> {
+        self.world.resource::<components::EntityIndex>().get(id)
     }
 
     /// The scene's settings.

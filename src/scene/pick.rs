@@ -31,7 +31,8 @@ pub fn pick(slots: &DrawSlots, ray: Ray) -> Option<PickHit> {
     let mut best: Option<PickHit> = None;
     for item in slots.items.iter().flatten() {
         let Some(mesh) = slots.meshes.get(&item.mesh) else { continue };
-        let Some(t_local) = hit_mesh(mesh, item.world_from_local, ray.origin, direction) else { continue };
+        let Some(bounds) = slots.local_bounds(&item.mesh) else { continue };
+        let Some(t_local) = hit_mesh(mesh, bounds, item.world_from_local, ray.origin, direction) else { continue };
         let point = ray.origin + direction * t_local;
         let distance = t_local;
         if best.is_none_or(|b| distance < b.distance) {
@@ -43,7 +44,13 @@ pub fn pick(slots: &DrawSlots, ray: Ray) -> Option<PickHit> {
 
 /// Distance along the unit world ray to the nearest triangle of `mesh` drawn with
 /// `world_from_local`, if any. A singular transform (scale 0) draws nothing pickable.
-fn hit_mesh(mesh: &MeshData, world_from_local: DAffine3, origin: DVec3, direction: DVec3) -> Option<f64> {
+fn hit_mesh(
+    mesh: &MeshData,
+    (lo, hi): (DVec3, DVec3),
+    world_from_local: DAffine3,
+    origin: DVec3,
+    direction: DVec3,
+) -> Option<f64> {
     if world_from_local.matrix3.determinant().abs() < 1e-300 {
         return None;
     }
@@ -51,7 +58,6 @@ fn hit_mesh(mesh: &MeshData, world_from_local: DAffine3, origin: DVec3, directio
     // The same ray parameter `t` (world distance) in both frames: the direction is not renormalised.
     let o = local_from_world.transform_point3(origin);
     let d = local_from_world.transform_vector3(direction);
-    let (lo, hi) = local_bounds(mesh)?;
     slab(o, d, lo, hi)?;
     let mut nearest: Option<f64> = None;
     for tri in mesh.indices.chunks_exact(3) {
@@ -63,12 +69,6 @@ fn hit_mesh(mesh: &MeshData, world_from_local: DAffine3, origin: DVec3, directio
         }
     }
     nearest
-}
-
-fn local_bounds(mesh: &MeshData) -> Option<(DVec3, DVec3)> {
-    let mut points = mesh.positions.iter().map(|p| glam::Vec3::from(*p).as_dvec3());
-    let first = points.next()?;
-    Some(points.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
 }
 
 /// Whether the ray meets the box at some `t >= 0` (a slab test; flat boxes count).

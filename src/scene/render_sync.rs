@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
+use glam::DVec3;
 
 use super::components::{EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial};
 use super::view::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
@@ -38,6 +39,9 @@ pub struct DrawSlots {
     texture_index: HashMap<usize, u32>,
     /// The mesh data of every mesh key in use.
     pub meshes: HashMap<MeshKey, Arc<MeshData>>,
+    /// The local box of each mesh in `meshes`, found once when it was added (none when empty),
+    /// for the editor's selection boxes and picking.
+    local_bounds: HashMap<MeshKey, (DVec3, DVec3)>,
     /// Lights in entity-id order.
     pub lights: Vec<LightView>,
     /// Bumped whenever `lights` changes.
@@ -107,8 +111,18 @@ impl DrawSlots {
 
     fn mesh(&mut self, key: &MeshKey, library: &mut MeshLibrary) {
         if !self.meshes.contains_key(key) {
-            self.meshes.insert(key.clone(), library.get_or_build(key));
+            let mesh = library.get_or_build(key);
+            if let Some((lo, hi)) = mesh.bounds() {
+                self.local_bounds.insert(key.clone(), (lo.as_dvec3(), hi.as_dvec3()));
+            }
+            self.meshes.insert(key.clone(), mesh);
         }
+    }
+
+    /// The smallest box in the mesh's local frame holding every vertex of `key`'s mesh; `None`
+    /// for an empty mesh or one no slot uses.
+    pub fn local_bounds(&self, key: &MeshKey) -> Option<(DVec3, DVec3)> {
+        self.local_bounds.get(key).copied()
     }
 }
 
