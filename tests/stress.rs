@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{Builder, artifact_dir, facing, gpu};
+use common::{Builder, Checked, artifact_dir, check_against_reference, facing, gpu};
 use glam::{DMat3, DQuat, DVec3, Mat3, Vec3};
 use lantern::accuracy::Comparison;
 use lantern::image_io::LinearImage;
@@ -34,12 +34,8 @@ fn check_drawing(
     (width, height): (u32, u32),
     min_drawn: f64,
 ) -> Comparison {
-    let image = gpu.render(view, width, height).unwrap();
-    assert_eq!(image.non_finite_count(), 0, "{name}: the GPU image has NaN or Inf pixels");
-    let tracer = lantern::reference::Tracer::new(view, width, height);
-    let reference = tracer.render();
-    assert_eq!(reference.to_linear_image().non_finite_count(), 0, "{name}: the reference has NaN or Inf pixels");
-    let comparison = Comparison::new(&image, &reference, &tracer);
+    let Checked { image, comparison, .. } =
+        check_against_reference(gpu, &format!("stress-{name}"), view, width, height);
     if std::env::var_os("LANTERN_SAVE_IMAGES").is_some() {
         image.save(&artifact_dir().join(format!("stress-{name}.png"))).unwrap();
     }
@@ -54,13 +50,6 @@ fn check_drawing(
         comparison.max_error(),
         comparison.psnr_db()
     );
-    if !comparison.passes_one_step_bound() {
-        let dir = artifact_dir();
-        image.save(&dir.join(format!("stress-{name}-actual.png"))).unwrap();
-        reference.to_linear_image().save(&dir.join(format!("stress-{name}-reference.png"))).unwrap();
-        comparison.heatmap(&reference).save(dir.join(format!("stress-{name}-diff.png"))).unwrap();
-        panic!("{name}: not within 1 step of the reference:\n{}", comparison.report());
-    }
     comparison
 }
 

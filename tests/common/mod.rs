@@ -130,20 +130,29 @@ pub fn artifact_dir() -> PathBuf {
     dir
 }
 
-/// Renders `view` on the GPU and with the reference, asserts the 1-step bound, and writes
-/// `NAME-actual.png`, `NAME-reference.png` and `NAME-diff.png` when it fails.
-pub fn assert_gpu_matches_reference(
+/// A GPU render, the reference render of the same view, and how they compare.
+pub struct Checked {
+    pub image: LinearImage,
+    pub reference: ReferenceImage,
+    pub comparison: Comparison,
+}
+
+/// Renders `view` on the GPU and with the reference, asserts that neither has a NaN or Inf
+/// pixel and that they are within the 1-step bound, and writes `NAME-actual.png`,
+/// `NAME-reference.png` and `NAME-diff.png` when they are not.
+pub fn check_against_reference(
     gpu: &mut HeadlessRenderer,
     name: &str,
     view: &SceneView,
     width: u32,
     height: u32,
-) -> (LinearImage, ReferenceImage) {
+) -> Checked {
     let image = gpu.render(view, width, height).unwrap();
+    assert_eq!(image.non_finite_count(), 0, "{name}: the GPU image has NaN or Inf pixels");
     let tracer = lantern::reference::Tracer::new(view, width, height);
     let reference = tracer.render();
+    assert_eq!(reference.to_linear_image().non_finite_count(), 0, "{name}: the reference has NaN or Inf pixels");
     let comparison = Comparison::new(&image, &reference, &tracer);
-    println!("{name}:\n{}", comparison.report());
     if !comparison.passes_one_step_bound() {
         let dir = artifact_dir();
         image.save(&dir.join(format!("{name}-actual.png"))).unwrap();
@@ -151,5 +160,18 @@ pub fn assert_gpu_matches_reference(
         comparison.heatmap(&reference).save(dir.join(format!("{name}-diff.png"))).unwrap();
         panic!("{name}: GPU image is not within 1 step of the reference:\n{}", comparison.report());
     }
-    (image, reference)
+    Checked { image, reference, comparison }
+}
+
+/// [`check_against_reference`], printing the comparison's report.
+pub fn assert_gpu_matches_reference(
+    gpu: &mut HeadlessRenderer,
+    name: &str,
+    view: &SceneView,
+    width: u32,
+    height: u32,
+) -> (LinearImage, ReferenceImage) {
+    let checked = check_against_reference(gpu, name, view, width, height);
+    println!("{name}:\n{}", checked.comparison.report());
+    (checked.image, checked.reference)
 }
