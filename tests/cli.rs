@@ -60,7 +60,11 @@ fn an_adapter_that_cannot_render_float_targets_is_passed_over_not_a_crash() {
     assert!(output.status.success(), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     if stderr.contains("reference renderer") {
-        assert!(stderr.contains("cannot render to") || stderr.contains("no GPU adapter"), "{stderr}");
+        // The reason is named: the GL adapter's shortfall, or that there is no GL adapter at all.
+        assert!(
+            stderr.contains("(Gl) cannot render to") || stderr.contains("No suitable graphics adapter found"),
+            "{stderr}"
+        );
         eprintln!("the GL adapter was passed over: {stderr}");
     }
     let written = image::open(&out).unwrap().into_rgba8();

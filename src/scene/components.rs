@@ -32,11 +32,7 @@ impl EntityIndex {
         self.0.get(&id).copied()
     }
 
-    /// How many entities carry an id.
-    pub fn len(&self) -> usize {
-        self.0.len()
-    }
-
+    /// Whether no entity carries an id.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
