@@ -220,13 +220,12 @@ pub fn measure_incremental(
     frames: usize,
 ) -> Result<FrameFigures, RenderError> {
     let camera = find_camera(scene, None).map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mut generation = u64::MAX;
+    let mut seen = crate::render::phong::SlotsSeen::default();
     measure(gpu, scene, moving, frames, |gpu, scene| {
         scene.update();
-        let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
+        let slots = scene.world.resource::<DrawSlots>();
         let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
-        gpu.pass_mut().prepare_slots(&device, &queue, &mut slots, &mut generation, &camera, ASPECT, true);
-        *scene.world.resource_mut::<DrawSlots>() = slots;
+        gpu.pass_mut().prepare_slots(&device, &queue, slots, &mut seen, &camera, ASPECT, true);
         Ok(())
     })
 }

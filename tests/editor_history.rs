@@ -1,20 +1,26 @@
 //! Undo as a property: any sequence of editor edits (create, move, rotate, scale, material and
 //! light changes, rename, hide, delete, duplicate, copy and paste, reparent, import), undone
 //! step by step, leaves the saved scene byte-identical to the start; redone, byte-identical to
-//! the end. Runs on the document layer the UI calls, with no window.
+//! the end. The edits go through `Document::apply`, the gate the panels use, and after every
+//! undo and redo the live world equals a world loaded from that step's file, draw slots included.
 #![allow(clippy::unwrap_used, reason = "tests fail loudly")]
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
-use lantern::editor::document::{Document, NewEntity};
+use lantern::editor::document::{Document, Edit, NewEntity, Property};
+use lantern::scene::SceneFile;
 use lantern::scene::components::{EntityId, Light, LightKind, PhongMaterial, Transform};
+use lantern::scene::model::LoadContext;
+use lantern::scene::render_sync::DrawSlots;
 use proptest::prelude::*;
 
 #[derive(Clone, Debug)]
-enum Edit {
+enum Action {
     Create(usize, [i8; 3]),
     Move(usize, [i8; 3]),
+    MoveTwo(usize, usize, i8),
     Rotate(usize, i8),
     Scale(usize, u8),
     Diffuse(usize, u8),
@@ -25,27 +31,30 @@ enum Edit {
     Duplicate(usize),
     CopyPaste(usize),
     Reparent(usize, Option<usize>),
+    ParentTwo(usize, usize, usize),
     Import,
     Undo,
 }
 
-fn edit() -> impl Strategy<Value = Edit> {
+fn action() -> impl Strategy<Value = Action> {
     let pick = 0..64usize;
     prop_oneof![
-        (0..NewEntity::ALL.len(), any::<[i8; 3]>()).prop_map(|(k, p)| Edit::Create(k, p)),
-        (pick.clone(), any::<[i8; 3]>()).prop_map(|(i, d)| Edit::Move(i, d)),
-        (pick.clone(), any::<i8>()).prop_map(|(i, a)| Edit::Rotate(i, a)),
-        (pick.clone(), 1..200u8).prop_map(|(i, s)| Edit::Scale(i, s)),
-        (pick.clone(), any::<u8>()).prop_map(|(i, c)| Edit::Diffuse(i, c)),
-        (pick.clone(), 1..180u8).prop_map(|(i, c)| Edit::Cutoff(i, c)),
-        (pick.clone(), any::<u8>()).prop_map(|(i, n)| Edit::Rename(i, n)),
-        pick.clone().prop_map(Edit::Hide),
-        pick.clone().prop_map(Edit::Delete),
-        pick.clone().prop_map(Edit::Duplicate),
-        pick.clone().prop_map(Edit::CopyPaste),
-        (pick.clone(), proptest::option::of(pick)).prop_map(|(i, p)| Edit::Reparent(i, p)),
-        Just(Edit::Import),
-        Just(Edit::Undo),
+        (0..NewEntity::ALL.len(), any::<[i8; 3]>()).prop_map(|(k, p)| Action::Create(k, p)),
+        (pick.clone(), any::<[i8; 3]>()).prop_map(|(i, d)| Action::Move(i, d)),
+        (pick.clone(), pick.clone(), any::<i8>()).prop_map(|(i, j, d)| Action::MoveTwo(i, j, d)),
+        (pick.clone(), any::<i8>()).prop_map(|(i, a)| Action::Rotate(i, a)),
+        (pick.clone(), 1..200u8).prop_map(|(i, s)| Action::Scale(i, s)),
+        (pick.clone(), any::<u8>()).prop_map(|(i, c)| Action::Diffuse(i, c)),
+        (pick.clone(), 1..180u8).prop_map(|(i, c)| Action::Cutoff(i, c)),
+        (pick.clone(), any::<u8>()).prop_map(|(i, n)| Action::Rename(i, n)),
+        pick.clone().prop_map(Action::Hide),
+        pick.clone().prop_map(Action::Delete),
+        pick.clone().prop_map(Action::Duplicate),
+        pick.clone().prop_map(Action::CopyPaste),
+        (pick.clone(), proptest::option::of(pick.clone())).prop_map(|(i, p)| Action::Reparent(i, p)),
+        (pick.clone(), pick.clone(), pick).prop_map(|(i, j, p)| Action::ParentTwo(i, j, p)),
+        Just(Action::Import),
+        Just(Action::Undo),
     ]
 }
 
@@ -59,112 +68,159 @@ fn ids(doc: &mut Document) -> Vec<u64> {
 
 const MODEL: &str = "assets/models/gltf/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb";
 
-/// Applies one edit as the UI does: change the live scene, then commit one step. Edits the
-/// document refuses (a model node cannot be reparented) change nothing.
-fn apply(doc: &mut Document, edit: &Edit) {
+/// The edit a panel would make for `action`, read from the live scene as the panel reads it.
+fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
     let all = ids(doc);
     let pick = |i: usize| all[i % all.len()];
-    let live = |doc: &mut Document, id: u64, label: &str, f: &dyn Fn(&mut bevy_ecs::world::EntityWorldMut<'_>)| {
-        let entity = doc.entity(id).unwrap();
-        f(&mut doc.scene.world.entity_mut(entity));
-        doc.selection = vec![id];
-        doc.commit(label);
-    };
-    match *edit {
-        Edit::Create(kind, p) => {
-            let at = DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) / 8.0;
-            doc.create(NewEntity::ALL[kind].1, at);
-        }
-        Edit::Move(i, d) => live(doc, pick(i), "Move", &|e| {
-            let mut t = *e.get::<Transform>().unwrap();
-            t.translation += DVec3::new(f64::from(d[0]), f64::from(d[1]), f64::from(d[2])) / 16.0;
-            e.insert(t);
-        }),
-        Edit::Rotate(i, a) => live(doc, pick(i), "Rotate", &|e| {
-            let mut t = *e.get::<Transform>().unwrap();
-            t.rotation = (DQuat::from_rotation_y(f64::from(a) / 20.0) * t.rotation).normalize();
-            e.insert(t);
-        }),
-        Edit::Scale(i, s) => live(doc, pick(i), "Scale", &|e| {
-            let mut t = *e.get::<Transform>().unwrap();
-            t.scale = DVec3::splat(f64::from(s) / 50.0);
-            e.insert(t);
-        }),
-        Edit::Diffuse(i, c) => live(doc, pick(i), "Diffuse", &|e| {
-            if let Some(mut m) = e.get::<PhongMaterial>().cloned() {
-                m.diffuse = DVec3::new(f64::from(c) / 255.0, 0.5, 0.25);
-                e.insert(m);
-            }
-        }),
-        Edit::Cutoff(i, c) => live(doc, pick(i), "Cutoff", &|e| {
-            if let Some(mut l) = e.get::<Light>().copied() {
-                l.kind = LightKind::Spot { cutoff_deg: f64::from(c), exponent: 2.0 };
-                e.insert(l);
-            }
-        }),
-        Edit::Rename(i, n) => {
-            let _ = doc.rename(pick(i), &format!("Renamed {n}"));
-        }
-        Edit::Hide(i) => {
+    let world = &doc.scene.world;
+    let get = |id: u64| doc.entity(id).unwrap();
+    let transform = |id: u64| *world.get::<Transform>(get(id)).unwrap();
+    Some(match *action {
+        Action::Create(kind, p) => Edit::Create {
+            kind: NewEntity::ALL[kind].1,
+            position: DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) / 8.0,
+        },
+        Action::Move(i, d) => {
             let id = pick(i);
-            let entity = doc.entity(id).unwrap();
-            let hidden = doc.scene.world.get::<lantern::scene::components::Hidden>(entity).is_some();
-            doc.set_hidden(id, !hidden).unwrap();
+            let mut t = transform(id);
+            t.translation += DVec3::new(f64::from(d[0]), f64::from(d[1]), f64::from(d[2])) / 16.0;
+            Edit::Set { id, value: Property::Transform(t) }
         }
-        Edit::Delete(i) => doc.delete(&[pick(i)]).unwrap(),
-        Edit::Duplicate(i) => {
-            let _ = doc.duplicate(&[pick(i)]);
+        Action::MoveTwo(i, j, d) => {
+            let (a, b) = (pick(i), pick(j));
+            let shift = |id: u64| {
+                let mut t = transform(id);
+                t.translation.y += f64::from(d) / 16.0;
+                (id, Property::Transform(t))
+            };
+            Edit::SetMany(if a == b { vec![shift(a)] } else { vec![shift(a), shift(b)] })
         }
-        Edit::CopyPaste(i) => {
-            if let Ok(clipboard) = doc.copy(&[pick(i)]) {
-                doc.paste(&clipboard, "Paste").unwrap();
-            }
+        Action::Rotate(i, a) => {
+            let id = pick(i);
+            let mut t = transform(id);
+            t.rotation = (DQuat::from_rotation_y(f64::from(a) / 20.0) * t.rotation).normalize();
+            Edit::Set { id, value: Property::Transform(t) }
         }
-        Edit::Reparent(i, p) => {
-            let _ = doc.reparent(pick(i), p.map(pick));
+        Action::Scale(i, s) => {
+            let id = pick(i);
+            Edit::Set { id, value: Property::Transform(Transform { scale: DVec3::splat(f64::from(s) / 50.0), ..transform(id) }) }
         }
-        Edit::Import => {
-            doc.import_model(Path::new(MODEL), DVec3::X).unwrap();
+        Action::Diffuse(i, c) => {
+            let id = pick(i);
+            let mut m = world.get::<PhongMaterial>(get(id))?.clone();
+            m.diffuse = DVec3::new(f64::from(c) / 255.0, 0.5, 0.25);
+            Edit::Set { id, value: Property::Material(Box::new(m)) }
         }
-        Edit::Undo => {
-            doc.undo();
+        Action::Cutoff(i, c) => {
+            let id = pick(i);
+            let mut l = *world.get::<Light>(get(id))?;
+            l.kind = LightKind::Spot { cutoff_deg: f64::from(c), exponent: 2.0 };
+            Edit::Set { id, value: Property::Light(l) }
         }
-    }
+        Action::Rename(i, n) => Edit::Set { id: pick(i), value: Property::Name(format!("Renamed {n}")) },
+        Action::Hide(i) => {
+            let id = pick(i);
+            let hidden = world.get::<lantern::scene::components::Hidden>(get(id)).is_some();
+            Edit::Set { id, value: Property::Hidden(!hidden) }
+        }
+        Action::Delete(i) => Edit::Delete(vec![pick(i)]),
+        Action::Duplicate(i) => Edit::Duplicate { ids: vec![pick(i)], offset: DVec3::X },
+        Action::CopyPaste(i) => Edit::Paste { clipboard: doc.copy(&[pick(i)]).ok()?, offset: DVec3::ZERO },
+        Action::Reparent(i, p) => Edit::Reparent { ids: vec![pick(i)], parent: p.map(pick) },
+        Action::ParentTwo(i, j, p) => Edit::Reparent { ids: vec![pick(i), pick(j)], parent: Some(pick(p)) },
+        Action::Import => return None,
+        Action::Undo => return None,
+    })
 }
 
 fn text(doc: &mut Document) -> String {
     doc.to_file().to_ron_string()
 }
 
+/// Each drawn slot as (entity id, light mesh?, debug text), sorted: slot numbers and texture
+/// indices depend on history, what is drawn does not.
+fn drawn(slots: &DrawSlots) -> Vec<String> {
+    let mut out: Vec<String> = slots
+        .items
+        .iter()
+        .flatten()
+        .map(|item| {
+            let mut item = item.clone();
+            if let lantern::scene::view::DrawShading::Phong { texture: Some(t), .. } = &mut item.shading {
+                t.index = 0;
+            }
+            format!("{item:?}")
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// The live world equals a world loaded from its own file: the same file back, the same draws.
+fn assert_live_equals_loaded(doc: &mut Document, expected: &str) -> Result<(), TestCaseError> {
+    let live = text(doc);
+    prop_assert_eq!(&live, expected);
+    let file = SceneFile::from_ron_str(&live, "step").unwrap();
+    let mut loaded = file.to_scene_with(&mut LoadContext::new(doc.base_dir()));
+    prop_assert_eq!(SceneFile::from_scene(&mut loaded).to_ron_string(), live);
+    doc.update();
+    loaded.update();
+    prop_assert_eq!(drawn(doc.scene.world.resource::<DrawSlots>()), drawn(loaded.world.resource::<DrawSlots>()));
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
-    fn undoing_every_edit_restores_the_scene_byte_for_byte(edits in proptest::collection::vec(edit(), 1..14)) {
+    fn undoing_every_edit_restores_the_scene_byte_for_byte(actions in proptest::collection::vec(action(), 1..14)) {
         let mut doc = Document::default_scene();
         doc.import_model(Path::new(MODEL), DVec3::new(0.0, 0.0, -3.0)).unwrap();
-        let start = text(&mut doc);
         let start_step = doc.history.current_index();
-        for edit in &edits {
-            // Undo within the sequence, never past its start.
-            if matches!(edit, Edit::Undo) && doc.history.current_index() == start_step {
-                continue;
+        // The file after each state, by history index.
+        let mut files: HashMap<usize, String> = HashMap::from([(start_step, text(&mut doc))]);
+        for action in &actions {
+            match action {
+                Action::Undo => {
+                    // Undo within the sequence, never past its start.
+                    if doc.history.current_index() > start_step {
+                        prop_assert!(doc.undo());
+                        let expected = files[&doc.history.current_index()].clone();
+                        assert_live_equals_loaded(&mut doc, &expected)?;
+                    }
+                    continue;
+                }
+                Action::Import => {
+                    doc.import_model(Path::new(MODEL), DVec3::X).unwrap();
+                }
+                other => {
+                    let before = doc.history.current_index();
+                    if let Some(edit) = edit_for(&mut doc, other) {
+                        // Refused edits (a model node cannot be reparented) change nothing.
+                        let stepped = doc.apply(edit).is_ok_and(|s| s.step.is_some());
+                        prop_assert_eq!(doc.history.current_index(), before + usize::from(stepped), "one step per action");
+                    }
+                }
             }
-            apply(&mut doc, edit);
+            files.retain(|index, _| *index < doc.history.current_index());
+            files.insert(doc.history.current_index(), text(&mut doc));
         }
-        let end = text(&mut doc);
         let end_step = doc.history.current_index();
+        let end = text(&mut doc);
         while doc.history.current_index() > start_step {
             prop_assert!(doc.undo());
+            let expected = files[&doc.history.current_index()].clone();
+            assert_live_equals_loaded(&mut doc, &expected)?;
         }
-        prop_assert_eq!(text(&mut doc), start.clone(), "undo all of {:?}", edits);
         while doc.history.current_index() < end_step {
             prop_assert!(doc.redo());
+            let expected = files[&doc.history.current_index()].clone();
+            assert_live_equals_loaded(&mut doc, &expected)?;
         }
-        prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", edits);
+        prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", actions);
         // The history panel's jump goes straight back too.
         doc.jump(start_step);
-        prop_assert_eq!(text(&mut doc), start);
+        prop_assert_eq!(text(&mut doc), files[&start_step].clone());
     }
 }
 
@@ -175,11 +231,12 @@ fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
     let path = dir.join("scene.lantern.ron");
     let mut doc = Document::default_scene();
     assert!(!doc.is_dirty());
-    let id = doc.create(NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube), DVec3::ZERO);
+    let cube = NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube);
+    let id = doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO }).unwrap().created[0];
     assert!(doc.is_dirty());
     doc.save(&path).unwrap();
     assert!(!doc.is_dirty());
-    doc.rename(id, "Box").unwrap();
+    doc.apply(Edit::Set { id, value: Property::Name("Box".into()) }).unwrap();
     assert!(doc.is_dirty());
     doc.undo();
     assert!(!doc.is_dirty(), "undo back to the saved state is clean");
@@ -192,14 +249,68 @@ fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
 #[test]
 fn renaming_or_deleting_the_active_camera_keeps_the_file_valid() {
     let mut doc = Document::default_scene();
-    doc.rename(1, "Main camera").unwrap();
+    doc.apply(Edit::Set { id: 1, value: Property::Name("Main camera".into()) }).unwrap();
     assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Main camera"));
-    let file = text(&mut doc);
-    lantern::scene::SceneFile::from_ron_str(&file, "renamed").unwrap();
-    doc.delete(&[1]).unwrap();
+    SceneFile::from_ron_str(&text(&mut doc), "renamed").unwrap();
+    doc.apply(Edit::Delete(vec![1])).unwrap();
     assert_eq!(doc.scene.settings().active_camera, None);
-    lantern::scene::SceneFile::from_ron_str(&text(&mut doc), "deleted").unwrap();
+    SceneFile::from_ron_str(&text(&mut doc), "deleted").unwrap();
     doc.undo();
     doc.undo();
     assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Camera"));
+}
+
+#[test]
+fn one_action_on_many_entities_is_one_step_named_for_them() {
+    let mut doc = Document::default_scene();
+    let mut made = Vec::new();
+    for _ in 0..10 {
+        let cube = NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube);
+        made.push(doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO }).unwrap().created[0]);
+    }
+    let lamp = doc.apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y }).unwrap().created[0];
+    let before = doc.history.current_index();
+    let summary = doc.apply(Edit::Reparent { ids: made.clone(), parent: Some(lamp) }).unwrap();
+    assert_eq!(doc.history.current_index(), before + 1, "ten reparents are one step");
+    assert_eq!(summary.step.as_deref(), Some("Parent 10 entities to Point light"));
+    let moved_by_x = |doc: &Document, id: u64| {
+        let mut t = *doc.scene.world.get::<Transform>(doc.entity(id).unwrap()).unwrap();
+        t.translation += DVec3::X;
+        (id, Property::Transform(t))
+    };
+    let moved = doc.apply(Edit::SetMany(made.iter().map(|&id| moved_by_x(&doc, id)).collect()));
+    assert_eq!(moved.unwrap().step.as_deref(), Some("Move 10 entities"));
+    assert_eq!(doc.history.current_index(), before + 2);
+    let (id, value) = moved_by_x(&doc, made[0]);
+    let single = doc.apply(Edit::Set { id, value: value.clone() });
+    assert_eq!(single.unwrap().step.as_deref(), Some("Move Cube 2"), "the default scene has a Cube");
+    // Setting a value to what it is makes no step.
+    let same = doc.apply(Edit::Set { id, value });
+    assert_eq!(same.unwrap().step, None);
+    assert_eq!(doc.history.current_index(), before + 3);
+}
+
+#[test]
+fn a_drag_is_one_step_and_a_refused_value_changes_nothing() {
+    let mut doc = Document::default_scene();
+    let spot = doc.apply(Edit::Create { kind: NewEntity::ALL[8].1, position: DVec3::ZERO }).unwrap().created[0];
+    let light = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    let before = doc.history.current_index();
+    for cutoff in [31.0, 35.0, 40.0] {
+        let kind = LightKind::Spot { cutoff_deg: cutoff, exponent: 2.0 };
+        doc.apply_live(Edit::Set { id: spot, value: Property::Light(Light { kind, ..light }) }).unwrap();
+    }
+    assert_eq!(doc.history.current_index(), before, "nothing recorded while dragging");
+    assert!(doc.is_dirty());
+    assert_eq!(doc.commit_live().as_deref(), Some("Edit the light Spot light"));
+    assert_eq!(doc.history.current_index(), before + 1);
+    let bad = LightKind::Spot { cutoff_deg: 200.0, exponent: 2.0 };
+    let refused = doc.apply(Edit::Set { id: spot, value: Property::Light(Light { kind: bad, ..light }) });
+    assert!(refused.unwrap_err().to_string().contains("found 200"));
+    let now = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    assert_eq!(now.kind, LightKind::Spot { cutoff_deg: 40.0, exponent: 2.0 });
+    assert_eq!(doc.history.current_index(), before + 1);
+    doc.undo();
+    let undone = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    assert_eq!(undone, light, "one undo takes back the whole drag");
 }

@@ -279,6 +279,8 @@ fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
     harness.state_mut().state.autosave_tick(&ctx, now);
     assert!(!recovery_file.exists(), "not while the user may still be working");
     harness.state_mut().state.autosave_tick(&ctx, now + std::time::Duration::from_secs(5));
+    // Written on the autosave thread: wait for it.
+    harness.state_mut().state.flush_autosave();
     assert!(recovery_file.exists(), "written after a few idle seconds");
     // The editor is killed here: the scene file is untouched, the recovery file is not.
     drop(harness);

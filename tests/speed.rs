@@ -14,19 +14,18 @@ use glam::DVec3;
 use lantern::bench::grid_scene;
 use lantern::render::gpu_data::GpuObject;
 use lantern::render::headless::HeadlessRenderer;
-use lantern::render::phong::{RenderSettings, ShadingModel};
+use lantern::render::phong::{RenderSettings, ShadingModel, SlotsSeen};
 use lantern::scene::render_sync::DrawSlots;
 use lantern::scene::view::{DrawShading, SceneView, ViewOptions, find_camera};
 use lantern::scene::{EntityId, MeshComponent, Scene, Transform};
 
 /// Prepares one frame from the scene's draw slots, as the editor does, and returns the stats.
-fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, generation: &mut u64) -> lantern::render::phong::PrepareStats {
+fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, seen: &mut SlotsSeen) -> lantern::render::phong::PrepareStats {
     scene.update();
     let camera = find_camera(scene, None).unwrap();
-    let mut slots = std::mem::take(&mut *scene.world.resource_mut::<DrawSlots>());
+    let slots = scene.world.resource::<DrawSlots>();
     let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
-    gpu.pass_mut().prepare_slots(&device, &queue, &mut slots, generation, &camera, 16.0 / 9.0, true);
-    *scene.world.resource_mut::<DrawSlots>() = slots;
+    gpu.pass_mut().prepare_slots(&device, &queue, slots, seen, &camera, 16.0 / 9.0, true);
     gpu.draw_prepared(160, 90, DVec3::ZERO, false).unwrap();
     gpu.pass_mut().stats
 }
@@ -35,7 +34,10 @@ fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, generation: &mut u64) ->
 fn uploads_follow_change_detection() {
     let Some(mut gpu) = gpu() else { return };
     let mut scene = grid_scene(400, 8, 16);
-    let mut generation = u64::MAX;
+    let mut generation = SlotsSeen::default();
+    // A second consumer of the same slots (the editor's redraw check) does not take the changes
+    // from the renderer.
+    let other = scene.world.resource::<DrawSlots>().cursor();
     let first = frame(&mut gpu, &mut scene, &mut generation);
     assert!(first.bytes_uploaded > 400 * size_of::<GpuObject>() as u64, "{first:?}");
     for _ in 0..3 {
@@ -48,6 +50,9 @@ fn uploads_follow_change_detection() {
     transform.translation.y += 0.01;
     let moved = frame(&mut gpu, &mut scene, &mut generation);
     assert_eq!(moved.bytes_uploaded, size_of::<GpuObject>() as u64, "{moved:?}");
+    assert_eq!(moved.slots_uploaded, 1);
+    let slots = scene.world.resource::<DrawSlots>();
+    assert!(slots.changed_since(Some(other)), "the other consumer still sees the changes");
     assert_eq!(frame(&mut gpu, &mut scene, &mut generation).bytes_uploaded, 0);
 }
 
@@ -108,7 +113,7 @@ fn light_budgets_skip_lights_and_keep_the_one_step_bound() {
 fn pipeline_variants_are_built_once() {
     let Some(mut gpu) = gpu() else { return };
     let mut scene = grid_scene(50, 8, 16);
-    let mut generation = u64::MAX;
+    let mut generation = SlotsSeen::default();
     let first = frame(&mut gpu, &mut scene, &mut generation);
     // Cubes and spheres, with and without specular, and the unlit light meshes.
     assert!(first.pipelines >= 3, "{first:?}");

@@ -174,6 +174,15 @@ impl MeshLibrary {
         self.meshes.insert(key, mesh);
     }
 
+    /// Takes the model meshes of `other` (a scene built beside this one), keeping its own.
+    pub fn merge_models(&mut self, other: MeshLibrary) {
+        for (key, mesh) in other.meshes {
+            if matches!(key, MeshKey::Model { .. }) {
+                self.meshes.entry(key).or_insert(mesh);
+            }
+        }
+    }
+
     /// Forgets every mesh of `model`, so a reload inserts fresh ones.
     pub fn remove_model(&mut self, model: &Path) {
         self.meshes.retain(|key, _| !matches!(key, MeshKey::Model { model: m, .. } if &**m == model));

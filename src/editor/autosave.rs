@@ -4,7 +4,7 @@
 //! atomically; saving, or choosing not to save, removes them.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
@@ -52,14 +52,15 @@ impl Recovery {
     }
 }
 
-/// Decides when to write the recovery file.
+/// Decides when to write the recovery file. States are named by the document's history serial
+/// ([`super::document::Document::state_serial`]), so telling them apart costs nothing.
 #[derive(Debug)]
 pub struct Autosave {
     /// Idle time after the last edit before the recovery file is written.
     pub idle: Duration,
-    last_state: Option<Arc<str>>,
+    last_state: Option<u64>,
     changed_at: Option<Instant>,
-    written: Option<Arc<str>>,
+    written: Option<u64>,
 }
 
 impl Default for Autosave {
@@ -72,12 +73,12 @@ impl Autosave {
     /// Called every frame with the document's current state. Returns whether to write it now
     /// (it has unsaved changes, has not changed for `idle`, and was not written yet), and else
     /// how long until it may be (for the window to wake up then).
-    pub fn tick(&mut self, state: &Arc<str>, dirty: bool, now: Instant) -> (bool, Option<Duration>) {
-        if self.last_state.as_ref().is_none_or(|s| !Arc::ptr_eq(s, state) && **s != **state) {
-            self.last_state = Some(state.clone());
+    pub fn tick(&mut self, state: u64, dirty: bool, now: Instant) -> (bool, Option<Duration>) {
+        if self.last_state != Some(state) {
+            self.last_state = Some(state);
             self.changed_at = Some(now);
         }
-        if !dirty || self.written.as_ref().is_some_and(|w| **w == **state) {
+        if !dirty || self.written == Some(state) {
             return (false, None);
         }
         let since = now.saturating_duration_since(self.changed_at.unwrap_or(now));
@@ -88,13 +89,97 @@ impl Autosave {
     }
 
     /// Records that `state` was written.
-    pub fn written(&mut self, state: Arc<str>) {
+    pub fn written(&mut self, state: u64) {
         self.written = Some(state);
     }
 
     /// Forgets what was written (after a save, the next edit starts a new recovery file).
     pub fn reset(&mut self) {
         self.written = None;
+    }
+}
+
+/// Writes recovery files on a thread of its own, so serialising and writing a large scene never
+/// stalls a frame: the UI thread hands over the scene file and carries on.
+pub struct Writer {
+    jobs: Option<mpsc::Sender<(PathBuf, Recovery, crate::scene::SceneFile)>>,
+    done: mpsc::Receiver<Result<PathBuf, String>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    in_flight: usize,
+}
+
+impl Default for Writer {
+    fn default() -> Self {
+        let (jobs, inbox) = mpsc::channel::<(PathBuf, Recovery, crate::scene::SceneFile)>();
+        let (report, done) = mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("lantern-autosave".into())
+            .spawn(move || {
+                for (config_dir, mut recovery, file) in inbox {
+                    recovery.scene = file.to_ron_string();
+                    let result = write(&config_dir, &recovery).map_err(|e| e.to_string());
+                    if report.send(result).is_err() {
+                        break;
+                    }
+                }
+            })
+            .ok();
+        Self { jobs: Some(jobs), done, thread, in_flight: 0 }
+    }
+}
+
+impl Writer {
+    /// Queues a recovery file for `file` (its `scene` text is filled in on the writer's thread).
+    pub fn write(&mut self, config_dir: &Path, recovery: Recovery, file: crate::scene::SceneFile) {
+        let job = (config_dir.to_path_buf(), recovery, file);
+        let unsent = match &self.jobs {
+            Some(jobs) => jobs.send(job).err().map(|e| e.0),
+            None => Some(job),
+        };
+        match unsent {
+            None => self.in_flight += 1,
+            Some((config_dir, mut recovery, file)) => {
+                // No thread (it could not start): write here rather than lose the edits.
+                recovery.scene = file.to_ron_string();
+                let _ = write(&config_dir, &recovery);
+            }
+        }
+    }
+
+    /// Results of writes finished since the last call.
+    pub fn finished(&mut self) -> Vec<Result<PathBuf, String>> {
+        let results: Vec<_> = self.done.try_iter().collect();
+        self.in_flight -= results.len().min(self.in_flight);
+        results
+    }
+
+    /// Whether a write is queued or running.
+    pub fn busy(&self) -> bool {
+        self.in_flight > 0
+    }
+
+    /// Waits for every queued write (before the editor exits, and in tests).
+    pub fn flush(&mut self) -> Vec<Result<PathBuf, String>> {
+        let mut results = Vec::new();
+        while self.in_flight > 0 {
+            match self.done.recv() {
+                Ok(r) => {
+                    results.push(r);
+                    self.in_flight -= 1;
+                }
+                Err(_) => break,
+            }
+        }
+        results
+    }
+}
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
     }
 }
 
@@ -122,18 +207,16 @@ mod tests {
     fn writes_after_idle_time_and_only_once_per_state() {
         let mut autosave = Autosave::default();
         let t0 = Instant::now();
-        let a: Arc<str> = "a".into();
-        assert_eq!(autosave.tick(&a, false, t0), (false, None), "a clean document is not autosaved");
-        let b: Arc<str> = "b".into();
-        let (write, wait) = autosave.tick(&b, true, t0 + Duration::from_secs(1));
+        let (a, b, c) = (1, 2, 3);
+        assert_eq!(autosave.tick(a, false, t0), (false, None), "a clean document is not autosaved");
+        let (write, wait) = autosave.tick(b, true, t0 + Duration::from_secs(1));
         assert!(!write && wait == Some(Duration::from_secs(3)), "not while the user is working");
-        assert!(!autosave.tick(&b, true, t0 + Duration::from_secs(3)).0);
-        assert!(autosave.tick(&b, true, t0 + Duration::from_secs(4)).0, "after 3 s idle");
-        autosave.written(b.clone());
-        assert!(!autosave.tick(&b, true, t0 + Duration::from_secs(9)).0, "written once");
-        let c: Arc<str> = "c".into();
-        assert!(!autosave.tick(&c, true, t0 + Duration::from_secs(10)).0);
-        assert!(autosave.tick(&c, true, t0 + Duration::from_secs(13)).0);
+        assert!(!autosave.tick(b, true, t0 + Duration::from_secs(3)).0);
+        assert!(autosave.tick(b, true, t0 + Duration::from_secs(4)).0, "after 3 s idle");
+        autosave.written(b);
+        assert!(!autosave.tick(b, true, t0 + Duration::from_secs(9)).0, "written once");
+        assert!(!autosave.tick(c, true, t0 + Duration::from_secs(10)).0);
+        assert!(autosave.tick(c, true, t0 + Duration::from_secs(13)).0);
     }
 
     #[test]

@@ -1,6 +1,7 @@
-//! The document being edited: the scene, its file, the selection and the undo history, with
-//! every edit the editor offers as a method (the UI, the shortcuts and the property tests all
-//! call these). No egui and no wgpu here.
+//! The document being edited: the scene, its file, the selection and the undo history.
+//! [`Document::apply`] is the one gate through which the editor changes the scene: it turns an
+//! [`Edit`] into ops on the live world and records them, with their inverses, as one undo step.
+//! No egui and no wgpu here.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -9,17 +10,18 @@ use std::sync::Arc;
 use bevy_ecs::prelude::{ChildOf, Children, Entity, With};
 use glam::{DQuat, DVec3};
 
+pub use super::edit::{Clipboard, Edit, EntityRecord, NewEntity, Property};
+use super::edit::{Op, world_from_local};
 use super::history::History;
 use crate::assets::mesh::MeshKey;
-use crate::import::{ImportOptions, is_model_path, load_model};
+use crate::import::{ImportOptions, Model, is_model_path, load_model};
 use crate::scene::components::{
-    Attenuation, Camera, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial,
-    Transform,
+    Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform,
 };
-use crate::scene::file::{EntityFile, ModelFile};
+use crate::scene::file::EntityFile;
 use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
 use crate::scene::model::{LoadContext, ModelNodeOf, ModelRoot, scene_for_model};
-use crate::scene::{Scene, SceneFile};
+use crate::scene::{Scene, SceneFile, SceneSettings};
 
 /// Why an edit or a file operation was refused; shown to the user as it reads.
 #[derive(Debug, thiserror::Error)]
@@ -32,58 +34,24 @@ pub enum EditError {
     Import(#[from] crate::import::ImportError),
 }
 
-/// What "Create" makes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum NewEntity {
-    Primitive(Shape),
-    Light(LightKind),
-    Camera,
-    Empty,
-}
-
-impl NewEntity {
-    /// Every kind the Create menu offers, with its label.
-    pub const ALL: [(&'static str, NewEntity); 11] = [
-        ("Plane", NewEntity::Primitive(Shape::Plane)),
-        ("Cube", NewEntity::Primitive(Shape::Cube)),
-        ("Sphere", NewEntity::Primitive(Shape::Sphere { segments: crate::scene::mesh_ref::DEFAULT_SEGMENTS })),
-        ("Cylinder", NewEntity::Primitive(Shape::Cylinder { segments: crate::scene::mesh_ref::DEFAULT_SEGMENTS })),
-        ("Cone", NewEntity::Primitive(Shape::Cone { segments: crate::scene::mesh_ref::DEFAULT_SEGMENTS })),
-        ("Arrow", NewEntity::Primitive(Shape::Arrow { segments: crate::scene::mesh_ref::DEFAULT_SEGMENTS })),
-        ("Directional light", NewEntity::Light(LightKind::Directional)),
-        ("Point light", NewEntity::Light(LightKind::Point)),
-        ("Spot light", NewEntity::Light(LightKind::Spot { cutoff_deg: 30.0, exponent: 2.0 })),
-        ("Camera", NewEntity::Camera),
-        ("Empty", NewEntity::Empty),
-    ];
-
-    fn base_name(self) -> &'static str {
-        match self {
-            NewEntity::Primitive(Shape::Plane) => "Plane",
-            NewEntity::Primitive(Shape::Cube) => "Cube",
-            NewEntity::Primitive(Shape::Sphere { .. }) => "Sphere",
-            NewEntity::Primitive(Shape::Cylinder { .. }) => "Cylinder",
-            NewEntity::Primitive(Shape::Cone { .. }) => "Cone",
-            NewEntity::Primitive(Shape::Arrow { .. }) => "Arrow",
-            NewEntity::Light(LightKind::Directional) => "Directional light",
-            NewEntity::Light(LightKind::Point) => "Point light",
-            NewEntity::Light(LightKind::Spot { .. }) => "Spot light",
-            NewEntity::Camera => "Camera",
-            NewEntity::Empty => "Empty",
-        }
-    }
-}
-
-/// Entities copied with Ctrl+C: their scene-file form, pasted with fresh ids.
+/// What an applied edit did.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Clipboard {
-    entities: Vec<EntityFile>,
+pub struct EditSummary {
+    /// The step's label; `None` when the edit changed nothing and no step was recorded.
+    pub step: Option<String>,
+    /// Ids of the entities the edit made (the roots of what it pasted or imported).
+    pub created: Vec<u64>,
 }
 
-impl Clipboard {
-    pub fn is_empty(&self) -> bool {
-        self.entities.is_empty()
-    }
+/// A live edit in progress (a drag in a number field, a gizmo drag): applied as it goes, recorded
+/// as one step when it ends.
+#[derive(Debug, Default)]
+struct Live {
+    /// One op per value set, holding its latest value.
+    forward: Vec<Op>,
+    /// One op per value set, restoring what it was when the drag began.
+    inverse: Vec<Op>,
+    selection_before: Vec<u64>,
 }
 
 /// A scene being edited.
@@ -94,33 +62,19 @@ pub struct Document {
     /// Loads models and textures once; its folder is the one paths in the file are relative to.
     context: LoadContext,
     pub history: History,
-    /// The scene file as last opened or saved, to tell whether there are unsaved changes.
-    saved: Arc<str>,
+    /// The history's serial when last opened or saved (`None`: that state is gone).
+    saved_serial: Option<u64>,
     /// Entity ids selected; the last is the active one (the inspector shows it).
     pub selection: Vec<u64>,
-    /// Bumped whenever `scene` is rebuilt, so the renderer knows its slots started again.
-    pub generation: u64,
-    error: Option<String>,
-    /// The selection when the action being recorded began, where the action changes it.
-    selection_before: Option<Vec<u64>>,
+    live: Option<Live>,
 }
 
 impl Document {
-    /// A document for `file`, whose paths are relative to `base_dir`.
+    /// A document for `file`, whose paths are relative to `context`'s folder.
     pub fn from_file(file: &SceneFile, path: Option<PathBuf>, mut context: LoadContext) -> Self {
-        let mut scene = file.to_scene_with(&mut context);
-        let snapshot: Arc<str> = SceneFile::from_scene(&mut scene).to_ron_string().into();
-        Self {
-            scene,
-            path,
-            context,
-            history: History::new(snapshot.clone(), Vec::new()),
-            saved: snapshot,
-            selection: Vec::new(),
-            generation: 0,
-            error: None,
-            selection_before: None,
-        }
+        let scene = file.to_scene_with(&mut context);
+        let history = History::new();
+        Self { scene, path, context, saved_serial: Some(history.serial()), history, selection: Vec::new(), live: None }
     }
 
     /// The built-in default scene, untitled.
@@ -151,7 +105,7 @@ impl Document {
         };
         let file = SceneFile {
             format_version: crate::scene::file::FORMAT_VERSION,
-            settings: crate::scene::SceneSettings { active_camera: Some("Camera".into()), ..Default::default() },
+            settings: SceneSettings { active_camera: Some("Camera".into()), ..Default::default() },
             entities: vec![camera, sun],
         };
         Self::from_file(&file, None, LoadContext::new(current_dir()))
@@ -172,7 +126,7 @@ impl Document {
         if is_model_path(path) {
             let model = Arc::new(load_model(path, &import)?);
             let file = scene_for_model(path, &model, &dir, true);
-            context.preload(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()), model);
+            context.preload(canonical(path), model);
             return Ok(Self::from_file(&file, None, context));
         }
         let file = SceneFile::load(path)?;
@@ -183,7 +137,7 @@ impl Document {
     /// back to the file as saved.
     pub fn recover(&mut self, text: &str) -> Result<(), EditError> {
         let file = SceneFile::from_ron_str(text, "<recovery file>")?;
-        self.apply_file(&file, "Recover unsaved changes".into());
+        self.apply(Edit::ReplaceScene(Box::new(file)))?;
         Ok(())
     }
 
@@ -197,112 +151,234 @@ impl Document {
         &self.context.base_dir
     }
 
+    /// How models are imported into this document.
+    pub fn import_options(&self) -> ImportOptions {
+        self.context.import
+    }
+
     /// The scene file for the scene as it is now.
     pub fn to_file(&mut self) -> SceneFile {
         SceneFile::from_scene(&mut self.scene)
     }
 
-    fn snapshot(&mut self) -> Arc<str> {
-        self.to_file().to_ron_string().into()
-    }
-
     /// Whether the scene differs from the file as last opened or saved.
     pub fn is_dirty(&self) -> bool {
-        *self.history.current().snapshot != *self.saved
+        self.live.is_some() || self.saved_serial != Some(self.history.serial())
     }
 
-    /// Ends a user action: records the scene as it now is as one undo step. An action that
-    /// changed nothing records nothing. Returns whether a step was recorded.
-    ///
-    /// A state the scene file would refuse to load is not recorded: the live scene goes back
-    /// to the last step and the reason waits in [`Document::take_error`].
-    pub fn commit(&mut self, label: impl Into<String>) -> bool {
-        let label = label.into();
-        let before = self.selection_before.take().unwrap_or_else(|| self.selection.clone());
-        let snapshot = self.snapshot();
-        if let Err(e) = SceneFile::from_ron_str(&snapshot, "<edit>") {
-            self.error = Some(format!("{label} was undone: it would make the scene file invalid ({e})"));
-            let entry = self.history.current().clone();
-            self.rebuild(&entry.snapshot);
-            return false;
+    /// Names the document's current state: it changes with every step, undo and redo, and
+    /// comes back when the history does.
+    pub fn state_serial(&self) -> (u64, bool) {
+        (self.history.serial(), self.live.is_some())
+    }
+
+    /// Brings derived data (world transforms, draw slots) up to date: the editor runs this once
+    /// per frame, after the frame's edits.
+    pub fn update(&mut self) {
+        self.scene.update();
+    }
+
+    /// Applies an edit as one undo step. A refused edit changes nothing and says why; an edit
+    /// that changes nothing records no step.
+    pub fn apply(&mut self, edit: Edit) -> Result<EditSummary, EditError> {
+        self.commit_live();
+        let before = self.selection.clone();
+        let mut tx = Tx::default();
+        let result = self.lower(edit, &mut tx);
+        match result {
+            Ok((label, created)) => {
+                let (forward, inverse) = tx.finish();
+                if forward.is_empty() || same_values(&forward, &inverse) {
+                    // Values set to what they were (nothing was written): nothing to record.
+                    return Ok(EditSummary { step: None, created });
+                }
+                let live_ids: Vec<u64> = self.selection.iter().copied().filter(|id| self.entity(*id).is_some()).collect();
+                self.selection = live_ids;
+                self.history.push(label.clone(), forward, inverse, before, self.selection.clone());
+                Ok(EditSummary { step: Some(label), created })
+            }
+            Err(e) => {
+                tx.rollback(&mut self.scene.world);
+                self.selection = before;
+                Err(e)
+            }
         }
-        self.history.push(label, snapshot, before, self.selection.clone())
     }
 
-    /// Remembers the selection an action that changes it began with (for undo to restore).
-    fn begin(&mut self) {
-        self.selection_before = Some(self.selection.clone());
+    /// Applies a value set that is part of a drag: the whole drag becomes one step when
+    /// [`Document::commit_live`] is called (the pointer was released).
+    pub fn apply_live(&mut self, edit: Edit) -> Result<(), EditError> {
+        let sets = match edit {
+            Edit::Set { id, value } => vec![(id, value)],
+            Edit::SetMany(sets) => sets,
+            other => return self.apply(other).map(|_| ()),
+        };
+        for (_, value) in &sets {
+            value.check().map_err(EditError::Refused)?;
+        }
+        let mut tx = Tx::default();
+        for (id, value) in sets {
+            if let Err(e) = tx.run(&mut self.scene.world, Op::Set { id, value }) {
+                tx.rollback(&mut self.scene.world);
+                return Err(e);
+            }
+        }
+        let selection = self.selection.clone();
+        let live = self.live.get_or_insert_with(|| Live { selection_before: selection, ..Live::default() });
+        let (forward, inverse) = (tx.forward, tx.inverse);
+        for (f, i) in forward.into_iter().zip(inverse) {
+            let key = f.set_key();
+            if let Some(at) = live.forward.iter().position(|o| o.set_key() == key) {
+                live.forward[at] = f;
+            } else {
+                live.forward.push(f);
+                live.inverse.push(i);
+            }
+        }
+        Ok(())
     }
 
-    /// The reason the last edit was refused, once.
-    pub fn take_error(&mut self) -> Option<String> {
-        self.error.take()
+    /// Whether a live edit is waiting to be recorded.
+    pub fn has_live(&self) -> bool {
+        self.live.is_some()
     }
 
-    /// Throws away uncommitted changes to the live scene (a drag cancelled with Escape).
-    pub fn revert_uncommitted(&mut self) {
-        let entry = self.history.current().clone();
-        if *self.snapshot() != *entry.snapshot {
-            self.rebuild(&entry.snapshot);
+    /// Records the live edit in progress as one step; returns its label, or `None` when there
+    /// was none or it ended where it began.
+    pub fn commit_live(&mut self) -> Option<String> {
+        let live = self.live.take()?;
+        if same_values(&live.forward, &live.inverse) {
+            return None;
+        }
+        let label = self.label_for_sets(&live.forward, &live.inverse);
+        let mut inverse = live.inverse;
+        inverse.reverse();
+        self.history.push(label.clone(), live.forward, inverse, live.selection_before, self.selection.clone());
+        Some(label)
+    }
+
+    /// Throws away the live edit in progress (a drag cancelled with Escape).
+    pub fn cancel_live(&mut self) {
+        if let Some(live) = self.live.take() {
+            let mut inverse = live.inverse;
+            inverse.reverse();
+            if let Err(e) = super::edit::apply_ops(&mut self.scene.world, inverse) {
+                tracing::error!("cancelling a drag failed: {e}");
+            }
+        }
+    }
+
+    /// Selects `ids` (the last is the active one). Not an edit: no step, but the step the
+    /// selection follows remembers it for redo.
+    pub fn select(&mut self, ids: Vec<u64>) {
+        self.selection = ids;
+        if self.live.is_none() {
+            self.history.set_selection_after(&self.selection);
         }
     }
 
     pub fn undo(&mut self) -> bool {
-        let index = self.history.current_index();
-        index > 0 && self.jump(index - 1)
-    }
-
-    pub fn redo(&mut self) -> bool {
-        self.jump(self.history.current_index() + 1)
-    }
-
-    /// Goes to history entry `index` (the History panel), restoring its scene and selection.
-    pub fn jump(&mut self, index: usize) -> bool {
-        let Some((snapshot, selection)) = self.history.jump(index) else { return false };
-        self.rebuild(&snapshot);
+        self.commit_live();
+        let Some(step) = self.history.step_back() else { return false };
+        let (ops, selection) = (step.inverse.clone(), step.selection_before.clone());
+        if let Err(e) = super::edit::apply_ops(&mut self.scene.world, ops) {
+            tracing::error!("undo failed: {e}");
+            self.history.unstep_back();
+            return false;
+        }
         self.selection = selection.into_iter().filter(|id| self.entity(*id).is_some()).collect();
         true
     }
 
-    /// Replaces the scene with the one `text` describes (a snapshot, so it is valid).
-    fn rebuild(&mut self, text: &str) {
-        match SceneFile::from_ron_str(text, "<undo history>") {
-            Ok(file) => {
-                self.scene = file.to_scene_with(&mut self.context);
-                self.generation += 1;
-            }
-            Err(error) => tracing::error!("an undo snapshot did not parse back: {error}"),
+    pub fn redo(&mut self) -> bool {
+        self.commit_live();
+        let Some(step) = self.history.step_forward() else { return false };
+        let (ops, selection) = (step.forward.clone(), step.selection_after.clone());
+        if let Err(e) = super::edit::apply_ops(&mut self.scene.world, ops) {
+            tracing::error!("redo failed: {e}");
+            self.history.unstep_forward();
+            return false;
         }
+        self.selection = selection.into_iter().filter(|id| self.entity(*id).is_some()).collect();
+        true
     }
 
-    /// Rebuilds the scene from an edited file and records the step.
-    fn apply_file(&mut self, file: &SceneFile, label: String) {
-        self.rebuild(&file.to_ron_string());
-        self.commit(label);
+    /// Goes to history state `index` (the History panel): undoes or redoes the steps between.
+    pub fn jump(&mut self, index: usize) -> bool {
+        self.commit_live();
+        let mut moved = false;
+        while self.history.current_index() > index {
+            moved |= self.undo();
+            if !moved {
+                break;
+            }
+        }
+        while self.history.current_index() < index && index < self.history.len() {
+            if !self.redo() {
+                break;
+            }
+            moved = true;
+        }
+        moved
     }
 
     /// Saves to `path` atomically. Saving into another folder rewrites model and texture paths
-    /// so they still point at the same files.
+    /// so they still point at the same files (in the scene and in the undo history).
     pub fn save(&mut self, path: &Path) -> Result<(), EditError> {
-        let mut file = self.to_file();
+        self.commit_live();
         let new_dir = folder_of(path);
         let old_dir = self.context.base_dir.clone();
         let moved = canonical(&new_dir) != canonical(&old_dir);
+        let mut file = self.to_file();
         if moved {
-            rebase_paths(&mut file, &old_dir, &new_dir);
-        }
-        file.save(path)?;
-        self.path = Some(path.to_path_buf());
-        if moved {
+            let rebase = rebaser(&old_dir, &new_dir);
+            rebase_file(&mut file, &rebase);
+            file.save(path)?;
+            self.rebase_live(&rebase);
             self.context.base_dir = new_dir;
-            self.rebuild(&file.to_ron_string());
-            // The rebased file is the state now; it replaces the current entry's text so the
-            // document is clean, and undo still goes back to the earlier states.
-            let snapshot = self.snapshot();
-            self.history.push("Save As".into(), snapshot, self.selection.clone(), self.selection.clone());
+        } else {
+            file.save(path)?;
         }
-        self.saved = self.history.current().snapshot.clone();
+        self.path = Some(path.to_path_buf());
+        self.saved_serial = Some(self.history.serial());
         Ok(())
+    }
+
+    /// Rewrites the paths the live scene and the history hold.
+    fn rebase_live(&mut self, rebase: &dyn Fn(&mut String)) {
+        let world = &mut self.scene.world;
+        for mut root in world.query::<&mut ModelRoot>().iter_mut(world) {
+            rebase(&mut root.path);
+        }
+        for mut material in world.query::<&mut PhongMaterial>().iter_mut(world) {
+            if material.diffuse_texture.as_ref().is_some_and(|t| t.path.is_some()) {
+                let texture = material.diffuse_texture.as_mut().and_then(|t| t.path.as_mut());
+                if let Some(p) = texture {
+                    rebase(p);
+                }
+            }
+        }
+        let texture = |m: &mut PhongMaterial| {
+            if let Some(p) = m.diffuse_texture.as_mut().and_then(|t| t.path.as_mut()) {
+                rebase(p);
+            }
+        };
+        for op in self.history.ops_mut() {
+            match op {
+                Op::Set { value: Property::Material(m), .. } => texture(m),
+                Op::Spawn(records) => {
+                    for r in records {
+                        if let Some(root) = &mut r.model_root {
+                            rebase(&mut root.path);
+                        }
+                        if let Some(m) = &mut r.material {
+                            texture(m);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
     }
 
     /// The ECS entity with scene id `id`.
@@ -313,6 +389,18 @@ impl Document {
     /// The scene id of an entity.
     pub fn id_of(&self, entity: Entity) -> Option<u64> {
         self.scene.world.get::<EntityId>(entity).map(|id| id.0)
+    }
+
+    /// The name of entity `id` as labels show it.
+    pub fn display_name(&self, id: u64) -> String {
+        self.entity(id)
+            .and_then(|e| self.scene.world.get::<Name>(e))
+            .map_or_else(|| format!("entity {id}"), |n| n.0.clone())
+    }
+
+    /// `world_from_local` of `id`, exact after any edit (it does not wait for the schedule).
+    pub fn world_from_local(&self, id: u64) -> Option<glam::DAffine3> {
+        self.entity(id).map(|e| world_from_local(&self.scene.world, e))
     }
 
     /// An id no entity, model node or model id range uses.
@@ -330,311 +418,418 @@ impl Document {
 
     /// A name not used yet: `base`, else `base 2`, `base 3`...
     pub fn unique_name(&mut self, base: &str) -> String {
-        let world = &mut self.scene.world;
-        let names: HashSet<String> = world.query::<&Name>().iter(world).map(|n| n.0.clone()).collect();
+        let names = self.names();
         if !names.contains(base) {
             return base.to_owned();
         }
         numbered(base, |n| names.contains(n))
     }
 
-    /// Creates an entity at `position` (world space) and selects it.
-    pub fn create(&mut self, kind: NewEntity, position: DVec3) -> u64 {
-        self.begin();
-        let id = self.next_id();
-        let name = self.unique_name(kind.base_name());
-        // Lights and cameras look forward and down, as new lights do in Godot and Blender.
-        let rotation = match kind {
-            NewEntity::Light(_) => DQuat::from_euler(glam::EulerRot::YXZ, 0.4, -0.9, 0.0),
-            _ => DQuat::IDENTITY,
-        };
-        let mut entity = self.scene.world.spawn((
-            EntityId(id),
-            Name(name.clone()),
-            Transform { translation: position, rotation, scale: DVec3::ONE },
-            GlobalTransform::default(),
-        ));
-        match kind {
-            NewEntity::Primitive(shape) => {
-                let shading = if matches!(shape, Shape::Cube | Shape::Plane) { Shading::Flat } else { Shading::Smooth };
-                entity.insert((
-                    MeshComponent(MeshKey::Ref(MeshRef::Primitive { shape, shading })),
-                    PhongMaterial::default(),
-                ));
-            }
-            NewEntity::Light(kind) => {
-                let attenuation = match kind {
-                    LightKind::Directional => Attenuation::NONE,
-                    _ => Attenuation { constant: 1.0, linear: 0.09, quadratic: 0.032 },
-                };
-                entity.insert(Light { kind, color: DVec3::splat(0.8), attenuation });
-            }
-            NewEntity::Camera => {
-                entity.insert(Camera::default());
-            }
-            NewEntity::Empty => {}
-        }
-        self.selection = vec![id];
-        self.commit(format!("Create {name}"));
-        id
-    }
-
-    /// Adds a model by reference (OBJ, glTF, GLB) as a new root at `position`, and selects it.
-    pub fn import_model(&mut self, path: &Path, position: DVec3) -> Result<u64, EditError> {
-        if !is_model_path(path) {
-            return Err(EditError::Refused(format!(
-                "{}: not a model file; expected .obj, .gltf or .glb",
-                path.display()
-            )));
-        }
-        // Imported once here so that a broken model is an error, not a placeholder.
-        let resolved = canonical(path);
-        let model = Arc::new(load_model(path, &self.context.import)?);
-        self.context.preload(resolved.clone(), model);
-        let base = canonical(&self.context.base_dir);
-        let relative = pathdiff::diff_paths(&resolved, &base).unwrap_or(resolved);
-        self.begin();
-        let id = self.next_id();
-        let mut file = self.to_file();
-        let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
-        let name = self.unique_name(&name);
-        file.entities.push(EntityFile {
-            translation: crate::scene::file::vec3_file(position),
-            model: Some(ModelFile {
-                path: relative.to_string_lossy().replace('\\', "/"),
-                first_id: id + 1,
-                deleted: Vec::new(),
-                nodes: Vec::new(),
-            }),
-            ..EntityFile::new(id, &name)
-        });
-        self.selection = vec![id];
-        self.apply_file(&file, format!("Import {name}"));
-        Ok(id)
+    fn names(&mut self) -> HashSet<String> {
+        let world = &mut self.scene.world;
+        world.query::<&Name>().iter(world).map(|n| n.0.clone()).collect()
     }
 
     /// Whether `id` is a node of an imported model (whose place in the hierarchy is the model's).
-    pub fn is_model_node(&mut self, id: u64) -> bool {
+    pub fn is_model_node(&self, id: u64) -> bool {
         self.entity(id).is_some_and(|e| self.scene.world.get::<ModelNodeOf>(e).is_some())
     }
 
-    /// Deletes the entities (and everything below them).
-    pub fn delete(&mut self, ids: &[u64]) -> Result<(), EditError> {
-        let entities: Vec<Entity> = ids.iter().filter_map(|id| self.entity(*id)).collect();
-        if entities.is_empty() {
-            return Err(EditError::Refused("nothing selected to delete".into()));
-        }
-        self.begin();
-        for entity in &entities {
-            if let Ok(entity) = self.scene.world.get_entity_mut(*entity) {
-                entity.despawn();
-            }
-        }
-        self.selection.clear();
-        self.check_active_camera();
-        let label = if ids.len() == 1 { "Delete".to_owned() } else { format!("Delete {} entities", ids.len()) };
-        self.commit(label);
-        Ok(())
-    }
-
-    /// The entities as a clipboard: each with everything below it that the scene file writes as
-    /// an entity. Model nodes cannot be copied on their own (their meshes live in the model).
-    pub fn copy(&mut self, ids: &[u64]) -> Result<Clipboard, EditError> {
+    /// The entities as a clipboard: each with everything below it. Model nodes cannot be copied
+    /// on their own (their meshes live in the model).
+    pub fn copy(&self, ids: &[u64]) -> Result<Clipboard, EditError> {
+        let mut entities = Vec::new();
         for &id in ids {
             if self.is_model_node(id) {
                 return Err(EditError::Refused(format!(
-                    "entity {id} is part of an imported model; copy the model's root to copy the model"
+                    "{} is part of an imported model; copy the model's root to copy the model",
+                    self.display_name(id)
                 )));
             }
+            entities.push(self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?);
         }
-        let file = self.to_file();
-        let roots: HashSet<u64> = ids.iter().copied().collect();
-        let mut children: HashMap<u64, Vec<u64>> = HashMap::new();
-        for e in &file.entities {
-            if let Some(parent) = e.parent {
-                children.entry(parent).or_default().push(e.id);
+        let chosen: HashSet<Entity> = entities.iter().copied().collect();
+        let world = &self.scene.world;
+        let mut records = Vec::new();
+        for &entity in &entities {
+            let mut at = world.get::<ChildOf>(entity).map(ChildOf::parent);
+            let mut covered = false;
+            while let Some(p) = at {
+                covered |= chosen.contains(&p);
+                at = world.get::<ChildOf>(p).map(ChildOf::parent);
+            }
+            if !covered && !records.iter().any(|r: &EntityRecord| Some(r.id) == self.id_of(entity)) {
+                EntityRecord::capture_subtree(world, entity, &mut records);
             }
         }
-        // Roots whose ancestor is also copied come along with that ancestor.
-        let parent_of: HashMap<u64, u64> = file.entities.iter().filter_map(|e| Some((e.id, e.parent?))).collect();
-        let has_copied_ancestor = |mut id: u64| {
-            while let Some(&p) = parent_of.get(&id) {
-                if roots.contains(&p) {
-                    return true;
-                }
-                id = p;
-            }
-            false
-        };
-        let mut wanted = HashSet::new();
-        let mut stack: Vec<u64> = ids.iter().copied().filter(|id| !has_copied_ancestor(*id)).collect();
-        while let Some(id) = stack.pop() {
-            if wanted.insert(id) {
-                stack.extend(children.get(&id).into_iter().flatten());
-            }
-        }
-        let entities = file.entities.into_iter().filter(|e| wanted.contains(&e.id)).collect();
-        Ok(Clipboard { entities })
+        Ok(Clipboard { records })
     }
 
-    /// Pastes a clipboard with fresh ids, next to where it was copied from (same parent when
-    /// that still exists); selects the pasted roots.
-    pub fn paste(&mut self, clipboard: &Clipboard, label: &str) -> Result<Vec<u64>, EditError> {
-        if clipboard.is_empty() {
-            return Err(EditError::Refused("the clipboard is empty".into()));
-        }
-        self.begin();
-        let mut file = self.to_file();
-        let existing: HashSet<u64> = file.entities.iter().map(|e| e.id).collect();
-        let mut next = self.next_id();
-        let mut new_id: HashMap<u64, u64> = HashMap::new();
-        for e in &clipboard.entities {
-            new_id.insert(e.id, next);
-            next += 1;
-            if let Some(model) = &e.model {
-                // The model's node ids move with it, keeping their offsets from `first_id`.
-                let span = model.nodes.iter().map(|n| n.id.saturating_sub(model.first_id) + 1).max().unwrap_or(0);
-                next += span.max(1) + 1024;
-            }
-        }
-        let mut pasted_roots = Vec::new();
-        let mut used_names: HashSet<String> = file.entities.iter().map(|e| e.name.clone()).collect();
-        for e in &clipboard.entities {
-            let mut copy = e.clone();
-            copy.id = new_id[&e.id];
-            let parent_copied = e.parent.is_some_and(|p| new_id.contains_key(&p));
-            if parent_copied {
-                copy.parent = e.parent.map(|p| new_id[&p]);
-            } else {
-                copy.parent = e.parent.filter(|p| existing.contains(p) || self.entity(*p).is_some());
-                pasted_roots.push(copy.id);
-                if !copy.name.is_empty() {
-                    let base = copy.name.clone();
-                    copy.name =
-                        if used_names.contains(&base) { numbered(&base, |n| used_names.contains(n)) } else { base };
-                    used_names.insert(copy.name.clone());
-                }
-            }
-            if let Some(model) = &mut copy.model {
-                let first = copy.id + 1;
-                for node in &mut model.nodes {
-                    node.id = first + node.id.saturating_sub(model.first_id);
-                }
-                model.first_id = first;
-            }
-            file.entities.push(copy);
-        }
-        // Children of copied model nodes point at the nodes' new ids.
-        let node_map: HashMap<u64, u64> = clipboard
-            .entities
-            .iter()
-            .zip(file.entities.iter().rev().take(clipboard.entities.len()).rev())
-            .filter_map(|(old, new)| Some((old.model.as_ref()?, new.model.as_ref()?)))
-            .flat_map(|(old, new)| old.nodes.iter().zip(&new.nodes).map(|(a, b)| (a.id, b.id)))
-            .collect();
-        let count = clipboard.entities.len();
-        let start = file.entities.len() - count;
-        for e in &mut file.entities[start..] {
-            if let Some(p) = e.parent
-                && let Some(&moved) = node_map.get(&p)
-            {
-                e.parent = Some(moved);
-            }
-        }
-        self.selection.clone_from(&pasted_roots);
-        self.apply_file(&file, label.to_owned());
-        Ok(pasted_roots)
+    /// Adds the model at `path`, imported here on the calling thread (the editor imports on a
+    /// worker and applies [`Edit::AddModel`]); for tests and scripts.
+    pub fn import_model(&mut self, path: &Path, position: DVec3) -> Result<u64, EditError> {
+        let model = Arc::new(load_model(path, &self.context.import)?);
+        let summary = self.apply(Edit::AddModel { path: path.to_path_buf(), model, position })?;
+        Ok(summary.created.first().copied().unwrap_or_default())
     }
 
-    /// Ctrl+D: copies and pastes in one step.
-    pub fn duplicate(&mut self, ids: &[u64]) -> Result<Vec<u64>, EditError> {
-        let clipboard = self.copy(ids)?;
-        self.paste(&clipboard, "Duplicate")
+    /// Turns an edit into ops, applying each as it goes; returns the step's label and the ids made.
+    fn lower(&mut self, edit: Edit, tx: &mut Tx) -> Result<(String, Vec<u64>), EditError> {
+        match edit {
+            Edit::Set { id, value } => {
+                value.check().map_err(EditError::Refused)?;
+                self.set_ops(tx, id, value)?;
+                Ok((self.label_for_sets(&tx.forward, &tx.inverse_in_order()), Vec::new()))
+            }
+            Edit::SetMany(sets) => {
+                for (id, value) in sets {
+                    value.check().map_err(EditError::Refused)?;
+                    self.set_ops(tx, id, value)?;
+                }
+                Ok((self.label_for_sets(&tx.forward, &tx.inverse_in_order()), Vec::new()))
+            }
+            Edit::SetActiveCamera(name) => {
+                let world = &mut self.scene.world;
+                let settings = SceneSettings { active_camera: name.clone(), ..world.resource::<SceneSettings>().clone() };
+                tx.run(world, Op::Settings(Box::new(settings)))?;
+                let label = name.map_or_else(|| "Use the first camera".to_owned(), |n| format!("Make {n} the active camera"));
+                Ok((label, Vec::new()))
+            }
+            Edit::Create { kind, position } => {
+                let id = self.next_id();
+                let name = self.unique_name(kind.base_name());
+                tx.run(&mut self.scene.world, Op::Spawn(vec![new_entity_record(kind, id, &name, position)]))?;
+                self.selection = vec![id];
+                Ok((format!("Create {name}"), vec![id]))
+            }
+            Edit::AddModel { path, model, position } => {
+                let id = self.next_id();
+                let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
+                let name = self.unique_name(&name);
+                let records = self.model_records(&path, &model, id, &name, position);
+                tx.run(&mut self.scene.world, Op::Spawn(records))?;
+                self.selection = vec![id];
+                Ok((format!("Import {name}"), vec![id]))
+            }
+            Edit::Delete(ids) => {
+                if ids.is_empty() {
+                    return Err(EditError::Refused("nothing selected to delete".into()));
+                }
+                let label = self.label_for_many("Delete", &ids);
+                tx.run(&mut self.scene.world, Op::Despawn(ids))?;
+                self.forget_deleted_active_camera(tx)?;
+                self.selection.retain(|id| self.scene.entity(*id).is_some());
+                Ok((label, Vec::new()))
+            }
+            Edit::Duplicate { ids, offset } => {
+                let clipboard = self.copy(&ids)?;
+                let label = self.label_for_many("Duplicate", &ids);
+                let created = self.paste_ops(tx, &clipboard, offset)?;
+                Ok((label, created))
+            }
+            Edit::Paste { clipboard, offset } => {
+                if clipboard.is_empty() {
+                    return Err(EditError::Refused("the clipboard is empty".into()));
+                }
+                let created = self.paste_ops(tx, &clipboard, offset)?;
+                let label = match created.as_slice() {
+                    [one] => format!("Paste {}", self.display_name(*one)),
+                    many => format!("Paste {} entities", many.len()),
+                };
+                Ok((label, created))
+            }
+            Edit::Reparent { ids, parent } => self.reparent_ops(tx, &ids, parent).map(|label| (label, Vec::new())),
+            Edit::ReplaceScene(file) => {
+                let mut scene = file.to_scene_with(&mut self.context);
+                let roots = self.roots();
+                let records = {
+                    let world = &mut scene.world;
+                    let mut top: Vec<(u64, Entity)> = world
+                        .query_filtered::<(Entity, &EntityId), bevy_ecs::query::Without<ChildOf>>()
+                        .iter(world)
+                        .map(|(e, id)| (id.0, e))
+                        .collect();
+                    top.sort_unstable();
+                    let mut records = Vec::new();
+                    for (_, e) in top {
+                        EntityRecord::capture_subtree(world, e, &mut records);
+                    }
+                    records
+                };
+                let warnings = std::mem::take(&mut scene.world.resource_mut::<crate::scene::SceneWarnings>().0);
+                let library = std::mem::take(&mut *scene.world.resource_mut::<crate::assets::mesh::MeshLibrary>());
+                let world = &mut self.scene.world;
+                world.resource_mut::<crate::assets::mesh::MeshLibrary>().merge_models(library);
+                world.resource_mut::<crate::scene::SceneWarnings>().0.extend(warnings);
+                if !roots.is_empty() {
+                    tx.run(world, Op::Despawn(roots))?;
+                }
+                tx.run(world, Op::Spawn(records))?;
+                tx.run(world, Op::Settings(Box::new(file.settings.clone())))?;
+                self.selection.clear();
+                Ok(("Recover unsaved changes".to_owned(), Vec::new()))
+            }
+        }
     }
 
-    /// Moves `id` under `parent` (or to the top level), keeping where it is in the world.
-    pub fn reparent(&mut self, id: u64, parent: Option<u64>) -> Result<(), EditError> {
-        if self.is_model_node(id) {
-            return Err(EditError::Refused(format!(
-                "entity {id} is part of an imported model and keeps its place in the model; move the model's root instead"
-            )));
-        }
+    /// The ops of one value set: the value, and for a renamed active camera the setting that
+    /// names it.
+    fn set_ops(&mut self, tx: &mut Tx, id: u64, value: Property) -> Result<(), EditError> {
         let entity = self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?;
-        let parent_entity = match parent {
-            Some(p) => Some(self.entity(p).ok_or_else(|| EditError::Refused(format!("no entity {p}")))?),
-            None => None,
-        };
-        if let Some(p) = parent_entity {
-            let mut at = Some(p);
-            while let Some(e) = at {
-                if e == entity {
-                    return Err(EditError::Refused("an entity cannot be moved under itself or its descendants".into()));
-                }
-                at = self.scene.world.get::<ChildOf>(e).map(ChildOf::parent);
+        let world = &mut self.scene.world;
+        let renamed_camera = match &value {
+            Property::Name(new) if world.get::<Camera>(entity).is_some() => {
+                let old = world.get::<Name>(entity).map(|n| n.0.clone());
+                let settings = world.resource::<SceneSettings>();
+                (old.is_some() && settings.active_camera == old).then(|| SceneSettings {
+                    active_camera: (!new.is_empty()).then(|| new.clone()),
+                    ..settings.clone()
+                })
             }
-        }
-        self.scene.update();
-        let world_from_local = self.scene.world.get::<GlobalTransform>(entity).map_or_else(Default::default, |g| g.0);
-        let world_from_parent = parent_entity
-            .and_then(|p| self.scene.world.get::<GlobalTransform>(p))
-            .map_or(glam::DAffine3::IDENTITY, |g| g.0);
-        let local = world_from_parent.inverse() * world_from_local;
-        let (scale, rotation, translation) = local.to_scale_rotation_translation();
-        let mut e = self.scene.world.entity_mut(entity);
-        match parent_entity {
-            Some(p) => e.insert(ChildOf(p)),
-            None => e.remove::<ChildOf>(),
+            _ => None,
         };
-        e.insert(Transform { translation, rotation: rotation.normalize(), scale });
-        self.commit(match parent {
-            Some(p) => format!("Parent to {p}"),
-            None => "Clear parent".into(),
-        });
-        Ok(())
-    }
-
-    /// Renames an entity.
-    pub fn rename(&mut self, id: u64, name: &str) -> Result<(), EditError> {
-        let entity = self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?;
-        self.set_name(entity, name);
-        self.commit(format!("Rename to {name}"));
-        Ok(())
-    }
-
-    /// Sets an entity's name without recording a step; the scene's active camera, which is
-    /// named, follows its camera.
-    pub fn set_name(&mut self, entity: Entity, name: &str) {
-        let old = self.scene.world.get::<Name>(entity).map(|n| n.0.clone());
-        let is_camera = self.scene.world.get::<Camera>(entity).is_some();
-        self.scene.world.entity_mut(entity).insert(Name(name.to_owned()));
-        let mut settings = self.scene.world.resource_mut::<crate::scene::SceneSettings>();
-        if is_camera && old.is_some() && settings.active_camera == old {
-            settings.active_camera = Some(name.to_owned());
+        tx.run(world, Op::Set { id, value })?;
+        if let Some(settings) = renamed_camera {
+            tx.run(world, Op::Settings(Box::new(settings)))?;
         }
+        Ok(())
     }
 
     /// Forgets the active camera when no camera has its name any more (it was deleted), so
     /// the file stays valid and renders use the first camera.
-    fn check_active_camera(&mut self) {
-        let Some(active) = self.scene.settings().active_camera.clone() else { return };
+    fn forget_deleted_active_camera(&mut self, tx: &mut Tx) -> Result<(), EditError> {
+        let Some(active) = self.scene.settings().active_camera.clone() else { return Ok(()) };
         let world = &mut self.scene.world;
         let exists = world.query_filtered::<&Name, With<Camera>>().iter(world).any(|n| n.0 == active);
         if !exists {
-            world.resource_mut::<crate::scene::SceneSettings>().active_camera = None;
+            let settings = SceneSettings { active_camera: None, ..world.resource::<SceneSettings>().clone() };
+            tx.run(world, Op::Settings(Box::new(settings)))?;
+        }
+        Ok(())
+    }
+
+    /// The records of a model added as a new root `id` at `position`: the root and one entity
+    /// per node, built as loading a scene file naming the model builds them.
+    fn model_records(&mut self, path: &Path, model: &Arc<Model>, id: u64, name: &str, position: DVec3) -> Vec<EntityRecord> {
+        let resolved = canonical(path);
+        self.context.preload(resolved.clone(), model.clone());
+        let base = canonical(&self.context.base_dir);
+        let relative = pathdiff::diff_paths(&resolved, &base).unwrap_or_else(|| resolved.clone());
+        let written = relative.to_string_lossy().replace('\\', "/");
+        let resolved: Arc<Path> = resolved.into();
+        let first_id = id + 1;
+        // Built in a scratch world by the loader's own code, then captured.
+        let mut scratch = Scene::new();
+        let world = &mut scratch.world;
+        let root = world
+            .spawn((
+                EntityId(id),
+                Name(name.to_owned()),
+                Transform::from_translation(position),
+                crate::scene::components::GlobalTransform::default(),
+            ))
+            .id();
+        crate::scene::model::instantiate(
+            world,
+            root,
+            id,
+            &resolved,
+            model,
+            &[],
+            &HashMap::new(),
+            &mut |index| first_id + index as u64,
+        );
+        world.entity_mut(root).insert(ModelRoot {
+            path: written,
+            resolved: resolved.clone(),
+            keys: model.nodes.iter().map(|n| (n.key.clone(), n.parent)).collect(),
+            deleted: Vec::new(),
+            first_id,
+            missing: None,
+        });
+        let mut records = Vec::new();
+        EntityRecord::capture_subtree(world, root, &mut records);
+        crate::scene::model::register_meshes(&mut self.scene.world, &resolved, model);
+        let warnings = model.warnings.clone();
+        self.scene.world.resource_mut::<crate::scene::SceneWarnings>().0.extend(warnings);
+        records
+    }
+
+    /// Spawns copies of the clipboard with fresh ids, names and model id ranges; selects the
+    /// copies' roots and returns them.
+    fn paste_ops(&mut self, tx: &mut Tx, clipboard: &Clipboard, offset: DVec3) -> Result<Vec<u64>, EditError> {
+        let mut next = self.next_id();
+        let mut new_id: HashMap<u64, u64> = HashMap::new();
+        // Each model root keeps its nodes' offsets from its first id.
+        let mut first_of: HashMap<u64, (u64, u64)> = HashMap::new();
+        for r in &clipboard.records {
+            if r.model_node.is_some() {
+                continue;
+            }
+            new_id.insert(r.id, next);
+            next += 1;
+            if let Some(root) = &r.model_root {
+                let span = clipboard
+                    .records
+                    .iter()
+                    .filter(|n| n.model_node.as_ref().is_some_and(|m| m.root == r.id))
+                    .map(|n| n.id.saturating_sub(root.first_id) + 1)
+                    .max()
+                    .unwrap_or(0)
+                    .max(root.keys.len() as u64);
+                first_of.insert(r.id, (root.first_id, next));
+                next += span;
+            }
+        }
+        for r in &clipboard.records {
+            if let Some(node) = &r.model_node
+                && let Some(&(old_first, new_first)) = first_of.get(&node.root)
+            {
+                new_id.insert(r.id, new_first + r.id.saturating_sub(old_first));
+            }
+        }
+        let mut names = self.names();
+        let mut records = Vec::with_capacity(clipboard.records.len());
+        let mut roots = Vec::new();
+        for r in &clipboard.records {
+            let Some(&id) = new_id.get(&r.id) else { continue };
+            let mut copy = r.clone();
+            copy.id = id;
+            match r.parent.and_then(|p| new_id.get(&p)) {
+                Some(&p) => copy.parent = Some(p),
+                None => {
+                    copy.parent = r.parent.filter(|p| self.entity(*p).is_some());
+                    copy.transform.translation += offset;
+                    if let Some(name) = &copy.name {
+                        let name = if names.contains(name) { numbered(name, |n| names.contains(n)) } else { name.clone() };
+                        names.insert(name.clone());
+                        copy.name = Some(name);
+                    }
+                    roots.push(id);
+                }
+            }
+            if let Some(root) = &mut copy.model_root
+                && let Some(&(_, new_first)) = first_of.get(&r.id)
+            {
+                root.first_id = new_first;
+            }
+            if let Some(node) = &mut copy.model_node
+                && let Some(&root) = new_id.get(&node.root)
+            {
+                node.root = root;
+            }
+            records.push(copy);
+        }
+        tx.run(&mut self.scene.world, Op::Spawn(records))?;
+        self.selection.clone_from(&roots);
+        Ok(roots)
+    }
+
+    /// Moves entities under `parent` (or to the top level), each keeping its world transform.
+    fn reparent_ops(&mut self, tx: &mut Tx, ids: &[u64], parent: Option<u64>) -> Result<String, EditError> {
+        let parent_entity = match parent {
+            Some(p) => Some(self.entity(p).ok_or_else(|| EditError::Refused(format!("no entity {p}")))?),
+            None => None,
+        };
+        let ids: Vec<u64> = ids.iter().copied().filter(|id| Some(*id) != parent).collect();
+        if ids.is_empty() {
+            return Err(EditError::Refused("nothing to parent".into()));
+        }
+        let world_from_parent =
+            parent_entity.map_or(glam::DAffine3::IDENTITY, |p| world_from_local(&self.scene.world, p));
+        let mut ops = Vec::new();
+        for &id in &ids {
+            if self.is_model_node(id) {
+                return Err(EditError::Refused(format!(
+                    "{} is part of an imported model and keeps its place in the model; move the model's root instead",
+                    self.display_name(id)
+                )));
+            }
+            let entity = self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?;
+            let mut at = parent_entity;
+            while let Some(e) = at {
+                if e == entity {
+                    return Err(EditError::Refused(format!(
+                        "{} cannot be moved under itself or what is below it",
+                        self.display_name(id)
+                    )));
+                }
+                at = self.scene.world.get::<ChildOf>(e).map(ChildOf::parent);
+            }
+            let current_parent = self.scene.world.get::<ChildOf>(entity).map(ChildOf::parent);
+            if current_parent == parent_entity {
+                continue;
+            }
+            let local = world_from_parent.inverse() * world_from_local(&self.scene.world, entity);
+            let (scale, rotation, translation) = local.to_scale_rotation_translation();
+            ops.push(Op::Parent { id, parent, transform: Transform { translation, rotation: rotation.normalize(), scale } });
+        }
+        for op in ops {
+            tx.run(&mut self.scene.world, op)?;
+        }
+        Ok(match parent {
+            Some(p) => format!("{} to {}", self.label_for_many("Parent", &ids), self.display_name(p)),
+            None => self.label_for_many("Clear parent of", &ids),
+        })
+    }
+
+    /// "Delete Cube", "Delete 3 entities".
+    fn label_for_many(&self, verb: &str, ids: &[u64]) -> String {
+        match ids {
+            [one] => format!("{verb} {}", self.display_name(*one)),
+            many => format!("{verb} {} entities", many.len()),
         }
     }
 
-    /// Hides or shows an entity (and what is below it).
-    pub fn set_hidden(&mut self, id: u64, hidden: bool) -> Result<(), EditError> {
-        let entity = self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?;
-        let mut e = self.scene.world.entity_mut(entity);
-        if hidden {
-            e.insert(Hidden);
-        } else {
-            e.remove::<Hidden>();
+    /// The label of a step of value sets: what changed, and whose.
+    fn label_for_sets(&self, forward: &[Op], inverse: &[Op]) -> String {
+        let mut verbs = Vec::new();
+        let mut ids = Vec::new();
+        for (f, i) in forward.iter().zip(inverse) {
+            let (Op::Set { id, value: new }, Op::Set { value: old, .. }) = (f, i) else { continue };
+            let verb = match (new, old) {
+                (Property::Transform(a), Property::Transform(b)) => {
+                    match (a.translation != b.translation, a.rotation != b.rotation, a.scale != b.scale) {
+                        (true, false, false) => "Move",
+                        (false, true, false) => "Rotate",
+                        (false, false, true) => "Scale",
+                        _ => "Transform",
+                    }
+                }
+                (Property::Material(_), _) => "Edit the material of",
+                (Property::Light(_), _) => "Edit the light",
+                (Property::Camera(_), _) => "Edit the camera",
+                (Property::Name(n), Property::Name(o)) => {
+                    if forward.len() <= 2 {
+                        return format!("Rename {} to {n}", if o.is_empty() { format!("entity {id}") } else { o.clone() });
+                    }
+                    "Rename"
+                }
+                (Property::Hidden(true), _) => "Hide",
+                (Property::Hidden(false), _) => "Show",
+                _ => "Change",
+            };
+            if !verbs.contains(&verb) {
+                verbs.push(verb);
+            }
+            if !ids.contains(id) {
+                ids.push(*id);
+            }
         }
-        self.commit(if hidden { "Hide" } else { "Show" });
-        Ok(())
+        let verb = if verbs.len() == 1 { verbs[0] } else { "Change" };
+        self.label_for_many(verb, &ids)
+    }
+
+    /// The entities at the top of the hierarchy, by id.
+    fn roots(&mut self) -> Vec<u64> {
+        let world = &mut self.scene.world;
+        let mut roots: Vec<u64> = world
+            .query_filtered::<&EntityId, bevy_ecs::query::Without<ChildOf>>()
+            .iter(world)
+            .map(|id| id.0)
+            .collect();
+        roots.sort_unstable();
+        roots
     }
 
     /// The top-level entities and each entity's children, ordered by id, for the outliner.
@@ -654,6 +849,105 @@ impl Document {
             children.insert(entity, kids.into_iter().map(|(_, e)| e).collect());
         }
         (roots.into_iter().map(|(_, e)| e).collect(), children)
+    }
+}
+
+/// Ops applied so far by one edit, with their inverses, so a refusal half-way undoes them.
+#[derive(Default)]
+struct Tx {
+    forward: Vec<Op>,
+    /// In the order they were made (the reverse of the order that undoes them).
+    inverse: Vec<Op>,
+}
+
+impl Tx {
+    fn run(&mut self, world: &mut bevy_ecs::world::World, op: Op) -> Result<(), EditError> {
+        let inverse = op.clone().apply(world).map_err(EditError::Refused)?;
+        self.forward.push(op);
+        self.inverse.push(inverse);
+        Ok(())
+    }
+
+    fn inverse_in_order(&self) -> Vec<Op> {
+        self.inverse.clone()
+    }
+
+    fn rollback(self, world: &mut bevy_ecs::world::World) {
+        for undo in self.inverse.into_iter().rev() {
+            if let Err(e) = undo.apply(world) {
+                tracing::error!("rolling back a refused edit failed: {e}");
+            }
+        }
+    }
+
+    /// The ops, and the ops that undo them in the order they are applied.
+    fn finish(self) -> (Vec<Op>, Vec<Op>) {
+        let mut inverse = self.inverse;
+        inverse.reverse();
+        (self.forward, inverse)
+    }
+}
+
+/// Whether value sets put back exactly what was there (`inverse` in either order).
+fn same_values(forward: &[Op], inverse: &[Op]) -> bool {
+    forward.iter().all(|f| match f {
+        Op::Set { .. } | Op::Settings(_) => inverse.iter().any(|i| i.set_key() == f.set_key() && i == f),
+        _ => false,
+    })
+}
+
+/// The record of a new entity of `kind`.
+fn new_entity_record(kind: NewEntity, id: u64, name: &str, position: DVec3) -> EntityRecord {
+    // Lights and cameras look forward and down, as new lights do in Godot and Blender.
+    let rotation = match kind {
+        NewEntity::Light(_) => DQuat::from_euler(glam::EulerRot::YXZ, 0.4, -0.9, 0.0),
+        _ => DQuat::IDENTITY,
+    };
+    let mut record = EntityRecord::new(id, name, Transform { translation: position, rotation, scale: DVec3::ONE });
+    match kind {
+        NewEntity::Primitive(shape) => {
+            let shading = if matches!(shape, Shape::Cube | Shape::Plane) { Shading::Flat } else { Shading::Smooth };
+            record.mesh = Some(MeshKey::Ref(MeshRef::Primitive { shape, shading }));
+            record.material = Some(PhongMaterial::default());
+        }
+        NewEntity::Light(kind) => {
+            let attenuation = match kind {
+                LightKind::Directional => Attenuation::NONE,
+                _ => Attenuation { constant: 1.0, linear: 0.09, quadratic: 0.032 },
+            };
+            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation });
+        }
+        NewEntity::Camera => record.camera = Some(Camera::default()),
+        NewEntity::Empty => {}
+    }
+    record
+}
+
+/// A function rewriting a path relative to `from` to one relative to `to`.
+fn rebaser(from: &Path, to: &Path) -> impl Fn(&mut String) + use<> {
+    let (from, to) = (from.to_path_buf(), canonical(to));
+    move |path: &mut String| {
+        let absolute = canonical(&from.join(&*path));
+        if let Some(relative) = pathdiff::diff_paths(&absolute, &to) {
+            *path = relative.to_string_lossy().replace('\\', "/");
+        }
+    }
+}
+
+/// Rewrites the model and texture paths of `file`.
+fn rebase_file(file: &mut SceneFile, rebase: &dyn Fn(&mut String)) {
+    for entity in &mut file.entities {
+        if let Some(model) = &mut entity.model {
+            rebase(&mut model.path);
+            for node in &mut model.nodes {
+                if let Some(texture) = node.material.as_mut().and_then(|m| m.diffuse_texture.as_mut()) {
+                    rebase(texture);
+                }
+            }
+        }
+        if let Some(texture) = entity.material.as_mut().and_then(|m| m.diffuse_texture.as_mut()) {
+            rebase(texture);
+        }
     }
 }
 
@@ -680,28 +974,4 @@ pub fn folder_of(path: &Path) -> PathBuf {
 
 fn canonical(path: &Path) -> PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
-}
-
-/// Rewrites the model and texture paths of `file` from relative to `from` to relative to `to`.
-fn rebase_paths(file: &mut SceneFile, from: &Path, to: &Path) {
-    let to = canonical(to);
-    let rebase = |path: &mut String| {
-        let absolute = canonical(&from.join(&*path));
-        if let Some(relative) = pathdiff::diff_paths(&absolute, &to) {
-            *path = relative.to_string_lossy().replace('\\', "/");
-        }
-    };
-    for entity in &mut file.entities {
-        if let Some(model) = &mut entity.model {
-            rebase(&mut model.path);
-            for node in &mut model.nodes {
-                if let Some(texture) = node.material.as_mut().and_then(|m| m.diffuse_texture.as_mut()) {
-                    rebase(texture);
-                }
-            }
-        }
-        if let Some(texture) = entity.material.as_mut().and_then(|m| m.diffuse_texture.as_mut()) {
-            rebase(texture);
-        }
-    }
 }

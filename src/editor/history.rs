@@ -1,132 +1,223 @@
-//! Undo and redo: one entry per user action, each holding the scene file the action left and
-//! the selection before and after it. Undo restores the entry before, with the selection the
-//! user had when the action began; redo restores the selection the action left. A new action
-//! drops the redo tail.
-//!
-//! Entries are whole scene files (RON text), not diffs: a scene refers to its models by path
-//! and stores only what differs from them, so an entry is small, and restoring one is the same
-//! code path as opening a file, which the scene-file tests already hold byte-identical.
+//! Undo and redo: one step per user action, each holding the ops the action applied and their
+//! inverses (see [`super::edit`]), never a copy of the scene. Undo applies a step's inverse to
+//! the live world, redo its ops, so both cost what the step changed. Each step also keeps the
+//! selection before and after it: undo restores the selection the user had when the action
+//! began, redo the one it left. A new action drops the redo tail.
 
-use std::sync::Arc;
+use super::edit::Op;
 
-/// One state of the document.
+/// One user action.
 #[derive(Clone, Debug, PartialEq)]
-pub struct HistoryEntry {
+pub struct Step {
     /// What the action was ("Move Cube"), for the Edit menu and the History panel.
     pub label: String,
-    /// The scene file after the action.
-    pub snapshot: Arc<str>,
-    /// Entity ids selected after the action.
-    pub selection: Vec<u64>,
+    /// The ops the action applied, in order.
+    pub(crate) forward: Vec<Op>,
+    /// The ops that undo it, in the order they are applied.
+    pub(crate) inverse: Vec<Op>,
     /// Entity ids selected when the action began.
     pub selection_before: Vec<u64>,
+    /// Entity ids selected after the action.
+    pub selection_after: Vec<u64>,
+    /// Names the state after this step, for telling whether the document is as saved.
+    serial: u64,
 }
 
-/// The list of states and where the document is in it.
+impl Step {
+    /// Heap bytes the step holds, its own size included.
+    pub fn heap_bytes(&self) -> usize {
+        size_of::<Self>()
+            + self.label.capacity()
+            + self.forward.iter().chain(&self.inverse).map(Op::heap_bytes).sum::<usize>()
+            + (self.selection_before.capacity() + self.selection_after.capacity()) * size_of::<u64>()
+    }
+}
+
+/// The steps and where the document is among them.
 #[derive(Clone, Debug)]
 pub struct History {
-    entries: Vec<HistoryEntry>,
-    current: usize,
-    /// At most this many entries are kept; the oldest go first.
-    limit: usize,
+    steps: Vec<Step>,
+    /// Steps applied: `steps[..applied]` are done, the rest can be redone.
+    applied: usize,
+    /// The state before the first kept step (the file as opened, or after steps dropped for room).
+    base_serial: u64,
+    next_serial: u64,
+    /// At most this many steps are kept; the oldest go first.
+    pub limit_steps: usize,
+    /// At most about this many bytes of steps are kept; the oldest go first.
+    pub limit_bytes: usize,
+    bytes: usize,
+}
+
+impl Default for History {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl History {
-    /// A history whose first state is `snapshot` (the file as opened).
-    pub fn new(snapshot: Arc<str>, selection: Vec<u64>) -> Self {
-        let first = HistoryEntry { label: "Open".into(), snapshot, selection_before: selection.clone(), selection };
-        Self { entries: vec![first], current: 0, limit: 500 }
+    pub fn new() -> Self {
+        Self {
+            steps: Vec::new(),
+            applied: 0,
+            base_serial: 0,
+            next_serial: 1,
+            limit_steps: 10_000,
+            limit_bytes: 256 << 20,
+            bytes: 0,
+        }
     }
 
-    pub fn current(&self) -> &HistoryEntry {
-        &self.entries[self.current]
+    /// Names the current state: equal serials are the same state of the document.
+    pub fn serial(&self) -> u64 {
+        if self.applied == 0 { self.base_serial } else { self.steps[self.applied - 1].serial }
     }
 
+    /// The index of the current state in [`History::labels`] (0: as opened).
     pub fn current_index(&self) -> usize {
-        self.current
+        self.applied
     }
 
-    pub fn entries(&self) -> &[HistoryEntry] {
-        &self.entries
+    /// "Open", then each step's label.
+    pub fn labels(&self) -> impl Iterator<Item = &str> {
+        std::iter::once("Open").chain(self.steps.iter().map(|s| s.label.as_str()))
     }
 
-    /// Records a new state after the current one, dropping anything that could be redone.
-    /// Returns false (and records nothing) when the state is the current one: an action that
-    /// changed nothing is not a step.
-    pub fn push(&mut self, label: String, snapshot: Arc<str>, selection_before: Vec<u64>, selection: Vec<u64>) -> bool {
-        if *snapshot == *self.current().snapshot {
-            self.entries[self.current].selection = selection;
-            return false;
+    /// Number of states ("Open" and every step).
+    pub fn len(&self) -> usize {
+        self.steps.len() + 1
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Heap bytes of every step kept.
+    pub fn heap_bytes(&self) -> usize {
+        self.bytes
+    }
+
+    /// Records a step after the current state, dropping anything that could be redone.
+    pub fn push(&mut self, label: String, forward: Vec<Op>, inverse: Vec<Op>, before: Vec<u64>, after: Vec<u64>) {
+        for dropped in self.steps.drain(self.applied..) {
+            self.bytes -= dropped.heap_bytes();
         }
-        self.entries.truncate(self.current + 1);
-        self.entries.push(HistoryEntry { label, snapshot, selection, selection_before });
-        if self.entries.len() > self.limit {
-            self.entries.remove(0);
+        let step = Step {
+            label,
+            forward,
+            inverse,
+            selection_before: before,
+            selection_after: after,
+            serial: self.next_serial,
+        };
+        self.next_serial += 1;
+        self.bytes += step.heap_bytes();
+        self.steps.push(step);
+        while self.steps.len() > self.limit_steps || (self.bytes > self.limit_bytes && self.steps.len() > 1) {
+            let oldest = self.steps.remove(0);
+            self.bytes -= oldest.heap_bytes();
+            self.base_serial = oldest.serial;
         }
-        self.current = self.entries.len() - 1;
-        true
+        self.applied = self.steps.len();
     }
 
-    /// The entry undo would go back to, if any.
+    /// Updates the selection the current step left (a selection change after it).
+    pub fn set_selection_after(&mut self, selection: &[u64]) {
+        if self.applied > 0 {
+            selection.clone_into(&mut self.steps[self.applied - 1].selection_after);
+        }
+    }
+
     pub fn can_undo(&self) -> bool {
-        self.current > 0
+        self.applied > 0
     }
 
     pub fn can_redo(&self) -> bool {
-        self.current + 1 < self.entries.len()
+        self.applied < self.steps.len()
     }
 
     /// The label of the action undo would revert.
     pub fn undo_label(&self) -> Option<&str> {
-        self.can_undo().then(|| self.entries[self.current].label.as_str())
+        self.can_undo().then(|| self.steps[self.applied - 1].label.as_str())
     }
 
     pub fn redo_label(&self) -> Option<&str> {
-        self.can_redo().then(|| self.entries[self.current + 1].label.as_str())
+        self.can_redo().then(|| self.steps[self.applied].label.as_str())
     }
 
-    /// Moves to entry `index`; returns its scene and the selection to restore (going back: the
-    /// one the next action began with; going forward: the one the action left), or `None` when
-    /// out of range or already there.
-    pub fn jump(&mut self, index: usize) -> Option<(Arc<str>, Vec<u64>)> {
-        if index >= self.entries.len() || index == self.current {
-            return None;
-        }
-        let back = index < self.current;
-        self.current = index;
-        let selection =
-            if back { self.entries[index + 1].selection_before.clone() } else { self.entries[index].selection.clone() };
-        Some((self.entries[index].snapshot.clone(), selection))
+    /// The step undo would revert, moving back over it.
+    pub(crate) fn step_back(&mut self) -> Option<&Step> {
+        self.applied = self.applied.checked_sub(1)?;
+        Some(&self.steps[self.applied])
+    }
+
+    /// The step redo would apply, moving forward over it.
+    pub(crate) fn step_forward(&mut self) -> Option<&Step> {
+        let step = self.steps.get(self.applied)?;
+        self.applied += 1;
+        Some(step)
+    }
+
+    /// Moves the current state back by one without applying anything (a step whose undo failed).
+    pub(crate) fn unstep_forward(&mut self) {
+        self.applied -= 1;
+    }
+
+    pub(crate) fn unstep_back(&mut self) {
+        self.applied += 1;
+    }
+
+    /// Every op kept, for rewriting the paths they hold (Save as into another folder).
+    pub(crate) fn ops_mut(&mut self) -> impl Iterator<Item = &mut Op> {
+        self.steps.iter_mut().flat_map(|s| s.forward.iter_mut().chain(s.inverse.iter_mut()))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::components::Transform;
 
-    fn text(s: &str) -> Arc<str> {
-        s.into()
+    fn op(x: f64) -> Op {
+        Op::Set {
+            id: 1,
+            value: super::super::edit::Property::Transform(Transform::from_translation(glam::DVec3::splat(x))),
+        }
     }
 
     #[test]
     fn undo_redo_and_a_new_action_drops_the_redo_tail() {
-        let mut history = History::new(text("a"), vec![]);
+        let mut history = History::new();
         assert!(!history.can_undo());
-        assert!(history.push("one".into(), text("b"), vec![], vec![1]));
-        assert!(history.push("two".into(), text("c"), vec![1, 5], vec![2]));
-        assert!(!history.push("nothing".into(), text("c"), vec![2], vec![3]), "an unchanged state is not a step");
+        let opened = history.serial();
+        history.push("one".into(), vec![op(1.0)], vec![op(0.0)], vec![], vec![1]);
+        history.push("two".into(), vec![op(2.0)], vec![op(1.0)], vec![1, 5], vec![2]);
+        let after_two = history.serial();
         assert_eq!(history.undo_label(), Some("two"));
-        // Undo "two": its scene before, and the selection "two" began with.
-        assert_eq!(history.jump(1).unwrap(), (text("b"), vec![1, 5]));
+        let back = history.step_back().unwrap();
+        assert_eq!((back.inverse.clone(), back.selection_before.clone()), (vec![op(1.0)], vec![1, 5]));
         assert_eq!(history.redo_label(), Some("two"));
-        // Redo "two": the selection it left (as last updated).
-        assert_eq!(history.jump(2).unwrap(), (text("c"), vec![3]));
-        history.jump(1);
-        assert!(history.push("three".into(), text("d"), vec![], vec![]));
+        assert_eq!(history.step_forward().unwrap().forward, vec![op(2.0)]);
+        assert_eq!(history.serial(), after_two);
+        history.step_back();
+        history.push("three".into(), vec![op(3.0)], vec![op(1.0)], vec![], vec![]);
         assert!(!history.can_redo());
-        let labels: Vec<&str> = history.entries().iter().map(|e| e.label.as_str()).collect();
-        assert_eq!(labels, ["Open", "one", "three"]);
-        assert_eq!(history.jump(0).unwrap().0, text("a"));
-        assert!(history.jump(7).is_none());
+        assert_ne!(history.serial(), after_two, "a new step is a new state");
+        assert_eq!(history.labels().collect::<Vec<_>>(), ["Open", "one", "three"]);
+        history.step_back();
+        history.step_back();
+        assert_eq!(history.serial(), opened);
+        assert!(history.step_back().is_none());
+    }
+
+    #[test]
+    fn the_oldest_steps_go_when_the_history_is_full() {
+        let mut history = History { limit_steps: 3, ..History::new() };
+        for i in 0..5 {
+            history.push(format!("{i}"), vec![op(f64::from(i))], vec![op(0.0)], vec![], vec![]);
+        }
+        assert_eq!(history.labels().collect::<Vec<_>>(), ["Open", "2", "3", "4"]);
+        let kept: usize = history.steps.iter().map(Step::heap_bytes).sum();
+        assert_eq!(history.heap_bytes(), kept);
     }
 }

@@ -93,6 +93,9 @@ pub struct EditorSettings {
     pub layout: String,
     /// Scene files opened or saved, most recent first.
     pub recent: Vec<PathBuf>,
+    /// The folder the last model was imported from (the Import dialog opens there).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_import_dir: Option<PathBuf>,
 }
 
 impl EditorSettings {
@@ -187,7 +190,7 @@ mod tests {
         assert_eq!(layout_names(&dir), ["default", "lighting", "my layout"]);
         assert_eq!(to_ron(&load_layout(&dir, "my layout").unwrap()), to_ron(&lighting_layout()));
         assert!(load_layout(&dir, "missing").is_err());
-        let mut settings = EditorSettings { layout: "my layout".into(), recent: Vec::new() };
+        let mut settings = EditorSettings { layout: "my layout".into(), recent: Vec::new(), last_import_dir: None };
         settings.add_recent(Path::new("/a.lantern.ron"));
         settings.add_recent(Path::new("/b.lantern.ron"));
         settings.add_recent(Path::new("/a.lantern.ron"));

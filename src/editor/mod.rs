@@ -5,9 +5,14 @@
 pub mod app;
 pub mod autosave;
 pub mod camera;
+mod commands;
+mod dialogs;
 pub mod document;
+pub mod edit;
 pub mod history;
+pub mod import_job;
 pub mod layout;
+mod menus;
 pub mod panels;
 pub mod viewport_panel;
 pub mod window;

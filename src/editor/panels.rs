@@ -7,12 +7,10 @@ use egui::{Color32, RichText};
 use glam::{DQuat, DVec3, EulerRot};
 
 use super::app::{EditorState, Level, Pending};
+use super::document::{Edit, Property};
 use super::viewport_panel::{ViewportGpu, select};
 use crate::import::is_model_path;
-use crate::scene::components::{
-    Attenuation, Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
-};
-use crate::scene::file::{CutoffDeg, FovDeg, NonNegative, Positive};
+use crate::scene::components::{Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 
 /// An icon per kind of entity.
@@ -57,14 +55,13 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             dropped = Some((*id, None));
         }
         if rest.clicked() {
-            state.doc.selection.clear();
+            state.doc.select(Vec::new());
         }
     });
     if let Some((id, parent)) = dropped
         && parent != Some(id)
-        && let Err(e) = state.doc.reparent(id, parent)
     {
-        state.error(e.to_string());
+        state.apply(Edit::Reparent { ids: vec![id], parent });
     }
 }
 
@@ -83,10 +80,8 @@ fn outliner_row(
     ui.horizontal(|ui| {
         ui.add_space(depth as f32 * 14.0);
         let eye = if hidden { "◌" } else { "👁" };
-        if ui.small_button(eye).on_hover_text(if hidden { "Show" } else { "Hide" }).clicked()
-            && let Err(e) = state.doc.set_hidden(id, !hidden)
-        {
-            state.error(e.to_string());
+        if ui.small_button(eye).on_hover_text(if hidden { "Show" } else { "Hide" }).clicked() {
+            state.apply(Edit::Set { id, value: Property::Hidden(!hidden) });
         }
         ui.label(icon);
         if let Some((rename_id, text)) = &mut state.renaming
@@ -98,7 +93,7 @@ fn outliner_row(
                 let text = text.trim().to_owned();
                 state.renaming = None;
                 if ui.input(|i| !i.key_pressed(egui::Key::Escape)) && !text.is_empty() && text != name {
-                    let _ = state.doc.rename(id, &text);
+                    state.apply(Edit::Set { id, value: Property::Name(text) });
                 }
             }
             return;
@@ -112,7 +107,8 @@ fn outliner_row(
             state.renaming = Some((id, name.clone()));
         } else if response.clicked() {
             let modifiers = ui.input(|i| i.modifiers);
-            select(&mut state.doc.selection, Some(id), modifiers.shift || modifiers.command);
+            let selection = select(&state.doc.selection, Some(id), modifiers.shift || modifiers.command);
+            state.doc.select(selection);
         }
         if let Some(child) = response.dnd_release_payload::<u64>()
             && *child != id
@@ -130,23 +126,24 @@ pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
         return;
     };
     let Some(entity) = state.doc.entity(id) else { return };
+    // A refused value's message belongs to the entity it was typed for.
+    if state.inspector_error.as_ref().is_some_and(|(field, _)| !field.starts_with(&format!("{id}/"))) {
+        state.inspector_error = None;
+    }
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         if state.doc.selection.len() > 1 {
             ui.label(format!("{} selected; showing the active one", state.doc.selection.len()));
         }
-        if let Some(message) = &state.inspector_error {
-            ui.colored_label(Color32::from_rgb(255, 110, 90), message);
-        }
         name_field(ui, state, entity, id);
-        transform_section(ui, state, entity);
+        transform_section(ui, state, entity, id);
         if state.doc.scene.world.get::<PhongMaterial>(entity).is_some() {
-            material_section(ui, state, entity);
+            material_section(ui, state, entity, id);
         }
         if state.doc.scene.world.get::<Light>(entity).is_some() {
-            light_section(ui, state, entity);
+            light_section(ui, state, entity, id);
         }
         if state.doc.scene.world.get::<Camera>(entity).is_some() {
-            camera_section(ui, state, entity);
+            camera_section(ui, state, entity, id);
         }
         if let Some(mesh) = state.doc.scene.world.get::<MeshComponent>(entity) {
             ui.separator();
@@ -166,114 +163,137 @@ fn name_field(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u6
     ui.horizontal(|ui| {
         ui.label(format!("Id {id}"));
         ui.label("Name");
+        // Each keystroke renames live; the whole typing is one step when the field loses focus.
         if ui.text_edit_singleline(&mut name).changed() {
-            state.doc.set_name(entity, &name);
-            state.pending_edit = Some("Rename".into());
+            live(state, id, "Name", Property::Name(name.clone()));
         }
     });
 }
 
-/// A labelled number field; returns the new value when the user changed it. The label is the
-/// field's accessible name, so UI tests find it by label.
-fn number(ui: &mut egui::Ui, label: &str, value: f64, speed: f64) -> Option<f64> {
-    let mut v = value;
-    let changed = ui
-        .horizontal(|ui| {
-            let l = ui.label(label);
-            ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(6)).labelled_by(l.id).changed()
-        })
-        .inner;
-    (changed && v != value).then_some(v)
+/// Where a refused value's message is kept: the entity and the field's label.
+fn field_key(id: u64, label: &str) -> String {
+    format!("{id}/{label}")
 }
 
-fn vec3_row(ui: &mut egui::Ui, label: &str, value: DVec3, speed: f64) -> Option<DVec3> {
-    let mut v = value;
-    let mut changed = false;
-    ui.horizontal(|ui| {
-        ui.label(label);
-        for (axis, c) in ["X", "Y", "Z"].iter().zip([&mut v.x, &mut v.y, &mut v.z]) {
-            ui.label(*axis);
-            changed |= ui.add(egui::DragValue::new(c).speed(speed).max_decimals(5)).changed();
-        }
-    });
-    (changed && v != value).then_some(v)
-}
-
-/// Sets a value after checking it; a refused value leaves the component alone with a message.
-fn apply<T>(state: &mut EditorState, label: &str, checked: Result<T, String>, set: impl FnOnce(&mut EditorState, T)) {
-    match checked {
-        Ok(v) => {
-            set(state, v);
-            state.inspector_error = None;
-            state.pending_edit = Some(label.to_owned());
-        }
-        Err(message) => {
-            let text = format!("{label}: {message}; the value was not changed");
-            state.inspector_error = Some(text);
+/// Applies a value from a field as part of a live edit (a drag, or a typed value on Enter);
+/// a refused value changes nothing and its message goes next to the field.
+fn live(state: &mut EditorState, id: u64, label: &str, value: Property) {
+    match state.doc.apply_live(Edit::Set { id, value }) {
+        Ok(()) => state.inspector_error = None,
+        Err(e) => {
+            state.inspector_error = Some((field_key(id, label), format!("{label}: {e}; the value was not changed")));
         }
     }
 }
 
-fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
+/// Shows the message for a refused value beside the field's row, floating, so no field moves.
+fn field_message(ui: &egui::Ui, state: &EditorState, id: u64, label: &str, row: egui::Rect) {
+    let Some((field, message)) = &state.inspector_error else { return };
+    if *field != field_key(id, label) {
+        return;
+    }
+    egui::Area::new(egui::Id::new(("lantern_field_message", field)))
+        .order(egui::Order::Tooltip)
+        .fixed_pos(row.left_bottom() + egui::vec2(0.0, 2.0))
+        .interactable(false)
+        .show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.set_max_width(row.width().max(200.0));
+                ui.colored_label(Color32::from_rgb(255, 110, 90), message);
+            });
+        });
+}
+
+/// A labelled number field; returns the new value when the user changed it: while dragging,
+/// or once when a typed value is confirmed (Enter or leaving the field), never per keystroke.
+/// The label is the field's accessible name, so UI tests find it by label.
+fn number(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: f64, speed: f64) -> Option<f64> {
+    let mut v = value;
+    let response = ui.horizontal(|ui| {
+        let refused = state.inspector_error.as_ref().is_some_and(|(f, _)| *f == field_key(id, label));
+        let text = if refused { RichText::new(label).color(Color32::from_rgb(255, 110, 90)) } else { RichText::new(label) };
+        let l = ui.label(text);
+        ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(6).update_while_editing(false)).labelled_by(l.id)
+    });
+    field_message(ui, state, id, label, response.response.rect);
+    (response.inner.changed() && v != value).then_some(v)
+}
+
+fn vec3_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: DVec3, speed: f64) -> Option<DVec3> {
+    let mut v = value;
+    let mut changed = false;
+    let row = ui.horizontal(|ui| {
+        ui.label(label);
+        for (axis, c) in ["X", "Y", "Z"].iter().zip([&mut v.x, &mut v.y, &mut v.z]) {
+            let l = ui.label(*axis);
+            changed |= ui
+                .add(egui::DragValue::new(c).speed(speed).max_decimals(5).update_while_editing(false))
+                .labelled_by(l.id)
+                .changed();
+        }
+    });
+    field_message(ui, state, id, label, row.response.rect);
+    (changed && v != value).then_some(v)
+}
+
+fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
     let Some(t) = state.doc.scene.world.get::<Transform>(entity).copied() else { return };
     ui.separator();
     ui.strong("Transform");
-    if let Some(v) = vec3_row(ui, "Position", t.translation, 0.01) {
-        state.doc.scene.world.entity_mut(entity).insert(Transform { translation: v, ..t });
-        state.pending_edit = Some("Move".into());
+    if let Some(v) = vec3_row(ui, state, id, "Position", t.translation, 0.01) {
+        live(state, id, "Position", Property::Transform(Transform { translation: v, ..t }));
     }
     // Euler degrees shown (XYZ, as Blender), the quaternion stored.
     let (x, y, z) = t.rotation.to_euler(EulerRot::XYZ);
     let euler = DVec3::new(x, y, z) * (180.0 / std::f64::consts::PI);
-    if let Some(v) = vec3_row(ui, "Rotation", euler, 0.5) {
+    if let Some(v) = vec3_row(ui, state, id, "Rotation", euler, 0.5) {
         let r = v * (std::f64::consts::PI / 180.0);
         let rotation = DQuat::from_euler(EulerRot::XYZ, r.x, r.y, r.z).normalize();
-        state.doc.scene.world.entity_mut(entity).insert(Transform { rotation, ..t });
-        state.pending_edit = Some("Rotate".into());
+        live(state, id, "Rotation", Property::Transform(Transform { rotation, ..t }));
     }
-    if let Some(v) = vec3_row(ui, "Scale", t.scale, 0.01) {
-        let checked = if v.is_finite() { Ok(v) } else { Err("expected finite numbers".to_owned()) };
-        apply(state, "Scale", checked, |s, v| {
-            s.doc.scene.world.entity_mut(entity).insert(Transform { scale: v, ..t });
-        });
+    if let Some(v) = vec3_row(ui, state, id, "Scale", t.scale, 0.01) {
+        live(state, id, "Scale", Property::Transform(Transform { scale: v, ..t }));
     }
 }
 
-fn color_row(ui: &mut egui::Ui, label: &str, value: DVec3) -> Option<DVec3> {
+/// A colour with a picker and three number fields. Only channels the user changed take a new
+/// value: the picker works in f32, and a channel it merely round-tripped keeps its f64 value.
+fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: DVec3) -> Option<DVec3> {
     let mut v = value;
     let mut changed = false;
-    ui.horizontal(|ui| {
+    let row = ui.horizontal(|ui| {
         let l = ui.label(label);
         if v.max_element() <= 1.0 {
-            let mut rgb = v.as_vec3().to_array();
+            let before = v.as_vec3().to_array();
+            let mut rgb = before;
             if ui.color_edit_button_rgb(&mut rgb).labelled_by(l.id).changed() {
-                v = glam::Vec3::from(rgb).as_dvec3();
-                changed = true;
+                for (channel, (new, old)) in rgb.iter().zip(before).enumerate() {
+                    if *new != old {
+                        v[channel] = f64::from(*new);
+                        changed = true;
+                    }
+                }
             }
         }
         for (c, name) in [&mut v.x, &mut v.y, &mut v.z].into_iter().zip(["R", "G", "B"]) {
             ui.label(name);
-            changed |= ui.add(egui::DragValue::new(c).speed(0.005).max_decimals(4)).changed();
+            changed |= ui
+                .add(egui::DragValue::new(c).speed(0.005).max_decimals(4).update_while_editing(false))
+                .changed();
         }
     });
+    field_message(ui, state, id, label, row.response.rect);
     (changed && v != value).then_some(v)
 }
 
-fn check_color(v: DVec3) -> Result<DVec3, String> {
-    if v.is_finite() && v.min_element() >= 0.0 { Ok(v) } else { Err(format!("expected finite values >= 0, found {v}")) }
-}
-
-fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
+fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
     let Some(m) = state.doc.scene.world.get::<PhongMaterial>(entity).cloned() else { return };
     ui.separator();
     ui.strong("Phong material");
-    let set = |state: &mut EditorState, m: PhongMaterial| {
-        state.doc.scene.world.entity_mut(entity).insert(m);
-    };
     for (label, value) in
         [("Ambient k_a", m.ambient), ("Diffuse k_d", m.diffuse), ("Specular k_s", m.specular), ("Emissive", m.emissive)]
     {
-        if let Some(v) = color_row(ui, label, value) {
+        if let Some(v) = color_row(ui, state, id, label, value) {
             let mut new = m.clone();
             match label {
                 "Ambient k_a" => new.ambient = v,
@@ -281,25 +301,21 @@ fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) 
                 "Specular k_s" => new.specular = v,
                 _ => new.emissive = v,
             }
-            apply(state, label, check_color(v).map(|_| new), set);
+            live(state, id, label, Property::Material(Box::new(new)));
         }
     }
-    if let Some(v) = number(ui, "Shininess", m.shininess, 0.5) {
-        let checked = NonNegative::try_from(v).map(|_| PhongMaterial { shininess: v, ..m.clone() });
-        apply(state, "Shininess", checked, set);
+    if let Some(v) = number(ui, state, id, "Shininess", m.shininess, 0.5) {
+        live(state, id, "Shininess", Property::Material(Box::new(PhongMaterial { shininess: v, ..m.clone() })));
     }
     if let Some(t) = &m.diffuse_texture {
         ui.label(format!("Texture: {}", t.path.as_deref().unwrap_or(&t.texture.label)));
     }
 }
 
-fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
+fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
     let Some(light) = state.doc.scene.world.get::<Light>(entity).copied() else { return };
     ui.separator();
     ui.strong("Light");
-    let set = |state: &mut EditorState, l: Light| {
-        state.doc.scene.world.entity_mut(entity).insert(l);
-    };
     let mut kind = light.kind;
     ui.horizontal(|ui| {
         ui.label("Type");
@@ -312,60 +328,43 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
         ui.selectable_value(&mut kind, spot, "Spot");
     });
     if kind != light.kind {
-        apply(state, "Light type", Ok(Light { kind, ..light }), set);
+        state.apply(Edit::Set { id, value: Property::Light(Light { kind, ..light }) });
         return;
     }
-    if let Some(v) = color_row(ui, "Colour", light.color) {
-        apply(state, "Light colour", check_color(v).map(|c| Light { color: c, ..light }), set);
+    if let Some(v) = color_row(ui, state, id, "Colour", light.color) {
+        live(state, id, "Colour", Property::Light(Light { color: v, ..light }));
     }
     if light.kind != LightKind::Directional {
         let a = light.attenuation;
         let fields = [("Constant k_c", a.constant), ("Linear k_l", a.linear), ("Quadratic k_q", a.quadratic)];
         for (label, value) in fields {
-            if let Some(v) = number(ui, label, value, 0.005) {
+            if let Some(v) = number(ui, state, id, label, value, 0.005) {
                 let mut new = a;
                 match label {
                     "Constant k_c" => new.constant = v,
                     "Linear k_l" => new.linear = v,
                     _ => new.quadratic = v,
                 }
-                let checked = check_attenuation(new).map(|attenuation| Light { attenuation, ..light });
-                apply(state, label, checked, set);
+                live(state, id, label, Property::Light(Light { attenuation: new, ..light }));
             }
         }
     }
     if let LightKind::Spot { cutoff_deg, exponent } = light.kind {
-        if let Some(v) = number(ui, "Cutoff", cutoff_deg, 0.2) {
-            let checked =
-                CutoffDeg::try_from(v).map(|c| Light { kind: LightKind::Spot { cutoff_deg: c.0, exponent }, ..light });
-            apply(state, "Cutoff", checked, set);
+        if let Some(v) = number(ui, state, id, "Cutoff", cutoff_deg, 0.2) {
+            let kind = LightKind::Spot { cutoff_deg: v, exponent };
+            live(state, id, "Cutoff", Property::Light(Light { kind, ..light }));
         }
-        if let Some(v) = number(ui, "Exponent", exponent, 0.1) {
-            let checked = NonNegative::try_from(v)
-                .map(|e| Light { kind: LightKind::Spot { cutoff_deg, exponent: e.0 }, ..light });
-            apply(state, "Exponent", checked, set);
+        if let Some(v) = number(ui, state, id, "Exponent", exponent, 0.1) {
+            let kind = LightKind::Spot { cutoff_deg, exponent: v };
+            live(state, id, "Exponent", Property::Light(Light { kind, ..light }));
         }
     }
 }
 
-/// Attenuation terms: each finite and >= 0, not all zero (that would be infinitely bright).
-fn check_attenuation(a: Attenuation) -> Result<Attenuation, String> {
-    for v in [a.constant, a.linear, a.quadratic] {
-        NonNegative::try_from(v)?;
-    }
-    if a.constant == 0.0 && a.linear == 0.0 && a.quadratic == 0.0 {
-        return Err("the three terms cannot all be 0 (the light would be infinitely bright)".into());
-    }
-    Ok(a)
-}
-
-fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
+fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
     let Some(camera) = state.doc.scene.world.get::<Camera>(entity).copied() else { return };
     ui.separator();
     ui.strong("Camera");
-    let set = |state: &mut EditorState, c: Camera| {
-        state.doc.scene.world.entity_mut(entity).insert(c);
-    };
     let mut ortho = matches!(camera.projection, Projection::Orthographic { .. });
     if ui.checkbox(&mut ortho, "Orthographic").changed() {
         let projection = if ortho {
@@ -373,38 +372,30 @@ fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
         } else {
             Projection::Perspective { fov_y_deg: 45.0, near: 0.1 }
         };
-        apply(state, "Projection", Ok(Camera { projection }), set);
+        state.apply(Edit::Set { id, value: Property::Camera(Camera { projection }) });
         return;
     }
+    let set = |state: &mut EditorState, label: &str, projection: Projection| {
+        live(state, id, label, Property::Camera(Camera { projection }));
+    };
     match camera.projection {
         Projection::Perspective { fov_y_deg, near } => {
-            if let Some(v) = number(ui, "Field of view", fov_y_deg, 0.2) {
-                let checked = FovDeg::try_from(v)
-                    .map(|f| Camera { projection: Projection::Perspective { fov_y_deg: f.0, near } });
-                apply(state, "Field of view", checked, set);
+            if let Some(v) = number(ui, state, id, "Field of view", fov_y_deg, 0.2) {
+                set(state, "Field of view", Projection::Perspective { fov_y_deg: v, near });
             }
-            if let Some(v) = number(ui, "Near", near, 0.001) {
-                let checked = Positive::try_from(v)
-                    .map(|n| Camera { projection: Projection::Perspective { fov_y_deg, near: n.0 } });
-                apply(state, "Near", checked, set);
+            if let Some(v) = number(ui, state, id, "Near", near, 0.001) {
+                set(state, "Near", Projection::Perspective { fov_y_deg, near: v });
             }
         }
         Projection::Orthographic { height, near, far } => {
-            if let Some(v) = number(ui, "Height", height, 0.01) {
-                let checked = Positive::try_from(v)
-                    .map(|h| Camera { projection: Projection::Orthographic { height: h.0, near, far } });
-                apply(state, "Height", checked, set);
+            if let Some(v) = number(ui, state, id, "Height", height, 0.01) {
+                set(state, "Height", Projection::Orthographic { height: v, near, far });
             }
-            for (label, value) in [("Near", near), ("Far", far)] {
-                if let Some(v) = number(ui, label, value, 0.01) {
-                    let (n, f) = if label == "Near" { (v, far) } else { (near, v) };
-                    let checked = if n.is_finite() && f.is_finite() && f > n {
-                        Ok(Camera { projection: Projection::Orthographic { height, near: n, far: f } })
-                    } else {
-                        Err(format!("expected finite near < far, found near {n} and far {f}"))
-                    };
-                    apply(state, label, checked, set);
-                }
+            if let Some(v) = number(ui, state, id, "Near", near, 0.01) {
+                set(state, "Near", Projection::Orthographic { height, near: v, far });
+            }
+            if let Some(v) = number(ui, state, id, "Far", far, 0.01) {
+                set(state, "Far", Projection::Orthographic { height, near, far: v });
             }
         }
     }
@@ -412,8 +403,7 @@ fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity) {
     ui.horizontal(|ui| {
         let active = state.doc.scene.settings().active_camera == name;
         if ui.add_enabled(!active && name.is_some(), egui::Button::new("Make active camera")).clicked() {
-            state.doc.scene.world.resource_mut::<crate::scene::SceneSettings>().active_camera.clone_from(&name);
-            state.pending_edit = Some("Set active camera".into());
+            state.apply(Edit::SetActiveCamera(name.clone()));
         }
         if ui.button("View through").clicked() {
             let world = &state.doc.scene.world;
@@ -553,7 +543,7 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
 /// The undo history: click an entry to go back (or forward) to it.
 pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
     let current = state.doc.history.current_index();
-    let labels: Vec<String> = state.doc.history.entries().iter().map(|e| e.label.clone()).collect();
+    let labels: Vec<String> = state.doc.history.labels().map(str::to_owned).collect();
     let mut jump = None;
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         for (i, label) in labels.iter().enumerate() {
@@ -565,6 +555,7 @@ pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
     });
     if let Some(i) = jump {
         state.finish_live_edit_now();
+        state.inspector_error = None;
         state.doc.jump(i);
     }
 }

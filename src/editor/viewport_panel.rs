@@ -12,7 +12,7 @@ use transform_gizmo_egui::math::Transform as GizmoTransform;
 use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoInteraction, GizmoMode, GizmoOrientation};
 
 use super::app::EditorState;
-use super::document::Document;
+use super::document::{Document, Edit, Property};
 use crate::render::overlay::Lines;
 use crate::render::phong::PrepareStats;
 use crate::render::viewport::{ViewportFrame, ViewportRenderer};
@@ -71,7 +71,6 @@ impl Default for ViewportUi {
 pub struct ViewportGpu {
     renderer: ViewportRenderer,
     pub texture_id: Option<egui::TextureId>,
-    generation: u64,
     redraw: Redraw,
     last_view: Option<CameraView>,
     last_size: (u32, u32),
@@ -88,7 +87,6 @@ impl ViewportGpu {
         Self {
             renderer: ViewportRenderer::new(device),
             texture_id: None,
-            generation: u64::MAX,
             redraw: Redraw::default(),
             last_view: None,
             last_size: (0, 0),
@@ -105,18 +103,13 @@ impl ViewportGpu {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         egui_renderer: &mut egui_wgpu::Renderer,
-        state: &mut EditorState,
+        state: &EditorState,
     ) -> bool {
         let size = state.viewport.size_px;
         if size.0 == 0 || size.1 == 0 {
             return false;
         }
         let started = Instant::now();
-        if state.doc.generation != self.generation {
-            self.renderer.scene_replaced(device);
-            self.generation = state.doc.generation;
-            self.redraw = Redraw::default();
-        }
         let view = state.camera.view();
         let lines = overlay_lines(state);
         let requests = RedrawRequests {
@@ -125,15 +118,15 @@ impl ViewportGpu {
             ui: self.last_lines != lines,
             input: false,
         };
-        if !self.redraw.needed(&mut state.doc.scene, requests) {
+        if !self.redraw.needed(&state.doc.scene, requests) {
             return false;
         }
         let background = state.doc.scene.settings().background_rgb();
-        let mut slots = state.doc.scene.world.resource_mut::<DrawSlots>();
+        let slots = state.doc.scene.world.resource::<DrawSlots>();
         let recreated = self.renderer.render(
             device,
             queue,
-            &mut slots,
+            slots,
             &ViewportFrame { camera: &view, size, background, lines: &lines, show_light_meshes: true },
         );
         if recreated {
@@ -207,13 +200,15 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         let ray = state.camera.ray(to_ndc(at), aspect);
         let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
         let modifiers = ui.input(|i| i.modifiers);
-        select(&mut state.doc.selection, hit, modifiers.shift || modifiers.command);
+        let selection = select(&state.doc.selection, hit, modifiers.shift || modifiers.command);
+        state.doc.select(selection);
     }
     toolbar(ui, state, rect);
 }
 
 /// Click selection: replace, or with Shift/Ctrl add and toggle; empty space clears.
-pub fn select(selection: &mut Vec<u64>, hit: Option<u64>, toggle: bool) {
+pub fn select(selection: &[u64], hit: Option<u64>, toggle: bool) -> Vec<u64> {
+    let mut selection = selection.to_vec();
     match (hit, toggle) {
         (Some(id), true) => {
             if let Some(at) = selection.iter().position(|s| *s == id) {
@@ -222,10 +217,11 @@ pub fn select(selection: &mut Vec<u64>, hit: Option<u64>, toggle: bool) {
                 selection.push(id);
             }
         }
-        (Some(id), false) => *selection = vec![id],
+        (Some(id), false) => selection = vec![id],
         (None, true) => {}
         (None, false) => selection.clear(),
     }
+    selection
 }
 
 fn camera_input(
@@ -289,10 +285,9 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
     let ids = state.doc.selection.clone();
     let mut targets = Vec::new();
     for &id in &ids {
-        if let Some(entity) = state.doc.entity(id) {
-            let world = state.doc.scene.world.get::<GlobalTransform>(entity).map_or(DAffine3::IDENTITY, |g| g.0);
+        if let Some(world) = state.doc.world_from_local(id) {
             let (scale, rotation, translation) = world.to_scale_rotation_translation();
-            targets.push((entity, GizmoTransform::from_scale_rotation_translation(scale, rotation, translation)));
+            targets.push((id, GizmoTransform::from_scale_rotation_translation(scale, rotation, translation)));
         }
     }
     if targets.is_empty() || state.viewport.flying {
@@ -350,33 +345,28 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
     ui.painter_at(rect).add(mesh);
 
     if let Some((_, new)) = result {
-        for ((entity, _), new) in targets.iter().zip(new) {
+        let mut sets = Vec::with_capacity(targets.len());
+        for ((id, _), new) in targets.iter().zip(new) {
             let world_from_local = DAffine3::from_scale_rotation_translation(
                 DVec3::from(new.scale),
                 DQuat::from(new.rotation).normalize(),
                 DVec3::from(new.translation),
             );
-            let parent = state.doc.scene.world.get::<ChildOf>(*entity).map(ChildOf::parent);
-            let world_from_parent = parent
-                .and_then(|p| state.doc.scene.world.get::<GlobalTransform>(p))
-                .map_or(DAffine3::IDENTITY, |g| g.0);
+            let Some(entity) = state.doc.entity(*id) else { continue };
+            let world = &state.doc.scene.world;
+            let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+            let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
+            let world_from_parent =
+                parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
             let (scale, rotation, translation) =
                 (world_from_parent.inverse() * world_from_local).to_scale_rotation_translation();
-            state.doc.scene.world.entity_mut(*entity).insert(Transform {
-                translation,
-                rotation: rotation.normalize(),
-                scale,
-            });
+            let new = Transform { translation, rotation: rotation.normalize(), scale };
+            sets.push((*id, Property::Transform(keep_unchanged(old, new))));
         }
-        state.doc.scene.update();
+        if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
+            state.error(e.to_string());
+        }
         state.viewport.gizmo_active = true;
-        let verb = match state.viewport.gizmo_kind {
-            GizmoKind::Translate => "Move",
-            GizmoKind::Rotate => "Rotate",
-            GizmoKind::Scale => "Scale",
-        };
-        state.pending_edit =
-            Some(if ids.len() == 1 { verb.to_owned() } else { format!("{verb} {} entities", ids.len()) });
     } else if !down {
         state.viewport.gizmo_active = false;
     }
@@ -407,6 +397,18 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, rect: Rect) {
     });
 }
 
+/// `new`, with each part that only rounding changed put back to `old` exactly: a rotate drag
+/// changes only the rotation, a move only the translation, so files stay diff-friendly.
+fn keep_unchanged(old: Transform, new: Transform) -> Transform {
+    let near = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-9 * a.abs().max_element().max(1.0);
+    let same_rotation = old.rotation.dot(new.rotation).abs() >= 1.0 - 1e-15;
+    Transform {
+        translation: if near(old.translation, new.translation) { old.translation } else { new.translation },
+        rotation: if same_rotation { old.rotation } else { new.rotation },
+        scale: if near(old.scale, new.scale) { old.scale } else { new.scale },
+    }
+}
+
 /// The entities of `ids` and everything below them.
 fn with_descendants(doc: &mut Document, ids: &[u64]) -> HashSet<u64> {
     let mut out = HashSet::new();
@@ -425,7 +427,6 @@ fn with_descendants(doc: &mut Document, ids: &[u64]) -> HashSet<u64> {
 /// The world box around what `ids` (and their descendants) draw; everything when `ids` is
 /// empty; the entities' positions when they draw nothing.
 pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
-    doc.scene.update();
     let wanted = with_descendants(doc, ids);
     let mut bounds: Option<(DVec3, DVec3)> = None;
     let add = |bounds: &mut Option<(DVec3, DVec3)>, p: DVec3| {
@@ -492,12 +493,12 @@ fn grid_lines(lines: &mut Lines, camera: &super::camera::ViewportCamera) {
 }
 
 /// The overlay for this frame: grid and axes, selection boxes, light cones, camera frustums.
-pub fn overlay_lines(state: &mut EditorState) -> Lines {
+/// Reads the draw slots and world transforms as the frame's schedule run left them.
+pub fn overlay_lines(state: &EditorState) -> Lines {
     let mut lines = Lines::default();
     grid_lines(&mut lines, &state.camera);
     let eye = state.camera.world_from_view().translation;
-    let doc = &mut state.doc;
-    doc.scene.update();
+    let doc = &state.doc;
     let selection: Vec<u64> = doc.selection.clone();
     let active = selection.last().copied();
     let color_of = |id: u64| if Some(id) == active { ACTIVE } else { SELECTED };
@@ -514,12 +515,14 @@ pub fn overlay_lines(state: &mut EditorState) -> Lines {
         }
     }
     // Cameras show their frustum; selected lights show their beam.
-    let world = &mut doc.scene.world;
+    let world = &doc.scene.world;
     // Only cameras and lights: the filter matches their archetypes, so meshes cost nothing here.
-    let mut query = world.query_filtered::<
+    let Some(mut query) = world.try_query_filtered::<
         (&crate::scene::components::EntityId, &GlobalTransform, Option<&Camera>, Option<&Light>),
         bevy_ecs::query::Or<(bevy_ecs::query::With<Camera>, bevy_ecs::query::With<Light>)>,
-    >();
+    >() else {
+        return lines;
+    };
     for (id, global, camera, light) in query.iter(world) {
         let is_selected = selected.contains(&id.0);
         let m = global.0;

@@ -12,6 +12,7 @@ use std::sync::Arc;
 use base64::Engine as _;
 use glam::{DQuat, DVec2, DVec3, Vec3};
 
+use super::Progress;
 use super::{ImportError, ImportOptions, MAX_DATA_URI_BYTES, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Filter, Sampler, TextureData, UvTransform, Wrap};
@@ -26,6 +27,7 @@ pub const SPOT_FACTOR_AT_MID_EDGE: f64 = 0.5;
 
 struct Loader<'a> {
     path: &'a Path,
+    progress: &'a Progress,
     options: ImportOptions,
     document: gltf::Document,
     buffers: Vec<Vec<u8>>,
@@ -33,7 +35,12 @@ struct Loader<'a> {
     warnings: Vec<String>,
 }
 
-pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
+pub(super) fn load(
+    path: &Path,
+    bytes: &[u8],
+    options: ImportOptions,
+    progress: &Progress,
+) -> Result<Model, ImportError> {
     let describe = |e: gltf::Error| ImportError::invalid(path, "", describe_gltf_error(&e));
     // gltf subtracts the 12-byte header from the declared length without checking it.
     if bytes.starts_with(b"glTF") {
@@ -66,10 +73,19 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
     }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(describe)?;
     let gltf::Gltf { document, blob } = gltf;
-    let mut loader =
-        Loader { path, options, document, buffers: Vec::new(), textures: HashMap::new(), warnings: Vec::new() };
+    progress.set(path, "reading buffers", 0.2)?;
+    let mut loader = Loader {
+        path,
+        progress,
+        options,
+        document,
+        buffers: Vec::new(),
+        textures: HashMap::new(),
+        warnings: Vec::new(),
+    };
     loader.load_buffers(blob)?;
     loader.check_views()?;
+    progress.set(path, "meshes and textures", 0.3)?;
     loader.build()
 }
 
@@ -250,7 +266,9 @@ impl Loader<'_> {
         let mut visited = HashSet::new();
         let mut stack: Vec<(gltf::Node, Option<usize>)> = scene.nodes().map(|n| (n, None)).collect();
         stack.reverse();
+        let node_count = document.nodes().len().max(1) as f32;
         while let Some((node, parent)) = stack.pop() {
+            self.progress.set(self.path, "meshes and textures", 0.3 + 0.7 * visited.len() as f32 / node_count)?;
             if !visited.insert(node.index()) {
                 return Err(self.fail(
                     format!("node {}", node.index()),

@@ -82,6 +82,45 @@ pub enum ImportError {
     /// for glTF, or empty.
     #[error("{path}{place}: {message}")]
     Invalid { path: PathBuf, place: String, message: String },
+    /// The import was cancelled (the editor's Cancel button).
+    #[error("{path}: import cancelled")]
+    Cancelled { path: PathBuf },
+}
+
+/// How far an import has come, and a way to stop it, shared between the thread importing and
+/// whoever shows the progress (the editor's import bar). The importer reports named stages and
+/// the fraction of the whole done, and stops at the next stage once cancelled.
+#[derive(Debug, Default)]
+pub struct Progress {
+    stage: std::sync::Mutex<&'static str>,
+    /// The fraction done, as the bits of an `f32`.
+    fraction: std::sync::atomic::AtomicU32,
+    cancelled: std::sync::atomic::AtomicBool,
+}
+
+impl Progress {
+    /// Reports `stage` and `fraction` (0 to 1); refuses to go on once cancelled.
+    pub fn set(&self, path: &Path, stage: &'static str, fraction: f32) -> Result<(), ImportError> {
+        if let Ok(mut s) = self.stage.lock() {
+            *s = stage;
+        }
+        self.fraction.store(fraction.clamp(0.0, 1.0).to_bits(), std::sync::atomic::Ordering::Relaxed);
+        if self.is_cancelled() { Err(ImportError::Cancelled { path: path.into() }) } else { Ok(()) }
+    }
+
+    /// The stage and fraction last reported.
+    pub fn get(&self) -> (&'static str, f32) {
+        let stage = self.stage.lock().map_or("", |s| *s);
+        (stage, f32::from_bits(self.fraction.load(std::sync::atomic::Ordering::Relaxed)))
+    }
+
+    pub fn cancel(&self) {
+        self.cancelled.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.cancelled.load(std::sync::atomic::Ordering::Relaxed)
+    }
 }
 
 impl ImportError {
@@ -111,15 +150,36 @@ fn extension(path: &Path) -> Option<String> {
 
 /// Imports the model at `path`, choosing the importer by extension.
 pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportError> {
+    load_model_with(path, options, &Progress::default())
+}
+
+/// [`load_model`], reporting its stages to `progress` and stopping when it is cancelled.
+pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress) -> Result<Model, ImportError> {
+    if !is_model_path(path) {
+        return Err(ImportError::UnknownFormat { path: path.into() });
+    }
+    progress.set(path, "reading", 0.0)?;
     let bytes = read_limited(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
-    load_model_bytes(path, &bytes, options)
+    progress.set(path, "parsing", 0.1)?;
+    let model = load_model_bytes_with(path, &bytes, options, progress)?;
+    progress.set(path, "done", 1.0)?;
+    Ok(model)
 }
 
 /// Imports model bytes as if read from `path` (which names it and locates its other files).
 pub fn load_model_bytes(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
+    load_model_bytes_with(path, bytes, options, &Progress::default())
+}
+
+fn load_model_bytes_with(
+    path: &Path,
+    bytes: &[u8],
+    options: &ImportOptions,
+    progress: &Progress,
+) -> Result<Model, ImportError> {
     match extension(path).as_deref() {
-        Some("obj") => obj::load(path, bytes, *options),
-        Some("gltf" | "glb") => gltf::load(path, bytes, *options),
+        Some("obj") => obj::load(path, bytes, *options, progress),
+        Some("gltf" | "glb") => gltf::load(path, bytes, *options, progress),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }
 }

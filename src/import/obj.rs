@@ -72,7 +72,12 @@ fn scan(bytes: &[u8]) -> Scan {
     scan
 }
 
-pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<Model, ImportError> {
+pub(super) fn load(
+    path: &Path,
+    bytes: &[u8],
+    options: ImportOptions,
+    progress: &super::Progress,
+) -> Result<Model, ImportError> {
     // Most files have no smoothing groups, lines or points: then the scan is not needed.
     let mentions =
         |keyword: u8| bytes.first() == Some(&keyword) || memchr::memmem::find(bytes, &[b'\n', keyword]).is_some();
@@ -94,6 +99,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
         Ok(text) => locate_error(path, text, e),
         Err(bad) => ImportError::invalid(path, format!(":{}", line_at(bytes, bad.valid_up_to())), "not UTF-8 text"),
     })?;
+    progress.set(path, "materials and textures", 0.6)?;
     let mut warnings = warnings.into_inner();
     let materials = materials.unwrap_or_default();
     if scan.lines > 0 || scan.points > 0 {
@@ -118,6 +124,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], options: ImportOptions) -> Result<
     let mut textures: HashMap<String, Option<Arc<TextureData>>> = HashMap::new();
     let phong: Vec<PhongMaterial> =
         materials.iter().map(|m| material(path, m, options, &mut textures, &mut warnings)).collect();
+    progress.set(path, "building meshes", 0.75)?;
     let groups = groups_usable.then_some(&scan);
     let mut model = build_nodes(path, &models, &materials, &phong, groups, &mut warnings);
     model.warnings = warnings;

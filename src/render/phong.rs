@@ -25,7 +25,7 @@ use super::gpu_data::{
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::TextureData;
 use crate::scene::components::{LightKind, Projection};
-use crate::scene::render_sync::DrawSlots;
+use crate::scene::render_sync::{DrawSlots, SlotChanges, SlotCursor};
 use crate::scene::view::{CameraView, DrawItem, DrawShading, LightView, SceneView, normal_matrix};
 use crate::shading::cos_cutoff;
 
@@ -64,6 +64,14 @@ impl Default for RenderSettings {
     }
 }
 
+/// What a consumer of [`DrawSlots`] has seen of them: its cursor into the slot writes, and the
+/// light list's generation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SlotsSeen {
+    pub slots: Option<SlotCursor>,
+    pub lights_generation: Option<u64>,
+}
+
 /// What the last `prepare` did, for the Stats panel and the benchmarks.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PrepareStats {
@@ -77,6 +85,8 @@ pub struct PrepareStats {
     pub pipelines: u32,
     /// Lights evaluated, summed over visible lit objects (each object's mask).
     pub light_evaluations: u64,
+    /// Object slots written to the GPU by the last frame.
+    pub slots_uploaded: u32,
 }
 
 struct GpuMesh {
@@ -563,25 +573,30 @@ impl PhongPass {
             culled_objects: 0,
             pipelines: self.pipelines.len() as u32,
             light_evaluations: (view.draws.len() * view.lights.len()) as u64,
+            slots_uploaded: view.draws.len() as u32,
         };
     }
 
-    /// Prepares a frame from the scene's [`DrawSlots`], uploading the slots change detection
-    /// marked dirty and nothing else.
+    /// Prepares a frame from the scene's [`DrawSlots`], uploading the slots written since
+    /// `seen` and nothing else; `seen` moves on to the newest write.
     #[expect(clippy::too_many_arguments, reason = "the device, the scene's draws and the camera")]
     pub fn prepare_slots(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        slots: &mut DrawSlots,
-        lights_generation_seen: &mut u64,
+        slots: &DrawSlots,
+        seen: &mut SlotsSeen,
         camera: &CameraView,
         aspect: f64,
         show_light_meshes: bool,
     ) {
-        let dirty = slots.take_dirty();
-        let lights_changed = *lights_generation_seen != slots.lights_generation;
-        *lights_generation_seen = slots.lights_generation;
+        let dirty = match slots.changes_since(seen.slots) {
+            SlotChanges::Slots(dirty) => dirty,
+            SlotChanges::All => (0..slots.items.len() as u32).collect(),
+        };
+        seen.slots = Some(slots.cursor());
+        let lights_changed = seen.lights_generation != Some(slots.lights_generation);
+        seen.lights_generation = Some(slots.lights_generation);
         self.update(
             device,
             queue,
@@ -668,6 +683,7 @@ impl PhongPass {
             }
         }
         bytes += self.objects.flush(queue, &written);
+        self.stats.slots_uploaded = written.len() as u32;
 
         // Visibility: everything when the camera moved, else only what changed.
         if camera_moved || recompute_all {

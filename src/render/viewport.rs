@@ -3,7 +3,7 @@
 //! what changed is uploaded.
 
 use super::overlay::{Lines, OverlayPass};
-use super::phong::{DEPTH_FORMAT, PhongPass, PrepareStats};
+use super::phong::{DEPTH_FORMAT, PhongPass, PrepareStats, SlotsSeen};
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::CameraView;
 
@@ -27,7 +27,7 @@ pub struct ViewportRenderer {
     pass: PhongPass,
     overlay: OverlayPass,
     targets: Option<Targets>,
-    lights_generation_seen: u64,
+    seen: SlotsSeen,
     /// What the last frame did, overlay uploads included.
     pub stats: PrepareStats,
 }
@@ -47,16 +47,16 @@ impl ViewportRenderer {
             pass: PhongPass::new(device, VIEWPORT_FORMAT),
             overlay: OverlayPass::new(device, VIEWPORT_FORMAT, 1),
             targets: None,
-            lights_generation_seen: u64::MAX,
+            seen: SlotsSeen::default(),
             stats: PrepareStats::default(),
         }
     }
 
-    /// Forgets what was uploaded for the scene's slots: call when the scene's world was replaced
-    /// (a file opened, an undo that rebuilt the scene), whose slots start again from zero.
-    pub fn scene_replaced(&mut self, device: &wgpu::Device) {
+    /// Forgets what was uploaded for a scene whose slots are gone (another file was opened):
+    /// called by [`ViewportRenderer::render`] when the slots are not the ones it drew.
+    fn scene_replaced(&mut self, device: &wgpu::Device) {
         self.pass = PhongPass::new(device, VIEWPORT_FORMAT);
-        self.lights_generation_seen = u64::MAX;
+        self.seen = SlotsSeen::default();
     }
 
     /// The colour texture of the last frame, if one was drawn.
@@ -76,9 +76,12 @@ impl ViewportRenderer {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        slots: &mut DrawSlots,
+        slots: &DrawSlots,
         frame: &ViewportFrame<'_>,
     ) -> bool {
+        if self.seen.slots.is_some_and(|cursor| !slots.is_same_instance(cursor)) {
+            self.scene_replaced(device);
+        }
         let (width, height) = (frame.size.0.max(1), frame.size.1.max(1));
         let recreated = self.targets.as_ref().is_none_or(|t| t.size != (width, height));
         if recreated {
@@ -89,7 +92,7 @@ impl ViewportRenderer {
             device,
             queue,
             slots,
-            &mut self.lights_generation_seen,
+            &mut self.seen,
             frame.camera,
             aspect,
             frame.show_light_meshes,

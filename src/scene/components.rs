@@ -38,6 +38,11 @@ impl EntityIndex {
     }
 }
 
+/// The entity carrying `EntityId(id)` in `world`.
+pub fn entity_by_id(world: &World, id: u64) -> Option<Entity> {
+    world.get_resource::<EntityIndex>()?.get(id)
+}
+
 fn index_entity_id(mut world: DeferredWorld<'_>, context: HookContext) {
     let Some(&EntityId(id)) = world.get::<EntityId>(context.entity) else { return };
     if let Some(mut index) = world.get_resource_mut::<EntityIndex>() {

@@ -183,13 +183,7 @@ pub fn instantiate(
     overrides: &HashMap<String, (u64, NodeOverride)>,
     id_of: &mut dyn FnMut(usize) -> u64,
 ) -> HashMap<String, Entity> {
-    {
-        let mut library = world.resource_mut::<MeshLibrary>();
-        library.remove_model(resolved);
-        for (index, mesh) in model.meshes.iter().enumerate() {
-            library.insert(MeshKey::Model { model: resolved.clone(), index: index as u32 }, mesh.clone());
-        }
-    }
+    register_meshes(world, resolved, model);
     let deleted: HashSet<&str> = deleted.iter().map(String::as_str).collect();
     let mut made: Vec<Option<Entity>> = Vec::with_capacity(model.nodes.len());
     let mut by_key = HashMap::new();
@@ -232,6 +226,16 @@ pub fn instantiate(
         by_key.insert(node.key.clone(), entity.id());
     }
     by_key
+}
+
+/// Puts the meshes of `model` (loaded from `resolved`) in the world's [`MeshLibrary`], replacing
+/// any it had from that file.
+pub fn register_meshes(world: &mut World, resolved: &Arc<Path>, model: &Model) {
+    let mut library = world.resource_mut::<MeshLibrary>();
+    library.remove_model(resolved);
+    for (index, mesh) in model.meshes.iter().enumerate() {
+        library.insert(MeshKey::Model { model: resolved.clone(), index: index as u32 }, mesh.clone());
+    }
 }
 
 /// A material override from the scene file keeps the model's texture unless it names its own.

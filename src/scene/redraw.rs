@@ -2,7 +2,7 @@
 //! asks [`Redraw::needed`] before rendering, so an idle editor renders no frames.
 
 use super::Scene;
-use super::render_sync::DrawSlots;
+use super::render_sync::{DrawSlots, SlotCursor};
 
 /// Why a frame may be needed, beyond the scene's own changes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -22,17 +22,19 @@ pub struct RedrawRequests {
 #[derive(Debug, Default)]
 pub struct Redraw {
     lights_generation: Option<u64>,
+    /// The slot writes the last granted frame showed.
+    slots_seen: Option<SlotCursor>,
     frames: u64,
 }
 
 impl Redraw {
-    /// Brings the scene up to date and says whether a frame is needed: on any request, or when
-    /// a draw or light changed since the last frame. Does not consume the scene's changes; the
-    /// renderer does that when it prepares the frame.
-    pub fn needed(&mut self, scene: &mut Scene, requests: RedrawRequests) -> bool {
-        scene.update();
+    /// Says whether a frame is needed: on any request, or when a draw or light changed since
+    /// the last frame granted. The scene's schedule must have run since its last edit (the
+    /// editor runs it once per frame); this reads the draw slots and changes nothing.
+    pub fn needed(&mut self, scene: &Scene, requests: RedrawRequests) -> bool {
         let slots = scene.world.resource::<DrawSlots>();
-        let scene_changed = slots.has_dirty() || self.lights_generation != Some(slots.lights_generation);
+        let scene_changed =
+            slots.changed_since(self.slots_seen) || self.lights_generation != Some(slots.lights_generation);
         let needed = scene_changed
             || requests.input
             || requests.resized
@@ -41,6 +43,7 @@ impl Redraw {
             || self.frames == 0;
         if needed {
             self.lights_generation = Some(slots.lights_generation);
+            self.slots_seen = Some(slots.cursor());
             self.frames += 1;
         }
         needed
@@ -65,22 +68,21 @@ mod tests {
         let mut scene = SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "default").unwrap().to_scene();
         let mut redraw = Redraw::default();
         let idle = RedrawRequests::default();
-        assert!(redraw.needed(&mut scene, idle), "the first frame");
-        // The renderer takes the changes when it prepares the frame.
-        scene.world.resource_mut::<DrawSlots>().take_dirty();
+        assert!(redraw.needed(&scene, idle), "the first frame");
         for _ in 0..100 {
-            assert!(!redraw.needed(&mut scene, idle), "idle: no frame");
+            scene.update();
+            assert!(!redraw.needed(&scene, idle), "idle: no frame");
         }
         assert_eq!(redraw.frames(), 1);
 
         let world = &mut scene.world;
         let mut transforms = world.query_filtered::<&mut Transform, bevy_ecs::query::With<MeshComponent>>();
         transforms.iter_mut(world).next().unwrap().translation += DVec3::X;
-        assert!(redraw.needed(&mut scene, idle), "a moved entity needs a frame");
-        scene.world.resource_mut::<DrawSlots>().take_dirty();
-        assert!(!redraw.needed(&mut scene, idle));
-        assert!(redraw.needed(&mut scene, RedrawRequests { input: true, ..idle }));
-        assert!(redraw.needed(&mut scene, RedrawRequests { resized: true, ..idle }));
+        scene.update();
+        assert!(redraw.needed(&scene, idle), "a moved entity needs a frame");
+        assert!(!redraw.needed(&scene, idle), "the change was shown");
+        assert!(redraw.needed(&scene, RedrawRequests { input: true, ..idle }));
+        assert!(redraw.needed(&scene, RedrawRequests { resized: true, ..idle }));
         assert_eq!(redraw.frames(), 4);
     }
 }

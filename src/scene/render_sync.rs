@@ -2,7 +2,10 @@
 //! drawn mesh (objects and light meshes), written only when its entity's world transform, mesh
 //! or material changed, and the light list, rebuilt only when a light changed.
 //!
-//! The GPU renderer uploads exactly the slots marked dirty, so a static scene costs nothing.
+//! Every slot write goes into a change log; each consumer (the GPU renderer, the editor's redraw
+//! check) keeps its own [`SlotCursor`] into it and reads what changed since, so any number of
+//! them can follow the same slots. The GPU renderer uploads exactly the slots written since its
+//! cursor, so a static scene costs nothing.
 //! [`super::view::SceneView::extract`] builds its one-shot view from the same slots, so both
 //! paths agree on what is drawn.
 
@@ -24,15 +27,37 @@ pub enum DrawPart {
     LightMesh,
 }
 
+/// Where a consumer has read [`DrawSlots`]' change log up to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SlotCursor {
+    /// Which `DrawSlots` it reads (a replaced scene has new slots).
+    instance: u64,
+    /// Writes seen.
+    generation: u64,
+}
+
+/// What changed since a cursor.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SlotChanges {
+    /// Everything: the cursor is from other slots, or older than the log keeps.
+    All,
+    /// These slots, each once, in increasing order.
+    Slots(Vec<u32>),
+}
+
+static NEXT_INSTANCE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
 /// The draws and lights of a scene, slot by slot.
-#[derive(Resource, Default)]
+#[derive(Resource)]
 pub struct DrawSlots {
     slot_of: HashMap<(Entity, DrawPart), u32>,
     free: Vec<u32>,
     /// The draw in each slot; `None` for a free slot.
     pub items: Vec<Option<DrawItem>>,
-    /// Slots written since [`DrawSlots::take_dirty`] was last called (may repeat).
-    dirty: Vec<u32>,
+    /// Slots written, in order (may repeat): `log[i]` is write number `log_start + i`.
+    log: Vec<u32>,
+    log_start: u64,
+    instance: u64,
     /// Every texture a draw has used; [`DrawTexture::index`] points here.
     pub textures: Vec<Arc<TextureData>>,
     /// Texture index by the address of its data (compared, never dereferenced).
@@ -48,18 +73,62 @@ pub struct DrawSlots {
     pub lights_generation: u64,
 }
 
+impl Default for DrawSlots {
+    fn default() -> Self {
+        Self {
+            slot_of: HashMap::new(),
+            free: Vec::new(),
+            items: Vec::new(),
+            log: Vec::new(),
+            log_start: 0,
+            instance: NEXT_INSTANCE.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            textures: Vec::new(),
+            texture_index: HashMap::new(),
+            meshes: HashMap::new(),
+            local_bounds: HashMap::new(),
+            lights: Vec::new(),
+            lights_generation: 0,
+        }
+    }
+}
+
 impl DrawSlots {
-    /// Slots written since the last call, each once, in increasing order.
-    pub fn take_dirty(&mut self) -> Vec<u32> {
-        let mut dirty = std::mem::take(&mut self.dirty);
-        dirty.sort_unstable();
-        dirty.dedup();
-        dirty
+    /// A cursor at the newest write: reading from it later gives what was written after now.
+    pub fn cursor(&self) -> SlotCursor {
+        SlotCursor { instance: self.instance, generation: self.log_start + self.log.len() as u64 }
     }
 
-    /// Whether any slot was written since [`DrawSlots::take_dirty`] was last called.
-    pub fn has_dirty(&self) -> bool {
-        !self.dirty.is_empty()
+    /// The slots written after `cursor` (`None`: a consumer that has seen nothing).
+    pub fn changes_since(&self, cursor: Option<SlotCursor>) -> SlotChanges {
+        match cursor {
+            Some(c) if c.instance == self.instance && c.generation >= self.log_start => {
+                let from = ((c.generation - self.log_start) as usize).min(self.log.len());
+                let mut slots = self.log[from..].to_vec();
+                slots.sort_unstable();
+                slots.dedup();
+                SlotChanges::Slots(slots)
+            }
+            _ => SlotChanges::All,
+        }
+    }
+
+    /// Whether any slot was written after `cursor`.
+    pub fn changed_since(&self, cursor: Option<SlotCursor>) -> bool {
+        cursor != Some(self.cursor())
+    }
+
+    /// Whether `cursor` reads these slots (not ones of a replaced scene).
+    pub fn is_same_instance(&self, cursor: SlotCursor) -> bool {
+        cursor.instance == self.instance
+    }
+
+    fn logged(&mut self, slot: u32) {
+        self.log.push(slot);
+        // The log holds at most about twice the slots: a consumer further behind reads everything.
+        if self.log.len() > (2 * self.items.len()).max(4096) {
+            self.log_start += self.log.len() as u64;
+            self.log.clear();
+        }
     }
 
     /// Number of slots (used and free).
@@ -83,7 +152,7 @@ impl DrawSlots {
             slot
         };
         self.items[slot as usize] = Some(item);
-        self.dirty.push(slot);
+        self.logged(slot);
     }
 
     fn contains(&self, key: (Entity, DrawPart)) -> bool {
@@ -94,7 +163,7 @@ impl DrawSlots {
         if let Some(slot) = self.slot_of.remove(&key) {
             self.items[slot as usize] = None;
             self.free.push(slot);
-            self.dirty.push(slot);
+            self.logged(slot);
         }
     }
 

@@ -1,0 +1,290 @@
+//! The editor's dialogs and questions: the file dialog, unsaved changes, recovery, files
+//! outside the scene's folder, the import in progress, and the status line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use egui::Color32;
+use egui_file_dialog::FileDialog;
+
+use super::app::{DialogPurpose, EditorState, Level, Pending};
+use super::document::Document;
+use crate::import::is_model_path;
+
+impl EditorState {
+    pub(super) fn dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().filter_map(|f| f.path.clone()).collect());
+        for path in dropped {
+            if is_model_path(&path) {
+                self.import(&path);
+            } else {
+                self.guard(Pending::Open(path));
+            }
+        }
+    }
+
+    pub(super) fn open_dialog(&mut self, purpose: DialogPurpose) {
+        // Import opens where the last model came from; the others beside the scene.
+        let dir = match purpose {
+            DialogPurpose::Import => self.settings.last_import_dir.clone().filter(|d| d.is_dir()),
+            _ => None,
+        }
+        .unwrap_or_else(|| self.doc.base_dir().to_path_buf());
+        let mut dialog = FileDialog::new().initial_directory(dir);
+        dialog = match purpose {
+            DialogPurpose::Open => dialog
+                .title("Open scene or model")
+                .add_file_filter_extensions("Scenes and models", vec!["ron", "obj", "gltf", "glb"])
+                .default_file_filter("Scenes and models"),
+            DialogPurpose::Import => dialog
+                .title("Import model")
+                .add_file_filter_extensions("Models (.obj, .gltf, .glb)", vec!["obj", "gltf", "glb"])
+                .default_file_filter("Models (.obj, .gltf, .glb)"),
+            DialogPurpose::SaveAs => dialog.title("Save scene as").default_file_name("scene.lantern.ron"),
+        };
+        match purpose {
+            DialogPurpose::SaveAs => dialog.save_file(),
+            _ => dialog.pick_file(),
+        }
+        self.file_dialog = dialog;
+        self.dialog_purpose = Some(purpose);
+    }
+
+    pub(super) fn dialogs(&mut self, ctx: &egui::Context) {
+        if self.dialog_purpose.is_some() {
+            self.file_dialog.update(ctx);
+            if let Some(path) = self.file_dialog.take_picked() {
+                match self.dialog_purpose.take() {
+                    Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
+                    Some(DialogPurpose::Import) => self.import(&path),
+                    Some(DialogPurpose::SaveAs) => {
+                        // A save the unsaved-changes question asked for carries on with the action.
+                        if self.save_to(&path)
+                            && let Some(pending) = self.pending.take()
+                        {
+                            self.run_pending(pending);
+                        }
+                    }
+                    None => {}
+                }
+            } else if !matches!(self.file_dialog.state(), egui_file_dialog::DialogState::Open) {
+                // Cancelled: a save the unsaved-changes question asked for cancels its action too.
+                if self.dialog_purpose.take() == Some(DialogPurpose::SaveAs) {
+                    self.pending = None;
+                }
+            }
+            // The question waits while its Save as dialog is open.
+            return;
+        }
+        self.outside_question(ctx);
+        self.recovery_question(ctx);
+        let Some(pending) = self.pending.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_unsaved")).show(ctx, |ui| {
+            ui.heading("Unsaved changes");
+            let what = match &pending {
+                Pending::New => "starting a new scene".to_owned(),
+                Pending::Open(path) => format!("opening {}", path.display()),
+                Pending::Quit => "closing Lantern".to_owned(),
+            };
+            ui.label(format!("The scene has changes that are not saved. Save them before {what}?"));
+            ui.horizontal(|ui| {
+                if ui.button("Save").clicked() {
+                    answer = Some("save");
+                }
+                if ui.button("Don't save").clicked() {
+                    answer = Some("discard");
+                }
+                if ui.button("Cancel").clicked() {
+                    answer = Some("cancel");
+                }
+            });
+        });
+        match answer {
+            Some("save") => {
+                if self.doc.path.is_some() && self.save() {
+                    self.pending = None;
+                    self.run_pending(pending);
+                } else if self.doc.path.is_none() {
+                    self.open_dialog(DialogPurpose::SaveAs);
+                }
+            }
+            Some("discard") => {
+                self.pending = None;
+                super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
+                self.run_pending(pending);
+            }
+            Some("cancel") => self.pending = None,
+            _ => {}
+        }
+    }
+
+    /// Writes the recovery file once the document has unsaved changes and has been idle for a
+    /// few seconds; `now` is passed in so tests can move time on. The scene file is gathered
+    /// here and serialised and written on the autosave thread.
+    pub fn autosave_tick(&mut self, ctx: &egui::Context, now: Instant) {
+        for result in self.autosave_writer.finished() {
+            if let Err(e) = result {
+                self.warn(format!("autosave failed: {e}"));
+            }
+        }
+        if self.doc.has_live() {
+            // A drag in progress: wait until it is a step.
+            ctx.request_repaint_after(self.autosave.idle);
+            return;
+        }
+        let state = self.doc.history.serial();
+        let (write, wait) = self.autosave.tick(state, self.doc.is_dirty(), now);
+        if let Some(wait) = wait {
+            ctx.request_repaint_after(wait);
+        }
+        if !write || self.autosave_writer.busy() {
+            return;
+        }
+        let recovery = super::autosave::Recovery {
+            original: self.doc.path.clone(),
+            base_dir: self.doc.base_dir().to_path_buf(),
+            saved_at_unix_s: super::autosave::now_unix_s(),
+            scene: String::new(),
+        };
+        let file = self.doc.to_file();
+        self.autosave_writer.write(&self.config_dir, recovery, file);
+        self.autosave.written(state);
+    }
+
+    /// Waits for autosaves being written (before exiting, and in tests).
+    pub fn flush_autosave(&mut self) {
+        for result in self.autosave_writer.flush() {
+            if let Err(e) = result {
+                self.warn(format!("autosave failed: {e}"));
+            }
+        }
+    }
+
+    /// The running import: its file, stage and fraction with a Cancel button, in a window over
+    /// the viewport; when it is done, the model is added (or the reason it was not is shown).
+    pub(super) fn import_progress(&mut self, ctx: &egui::Context) {
+        let Some(job) = &self.import_job else { return };
+        if let Some(outcome) = job.poll() {
+            let job = self.import_job.take().expect("polled above");
+            self.finish_import(&job, outcome);
+            return;
+        }
+        let (stage, fraction) = job.status();
+        let name = job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let seconds = job.started.elapsed().as_secs_f32();
+        let mut cancel = false;
+        egui::Window::new("Importing")
+            .id(egui::Id::new("lantern_import"))
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -40.0))
+            .show(ctx, |ui| {
+                ui.label(format!("{name}: {stage} ({seconds:.1} s)"));
+                ui.add(egui::ProgressBar::new(fraction).show_percentage().desired_width(320.0));
+                if ui.button("Cancel").on_hover_text("Stop the import; the scene is not changed").clicked() {
+                    cancel = true;
+                }
+            });
+        if cancel {
+            job.cancel();
+        }
+        // Keep polling while the worker runs.
+        ctx.request_repaint_after(std::time::Duration::from_millis(50));
+    }
+
+    /// The status line: the last error or message, where the user is looking.
+    pub(super) fn status_line(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            match &self.status {
+                Some((level, text)) => {
+                    let color = match level {
+                        Level::Error => Color32::from_rgb(255, 110, 90),
+                        Level::Warning => Color32::from_rgb(240, 200, 80),
+                        Level::Info => ui.visuals().text_color(),
+                    };
+                    ui.colored_label(color, text);
+                }
+                None => {
+                    ui.weak("Ready");
+                }
+            }
+            if self.status.is_some() && ui.small_button("✖").on_hover_text("Dismiss").clicked() {
+                self.status = None;
+            }
+        });
+    }
+
+    /// Offers back the edits a previous session autosaved and did not save.
+    pub(super) fn recovery_question(&mut self, ctx: &egui::Context) {
+        let Some(recovery) = self.recovery_question.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_recovery")).show(ctx, |ui| {
+            ui.heading("Recover unsaved changes?");
+            let what =
+                recovery.original.as_ref().map_or_else(|| "an untitled scene".to_owned(), |p| p.display().to_string());
+            let ago = super::autosave::now_unix_s().saturating_sub(recovery.saved_at_unix_s);
+            ui.label(format!("Lantern closed with unsaved changes to {what}, autosaved {ago} s ago."));
+            ui.horizontal(|ui| {
+                if ui.button("Recover").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Discard").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.recovery_question = None;
+                match self.doc.recover(&recovery.scene) {
+                    Ok(()) => self.info("recovered the autosaved changes; save to keep them"),
+                    Err(e) => self.error(format!("the recovery file could not be read: {e}")),
+                }
+            }
+            Some(false) => {
+                self.recovery_question = None;
+                super::autosave::Recovery::remove(&self.config_dir, recovery.original.as_deref());
+            }
+            None => {}
+        }
+    }
+
+    /// Asks whether to read the files outside the scene's folder that it refers to.
+    pub(super) fn outside_question(&mut self, ctx: &egui::Context) {
+        let Some(paths) = self.outside_question.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_outside")).show(ctx, |ui| {
+            ui.heading("Files outside the scene's folder");
+            ui.label("The scene refers to files outside its folder, which were not read:");
+            for path in &paths {
+                ui.monospace(path);
+            }
+            ui.label("Read them only if you trust where this scene came from.");
+            ui.horizontal(|ui| {
+                if ui.button("Read them").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Keep placeholders").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.outside_question = None;
+                let Some(path) = self.doc.path.clone() else { return };
+                match Document::open_with(&path, crate::import::ImportOptions { allow_outside_paths: true }) {
+                    Ok(doc) => {
+                        self.doc = doc;
+                        self.info(format!("reopened {} reading files outside its folder", path.display()));
+                        self.document_opened();
+                    }
+                    Err(e) => self.error(format!("could not open {}: {e}", path.display())),
+                }
+            }
+            Some(false) => self.outside_question = None,
+            None => {}
+        }
+    }
+}
