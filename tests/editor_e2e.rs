@@ -30,6 +30,9 @@ fn have_display() -> bool {
     ok
 }
 
+/// One window test at a time: they share the display, its focus and its pointer.
+static DISPLAY_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn xdotool(args: &[&str]) -> String {
     let out = Command::new("xdotool").args(args).output().unwrap();
     String::from_utf8_lossy(&out.stdout).trim().to_owned()
@@ -142,6 +145,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
     if !have_display() {
         return;
     }
+    let _display = DISPLAY_LOCK.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let dir = std::env::temp_dir().join(format!("lantern-e2e-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -231,5 +235,127 @@ fn click_drag_undo_and_save_in_the_real_window() {
         "undo restores the file byte for byte"
     );
     eprintln!("cube y: {start_y} -> {moved_y} -> {}", cube_y(&scene));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A flat grid of `n` by `n` quads as an OBJ file (2 n^2 triangles once triangulated).
+fn write_grid_obj(path: &Path, n: usize) {
+    use std::io::Write as _;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    for z in 0..=n {
+        for x in 0..=n {
+            writeln!(out, "v {} 0 {}", x as f64 / n as f64 - 0.5, z as f64 / n as f64 - 0.5).unwrap();
+        }
+    }
+    for z in 0..n {
+        for x in 0..n {
+            let i = z * (n + 1) + x + 1;
+            writeln!(out, "f {} {} {} {}", i, i + n + 1, i + n + 2, i + 1).unwrap();
+        }
+    }
+}
+
+/// Pixels that differ between two screenshots inside `area` (x, y, w, h).
+fn changed_pixels(a: &RgbImage, b: &RgbImage, area: (u32, u32, u32, u32)) -> usize {
+    let (x0, y0, w, h) = area;
+    let mut n = 0;
+    for y in y0..(y0 + h).min(a.height()).min(b.height()) {
+        for x in x0..(x0 + w).min(a.width()).min(b.width()) {
+            if !near(a.get_pixel(x, y).0, b.get_pixel(x, y).0, 12) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn a_model_imports_while_the_window_keeps_answering() {
+    if !have_display() {
+        return;
+    }
+    let _display = DISPLAY_LOCK.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let dir = std::env::temp_dir().join(format!("lantern-e2e-import-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("config")).unwrap();
+    let scene = dir.join("import.lantern.ron");
+    std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
+    // A model big enough that its import is still running when the menu is clicked (FlightHelmet
+    // imports in about 0.2 s here): a grid of 1.1 million triangles, written for the test.
+    let models = dir.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    write_grid_obj(&models.join("big-grid.obj"), 750);
+    // The Import dialog opens where this user last imported from: that folder.
+    let settings =
+        format!("(layout: \"default\", recent: [], last_import_dir: Some({:?}))", models.display().to_string());
+    std::fs::write(dir.join("config/editor.ron"), settings).unwrap();
+
+    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
+        .arg(&scene)
+        .env("LANTERN_CONFIG_DIR", dir.join("config"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let _editor = Editor(child);
+    let mut window = String::new();
+    wait_for("the editor window", Duration::from_mins(1), || {
+        window = xdotool(&["search", "--name", "import.lantern.ron - Lantern"]).lines().next().unwrap_or("").to_owned();
+        !window.is_empty()
+    });
+    xdotool(&["windowfocus", "--sync", &window]);
+    let geometry = xdotool(&["getwindowgeometry", "--shell", &window]);
+    let value = |key: &str| -> i64 {
+        geometry.lines().find_map(|l| l.strip_prefix(&format!("{key}="))).unwrap().parse().unwrap()
+    };
+    let rect = (value("X") as i32, value("Y") as i32, value("WIDTH") as u32, value("HEIGHT") as u32);
+    let mut idle = RgbImage::new(1, 1);
+    wait_for("the viewport's first frame", Duration::from_mins(1), || {
+        idle = screenshot("import-1-start", rect);
+        cube_pixels(&idle).0 > 500
+    });
+
+    // Ctrl+I, the only model in the folder, Enter: the import starts on the worker.
+    xdotool(&["key", "--delay", "150", "ctrl+i"]);
+    std::thread::sleep(Duration::from_millis(800));
+    screenshot("import-2-dialog", rect);
+    xdotool(&["key", "--delay", "150", "Down", "Return"]);
+    let started = Instant::now();
+    // While it runs, the File menu opens.
+    let (fx, fy) = (rect.0 + 20, rect.1 + 12);
+    xdotool(&["mousemove", &fx.to_string(), &fy.to_string()]);
+    std::thread::sleep(Duration::from_millis(80));
+    xdotool(&["click", "1"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let during = screenshot("import-3-menu-during-import", rect);
+    let menu_area = (0, 20, 220, 200);
+    assert!(changed_pixels(&idle, &during, menu_area) > 2000, "the File menu opened while the model was importing");
+    let progress_area = (rect.2 / 2 - 200, rect.3 - 200, 400, 170);
+    let importing = changed_pixels(&idle, &during, progress_area) > 1500;
+    let after = started.elapsed().as_secs_f64();
+    assert!(importing, "the import's progress is shown beside the open menu ({after:.2} s after Enter)");
+    xdotool(&["key", "Escape"]);
+
+    // The model appears, selected (its box) and framed, and it is one step: Ctrl+S has it,
+    // Ctrl+Z and Ctrl+S do not.
+    let has_model = |path: &Path| std::fs::read_to_string(path).unwrap().contains("big-grid.obj");
+    let mut done = RgbImage::new(1, 1);
+    xdotool(&["windowfocus", "--sync", &window]);
+    wait_for("the imported model, saved", Duration::from_mins(2), || {
+        xdotool(&["key", "ctrl+s"]);
+        std::thread::sleep(Duration::from_millis(300));
+        has_model(&scene)
+    });
+    wait_for("the imported model on screen", Duration::from_secs(30), || {
+        done = screenshot("import-4-imported", rect);
+        // Selected (the gizmo is on it) and framed, and the outliner has its row.
+        find(&done, is_gizmo_y).0 > 20 && changed_pixels(&idle, &done, (rect.2 - 330, 240, 320, 30)) > 100
+    });
+    xdotool(&["key", "ctrl+z"]);
+    std::thread::sleep(Duration::from_millis(400));
+    xdotool(&["key", "ctrl+s"]);
+    wait_for("the save after undoing the import", Duration::from_secs(30), || !has_model(&scene));
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), lantern::DEFAULT_SCENE_RON, "one undo takes the import back");
+    screenshot("import-5-undone", rect);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -103,7 +103,10 @@ fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
         }
         Action::Scale(i, s) => {
             let id = pick(i);
-            Edit::Set { id, value: Property::Transform(Transform { scale: DVec3::splat(f64::from(s) / 50.0), ..transform(id) }) }
+            Edit::Set {
+                id,
+                value: Property::Transform(Transform { scale: DVec3::splat(f64::from(s) / 50.0), ..transform(id) }),
+            }
         }
         Action::Diffuse(i, c) => {
             let id = pick(i);
@@ -128,8 +131,7 @@ fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
         Action::CopyPaste(i) => Edit::Paste { clipboard: doc.copy(&[pick(i)]).ok()?, offset: DVec3::ZERO },
         Action::Reparent(i, p) => Edit::Reparent { ids: vec![pick(i)], parent: p.map(pick) },
         Action::ParentTwo(i, j, p) => Edit::Reparent { ids: vec![pick(i), pick(j)], parent: Some(pick(p)) },
-        Action::Import => return None,
-        Action::Undo => return None,
+        Action::Import | Action::Undo => return None,
     })
 }
 
@@ -160,6 +162,8 @@ fn drawn(slots: &DrawSlots) -> Vec<String> {
 fn assert_live_equals_loaded(doc: &mut Document, expected: &str) -> Result<(), TestCaseError> {
     let live = text(doc);
     prop_assert_eq!(&live, expected);
+    // The autosave's file, kept entry by entry, is the same file.
+    prop_assert_eq!(&doc.file_snapshot().to_file().to_ron_string(), expected);
     let file = SceneFile::from_ron_str(&live, "step").unwrap();
     let mut loaded = file.to_scene_with(&mut LoadContext::new(doc.base_dir()));
     prop_assert_eq!(SceneFile::from_scene(&mut loaded).to_ron_string(), live);
@@ -268,7 +272,8 @@ fn one_action_on_many_entities_is_one_step_named_for_them() {
         let cube = NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube);
         made.push(doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO }).unwrap().created[0]);
     }
-    let lamp = doc.apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y }).unwrap().created[0];
+    let lamp =
+        doc.apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y }).unwrap().created[0];
     let before = doc.history.current_index();
     let summary = doc.apply(Edit::Reparent { ids: made.clone(), parent: Some(lamp) }).unwrap();
     assert_eq!(doc.history.current_index(), before + 1, "ten reparents are one step");

@@ -85,6 +85,8 @@ pub enum Command {
     /// Measure frame cost against scene size (and against a naive renderer) and run time against
     /// error for each quality setting; with `--write`, regenerate `docs/performance.md`.
     Bench {
+        #[command(subcommand)]
+        what: Option<BenchWhat>,
         /// Fewer configurations and frames (about a minute).
         #[arg(long)]
         quick: bool,
@@ -220,8 +222,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
         Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
         Some(Command::Inspect { file, json }) => inspect::run(&file, json, import),
-        Some(Command::Bench { quick, write }) => bench_command(quick, write.as_deref()),
+        Some(Command::Bench { what: Some(BenchWhat::Editor { entities, repeats, model, json }), .. }) => {
+            bench_editor_command(entities, repeats, &model, json)
+        }
+        Some(Command::Bench { what: None, quick, write }) => bench_command(quick, write.as_deref()),
     }
+}
+
+/// What `lantern bench` measures besides frames and quality settings.
+#[derive(Subcommand, Debug)]
+pub enum BenchWhat {
+    /// The editor's edit path on a generated scene: undo and redo of a move, history memory,
+    /// deleting a subtree, autosave and import frames, each beside the way it was before.
+    Editor {
+        /// Entities in the generated scene (meshes, 64 lights, a group holding a tenth).
+        #[arg(long, default_value_t = 100_000)]
+        entities: usize,
+        /// Repeats per timed figure (medians are reported).
+        #[arg(long, default_value_t = 15)]
+        repeats: usize,
+        /// A model imported while frames are timed.
+        #[arg(long, default_value = "assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf")]
+        model: PathBuf,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn bench_editor_command(entities: usize, repeats: usize, model: &Path, json: bool) -> anyhow::Result<()> {
+    let figures = crate::editor::bench::run(entities, repeats, Some(model))?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&figures)?);
+        return Ok(());
+    }
+    let value = serde_json::to_value(&figures)?;
+    if let Some(map) = value.as_object() {
+        for (key, value) in map {
+            println!("{key:40} {value}");
+        }
+    }
+    Ok(())
 }
 
 fn bench_command(quick: bool, write: Option<&Path>) -> anyhow::Result<()> {

@@ -102,7 +102,7 @@ impl Autosave {
 /// Writes recovery files on a thread of its own, so serialising and writing a large scene never
 /// stalls a frame: the UI thread hands over the scene file and carries on.
 pub struct Writer {
-    jobs: Option<mpsc::Sender<(PathBuf, Recovery, crate::scene::SceneFile)>>,
+    jobs: Option<mpsc::Sender<(PathBuf, Recovery, crate::scene::file_cache::FileSnapshot)>>,
     done: mpsc::Receiver<Result<PathBuf, String>>,
     thread: Option<std::thread::JoinHandle<()>>,
     in_flight: usize,
@@ -110,13 +110,15 @@ pub struct Writer {
 
 impl Default for Writer {
     fn default() -> Self {
-        let (jobs, inbox) = mpsc::channel::<(PathBuf, Recovery, crate::scene::SceneFile)>();
+        let (jobs, inbox) = mpsc::channel::<(PathBuf, Recovery, crate::scene::file_cache::FileSnapshot)>();
         let (report, done) = mpsc::channel();
         let thread = std::thread::Builder::new()
             .name("lantern-autosave".into())
             .spawn(move || {
-                for (config_dir, mut recovery, file) in inbox {
-                    recovery.scene = file.to_ron_string();
+                for (config_dir, mut recovery, snapshot) in inbox {
+                    recovery.scene = snapshot.to_file().to_ron_string();
+                    // Given up before reporting, so the UI's cache is not shared when it next changes.
+                    drop(snapshot);
                     let result = write(&config_dir, &recovery).map_err(|e| e.to_string());
                     if report.send(result).is_err() {
                         break;
@@ -130,7 +132,7 @@ impl Default for Writer {
 
 impl Writer {
     /// Queues a recovery file for `file` (its `scene` text is filled in on the writer's thread).
-    pub fn write(&mut self, config_dir: &Path, recovery: Recovery, file: crate::scene::SceneFile) {
+    pub fn write(&mut self, config_dir: &Path, recovery: Recovery, file: crate::scene::file_cache::FileSnapshot) {
         let job = (config_dir.to_path_buf(), recovery, file);
         let unsent = match &self.jobs {
             Some(jobs) => jobs.send(job).err().map(|e| e.0),
@@ -140,7 +142,7 @@ impl Writer {
             None => self.in_flight += 1,
             Some((config_dir, mut recovery, file)) => {
                 // No thread (it could not start): write here rather than lose the edits.
-                recovery.scene = file.to_ron_string();
+                recovery.scene = file.to_file().to_ron_string();
                 let _ = write(&config_dir, &recovery);
             }
         }

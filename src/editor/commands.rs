@@ -227,7 +227,9 @@ impl EditorState {
                 }
             }
             ImportOutcome::Failed(message) => self.error(format!("could not import: {message}")),
-            ImportOutcome::Cancelled => self.notify(format!("import of {} cancelled; nothing changed", job.path.display())),
+            ImportOutcome::Cancelled => {
+                self.notify(format!("import of {} cancelled; nothing changed", job.path.display()));
+            }
         }
     }
 
@@ -288,8 +290,20 @@ impl EditorState {
         self.doc.commit_live();
     }
 
+    /// Whether a menu, a dialog or a question is open: keys then belong to it (Escape closes it,
+    /// letters go to its text fields), not to the editor's single-key shortcuts.
+    fn overlay_open(&self, ctx: &egui::Context) -> bool {
+        egui::Popup::is_any_open(ctx)
+            || self.dialog_purpose.is_some()
+            || self.pending.is_some()
+            || self.outside_question.is_some()
+            || self.recovery_question.is_some()
+    }
+
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
-        let typing = ctx.memory(|m| m.focused().is_some()) && ctx.egui_wants_keyboard_input();
+        // A text field has the keyboard, or a menu or dialog is open: no single-key shortcut
+        // takes a key from it (typed paths and names keep every character).
+        let typing = ctx.egui_wants_keyboard_input() || self.overlay_open(ctx);
         let ctrl = Modifiers::COMMAND;
         let ctrl_shift = Modifiers::COMMAND | Modifiers::SHIFT;
         let pressed =
@@ -303,6 +317,9 @@ impl EditorState {
         }
         if pressed(ctrl, Key::O) {
             self.open_dialog(DialogPurpose::Open);
+        }
+        if pressed(ctrl, Key::I) {
+            self.open_dialog(DialogPurpose::Import);
         }
         if pressed(ctrl, Key::N) {
             self.guard(Pending::New);

@@ -147,7 +147,7 @@ impl EditorState {
             saved_at_unix_s: super::autosave::now_unix_s(),
             scene: String::new(),
         };
-        let file = self.doc.to_file();
+        let file = self.doc.file_snapshot();
         self.autosave_writer.write(&self.config_dir, recovery, file);
         self.autosave.written(state);
     }
@@ -171,7 +171,8 @@ impl EditorState {
             return;
         }
         let (stage, fraction) = job.status();
-        let name = job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let name =
+            job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
         let seconds = job.started.elapsed().as_secs_f32();
         let mut cancel = false;
         egui::Window::new("Importing")

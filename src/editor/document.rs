@@ -15,9 +15,7 @@ use super::edit::{Op, world_from_local};
 use super::history::History;
 use crate::assets::mesh::MeshKey;
 use crate::import::{ImportOptions, Model, is_model_path, load_model};
-use crate::scene::components::{
-    Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform,
-};
+use crate::scene::components::{Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform};
 use crate::scene::file::EntityFile;
 use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
 use crate::scene::model::{LoadContext, ModelNodeOf, ModelRoot, scene_for_model};
@@ -67,14 +65,27 @@ pub struct Document {
     /// Entity ids selected; the last is the active one (the inspector shows it).
     pub selection: Vec<u64>,
     live: Option<Live>,
+    /// The scene file, kept up to date entry by entry for autosave.
+    file_cache: crate::scene::file_cache::FileCache,
 }
 
 impl Document {
     /// A document for `file`, whose paths are relative to `context`'s folder.
     pub fn from_file(file: &SceneFile, path: Option<PathBuf>, mut context: LoadContext) -> Self {
-        let scene = file.to_scene_with(&mut context);
+        let mut scene = file.to_scene_with(&mut context);
         let history = History::new();
-        Self { scene, path, context, saved_serial: Some(history.serial()), history, selection: Vec::new(), live: None }
+        let mut file_cache = crate::scene::file_cache::FileCache::new(&mut scene.world);
+        file_cache.refresh(&mut scene.world);
+        Self {
+            scene,
+            path,
+            context,
+            saved_serial: Some(history.serial()),
+            history,
+            selection: Vec::new(),
+            live: None,
+            file_cache,
+        }
     }
 
     /// The built-in default scene, untitled.
@@ -161,6 +172,12 @@ impl Document {
         SceneFile::from_scene(&mut self.scene)
     }
 
+    /// The scene file as it is now, brought up to date entry by entry: costs what changed since
+    /// the last call (autosave calls it on the UI thread and writes on its own).
+    pub fn file_snapshot(&mut self) -> crate::scene::file_cache::FileSnapshot {
+        self.file_cache.refresh(&mut self.scene.world)
+    }
+
     /// Whether the scene differs from the file as last opened or saved.
     pub fn is_dirty(&self) -> bool {
         self.live.is_some() || self.saved_serial != Some(self.history.serial())
@@ -192,7 +209,8 @@ impl Document {
                     // Values set to what they were (nothing was written): nothing to record.
                     return Ok(EditSummary { step: None, created });
                 }
-                let live_ids: Vec<u64> = self.selection.iter().copied().filter(|id| self.entity(*id).is_some()).collect();
+                let live_ids: Vec<u64> =
+                    self.selection.iter().copied().filter(|id| self.entity(*id).is_some()).collect();
                 self.selection = live_ids;
                 self.history.push(label.clone(), forward, inverse, before, self.selection.clone());
                 Ok(EditSummary { step: Some(label), created })
@@ -418,7 +436,10 @@ impl Document {
 
     /// A name not used yet: `base`, else `base 2`, `base 3`...
     pub fn unique_name(&mut self, base: &str) -> String {
-        let names = self.names();
+        // Only names starting with `base` can be taken by it or its numbered forms.
+        let world = &mut self.scene.world;
+        let names: HashSet<String> =
+            world.query::<&Name>().iter(world).filter(|n| n.0.starts_with(base)).map(|n| n.0.clone()).collect();
         if !names.contains(base) {
             return base.to_owned();
         }
@@ -490,9 +511,11 @@ impl Document {
             }
             Edit::SetActiveCamera(name) => {
                 let world = &mut self.scene.world;
-                let settings = SceneSettings { active_camera: name.clone(), ..world.resource::<SceneSettings>().clone() };
+                let settings =
+                    SceneSettings { active_camera: name.clone(), ..world.resource::<SceneSettings>().clone() };
                 tx.run(world, Op::Settings(Box::new(settings)))?;
-                let label = name.map_or_else(|| "Use the first camera".to_owned(), |n| format!("Make {n} the active camera"));
+                let label =
+                    name.map_or_else(|| "Use the first camera".to_owned(), |n| format!("Make {n} the active camera"));
                 Ok((label, Vec::new()))
             }
             Edit::Create { kind, position } => {
@@ -610,7 +633,14 @@ impl Document {
 
     /// The records of a model added as a new root `id` at `position`: the root and one entity
     /// per node, built as loading a scene file naming the model builds them.
-    fn model_records(&mut self, path: &Path, model: &Arc<Model>, id: u64, name: &str, position: DVec3) -> Vec<EntityRecord> {
+    fn model_records(
+        &mut self,
+        path: &Path,
+        model: &Arc<Model>,
+        id: u64,
+        name: &str,
+        position: DVec3,
+    ) -> Vec<EntityRecord> {
         let resolved = canonical(path);
         self.context.preload(resolved.clone(), model.clone());
         let base = canonical(&self.context.base_dir);
@@ -629,16 +659,9 @@ impl Document {
                 crate::scene::components::GlobalTransform::default(),
             ))
             .id();
-        crate::scene::model::instantiate(
-            world,
-            root,
-            id,
-            &resolved,
-            model,
-            &[],
-            &HashMap::new(),
-            &mut |index| first_id + index as u64,
-        );
+        crate::scene::model::instantiate(world, root, id, &resolved, model, &[], &HashMap::new(), &mut |index| {
+            first_id + index as u64
+        });
         world.entity_mut(root).insert(ModelRoot {
             path: written,
             resolved: resolved.clone(),
@@ -695,18 +718,17 @@ impl Document {
             let Some(&id) = new_id.get(&r.id) else { continue };
             let mut copy = r.clone();
             copy.id = id;
-            match r.parent.and_then(|p| new_id.get(&p)) {
-                Some(&p) => copy.parent = Some(p),
-                None => {
-                    copy.parent = r.parent.filter(|p| self.entity(*p).is_some());
-                    copy.transform.translation += offset;
-                    if let Some(name) = &copy.name {
-                        let name = if names.contains(name) { numbered(name, |n| names.contains(n)) } else { name.clone() };
-                        names.insert(name.clone());
-                        copy.name = Some(name);
-                    }
-                    roots.push(id);
+            if let Some(&p) = r.parent.and_then(|p| new_id.get(&p)) {
+                copy.parent = Some(p);
+            } else {
+                copy.parent = r.parent.filter(|p| self.entity(*p).is_some());
+                copy.transform.translation += offset;
+                if let Some(name) = &copy.name {
+                    let name = if names.contains(name) { numbered(name, |n| names.contains(n)) } else { name.clone() };
+                    names.insert(name.clone());
+                    copy.name = Some(name);
                 }
+                roots.push(id);
             }
             if let Some(root) = &mut copy.model_root
                 && let Some(&(_, new_first)) = first_of.get(&r.id)
@@ -762,7 +784,11 @@ impl Document {
             }
             let local = world_from_parent.inverse() * world_from_local(&self.scene.world, entity);
             let (scale, rotation, translation) = local.to_scale_rotation_translation();
-            ops.push(Op::Parent { id, parent, transform: Transform { translation, rotation: rotation.normalize(), scale } });
+            ops.push(Op::Parent {
+                id,
+                parent,
+                transform: Transform { translation, rotation: rotation.normalize(), scale },
+            });
         }
         for op in ops {
             tx.run(&mut self.scene.world, op)?;
@@ -801,7 +827,10 @@ impl Document {
                 (Property::Camera(_), _) => "Edit the camera",
                 (Property::Name(n), Property::Name(o)) => {
                     if forward.len() <= 2 {
-                        return format!("Rename {} to {n}", if o.is_empty() { format!("entity {id}") } else { o.clone() });
+                        return format!(
+                            "Rename {} to {n}",
+                            if o.is_empty() { format!("entity {id}") } else { o.clone() }
+                        );
                     }
                     "Rename"
                 }
@@ -823,11 +852,8 @@ impl Document {
     /// The entities at the top of the hierarchy, by id.
     fn roots(&mut self) -> Vec<u64> {
         let world = &mut self.scene.world;
-        let mut roots: Vec<u64> = world
-            .query_filtered::<&EntityId, bevy_ecs::query::Without<ChildOf>>()
-            .iter(world)
-            .map(|id| id.0)
-            .collect();
+        let mut roots: Vec<u64> =
+            world.query_filtered::<&EntityId, bevy_ecs::query::Without<ChildOf>>().iter(world).map(|id| id.0).collect();
         roots.sort_unstable();
         roots
     }

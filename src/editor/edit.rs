@@ -298,9 +298,11 @@ impl EntityRecord {
     fn heap_bytes(&self) -> usize {
         let strings = self.name.as_ref().map_or(0, String::capacity);
         let root = self.model_root.as_ref().map_or(0, |r| {
-            r.path.capacity() + r.keys.iter().map(|(k, _)| k.capacity() + size_of::<(String, Option<usize>)>()).sum::<usize>()
+            r.path.capacity()
+                + r.keys.iter().map(|(k, _)| k.capacity() + size_of::<(String, Option<usize>)>()).sum::<usize>()
         });
-        let node = self.model_node.as_ref().map_or(0, |n| n.key.capacity() + size_of::<crate::scene::model::NodeBase>());
+        let node =
+            self.model_node.as_ref().map_or(0, |n| n.key.capacity() + size_of::<crate::scene::model::NodeBase>());
         size_of::<Self>() + strings + root + node
     }
 }
@@ -320,13 +322,20 @@ impl Clipboard {
 /// A primitive change to the live world. Applying one returns its inverse.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Op {
-    Set { id: u64, value: Property },
+    Set {
+        id: u64,
+        value: Property,
+    },
     /// Spawns the records, parents first.
     Spawn(Vec<EntityRecord>),
     /// Despawns the entities and everything below them.
     Despawn(Vec<u64>),
     /// Moves `id` under `parent` with a new local transform.
-    Parent { id: u64, parent: Option<u64>, transform: Transform },
+    Parent {
+        id: u64,
+        parent: Option<u64>,
+        transform: Transform,
+    },
     Settings(Box<SceneSettings>),
 }
 
@@ -360,57 +369,7 @@ impl Op {
         match self {
             Op::Set { id, value } => {
                 let entity = find(world, id)?;
-                let mut e = world.entity_mut(entity);
-                let old = match value {
-                    Property::Transform(t) => {
-                        let old = e.get::<Transform>().copied().ok_or_else(|| format!("entity {id} has no transform"))?;
-                        if old != t {
-                            e.insert(t);
-                        }
-                        Property::Transform(old)
-                    }
-                    Property::Material(m) => {
-                        let old = e.get::<PhongMaterial>().cloned().ok_or_else(|| format!("entity {id} has no material"))?;
-                        if old != *m {
-                            e.insert(*m);
-                        }
-                        Property::Material(Box::new(old))
-                    }
-                    Property::Light(l) => {
-                        let old = e.get::<Light>().copied().ok_or_else(|| format!("entity {id} is not a light"))?;
-                        if old != l {
-                            e.insert(l);
-                        }
-                        Property::Light(old)
-                    }
-                    Property::Camera(c) => {
-                        let old = e.get::<Camera>().copied().ok_or_else(|| format!("entity {id} is not a camera"))?;
-                        if old != c {
-                            e.insert(c);
-                        }
-                        Property::Camera(old)
-                    }
-                    Property::Name(n) => {
-                        let old = e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default();
-                        if n == old {
-                        } else if n.is_empty() {
-                            e.remove::<Name>();
-                        } else {
-                            e.insert(Name(n));
-                        }
-                        Property::Name(old)
-                    }
-                    Property::Hidden(hidden) => {
-                        let old = e.contains::<Hidden>();
-                        if hidden == old {
-                        } else if hidden {
-                            e.insert(Hidden);
-                        } else {
-                            e.remove::<Hidden>();
-                        }
-                        Property::Hidden(old)
-                    }
-                };
+                let old = set(world, entity, id, value)?;
                 Ok(Op::Set { id, value: old })
             }
             Op::Spawn(records) => {
@@ -420,7 +379,8 @@ impl Op {
                     }
                 }
                 let ids: std::collections::HashSet<u64> = records.iter().map(|r| r.id).collect();
-                let roots = records.iter().filter(|r| r.parent.is_none_or(|p| !ids.contains(&p))).map(|r| r.id).collect();
+                let roots =
+                    records.iter().filter(|r| r.parent.is_none_or(|p| !ids.contains(&p))).map(|r| r.id).collect();
                 for r in &records {
                     r.spawn(world);
                 }
@@ -452,7 +412,8 @@ impl Op {
             Op::Parent { id, parent, transform } => {
                 let entity = find(world, id)?;
                 let parent_entity = parent.map(|p| find(world, p)).transpose()?;
-                let old_parent = world.get::<ChildOf>(entity).and_then(|c| world.get::<EntityId>(c.parent())).map(|p| p.0);
+                let old_parent =
+                    world.get::<ChildOf>(entity).and_then(|c| world.get::<EntityId>(c.parent())).map(|p| p.0);
                 let old_transform = world.get::<Transform>(entity).copied().unwrap_or_default();
                 let mut e = world.entity_mut(entity);
                 match parent_entity {
@@ -475,6 +436,63 @@ impl Op {
             }
         }
     }
+}
+
+/// Sets one value of `entity` (scene id `id`); returns what it was. A value equal to the one
+/// there is not written, so change detection sees only real changes.
+fn set(world: &mut World, entity: Entity, id: u64, value: Property) -> Result<Property, String> {
+    let mut e = world.entity_mut(entity);
+    let old = match value {
+        Property::Transform(t) => {
+            let old = e.get::<Transform>().copied().ok_or_else(|| format!("entity {id} has no transform"))?;
+            if old != t {
+                e.insert(t);
+            }
+            Property::Transform(old)
+        }
+        Property::Material(m) => {
+            let old = e.get::<PhongMaterial>().cloned().ok_or_else(|| format!("entity {id} has no material"))?;
+            if old != *m {
+                e.insert(*m);
+            }
+            Property::Material(Box::new(old))
+        }
+        Property::Light(l) => {
+            let old = e.get::<Light>().copied().ok_or_else(|| format!("entity {id} is not a light"))?;
+            if old != l {
+                e.insert(l);
+            }
+            Property::Light(old)
+        }
+        Property::Camera(c) => {
+            let old = e.get::<Camera>().copied().ok_or_else(|| format!("entity {id} is not a camera"))?;
+            if old != c {
+                e.insert(c);
+            }
+            Property::Camera(old)
+        }
+        Property::Name(n) => {
+            let old = e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default();
+            if n == old {
+            } else if n.is_empty() {
+                e.remove::<Name>();
+            } else {
+                e.insert(Name(n));
+            }
+            Property::Name(old)
+        }
+        Property::Hidden(hidden) => {
+            let old = e.contains::<Hidden>();
+            if hidden == old {
+            } else if hidden {
+                e.insert(Hidden);
+            } else {
+                e.remove::<Hidden>();
+            }
+            Property::Hidden(old)
+        }
+    };
+    Ok(old)
 }
 
 /// Applies `ops` in order; returns their inverses in the order that undoes them. When one is

@@ -34,7 +34,7 @@ impl EditorState {
             ui.close();
         }
         ui.separator();
-        if ui.button("Import model...").clicked() {
+        if ui.add(egui::Button::new("Import model...").shortcut_text("Ctrl+I")).clicked() {
             self.open_dialog(DialogPurpose::Import);
             ui.close();
         }

@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod autosave;
+pub mod bench;
 pub mod camera;
 mod commands;
 mod dialogs;

@@ -10,7 +10,9 @@ use super::app::{EditorState, Level, Pending};
 use super::document::{Edit, Property};
 use super::viewport_panel::{ViewportGpu, select};
 use crate::import::is_model_path;
-use crate::scene::components::{Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform};
+use crate::scene::components::{
+    Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
+};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 
 /// An icon per kind of entity.
@@ -211,7 +213,8 @@ fn number(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: f
     let mut v = value;
     let response = ui.horizontal(|ui| {
         let refused = state.inspector_error.as_ref().is_some_and(|(f, _)| *f == field_key(id, label));
-        let text = if refused { RichText::new(label).color(Color32::from_rgb(255, 110, 90)) } else { RichText::new(label) };
+        let text =
+            if refused { RichText::new(label).color(Color32::from_rgb(255, 110, 90)) } else { RichText::new(label) };
         let l = ui.label(text);
         ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(6).update_while_editing(false)).labelled_by(l.id)
     });
@@ -277,9 +280,8 @@ fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value
         }
         for (c, name) in [&mut v.x, &mut v.y, &mut v.z].into_iter().zip(["R", "G", "B"]) {
             ui.label(name);
-            changed |= ui
-                .add(egui::DragValue::new(c).speed(0.005).max_decimals(4).update_while_editing(false))
-                .changed();
+            changed |=
+                ui.add(egui::DragValue::new(c).speed(0.005).max_decimals(4).update_while_editing(false)).changed();
         }
     });
     field_message(ui, state, id, label, row.response.rect);

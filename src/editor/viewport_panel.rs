@@ -356,8 +356,7 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
             let world = &state.doc.scene.world;
             let old = world.get::<Transform>(entity).copied().unwrap_or_default();
             let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
-            let world_from_parent =
-                parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+            let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
             let (scale, rotation, translation) =
                 (world_from_parent.inverse() * world_from_local).to_scale_rotation_translation();
             let new = Transform { translation, rotation: rotation.normalize(), scale };

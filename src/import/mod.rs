@@ -161,25 +161,25 @@ pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress
     progress.set(path, "reading", 0.0)?;
     let bytes = read_limited(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
     progress.set(path, "parsing", 0.1)?;
-    let model = load_model_bytes_with(path, &bytes, options, progress)?;
+    let model = load_model_bytes_with(path, &bytes, *options, progress)?;
     progress.set(path, "done", 1.0)?;
     Ok(model)
 }
 
 /// Imports model bytes as if read from `path` (which names it and locates its other files).
 pub fn load_model_bytes(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Model, ImportError> {
-    load_model_bytes_with(path, bytes, options, &Progress::default())
+    load_model_bytes_with(path, bytes, *options, &Progress::default())
 }
 
 fn load_model_bytes_with(
     path: &Path,
     bytes: &[u8],
-    options: &ImportOptions,
+    options: ImportOptions,
     progress: &Progress,
 ) -> Result<Model, ImportError> {
     match extension(path).as_deref() {
-        Some("obj") => obj::load(path, bytes, *options, progress),
-        Some("gltf" | "glb") => gltf::load(path, bytes, *options, progress),
+        Some("obj") => obj::load(path, bytes, options, progress),
+        Some("gltf" | "glb") => gltf::load(path, bytes, options, progress),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }
 }

@@ -463,11 +463,14 @@ impl PhongPass {
 
     /// Rebuilds the texel buffer when the set of textures changed; returns the bytes uploaded
     /// and whether the buffer is new.
-    fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool) {
-        let same = textures.len() == self.texel_textures.len()
+    /// Uploads the texels of every texture when the list changed. Returns the bytes written and
+    /// whether a texture the objects already use moved in the buffer (then every object's
+    /// texture offset is written again; textures only added at the end move nothing).
+    fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool, bool) {
+        let kept = self.texel_textures.len() <= textures.len()
             && textures.iter().zip(&self.texel_textures).all(|(a, b)| Arc::ptr_eq(a, b));
-        if same {
-            return (0, false);
+        if kept && textures.len() == self.texel_textures.len() {
+            return (0, false, false);
         }
         let mut texels: Vec<u32> = Vec::with_capacity(textures.iter().map(|t| t.texel_count()).sum::<usize>().max(1));
         self.texel_offsets.clear();
@@ -482,7 +485,7 @@ impl PhongPass {
         }
         self.texels = Self::texel_buffer(device, &texels);
         self.texel_textures = textures.to_vec();
-        ((texels.len() * 4) as u64, true)
+        ((texels.len() * 4) as u64, true, !kept)
     }
 
     /// Prepares a one-shot view (tests, `lantern render`): the draws are compared with the last
@@ -626,7 +629,7 @@ impl PhongPass {
                 self.meshes.insert(item.mesh.clone(), gpu);
             }
         }
-        let (texel_bytes, texels_moved) = self.update_texels(device, input.textures);
+        let (texel_bytes, texels_rebound, texels_moved) = self.update_texels(device, input.textures);
         bytes += texel_bytes;
 
         let frame = gpu_frame(input.camera, input.lights.len(), input.aspect);
@@ -665,8 +668,10 @@ impl PhongPass {
             }
         }
         let objects_moved = self.objects.reserve(device, input.items.len());
-        if objects_moved || texels_moved {
+        if objects_moved || texels_rebound {
             self.rebind(device);
+        }
+        if objects_moved || texels_moved {
             recompute_all = true;
         }
         let all: Vec<u32>;

@@ -88,15 +88,7 @@ impl ViewportRenderer {
             self.targets = Some(create_targets(device, (width, height)));
         }
         let aspect = f64::from(width) / f64::from(height);
-        self.pass.prepare_slots(
-            device,
-            queue,
-            slots,
-            &mut self.seen,
-            frame.camera,
-            aspect,
-            frame.show_light_meshes,
-        );
+        self.pass.prepare_slots(device, queue, slots, &mut self.seen, frame.camera, aspect, frame.show_light_meshes);
         let overlay_bytes = self.overlay.prepare(device, queue, frame.camera, aspect, frame.lines);
         self.stats = self.pass.stats;
         self.stats.bytes_uploaded += overlay_bytes;

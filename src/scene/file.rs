@@ -753,94 +753,94 @@ impl SceneFile {
     /// The file for a scene: entities sorted by id, defaults left out, model nodes reduced to
     /// what differs from the model.
     pub fn from_scene(scene: &mut Scene) -> Self {
-        type Row<'a> = (
-            Entity,
-            &'a EntityId,
-            Option<&'a Name>,
-            &'a Transform,
-            Option<&'a ChildOf>,
-            (Option<&'a MeshComponent>, Option<&'a PhongMaterial>),
-            Option<&'a Light>,
-            Option<&'a Camera>,
-            (Option<&'a ModelRoot>, Option<&'a ModelNodeOf>, Has<Hidden>),
-        );
         let world = &mut scene.world;
-        let ids: HashMap<Entity, u64> =
-            world.query::<(Entity, &EntityId)>().iter(world).map(|(e, id)| (e, id.0)).collect();
-        let node_entities: HashSet<Entity> = world.query_filtered::<Entity, With<ModelNodeOf>>().iter(world).collect();
-        let mut entities = Vec::new();
-        let mut nodes_of_root: HashMap<u64, Vec<NodeFile>> = HashMap::new();
-        let mut present_keys: HashMap<u64, HashSet<String>> = HashMap::new();
-        // Model nodes that must be written so a saved entity can name them as its parent.
-        let pinned: HashSet<Entity> = world
-            .query_filtered::<&ChildOf, Without<ModelNodeOf>>()
-            .iter(world)
-            .map(ChildOf::parent)
-            .filter(|p| node_entities.contains(p))
-            .collect();
-        let mut roots = Vec::new();
-        for (entity, id, name, t, child_of, (mesh, material), light, camera, (root, node, hidden)) in
-            world.query::<Row>().iter(world)
-        {
-            let name = name.map(|n| n.0.clone()).unwrap_or_default();
-            if let Some(node) = node {
-                present_keys.entry(node.root).or_default().insert(node.key.clone());
-                let change = node_override(node, &name, t, material);
-                if change != NodeOverride::default() || pinned.contains(&entity) || node.base.is_none() || hidden {
-                    nodes_of_root.entry(node.root).or_default().push(NodeFile {
-                        node: node.key.clone(),
-                        id: id.0,
-                        name: change.name,
-                        transform: change.transform.as_ref().map(transform_file),
-                        material: change.material.as_ref().map(material_file),
-                        hidden,
-                    });
-                }
-                continue;
-            }
-            if let Some(root) = root {
-                roots.push((id.0, root.clone()));
-            }
-            let TransformFile { translation, rotation, scale } = transform_file(t);
-            entities.push(EntityFile {
-                id: id.0,
-                name,
-                parent: child_of.and_then(|c| ids.get(&c.parent()).copied()),
-                translation,
-                rotation,
-                scale,
-                mesh: mesh.and_then(|m| match &m.0 {
-                    MeshKey::Ref(r) => Some(r.clone()),
-                    _ => None,
-                }),
-                material: material.map(material_file),
-                light: light.map(light_to_file),
-                camera: camera.map(camera_to_file),
-                model: None,
+        let listed: Vec<Entity> =
+            world.query_filtered::<Entity, (With<EntityId>, Without<ModelNodeOf>)>().iter(world).collect();
+        let world: &World = world;
+        let mut entities: Vec<EntityFile> = listed.iter().filter_map(|e| entity_file(world, *e)).collect();
+        // Sorted through a permutation: entity files are large, and moving each once is cheaper.
+        let mut order: Vec<(u64, usize)> = entities.iter().enumerate().map(|(i, e)| (e.id, i)).collect();
+        order.sort_unstable();
+        let mut slots: Vec<Option<EntityFile>> = entities.drain(..).map(Some).collect();
+        let entities = order.iter().filter_map(|&(_, i)| slots[i].take()).collect();
+        Self { format_version: FORMAT_VERSION, settings: world.resource::<SceneSettings>().clone(), entities }
+    }
+}
+
+/// The file form of one entity the scene file lists: any scene entity but a model node, whose
+/// changes are written in its model root's entry. `None` for a model node or a non-scene entity.
+pub fn entity_file(world: &World, entity: Entity) -> Option<EntityFile> {
+    let e = world.get_entity(entity).ok()?;
+    if e.contains::<ModelNodeOf>() {
+        return None;
+    }
+    let id = e.get::<EntityId>()?.0;
+    let TransformFile { translation, rotation, scale } =
+        transform_file(&e.get::<Transform>().copied().unwrap_or_default());
+    let model = e.get::<ModelRoot>().map(|root| model_file(world, entity, id, root));
+    Some(EntityFile {
+        id,
+        name: e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default(),
+        parent: e.get::<ChildOf>().and_then(|c| world.get::<EntityId>(c.parent())).map(|p| p.0),
+        translation,
+        rotation,
+        scale,
+        mesh: e.get::<MeshComponent>().and_then(|m| match &m.0 {
+            MeshKey::Ref(r) => Some(r.clone()),
+            _ => None,
+        }),
+        material: e.get::<PhongMaterial>().map(material_file),
+        light: e.get::<Light>().map(light_to_file),
+        camera: e.get::<Camera>().map(camera_to_file),
+        model,
+        hidden: e.contains::<Hidden>(),
+    })
+}
+
+/// A model root's entry: the nodes below it that differ from the model (or that the file must
+/// name as a parent), and the nodes deleted.
+fn model_file(world: &World, root_entity: Entity, root_id: u64, root: &ModelRoot) -> ModelFile {
+    let mut present = HashSet::new();
+    let mut nodes = Vec::new();
+    let mut stack: Vec<Entity> = world.get::<Children>(root_entity).map(|c| c.to_vec()).unwrap_or_default();
+    while let Some(entity) = stack.pop() {
+        let Some(node) = world.get::<ModelNodeOf>(entity).filter(|n| n.root == root_id) else { continue };
+        present.insert(node.key.clone());
+        let children = world.get::<Children>(entity);
+        // A node with a child the user added is written, so the child can name it as its parent.
+        let pinned = children.is_some_and(|c| c.iter().any(|k| world.get::<ModelNodeOf>(k).is_none()));
+        if let Some(children) = children {
+            stack.extend(children.iter());
+        }
+        let name = world.get::<Name>(entity).map(|n| n.0.clone()).unwrap_or_default();
+        let transform = world.get::<Transform>(entity).copied().unwrap_or_default();
+        let material = world.get::<PhongMaterial>(entity);
+        let hidden = world.get::<Hidden>(entity).is_some();
+        let change = node_override(node, &name, &transform, material);
+        if change != NodeOverride::default() || pinned || node.base.is_none() || hidden {
+            let id = world.get::<EntityId>(entity).map_or(0, |id| id.0);
+            nodes.push(NodeFile {
+                node: node.key.clone(),
+                id,
+                name: change.name,
+                transform: change.transform.as_ref().map(transform_file),
+                material: change.material.as_ref().map(material_file),
                 hidden,
             });
         }
-        for (root_id, root) in roots {
-            let present = present_keys.remove(&root_id).unwrap_or_default();
-            let mut deleted = root.deleted.clone();
-            // A node is deleted when its entity is gone; only the top of a deleted subtree is written.
-            let mut gone = vec![false; root.keys.len()];
-            for (i, (key, parent)) in root.keys.iter().enumerate() {
-                gone[i] = !present.contains(key);
-                let parent_gone = parent.is_some_and(|p| gone[p]);
-                if gone[i] && !parent_gone && !deleted.contains(key) {
-                    deleted.push(key.clone());
-                }
-            }
-            let mut nodes = nodes_of_root.remove(&root_id).unwrap_or_default();
-            nodes.sort_by_key(|n| n.id);
-            if let Some(e) = entities.iter_mut().find(|e| e.id == root_id) {
-                e.model = Some(ModelFile { path: root.path.clone(), first_id: root.first_id, deleted, nodes });
-            }
-        }
-        entities.sort_by_key(|e| e.id);
-        Self { format_version: FORMAT_VERSION, settings: world.resource::<SceneSettings>().clone(), entities }
     }
+    let mut deleted = root.deleted.clone();
+    // A node is deleted when its entity is gone; only the top of a deleted subtree is written.
+    let mut gone = vec![false; root.keys.len()];
+    for (i, (key, parent)) in root.keys.iter().enumerate() {
+        gone[i] = !present.contains(key);
+        let parent_gone = parent.is_some_and(|p| gone[p]);
+        if gone[i] && !parent_gone && !deleted.contains(key) {
+            deleted.push(key.clone());
+        }
+    }
+    nodes.sort_by_key(|n| n.id);
+    ModelFile { path: root.path.clone(), first_id: root.first_id, deleted, nodes }
 }
 
 /// Entity ids for model nodes: the one asked for when it is free, else a fresh one.

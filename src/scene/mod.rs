@@ -4,6 +4,7 @@
 
 pub mod components;
 pub mod file;
+pub mod file_cache;
 pub mod mesh_ref;
 pub mod model;
 pub mod pick;

@@ -245,6 +245,16 @@ type ChangedMesh = Or<(Changed<GlobalTransform>, Changed<MeshComponent>, Changed
 type ChangedLight = Or<(Changed<GlobalTransform>, Changed<Light>)>;
 type ChangedVisibility = Or<(Changed<Hidden>, Changed<ChildOf>)>;
 
+/// What says where visibility may have changed: the hierarchy, and entities hidden, shown or
+/// moved in it.
+type VisibilityParams<'w, 's> = (
+    Hierarchy<'w, 's>,
+    Query<'w, 's, &'static Children>,
+    Query<'w, 's, Entity, ChangedVisibility>,
+    RemovedComponents<'w, 's, Hidden>,
+    RemovedComponents<'w, 's, ChildOf>,
+);
+
 /// What decides whether an entity is shown: its parent and its own [`Hidden`].
 type Hierarchy<'w, 's> = Query<'w, 's, (Option<&'static ChildOf>, Has<Hidden>)>;
 
@@ -273,18 +283,24 @@ pub fn sync_draws(
     lights: Query<(Entity, &EntityId, &GlobalTransform, &Light)>,
     changed_lights: Query<(Entity, &EntityId, &GlobalTransform, &Light), ChangedLight>,
     mut removed_lights: RemovedComponents<Light>,
-    (hierarchy, visibility_changed, mut removed_hidden, mut removed_parents): (
-        Hierarchy,
-        Query<(), ChangedVisibility>,
-        RemovedComponents<Hidden>,
-        RemovedComponents<ChildOf>,
-    ),
+    (hierarchy, children, visibility_changed, mut removed_hidden, mut removed_parents): VisibilityParams,
     mut library: ResMut<MeshLibrary>,
     mut slots: ResMut<DrawSlots>,
 ) {
     let slots = &mut *slots;
-    let recheck_visibility =
-        !visibility_changed.is_empty() | (removed_hidden.read().count() > 0) | (removed_parents.read().count() > 0);
+    // Below an entity hidden, shown or moved in the hierarchy, what is shown may have changed:
+    // those subtrees are rechecked, and nothing else.
+    let mut rechecked: std::collections::HashSet<Entity> = std::collections::HashSet::new();
+    let mut stack: Vec<Entity> = visibility_changed.iter().collect();
+    stack.extend(removed_hidden.read());
+    stack.extend(removed_parents.read());
+    while let Some(entity) = stack.pop() {
+        if rechecked.insert(entity)
+            && let Ok(kids) = children.get(entity)
+        {
+            stack.extend(kids.iter());
+        }
+    }
     for entity in removed_meshes.read() {
         if !all_meshes.contains(entity) {
             slots.clear((entity, DrawPart::Mesh));
@@ -307,15 +323,14 @@ pub fn sync_draws(
         let item = DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 };
         slots.set((entity, DrawPart::Mesh), item);
     };
-    if recheck_visibility {
-        for row in &all_meshes {
-            let shown = slots.contains((row.0, DrawPart::Mesh));
-            if shown == is_hidden(&hierarchy, row.0) || meshes.contains(row.0) {
-                write_mesh(slots, row);
-            }
+    for row in rechecked.iter().filter_map(|e| all_meshes.get(*e).ok()) {
+        let shown = slots.contains((row.0, DrawPart::Mesh));
+        if shown == is_hidden(&hierarchy, row.0) || meshes.contains(row.0) {
+            write_mesh(slots, row);
         }
-    } else {
-        for row in &meshes {
+    }
+    for row in &meshes {
+        if !rechecked.contains(&row.0) {
             write_mesh(slots, row);
         }
     }
@@ -325,7 +340,7 @@ pub fn sync_draws(
         }
     }
 
-    let mut lights_changed = recheck_visibility;
+    let mut lights_changed = false;
     for entity in removed_lights.read() {
         if !lights.contains(entity) {
             slots.clear((entity, DrawPart::LightMesh));
@@ -348,17 +363,17 @@ pub fn sync_draws(
             };
             slots.set((entity, DrawPart::LightMesh), item);
         };
-    if recheck_visibility {
-        for row in &lights {
-            let shown = slots.contains((row.0, DrawPart::LightMesh));
-            if shown == is_hidden(&hierarchy, row.0) || changed_lights.contains(row.0) {
-                write_light(slots, row);
-            }
+    for row in rechecked.iter().filter_map(|e| lights.get(*e).ok()) {
+        // A light below a change in visibility: the light list is made again.
+        lights_changed = true;
+        let shown = slots.contains((row.0, DrawPart::LightMesh));
+        if shown == is_hidden(&hierarchy, row.0) || changed_lights.contains(row.0) {
+            write_light(slots, row);
         }
     }
     for row in &changed_lights {
         lights_changed = true;
-        if !recheck_visibility {
+        if !rechecked.contains(&row.0) {
             write_light(slots, row);
         }
     }
