@@ -159,13 +159,19 @@ fn drawn(slots: &DrawSlots) -> Vec<String> {
 }
 
 /// The live world equals a world loaded from its own file: the same file back, the same draws.
-fn assert_live_equals_loaded(doc: &mut Document, expected: &str) -> Result<(), TestCaseError> {
+/// `context` keeps the models loaded, so each check reads no file.
+fn assert_live_equals_loaded(
+    doc: &mut Document,
+    expected: &str,
+    context: &mut LoadContext,
+) -> Result<(), TestCaseError> {
     let live = text(doc);
     prop_assert_eq!(&live, expected);
     // The autosave's file, kept entry by entry, is the same file.
     prop_assert_eq!(&doc.file_snapshot().to_file().to_ron_string(), expected);
     let file = SceneFile::from_ron_str(&live, "step").unwrap();
-    let mut loaded = file.to_scene_with(&mut LoadContext::new(doc.base_dir()));
+    context.warnings.clear();
+    let mut loaded = file.to_scene_with(context);
     prop_assert_eq!(SceneFile::from_scene(&mut loaded).to_ron_string(), live);
     doc.update();
     loaded.update();
@@ -181,6 +187,7 @@ proptest! {
         let mut doc = Document::default_scene();
         doc.import_model(Path::new(MODEL), DVec3::new(0.0, 0.0, -3.0)).unwrap();
         let start_step = doc.history.current_index();
+        let mut context = LoadContext::new(doc.base_dir());
         // The file after each state, by history index.
         let mut files: HashMap<usize, String> = HashMap::from([(start_step, text(&mut doc))]);
         for action in &actions {
@@ -190,7 +197,7 @@ proptest! {
                     if doc.history.current_index() > start_step {
                         prop_assert!(doc.undo());
                         let expected = files[&doc.history.current_index()].clone();
-                        assert_live_equals_loaded(&mut doc, &expected)?;
+                        assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
                     }
                     continue;
                 }
@@ -214,12 +221,12 @@ proptest! {
         while doc.history.current_index() > start_step {
             prop_assert!(doc.undo());
             let expected = files[&doc.history.current_index()].clone();
-            assert_live_equals_loaded(&mut doc, &expected)?;
+            assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
         }
         while doc.history.current_index() < end_step {
             prop_assert!(doc.redo());
             let expected = files[&doc.history.current_index()].clone();
-            assert_live_equals_loaded(&mut doc, &expected)?;
+            assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
         }
         prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", actions);
         // The history panel's jump goes straight back too.

@@ -310,3 +310,190 @@ fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
     assert!(harness.query_by_label("Recover unsaved changes?").is_none());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Types `keys` one character per frame, as a person types (each keystroke is its own frame).
+fn type_slowly(harness: &mut Harness<'_, EditorApp>, label: &str, keys: &str) {
+    harness.get_by_role_and_label(Role::SpinButton, label).click();
+    harness.run();
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    harness.run();
+    for c in keys.chars() {
+        harness.event(egui::Event::Text(c.to_string()));
+        harness.run();
+    }
+}
+
+/// Where each of the spot light's number fields is on screen, by label.
+fn field_rects(harness: &Harness<'_, EditorApp>) -> Vec<(String, egui::Rect)> {
+    ["Constant k_c", "Linear k_l", "Quadratic k_q", "Cutoff", "Exponent"]
+        .iter()
+        .map(|label| ((*label).to_owned(), harness.get_by_role_and_label(Role::SpinButton, label).rect()))
+        .collect()
+}
+
+#[test]
+fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("typed");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.get_by_label("Spot light").click();
+    harness.run();
+    let steps = harness.state().state.doc.history.current_index();
+
+    // 4, 5 at human speed: nothing is applied while typing.
+    type_slowly(&mut harness, "Cutoff", "45");
+    assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(30.0), "not applied per keystroke");
+    assert_eq!(harness.state().state.doc.history.current_index(), steps);
+    harness.key_press(Key::Enter);
+    harness.run();
+    harness.run();
+    assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0), "applied on Enter");
+    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step for the typed value");
+
+    // 2, 0, 0, Enter: refused once, the value and the scene as they were, no field moved.
+    let before = field_rects(&harness);
+    type_slowly(&mut harness, "Cutoff", "200");
+    assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0), "2 and 20 were not applied on the way");
+    harness.key_press(Key::Enter);
+    harness.run();
+    harness.run();
+    assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0), "200 is refused");
+    assert_eq!(field(&harness, "Cutoff"), 45.0, "the field shows the value kept");
+    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "a refusal makes no step");
+    assert!(harness.query_by_label_contains("found 200; the value was not changed").is_some());
+    assert_eq!(field_rects(&harness), before, "the message moved no field");
+
+    // The message goes with the next edit, undo, or a change of selection.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run();
+    harness.run();
+    assert!(harness.query_by_label_contains("the value was not changed").is_none(), "undo clears the message");
+    type_slowly(&mut harness, "Cutoff", "200");
+    harness.key_press(Key::Enter);
+    harness.run();
+    assert!(harness.query_by_label_contains("the value was not changed").is_some());
+    harness.get_by_label("Cube").click();
+    harness.run();
+    harness.get_by_label("Spot light").click();
+    harness.run();
+    assert!(harness.query_by_label_contains("the value was not changed").is_none(), "a selection change clears it");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn opening_and_closing_the_colour_picker_changes_nothing() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("picker");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Cube").click();
+    harness.run();
+    let before = harness.state_mut().state.doc.to_file().to_ron_string();
+    let steps = harness.state().state.doc.history.current_index();
+    // The picker button is labelled by its row.
+    // Opened and closed by its button, then opened and closed with Escape.
+    for close_with_escape in [false, true] {
+        harness.get_by_role_and_label(Role::ColorWell, "Diffuse k_d").click();
+        harness.run();
+        harness.run();
+        if close_with_escape {
+            harness.key_press(Key::Escape);
+        } else {
+            harness.get_by_role_and_label(Role::ColorWell, "Diffuse k_d").click();
+        }
+        harness.run();
+    }
+    harness.get_by_label("Cube").click();
+    harness.run();
+    harness.run();
+    assert_eq!(harness.state().state.doc.history.current_index(), steps, "no step");
+    assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before, "no value rewritten");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("own-work");
+    let config = dir.join("config");
+    let scene_path = dir.join("work/scene.lantern.ron");
+    std::fs::create_dir_all(scene_path.parent().unwrap()).unwrap();
+    // The model lives in another folder than the scene.
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/Teapot/teapot.obj");
+    let app = EditorApp::new(Document::default_scene(), config.clone());
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.state_mut().state.import(&teapot);
+    for _ in 0..2000 {
+        // The progress window asks for frames while the worker runs.
+        harness.step();
+        if harness.state().state.import_job.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    harness.run();
+    let state = &mut harness.state_mut().state;
+    let id = *state.doc.selection.last().expect("the imported model is selected");
+    assert_eq!(state.doc.display_name(id), "teapot");
+    // Framed: the view looks at the model from outside it.
+    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[id]).unwrap();
+    let eye = state.camera.world_from_view().translation;
+    let centre = (lo + hi) / 2.0;
+    assert!(eye.distance(centre) > (hi - lo).length() / 2.0, "the camera is outside the teapot: {eye} vs {lo}..{hi}");
+    assert!(state.camera.trackball.pivot.abs_diff_eq(centre, 1e-9), "the view turns about the model");
+    harness.run();
+    let shot = harness.render().unwrap();
+    let artifacts = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    shot.save(artifacts.join("editor-ui-teapot-framed.png")).unwrap();
+    assert!(harness.state_mut().state.save_to(&scene_path));
+    let saved = std::fs::read_to_string(&scene_path).unwrap();
+    assert!(saved.contains("../"), "the model is outside the scene's folder: {saved}");
+    // The editor offers to copy the model beside the scene; this time the paths are kept.
+    harness.run();
+    harness.get_by_label("Keep the paths").click();
+    harness.run();
+    assert_eq!(std::fs::read_to_string(&scene_path).unwrap(), saved);
+    drop(harness);
+
+    // Reopened as the command line opens it: the folders this user imported from are trusted.
+    let gpu = render_state().unwrap();
+    let app = EditorApp::new(Document::open(&scene_path).unwrap(), config.clone());
+    assert!(app.state.outside_question.is_none(), "no question for the user's own work");
+    assert!(app.state.doc.refused().is_empty());
+    let mut app = app;
+    let world = &mut app.state.doc.scene.world;
+    let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
+    assert!(!meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "no placeholder");
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    assert!(harness.query_by_label("Files outside the scene's folder").is_none());
+    drop(harness);
+
+    // The same scene from elsewhere (another user: no trusted folders) still asks.
+    let app = EditorApp::new(Document::open(&scene_path).unwrap(), dir.join("someone-else"));
+    assert!(app.state.outside_question.is_some(), "a stranger's scene asks before reading outside files");
+
+    // Saved again, and this time the model is copied beside the scene: the scene then names
+    // the copy, and anyone can open it without a question.
+    let gpu = render_state().unwrap();
+    let mut harness = editor(EditorApp::new(Document::open(&scene_path).unwrap(), config), &gpu);
+    harness.run();
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    harness.run();
+    harness.get_by_label("Copy into the scene's folder").click();
+    harness.run();
+    let copied = std::fs::read_to_string(&scene_path).unwrap();
+    assert!(copied.contains("path: \"models/Teapot/teapot.obj\""), "{copied}");
+    assert!(scene_path.parent().unwrap().join("models/Teapot/teapot.obj").is_file());
+    drop(harness);
+    let stranger = EditorApp::new(Document::open(&scene_path).unwrap(), dir.join("someone-else"));
+    assert!(stranger.state.outside_question.is_none(), "the copy is inside the scene's folder");
+    let _ = std::fs::remove_dir_all(&dir);
+}

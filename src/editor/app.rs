@@ -60,6 +60,10 @@ pub struct EditorState {
     pub layout_name: String,
     /// The inspector's message for a refused value: the field's label and the message.
     pub inspector_error: Option<(String, String)>,
+    /// The entity the inspector showed last (a refused value's message goes with it).
+    pub(super) inspected: Option<u64>,
+    /// The history state the History panel last scrolled to.
+    pub(super) history_seen: Option<(usize, usize)>,
     /// The last message for the user (an error, a finished import), shown in the status line
     /// until the next action, with when it was shown.
     pub status: Option<(Level, String)>,
@@ -83,6 +87,8 @@ pub struct EditorState {
     pub(super) layout_request: Option<DockState<Tab>>,
     /// Files outside the opened scene's folder that were not read, waiting for the user to allow them.
     pub outside_question: Option<Vec<String>>,
+    /// After a save: models outside the scene's folder, offered to be copied into it.
+    pub copy_question: Option<Vec<(u64, String)>>,
     pub autosave: super::autosave::Autosave,
     /// Writes recovery files off the UI thread.
     pub autosave_writer: super::autosave::Writer,
@@ -119,6 +125,8 @@ impl EditorApp {
             config_dir,
             layout_name,
             inspector_error: None,
+            inspected: None,
+            history_seen: None,
             status: None,
             import_job: None,
             focus_after_update: false,
@@ -131,11 +139,13 @@ impl EditorApp {
             dialog_purpose: None,
             layout_request: None,
             outside_question: None,
+            copy_question: None,
             autosave: super::autosave::Autosave::default(),
             autosave_writer: super::autosave::Writer::default(),
             recovery_question: None,
             doc,
         };
+        state.viewport.keymap = state.settings.keymap;
         state.document_opened();
         Self { dock, state, gpu: None }
     }

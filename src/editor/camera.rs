@@ -25,6 +25,10 @@ pub enum AxisView {
     Front,
     Right,
     Top,
+    /// Ctrl+1, Ctrl+3, Ctrl+7: the opposite sides, as in Blender.
+    Back,
+    Left,
+    Bottom,
 }
 
 /// The editor's own camera (not a scene camera).
@@ -159,9 +163,55 @@ impl ViewportCamera {
             AxisView::Front => DQuat::IDENTITY,
             AxisView::Right => DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
             AxisView::Top => DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+            AxisView::Back => DQuat::from_rotation_y(std::f64::consts::PI),
+            AxisView::Left => DQuat::from_rotation_y(-std::f64::consts::FRAC_PI_2),
+            AxisView::Bottom => DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2),
         };
     }
 
+    /// Where a world point lands in the viewport, as a fraction of its size from the top-left
+    /// corner (x right, y down); `None` behind the camera.
+    pub fn project(&self, point: DVec3, aspect: f64) -> Option<DVec2> {
+        let (view_from_world, projection) = self.gizmo_matrices(aspect);
+        let clip = projection * view_from_world * point.extend(1.0);
+        if clip.w <= 0.0 {
+            return None;
+        }
+        let ndc = clip.truncate() / clip.w;
+        Some(DVec2::new(f64::midpoint(ndc.x, 1.0), f64::midpoint(1.0, -ndc.y)))
+    }
+
+    /// The view as the editor remembers it between sessions.
+    pub fn saved(&self) -> SavedView {
+        let t = &self.trackball;
+        SavedView {
+            pivot: t.pivot.to_array(),
+            rotation_xyzw: t.rotation.to_array(),
+            distance: t.distance,
+            fov_y_deg: self.fov_y_deg,
+            orthographic: self.orthographic,
+        }
+    }
+
+    /// Goes back to a remembered view (ignored when its numbers are not usable).
+    pub fn restore(&mut self, view: &SavedView) {
+        let rotation = DQuat::from_array(view.rotation_xyzw);
+        let pivot = DVec3::from_array(view.pivot);
+        if !(pivot.is_finite() && rotation.is_finite() && rotation.length_squared() > 1e-12) {
+            return;
+        }
+        if !(view.distance.is_finite() && view.distance > 0.0 && view.fov_y_deg > 0.0 && view.fov_y_deg < 180.0) {
+            return;
+        }
+        self.trackball.pivot = pivot;
+        self.trackball.rotation = rotation.normalize();
+        self.trackball.distance = view.distance;
+        self.fov_y_deg = view.fov_y_deg;
+        self.orthographic = view.orthographic;
+    }
+}
+
+impl ViewportCamera {
     /// `view_from_world` and a finite, OpenGL-style projection for the transform gizmo (which
     /// only needs where things land on screen).
     pub fn gizmo_matrices(&self, aspect: f64) -> (DMat4, DMat4) {
@@ -179,6 +229,41 @@ impl ViewportCamera {
     /// `world_from_view` of the camera now.
     pub fn world_from_view(&self) -> DAffine3 {
         self.trackball.world_from_view()
+    }
+}
+
+/// The editor's view of a scene, saved beside the editor's settings when the scene is saved.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedView {
+    pub pivot: [f64; 3],
+    pub rotation_xyzw: [f64; 4],
+    pub distance: f64,
+    pub fov_y_deg: f64,
+    pub orthographic: bool,
+}
+
+impl SavedView {
+    /// The file that keeps the view of the scene at `scene` (one per scene path).
+    pub fn path(config_dir: &std::path::Path, scene: &std::path::Path) -> std::path::PathBuf {
+        let recovery = super::autosave::recovery_path(config_dir, Some(scene));
+        let name = recovery
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().replace(".recovery.ron", ".view.ron"));
+        config_dir.join("views").join(name)
+    }
+
+    pub fn load(config_dir: &std::path::Path, scene: &std::path::Path) -> Option<Self> {
+        let text = std::fs::read_to_string(Self::path(config_dir, scene)).ok()?;
+        ron::from_str(&text).ok()
+    }
+
+    pub fn save(&self, config_dir: &std::path::Path, scene: &std::path::Path) -> std::io::Result<()> {
+        let path = Self::path(config_dir, scene);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let text = ron::ser::to_string(self).map_err(std::io::Error::other)?;
+        crate::atomic_write::write_atomic(&path, text.as_bytes())
     }
 }
 

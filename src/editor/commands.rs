@@ -8,11 +8,13 @@ use glam::DVec3;
 
 use super::app::{DialogPurpose, EditorState, Level, LogLine, Pending};
 use super::camera::{AxisView, ViewportCamera};
+use super::document::Property;
 use super::document::{Document, Edit, EditSummary, NewEntity};
 use super::import_job::{ImportJob, ImportOutcome};
 use super::layout;
-use super::viewport_panel::GizmoKind;
+use super::viewport_panel::{GizmoKind, Keymap};
 use crate::import::is_model_path;
+use crate::scene::components::{Hidden, Transform};
 
 impl EditorState {
     pub fn info(&mut self, text: impl Into<String>) {
@@ -73,7 +75,37 @@ impl EditorState {
         }
         self.autosave = super::autosave::Autosave::default();
         self.recovery_question = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
-        let refused = self.doc.refused().to_vec();
+        let mut refused = self.doc.refused().to_vec();
+        if let Some(path) = self.doc.path.clone() {
+            // A scene opened before the editor knew its user (the command line) reopens with the
+            // folders this user trusts.
+            let context_trusts = |written: &str| {
+                let mut context = crate::scene::model::LoadContext::new(super::document::folder_of(&path));
+                context.trusted = self
+                    .settings
+                    .trusted_dirs
+                    .iter()
+                    .map(|d| std::fs::canonicalize(d).unwrap_or_else(|_| d.clone()))
+                    .collect();
+                context.is_trusted(written)
+            };
+            if !refused.is_empty() && refused.iter().all(|w| context_trusts(w)) {
+                match Document::open_trusting(
+                    &path,
+                    crate::import::ImportOptions::default(),
+                    &self.settings.trusted_dirs,
+                ) {
+                    Ok(doc) => {
+                        self.doc = doc;
+                        refused.clear();
+                    }
+                    Err(e) => self.error(format!("could not open {}: {e}", path.display())),
+                }
+            }
+            if let Some(view) = super::camera::SavedView::load(&self.config_dir, &path) {
+                self.camera.restore(&view);
+            }
+        }
         self.outside_question = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
         self.assets = None;
     }
@@ -123,7 +155,7 @@ impl EditorState {
 
     /// Opens a scene or model file, replacing the document (no question asked).
     pub fn open_now(&mut self, path: &Path) {
-        match Document::open(path) {
+        match Document::open_trusting(path, crate::import::ImportOptions::default(), &self.settings.trusted_dirs) {
             Ok(doc) => {
                 self.doc = doc;
                 self.info(format!("opened {}", path.display()));
@@ -149,6 +181,16 @@ impl EditorState {
         match self.doc.save(path) {
             Ok(()) => {
                 self.info(format!("saved {}", path.display()));
+                if let Some(dir) = path.parent() {
+                    self.trust(dir);
+                }
+                let outside = self.doc.models_outside();
+                if !outside.is_empty() {
+                    self.copy_question = Some(outside);
+                }
+                if let Err(e) = super::camera::SavedView::save(&self.camera.saved(), &self.config_dir, path) {
+                    self.warn(format!("could not remember the view of {}: {e}", path.display()));
+                }
                 super::autosave::Recovery::remove(&self.config_dir, was.as_deref());
                 super::autosave::Recovery::remove(&self.config_dir, Some(path));
                 self.autosave.reset();
@@ -204,7 +246,7 @@ impl EditorState {
         }
         if let Some(dir) = path.parent() {
             self.settings.last_import_dir = Some(dir.to_path_buf());
-            self.save_settings();
+            self.trust(dir);
         }
         let position = self.spawn_point();
         self.import_job = Some(ImportJob::start(path, self.doc.import_options(), position));
@@ -241,12 +283,20 @@ impl EditorState {
         self.apply(Edit::Delete(ids));
     }
 
+    /// Ctrl+D: the copy lands beside the original (offset by the selection's width along X), or
+    /// in the Blender keymap follows the mouse until a click places it, as in Blender.
     pub fn duplicate_selection(&mut self) {
         let ids = self.doc.selection.clone();
         if ids.is_empty() {
             return;
         }
-        self.apply(Edit::Duplicate { ids, offset: DVec3::ZERO });
+        let blender = self.viewport.keymap == Keymap::Blender;
+        let width =
+            super::viewport_panel::bounds_of(&mut self.doc, &ids).map_or(1.0, |(lo, hi)| (hi.x - lo.x).max(0.25));
+        let offset = if blender { DVec3::ZERO } else { DVec3::X * super::viewport_panel::snap_to(width * 1.25, 0.25) };
+        if self.apply(Edit::Duplicate { ids, offset }).is_some() && blender {
+            self.viewport.modal_pending = Some(GizmoKind::Translate);
+        }
     }
 
     pub fn copy_selection(&mut self) {
@@ -263,6 +313,19 @@ impl EditorState {
             return;
         }
         self.apply(Edit::Paste { clipboard: self.clipboard.clone(), offset: DVec3::ZERO });
+    }
+
+    /// Remembers `dir` as a folder this user works in: scenes naming files in it reopen
+    /// without the outside-files question.
+    pub fn trust(&mut self, dir: &Path) {
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        if !self.settings.trusted_dirs.contains(&dir) {
+            self.settings.trusted_dirs.push(dir);
+            // The most recent 100 are kept.
+            let excess = self.settings.trusted_dirs.len().saturating_sub(100);
+            self.settings.trusted_dirs.drain(..excess);
+        }
+        self.save_settings();
     }
 
     /// Parent to active: every other selected entity goes under the active one, as one step.
@@ -298,6 +361,7 @@ impl EditorState {
             || self.pending.is_some()
             || self.outside_question.is_some()
             || self.recovery_question.is_some()
+            || self.copy_question.is_some()
     }
 
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
@@ -324,7 +388,8 @@ impl EditorState {
         if pressed(ctrl, Key::N) {
             self.guard(Pending::New);
         }
-        if typing {
+        // A Blender-style transform in progress takes X, Y, Z, digits, Enter and Escape.
+        if typing || self.viewport.modal.is_some() {
             return;
         }
         if pressed(ctrl_shift, Key::Z) || pressed(ctrl, Key::Y) {
@@ -342,40 +407,130 @@ impl EditorState {
         if pressed(ctrl, Key::V) {
             self.paste();
         }
-        if pressed(Modifiers::NONE, Key::Delete) || pressed(Modifiers::NONE, Key::X) {
+        if pressed(ctrl, Key::P) {
+            self.parent_to_active();
+        }
+        if pressed(Modifiers::ALT, Key::P) {
+            self.clear_parent();
+        }
+        for (key, back) in [(Key::Num1, AxisView::Back), (Key::Num3, AxisView::Left), (Key::Num7, AxisView::Bottom)] {
+            if pressed(ctrl, key) {
+                self.camera.axis_view(back);
+            }
+        }
+        if !self.viewport.flying {
+            // Fly mode has W, A, S, D, Q and E.
+            self.single_key_shortcuts(ctx);
+        }
+    }
+
+    /// The shortcuts of one key, with no modifier.
+    fn single_key_shortcuts(&mut self, ctx: &egui::Context) {
+        let pressed = |key: Key| ctx.input_mut(|i| i.consume_shortcut(&KeyboardShortcut::new(Modifiers::NONE, key)));
+        if pressed(Key::Delete) || pressed(Key::X) {
             self.delete_selection();
         }
-        if pressed(Modifiers::NONE, Key::W) && !self.viewport.flying {
-            self.viewport.gizmo_kind = GizmoKind::Translate;
+        match self.viewport.keymap {
+            Keymap::Gizmo => {
+                for (key, kind) in
+                    [(Key::W, GizmoKind::Translate), (Key::E, GizmoKind::Rotate), (Key::R, GizmoKind::Scale)]
+                {
+                    if pressed(key) {
+                        self.viewport.gizmo_kind = kind;
+                    }
+                }
+            }
+            Keymap::Blender => {
+                for (key, kind) in
+                    [(Key::G, GizmoKind::Translate), (Key::R, GizmoKind::Rotate), (Key::S, GizmoKind::Scale)]
+                {
+                    if pressed(key) {
+                        self.start_modal(ctx, kind);
+                    }
+                }
+            }
         }
-        if pressed(Modifiers::NONE, Key::E) && !self.viewport.flying {
-            self.viewport.gizmo_kind = GizmoKind::Rotate;
+        if pressed(Key::H) {
+            self.toggle_hidden();
         }
-        if pressed(Modifiers::NONE, Key::R) && !self.viewport.flying {
-            self.viewport.gizmo_kind = GizmoKind::Scale;
+        if pressed(Key::F2)
+            && let Some(&id) = self.doc.selection.last()
+        {
+            self.renaming = Some((id, self.doc.display_name(id)));
         }
-        if pressed(Modifiers::NONE, Key::F) && !self.viewport.flying {
+        if pressed(Key::F) {
             self.focus_selection();
         }
-        if pressed(Modifiers::NONE, Key::Num1) {
-            self.camera.axis_view(AxisView::Front);
+        for (key, view) in [(Key::Num1, AxisView::Front), (Key::Num3, AxisView::Right), (Key::Num7, AxisView::Top)] {
+            if pressed(key) {
+                self.camera.axis_view(view);
+            }
         }
-        if pressed(Modifiers::NONE, Key::Num3) {
-            self.camera.axis_view(AxisView::Right);
+        if pressed(Key::Num0) {
+            self.look_through_scene_camera();
         }
-        if pressed(Modifiers::NONE, Key::Num7) {
-            self.camera.axis_view(AxisView::Top);
-        }
-        if pressed(Modifiers::NONE, Key::Num5) {
+        if pressed(Key::Num5) {
             self.camera.orthographic = !self.camera.orthographic;
         }
-        if pressed(Modifiers::NONE, Key::Escape) {
+        if pressed(Key::Escape) {
             if self.viewport.gizmo_active || self.doc.has_live() {
                 self.doc.cancel_live();
             } else {
                 self.doc.select(Vec::new());
             }
         }
+    }
+
+    /// G, R or S in the Blender keymap: a transform of the selection that follows the mouse.
+    fn start_modal(&mut self, ctx: &egui::Context, kind: GizmoKind) {
+        let mouse = ctx.input(|i| i.pointer.hover_pos()).unwrap_or_default();
+        self.finish_live_edit_now();
+        self.viewport.modal = super::modal::ModalTransform::start(self, kind, mouse);
+    }
+
+    /// H: hides the selection, or shows it when the active entity is hidden; one step.
+    pub fn toggle_hidden(&mut self) {
+        let Some(&active) = self.doc.selection.last() else { return };
+        let hidden = self.doc.entity(active).is_some_and(|e| self.doc.scene.world.get::<Hidden>(e).is_some());
+        let sets = self.doc.selection.iter().map(|&id| (id, Property::Hidden(!hidden))).collect();
+        self.apply(Edit::SetMany(sets));
+    }
+
+    /// Numpad 0: the viewport looks from the scene's active camera (the first when none is named).
+    pub fn look_through_scene_camera(&mut self) {
+        if let Ok(view) = crate::scene::view::find_camera(&mut self.doc.scene, None) {
+            let distance = self.camera.trackball.distance;
+            self.camera =
+                ViewportCamera { rotate_mode: self.camera.rotate_mode, ..ViewportCamera::from_view(&view, distance) };
+        } else {
+            self.error("the scene has no camera to look through");
+        }
+    }
+
+    /// View > Align the scene camera to the view: the active camera moves to where the
+    /// viewport looks from, as one step.
+    pub fn align_scene_camera_to_view(&mut self) {
+        let name = self.doc.scene.settings().active_camera.clone();
+        let world = &mut self.doc.scene.world;
+        let camera = world
+            .query_filtered::<(&crate::scene::components::EntityId, Option<&crate::scene::components::Name>), bevy_ecs::query::With<crate::scene::components::Camera>>()
+            .iter(world)
+            .filter(|(_, n)| name.is_none() || n.map(|n| &n.0) == name.as_ref())
+            .map(|(id, _)| id.0)
+            .min();
+        let Some(id) = camera else {
+            self.error("the scene has no camera to align");
+            return;
+        };
+        let Some(entity) = self.doc.entity(id) else { return };
+        let world = &self.doc.scene.world;
+        let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+        let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
+        let world_from_parent = parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+        let (_, rotation, translation) =
+            (world_from_parent.inverse() * self.camera.world_from_view()).to_scale_rotation_translation();
+        let new = Transform { translation, rotation: rotation.normalize(), scale: old.scale };
+        self.apply(Edit::Set { id, value: Property::Transform(new) });
     }
 
     /// F: frames the selection (or everything when nothing is selected).

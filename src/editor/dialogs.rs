@@ -25,10 +25,13 @@ impl EditorState {
 
     pub(super) fn open_dialog(&mut self, purpose: DialogPurpose) {
         // Import opens where the last model came from; the others beside the scene.
+        // Each dialog opens where it was last used; else beside the scene.
         let dir = match purpose {
-            DialogPurpose::Import => self.settings.last_import_dir.clone().filter(|d| d.is_dir()),
-            _ => None,
+            DialogPurpose::Import => self.settings.last_import_dir.clone(),
+            DialogPurpose::Open => self.settings.last_open_dir.clone(),
+            DialogPurpose::SaveAs => self.settings.last_save_dir.clone(),
         }
+        .filter(|d| d.is_dir())
         .unwrap_or_else(|| self.doc.base_dir().to_path_buf());
         let mut dialog = FileDialog::new().initial_directory(dir);
         dialog = match purpose {
@@ -54,6 +57,14 @@ impl EditorState {
         if self.dialog_purpose.is_some() {
             self.file_dialog.update(ctx);
             if let Some(path) = self.file_dialog.take_picked() {
+                let folder = path.parent().map(std::path::Path::to_path_buf);
+                match self.dialog_purpose {
+                    Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
+                    Some(DialogPurpose::SaveAs) => self.settings.last_save_dir = folder,
+                    Some(DialogPurpose::Import) => self.settings.last_import_dir = folder,
+                    None => {}
+                }
+                self.save_settings();
                 match self.dialog_purpose.take() {
                     Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
                     Some(DialogPurpose::Import) => self.import(&path),
@@ -78,6 +89,7 @@ impl EditorState {
         }
         self.outside_question(ctx);
         self.recovery_question(ctx);
+        self.copy_question(ctx);
         let Some(pending) = self.pending.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_unsaved")).show(ctx, |ui| {
@@ -251,6 +263,75 @@ impl EditorState {
         }
     }
 
+    /// After a save that refers to models outside the scene's folder: offers to copy each
+    /// model's folder into `models/` beside the scene, so the scene travels with its models.
+    pub(super) fn copy_question(&mut self, ctx: &egui::Context) {
+        let Some(models) = self.copy_question.clone() else { return };
+        let Some(scene) = self.doc.path.clone() else {
+            self.copy_question = None;
+            return;
+        };
+        let target = super::document::folder_of(&scene).join("models");
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_copy_models")).show(ctx, |ui| {
+            ui.heading("Models outside the scene's folder");
+            ui.label("The scene refers to models outside its folder:");
+            for (_, path) in &models {
+                ui.monospace(path);
+            }
+            ui.label(format!(
+                "Copy each model's folder into {} so the scene and its models move together?",
+                target.display()
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Copy into the scene's folder").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Keep the paths").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.copy_question = None;
+                self.copy_models_beside(&scene, &models);
+            }
+            Some(false) => self.copy_question = None,
+            None => {}
+        }
+    }
+
+    /// Copies each model's folder into `models/` beside the scene and points the scene at the
+    /// copies (one step), then saves again. Nothing is overwritten: a taken name gets a number.
+    pub fn copy_models_beside(&mut self, scene: &std::path::Path, models: &[(u64, String)]) {
+        let base = super::document::folder_of(scene);
+        let mut sets = Vec::new();
+        for (id, written) in models {
+            let source = base.join(written);
+            let (Some(folder), Some(file)) = (source.parent(), source.file_name()) else { continue };
+            let name = folder.file_name().map_or_else(|| "model".to_owned(), |n| n.to_string_lossy().into_owned());
+            let mut dest = base.join("models").join(&name);
+            let mut n = 2;
+            while dest.exists() {
+                dest = base.join("models").join(format!("{name} {n}"));
+                n += 1;
+            }
+            match copy_folder(folder, &dest) {
+                Ok(()) => {
+                    let relative = pathdiff::diff_paths(dest.join(file), &base).unwrap_or_else(|| dest.join(file));
+                    let path = relative.to_string_lossy().replace('\\', "/");
+                    sets.push((*id, super::document::Property::ModelPath(path)));
+                }
+                Err(e) => self.error(format!("{}: not copied: {e}", folder.display())),
+            }
+        }
+        if !sets.is_empty() && self.apply(super::document::Edit::SetMany(sets)).is_some() {
+            self.save_to(scene);
+            self.notify(format!("copied the models into {}", base.join("models").display()));
+        }
+    }
+
     /// Asks whether to read the files outside the scene's folder that it refers to.
     pub(super) fn outside_question(&mut self, ctx: &egui::Context) {
         let Some(paths) = self.outside_question.clone() else { return };
@@ -288,4 +369,42 @@ impl EditorState {
             None => {}
         }
     }
+}
+
+/// The most files and bytes a model folder copied beside a scene may hold.
+const COPY_LIMIT: (usize, u64) = (2000, 1 << 30);
+
+/// Copies the folder `from` (files and subfolders, no links) to the new folder `to`, refusing
+/// folders over [`COPY_LIMIT`] before copying anything.
+fn copy_folder(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<()> {
+    let mut files = Vec::new();
+    let mut bytes = 0u64;
+    let mut stack = vec![from.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir)? {
+            let entry = entry?;
+            let kind = entry.file_type()?;
+            if kind.is_dir() {
+                stack.push(entry.path());
+            } else if kind.is_file() {
+                bytes += entry.metadata()?.len();
+                files.push(entry.path());
+            }
+            if files.len() > COPY_LIMIT.0 || bytes > COPY_LIMIT.1 {
+                return Err(std::io::Error::other(format!(
+                    "the folder holds more than {} files or {} bytes; copy the model by hand",
+                    COPY_LIMIT.0, COPY_LIMIT.1
+                )));
+            }
+        }
+    }
+    for file in files {
+        let relative = file.strip_prefix(from).map_err(std::io::Error::other)?;
+        let dest = to.join(relative);
+        if let Some(parent) = dest.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        std::fs::copy(&file, &dest)?;
+    }
+    Ok(())
 }

@@ -131,9 +131,16 @@ impl Document {
     /// [`Document::open`] with import options: `allow_outside_paths` reads files the scene
     /// refers to outside its folder.
     pub fn open_with(path: &Path, import: ImportOptions) -> Result<Self, EditError> {
+        Self::open_trusting(path, import, &[])
+    }
+
+    /// [`Document::open_with`], reading files outside the scene's folder when they are inside
+    /// one of the `trusted` folders (the editor's: where its user imported from or saved to).
+    pub fn open_trusting(path: &Path, import: ImportOptions, trusted: &[PathBuf]) -> Result<Self, EditError> {
         let dir = folder_of(path);
         let mut context = LoadContext::new(&dir);
         context.import = import;
+        context.trusted = trusted.iter().map(|d| canonical(d)).collect();
         if is_model_path(path) {
             let model = Arc::new(load_model(path, &import)?);
             let file = scene_for_model(path, &model, &dir, true);
@@ -397,6 +404,22 @@ impl Document {
                 _ => {}
             }
         }
+    }
+
+    /// Model roots whose file is outside the scene's folder (`..` or absolute): id and path.
+    pub fn models_outside(&mut self) -> Vec<(u64, String)> {
+        let world = &mut self.scene.world;
+        let mut out: Vec<(u64, String)> = world
+            .query::<(&EntityId, &ModelRoot)>()
+            .iter(world)
+            .filter(|(_, root)| {
+                let p = Path::new(&root.path);
+                p.is_absolute() || p.components().any(|c| matches!(c, std::path::Component::ParentDir))
+            })
+            .map(|(id, root)| (id.0, root.path.clone()))
+            .collect();
+        out.sort();
+        out
     }
 
     /// The ECS entity with scene id `id`.
@@ -836,6 +859,7 @@ impl Document {
                 }
                 (Property::Hidden(true), _) => "Hide",
                 (Property::Hidden(false), _) => "Show",
+                (Property::ModelPath(_), _) => "Move the model file of",
                 _ => "Change",
             };
             if !verbs.contains(&verb) {

@@ -79,6 +79,9 @@ pub enum Property {
     /// The name; empty removes it.
     Name(String),
     Hidden(bool),
+    /// A model root's file, as the scene file writes it (relative to the scene's folder): the
+    /// model already loaded stays (the file was copied, not changed).
+    ModelPath(String),
 }
 
 impl Property {
@@ -91,6 +94,7 @@ impl Property {
             Property::Camera(_) => 3,
             Property::Name(_) => 4,
             Property::Hidden(_) => 5,
+            Property::ModelPath(_) => 6,
         }
     }
 
@@ -138,6 +142,13 @@ impl Property {
                 }
             },
             Property::Name(_) | Property::Hidden(_) => Ok(()),
+            Property::ModelPath(p) => {
+                if p.trim().is_empty() {
+                    Err("expected a model file's path, found an empty one".into())
+                } else {
+                    Ok(())
+                }
+            }
         }
     }
 
@@ -145,7 +156,7 @@ impl Property {
     fn heap_bytes(&self) -> usize {
         match self {
             Property::Material(_) => size_of::<PhongMaterial>(),
-            Property::Name(n) => n.capacity(),
+            Property::Name(n) | Property::ModelPath(n) => n.capacity(),
             _ => 0,
         }
     }
@@ -490,6 +501,14 @@ fn set(world: &mut World, entity: Entity, id: u64, value: Property) -> Result<Pr
                 e.remove::<Hidden>();
             }
             Property::Hidden(old)
+        }
+        Property::ModelPath(path) => {
+            let mut root = e.get_mut::<ModelRoot>().ok_or_else(|| format!("entity {id} is not a model"))?;
+            let old = root.path.clone();
+            if old != path {
+                root.path = path;
+            }
+            Property::ModelPath(old)
         }
     };
     Ok(old)

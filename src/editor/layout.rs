@@ -96,6 +96,16 @@ pub struct EditorSettings {
     /// The folder the last model was imported from (the Import dialog opens there).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_import_dir: Option<PathBuf>,
+    /// The folders the Open and Save as dialogs were last used in.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_open_dir: Option<PathBuf>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_save_dir: Option<PathBuf>,
+    /// The transform keys: W/E/R for the gizmo, or Blender's G/R/S.
+    pub keymap: super::viewport_panel::Keymap,
+    /// Folders this user imported models from or saved scenes to: a scene's files in them are
+    /// read without asking (see `docs/robustness.md`).
+    pub trusted_dirs: Vec<PathBuf>,
 }
 
 impl EditorSettings {
@@ -190,7 +200,8 @@ mod tests {
         assert_eq!(layout_names(&dir), ["default", "lighting", "my layout"]);
         assert_eq!(to_ron(&load_layout(&dir, "my layout").unwrap()), to_ron(&lighting_layout()));
         assert!(load_layout(&dir, "missing").is_err());
-        let mut settings = EditorSettings { layout: "my layout".into(), recent: Vec::new(), last_import_dir: None };
+        let mut settings =
+            EditorSettings { layout: "my layout".into(), recent: Vec::new(), ..EditorSettings::default() };
         settings.add_recent(Path::new("/a.lantern.ron"));
         settings.add_recent(Path::new("/b.lantern.ron"));
         settings.add_recent(Path::new("/a.lantern.ron"));

@@ -3,14 +3,15 @@
 use super::app::{DialogPurpose, EditorState, Pending};
 use super::camera::AxisView;
 use super::document::NewEntity;
+use super::viewport_panel::Keymap;
 
 impl EditorState {
     pub(super) fn file_menu(&mut self, ui: &mut egui::Ui) {
-        if ui.button("New").clicked() {
+        if ui.add(egui::Button::new("New").shortcut_text("Ctrl+N")).clicked() {
             self.guard(Pending::New);
             ui.close();
         }
-        if ui.button("Open...").clicked() {
+        if ui.add(egui::Button::new("Open...").shortcut_text("Ctrl+O")).clicked() {
             self.open_dialog(DialogPurpose::Open);
             ui.close();
         }
@@ -25,11 +26,11 @@ impl EditorState {
                 }
             }
         });
-        if ui.button("Save").clicked() {
+        if ui.add(egui::Button::new("Save").shortcut_text("Ctrl+S")).clicked() {
             self.save();
             ui.close();
         }
-        if ui.button("Save as...").clicked() {
+        if ui.add(egui::Button::new("Save as...").shortcut_text("Ctrl+Shift+S")).clicked() {
             self.open_dialog(DialogPurpose::SaveAs);
             ui.close();
         }
@@ -48,42 +49,19 @@ impl EditorState {
     pub(super) fn edit_menu(&mut self, ui: &mut egui::Ui) {
         let undo = self.doc.history.undo_label().map(|l| format!("Undo {l}"));
         let redo = self.doc.history.redo_label().map(|l| format!("Redo {l}"));
-        if ui.add_enabled(undo.is_some(), egui::Button::new(undo.unwrap_or_else(|| "Undo".into()))).clicked() {
+        let item = |ui: &mut egui::Ui, enabled: bool, label: String, shortcut: &str| {
+            ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
+        };
+        if item(ui, undo.is_some(), undo.clone().unwrap_or_else(|| "Undo".into()), "Ctrl+Z") {
             self.undo();
             ui.close();
         }
-        if ui.add_enabled(redo.is_some(), egui::Button::new(redo.unwrap_or_else(|| "Redo".into()))).clicked() {
+        if item(ui, redo.is_some(), redo.clone().unwrap_or_else(|| "Redo".into()), "Ctrl+Shift+Z") {
             self.redo();
             ui.close();
         }
         ui.separator();
-        let any = !self.doc.selection.is_empty();
-        if ui.add_enabled(any, egui::Button::new("Duplicate")).clicked() {
-            self.duplicate_selection();
-            ui.close();
-        }
-        if ui.add_enabled(any, egui::Button::new("Copy")).clicked() {
-            self.copy_selection();
-            ui.close();
-        }
-        if ui.add_enabled(!self.clipboard.is_empty(), egui::Button::new("Paste")).clicked() {
-            self.paste();
-            ui.close();
-        }
-        if ui.add_enabled(any, egui::Button::new("Delete")).clicked() {
-            self.delete_selection();
-            ui.close();
-        }
-        ui.separator();
-        let two = self.doc.selection.len() >= 2;
-        if ui.add_enabled(two, egui::Button::new("Parent to active")).clicked() {
-            self.parent_to_active();
-            ui.close();
-        }
-        if ui.add_enabled(any, egui::Button::new("Clear parent")).clicked() {
-            self.clear_parent();
-            ui.close();
-        }
+        super::viewport_panel::entity_menu(ui, self);
     }
 
     pub(super) fn create_menu(&mut self, ui: &mut egui::Ui) {
@@ -101,19 +79,40 @@ impl EditorState {
     }
 
     pub(super) fn view_menu(&mut self, ui: &mut egui::Ui) {
-        for (label, view) in
-            [("Front (1)", AxisView::Front), ("Right (3)", AxisView::Right), ("Top (7)", AxisView::Top)]
-        {
-            if ui.button(label).clicked() {
+        let views = [
+            ("Front", "1", AxisView::Front),
+            ("Back", "Ctrl+1", AxisView::Back),
+            ("Right", "3", AxisView::Right),
+            ("Left", "Ctrl+3", AxisView::Left),
+            ("Top", "7", AxisView::Top),
+            ("Bottom", "Ctrl+7", AxisView::Bottom),
+        ];
+        for (label, shortcut, view) in views {
+            if ui.add(egui::Button::new(label).shortcut_text(shortcut)).clicked() {
                 self.camera.axis_view(view);
                 ui.close();
             }
         }
+        if ui.add(egui::Button::new("Look through the scene camera").shortcut_text("0")).clicked() {
+            self.look_through_scene_camera();
+            ui.close();
+        }
+        if ui
+            .button("Align the scene camera to the view")
+            .on_hover_text("Moves the active camera to where the viewport looks from (one undo step)")
+            .clicked()
+        {
+            self.align_scene_camera_to_view();
+            ui.close();
+        }
         ui.checkbox(&mut self.camera.orthographic, "Orthographic (5)");
-        if ui.button("Focus selection (F)").clicked() {
+        if ui.add(egui::Button::new("Frame selected").shortcut_text("F")).clicked() {
             self.focus_selection();
             ui.close();
         }
+        ui.separator();
+        ui.checkbox(&mut self.viewport.show_all_light_ranges, "Every light's range and cones")
+            .on_hover_text("Selected lights always show theirs");
         ui.separator();
         ui.label("Rotate with");
         ui.radio_value(&mut self.camera.rotate_mode, super::camera::RotateMode::Orbit, "Orbit (turntable)");
@@ -122,5 +121,18 @@ impl EditorState {
             super::camera::RotateMode::Trackball,
             "Trackball (virtual sphere)",
         );
+        ui.separator();
+        ui.label("Keys");
+        let before = self.viewport.keymap;
+        ui.radio_value(&mut self.viewport.keymap, Keymap::Gizmo, "W E R: gizmo modes (Godot, three.js)");
+        ui.radio_value(
+            &mut self.viewport.keymap,
+            Keymap::Blender,
+            "G R S: move, rotate, scale with the mouse (Blender)",
+        );
+        if self.viewport.keymap != before {
+            self.settings.keymap = self.viewport.keymap;
+            self.save_settings();
+        }
     }
 }

@@ -14,6 +14,7 @@ pub mod history;
 pub mod import_job;
 pub mod layout;
 mod menus;
+pub mod modal;
 pub mod panels;
 pub mod viewport_panel;
 pub mod window;

@@ -105,6 +105,10 @@ fn outliner_row(
         if response.drag_started() {
             response.dnd_set_drag_payload(id);
         }
+        if response.secondary_clicked() && !state.doc.selection.contains(&id) {
+            state.doc.select(vec![id]);
+        }
+        response.context_menu(|ui| super::viewport_panel::entity_menu(ui, state));
         if response.double_clicked() {
             state.renaming = Some((id, name.clone()));
         } else if response.clicked() {
@@ -128,9 +132,10 @@ pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
         return;
     };
     let Some(entity) = state.doc.entity(id) else { return };
-    // A refused value's message belongs to the entity it was typed for.
-    if state.inspector_error.as_ref().is_some_and(|(field, _)| !field.starts_with(&format!("{id}/"))) {
+    // A refused value's message goes when the selection changes.
+    if state.inspected != Some(id) {
         state.inspector_error = None;
+        state.inspected = Some(id);
     }
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         if state.doc.selection.len() > 1 {
@@ -206,6 +211,31 @@ fn field_message(ui: &egui::Ui, state: &EditorState, id: u64, label: &str, row: 
         });
 }
 
+/// What a field means and its unit, shown when the pointer rests on it.
+fn hint(label: &str) -> &'static str {
+    match label {
+        "Position" => "Position relative to the parent, in world units",
+        "Rotation" => "Rotation as Euler angles X, Y, Z in degrees (stored as a quaternion)",
+        "Scale" => "Scale factors along the entity's own axes",
+        "Ambient k_a" => "Ambient reflectance k_a, linear RGB, each >= 0",
+        "Diffuse k_d" => "Diffuse reflectance k_d, linear RGB, each >= 0",
+        "Specular k_s" => "Specular reflectance k_s, linear RGB, each >= 0",
+        "Emissive" => "Emitted colour, linear RGB, added whatever the lights",
+        "Shininess" => "Phong exponent p in max(R.e, 0)^p, >= 0",
+        "Colour" => "The light's colour c_l, linear RGB, each >= 0 (above 1 is brighter)",
+        "Constant k_c" => "Attenuation 1 / (k_c + k_l d + k_q d^2): constant term, >= 0",
+        "Linear k_l" => "Attenuation 1 / (k_c + k_l d + k_q d^2): linear term per world unit, >= 0",
+        "Quadratic k_q" => "Attenuation 1 / (k_c + k_l d + k_q d^2): quadratic term per square world unit, >= 0",
+        "Cutoff" => "Half-angle of the spot's cone, in degrees, in (0, 180]",
+        "Exponent" => "Spot falloff exponent f in (-L.d)^f, >= 0 (0: a hard edge)",
+        "Field of view" => "Vertical field of view, in degrees, in (0, 180)",
+        "Near" => "Near clipping distance, in world units, > 0",
+        "Far" => "Far clipping distance, in world units, beyond Near",
+        "Height" => "World units that fit the image vertically, > 0",
+        _ => "",
+    }
+}
+
 /// A labelled number field; returns the new value when the user changed it: while dragging,
 /// or once when a typed value is confirmed (Enter or leaving the field), never per keystroke.
 /// The label is the field's accessible name, so UI tests find it by label.
@@ -215,8 +245,10 @@ fn number(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: f
         let refused = state.inspector_error.as_ref().is_some_and(|(f, _)| *f == field_key(id, label));
         let text =
             if refused { RichText::new(label).color(Color32::from_rgb(255, 110, 90)) } else { RichText::new(label) };
-        let l = ui.label(text);
-        ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(6).update_while_editing(false)).labelled_by(l.id)
+        let l = ui.label(text).on_hover_text(hint(label));
+        ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(6).update_while_editing(false))
+            .labelled_by(l.id)
+            .on_hover_text(hint(label))
     });
     field_message(ui, state, id, label, response.response.rect);
     (response.inner.changed() && v != value).then_some(v)
@@ -226,7 +258,7 @@ fn vec3_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value:
     let mut v = value;
     let mut changed = false;
     let row = ui.horizontal(|ui| {
-        ui.label(label);
+        ui.label(label).on_hover_text(hint(label));
         for (axis, c) in ["X", "Y", "Z"].iter().zip([&mut v.x, &mut v.y, &mut v.z]) {
             let l = ui.label(*axis);
             changed |= ui
@@ -265,17 +297,13 @@ fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value
     let mut v = value;
     let mut changed = false;
     let row = ui.horizontal(|ui| {
-        let l = ui.label(label);
+        let l = ui.label(label).on_hover_text(hint(label));
         if v.max_element() <= 1.0 {
-            let before = v.as_vec3().to_array();
-            let mut rgb = before;
+            let shown = v.as_vec3().to_array();
+            let mut rgb = shown;
             if ui.color_edit_button_rgb(&mut rgb).labelled_by(l.id).changed() {
-                for (channel, (new, old)) in rgb.iter().zip(before).enumerate() {
-                    if *new != old {
-                        v[channel] = f64::from(*new);
-                        changed = true;
-                    }
-                }
+                v = picked_colour(v, shown, rgb);
+                changed = v != value;
             }
         }
         for (c, name) in [&mut v.x, &mut v.y, &mut v.z].into_iter().zip(["R", "G", "B"]) {
@@ -286,6 +314,18 @@ fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value
     });
     field_message(ui, state, id, label, row.response.rect);
     (changed && v != value).then_some(v)
+}
+
+/// The colour after the picker reported `picked` for a colour it was shown as `shown` (the
+/// f32 form of `value`): channels the picker left alone keep their f64 value exactly.
+pub fn picked_colour(value: DVec3, shown: [f32; 3], picked: [f32; 3]) -> DVec3 {
+    let mut v = value;
+    for (channel, (new, old)) in picked.iter().zip(shown).enumerate() {
+        if *new != old {
+            v[channel] = f64::from(*new);
+        }
+    }
+    v
 }
 
 fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
@@ -514,31 +554,68 @@ pub fn log(ui: &mut egui::Ui, state: &mut EditorState) {
     });
 }
 
-/// Frame time, draw calls, triangles, lights and bytes uploaded by the last viewport frame.
+/// Frame time, draw calls, triangles, lights and bytes uploaded by the last viewport frame,
+/// each with what it measures on hover.
 pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu>) {
     let lights = state.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>().lights.len();
-    egui::Grid::new("stats").num_columns(2).show(ui, |ui| {
-        let mut row = |label: &str, value: String| {
-            ui.label(label);
-            ui.label(value);
-            ui.end_row();
-        };
-        row("Frame (UI and viewport)", format!("{:.2} ms", state.viewport.frame_ms));
-        if let Some(gpu) = gpu {
-            let s = gpu.stats;
-            row("Viewport CPU", format!("{:.2} ms", gpu.render_ms));
-            row("Viewport frames", gpu.frames.to_string());
-            row("Draw calls", s.draw_calls.to_string());
-            row("Triangles", s.triangles.to_string());
-            row("Visible objects", format!("{} ({} culled)", s.visible_objects, s.culled_objects));
-            row("Lights", lights.to_string());
-            row("Light evaluations", s.light_evaluations.to_string());
-            row("Bytes uploaded", s.bytes_uploaded.to_string());
-            row("Pipelines", s.pipelines.to_string());
-        } else {
-            row("Viewport", "no GPU adapter".into());
-        }
-        row("Size", format!("{} x {} px", state.viewport.size_px.0, state.viewport.size_px.1));
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+        egui::Grid::new("stats").num_columns(2).striped(true).show(ui, |ui| {
+            let mut row = |label: &str, value: String, what: &str| {
+                ui.label(label).on_hover_text(what);
+                ui.label(value).on_hover_text(what);
+                ui.end_row();
+            };
+            row(
+                "Last UI frame",
+                format!("{:.2} ms", state.viewport.frame_ms),
+                "Wall time of the last window frame: the panels, the viewport if it was drawn, and egui's drawing",
+            );
+            if let Some(gpu) = gpu {
+                let s = gpu.stats;
+                row(
+                    "Last viewport draw",
+                    format!("{:.2} ms", gpu.render_ms),
+                    "CPU time of the last frame that drew the viewport (uploads and command recording); frames that \
+                     do not redraw the viewport keep showing it",
+                );
+                row(
+                    "Viewport draws",
+                    gpu.frames.to_string(),
+                    "Frames the viewport was drawn in (an idle editor draws none)",
+                );
+                row("Draw calls", s.draw_calls.to_string(), "Instanced draws: one per mesh and pipeline in view");
+                row("Triangles", s.triangles.to_string(), "Triangles drawn, every visible instance counted");
+                row(
+                    "Objects",
+                    format!("{} ({} culled)", s.visible_objects, s.culled_objects),
+                    "Objects in view, and outside the view (not drawn)",
+                );
+                row("Lights", lights.to_string(), "Lights shining (hidden lights not counted)");
+                row(
+                    "Light evaluations",
+                    s.light_evaluations.to_string(),
+                    "Lights evaluated summed over the visible objects: lights that cannot reach an object are skipped",
+                );
+                row(
+                    "Bytes uploaded",
+                    s.bytes_uploaded.to_string(),
+                    "Bytes written to the GPU by the last viewport draw",
+                );
+                row("Slots uploaded", s.slots_uploaded.to_string(), "Objects whose GPU data the last draw wrote");
+                row(
+                    "Pipelines",
+                    s.pipelines.to_string(),
+                    "Render pipelines built so far (each light and material variant once)",
+                );
+            } else {
+                row("Viewport", "no GPU adapter".into(), "The viewport needs a GPU adapter (lavapipe works)");
+            }
+            row(
+                "Size",
+                format!("{} x {} px", state.viewport.size_px.0, state.viewport.size_px.1),
+                "The viewport's size in pixels",
+            );
+        });
     });
 }
 
@@ -550,14 +627,34 @@ pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         for (i, label) in labels.iter().enumerate() {
             let text = if i > current { RichText::new(label).weak() } else { RichText::new(label) };
-            if ui.selectable_label(i == current, text).clicked() {
+            let row = ui.selectable_label(i == current, text);
+            if row.clicked() {
                 jump = Some(i);
             }
+            // The list follows the current step as steps are made, undone and redone.
+            if i == current && state.history_seen != Some((current, labels.len())) {
+                row.scroll_to_me(Some(egui::Align::Center));
+            }
         }
+        state.history_seen = Some((current, labels.len()));
     });
     if let Some(i) = jump {
         state.finish_live_edit_now();
         state.inspector_error = None;
         state.doc.jump(i);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_colour_the_picker_did_not_change_keeps_its_f64_value() {
+        let value = DVec3::new(0.9, 0.15, 0.12);
+        let shown = value.as_vec3().to_array();
+        assert_eq!(picked_colour(value, shown, shown), value, "opened and closed: not rewritten through f32");
+        let picked = [shown[0], 0.5, shown[2]];
+        assert_eq!(picked_colour(value, shown, picked), DVec3::new(0.9, 0.5, 0.12), "only the changed channel");
     }
 }

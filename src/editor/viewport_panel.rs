@@ -50,6 +50,32 @@ pub struct ViewportUi {
     pub flying: bool,
     /// Wall time of the last whole frame (UI and viewport), for the Stats panel.
     pub frame_ms: f64,
+    /// Snapping steps: world units for moves (to the grid, absolute), degrees for rotations,
+    /// and a factor step for scaling.
+    pub snap_distance: f64,
+    pub snap_angle_deg: f64,
+    pub snap_scale: f64,
+    /// Where a box selection began (a drag on empty space).
+    pub box_start: Option<Pos2>,
+    /// A Blender-style move, rotate or scale in progress (G, R, S).
+    pub modal: Option<super::modal::ModalTransform>,
+    /// One to start at the next frame (a duplicate in the Blender keymap follows the mouse).
+    pub modal_pending: Option<GizmoKind>,
+    /// Which keys transform: the gizmo's W, E, R, or Blender's G, R, S.
+    pub keymap: Keymap,
+    /// Show every light's range and cones, not only the selected ones' (View menu).
+    pub show_all_light_ranges: bool,
+}
+
+/// The transform keys.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Keymap {
+    /// W, E, R pick the gizmo's move, rotate and scale (Godot, three.js editor).
+    #[default]
+    Gizmo,
+    /// G, R, S move, rotate and scale with the mouse, X/Y/Z constrain, typed numbers set the
+    /// amount, Enter or a click confirms and Escape or a right click cancels (Blender).
+    Blender,
 }
 
 impl Default for ViewportUi {
@@ -63,6 +89,14 @@ impl Default for ViewportUi {
             gizmo_active: false,
             flying: false,
             frame_ms: 0.0,
+            snap_distance: 0.25,
+            snap_angle_deg: 15.0,
+            snap_scale: 0.1,
+            box_start: None,
+            modal: None,
+            modal_pending: None,
+            keymap: Keymap::Gizmo,
+            show_all_light_ranges: false,
         }
     }
 }
@@ -163,7 +197,11 @@ impl ViewportGpu {
 
 /// The Viewport panel.
 pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu>) {
-    let rect = ui.available_rect_before_wrap();
+    // The toolbar has its own strip above the picture, so the gizmo is never under it.
+    let full = ui.available_rect_before_wrap();
+    let bar = Rect::from_min_size(full.min, egui::vec2(full.width(), TOOLBAR_HEIGHT));
+    let rect = Rect::from_min_max(egui::pos2(full.min.x, bar.max.y), full.max);
+    toolbar(ui, state, bar);
     let ppp = ui.ctx().pixels_per_point();
     state.viewport.size_px = ((rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32);
     let response = ui.allocate_rect(rect, Sense::click_and_drag());
@@ -171,16 +209,14 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     if let Some(id) = gpu.and_then(|g| g.texture_id) {
         painter.image(id, rect, Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)), Color32::WHITE);
     } else {
-        {
-            painter.rect_filled(rect, 0.0, Color32::from_gray(20));
-            painter.text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                "No GPU adapter: the viewport cannot be drawn (lantern render uses the reference renderer)",
-                egui::FontId::proportional(14.0),
-                Color32::LIGHT_GRAY,
-            );
-        }
+        painter.rect_filled(rect, 0.0, Color32::from_gray(20));
+        painter.text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "No GPU adapter: the viewport cannot be drawn (lantern render uses the reference renderer)",
+            egui::FontId::proportional(14.0),
+            Color32::LIGHT_GRAY,
+        );
     }
     let aspect = f64::from(rect.width().max(1.0)) / f64::from(rect.height().max(1.0));
     let to_ndc = |p: Pos2| {
@@ -190,20 +226,152 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         )
     };
 
+    if let Some(kind) = state.viewport.modal_pending.take() {
+        let mouse = ui.input(|i| i.pointer.hover_pos()).unwrap_or(rect.center());
+        state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse);
+    }
+    if super::modal::run(ui, state, &response, rect, aspect) {
+        // A Blender-style transform has the pointer and the keys.
+        return;
+    }
     camera_input(ui, state, &response, aspect, to_ndc);
     let gizmo_took_it = gizmo(ui, state, rect, aspect);
 
+    let modifiers = ui.input(|i| i.modifiers);
     if response.clicked_by(PointerButton::Primary)
         && !gizmo_took_it
         && let Some(at) = response.interact_pointer_pos()
     {
         let ray = state.camera.ray(to_ndc(at), aspect);
         let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
-        let modifiers = ui.input(|i| i.modifiers);
         let selection = select(&state.doc.selection, hit, modifiers.shift || modifiers.command);
         state.doc.select(selection);
     }
-    toolbar(ui, state, rect);
+    box_select(ui, state, &response, rect, aspect, gizmo_took_it);
+    context_menu(state, &response, aspect, to_ndc);
+}
+
+/// The toolbar strip's height in points.
+const TOOLBAR_HEIGHT: f32 = 30.0;
+
+/// A drag on empty space draws a box; on release everything whose centre is inside is
+/// selected (Shift adds, Ctrl removes).
+fn box_select(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, rect: Rect, aspect: f64, gizmo: bool) {
+    let modifiers = ui.input(|i| i.modifiers);
+    if response.drag_started_by(PointerButton::Primary) && !gizmo && !modifiers.alt {
+        state.viewport.box_start = response.interact_pointer_pos();
+    }
+    let Some(start) = state.viewport.box_start else { return };
+    if gizmo || state.viewport.gizmo_active {
+        state.viewport.box_start = None;
+        return;
+    }
+    let now = ui.input(|i| i.pointer.hover_pos()).unwrap_or(start);
+    let area = Rect::from_two_pos(start, now);
+    let stroke = egui::Stroke::new(1.0, Color32::from_rgb(255, 160, 0));
+    ui.painter_at(rect).rect_stroke(area, 0.0, stroke, egui::StrokeKind::Inside);
+    ui.painter_at(rect).rect_filled(area, 0.0, Color32::from_rgba_unmultiplied(255, 160, 0, 24));
+    if !response.drag_stopped() {
+        return;
+    }
+    state.viewport.box_start = None;
+    let inside = in_box(state, rect, area, aspect);
+    let mut selection = if modifiers.shift || modifiers.command { state.doc.selection.clone() } else { Vec::new() };
+    for id in inside {
+        if modifiers.command {
+            selection.retain(|s| *s != id);
+        } else if !selection.contains(&id) {
+            selection.push(id);
+        }
+    }
+    state.doc.select(selection);
+}
+
+/// Entities whose drawn box's centre lands inside `area` of the viewport `rect`, by id.
+fn in_box(state: &EditorState, rect: Rect, area: Rect, aspect: f64) -> Vec<u64> {
+    let slots = state.doc.scene.world.resource::<DrawSlots>();
+    let mut ids = Vec::new();
+    for item in slots.items.iter().flatten() {
+        let centre = slots.local_bounds(&item.mesh).map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) / 2.0);
+        let Some(at) = state.camera.project(item.world_from_local.transform_point3(centre), aspect) else { continue };
+        let p = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
+        if area.contains(p) && !ids.contains(&item.entity_id) {
+            ids.push(item.entity_id);
+        }
+    }
+    ids.sort_unstable();
+    ids
+}
+
+/// The viewport's right-click menu: on what is under the cursor (selecting it first) or the
+/// selection.
+fn context_menu(state: &mut EditorState, response: &egui::Response, aspect: f64, to_ndc: impl Fn(Pos2) -> DVec2) {
+    if response.secondary_clicked()
+        && let Some(at) = response.interact_pointer_pos()
+    {
+        let ray = state.camera.ray(to_ndc(at), aspect);
+        let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
+        if let Some(id) = hit
+            && !state.doc.selection.contains(&id)
+        {
+            state.doc.select(vec![id]);
+        }
+    }
+    response.context_menu(|ui| entity_menu(ui, state));
+}
+
+/// The actions of the right-click menus (viewport and outliner) on the selection.
+pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
+    let any = !state.doc.selection.is_empty();
+    let hidden = state
+        .doc
+        .selection
+        .last()
+        .and_then(|id| state.doc.entity(*id))
+        .is_some_and(|e| state.doc.scene.world.get::<crate::scene::components::Hidden>(e).is_some());
+    let button = |ui: &mut egui::Ui, enabled: bool, label: &str, shortcut: &str| {
+        ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
+    };
+    if button(ui, true, "Frame selected", "F") {
+        state.focus_selection();
+        ui.close();
+    }
+    if button(ui, state.doc.selection.len() == 1, "Rename", "F2") {
+        if let Some(&id) = state.doc.selection.last() {
+            state.renaming = Some((id, state.doc.display_name(id)));
+        }
+        ui.close();
+    }
+    ui.separator();
+    if button(ui, any, "Duplicate", "Ctrl+D") {
+        state.duplicate_selection();
+        ui.close();
+    }
+    if button(ui, any, "Copy", "Ctrl+C") {
+        state.copy_selection();
+        ui.close();
+    }
+    if button(ui, !state.clipboard.is_empty(), "Paste", "Ctrl+V") {
+        state.paste();
+        ui.close();
+    }
+    if button(ui, any, "Delete", "Del") {
+        state.delete_selection();
+        ui.close();
+    }
+    ui.separator();
+    if button(ui, any, if hidden { "Show" } else { "Hide" }, "H") {
+        state.toggle_hidden();
+        ui.close();
+    }
+    if button(ui, state.doc.selection.len() >= 2, "Parent to active", "Ctrl+P") {
+        state.parent_to_active();
+        ui.close();
+    }
+    if button(ui, any, "Clear parent", "Alt+P") {
+        state.clear_parent();
+        ui.close();
+    }
 }
 
 /// Click selection: replace, or with Shift/Ctrl add and toggle; empty space clears.
@@ -303,6 +471,8 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
     let (modifiers, cursor, pressed, down) = ui.input(|i| {
         (i.modifiers, i.pointer.hover_pos(), i.pointer.button_pressed(PointerButton::Primary), i.pointer.primary_down())
     });
+    let snapping = state.viewport.snapping || modifiers.command;
+    let grid = (snapping && state.viewport.gizmo_kind == GizmoKind::Translate).then_some(state.viewport.snap_distance);
     let gizmo = &mut state.viewport.gizmo;
     gizmo.update_config(GizmoConfig {
         view_matrix: view_from_world.into(),
@@ -310,7 +480,11 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
         viewport: rect,
         modes,
         orientation: if state.viewport.gizmo_local { GizmoOrientation::Local } else { GizmoOrientation::Global },
-        snapping: state.viewport.snapping || modifiers.command,
+        // Moves snap to the grid below (absolute); rotations and scales by the gizmo's steps.
+        snapping: snapping && state.viewport.gizmo_kind != GizmoKind::Translate,
+        snap_angle: state.viewport.snap_angle_deg.to_radians() as f32,
+        snap_distance: state.viewport.snap_distance as f32,
+        snap_scale: state.viewport.snap_scale as f32,
         pixels_per_point: ui.ctx().pixels_per_point(),
         ..GizmoConfig::default()
     });
@@ -327,30 +501,25 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
         &gizmo_targets,
     );
     let focused = gizmo.is_focused();
-    let draw = gizmo.draw();
-    let mesh = egui::Mesh {
-        indices: draw.indices,
-        vertices: draw
-            .vertices
-            .into_iter()
-            .zip(draw.colors)
-            .map(|(pos, [r, g, b, a])| egui::epaint::Vertex {
-                pos: pos.into(),
-                uv: Pos2::ZERO,
-                color: egui::Rgba::from_rgba_premultiplied(r, g, b, a).into(),
-            })
-            .collect(),
-        ..Default::default()
-    };
-    ui.painter_at(rect).add(mesh);
+    draw_gizmo(ui, rect, gizmo.draw());
 
     if let Some((_, new)) = result {
         let mut sets = Vec::with_capacity(targets.len());
-        for ((id, _), new) in targets.iter().zip(new) {
+        for ((id, before), new) in targets.iter().zip(new) {
+            let mut translation = DVec3::from(new.translation);
+            if let Some(step) = grid {
+                // Each coordinate the drag moved lands on a multiple of the step, exactly.
+                let old = DVec3::from(before.translation);
+                for axis in 0..3 {
+                    if (translation[axis] - old[axis]).abs() > 1e-9 * old[axis].abs().max(1.0) {
+                        translation[axis] = snap_to(translation[axis], step);
+                    }
+                }
+            }
             let world_from_local = DAffine3::from_scale_rotation_translation(
                 DVec3::from(new.scale),
                 DQuat::from(new.rotation).normalize(),
-                DVec3::from(new.translation),
+                translation,
             );
             let Some(entity) = state.doc.entity(*id) else { continue };
             let world = &state.doc.scene.world;
@@ -372,33 +541,60 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
     focused || state.viewport.gizmo_active
 }
 
-fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, rect: Rect) {
-    let bar = Rect::from_min_size(rect.min + egui::vec2(6.0, 6.0), egui::vec2(rect.width() - 12.0, 24.0));
-    let mut child =
-        ui.new_child(egui::UiBuilder::new().max_rect(bar).layout(egui::Layout::left_to_right(egui::Align::Center)));
+fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
+    let mut child = ui.new_child(
+        egui::UiBuilder::new()
+            .max_rect(bar.shrink2(egui::vec2(4.0, 2.0)))
+            .layout(egui::Layout::left_to_right(egui::Align::Center)),
+    );
     let ui = &mut child;
-    egui::Frame::popup(ui.style()).inner_margin(2.0).show(ui, |ui| {
-        ui.horizontal(|ui| {
-            let v = &mut state.viewport;
-            ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Translate, "Move (W)");
-            ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Rotate, "Rotate (E)");
-            ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Scale, "Scale (R)");
-            ui.separator();
-            ui.selectable_value(&mut v.gizmo_local, false, "World");
-            ui.selectable_value(&mut v.gizmo_local, true, "Local");
-            ui.checkbox(&mut v.snapping, "Snap");
-            ui.separator();
-            let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };
-            if ui.button(label).on_hover_text("Toggle the projection (5)").clicked() {
-                state.camera.orthographic = !state.camera.orthographic;
-            }
-        });
-    });
+    let blender = state.viewport.keymap == Keymap::Blender;
+    let v = &mut state.viewport;
+    let (m, r, s) = if blender { ("G", "R", "S") } else { ("W", "E", "R") };
+    ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Translate, format!("Move ({m})"))
+        .on_hover_text("The gizmo moves the selection");
+    ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Rotate, format!("Rotate ({r})"))
+        .on_hover_text("The gizmo rotates the selection; a light's direction turns with it");
+    ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Scale, format!("Scale ({s})"))
+        .on_hover_text("The gizmo scales the selection");
+    ui.separator();
+    ui.selectable_value(&mut v.gizmo_local, false, "World").on_hover_text("Gizmo axes along the world's");
+    ui.selectable_value(&mut v.gizmo_local, true, "Local").on_hover_text("Gizmo axes along the entity's own");
+    ui.separator();
+    ui.checkbox(&mut v.snapping, "Snap").on_hover_text("Snap moves to the grid and rotations to steps (or hold Ctrl)");
+    ui.add(egui::DragValue::new(&mut v.snap_distance).range(0.001..=1000.0).speed(0.01).suffix(" u").max_decimals(3))
+        .on_hover_text("Grid step for moves, in world units: positions snap to multiples of it");
+    ui.add(egui::DragValue::new(&mut v.snap_angle_deg).range(0.1..=180.0).speed(0.5).suffix("°").max_decimals(2))
+        .on_hover_text("Rotation step, in degrees");
+    ui.separator();
+    let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };
+    if ui.button(label).on_hover_text("Toggle the projection (5)").clicked() {
+        state.camera.orthographic = !state.camera.orthographic;
+    }
+}
+
+/// The gizmo's triangles, painted over the viewport.
+fn draw_gizmo(ui: &egui::Ui, rect: Rect, draw: transform_gizmo_egui::GizmoDrawData) {
+    let mesh = egui::Mesh {
+        indices: draw.indices,
+        vertices: draw
+            .vertices
+            .into_iter()
+            .zip(draw.colors)
+            .map(|(pos, [r, g, b, a])| egui::epaint::Vertex {
+                pos: pos.into(),
+                uv: Pos2::ZERO,
+                color: egui::Rgba::from_rgba_premultiplied(r, g, b, a).into(),
+            })
+            .collect(),
+        ..Default::default()
+    };
+    ui.painter_at(rect).add(mesh);
 }
 
 /// `new`, with each part that only rounding changed put back to `old` exactly: a rotate drag
 /// changes only the rotation, a move only the translation, so files stay diff-friendly.
-fn keep_unchanged(old: Transform, new: Transform) -> Transform {
+pub fn keep_unchanged(old: Transform, new: Transform) -> Transform {
     let near = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-9 * a.abs().max_element().max(1.0);
     let same_rotation = old.rotation.dot(new.rotation).abs() >= 1.0 - 1e-15;
     Transform {
@@ -408,8 +604,19 @@ fn keep_unchanged(old: Transform, new: Transform) -> Transform {
     }
 }
 
+/// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
+/// as typed (6.4, not 6.400000000000001).
+pub fn snap_to(value: f64, step: f64) -> f64 {
+    if !(step > 0.0 && step.is_finite()) {
+        return value;
+    }
+    let k = (value / step).round();
+    let per_unit = (1.0 / step).round();
+    if per_unit >= 1.0 && (per_unit * step - 1.0).abs() < 1e-12 { k / per_unit } else { k * step }
+}
+
 /// The entities of `ids` and everything below them.
-fn with_descendants(doc: &mut Document, ids: &[u64]) -> HashSet<u64> {
+fn with_descendants(doc: &Document, ids: &[u64]) -> HashSet<u64> {
     let mut out = HashSet::new();
     let mut stack: Vec<Entity> = ids.iter().filter_map(|id| doc.entity(*id)).collect();
     while let Some(e) = stack.pop() {
@@ -498,14 +705,17 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
     grid_lines(&mut lines, &state.camera);
     let eye = state.camera.world_from_view().translation;
     let doc = &state.doc;
+    let scene = SceneExtent::of(doc.scene.world.resource::<DrawSlots>());
     let selection: Vec<u64> = doc.selection.clone();
     let active = selection.last().copied();
     let color_of = |id: u64| if Some(id) == active { ACTIVE } else { SELECTED };
     let selected: HashSet<u64> = selection.iter().copied().collect();
+    // A selected model root or group shows the boxes of what it draws below it.
+    let boxed = with_descendants(doc, &selection);
     {
         let slots = doc.scene.world.resource::<DrawSlots>();
         for item in slots.items.iter().flatten() {
-            if !selected.contains(&item.entity_id) {
+            if !boxed.contains(&item.entity_id) {
                 continue;
             }
             if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
@@ -543,38 +753,135 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
             );
         }
         if let Some(light) = light
-            && is_selected
+            && (is_selected || state.viewport.show_all_light_ranges)
         {
-            let color = color_of(id.0);
-            let forward = (rotation * Light::FORWARD_LOCAL).normalize();
-            match light.kind {
-                LightKind::Directional => {
-                    for offset in [DVec3::ZERO, DVec3::X * 0.3, DVec3::NEG_X * 0.3, DVec3::Y * 0.3, DVec3::NEG_Y * 0.3]
-                    {
-                        let start = position + rotation * offset;
-                        lines.line(start, start + forward * 2.0, color, true);
-                    }
-                }
-                LightKind::Spot { cutoff_deg, .. } => {
-                    let length = 2.0;
-                    let angle = cutoff_deg.min(89.0).to_radians();
-                    let radius = length * angle.tan();
-                    let ring: Vec<DVec3> = (0..24)
-                        .map(|i| {
-                            let a = f64::from(i) / 24.0 * std::f64::consts::TAU;
-                            position + rotation * DVec3::new(a.cos() * radius, a.sin() * radius, -length)
-                        })
-                        .collect();
-                    for i in 0..ring.len() {
-                        lines.line(ring[i], ring[(i + 1) % ring.len()], color, true);
-                        if i % 6 == 0 {
-                            lines.line(position, ring[i], color, true);
-                        }
-                    }
-                }
-                LightKind::Point => {}
-            }
+            let color = if is_selected { color_of(id.0) } else { Vec4::new(0.95, 0.85, 0.35, 0.6) };
+            let view = crate::scene::render_sync::light_view(global, light);
+            light_gizmo(&mut lines, &view, &scene, color);
         }
     }
     lines
+}
+
+/// What the light gizmos need of the scene: its box and its brightest material.
+struct SceneExtent {
+    bounds: Option<(DVec3, DVec3)>,
+    /// The brightest channel of `k_a + k_d + k_s` over the drawn materials.
+    brightest: f64,
+}
+
+impl SceneExtent {
+    fn of(slots: &DrawSlots) -> Self {
+        let mut bounds: Option<(DVec3, DVec3)> = None;
+        let mut brightest: f64 = 0.0;
+        for item in slots.items.iter().flatten() {
+            if let crate::scene::view::DrawShading::Phong { ambient, diffuse, specular, .. } = item.shading {
+                brightest = brightest.max((ambient + diffuse + specular).max_element());
+            }
+            if item.mesh.is_light_mesh() {
+                continue;
+            }
+            if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
+                let (lo, hi) = crate::render::culling::world_bounds(&item.world_from_local, lo, hi);
+                bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+            }
+        }
+        Self { bounds, brightest }
+    }
+}
+
+/// The truth about a light, drawn: for point and spot lights the sphere beyond which it adds
+/// under half an 8-bit step to the brightest material (the range light culling uses); for a
+/// spot its true cutoff cone and the cone where its falloff halves the intensity; for a
+/// directional light its direction through the scene's box.
+fn light_gizmo(lines: &mut Lines, light: &crate::scene::view::LightView, scene: &SceneExtent, color: Vec4) {
+    let reach = crate::render::culling::light_reaches(std::slice::from_ref(light))[0];
+    let range = crate::render::culling::light_range(&reach, scene.brightest);
+    let forward = light.direction;
+    let (right, up) = forward.any_orthonormal_pair();
+    let circle = |lines: &mut Lines, centre: DVec3, a: DVec3, b: DVec3, radius: f64, color: Vec4| {
+        let n = 48;
+        let at = |i: i32| {
+            let t = f64::from(i) / f64::from(n) * std::f64::consts::TAU;
+            centre + (a * t.cos() + b * t.sin()) * radius
+        };
+        for i in 0..n {
+            lines.line(at(i), at(i + 1), color, true);
+        }
+    };
+    let faint = Vec4::new(color.x, color.y, color.z, color.w * 0.5);
+    if let Some(r) = range.filter(|r| *r > 0.0 && r.is_finite()) {
+        for (a, b) in [(DVec3::X, DVec3::Y), (DVec3::Y, DVec3::Z), (DVec3::Z, DVec3::X)] {
+            circle(lines, light.position, a, b, r, faint);
+        }
+    }
+    match light.kind {
+        LightKind::Directional => {
+            // Rays across the scene's box, along the light's direction.
+            let (lo, hi) = scene.bounds.unwrap_or((light.position - DVec3::ONE, light.position + DVec3::ONE));
+            let centre = (lo + hi) / 2.0;
+            let radius = ((hi - lo).length() / 2.0).max(0.5);
+            for offset in [DVec3::ZERO, right, -right, up, -up] {
+                let through = centre + offset * radius * 0.5;
+                lines.line(through - forward * radius, through + forward * radius, faint, true);
+            }
+            lines.line(light.position, light.position + forward * radius * 0.5, color, true);
+        }
+        LightKind::Spot { cutoff_deg, exponent } => {
+            let length = range.filter(|r| r.is_finite() && *r > 0.0).unwrap_or(5.0);
+            let cone = |lines: &mut Lines, angle: f64, color: Vec4, spokes: bool| {
+                let (s, c) = angle.sin_cos();
+                let ring_centre = light.position + forward * length * c;
+                circle(lines, ring_centre, right, up, length * s, color);
+                if spokes {
+                    for k in 0..4 {
+                        let t = f64::from(k) * std::f64::consts::FRAC_PI_2;
+                        let edge = forward * c + (right * t.cos() + up * t.sin()) * s;
+                        lines.line(light.position, light.position + edge * length, color, true);
+                    }
+                }
+            };
+            // The cone as the light model has it, at any cutoff up to 180 degrees.
+            cone(lines, cutoff_deg.to_radians(), color, true);
+            if exponent > 0.0 {
+                // (-L.d)^f = 1/2: the half-intensity cone.
+                let half = 0.5f64.powf(1.0 / exponent).acos();
+                if half < cutoff_deg.to_radians() {
+                    cone(lines, half, faint, false);
+                }
+            }
+        }
+        LightKind::Point => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snapped_values_are_the_multiples_as_typed() {
+        assert_eq!(snap_to(6.400_000_067_055_226, 0.1), 6.4);
+        assert_eq!(format!("{}", snap_to(6.38, 0.1)), "6.4");
+        assert_eq!(snap_to(0.37, 0.25), 0.25);
+        assert_eq!(snap_to(-1.13, 0.5), -1.0);
+        assert_eq!(snap_to(7.0, 3.0), 6.0);
+        assert_eq!(snap_to(1.0, 0.0), 1.0, "no step: unchanged");
+    }
+
+    #[test]
+    fn a_rotation_keeps_scale_and_translation_exactly() {
+        let old = Transform { translation: DVec3::new(1.0, 0.5, -2.0), rotation: DQuat::IDENTITY, scale: DVec3::ONE };
+        // What a rotate drag gives back through f32 and a matrix decomposition.
+        let new = Transform {
+            translation: DVec3::new(1.000_000_000_000_2, 0.5, -2.0),
+            rotation: DQuat::from_rotation_y(0.3),
+            scale: DVec3::splat(0.999_999_999_999_999_6),
+        };
+        let kept = keep_unchanged(old, new);
+        assert_eq!((kept.translation, kept.scale), (old.translation, old.scale));
+        assert_eq!(kept.rotation, new.rotation);
+        let moved = Transform { translation: DVec3::new(2.0, 0.5, -2.0), ..old };
+        assert_eq!(keep_unchanged(old, moved), moved);
+    }
 }

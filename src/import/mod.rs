@@ -155,9 +155,6 @@ pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportE
 
 /// [`load_model`], reporting its stages to `progress` and stopping when it is cancelled.
 pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress) -> Result<Model, ImportError> {
-    if !is_model_path(path) {
-        return Err(ImportError::UnknownFormat { path: path.into() });
-    }
     progress.set(path, "reading", 0.0)?;
     let bytes = read_limited(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
     progress.set(path, "parsing", 0.1)?;

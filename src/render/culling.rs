@@ -96,6 +96,29 @@ pub fn max_contribution(light: &LightReach, brightest: f64, min: DVec3, max: DVe
     light.brightness * brightest / denominator.max(crate::shading::ATTENUATION_DENOMINATOR_MIN)
 }
 
+/// The distance from `light` beyond which it adds less than [`HALF_STEP_LINEAR`] to a material
+/// whose brightest channel of `k_a + k_d + k_s` is `brightest`: where light culling stops
+/// counting it. `None` for directional lights and lights whose attenuation never falls that far
+/// (`k_l = k_q = 0`); 0 for a light too weak to matter anywhere.
+pub fn light_range(light: &LightReach, brightest: f64) -> Option<f64> {
+    if light.kind == LightKind::Directional {
+        return None;
+    }
+    // brightness * brightest / (k_c + k_l d + k_q d^2) = HALF_STEP_LINEAR, solved for d.
+    let needed = light.brightness * brightest / HALF_STEP_LINEAR - light.constant;
+    if needed <= 0.0 {
+        return Some(0.0);
+    }
+    let (a, b) = (light.quadratic, light.linear);
+    if a > 0.0 {
+        Some((-b + (b * b + 4.0 * a * needed).sqrt()) / (2.0 * a))
+    } else if b > 0.0 {
+        Some(needed / b)
+    } else {
+        None
+    }
+}
+
 /// Whether a spot's cone may touch the box, tested against the box's bounding sphere.
 fn cone_reaches(apex: DVec3, direction: DVec3, cutoff_deg: f64, min: DVec3, max: DVec3) -> bool {
     if cutoff_deg >= 90.0 {
@@ -178,6 +201,28 @@ mod tests {
         assert_eq!(light_mask(&reach, 1.0, 0.0, min, max)[0], 0b1111, "a zero budget skips nothing that adds light");
         let black = LightView { color: DVec3::ZERO, ..near };
         assert_eq!(light_mask(&light_reaches(&[black]), 1.0, 0.0, min, max)[0], 0, "black lights always skipped");
+    }
+
+    #[test]
+    fn the_light_range_is_where_the_contribution_falls_to_half_a_step() {
+        let light = LightReach {
+            kind: LightKind::Point,
+            position: DVec3::ZERO,
+            direction: DVec3::NEG_Z,
+            brightness: 0.8,
+            constant: 1.0,
+            linear: 0.09,
+            quadratic: 0.032,
+        };
+        let r = light_range(&light, 1.1).unwrap();
+        let at = |d: f64| max_contribution(&light, 1.1, DVec3::new(d, 0.0, 0.0), DVec3::new(d, 0.0, 0.0));
+        assert!((at(r) - HALF_STEP_LINEAR).abs() < 1e-12 * HALF_STEP_LINEAR.max(1.0), "{} at {r}", at(r));
+        assert!(at(r * 0.99) > HALF_STEP_LINEAR && at(r * 1.01) < HALF_STEP_LINEAR);
+        let linear = LightReach { quadratic: 0.0, ..light };
+        let r = light_range(&linear, 1.1).unwrap();
+        assert!((max_contribution(&linear, 1.1, DVec3::X * r, DVec3::X * r) - HALF_STEP_LINEAR).abs() < 1e-15);
+        assert_eq!(light_range(&LightReach { linear: 0.0, quadratic: 0.0, ..light }, 1.1), None, "no falloff");
+        assert_eq!(light_range(&LightReach { kind: LightKind::Directional, ..light }, 1.1), None);
     }
 
     #[test]

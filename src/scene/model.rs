@@ -71,6 +71,9 @@ pub struct LoadContext {
     textures: HashMap<PathBuf, Option<Arc<TextureData>>>,
     /// Paths refused by [`LoadContext::refuse_outside`], as the scene file writes them.
     pub refused: Vec<String>,
+    /// Folders whose files a scene may name from outside its own folder: the editor's user
+    /// imported from or saved to them (canonical paths).
+    pub trusted: Vec<PathBuf>,
 }
 
 impl LoadContext {
@@ -82,6 +85,7 @@ impl LoadContext {
             models: HashMap::new(),
             textures: HashMap::new(),
             refused: Vec::new(),
+            trusted: Vec::new(),
         }
     }
 
@@ -101,7 +105,7 @@ impl LoadContext {
             || path
                 .components()
                 .any(|c| matches!(c, std::path::Component::ParentDir | std::path::Component::Prefix(_)));
-        if !escapes || self.import.allow_outside_paths {
+        if !escapes || self.import.allow_outside_paths || self.is_trusted(written) {
             return None;
         }
         self.refused.push(written.to_owned());
@@ -109,6 +113,12 @@ impl LoadContext {
             "{written:?} is outside the scene's folder, so it is not read; open the scene allowing files \
              outside its folder (`--allow-outside-paths`, or the editor's question) to read it"
         ))
+    }
+
+    /// Whether `written` resolves into one of the trusted folders.
+    pub fn is_trusted(&self, written: &str) -> bool {
+        let resolved = self.resolve(written);
+        self.trusted.iter().any(|dir| resolved.starts_with(dir))
     }
 
     /// The model at `resolved` (written as `written` in the scene file), imported once; its

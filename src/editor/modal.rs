@@ -1,0 +1,232 @@
+//! Blender-style transforms (the Blender keymap): G, R or S starts moving, rotating or scaling
+//! the selection with the mouse; X, Y or Z constrains it to that world axis (again: free);
+//! typed digits set the amount (units, degrees or a factor); Enter or a left click makes it one
+//! step, Escape or a right click puts everything back. Values go through the document's gate
+//! as a live edit, so undo sees one step.
+
+use egui::{Color32, Key, PointerButton, Pos2, Rect};
+use glam::{DAffine3, DQuat, DVec2, DVec3};
+
+use super::app::EditorState;
+use super::document::{Edit, Property};
+use super::viewport_panel::{GizmoKind, keep_unchanged};
+use crate::scene::components::Transform;
+
+/// A transform in progress.
+#[derive(Clone, Debug)]
+pub struct ModalTransform {
+    pub kind: GizmoKind,
+    /// The world axis it is constrained to (0 = X, 1 = Y, 2 = Z).
+    pub axis: Option<usize>,
+    /// The amount typed so far ("", "1.5", "-90").
+    pub typed: String,
+    start_mouse: Pos2,
+    /// The selection's centre, the point rotations and scales turn about.
+    pivot: DVec3,
+    /// Each entity: id, `world_from_local`, `world_from_parent` and the local transform at the start.
+    starts: Vec<(u64, DAffine3, DAffine3, Transform)>,
+}
+
+impl ModalTransform {
+    /// Starts a transform of the selection with the pointer at `mouse`; `None` when nothing is selected.
+    pub fn start(state: &EditorState, kind: GizmoKind, mouse: Pos2) -> Option<Self> {
+        let mut starts = Vec::new();
+        for &id in &state.doc.selection {
+            let Some(entity) = state.doc.entity(id) else { continue };
+            let world = &state.doc.scene.world;
+            let local = world.get::<Transform>(entity).copied().unwrap_or_default();
+            let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
+            let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+            starts.push((id, world_from_parent * local.to_affine(), world_from_parent, local));
+        }
+        if starts.is_empty() {
+            return None;
+        }
+        let pivot = starts.iter().map(|s| s.1.translation).sum::<DVec3>() / starts.len() as f64;
+        Some(Self { kind, axis: None, typed: String::new(), start_mouse: mouse, pivot, starts })
+    }
+
+    /// The typed amount, when it is a number.
+    fn typed_value(&self) -> Option<f64> {
+        self.typed.parse::<f64>().ok().filter(|v| v.is_finite())
+    }
+
+    /// What the status text says.
+    pub fn describe(&self, amount: f64) -> String {
+        let verb = match self.kind {
+            GizmoKind::Translate => "Move",
+            GizmoKind::Rotate => "Rotate",
+            GizmoKind::Scale => "Scale",
+        };
+        let along = self.axis.map_or_else(String::new, |a| format!(" along {}", ["X", "Y", "Z"][a]));
+        let unit = match self.kind {
+            GizmoKind::Translate => " units",
+            GizmoKind::Rotate => "°",
+            GizmoKind::Scale => "x",
+        };
+        let typed = if self.typed.is_empty() { String::new() } else { format!(" [{}]", self.typed) };
+        format!(
+            "{verb}{along}: {amount:.4}{unit}{typed}   X/Y/Z axis, type a number, Enter or click confirms, Esc cancels"
+        )
+    }
+
+    /// `world_from_local` of each entity for the pointer at `mouse`, and the amount shown.
+    fn transforms(&self, state: &EditorState, mouse: Pos2, rect: Rect, aspect: f64) -> (Vec<DAffine3>, f64) {
+        let to_ndc = |p: Pos2| {
+            DVec2::new(
+                f64::from((p.x - rect.left()) / rect.width()) * 2.0 - 1.0,
+                1.0 - f64::from((p.y - rect.top()) / rect.height()) * 2.0,
+            )
+        };
+        let axis_dir = self.axis.map(|a| DVec3::AXES[a]);
+        let camera = &state.camera;
+        let view_dir = camera.world_from_view().matrix3 * DVec3::NEG_Z;
+        let pivot_screen = camera.project(self.pivot, aspect).map_or(rect.center(), |f| {
+            egui::pos2(rect.left() + f.x as f32 * rect.width(), rect.top() + f.y as f32 * rect.height())
+        });
+        let (about_pivot, amount): (DAffine3, f64) = match self.kind {
+            GizmoKind::Translate => {
+                let on_plane = |p: Pos2| {
+                    let ray = camera.ray(to_ndc(p), aspect);
+                    let denom = ray.direction.dot(view_dir);
+                    let t = if denom.abs() < 1e-12 { 0.0 } else { (self.pivot - ray.origin).dot(view_dir) / denom };
+                    ray.origin + ray.direction * t
+                };
+                let mut delta = on_plane(mouse) - on_plane(self.start_mouse);
+                if let Some(a) = axis_dir {
+                    delta = a * delta.dot(a);
+                }
+                if let Some(v) = self.typed_value() {
+                    delta = axis_dir.unwrap_or(DVec3::X) * v;
+                }
+                let amount = axis_dir.map_or(delta.length(), |a| delta.dot(a));
+                (DAffine3::from_translation(delta), amount)
+            }
+            GizmoKind::Rotate => {
+                let angle_of = |p: Pos2| f64::from((p.y - pivot_screen.y).atan2(p.x - pivot_screen.x));
+                // Screen y grows downwards: a counter-clockwise turn on screen is a negative angle.
+                let mut angle = -(angle_of(mouse) - angle_of(self.start_mouse));
+                if let Some(v) = self.typed_value() {
+                    angle = v.to_radians();
+                }
+                // About the view axis (towards the viewer), or the constrained world axis.
+                let axis = axis_dir.unwrap_or(-view_dir);
+                let turn = DAffine3::from_translation(self.pivot)
+                    * DAffine3::from_quat(DQuat::from_axis_angle(axis, angle))
+                    * DAffine3::from_translation(-self.pivot);
+                (turn, angle.to_degrees())
+            }
+            GizmoKind::Scale => {
+                let start = (self.start_mouse - pivot_screen).length().max(1.0);
+                let mut factor = f64::from((mouse - pivot_screen).length() / start);
+                if let Some(v) = self.typed_value() {
+                    factor = v;
+                }
+                let scale = axis_dir.map_or(DVec3::splat(factor), |a| DVec3::ONE + a * (factor - 1.0));
+                let stretch = DAffine3::from_translation(self.pivot)
+                    * DAffine3::from_scale(scale)
+                    * DAffine3::from_translation(-self.pivot);
+                (stretch, factor)
+            }
+        };
+        let worlds = self
+            .starts
+            .iter()
+            .map(|(_, world, _, _)| match self.kind {
+                // Scaling keeps each entity's rotation: its own axes scale, its place moves.
+                GizmoKind::Scale => {
+                    let (s, r, t) = world.to_scale_rotation_translation();
+                    let factor = about_pivot
+                        .matrix3
+                        .col(0)
+                        .x
+                        .max(about_pivot.matrix3.col(1).y)
+                        .max(about_pivot.matrix3.col(2).z);
+                    let scale = match self.axis {
+                        Some(a) => {
+                            let mut s = s;
+                            s[a] *= about_pivot.matrix3.col(a)[a];
+                            s
+                        }
+                        None => s * factor,
+                    };
+                    DAffine3::from_scale_rotation_translation(scale, r, about_pivot.transform_point3(t))
+                }
+                _ => about_pivot * *world,
+            })
+            .collect();
+        (worlds, amount)
+    }
+}
+
+/// Runs the transform in progress, if any: returns whether it has the pointer and the keys.
+pub fn run(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, rect: Rect, aspect: f64) -> bool {
+    let Some(mut modal) = state.viewport.modal.take() else { return false };
+    let (mouse, confirm, cancel) = ui.input_mut(|i| {
+        for (key, axis) in [(Key::X, 0), (Key::Y, 1), (Key::Z, 2)] {
+            if i.consume_key(egui::Modifiers::NONE, key) {
+                modal.axis = if modal.axis == Some(axis) { None } else { Some(axis) };
+            }
+        }
+        for event in &i.events {
+            if let egui::Event::Text(text) = event {
+                for c in text.chars().filter(|c| c.is_ascii_digit() || *c == '.' || *c == '-') {
+                    modal.typed.push(c);
+                }
+            }
+        }
+        if i.consume_key(egui::Modifiers::NONE, Key::Backspace) {
+            modal.typed.pop();
+        }
+        let confirm =
+            i.consume_key(egui::Modifiers::NONE, Key::Enter) || i.pointer.button_clicked(PointerButton::Primary);
+        let cancel =
+            i.consume_key(egui::Modifiers::NONE, Key::Escape) || i.pointer.button_clicked(PointerButton::Secondary);
+        (i.pointer.hover_pos().unwrap_or(modal.start_mouse), confirm, cancel)
+    });
+    if cancel {
+        state.doc.cancel_live();
+        return true;
+    }
+    let (worlds, amount) = modal.transforms(state, mouse, rect, aspect);
+    let sets: Vec<(u64, Property)> = modal
+        .starts
+        .iter()
+        .zip(worlds)
+        .map(|((id, _, world_from_parent, local), world)| {
+            let (scale, rotation, translation) = (world_from_parent.inverse() * world).to_scale_rotation_translation();
+            let new = Transform { translation, rotation: rotation.normalize(), scale };
+            (*id, Property::Transform(keep_unchanged(*local, new)))
+        })
+        .collect();
+    if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
+        state.error(e.to_string());
+    }
+    if confirm {
+        state.doc.commit_live();
+        return true;
+    }
+    let painter = ui.painter_at(rect);
+    if let Some(a) = modal.axis {
+        let color =
+            [Color32::from_rgb(230, 60, 60), Color32::from_rgb(60, 200, 90), Color32::from_rgb(70, 110, 240)][a];
+        let far = DVec3::AXES[a] * state.camera.trackball.distance * 10.0;
+        let ends = [modal.pivot - far, modal.pivot + far].map(|p| state.camera.project(p, aspect));
+        if let [Some(a0), Some(a1)] = ends {
+            let at =
+                |f: DVec2| egui::pos2(rect.left() + f.x as f32 * rect.width(), rect.top() + f.y as f32 * rect.height());
+            painter.line_segment([at(a0), at(a1)], egui::Stroke::new(1.5, color));
+        }
+    }
+    painter.text(
+        rect.left_top() + egui::vec2(8.0, 8.0),
+        egui::Align2::LEFT_TOP,
+        modal.describe(amount),
+        egui::FontId::proportional(14.0),
+        Color32::WHITE,
+    );
+    let _ = response;
+    ui.ctx().request_repaint();
+    state.viewport.modal = Some(modal);
+    true
+}
