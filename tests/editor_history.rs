@@ -326,3 +326,17 @@ fn a_drag_is_one_step_and_a_refused_value_changes_nothing() {
     let undone = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
     assert_eq!(undone, light, "one undo takes back the whole drag");
 }
+
+#[test]
+fn typing_a_new_name_for_the_active_camera_keeps_it_active() {
+    let mut doc = Document::default_scene();
+    // The inspector's Name field renames live, a keystroke at a time.
+    for name in ["M", "Ma", "Main"] {
+        doc.apply_live(Edit::Set { id: 1, value: Property::Name(name.into()) }).unwrap();
+    }
+    assert_eq!(doc.commit_live().as_deref(), Some("Rename Camera to Main"));
+    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Main"));
+    SceneFile::from_ron_str(&text(&mut doc), "renamed live").unwrap();
+    doc.undo();
+    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Camera"));
+}

@@ -497,3 +497,43 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     assert!(stranger.state.outside_question.is_none(), "the copy is inside the scene's folder");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_drag_on_empty_space_box_selects() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("box");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    // Something else is selected first (its gizmo is up).
+    harness.get_by_label("Sun").click();
+    harness.run();
+    // Where the cube's centre is on screen, from the viewport's own camera.
+    let state = &mut harness.state_mut().state;
+    let cube = state.doc.scene.world.query::<(&lantern::scene::EntityId, &Name)>().iter(&state.doc.scene.world).find(|(_, n)| n.0 == "Cube").map(|(id, _)| id.0).unwrap();
+    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[cube]).unwrap();
+    let rect = harness.state().state.viewport.rect;
+    let aspect = f64::from(rect.width()) / f64::from(rect.height());
+    let at = harness.state().state.camera.project((lo + hi) / 2.0, aspect).unwrap();
+    let centre = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
+    let start = centre - egui::vec2(60.0, 60.0);
+    let end = centre + egui::vec2(30.0, 30.0);
+    let button = |pressed: bool, pos: egui::Pos2| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: Modifiers::NONE,
+    };
+    harness.event(egui::Event::PointerMoved(start));
+    harness.run();
+    harness.event(button(true, start));
+    harness.run();
+    for t in [0.2, 0.5, 0.8, 1.0] {
+        harness.event(egui::Event::PointerMoved(start + (end - start) * t));
+        harness.run();
+    }
+    harness.event(button(false, end));
+    harness.run();
+    assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube's centre");
+    let _ = std::fs::remove_dir_all(&dir);
+}

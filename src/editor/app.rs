@@ -48,6 +48,9 @@ pub enum Pending {
     Quit,
 }
 
+/// The outliner's rows (entity, depth), with the document instance and state they were made for.
+pub(super) type OutlinerRows = ((u64, (u64, bool)), Vec<(bevy_ecs::entity::Entity, usize)>);
+
 /// Everything the panels share.
 pub struct EditorState {
     pub doc: Document,
@@ -62,6 +65,8 @@ pub struct EditorState {
     pub inspector_error: Option<(String, String)>,
     /// The entity the inspector showed last (a refused value's message goes with it).
     pub(super) inspected: Option<u64>,
+    /// The outliner's rows (entity and depth) and the document state they were made for.
+    pub(super) outliner_rows: Option<OutlinerRows>,
     /// The history state the History panel last scrolled to.
     pub(super) history_seen: Option<(usize, usize)>,
     /// The last message for the user (an error, a finished import), shown in the status line
@@ -127,6 +132,7 @@ impl EditorApp {
             inspector_error: None,
             inspected: None,
             history_seen: None,
+            outliner_rows: None,
             status: None,
             import_job: None,
             focus_after_update: false,

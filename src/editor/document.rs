@@ -67,7 +67,11 @@ pub struct Document {
     live: Option<Live>,
     /// The scene file, kept up to date entry by entry for autosave.
     file_cache: crate::scene::file_cache::FileCache,
+    /// Tells documents apart (a file opened replaces the document).
+    instance: u64,
 }
+
+static NEXT_DOCUMENT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl Document {
     /// A document for `file`, whose paths are relative to `context`'s folder.
@@ -85,6 +89,7 @@ impl Document {
             selection: Vec::new(),
             live: None,
             file_cache,
+            instance: NEXT_DOCUMENT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
     }
 
@@ -196,6 +201,11 @@ impl Document {
         (self.history.serial(), self.live.is_some())
     }
 
+    /// Which document this is: a new one for every file opened.
+    pub fn instance(&self) -> u64 {
+        self.instance
+    }
+
     /// Brings derived data (world transforms, draw slots) up to date: the editor runs this once
     /// per frame, after the frame's edits.
     pub fn update(&mut self) {
@@ -243,7 +253,8 @@ impl Document {
         }
         let mut tx = Tx::default();
         for (id, value) in sets {
-            if let Err(e) = tx.run(&mut self.scene.world, Op::Set { id, value }) {
+            // Through `set_ops`, so typing a new name for the active camera keeps it active.
+            if let Err(e) = self.set_ops(&mut tx, id, value) {
                 tx.rollback(&mut self.scene.world);
                 return Err(e);
             }

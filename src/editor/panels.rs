@@ -39,25 +39,48 @@ fn icon(state: &EditorState, entity: Entity) -> &'static str {
 /// The hierarchy: click selects (Shift/Ctrl toggles), double-click renames, the eye hides, and
 /// dragging a row onto another makes it a child (onto the empty space below: top level).
 pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
-    let (roots, children) = state.doc.hierarchy();
-    let mut dropped: Option<(u64, Option<u64>)> = None;
-    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+    // The rows, made again only when the document changed (a step, an undo, another file):
+    // not every frame, whatever the scene's size.
+    let key = (state.doc.instance(), state.doc.state_serial());
+    if state.outliner_rows.as_ref().is_none_or(|(k, _)| *k != key) {
+        let (roots, children) = state.doc.hierarchy();
+        let mut rows = Vec::new();
         let mut stack: Vec<(Entity, usize)> = roots.iter().rev().map(|e| (*e, 0)).collect();
         while let Some((entity, depth)) = stack.pop() {
             if let Some(kids) = children.get(&entity) {
                 stack.extend(kids.iter().rev().map(|k| (*k, depth + 1)));
             }
-            if let Some(drop) = outliner_row(ui, state, entity, depth) {
-                dropped = Some(drop);
+            rows.push((entity, depth));
+        }
+        state.outliner_rows = Some((key, rows));
+    }
+    let rows = state.outliner_rows.as_ref().map(|(_, r)| r.clone()).unwrap_or_default();
+    let mut dropped: Option<(u64, Option<u64>)> = None;
+    let row_height = ui.spacing().interact_size.y.max(ui.text_style_height(&egui::TextStyle::Body)) + 2.0;
+    // Only the rows in view are laid out.
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show_rows(ui, row_height, rows.len() + 1, |ui, range| {
+        for i in range {
+            if let Some(&(entity, depth)) = rows.get(i) {
+                if let Some(drop) = outliner_row(ui, state, entity, depth) {
+                    dropped = Some(drop);
+                }
+                continue;
             }
-        }
-        // The rest of the panel: drop here to move to the top level.
-        let rest = ui.allocate_response(ui.available_size().max(egui::vec2(0.0, 24.0)), egui::Sense::click());
-        if let Some(id) = rest.dnd_release_payload::<u64>() {
-            dropped = Some((*id, None));
-        }
-        if rest.clicked() {
-            state.doc.select(Vec::new());
+            // The last row: drop here to move to the top level; a click clears the selection.
+            let rest = ui.allocate_response(egui::vec2(ui.available_width(), row_height), egui::Sense::click());
+            ui.painter().text(
+                rest.rect.left_center(),
+                egui::Align2::LEFT_CENTER,
+                "drop here: top level",
+                egui::TextStyle::Small.resolve(ui.style()),
+                ui.visuals().weak_text_color(),
+            );
+            if let Some(id) = rest.dnd_release_payload::<u64>() {
+                dropped = Some((*id, None));
+            }
+            if rest.clicked() {
+                state.doc.select(Vec::new());
+            }
         }
     });
     if let Some((id, parent)) = dropped

@@ -40,6 +40,8 @@ const ACTIVE: Vec4 = Vec4::new(1.0, 0.35, 0.0, 1.0);
 pub struct ViewportUi {
     /// The panel's size in physical pixels, as last laid out.
     pub size_px: (u32, u32),
+    /// Where the picture is, in points, as last laid out.
+    pub rect: Rect,
     pub gizmo: Gizmo,
     pub gizmo_kind: GizmoKind,
     pub gizmo_local: bool,
@@ -82,6 +84,7 @@ impl Default for ViewportUi {
     fn default() -> Self {
         Self {
             size_px: (0, 0),
+            rect: Rect::NOTHING,
             gizmo: Gizmo::default(),
             gizmo_kind: GizmoKind::Translate,
             gizmo_local: false,
@@ -203,6 +206,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     let rect = Rect::from_min_max(egui::pos2(full.min.x, bar.max.y), full.max);
     toolbar(ui, state, bar);
     let ppp = ui.ctx().pixels_per_point();
+    state.viewport.rect = rect;
     state.viewport.size_px = ((rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32);
     let response = ui.allocate_rect(rect, Sense::click_and_drag());
     let painter = ui.painter_at(rect);
