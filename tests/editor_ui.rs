@@ -465,7 +465,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     // Reopened as the command line opens it: the folders this user imported from are trusted.
     let gpu = render_state().unwrap();
     let app = EditorApp::new(Document::open(&scene_path).unwrap(), config.clone());
-    assert!(app.state.outside_question.is_none(), "no question for the user's own work");
+    assert!(app.state.dialogs.outside.is_none(), "no question for the user's own work");
     assert!(app.state.doc.refused().is_empty());
     let mut app = app;
     let world = &mut app.state.doc.scene.world;
@@ -478,7 +478,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
 
     // The same scene from elsewhere (another user: no trusted folders) still asks.
     let app = EditorApp::new(Document::open(&scene_path).unwrap(), dir.join("someone-else"));
-    assert!(app.state.outside_question.is_some(), "a stranger's scene asks before reading outside files");
+    assert!(app.state.dialogs.outside.is_some(), "a stranger's scene asks before reading outside files");
 
     // Saved again, and this time the model is copied beside the scene: the scene then names
     // the copy, and anyone can open it without a question.
@@ -494,7 +494,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     assert!(scene_path.parent().unwrap().join("models/Teapot/teapot.obj").is_file());
     drop(harness);
     let stranger = EditorApp::new(Document::open(&scene_path).unwrap(), dir.join("someone-else"));
-    assert!(stranger.state.outside_question.is_none(), "the copy is inside the scene's folder");
+    assert!(stranger.state.dialogs.outside.is_none(), "the copy is inside the scene's folder");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -510,7 +510,15 @@ fn a_drag_on_empty_space_box_selects() {
     harness.run();
     // Where the cube's centre is on screen, from the viewport's own camera.
     let state = &mut harness.state_mut().state;
-    let cube = state.doc.scene.world.query::<(&lantern::scene::EntityId, &Name)>().iter(&state.doc.scene.world).find(|(_, n)| n.0 == "Cube").map(|(id, _)| id.0).unwrap();
+    let cube = state
+        .doc
+        .scene
+        .world
+        .query::<(&lantern::scene::EntityId, &Name)>()
+        .iter(&state.doc.scene.world)
+        .find(|(_, n)| n.0 == "Cube")
+        .map(|(id, _)| id.0)
+        .unwrap();
     let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[cube]).unwrap();
     let rect = harness.state().state.viewport.rect;
     let aspect = f64::from(rect.width()) / f64::from(rect.height());

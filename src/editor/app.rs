@@ -9,7 +9,6 @@ use std::time::Instant;
 
 use egui::Key;
 use egui_dock::{DockArea, DockState};
-use egui_file_dialog::FileDialog;
 
 use super::camera::ViewportCamera;
 use super::document::{Clipboard, Document};
@@ -78,27 +77,19 @@ pub struct EditorState {
     pub(super) focus_after_update: bool,
     /// The outliner's rename in progress: entity id and text.
     pub renaming: Option<(u64, String)>,
-    /// An unsaved-changes question being asked.
-    pub pending: Option<Pending>,
     /// Set when the editor should close (the window obeys).
     pub quit: bool,
     /// A layout name being typed in Window > Save layout.
     pub(super) layout_name_edit: Option<String>,
     /// Model and scene files for the Assets panel, found when the folder changes.
     pub assets: Option<(PathBuf, Vec<PathBuf>)>,
-    pub(super) file_dialog: FileDialog,
-    pub(super) dialog_purpose: Option<DialogPurpose>,
     /// A new layout the dock should switch to at the end of the frame.
     pub(super) layout_request: Option<DockState<Tab>>,
-    /// Files outside the opened scene's folder that were not read, waiting for the user to allow them.
-    pub outside_question: Option<Vec<String>>,
-    /// After a save: models outside the scene's folder, offered to be copied into it.
-    pub copy_question: Option<Vec<(u64, String)>>,
+    /// The file dialog and the questions being asked.
+    pub dialogs: super::dialogs::Dialogs,
     pub autosave: super::autosave::Autosave,
     /// Writes recovery files off the UI thread.
     pub autosave_writer: super::autosave::Writer,
-    /// Unsaved edits from a session that ended without saving, waiting for the user's answer.
-    pub recovery_question: Option<super::autosave::Recovery>,
 }
 
 /// The editor: its state and the dock layout of its panels.
@@ -137,18 +128,13 @@ impl EditorApp {
             import_job: None,
             focus_after_update: false,
             renaming: None,
-            pending: None,
             quit: false,
             layout_name_edit: None,
             assets: None,
-            file_dialog: FileDialog::new(),
-            dialog_purpose: None,
             layout_request: None,
-            outside_question: None,
-            copy_question: None,
+            dialogs: super::dialogs::Dialogs::default(),
             autosave: super::autosave::Autosave::default(),
             autosave_writer: super::autosave::Writer::default(),
-            recovery_question: None,
             doc,
         };
         state.viewport.keymap = state.settings.keymap;

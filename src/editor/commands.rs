@@ -74,7 +74,7 @@ impl EditorState {
             self.save_settings();
         }
         self.autosave = super::autosave::Autosave::default();
-        self.recovery_question = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
+        self.dialogs.recovery = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
         let mut refused = self.doc.refused().to_vec();
         if let Some(path) = self.doc.path.clone() {
             // A scene opened before the editor knew its user (the command line) reopens with the
@@ -106,7 +106,7 @@ impl EditorState {
                 self.camera.restore(&view);
             }
         }
-        self.outside_question = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
+        self.dialogs.outside = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
         self.assets = None;
     }
 
@@ -136,7 +136,7 @@ impl EditorState {
     /// Runs `action` now, or asks first when it would lose unsaved changes.
     pub fn guard(&mut self, action: Pending) {
         if self.doc.is_dirty() {
-            self.pending = Some(action);
+            self.dialogs.pending = Some(action);
         } else {
             self.run_pending(action);
         }
@@ -186,7 +186,7 @@ impl EditorState {
                 }
                 let outside = self.doc.models_outside();
                 if !outside.is_empty() {
-                    self.copy_question = Some(outside);
+                    self.dialogs.copy_models = Some(outside);
                 }
                 if let Err(e) = super::camera::SavedView::save(&self.camera.saved(), &self.config_dir, path) {
                     self.warn(format!("could not remember the view of {}: {e}", path.display()));
@@ -357,11 +357,11 @@ impl EditorState {
     /// letters go to its text fields), not to the editor's single-key shortcuts.
     fn overlay_open(&self, ctx: &egui::Context) -> bool {
         egui::Popup::is_any_open(ctx)
-            || self.dialog_purpose.is_some()
-            || self.pending.is_some()
-            || self.outside_question.is_some()
-            || self.recovery_question.is_some()
-            || self.copy_question.is_some()
+            || self.dialogs.purpose.is_some()
+            || self.dialogs.pending.is_some()
+            || self.dialogs.outside.is_some()
+            || self.dialogs.recovery.is_some()
+            || self.dialogs.copy_models.is_some()
     }
 
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {

@@ -11,6 +11,22 @@ use super::app::{DialogPurpose, EditorState, Level, Pending};
 use super::document::Document;
 use crate::import::is_model_path;
 
+/// The file dialog and the questions the editor may be asking, each waiting for an answer.
+#[derive(Default)]
+pub struct Dialogs {
+    pub(super) file: FileDialog,
+    /// What the file dialog is open for.
+    pub(super) purpose: Option<DialogPurpose>,
+    /// An action that would lose unsaved changes, waiting for Save, Don't save or Cancel.
+    pub pending: Option<Pending>,
+    /// Files outside the opened scene's folder that were not read, waiting to be allowed.
+    pub outside: Option<Vec<String>>,
+    /// After a save: models outside the scene's folder, offered to be copied into it.
+    pub copy_models: Option<Vec<(u64, String)>>,
+    /// Unsaved edits from a session that ended without saving, offered back.
+    pub recovery: Option<super::autosave::Recovery>,
+}
+
 impl EditorState {
     pub(super) fn dropped_files(&mut self, ctx: &egui::Context) {
         let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().filter_map(|f| f.path.clone()).collect());
@@ -49,39 +65,39 @@ impl EditorState {
             DialogPurpose::SaveAs => dialog.save_file(),
             _ => dialog.pick_file(),
         }
-        self.file_dialog = dialog;
-        self.dialog_purpose = Some(purpose);
+        self.dialogs.file = dialog;
+        self.dialogs.purpose = Some(purpose);
     }
 
     pub(super) fn dialogs(&mut self, ctx: &egui::Context) {
-        if self.dialog_purpose.is_some() {
-            self.file_dialog.update(ctx);
-            if let Some(path) = self.file_dialog.take_picked() {
+        if self.dialogs.purpose.is_some() {
+            self.dialogs.file.update(ctx);
+            if let Some(path) = self.dialogs.file.take_picked() {
                 let folder = path.parent().map(std::path::Path::to_path_buf);
-                match self.dialog_purpose {
+                match self.dialogs.purpose {
                     Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
                     Some(DialogPurpose::SaveAs) => self.settings.last_save_dir = folder,
                     Some(DialogPurpose::Import) => self.settings.last_import_dir = folder,
                     None => {}
                 }
                 self.save_settings();
-                match self.dialog_purpose.take() {
+                match self.dialogs.purpose.take() {
                     Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
                     Some(DialogPurpose::Import) => self.import(&path),
                     Some(DialogPurpose::SaveAs) => {
                         // A save the unsaved-changes question asked for carries on with the action.
                         if self.save_to(&path)
-                            && let Some(pending) = self.pending.take()
+                            && let Some(pending) = self.dialogs.pending.take()
                         {
                             self.run_pending(pending);
                         }
                     }
                     None => {}
                 }
-            } else if !matches!(self.file_dialog.state(), egui_file_dialog::DialogState::Open) {
+            } else if !matches!(self.dialogs.file.state(), egui_file_dialog::DialogState::Open) {
                 // Cancelled: a save the unsaved-changes question asked for cancels its action too.
-                if self.dialog_purpose.take() == Some(DialogPurpose::SaveAs) {
-                    self.pending = None;
+                if self.dialogs.purpose.take() == Some(DialogPurpose::SaveAs) {
+                    self.dialogs.pending = None;
                 }
             }
             // The question waits while its Save as dialog is open.
@@ -90,7 +106,7 @@ impl EditorState {
         self.outside_question(ctx);
         self.recovery_question(ctx);
         self.copy_question(ctx);
-        let Some(pending) = self.pending.clone() else { return };
+        let Some(pending) = self.dialogs.pending.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_unsaved")).show(ctx, |ui| {
             ui.heading("Unsaved changes");
@@ -115,18 +131,18 @@ impl EditorState {
         match answer {
             Some("save") => {
                 if self.doc.path.is_some() && self.save() {
-                    self.pending = None;
+                    self.dialogs.pending = None;
                     self.run_pending(pending);
                 } else if self.doc.path.is_none() {
                     self.open_dialog(DialogPurpose::SaveAs);
                 }
             }
             Some("discard") => {
-                self.pending = None;
+                self.dialogs.pending = None;
                 super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
                 self.run_pending(pending);
             }
-            Some("cancel") => self.pending = None,
+            Some("cancel") => self.dialogs.pending = None,
             _ => {}
         }
     }
@@ -230,7 +246,7 @@ impl EditorState {
 
     /// Offers back the edits a previous session autosaved and did not save.
     pub(super) fn recovery_question(&mut self, ctx: &egui::Context) {
-        let Some(recovery) = self.recovery_question.clone() else { return };
+        let Some(recovery) = self.dialogs.recovery.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_recovery")).show(ctx, |ui| {
             ui.heading("Recover unsaved changes?");
@@ -249,14 +265,14 @@ impl EditorState {
         });
         match answer {
             Some(true) => {
-                self.recovery_question = None;
+                self.dialogs.recovery = None;
                 match self.doc.recover(&recovery.scene) {
                     Ok(()) => self.info("recovered the autosaved changes; save to keep them"),
                     Err(e) => self.error(format!("the recovery file could not be read: {e}")),
                 }
             }
             Some(false) => {
-                self.recovery_question = None;
+                self.dialogs.recovery = None;
                 super::autosave::Recovery::remove(&self.config_dir, recovery.original.as_deref());
             }
             None => {}
@@ -266,9 +282,9 @@ impl EditorState {
     /// After a save that refers to models outside the scene's folder: offers to copy each
     /// model's folder into `models/` beside the scene, so the scene travels with its models.
     pub(super) fn copy_question(&mut self, ctx: &egui::Context) {
-        let Some(models) = self.copy_question.clone() else { return };
+        let Some(models) = self.dialogs.copy_models.clone() else { return };
         let Some(scene) = self.doc.path.clone() else {
-            self.copy_question = None;
+            self.dialogs.copy_models = None;
             return;
         };
         let target = super::document::folder_of(&scene).join("models");
@@ -294,10 +310,10 @@ impl EditorState {
         });
         match answer {
             Some(true) => {
-                self.copy_question = None;
+                self.dialogs.copy_models = None;
                 self.copy_models_beside(&scene, &models);
             }
-            Some(false) => self.copy_question = None,
+            Some(false) => self.dialogs.copy_models = None,
             None => {}
         }
     }
@@ -334,7 +350,7 @@ impl EditorState {
 
     /// Asks whether to read the files outside the scene's folder that it refers to.
     pub(super) fn outside_question(&mut self, ctx: &egui::Context) {
-        let Some(paths) = self.outside_question.clone() else { return };
+        let Some(paths) = self.dialogs.outside.clone() else { return };
         let mut answer = None;
         egui::Modal::new(egui::Id::new("lantern_outside")).show(ctx, |ui| {
             ui.heading("Files outside the scene's folder");
@@ -354,7 +370,7 @@ impl EditorState {
         });
         match answer {
             Some(true) => {
-                self.outside_question = None;
+                self.dialogs.outside = None;
                 let Some(path) = self.doc.path.clone() else { return };
                 match Document::open_with(&path, crate::import::ImportOptions { allow_outside_paths: true }) {
                     Ok(doc) => {
@@ -365,7 +381,7 @@ impl EditorState {
                     Err(e) => self.error(format!("could not open {}: {e}", path.display())),
                 }
             }
-            Some(false) => self.outside_question = None,
+            Some(false) => self.dialogs.outside = None,
             None => {}
         }
     }
