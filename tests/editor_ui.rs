@@ -545,3 +545,78 @@ fn a_drag_on_empty_space_box_selects() {
     assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube's centre");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The id and x position of the entity named `name`.
+fn entity_x(app: &mut EditorApp, name: &str) -> Option<(u64, f64)> {
+    let world = &mut app.state.doc.scene.world;
+    world
+        .query::<(&lantern::scene::EntityId, &Name, &lantern::scene::Transform)>()
+        .iter(world)
+        .find(|(_, n, _)| n.0 == name)
+        .map(|(id, _, t)| (id.0, t.translation.x))
+}
+
+#[test]
+fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amounts() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("keys");
+    let config = dir.join("config");
+    let mut app = EditorApp::new(Document::default_scene(), config.clone());
+    let (cube, x) = entity_x(&mut app, "Cube").unwrap();
+    app.state.doc.select(vec![cube]);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    // With the Import dialog open, X (delete) and W, E, R, F, 1 belong to the dialog.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::I);
+    harness.run();
+    for key in [Key::X, Key::W, Key::F, Key::Num1, Key::Delete] {
+        harness.key_press(key);
+        harness.run();
+    }
+    assert!(entity_x(harness.state_mut(), "Cube").is_some(), "the cube was not deleted by a key meant for the dialog");
+    harness.key_press(Key::Escape);
+    harness.run();
+
+    // The Blender keys: G, X, 2, Enter moves the selection 2 units along X, as one step.
+    harness.state_mut().state.viewport.keymap = lantern::editor::viewport_panel::Keymap::Blender;
+    let steps = harness.state().state.doc.history.current_index();
+    let centre = harness.state().state.viewport.rect.center();
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    harness.key_press(Key::G);
+    harness.run();
+    harness.key_press(Key::X);
+    harness.run();
+    harness.event(egui::Event::Text("2".into()));
+    harness.run();
+    harness.key_press(Key::Enter);
+    harness.run();
+    let (_, moved) = entity_x(harness.state_mut(), "Cube").unwrap();
+    assert_eq!(moved, x + 2.0, "moved by the typed amount along X");
+    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step");
+    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Cube"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_editors_view_of_a_scene_comes_back_when_it_is_opened_again() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("view");
+    let config = dir.join("config");
+    let path = dir.join("scene.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let mut app = EditorApp::new(Document::open(&path).unwrap(), config.clone());
+    app.state.camera.trackball.pivot = glam::DVec3::new(1.5, 0.25, -3.0);
+    app.state.camera.trackball.distance = 17.0;
+    app.state.camera.orthographic = true;
+    let view = app.state.camera.saved();
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    harness.run();
+    drop(harness);
+    let app = EditorApp::new(Document::open(&path).unwrap(), config);
+    assert_eq!(app.state.camera.saved(), view, "the view came back");
+    drop(gpu);
+    let _ = std::fs::remove_dir_all(&dir);
+}

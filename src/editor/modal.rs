@@ -160,7 +160,7 @@ impl ModalTransform {
 }
 
 /// Runs the transform in progress, if any: returns whether it has the pointer and the keys.
-pub fn run(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, rect: Rect, aspect: f64) -> bool {
+pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> bool {
     let Some(mut modal) = state.viewport.modal.take() else { return false };
     let (mouse, confirm, cancel) = ui.input_mut(|i| {
         for (key, axis) in [(Key::X, 0), (Key::Y, 1), (Key::Z, 2)] {
@@ -225,8 +225,7 @@ pub fn run(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, re
         egui::FontId::proportional(14.0),
         Color32::WHITE,
     );
-    let _ = response;
-    ui.ctx().request_repaint();
+    // Pointer moves and keys bring the next frame; nothing else needs one.
     state.viewport.modal = Some(modal);
     true
 }

@@ -234,7 +234,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         let mouse = ui.input(|i| i.pointer.hover_pos()).unwrap_or(rect.center());
         state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse);
     }
-    if super::modal::run(ui, state, &response, rect, aspect) {
+    if super::modal::run(ui, state, rect, aspect) {
         // A Blender-style transform has the pointer and the keys.
         return;
     }
