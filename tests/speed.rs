@@ -160,3 +160,44 @@ fn msaa_blends_edges_and_leaves_interiors_alone() {
     assert!(within(1) * 100 > total * 95, "interiors agree: {} of {total}", within(1));
     assert!(within(1) < total, "edges are blended");
 }
+
+/// An undo changes what its step changed and nothing else: one object's slot is uploaded, and
+/// a hundred edits, undos and redos build no pipeline.
+#[test]
+fn undo_uploads_one_slot_and_edits_build_no_pipeline() {
+    use lantern::editor::document::{Document, Edit, Property};
+    let Some(mut gpu) = gpu() else { return };
+    let scene = grid_scene(400, 8, 16);
+    let mut scene = scene;
+    let file = lantern::scene::SceneFile::from_scene(&mut scene);
+    let mut doc = Document::from_file(&file, None, lantern::scene::model::LoadContext::new("."));
+    let mut seen = SlotsSeen::default();
+    let first = frame(&mut gpu, &mut doc.scene, &mut seen);
+    assert!(first.slots_uploaded >= 400, "{first:?}");
+    let moved = |doc: &Document, dy: f64| {
+        let entity = doc.entity(20).unwrap();
+        let mut t = *doc.scene.world.get::<Transform>(entity).unwrap();
+        t.translation.y += dy;
+        Edit::Set { id: 20, value: Property::Transform(t) }
+    };
+    doc.apply(moved(&doc, 0.01)).unwrap();
+    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded, 1, "the move");
+    assert!(doc.undo());
+    let undone = frame(&mut gpu, &mut doc.scene, &mut seen);
+    assert_eq!(undone.slots_uploaded, 1, "the undo uploads the moved object only: {undone:?}");
+    assert_eq!(undone.bytes_uploaded, size_of::<GpuObject>() as u64);
+    let pipelines = undone.pipelines;
+    for i in 0..34 {
+        doc.apply(moved(&doc, 0.001 * f64::from(i + 1))).unwrap();
+        assert!(doc.undo());
+        assert!(doc.redo());
+        frame(&mut gpu, &mut doc.scene, &mut seen);
+    }
+    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).pipelines, pipelines, "102 edits, undos and redos");
+    // A delete and its undo of a tenth of the scene write exactly those slots.
+    let ids: Vec<u64> = (40..80).collect();
+    doc.apply(Edit::Delete(ids.clone())).unwrap();
+    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded, 0, "freed slots are not drawn");
+    assert!(doc.undo());
+    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded as usize, ids.len());
+}
