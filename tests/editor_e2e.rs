@@ -132,6 +132,32 @@ fn cube_y(path: &Path) -> f64 {
     cube.translation.1.0
 }
 
+/// Starts the editor on `scene` with settings in `config`, waits for its window and focuses it;
+/// returns the process (killed when dropped), the window id and its rectangle on screen.
+fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32, u32)) {
+    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
+        .arg(scene)
+        .env("LANTERN_CONFIG_DIR", config)
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let editor = Editor(child);
+    let title = format!("{} - Lantern", scene.file_name().unwrap().to_string_lossy());
+    let mut window = String::new();
+    wait_for("the editor window", Duration::from_mins(1), || {
+        xdotool(&["search", "--name", &title]).lines().next().unwrap_or("").clone_into(&mut window);
+        !window.is_empty()
+    });
+    xdotool(&["windowfocus", "--sync", &window]);
+    let geometry = xdotool(&["getwindowgeometry", "--shell", &window]);
+    let value = |key: &str| -> i64 {
+        geometry.lines().find_map(|l| l.strip_prefix(&format!("{key}="))).unwrap().parse().unwrap()
+    };
+    let rect = (value("X") as i32, value("Y") as i32, value("WIDTH") as u32, value("HEIGHT") as u32);
+    (editor, window, rect)
+}
+
 fn wait_for(what: &str, timeout: Duration, mut check: impl FnMut() -> bool) {
     let start = Instant::now();
     while !check() {
@@ -153,26 +179,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
     std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
     let start_y = cube_y(&scene);
 
-    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
-        .arg(&scene)
-        .env("LANTERN_CONFIG_DIR", dir.join("config"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let _editor = Editor(child);
-
-    let mut window = String::new();
-    wait_for("the editor window", Duration::from_mins(1), || {
-        window = xdotool(&["search", "--name", "e2e.lantern.ron - Lantern"]).lines().next().unwrap_or("").to_owned();
-        !window.is_empty()
-    });
-    xdotool(&["windowfocus", "--sync", &window]);
-    let geometry = xdotool(&["getwindowgeometry", "--shell", &window]);
-    let value = |key: &str| -> i64 {
-        geometry.lines().find_map(|l| l.strip_prefix(&format!("{key}="))).unwrap().parse().unwrap()
-    };
-    let rect = (value("X") as i32, value("Y") as i32, value("WIDTH") as u32, value("HEIGHT") as u32);
+    let (_editor, window, rect) = start_editor(&scene, &dir.join("config"));
     let to_screen = |(x, y): (f64, f64)| (rect.0 + x.round() as i32, rect.1 + y.round() as i32);
 
     // The default scene, with its light meshes.
@@ -290,25 +297,7 @@ fn a_model_imports_while_the_window_keeps_answering() {
         format!("(layout: \"default\", recent: [], last_import_dir: Some({:?}))", models.display().to_string());
     std::fs::write(dir.join("config/editor.ron"), settings).unwrap();
 
-    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
-        .arg(&scene)
-        .env("LANTERN_CONFIG_DIR", dir.join("config"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let _editor = Editor(child);
-    let mut window = String::new();
-    wait_for("the editor window", Duration::from_mins(1), || {
-        window = xdotool(&["search", "--name", "import.lantern.ron - Lantern"]).lines().next().unwrap_or("").to_owned();
-        !window.is_empty()
-    });
-    xdotool(&["windowfocus", "--sync", &window]);
-    let geometry = xdotool(&["getwindowgeometry", "--shell", &window]);
-    let value = |key: &str| -> i64 {
-        geometry.lines().find_map(|l| l.strip_prefix(&format!("{key}="))).unwrap().parse().unwrap()
-    };
-    let rect = (value("X") as i32, value("Y") as i32, value("WIDTH") as u32, value("HEIGHT") as u32);
+    let (_editor, window, rect) = start_editor(&scene, &dir.join("config"));
     let mut idle = RgbImage::new(1, 1);
     wait_for("the viewport's first frame", Duration::from_mins(1), || {
         idle = screenshot("import-1-start", rect);

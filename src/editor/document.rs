@@ -503,19 +503,10 @@ impl Document {
             }
             entities.push(self.entity(id).ok_or_else(|| EditError::Refused(format!("no entity {id}")))?);
         }
-        let chosen: HashSet<Entity> = entities.iter().copied().collect();
         let world = &self.scene.world;
         let mut records = Vec::new();
-        for &entity in &entities {
-            let mut at = world.get::<ChildOf>(entity).map(ChildOf::parent);
-            let mut covered = false;
-            while let Some(p) = at {
-                covered |= chosen.contains(&p);
-                at = world.get::<ChildOf>(p).map(ChildOf::parent);
-            }
-            if !covered && !records.iter().any(|r: &EntityRecord| Some(r.id) == self.id_of(entity)) {
-                EntityRecord::capture_subtree(world, entity, &mut records);
-            }
+        for root in super::edit::topmost(world, &entities) {
+            EntityRecord::capture_subtree(world, root, &mut records);
         }
         Ok(Clipboard { records })
     }

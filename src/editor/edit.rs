@@ -399,21 +399,11 @@ impl Op {
             }
             Op::Despawn(ids) => {
                 let entities: Vec<Entity> = ids.iter().map(|id| find(world, *id)).collect::<Result<_, _>>()?;
-                let chosen: std::collections::HashSet<Entity> = entities.iter().copied().collect();
+                // An entity below another one being deleted goes with it.
+                let roots = topmost(world, &entities);
                 let mut records = Vec::new();
-                let mut roots = Vec::new();
-                for &entity in &entities {
-                    // An entity below another one being deleted goes with it.
-                    let mut at = world.get::<ChildOf>(entity).map(ChildOf::parent);
-                    let mut covered = false;
-                    while let Some(p) = at {
-                        covered |= chosen.contains(&p);
-                        at = world.get::<ChildOf>(p).map(ChildOf::parent);
-                    }
-                    if !covered && !roots.contains(&entity) {
-                        roots.push(entity);
-                        EntityRecord::capture_subtree(world, entity, &mut records);
-                    }
+                for &root in &roots {
+                    EntityRecord::capture_subtree(world, root, &mut records);
                 }
                 for root in roots {
                     world.entity_mut(root).despawn();
@@ -533,6 +523,25 @@ pub fn apply_ops(world: &mut World, ops: Vec<Op>) -> Result<Vec<Op>, String> {
     }
     inverse.reverse();
     Ok(inverse)
+}
+
+/// The entities of `entities` that no other of them is above, each once, in order: the roots
+/// of the subtrees they make together.
+pub fn topmost(world: &World, entities: &[Entity]) -> Vec<Entity> {
+    let chosen: std::collections::HashSet<Entity> = entities.iter().copied().collect();
+    let mut roots = Vec::new();
+    for &entity in entities {
+        let mut at = world.get::<ChildOf>(entity).map(ChildOf::parent);
+        let mut covered = false;
+        while let Some(p) = at {
+            covered |= chosen.contains(&p);
+            at = world.get::<ChildOf>(p).map(ChildOf::parent);
+        }
+        if !covered && !roots.contains(&entity) {
+            roots.push(entity);
+        }
+    }
+    roots
 }
 
 /// `world_from_local` of an entity from the local transforms up its parent chain, exact whether
