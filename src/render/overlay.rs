@@ -7,7 +7,7 @@ use wgpu::util::DeviceExt as _;
 use super::phong::DEPTH_FORMAT;
 use crate::scene::view::CameraView;
 
-/// The overlay's WGSL source, validated by `tests/shader_validation.rs`.
+/// The overlay's WGSL source, validated by `tests/it/shader_validation.rs`.
 pub const OVERLAY_SHADER_SOURCE: &str = include_str!("../../shaders/overlay.wgsl");
 
 /// One end of a line, in world space (f64), with a linear RGBA colour.

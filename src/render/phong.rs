@@ -32,7 +32,7 @@ use crate::shading::cos_cutoff;
 /// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// The WGSL source, validated by `tests/shader_validation.rs`.
+/// The WGSL source, validated by `tests/it/shader_validation.rs`.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
 
 /// Where the light model is evaluated.

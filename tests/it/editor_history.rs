@@ -3,7 +3,6 @@
 //! step by step, leaves the saved scene byte-identical to the start; redone, byte-identical to
 //! the end. The edits go through `Document::apply`, the gate the panels use, and after every
 //! undo and redo the live world equals a world loaded from that step's file, draw slots included.
-#![allow(clippy::unwrap_used, reason = "tests fail loudly")]
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -1,8 +1,6 @@
 //! The importers on real files: every figure in `assets/models/expected.json`, every refused
 //! file refused with a clear message, and the features each test asset exercises.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};

@@ -3,7 +3,6 @@
 //! light meshes), click the cube (selected), drag the gizmo's Y arrow (moved), Ctrl+S (the file
 //! has it), Ctrl+Z and Ctrl+S (the file is back to the start). State is checked through the
 //! saved file; pixels only loosely. Screenshots go to `tests/artifacts/editor-e2e-*.png`.
-#![allow(clippy::unwrap_used, reason = "tests fail loudly")]
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -1,11 +1,7 @@
 //! The GPU renderer against the f64 reference on the default scene, and the image following the
 //! light entities as they move and turn.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
-mod common;
-
-use common::{Builder, assert_gpu_matches_reference, facing, gpu};
+use crate::common::{Builder, assert_gpu_matches_reference, facing, gpu};
 use glam::{DQuat, DVec3};
 use lantern::scene::mesh_ref::Shape;
 use lantern::scene::view::{SceneView, ViewOptions};

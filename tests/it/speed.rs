@@ -2,14 +2,10 @@
 //! detection, objects out of view cost no draw, light budgets keep the 1-step bound, and
 //! pipeline variants are built once.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
-mod common;
-
 use std::collections::HashSet;
 
+use crate::common::{assert_gpu_matches_reference, gpu};
 use bevy_ecs::prelude::*;
-use common::{assert_gpu_matches_reference, gpu};
 use glam::DVec3;
 use lantern::bench::grid_scene;
 use lantern::render::gpu_data::GpuObject;

@@ -3,11 +3,7 @@
 //! checked for NaN/Inf pixels and against the f64 reference (the 1-step bound of
 //! `lantern::accuracy`). `docs/robustness.md` lists the grid and what it found.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
-mod common;
-
-use common::{Builder, Checked, artifact_dir, check_against_reference, facing, gpu};
+use crate::common::{Builder, Checked, artifact_dir, check_against_reference, facing, gpu};
 use glam::{DMat3, DQuat, DVec3, Mat3, Vec3};
 use lantern::accuracy::Comparison;
 use lantern::image_io::LinearImage;

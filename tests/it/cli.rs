@@ -1,7 +1,5 @@
 //! The `lantern` binary end to end: render outputs, the no-adapter fallback, clear errors.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
 use std::path::PathBuf;
 use std::process::Command;
 

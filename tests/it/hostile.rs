@@ -2,8 +2,6 @@
 //! nonsense values get an error naming the file and the place, never a panic, an abort or a
 //! runaway allocation. Crashes found by the fuzz targets (`fuzz/`) are kept here too.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
 use std::path::Path;
 
 use lantern::import::{ImportOptions, load_model_bytes};
@@ -107,8 +105,11 @@ fn a_save_killed_halfway_leaves_the_previous_file() {
     let path = dir.join("scene.lantern.ron");
     lantern::atomic_write::write_atomic(&path, lantern::DEFAULT_SCENE_RON.as_bytes()).unwrap();
 
+    // This test again, by its full name in the test binary (`hostile::...`), in a child process.
+    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
+    let name = format!("{module}::a_save_killed_halfway_leaves_the_previous_file");
     let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["a_save_killed_halfway_leaves_the_previous_file", "--exact", "--nocapture"])
+        .args([name.as_str(), "--exact", "--nocapture"])
         .env(SLOW_SAVE, &path)
         .stdout(std::process::Stdio::null())
         .spawn()

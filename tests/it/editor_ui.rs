@@ -1,7 +1,6 @@
 //! The editor's panels driven by role and label with `egui_kittest`, on the same wgpu adapter the
 //! other GPU tests use: add a spot light, change its cutoff in the inspector, undo, redo, save,
 //! reopen; the file says what the UI showed.
-#![allow(clippy::unwrap_used, reason = "tests fail loudly")]
 
 use std::path::{Path, PathBuf};
 

@@ -1,13 +1,9 @@
 //! Imported models drawn by the GPU against the f64 reference, textured ones included, and the
 //! texture path checked against what it should show.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
-mod common;
-
 use std::path::Path;
 
-use common::{assert_gpu_matches_reference, gpu};
+use crate::common::{assert_gpu_matches_reference, gpu};
 use lantern::scene::view::{DrawShading, SceneView, ViewOptions};
 
 fn model_view(relative: &str) -> SceneView {

@@ -1,8 +1,5 @@
 //! Shared test helpers: a GPU renderer or a loud skip, small scene builders, artefact output.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-#![allow(dead_code, reason = "each test binary uses a different subset")]
-
 use std::path::PathBuf;
 
 use glam::{DQuat, DVec3};

@@ -1,7 +1,5 @@
 //! Scene files: round trips, the default scene, and every load error with its message.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
 use lantern::scene::SceneFile;
 
 const DEFAULT_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/default.lantern.ron");

@@ -1,8 +1,6 @@
 //! Scenes that refer to model files: the scene stores the path and the user's changes, reopening
 //! rebuilds the same entities, and a model that goes missing or changes leaves the scene intact.
 
-#![allow(clippy::unwrap_used, reason = "a test fails loudly by unwrapping, helpers included")]
-
 use std::path::{Path, PathBuf};
 
 use bevy_ecs::prelude::{ChildOf, Entity};

@@ -1,9 +1,7 @@
 //! Scenes whose image has a closed form: the reference renderer against the formula (to f64
 //! rounding, or to the tessellation error for the sphere), and the GPU against the reference.
 
-mod common;
-
-use common::{Builder, assert_gpu_matches_reference, diffuse, facing, gpu, top_down_world_xz};
+use crate::common::{Builder, assert_gpu_matches_reference, diffuse, facing, gpu, top_down_world_xz};
 use glam::DVec3;
 use lantern::reference::ReferenceImage;
 use lantern::scene::mesh_ref::Shape;
