@@ -257,7 +257,15 @@ impl EditorState {
         match outcome {
             ImportOutcome::Loaded(model) => {
                 let warnings = model.warnings.clone();
-                let edit = Edit::AddModel { path: job.path.clone(), model, position: job.position };
+                // Beside what is already there, so the new model is not hidden inside it.
+                let taken = super::viewport_panel::solid_boxes(
+                    self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>(),
+                );
+                let right = self.camera.world_from_view().matrix3 * DVec3::X;
+                let position = model.bounds().map_or(job.position, |(lo, hi)| {
+                    super::viewport_panel::free_place(job.position, lo, hi, &taken, right)
+                });
+                let edit = Edit::AddModel { path: job.path.clone(), model, position };
                 if let Some(summary) = self.apply(edit) {
                     let ms = job.started.elapsed().as_millis();
                     self.notify(format!("imported {} in {ms} ms", job.path.display()));

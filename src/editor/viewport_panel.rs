@@ -608,6 +608,43 @@ pub fn keep_unchanged(old: Transform, new: Transform) -> Transform {
     }
 }
 
+/// The world boxes of what the scene draws that has volume (flat ground planes and light
+/// meshes left out): where a new model should not be put.
+pub fn solid_boxes(slots: &DrawSlots) -> Vec<(DVec3, DVec3)> {
+    slots
+        .items
+        .iter()
+        .flatten()
+        .filter(|item| !item.mesh.is_light_mesh())
+        .filter_map(|item| {
+            let (lo, hi) = slots.local_bounds(&item.mesh)?;
+            let (lo, hi) = crate::render::culling::world_bounds(&item.world_from_local, lo, hi);
+            ((hi - lo).min_element() > 1e-6).then_some((lo, hi))
+        })
+        .collect()
+}
+
+/// Where to put a model whose box is `(lo, hi)` in its own frame, wanted at `at`: there, or
+/// the nearest place along `right` (the view's right, kept horizontal) where its box overlaps
+/// none of `taken`, in steps of its width (at most 32 steps each way).
+pub fn free_place(at: DVec3, lo: DVec3, hi: DVec3, taken: &[(DVec3, DVec3)], right: DVec3) -> DVec3 {
+    let overlaps = |p: DVec3| {
+        let (a, b) = (lo + p, hi + p);
+        taken.iter().any(|(c, d)| a.cmplt(*d).all() && c.cmplt(b).all())
+    };
+    let along = DVec3::new(right.x, 0.0, right.z).try_normalize().unwrap_or(DVec3::X);
+    let width = (hi - lo).abs().dot(along.abs()).max(1e-3) * 1.05;
+    for k in 0..=32 {
+        for side in [1.0, -1.0] {
+            let p = at + along * (side * f64::from(k) * width);
+            if !overlaps(p) {
+                return p;
+            }
+        }
+    }
+    at
+}
+
 /// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
 /// as typed (6.4, not 6.400000000000001).
 pub fn snap_to(value: f64, step: f64) -> f64 {
@@ -871,6 +908,19 @@ mod tests {
         assert_eq!(snap_to(-1.13, 0.5), -1.0);
         assert_eq!(snap_to(7.0, 3.0), 6.0);
         assert_eq!(snap_to(1.0, 0.0), 1.0, "no step: unchanged");
+    }
+
+    #[test]
+    fn a_new_model_goes_beside_what_is_there() {
+        let taken = [(DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 2.0, 1.0))];
+        let (lo, hi) = (DVec3::new(-0.5, 0.0, -0.5), DVec3::new(0.5, 1.0, 0.5));
+        let p = free_place(DVec3::ZERO, lo, hi, &taken, DVec3::X);
+        assert!(p.x.abs() >= 1.5 - 1e-9 && p.y == 0.0 && p.z == 0.0, "beside the box, on the same line: {p}");
+        assert_eq!(
+            free_place(DVec3::new(5.0, 0.0, 0.0), lo, hi, &taken, DVec3::X),
+            DVec3::new(5.0, 0.0, 0.0),
+            "free: stays"
+        );
     }
 
     #[test]

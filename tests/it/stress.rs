@@ -431,8 +431,10 @@ mod random {
         ) {
             let Some(mut gpu) = gpu() else { return Ok(()) };
             let mut b = Builder::new();
-            // A floor under the random objects, so every image shows something.
-            b.mesh(Shape::Plane, Transform { translation: DVec3::new(0.0, -2.0, 0.0), rotation: DQuat::IDENTITY, scale: DVec3::splat(30.0) }, shiny());
+            // A floor under the random objects, so every image shows something: it glows a
+            // little, since a random light may miss it (one below it, or one aimed along it).
+            let floor = PhongMaterial { emissive: DVec3::splat(0.08), ..shiny() };
+            b.mesh(Shape::Plane, Transform { translation: DVec3::new(0.0, -2.0, 0.0), rotation: DQuat::IDENTITY, scale: DVec3::splat(30.0) }, floor);
             for (shape, t, m) in objects {
                 let shape = match shape {
                     0 => Shape::Cube,
