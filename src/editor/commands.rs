@@ -77,8 +77,8 @@ impl EditorState {
         self.dialogs.recovery = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
         let mut refused = self.doc.refused().to_vec();
         if let Some(path) = self.doc.path.clone() {
-            // A scene opened before the editor knew its user (the command line) reopens with the
-            // folders this user trusts.
+            // A scene opened without this user's trusted folders (by a caller that did not pass
+            // them) reopens with them.
             let context_trusts = |written: &str| {
                 let mut context = crate::scene::model::LoadContext::new(super::document::folder_of(&path));
                 context.trusted = self

@@ -49,6 +49,8 @@ struct Live {
     forward: Vec<Op>,
     /// One op per value set, restoring what it was when the drag began.
     inverse: Vec<Op>,
+    /// Where each value's op is in `forward`: a drag of a large selection stays linear.
+    index: HashMap<(u64, u8), usize>,
     selection_before: Vec<u64>,
 }
 
@@ -263,10 +265,11 @@ impl Document {
         let live = self.live.get_or_insert_with(|| Live { selection_before: selection, ..Live::default() });
         let (forward, inverse) = (tx.forward, tx.inverse);
         for (f, i) in forward.into_iter().zip(inverse) {
-            let key = f.set_key();
-            if let Some(at) = live.forward.iter().position(|o| o.set_key() == key) {
+            let Some(key) = f.set_key() else { continue };
+            if let Some(&at) = live.index.get(&key) {
                 live.forward[at] = f;
             } else {
+                live.index.insert(key, live.forward.len());
                 live.forward.push(f);
                 live.inverse.push(i);
             }
@@ -942,10 +945,8 @@ impl Tx {
 
 /// Whether value sets put back exactly what was there (`inverse` in either order).
 fn same_values(forward: &[Op], inverse: &[Op]) -> bool {
-    forward.iter().all(|f| match f {
-        Op::Set { .. } | Op::Settings(_) => inverse.iter().any(|i| i.set_key() == f.set_key() && i == f),
-        _ => false,
-    })
+    let before: HashMap<(u64, u8), &Op> = inverse.iter().filter_map(|i| Some((i.set_key()?, i))).collect();
+    forward.iter().all(|f| f.set_key().and_then(|key| before.get(&key)).is_some_and(|i| *i == f))
 }
 
 /// The record of a new entity of `kind`.

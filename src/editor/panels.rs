@@ -54,7 +54,8 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
         }
         state.outliner_rows = Some((key, rows));
     }
-    let rows = state.outliner_rows.as_ref().map(|(_, r)| r.clone()).unwrap_or_default();
+    // Taken out for the frame and put back, not copied.
+    let (key, rows) = state.outliner_rows.take().unwrap_or_default();
     let mut dropped: Option<(u64, Option<u64>)> = None;
     let row_height = ui.spacing().interact_size.y.max(ui.text_style_height(&egui::TextStyle::Body)) + 2.0;
     // Only the rows in view are laid out.
@@ -83,6 +84,9 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             }
         }
     });
+    if state.outliner_rows.is_none() {
+        state.outliner_rows = Some((key, rows));
+    }
     if let Some((id, parent)) = dropped
         && parent != Some(id)
     {

@@ -746,7 +746,8 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
     grid_lines(&mut lines, &state.camera);
     let eye = state.camera.world_from_view().translation;
     let doc = &state.doc;
-    let scene = SceneExtent::of(doc.scene.world.resource::<DrawSlots>());
+    // Found over every slot only in frames that draw a light gizmo.
+    let mut scene: Option<SceneExtent> = None;
     let selection: Vec<u64> = doc.selection.clone();
     let active = selection.last().copied();
     let color_of = |id: u64| if Some(id) == active { ACTIVE } else { SELECTED };
@@ -798,7 +799,8 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
         {
             let color = if is_selected { color_of(id.0) } else { Vec4::new(0.95, 0.85, 0.35, 0.6) };
             let view = crate::scene::render_sync::light_view(global, light);
-            light_gizmo(&mut lines, &view, &scene, color);
+            let scene = scene.get_or_insert_with(|| SceneExtent::of(doc.scene.world.resource::<DrawSlots>()));
+            light_gizmo(&mut lines, &view, scene, color);
         }
     }
     lines

@@ -22,20 +22,18 @@ pub fn run(path: Option<&Path>, import: crate::import::ImportOptions) -> anyhow:
              Without a display, render images with `lantern render [SCENE] -o out.png`"
         );
     }
+    let config_dir = super::layout::config_dir();
+    // Read with the folders this user trusts, so their own scene opens once, without a question.
+    let trusted = super::layout::EditorSettings::load(&config_dir).trusted_dirs;
     let doc = match path {
-        Some(p) => Document::open_with(p, import)?,
+        Some(p) => Document::open_trusting(p, import, &trusted)?,
         None => Document::default_scene(),
     };
     let event_loop = EventLoop::new().map_err(|e| {
         anyhow::anyhow!("could not connect to the display ({e}); without one, use `lantern render [SCENE] -o out.png`")
     })?;
     event_loop.set_control_flow(ControlFlow::Wait);
-    let mut handler = Handler {
-        app: EditorApp::new(doc, super::layout::config_dir()),
-        window: None,
-        error: None,
-        next_repaint: None,
-    };
+    let mut handler = Handler { app: EditorApp::new(doc, config_dir), window: None, error: None, next_repaint: None };
     event_loop.run_app(&mut handler)?;
     match handler.error {
         Some(e) => Err(e),
