@@ -13,7 +13,8 @@ struct Frame {
     camera_position_lo: vec4<f32>,
     // xyz: world direction from the scene towards an orthographic camera; w: 1 orthographic, 0 perspective.
     camera_back: vec4<f32>,
-    // x: number of lights.
+    // x: number of lights; y: first vec4 of the top-level BVH's nodes in `shadow_tlas` (after
+    // the instances); z: its node count (0: nothing casts shadows).
     counts: vec4<u32>,
 }
 
@@ -57,7 +58,7 @@ struct Light {
     position_lo: vec4<f32>,
     // xyz: unit direction the light shines along; w: quadratic attenuation.
     direction: vec4<f32>,
-    // x: cos(cutoff); y: exponent f.
+    // x: cos(cutoff); y: exponent f; z: 1 where the light has shadows on.
     spot: vec4<f32>,
 }
 
@@ -74,6 +75,16 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 // The object slot of each instance: batches list their visible objects here.
 @group(0) @binding(4) var<storage, read> instance_slots: array<u32>;
 
+// Exact shadows (src/render/shadow.rs): every casting mesh's BVH in its own frame (nodes: two
+// vec4 of min and max with the child or first triangle, and the triangle count, in w; triangles:
+// three vec4 of corners), and the casting instances (five vec4 each: the columns of
+// local_from_world with the mesh's node and triangle bases in w, then the translation's high
+// and low parts) followed by the top-level BVH over them (four vec4 per node: min high and low,
+// max high and low, with the child or first instance and the instance count in min's w).
+// Floats are stored as their bits.
+@group(1) @binding(0) var<storage, read> shadow_blas: array<vec4<u32>>;
+@group(1) @binding(1) var<storage, read> shadow_tlas: array<vec4<u32>>;
+
 // Pipeline specialisations (src/render/phong.rs): features the draw's material has and light
 // types the frame has. Off, their code is compiled out.
 override SPECULAR: bool = true;
@@ -81,6 +92,8 @@ override TEXTURE: bool = true;
 override DIRECTIONAL_LIGHTS: bool = true;
 override POINT_LIGHTS: bool = true;
 override SPOT_LIGHTS: bool = true;
+// Some light has shadows on and something casts them.
+override SHADOWS: bool = false;
 
 const TEXTURE_ENABLED: u32 = 65536u;
 
@@ -249,6 +262,156 @@ fn sample_texture(t: vec4<u32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
     return mix(a, sample_level(t, u32(lower) + 1u, uv, min_linear), w);
 }
 
+// Shadow rays (docs/lighting.md, "Shadows"): from the point moved off the surface along its
+// normal by SHADOW_OFFSET_RELATIVE times its distance to the camera, to the light.
+const SHADOW_OFFSET_RELATIVE: f32 = 0.000244140625; // 2^-12, as in src/shading.rs
+const BVH_STACK: u32 = 32u;
+
+fn floats(v: vec4<u32>) -> vec3<f32> {
+    return bitcast<vec3<f32>>(v.xyz);
+}
+
+/// `1 / d` with zero components made tiny first, so slab tests see no `0 * inf`.
+fn safe_inverse(d: vec3<f32>) -> vec3<f32> {
+    return 1.0 / select(d, vec3<f32>(1e-30), d == vec3<f32>(0.0));
+}
+
+/// Whether the ray `o + t d` meets the box for some t in [0, t_max]; the far side is widened
+/// by a few ulps so rounding never loses a box the ray grazes.
+fn ray_meets_box(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> bool {
+    let t0 = (lo - o) * inv_d;
+    let t1 = (hi - o) * inv_d;
+    let near = max(max(min(t0.x, t1.x), min(t0.y, t1.y)), min(t0.z, t1.z));
+    let far = min(min(max(t0.x, t1.x), max(t0.y, t1.y)), max(t0.z, t1.z));
+    return max(near, 0.0) <= min(far * 1.000001, t_max);
+}
+
+/// Möller-Trumbore, both faces: a hit with t in (0, t_max).
+fn ray_meets_triangle(o: vec3<f32>, d: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32) -> bool {
+    let e1 = v1 - v0;
+    let e2 = v2 - v0;
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    if det == 0.0 {
+        return false;
+    }
+    let inv_det = 1.0 / det;
+    let s = o - v0;
+    let u = dot(s, p) * inv_det;
+    if u < 0.0 || u > 1.0 {
+        return false;
+    }
+    let q = cross(s, e1);
+    let v = dot(d, q) * inv_det;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = dot(e2, q) * inv_det;
+    return t > 0.0 && t < t_max;
+}
+
+/// Whether a mesh's BVH (nodes from `node_base`, triangles from `triangle_base`) blocks the ray,
+/// given in the mesh's own frame.
+fn mesh_blocks(node_base: u32, triangle_base: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
+    let inv_d = safe_inverse(d);
+    var stack: array<u32, BVH_STACK>;
+    var depth = 1u;
+    stack[0] = 0u;
+    while depth > 0u {
+        depth -= 1u;
+        let node = stack[depth];
+        let a = shadow_blas[node_base + 2u * node];
+        let b = shadow_blas[node_base + 2u * node + 1u];
+        if !ray_meets_box(floats(a), floats(b), o, inv_d, t_max) {
+            continue;
+        }
+        if b.w == 0u {
+            if depth + 2u <= BVH_STACK {
+                stack[depth] = a.w;
+                stack[depth + 1u] = node + 1u;
+                depth += 2u;
+            }
+            continue;
+        }
+        for (var k = a.w; k < a.w + b.w; k++) {
+            let at = triangle_base + 3u * k;
+            let v0 = floats(shadow_blas[at]);
+            let v1 = floats(shadow_blas[at + 1u]);
+            let v2 = floats(shadow_blas[at + 2u]);
+            if ray_meets_triangle(o, d, v0, v1, v2, t_max) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+/// A high and low pair of world positions, made relative to the camera.
+fn camera_relative(hi: vec4<u32>, lo: vec4<u32>) -> vec3<f32> {
+    return (floats(hi) - frame.camera_position_hi.xyz) + (floats(lo) - frame.camera_position_lo.xyz);
+}
+
+/// Whether casting instance `k` blocks the camera-relative ray `o + t d`, t in (0, t_max).
+fn instance_blocks(k: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
+    let at = 5u * k;
+    let c0 = shadow_tlas[at];
+    let c1 = shadow_tlas[at + 1u];
+    let local_from_world = mat3x3<f32>(floats(c0), floats(c1), floats(shadow_tlas[at + 2u]));
+    let translation = camera_relative(shadow_tlas[at + 3u], shadow_tlas[at + 4u]);
+    return mesh_blocks(c0.w, c1.w, local_from_world * (o - translation), local_from_world * d, t_max);
+}
+
+/// Whether any casting surface meets the camera-relative ray `o + t d` with t in (0, t_max).
+fn ray_blocked(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
+    if frame.counts.z == 0u {
+        return false;
+    }
+    let inv_d = safe_inverse(d);
+    var stack: array<u32, BVH_STACK>;
+    var depth = 1u;
+    stack[0] = 0u;
+    while depth > 0u {
+        depth -= 1u;
+        let node = stack[depth];
+        let at = frame.counts.y + 4u * node;
+        let min_hi = shadow_tlas[at];
+        let min_lo = shadow_tlas[at + 1u];
+        var lo = camera_relative(min_hi, min_lo);
+        var hi = camera_relative(shadow_tlas[at + 2u], shadow_tlas[at + 3u]);
+        // The subtraction rounds: widen by a few ulps of the result.
+        let pad = max(abs(lo), abs(hi)) * 5e-7;
+        lo -= pad;
+        hi += pad;
+        if !ray_meets_box(lo, hi, o, inv_d, t_max) {
+            continue;
+        }
+        if min_lo.w == 0u {
+            if depth + 2u <= BVH_STACK {
+                stack[depth] = min_hi.w;
+                stack[depth + 1u] = node + 1u;
+                depth += 2u;
+            }
+            continue;
+        }
+        for (var k = min_hi.w; k < min_hi.w + min_lo.w; k++) {
+            if instance_blocks(k, o, d, t_max) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+/// Whether the light at camera-relative `light_position` (or along `l` for a directional one)
+/// is blocked at point `p` with normal `n`.
+fn in_shadow(kind: f32, light_position: vec3<f32>, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> bool {
+    let origin = p + n * (SHADOW_OFFSET_RELATIVE * length(p));
+    if kind == LIGHT_DIRECTIONAL {
+        return ray_blocked(origin, l, 3.0e38);
+    }
+    return ray_blocked(origin, light_position - origin, 1.0);
+}
+
 /// The light sums at a point, before the surface colour (texture times vertex colour), which
 /// multiplies k_a and k_d, is applied: colour = emissive + surface * diffuse_ambient + specular.
 struct Lit {
@@ -262,6 +425,7 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
     let kind = light.color.w;
     var l: vec3<f32>;
     var radiance = light.color.rgb;
+    var light_position = vec3<f32>(0.0);
     if kind == LIGHT_DIRECTIONAL {
         if !DIRECTIONAL_LIGHTS {
             return;
@@ -271,7 +435,7 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
         if (kind == LIGHT_POINT && !POINT_LIGHTS) || (kind != LIGHT_POINT && !SPOT_LIGHTS) {
             return;
         }
-        let light_position = (light.position_hi.xyz - frame.camera_position_hi.xyz)
+        light_position = (light.position_hi.xyz - frame.camera_position_hi.xyz)
             + (light.position_lo.xyz - frame.camera_position_lo.xyz);
         let to_light = light_position - p;
         let d = length(to_light);
@@ -287,6 +451,10 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
         }
     }
     let n_dot_l = dot(n, l);
+    if SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0 && in_shadow(kind, light_position, p, n, l) {
+        (*lit).diffuse_ambient += radiance * o.ambient.rgb;
+        return;
+    }
     if SPECULAR && n_dot_l > 0.0 {
         let r = 2.0 * n_dot_l * n - l;
         (*lit).specular += radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);

@@ -2,7 +2,7 @@
 //! and the tests.
 //!
 //! Interior pixels are compared directly. An edge pixel (one whose 3x3 neighbourhood in the
-//! reference crosses a silhouette, a crease, a texture seam or a spot cone's rim) may legitimately show what lies
+//! reference crosses a silhouette, a crease, a texture seam, a spot cone's rim or a shadow's edge) may legitimately show what lies
 //! up to a pixel away, since the rasteriser snaps vertices to a sub-pixel grid where the ray does
 //! not: it is compared with the best of its reference neighbours; if none is within 1 step, with
 //! the reference traced on a 1/16-pixel grid over the square 1 pixel around its centre; and if
@@ -55,6 +55,7 @@ fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
         && a.texel.distance(b.texel) > SEAM_STEPS * a.texel_step.max(b.texel_step).max(1.0);
     a.draw == b.draw
         && a.spot_mask == b.spot_mask
+        && a.shadow_mask == b.shadow_mask
         && !seam
         && (a.draw == BACKGROUND || a.normal.dot(b.normal) >= CREASE_COS || a.normal == b.normal)
 }

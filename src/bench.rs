@@ -29,6 +29,11 @@ pub const HEIGHT: u32 = 360;
 /// `lights - 1` point and spot lights spread over the grid, seen from one corner so that part of the
 /// grid is out of view.
 pub fn grid_scene(objects: usize, lights: usize, sphere_segments: u32) -> Scene {
+    shadowed_grid_scene(objects, lights, sphere_segments, false)
+}
+
+/// [`grid_scene`] with every light's shadows on or off.
+pub fn shadowed_grid_scene(objects: usize, lights: usize, sphere_segments: u32, shadows: bool) -> Scene {
     let mut scene = Scene::new();
     let side = (objects as f64).sqrt().ceil().max(1.0);
     let spacing = 1.5;
@@ -98,7 +103,7 @@ pub fn grid_scene(objects: usize, lights: usize, sphere_segments: u32) -> Scene 
             },
         ));
     }
-    add_grid_lights(&mut scene, &mut spawn, lights, extent);
+    add_grid_lights(&mut scene, &mut spawn, lights, extent, shadows);
     scene.update();
     scene
 }
@@ -109,6 +114,7 @@ fn add_grid_lights(
     spawn: &mut impl FnMut(&mut Scene, (Name, Transform)) -> Entity,
     lights: usize,
     extent: f64,
+    shadows: bool,
 ) {
     let sun = spawn(
         scene,
@@ -125,6 +131,7 @@ fn add_grid_lights(
         kind: LightKind::Directional,
         color: DVec3::splat(0.35),
         attenuation: Attenuation::NONE,
+        shadows,
     });
     let lamps = lights.saturating_sub(1);
     let lamp_side = (lamps as f64).sqrt().ceil().max(1.0);
@@ -148,6 +155,7 @@ fn add_grid_lights(
             kind: if spot { LightKind::Spot { cutoff_deg: 30.0, exponent: 4.0 } } else { LightKind::Point },
             color,
             attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 1.8 },
+            shadows,
         });
     }
 }

@@ -66,12 +66,49 @@ pub fn cos_cutoff(cutoff_deg: f64) -> f64 {
 /// The colour at point `p` with unit (or zero) normal `n`, seen along unit `e` (towards the eye):
 /// `sum_i c_li (k_d max(L.n, 0) + k_s max(R.e, 0)^p + k_a)`, specular only where `L.n > 0`.
 pub fn shade(material: &Material, lights: &[LightView], p: DVec3, n: DVec3, e: DVec3) -> DVec3 {
+    shade_with_shadows(material, lights, p, n, e, |_, _, _| false)
+}
+
+/// Relative offset of a shadow ray's origin (see [`shadow_ray`]): 2^-12 of the distance from
+/// the camera to the shaded point.
+pub const SHADOW_OFFSET_RELATIVE: f64 = 1.0 / 4096.0;
+
+/// The shadow ray from point `p` with normal `n` (unit, facing the light's side) towards a light
+/// whose unit direction from `p` is `l`: the origin is moved off the surface along `n` by
+/// [`SHADOW_OFFSET_RELATIVE`] times `|p - camera|`, so the surface cannot shadow itself through
+/// rounding (at 1e7 from the origin too: both renderers work relative to the camera), and the
+/// ray runs from there to the light's position (`t` in `[0, 1)` of `light - origin`), or along
+/// `l` without end for a directional light. Returns the origin, the direction and the largest `t`.
+pub fn shadow_ray(light: &LightView, p: DVec3, n: DVec3, l: DVec3, camera: DVec3) -> (DVec3, DVec3, f64) {
+    let origin = p + n * (SHADOW_OFFSET_RELATIVE * (p - camera).length());
+    if light.kind == LightKind::Directional {
+        (origin, l, f64::INFINITY)
+    } else {
+        (origin, light.position - origin, 1.0)
+    }
+}
+
+/// [`shade`] with shadows: `in_shadow(i, light, l)` says whether light `i`, arriving along `l`,
+/// is blocked at `p`; it is asked only for lights with shadows on, where `L.n > 0` and the
+/// light reaches `p`. A blocked light adds its ambient term only (`docs/lighting.md`).
+pub fn shade_with_shadows(
+    material: &Material,
+    lights: &[LightView],
+    p: DVec3,
+    n: DVec3,
+    e: DVec3,
+    mut in_shadow: impl FnMut(usize, &LightView, DVec3) -> bool,
+) -> DVec3 {
     let mut color = DVec3::ZERO;
-    for light in lights {
+    for (i, light) in lights.iter().enumerate() {
         let Some((l, radiance)) = incoming(light, p) else {
             continue;
         };
         let n_dot_l = n.dot(l);
+        if n_dot_l > 0.0 && light.shadows && radiance != DVec3::ZERO && in_shadow(i, light, l) {
+            color += radiance * material.ambient;
+            continue;
+        }
         let specular = if n_dot_l > 0.0 {
             let r = 2.0 * n_dot_l * n - l;
             material.specular * pow_safe(r.dot(e).max(0.0), material.shininess)

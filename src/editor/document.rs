@@ -118,6 +118,7 @@ impl Document {
             rotation: crate::scene::file::quat_file(DQuat::from_euler(glam::EulerRot::YXZ, 0.5, -0.9, 0.0)),
             light: Some(crate::scene::file::LightFile::Directional {
                 color: crate::scene::file::color_file(DVec3::splat(0.8)),
+                shadows: true,
             }),
             ..EntityFile::new(2, "Sun")
         };
@@ -968,7 +969,7 @@ fn new_entity_record(kind: NewEntity, id: u64, name: &str, position: DVec3) -> E
                 LightKind::Directional => Attenuation::NONE,
                 _ => Attenuation { constant: 1.0, linear: 0.09, quadratic: 0.032 },
             };
-            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation });
+            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation, shadows: true });
         }
         NewEntity::Camera => record.camera = Some(Camera::default()),
         NewEntity::Empty => {}

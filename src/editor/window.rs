@@ -71,7 +71,7 @@ impl WindowState {
             .map_err(|e| anyhow::anyhow!("no GPU adapter can draw to the window: {e}"))?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lantern::editor"),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            required_limits: crate::render::required_limits(&adapter),
             ..Default::default()
         }))?;
         let caps = surface.get_capabilities(&adapter);

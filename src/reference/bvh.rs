@@ -144,6 +144,34 @@ impl Bvh {
 }
 
 impl Bvh {
+    /// Whether any triangle meets the ray with `t` in `(t_min, t_max)`, from either side: a
+    /// shadow ray's query (back faces block light too).
+    pub fn any_hit(&self, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let inv_dir = dir.recip();
+        let mut stack = vec![0u32];
+        while let Some(index) = stack.pop() {
+            let node = &self.nodes[index as usize];
+            if !slab_test(node.min, node.max, origin, inv_dir, t_min, t_max) {
+                continue;
+            }
+            if node.count > 0 {
+                let hit = (node.index..node.index + node.count).any(|k| {
+                    self.triangles[k as usize].intersect(origin, dir).is_some_and(|(t, _, _)| t > t_min && t < t_max)
+                });
+                if hit {
+                    return true;
+                }
+            } else {
+                stack.push(node.index);
+                stack.push(index + 1);
+            }
+        }
+        false
+    }
+
     /// Triangles whose bounds come within `pad(distance)` of the ray, where `distance` bounds
     /// how far from `origin` the box reaches: candidates for what lies near a pixel.
     pub fn near_ray(&self, origin: DVec3, dir: DVec3, pad: impl Fn(f64) -> f64) -> Vec<u32> {

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::image_io::LinearImage;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{DrawShading, DrawTexture, SceneView, normal_matrix};
-use crate::shading::{Material, cos_cutoff, shade};
+use crate::shading::{Material, cos_cutoff, shade_with_shadows};
 use bvh::{Bvh, Triangle};
 
 /// No surface at this pixel.
@@ -30,11 +30,20 @@ pub struct PixelHit {
     pub texel: glam::Vec2,
     /// Texels per pixel there (0 when untextured).
     pub texel_step: f32,
+    /// Bit `k` set where the k-th light with shadows on (of the first 32) is blocked at the
+    /// point: a change between neighbours marks a shadow's edge.
+    pub shadow_mask: u32,
 }
 
 impl PixelHit {
-    const NOTHING: Self =
-        Self { draw: BACKGROUND, normal: Vec3::ZERO, spot_mask: 0, texel: glam::Vec2::ZERO, texel_step: 0.0 };
+    const NOTHING: Self = Self {
+        draw: BACKGROUND,
+        normal: Vec3::ZERO,
+        spot_mask: 0,
+        texel: glam::Vec2::ZERO,
+        texel_step: 0.0,
+        shadow_mask: 0,
+    };
 }
 
 /// A reference render: linear f64 colour and what each pixel hit.
@@ -61,10 +70,10 @@ impl ReferenceImage {
     }
 }
 
-/// Flattens every draw into world-space triangles with world-space vertex normals.
-fn world_triangles(view: &SceneView) -> Vec<Triangle> {
+/// Flattens every draw `keep` accepts into world-space triangles with world-space vertex normals.
+fn world_triangles(view: &SceneView, keep: impl Fn(&crate::scene::view::DrawItem) -> bool) -> Vec<Triangle> {
     let mut triangles = Vec::new();
-    for (draw_index, draw) in view.draws.iter().enumerate() {
+    for (draw_index, draw) in view.draws.iter().enumerate().filter(|(_, d)| keep(d)) {
         let mesh = &view.meshes[&draw.mesh];
         let m = draw.world_from_local;
         // The GPU receives the normal matrix in f32; use the same values.
@@ -98,6 +107,10 @@ pub struct Tracer<'a> {
     height: u32,
     /// Indices of the first 32 spot lights, for [`PixelHit::spot_mask`].
     spots: Vec<usize>,
+    /// The triangles that block shadow rays, both faces; `None` when no light has shadows.
+    casters: Option<Bvh>,
+    /// Bit of each light in [`PixelHit::shadow_mask`] (the first 32 lights with shadows on).
+    shadow_bits: Vec<Option<u32>>,
 }
 
 impl<'a> Tracer<'a> {
@@ -110,7 +123,35 @@ impl<'a> Tracer<'a> {
             .map(|(i, _)| i)
             .take(32)
             .collect();
-        Self { view, bvh: Bvh::build(world_triangles(view)), width, height, spots }
+        let casters = view.has_shadows().then(|| {
+            let mut triangles = world_triangles(view, |d| d.blocks_shadow_rays());
+            for tri in &mut triangles {
+                tri.cull_back = false;
+            }
+            Bvh::build(triangles)
+        });
+        let mut next_bit = 0;
+        let shadow_bits = view
+            .lights
+            .iter()
+            .map(|l| {
+                let bit = (l.shadows && next_bit < 32).then_some(next_bit);
+                next_bit += u32::from(l.shadows);
+                bit
+            })
+            .collect();
+        Self { view, bvh: Bvh::build(world_triangles(view, |_| true)), width, height, spots, casters, shadow_bits }
+    }
+
+    /// Whether light `light` (index `i`), arriving along `l`, is blocked at `p` with normal `n`.
+    pub fn in_shadow(&self, i: usize, p: DVec3, n: DVec3, l: DVec3) -> bool {
+        let Some(casters) = &self.casters else { return false };
+        let light = &self.view.lights[i];
+        if !light.shadows {
+            return false;
+        }
+        let (origin, dir, t_max) = crate::shading::shadow_ray(light, p, n, l, self.view.camera.position());
+        casters.any_hit(origin, dir, 0.0, t_max)
     }
 
     /// The ray through image position (`px`, `py`): origin, direction, and the range of the
@@ -204,7 +245,15 @@ impl<'a> Tracer<'a> {
             n = -n;
         }
         let e = (-dir).normalize_or_zero();
-        let color = emissive + shade(&material, &view.lights, p, n, e);
+        let mut shadow_mask = 0;
+        let color = emissive
+            + shade_with_shadows(&material, &view.lights, p, n, e, |i, _, l| {
+                let blocked = self.in_shadow(i, p, n, l);
+                if blocked && let Some(bit) = self.shadow_bits[i] {
+                    shadow_mask |= 1 << bit;
+                }
+                blocked
+            });
         let mut spot_mask = 0;
         for (bit, &i) in self.spots.iter().enumerate() {
             let light = &view.lights[i];
@@ -216,7 +265,17 @@ impl<'a> Tracer<'a> {
             }
         }
         let texel = texel.as_vec2();
-        (color, PixelHit { draw: tri.draw, normal: n.as_vec3(), spot_mask, texel, texel_step: texel_step as f32 })
+        (
+            color,
+            PixelHit {
+                draw: tri.draw,
+                normal: n.as_vec3(),
+                spot_mask,
+                texel,
+                texel_step: texel_step as f32,
+                shadow_mask,
+            },
+        )
     }
 
     /// Image position (pixels from the top-left) and view depth of world point `p`, or `None`

@@ -181,6 +181,7 @@ mod tests {
             quadratic,
             position,
             direction: DVec3::NEG_Z,
+            shadows: false,
         }
     }
 

@@ -8,6 +8,7 @@ pub mod gpu_data;
 pub mod headless;
 pub mod overlay;
 pub mod phong;
+pub mod shadow;
 pub mod viewport;
 
 /// Why the GPU renderer could not run.
@@ -33,6 +34,20 @@ pub enum RenderError {
     Readback(String),
 }
 
+/// The limits Lantern asks of a device: the downlevel defaults, with the adapter's texture size,
+/// six storage buffers per stage (the Phong pass's four and the exact shadows' two) and the
+/// adapter's largest buffers (a big model's shadow BVH).
+pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+    let available = adapter.limits();
+    let base = wgpu::Limits::downlevel_defaults().using_resolution(available.clone());
+    wgpu::Limits {
+        max_storage_buffers_per_shader_stage: base.max_storage_buffers_per_shader_stage.max(6),
+        max_storage_buffer_binding_size: available.max_storage_buffer_binding_size,
+        max_buffer_size: available.max_buffer_size,
+        ..base
+    }
+}
+
 /// A wgpu device and queue, with the adapter they came from.
 pub struct GpuContext {
     pub adapter: wgpu::Adapter,
@@ -48,7 +63,7 @@ impl GpuContext {
         let adapter = pollster::block_on(headless_adapter(&instance))?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lantern::device"),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            required_limits: required_limits(&adapter),
             ..Default::default()
         }))?;
         Ok(Self { adapter, device, queue })
@@ -69,6 +84,9 @@ fn describe(adapter: &wgpu::Adapter) -> String {
 /// without float colour buffers (llvmpipe through EGL, for one) cannot render to the linear
 /// float targets, and wgpu would only find out when the pipeline is created.
 pub fn headless_shortfall(adapter: &wgpu::Adapter) -> Option<String> {
+    if adapter.limits().max_storage_buffers_per_shader_stage < 6 {
+        return Some("has fewer than 6 storage buffers per shader stage".into());
+    }
     [headless::COLOR_FORMAT, headless::MSAA_COLOR_FORMAT, phong::DEPTH_FORMAT].into_iter().find_map(|format| {
         let features = adapter.get_texture_format_features(format);
         (!features.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))

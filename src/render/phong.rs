@@ -22,11 +22,13 @@ use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_re
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
+use super::shadow::ShadowScene;
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::TextureData;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::render_sync::{DrawSlots, SlotChanges, SlotCursor};
 use crate::scene::view::{CameraView, DrawItem, DrawShading, LightView, SceneView, normal_matrix};
+use crate::scene::{ShadowSettings, ShadowTechnique};
 use crate::shading::cos_cutoff;
 
 /// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
@@ -56,11 +58,19 @@ pub struct RenderSettings {
     pub frustum_culling: bool,
     /// Samples per pixel (1, or 4 for MSAA); used by the renderer that owns the targets.
     pub samples: u32,
+    /// Shadow technique and quality instead of the scene's own (`lantern render --shadows`).
+    pub shadows: Option<ShadowSettings>,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { shading: ShadingModel::PerFragment, light_range_scale: 1.0, frustum_culling: true, samples: 1 }
+        Self {
+            shading: ShadingModel::PerFragment,
+            light_range_scale: 1.0,
+            frustum_culling: true,
+            samples: 1,
+            shadows: None,
+        }
     }
 }
 
@@ -87,6 +97,8 @@ pub struct PrepareStats {
     pub light_evaluations: u64,
     /// Object slots written to the GPU by the last frame.
     pub slots_uploaded: u32,
+    /// Bytes of shadow acceleration structure written by the last frame (part of `bytes_uploaded`).
+    pub shadow_bytes_uploaded: u64,
 }
 
 struct GpuMesh {
@@ -98,15 +110,30 @@ struct GpuMesh {
 }
 
 /// A storage buffer with a CPU copy of what it holds, so only changed elements are written.
-struct MirroredBuffer<T> {
+pub(super) struct MirroredBuffer<T> {
     label: &'static str,
-    buffer: wgpu::Buffer,
+    pub(super) buffer: wgpu::Buffer,
     capacity: usize,
-    contents: Vec<T>,
+    pub(super) contents: Vec<T>,
 }
 
 impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
-    fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
+    /// Adds `values` at the end, writing only them unless the buffer must grow (then all is
+    /// written to the new one). Returns the bytes written and whether it was reallocated.
+    pub(super) fn append(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, values: &[T]) -> (u64, bool) {
+        let start = self.contents.len();
+        if start + values.len() <= self.capacity {
+            return (self.write(queue, start, values), false);
+        }
+        self.capacity = (start + values.len()).next_power_of_two();
+        self.buffer = Self::allocate(device, self.label, self.capacity);
+        self.contents.extend_from_slice(values);
+        let bytes: &[u8] = bytemuck::cast_slice(&self.contents);
+        queue.write_buffer(&self.buffer, 0, bytes);
+        (bytes.len() as u64, true)
+    }
+
+    pub(super) fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
         Self { label, buffer: Self::allocate(device, label, capacity), capacity, contents: Vec::new() }
     }
 
@@ -133,7 +160,7 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
 
     /// Makes the buffer hold `new`, writing only runs of elements that differ. Returns the
     /// bytes written and whether the buffer was reallocated.
-    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
+    pub(super) fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
         let reallocated = self.reserve(device, new.len());
         let mut bytes = 0;
         let mut i = 0;
@@ -242,6 +269,8 @@ struct PipelineKey {
     material: MaterialVariant,
     lights: LightVariant,
     shading: ShadingModel,
+    /// Shadow rays are traced (some light has shadows on and something casts them).
+    shadows: bool,
 }
 
 /// Objects drawn with one instanced draw: same mesh, same pipeline.
@@ -319,6 +348,16 @@ pub struct PhongPass {
     reach: Vec<LightReach>,
     brightest: f64,
     light_variant: LightVariant,
+    /// Exact shadows: the casters' BVHs, and their bind group (group 1).
+    shadow: ShadowScene,
+    shadow_bind_group: wgpu::BindGroup,
+    shadow_bind_group_layout: wgpu::BindGroupLayout,
+    /// Some light has shadows on (from the last light list).
+    lights_shadowed: bool,
+    /// Pipelines trace shadow rays this frame.
+    shadow_variant: bool,
+    /// The scene's shadow settings, unless [`RenderSettings::shadows`] overrides them.
+    scene_shadows: ShadowSettings,
     frustum: Option<Frustum>,
     camera_position: DVec3,
     /// Something the draw list depends on changed (a slot's batch, visibility or lights).
@@ -377,9 +416,13 @@ impl PhongPass {
                 storage_entry(4),
             ],
         });
+        let shadow_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("phong::shadow_bind_group_layout"),
+            entries: &[storage_entry(0), storage_entry(1)],
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("phong::pipeline_layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&shadow_bind_group_layout)],
             immediate_size: 0,
         });
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -397,6 +440,8 @@ impl PhongPass {
             &bind_group_layout,
             [&frame_buffer, &objects.buffer, &lights.buffer, &texels, &instances.buffer],
         );
+        let shadow = ShadowScene::new(device);
+        let shadow_bind_group = Self::shadow_bind_group(device, &shadow_bind_group_layout, &shadow);
         Self {
             shader,
             pipeline_layout,
@@ -421,6 +466,12 @@ impl PhongPass {
             reach: Vec::new(),
             brightest: 0.0,
             light_variant: LightVariant::default(),
+            shadow,
+            shadow_bind_group,
+            shadow_bind_group_layout,
+            lights_shadowed: false,
+            shadow_variant: false,
+            scene_shadows: ShadowSettings::default(),
             frustum: None,
             camera_position: DVec3::ZERO,
             calls_dirty: true,
@@ -451,6 +502,38 @@ impl PhongPass {
             layout,
             entries: &entries,
         })
+    }
+
+    fn shadow_bind_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        shadow: &ShadowScene,
+    ) -> wgpu::BindGroup {
+        let [blas, tlas] = shadow.buffers();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("phong::shadow_bind_group"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: blas.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: tlas.as_entire_binding() },
+            ],
+        })
+    }
+
+    /// The scene's shadow settings (the viewport passes them each frame; a one-shot view
+    /// carries its own).
+    pub fn set_scene_shadows(&mut self, shadows: ShadowSettings) {
+        self.scene_shadows = shadows;
+    }
+
+    /// The shadow settings in effect.
+    pub fn shadow_settings(&self) -> ShadowSettings {
+        self.settings.shadows.unwrap_or(self.scene_shadows)
+    }
+
+    /// What the exact technique's structure holds and uploaded.
+    pub fn shadow_stats(&self) -> crate::render::shadow::ShadowStats {
+        self.shadow.stats
     }
 
     fn texel_buffer(device: &wgpu::Device, texels: &[u32]) -> wgpu::Buffer {
@@ -499,6 +582,7 @@ impl PhongPass {
         padded.resize(padded.len().max(self.view_items.len()), None);
         dirty.sort_unstable();
         let lights_changed = view.lights != self.view_lights;
+        self.scene_shadows = view.shadows;
         self.update(
             device,
             queue,
@@ -531,7 +615,7 @@ impl PhongPass {
             }
         }
         bytes += self.update_texels(device, &view.textures).0;
-        let frame = gpu_frame(&view.camera, view.lights.len(), aspect);
+        let frame = gpu_frame(&view.camera, view.lights.len(), aspect, [0, 0]);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
         bytes += size_of::<GpuFrame>() as u64;
         let gpu_lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
@@ -560,6 +644,7 @@ impl PhongPass {
                 material: generic,
                 lights: everything,
                 shading: ShadingModel::PerFragment,
+                shadows: false,
             };
             if !self.pipelines.contains_key(&pipeline) {
                 let created = self.create_pipeline(device, pipeline);
@@ -577,6 +662,7 @@ impl PhongPass {
             pipelines: self.pipelines.len() as u32,
             light_evaluations: (view.draws.len() * view.lights.len()) as u64,
             slots_uploaded: view.draws.len() as u32,
+            shadow_bytes_uploaded: 0,
         };
     }
 
@@ -632,7 +718,23 @@ impl PhongPass {
         let (texel_bytes, texels_rebound, texels_moved) = self.update_texels(device, input.textures);
         bytes += texel_bytes;
 
-        let frame = gpu_frame(input.camera, input.lights.len(), input.aspect);
+        if input.lights_changed {
+            self.lights_shadowed = input.lights.iter().any(|l| l.shadows);
+        }
+        let exact = self.lights_shadowed && self.shadow_settings().technique == ShadowTechnique::Exact;
+        if self.shadow.update(device, queue, input.items, input.dirty, input.meshes, exact) {
+            self.shadow_bind_group = Self::shadow_bind_group(device, &self.shadow_bind_group_layout, &self.shadow);
+        }
+        self.stats.shadow_bytes_uploaded = self.shadow.stats.bytes_uploaded;
+        bytes += self.shadow.stats.bytes_uploaded;
+        let shadow_variant = exact && self.shadow.tlas_nodes > 0;
+        if shadow_variant != self.shadow_variant {
+            self.shadow_variant = shadow_variant;
+            self.calls_dirty = true;
+        }
+        let tlas = if shadow_variant { [self.shadow.tlas_base, self.shadow.tlas_nodes] } else { [0, 0] };
+
+        let frame = gpu_frame(input.camera, input.lights.len(), input.aspect, tlas);
         let camera_moved = self.frame_contents != Some(frame);
         if camera_moved {
             queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
@@ -841,6 +943,7 @@ impl PhongPass {
                     material: batch.key.material,
                     lights: self.light_variant,
                     shading: self.settings.shading,
+                    shadows: self.shadow_variant,
                 };
                 needed.push(pipeline);
                 triangles += u64::from(end - start) * u64::from(self.meshes[&batch.key.mesh].index_count / 3);
@@ -872,6 +975,7 @@ impl PhongPass {
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.push_debug_group("phong");
         pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_bind_group(1, &self.shadow_bind_group, &[]);
         for call in &self.calls {
             pass.set_pipeline(&self.pipelines[&call.pipeline]);
             let mesh = &self.meshes[&self.batches[call.batch as usize].key.mesh];
@@ -897,6 +1001,7 @@ impl PhongPass {
             ("DIRECTIONAL_LIGHTS", flag(key.lights.directional)),
             ("POINT_LIGHTS", flag(key.lights.point)),
             ("SPOT_LIGHTS", flag(key.lights.spot)),
+            ("SHADOWS", flag(key.shadows)),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         let (vertex_entry, fragment_entry) = match key.shading {
@@ -987,7 +1092,8 @@ fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
     }
 }
 
-fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64) -> GpuFrame {
+/// The frame uniform; `tlas` is the top-level shadow BVH's first quad and node count.
+fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64, tlas: [u32; 2]) -> GpuFrame {
     let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
     let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
     let (hi, lo) = split_f64(camera.position());
@@ -998,7 +1104,7 @@ fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64) -> GpuFrame {
         camera_position_hi: hi.extend(0.0),
         camera_position_lo: lo.extend(0.0),
         camera_back: back.extend(if orthographic { 1.0 } else { 0.0 }),
-        counts: [light_count as u32, 0, 0, 0],
+        counts: [light_count as u32, tlas[0], tlas[1], 0],
     }
 }
 
@@ -1062,6 +1168,6 @@ pub fn gpu_light(light: &LightView) -> GpuLight {
         position_hi: hi.extend(light.constant as f32),
         position_lo: lo.extend(light.linear as f32),
         direction: light.direction.as_vec3().extend(light.quadratic as f32),
-        spot: Vec4::new(cos as f32, exponent as f32, 0.0, 0.0),
+        spot: Vec4::new(cos as f32, exponent as f32, if light.shadows { 1.0 } else { 0.0 }, 0.0),
     }
 }

@@ -193,6 +193,9 @@ pub struct Light {
     pub color: Rgb,
     /// Ignored for directional lights.
     pub attenuation: Attenuation,
+    /// Surfaces that cast shadows block this light's diffuse and specular terms
+    /// (see `docs/lighting.md`); off by default, as in the course notes' model.
+    pub shadows: bool,
 }
 
 impl Light {
@@ -230,6 +233,11 @@ pub struct MeshComponent(pub MeshKey);
 /// and a hidden light gives no light, as in Blender, Godot and three.js.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Hidden;
+
+/// The mesh casts no shadow: shadow rays and shadow maps pass through it (Blender's and Godot's
+/// "cast shadows" unticked). Without it, a lit mesh casts shadows.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CastsNoShadows;
 
 /// Warnings from loading a scene and its models, for the log and `lantern inspect`.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]

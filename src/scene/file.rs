@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Scene;
 use super::components::{
-    Attenuation, Camera, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial,
-    Projection, SceneWarnings, TextureBinding, Transform,
+    Attenuation, Camera, CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name,
+    PhongMaterial, Projection, SceneWarnings, TextureBinding, Transform,
 };
 use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
 use super::model::{LoadContext, ModelNodeOf, ModelRoot, NodeOverride, instantiate, node_override, spawn_missing_node};
@@ -157,6 +157,63 @@ pub struct SceneSettings {
     /// Linear colour where no surface is hit.
     #[serde(default = "default_background", skip_serializing_if = "is_default_background")]
     pub background: ColorFile,
+    /// How the GPU draws the shadows of lights with shadows on.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub shadows: ShadowSettings,
+}
+
+/// How the GPU draws shadows; the reference renderer always traces them exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ShadowTechnique {
+    /// A shadow ray per fragment and light through a BVH of the casters: matches the reference.
+    #[default]
+    Exact,
+    /// A depth map per light (spot: perspective, directional: orthographic, point: cube),
+    /// compared with slope-scaled bias and filtered with PCF: cheaper, approximate.
+    Maps,
+}
+
+/// Shadow quality, per scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowSettings {
+    #[serde(default)]
+    pub technique: ShadowTechnique,
+    /// Texels per side of each shadow map (and of each cube face), 256 to 4096.
+    #[serde(default = "default_map_size")]
+    pub map_size: u32,
+    /// Width of the PCF kernel in texels: 1 (a single comparison), 3 or 5.
+    #[serde(default = "default_pcf")]
+    pub pcf: u32,
+}
+
+impl ShadowSettings {
+    pub const MAP_SIZES: std::ops::RangeInclusive<u32> = 256..=4096;
+    pub const PCF_WIDTHS: [u32; 3] = [1, 3, 5];
+
+    /// Why these settings cannot be used, or `None`.
+    pub fn problem(&self) -> Option<String> {
+        if !Self::MAP_SIZES.contains(&self.map_size) {
+            return Some(format!("shadows: map_size is {}; expected 256 to 4096 texels", self.map_size));
+        }
+        if !Self::PCF_WIDTHS.contains(&self.pcf) {
+            return Some(format!("shadows: pcf is {}; expected 1, 3 or 5", self.pcf));
+        }
+        None
+    }
+}
+
+fn default_map_size() -> u32 {
+    2048
+}
+fn default_pcf() -> u32 {
+    3
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        Self { technique: ShadowTechnique::Exact, map_size: default_map_size(), pcf: default_pcf() }
+    }
 }
 
 fn default_background() -> ColorFile {
@@ -168,7 +225,12 @@ fn is_default_background(c: &ColorFile) -> bool {
 
 impl Default for SceneSettings {
     fn default() -> Self {
-        Self { show_light_meshes: true, active_camera: None, background: default_background() }
+        Self {
+            show_light_meshes: true,
+            active_camera: None,
+            background: default_background(),
+            shadows: ShadowSettings::default(),
+        }
     }
 }
 
@@ -207,6 +269,9 @@ pub struct EntityFile {
     /// Hidden in the editor and in renders, with everything below it.
     #[serde(default, skip_serializing_if = "is_default")]
     pub hidden: bool,
+    /// Its mesh blocks the light of lights with shadows on (only meaningful with a mesh).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub casts_shadows: bool,
 }
 
 impl EntityFile {
@@ -225,6 +290,7 @@ impl EntityFile {
             camera: None,
             model: None,
             hidden: false,
+            casts_shadows: true,
         }
     }
 }
@@ -263,6 +329,9 @@ pub struct NodeFile {
     /// Hidden, with everything below it.
     #[serde(default, skip_serializing_if = "is_default")]
     pub hidden: bool,
+    /// Its mesh blocks the light of lights with shadows on.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub casts_shadows: bool,
 }
 
 /// A transform written on its own.
@@ -454,12 +523,17 @@ pub enum LightFile {
     Directional {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
+        /// Casting surfaces block its diffuse and specular terms (`docs/lighting.md`).
+        #[serde(default, skip_serializing_if = "is_default")]
+        shadows: bool,
     },
     Point {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
         #[serde(default, skip_serializing_if = "is_default")]
         attenuation: AttenuationFile,
+        #[serde(default, skip_serializing_if = "is_default")]
+        shadows: bool,
     },
     Spot {
         #[serde(default = "white", skip_serializing_if = "is_white")]
@@ -469,6 +543,8 @@ pub enum LightFile {
         cutoff_deg: CutoffDeg,
         #[serde(default = "zero", skip_serializing_if = "is_zero")]
         exponent: NonNegative,
+        #[serde(default, skip_serializing_if = "is_default")]
+        shadows: bool,
     },
 }
 
@@ -596,6 +672,9 @@ impl SceneFile {
                 return Err(fail(entity.id, format!("orthographic far {} must be beyond near {}", far.0, near.0)));
             }
         }
+        if let Some(message) = self.settings.shadows.problem() {
+            return Err(SceneFileError::Settings { origin: origin.into(), message });
+        }
         if let Some(name) = &self.settings.active_camera
             && !self.entities.iter().any(|e| e.camera.is_some() && e.name == *name)
         {
@@ -657,6 +736,9 @@ impl SceneFile {
             }
             if file.hidden {
                 entity.insert(Hidden);
+            }
+            if !file.casts_shadows {
+                entity.insert(CastsNoShadows);
             }
             entity_of.insert(file.id, entity.id());
         }
@@ -737,6 +819,9 @@ impl SceneFile {
             if node.hidden {
                 world.entity_mut(entity).insert(Hidden);
             }
+            if !node.casts_shadows {
+                world.entity_mut(entity).insert(CastsNoShadows);
+            }
             entity_of_id.insert(node.id, entity);
         }
         world.entity_mut(root).insert(ModelRoot {
@@ -794,6 +879,7 @@ pub fn entity_file(world: &World, entity: Entity) -> Option<EntityFile> {
         camera: e.get::<Camera>().map(camera_to_file),
         model,
         hidden: e.contains::<Hidden>(),
+        casts_shadows: !e.contains::<CastsNoShadows>(),
     })
 }
 
@@ -816,8 +902,9 @@ fn model_file(world: &World, root_entity: Entity, root_id: u64, root: &ModelRoot
         let transform = world.get::<Transform>(entity).copied().unwrap_or_default();
         let material = world.get::<PhongMaterial>(entity);
         let hidden = world.get::<Hidden>(entity).is_some();
+        let casts_shadows = world.get::<CastsNoShadows>(entity).is_none();
         let change = node_override(node, &name, &transform, material);
-        if change != NodeOverride::default() || pinned || node.base.is_none() || hidden {
+        if change != NodeOverride::default() || pinned || node.base.is_none() || hidden || !casts_shadows {
             let id = world.get::<EntityId>(entity).map_or(0, |id| id.0);
             nodes.push(NodeFile {
                 node: node.key.clone(),
@@ -826,6 +913,7 @@ fn model_file(world: &World, root_entity: Entity, root_id: u64, root: &ModelRoot
                 transform: change.transform.as_ref().map(transform_file),
                 material: change.material.as_ref().map(material_file),
                 hidden,
+                casts_shadows,
             });
         }
     }
@@ -903,16 +991,20 @@ fn attenuation_to(a: Attenuation) -> AttenuationFile {
 
 fn light_from_file(light: &LightFile) -> Light {
     match *light {
-        LightFile::Directional { color } => {
-            Light { kind: LightKind::Directional, color: color_from(color), attenuation: Attenuation::NONE }
+        LightFile::Directional { color, shadows } => {
+            Light { kind: LightKind::Directional, color: color_from(color), attenuation: Attenuation::NONE, shadows }
         }
-        LightFile::Point { color, attenuation } => {
-            Light { kind: LightKind::Point, color: color_from(color), attenuation: attenuation_from(attenuation) }
-        }
-        LightFile::Spot { color, attenuation, cutoff_deg, exponent } => Light {
+        LightFile::Point { color, attenuation, shadows } => Light {
+            kind: LightKind::Point,
+            color: color_from(color),
+            attenuation: attenuation_from(attenuation),
+            shadows,
+        },
+        LightFile::Spot { color, attenuation, cutoff_deg, exponent, shadows } => Light {
             kind: LightKind::Spot { cutoff_deg: cutoff_deg.0, exponent: exponent.0 },
             color: color_from(color),
             attenuation: attenuation_from(attenuation),
+            shadows,
         },
     }
 }
@@ -920,12 +1012,17 @@ fn light_from_file(light: &LightFile) -> Light {
 fn light_to_file(light: &Light) -> LightFile {
     let color = color_file(light.color);
     let attenuation = attenuation_to(light.attenuation);
+    let shadows = light.shadows;
     match light.kind {
-        LightKind::Directional => LightFile::Directional { color },
-        LightKind::Point => LightFile::Point { color, attenuation },
-        LightKind::Spot { cutoff_deg, exponent } => {
-            LightFile::Spot { color, attenuation, cutoff_deg: CutoffDeg(cutoff_deg), exponent: NonNegative(exponent) }
-        }
+        LightKind::Directional => LightFile::Directional { color, shadows },
+        LightKind::Point => LightFile::Point { color, attenuation, shadows },
+        LightKind::Spot { cutoff_deg, exponent } => LightFile::Spot {
+            color,
+            attenuation,
+            cutoff_deg: CutoffDeg(cutoff_deg),
+            exponent: NonNegative(exponent),
+            shadows,
+        },
     }
 }
 

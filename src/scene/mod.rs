@@ -18,7 +18,7 @@ use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
 use bevy_ecs::schedule::ScheduleLabel;
 
 pub use components::*;
-pub use file::{SceneFile, SceneFileError, SceneSettings};
+pub use file::{SceneFile, SceneFileError, SceneSettings, ShadowSettings, ShadowTechnique};
 
 /// The order systems run in each update, set once in [`Scene::new`].
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -15,7 +15,9 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-use super::components::{EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial};
+use super::components::{
+    CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial,
+};
 use super::view::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
 use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
 use crate::assets::texture::TextureData;
@@ -229,6 +231,7 @@ pub fn light_view(global: &GlobalTransform, light: &Light) -> LightView {
         quadratic: a.quadratic,
         position: global.0.translation,
         direction,
+        shadows: light.shadows,
     }
 }
 
@@ -241,7 +244,17 @@ pub fn light_mesh(kind: LightKind) -> MeshKey {
     }
 }
 
-type ChangedMesh = Or<(Changed<GlobalTransform>, Changed<MeshComponent>, Changed<PhongMaterial>)>;
+type ChangedMesh =
+    Or<(Changed<GlobalTransform>, Changed<MeshComponent>, Changed<PhongMaterial>, Changed<CastsNoShadows>)>;
+/// What a mesh's draw is made from.
+type MeshRow = (
+    Entity,
+    &'static EntityId,
+    &'static GlobalTransform,
+    &'static MeshComponent,
+    Option<&'static PhongMaterial>,
+    Has<CastsNoShadows>,
+);
 type ChangedLight = Or<(Changed<GlobalTransform>, Changed<Light>)>;
 type ChangedVisibility = Or<(Changed<Hidden>, Changed<ChildOf>)>;
 
@@ -276,10 +289,13 @@ fn is_hidden(hierarchy: &Hierarchy<'_, '_>, mut entity: Entity) -> bool {
 /// shown; only the slots whose visibility changed are written.
 #[expect(clippy::too_many_arguments, reason = "a system: each query is one kind of change")]
 pub fn sync_draws(
-    meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>), ChangedMesh>,
-    all_meshes: Query<(Entity, &EntityId, &GlobalTransform, &MeshComponent, Option<&PhongMaterial>)>,
+    meshes: Query<MeshRow, ChangedMesh>,
+    all_meshes: Query<MeshRow>,
     mut removed_meshes: RemovedComponents<MeshComponent>,
-    mut removed_materials: RemovedComponents<PhongMaterial>,
+    (mut removed_materials, mut removed_no_shadows): (
+        RemovedComponents<PhongMaterial>,
+        RemovedComponents<CastsNoShadows>,
+    ),
     lights: Query<(Entity, &EntityId, &GlobalTransform, &Light)>,
     changed_lights: Query<(Entity, &EntityId, &GlobalTransform, &Light), ChangedLight>,
     mut removed_lights: RemovedComponents<Light>,
@@ -307,12 +323,13 @@ pub fn sync_draws(
         }
     }
     let mut write_mesh = |slots: &mut DrawSlots,
-                          (entity, id, global, mesh, material): (
+                          (entity, id, global, mesh, material, no_shadows): (
         Entity,
         &EntityId,
         &GlobalTransform,
         &MeshComponent,
         Option<&PhongMaterial>,
+        bool,
     )| {
         if is_hidden(&hierarchy, entity) {
             slots.clear((entity, DrawPart::Mesh));
@@ -320,7 +337,9 @@ pub fn sync_draws(
         }
         slots.mesh(&mesh.0, &mut library);
         let shading = shading(slots, &mesh.0, material);
-        let item = DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0 };
+        let casts_shadows = !no_shadows && matches!(shading, DrawShading::Phong { .. });
+        let item =
+            DrawItem { mesh: mesh.0.clone(), world_from_local: global.0, shading, entity_id: id.0, casts_shadows };
         slots.set((entity, DrawPart::Mesh), item);
     };
     for row in rechecked.iter().filter_map(|e| all_meshes.get(*e).ok()) {
@@ -334,7 +353,7 @@ pub fn sync_draws(
             write_mesh(slots, row);
         }
     }
-    for entity in removed_materials.read() {
+    for entity in removed_materials.read().chain(removed_no_shadows.read()) {
         if let Ok(row) = all_meshes.get(entity) {
             write_mesh(slots, row);
         }
@@ -360,6 +379,7 @@ pub fn sync_draws(
                 world_from_local: global.0,
                 shading: DrawShading::Unlit { color: light.color },
                 entity_id: id.0,
+                casts_shadows: false,
             };
             slots.set((entity, DrawPart::LightMesh), item);
         };

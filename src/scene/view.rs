@@ -12,7 +12,7 @@ use glam::{DAffine3, DMat3, DMat4, DVec3};
 
 use super::components::{Camera, GlobalTransform, LightKind, Name, Projection};
 use super::render_sync::DrawSlots;
-use super::{EntityId, Scene, SceneSettings};
+use super::{EntityId, Scene, SceneSettings, ShadowSettings};
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::{Sampler, TextureData, UvTransform};
 
@@ -85,6 +85,22 @@ pub struct DrawItem {
     pub shading: DrawShading,
     /// The scene entity it belongs to (stable id), for picking and edge classification.
     pub entity_id: u64,
+    /// It blocks the light of lights with shadows on: a lit mesh without
+    /// [`super::components::CastsNoShadows`]. Light meshes and placeholders never cast.
+    pub casts_shadows: bool,
+}
+
+impl DrawItem {
+    /// Whether its triangles block shadow rays: it casts shadows and its transform can be
+    /// inverted in f32 (a mesh scaled to nothing in some axis casts no shadow, in both
+    /// renderers: the GPU traces shadow rays in the mesh's own frame).
+    pub fn blocks_shadow_rays(&self) -> bool {
+        let m = self.world_from_local.matrix3;
+        self.casts_shadows
+            && m.determinant() != 0.0
+            && m.as_mat3().determinant() != 0.0
+            && m.as_mat3().inverse().to_cols_array().iter().all(|v| v.is_finite())
+    }
 }
 
 /// A light in world space.
@@ -98,6 +114,8 @@ pub struct LightView {
     pub position: DVec3,
     /// Unit vector the light shines along (directional and spot).
     pub direction: DVec3,
+    /// Casting surfaces block its diffuse and specular terms.
+    pub shadows: bool,
 }
 
 /// Everything a renderer draws for one frame.
@@ -110,6 +128,16 @@ pub struct SceneView {
     pub meshes: HashMap<MeshKey, Arc<MeshData>>,
     /// Every texture a draw samples, each once.
     pub textures: Vec<Arc<TextureData>>,
+    /// How the GPU draws shadows (the reference traces them exactly).
+    pub shadows: ShadowSettings,
+}
+
+impl SceneView {
+    /// Whether any light has shadows on and anything casts them: otherwise no renderer spends
+    /// anything on shadows.
+    pub fn has_shadows(&self) -> bool {
+        self.lights.iter().any(|l| l.shadows) && self.draws.iter().any(|d| d.casts_shadows)
+    }
 }
 
 /// Choices made when extracting a view.
@@ -161,7 +189,15 @@ impl SceneView {
         let meshes = draws.iter().map(|d| (d.mesh.clone(), slots.meshes[&d.mesh].clone())).collect();
         let lights = slots.lights.clone();
         let textures = slots.textures.clone();
-        Ok(Self { camera, draws, lights, background: settings.background_rgb(), meshes, textures })
+        Ok(Self {
+            camera,
+            draws,
+            lights,
+            background: settings.background_rgb(),
+            meshes,
+            textures,
+            shadows: settings.shadows,
+        })
     }
 
     /// Total triangles drawn.

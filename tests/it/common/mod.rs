@@ -65,7 +65,12 @@ impl Builder {
         attenuation: Attenuation,
         transform: Transform,
     ) -> bevy_ecs::entity::Entity {
-        self.spawn(transform).insert(Light { kind, color, attenuation }).id()
+        self.spawn(transform).insert(Light { kind, color, attenuation, shadows: false }).id()
+    }
+
+    /// Turns light `light`'s shadows on.
+    pub fn shadows_on(&mut self, light: bevy_ecs::entity::Entity) {
+        self.scene.world.get_mut::<Light>(light).expect("a light").shadows = true;
     }
 
     pub fn camera(&mut self, projection: Projection, transform: Transform) -> bevy_ecs::entity::Entity {

@@ -1,0 +1,369 @@
+//! Exact shadows on the GPU: the acceleration structure the shader's shadow rays traverse.
+//!
+//! - A bottom-level BVH per casting mesh, in the mesh's own frame and f32 (its vertices as
+//!   stored), built once on the CPU the first time the mesh casts and appended to one buffer.
+//! - A top-level BVH over the casting instances, in world space as high and low f32 pairs (the
+//!   shader makes them relative to the camera, as it does every position). It is rebuilt only
+//!   when a caster was added, removed or changed, and only the runs of it that differ are
+//!   written: a static scene uploads 0 bytes, and a moved instance rewrites little more than
+//!   its own entry and the nodes above it.
+//! - Nothing is built or uploaded while no light has shadows on.
+//!
+//! Layouts are described in `shaders/phong.wgsl` beside `shadow_blas` and `shadow_tlas`.
+
+use std::collections::HashMap;
+
+use glam::{DMat3, DVec3, Vec3};
+
+use super::culling::world_bounds;
+use super::gpu_data::split_f64;
+use super::phong::MirroredBuffer;
+use crate::assets::mesh::{MeshData, MeshKey};
+use crate::scene::view::DrawItem;
+
+/// Four 32-bit words: the unit of both shadow buffers.
+pub type Quad = [u32; 4];
+
+/// Most triangles per bottom-level leaf, and instances per top-level leaf.
+const MESH_LEAF_SIZE: usize = 4;
+const INSTANCE_LEAF_SIZE: usize = 2;
+
+fn quad(v: Vec3, w: u32) -> Quad {
+    [v.x.to_bits(), v.y.to_bits(), v.z.to_bits(), w]
+}
+
+/// A BVH node as built, in f64: an interior node's first child follows it and `index` is its
+/// second; a leaf holds `count` items from `index` of the build order.
+#[derive(Clone, Copy, Debug)]
+struct BuildNode {
+    min: DVec3,
+    max: DVec3,
+    index: u32,
+    count: u32,
+}
+
+/// Builds a BVH over `boxes` by splitting at the centroid median of the longest axis, so its
+/// depth is `log2(n / leaf_size) + 1` (well inside the shader's stack of 32). Returns the nodes
+/// depth first and the order of the boxes the leaves' ranges index.
+fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32>) {
+    let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
+    let mut nodes = Vec::with_capacity(2 * boxes.len() / leaf_size + 1);
+    if boxes.is_empty() {
+        return (nodes, order);
+    }
+    // Explicit stack of (range, parent slot to patch with the second child).
+    let mut stack: Vec<(usize, usize, Option<usize>)> = vec![(0, boxes.len(), None)];
+    while let Some((start, end, patch)) = stack.pop() {
+        let me = nodes.len();
+        if let Some(parent) = patch {
+            nodes[parent].index = me as u32;
+        }
+        let (mut min, mut max) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        let (mut cmin, mut cmax) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &i in &order[start..end] {
+            let (lo, hi) = boxes[i as usize];
+            min = min.min(lo);
+            max = max.max(hi);
+            let c = (lo + hi) / 2.0;
+            cmin = cmin.min(c);
+            cmax = cmax.max(c);
+        }
+        nodes.push(BuildNode { min, max, index: start as u32, count: (end - start) as u32 });
+        let extent = cmax - cmin;
+        if end - start <= leaf_size || !(extent.max_element() > 0.0) {
+            continue;
+        }
+        let axis = if extent.x >= extent.y && extent.x >= extent.z {
+            0
+        } else if extent.y >= extent.z {
+            1
+        } else {
+            2
+        };
+        let mid = (end - start) / 2;
+        let centre = |i: &u32| {
+            let (lo, hi) = boxes[*i as usize];
+            (lo[axis] + hi[axis]) / 2.0
+        };
+        order[start..end].select_nth_unstable_by(mid, |a, b| centre(a).total_cmp(&centre(b)));
+        nodes[me].count = 0;
+        // The first child is built next (it follows its parent); the second patches `index`.
+        stack.push((start + mid, end, Some(me)));
+        stack.push((start, start + mid, None));
+    }
+    (nodes, order)
+}
+
+/// Widens an f32 box a little so slab tests in f32 never lose a ray that grazes it.
+fn padded(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
+    let pad = (max - min) * 1e-6 + min.abs().max(max.abs()) * 2e-7;
+    ((min - pad).as_vec3(), (max + pad).as_vec3())
+}
+
+/// One mesh's bottom-level BVH: its nodes (two quads each) then its triangles (three each).
+fn mesh_bvh(mesh: &MeshData) -> (Vec<Quad>, Vec<Quad>) {
+    let corner = |i: u32| Vec3::from(mesh.positions[i as usize]);
+    let triangles: Vec<[Vec3; 3]> =
+        mesh.indices.chunks_exact(3).map(|t| [corner(t[0]), corner(t[1]), corner(t[2])]).collect();
+    let boxes: Vec<(DVec3, DVec3)> =
+        triangles.iter().map(|t| (t[0].min(t[1]).min(t[2]).as_dvec3(), t[0].max(t[1]).max(t[2]).as_dvec3())).collect();
+    let (nodes, order) = build(&boxes, MESH_LEAF_SIZE);
+    let node_quads = nodes
+        .iter()
+        .flat_map(|n| {
+            let (lo, hi) = padded(n.min, n.max);
+            [quad(lo, n.index), quad(hi, n.count)]
+        })
+        .collect();
+    let triangle_quads = order.iter().flat_map(|&k| triangles[k as usize].map(|v| quad(v, 0))).collect();
+    (node_quads, triangle_quads)
+}
+
+/// Where a mesh's BVH lies in the bottom-level buffer, in quads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct MeshRange {
+    nodes: u32,
+    triangles: u32,
+}
+
+/// One casting instance: its world bounds and its five quads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Caster {
+    min: DVec3,
+    max: DVec3,
+    quads: [Quad; 5],
+}
+
+/// What the last update did, for the Stats panel and the benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadowStats {
+    /// Bytes written to the two shadow buffers by the last update.
+    pub bytes_uploaded: u64,
+    /// Top-level BVHs built so far.
+    pub tlas_builds: u64,
+    /// Casting instances in the top-level BVH.
+    pub casters: u32,
+    /// Bytes the bottom-level BVHs take.
+    pub blas_bytes: u64,
+}
+
+/// The GPU's copy of every caster's geometry, for shadow rays.
+pub struct ShadowScene {
+    blas: MirroredBuffer<Quad>,
+    meshes: HashMap<MeshKey, MeshRange>,
+    /// Instances in top-level order, then the top-level nodes.
+    tlas: MirroredBuffer<Quad>,
+    casters: Vec<Option<Caster>>,
+    /// Some light has shadows on: the structure is kept up to date.
+    active: bool,
+    /// First quad of the top-level nodes, and their count.
+    pub tlas_base: u32,
+    pub tlas_nodes: u32,
+    /// Meshes too large for one storage binding: they cast no shadow on the GPU.
+    pub skipped_meshes: Vec<MeshKey>,
+    max_quads: usize,
+    pub stats: ShadowStats,
+}
+
+impl ShadowScene {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let max_bytes = device.limits().max_storage_buffer_binding_size.min(device.limits().max_buffer_size);
+        Self {
+            blas: MirroredBuffer::new(device, "shadow::blas", 64),
+            meshes: HashMap::new(),
+            tlas: MirroredBuffer::new(device, "shadow::tlas", 64),
+            casters: Vec::new(),
+            active: false,
+            tlas_base: 0,
+            tlas_nodes: 0,
+            skipped_meshes: Vec::new(),
+            max_quads: max_bytes as usize / size_of::<Quad>(),
+            stats: ShadowStats::default(),
+        }
+    }
+
+    /// The buffers the shader binds: bottom level, top level.
+    pub fn buffers(&self) -> [&wgpu::Buffer; 2] {
+        [&self.blas.buffer, &self.tlas.buffer]
+    }
+
+    /// Brings the structure up to date with draw slots `items`, of which `dirty` changed since
+    /// the last call; `enabled` says whether any light has shadows on. Returns whether a buffer
+    /// was reallocated (the bind group must be made again).
+    pub fn update(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        items: &[Option<DrawItem>],
+        dirty: &[u32],
+        meshes: &HashMap<MeshKey, std::sync::Arc<MeshData>>,
+        enabled: bool,
+    ) -> bool {
+        self.stats.bytes_uploaded = 0;
+        if !enabled {
+            if self.active {
+                self.active = false;
+                self.casters.clear();
+            }
+            return false;
+        }
+        let full = !self.active;
+        self.active = true;
+        let mut changed = full;
+        if self.casters.len() > items.len() {
+            changed |= self.casters[items.len()..].iter().any(Option::is_some);
+            self.casters.truncate(items.len());
+        }
+        self.casters.resize(items.len(), None);
+        let all: Vec<u32>;
+        let work: &[u32] = if full {
+            all = (0..items.len() as u32).collect();
+            &all
+        } else {
+            dirty
+        };
+        let mut rebind = false;
+        for &slot in work {
+            let Some(item) = items.get(slot as usize) else { continue };
+            let caster = match item.as_ref().filter(|d| d.blocks_shadow_rays()) {
+                Some(item) => {
+                    let (range, grown) = self.mesh_range(device, queue, &item.mesh, meshes);
+                    rebind |= grown;
+                    range.map(|range| caster(item, range, &meshes[&item.mesh]))
+                }
+                None => None,
+            };
+            if self.casters[slot as usize] != caster {
+                self.casters[slot as usize] = caster;
+                changed = true;
+            }
+        }
+        if changed {
+            rebind |= self.rebuild_tlas(device, queue);
+        }
+        self.stats.blas_bytes = (self.blas.contents.len() * size_of::<Quad>()) as u64;
+        rebind
+    }
+
+    /// The mesh's BVH range, building and uploading it on first use; `None` for a mesh too
+    /// large to bind. Also says whether the buffer was reallocated.
+    fn mesh_range(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        key: &MeshKey,
+        meshes: &HashMap<MeshKey, std::sync::Arc<MeshData>>,
+    ) -> (Option<MeshRange>, bool) {
+        if let Some(&range) = self.meshes.get(key) {
+            return (Some(range), false);
+        }
+        if self.skipped_meshes.contains(key) {
+            return (None, false);
+        }
+        let (nodes, triangles) = mesh_bvh(&meshes[key]);
+        let start = self.blas.contents.len();
+        if start + nodes.len() + triangles.len() > self.max_quads {
+            tracing::warn!(
+                "mesh {key:?} is too large for the GPU's shadow buffer ({} MiB at most): it casts no shadow in \
+                 the exact technique",
+                self.max_quads * size_of::<Quad>() >> 20
+            );
+            self.skipped_meshes.push(key.clone());
+            return (None, false);
+        }
+        let range = MeshRange { nodes: start as u32, triangles: (start + nodes.len()) as u32 };
+        let mut added = nodes;
+        added.extend(triangles);
+        let (bytes, reallocated) = self.blas.append(device, queue, &added);
+        self.stats.bytes_uploaded += bytes;
+        self.meshes.insert(key.clone(), range);
+        (Some(range), reallocated)
+    }
+
+    /// Builds the top-level BVH over the casters and writes what differs from the last one.
+    fn rebuild_tlas(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> bool {
+        let casters: Vec<&Caster> = self.casters.iter().flatten().collect();
+        let boxes: Vec<(DVec3, DVec3)> = casters.iter().map(|c| (c.min, c.max)).collect();
+        let (nodes, order) = build(&boxes, INSTANCE_LEAF_SIZE);
+        let mut quads: Vec<Quad> = Vec::with_capacity(order.len() * 5 + nodes.len() * 4);
+        for &k in &order {
+            quads.extend(casters[k as usize].quads);
+        }
+        self.tlas_base = quads.len() as u32;
+        self.tlas_nodes = nodes.len() as u32;
+        for node in &nodes {
+            let pad = (node.max - node.min) * 1e-6;
+            let (min_hi, min_lo) = split_f64(node.min - pad);
+            let (max_hi, max_lo) = split_f64(node.max + pad);
+            quads.extend([quad(min_hi, node.index), quad(min_lo, node.count), quad(max_hi, 0), quad(max_lo, 0)]);
+        }
+        if quads.is_empty() {
+            quads.push([0; 4]);
+        }
+        let (bytes, reallocated) = self.tlas.update(device, queue, &quads);
+        self.stats.bytes_uploaded += bytes;
+        self.stats.tlas_builds += 1;
+        self.stats.casters = casters.len() as u32;
+        reallocated
+    }
+}
+
+/// An instance's entry: world bounds, the inverse of its linear part, its translation.
+fn caster(item: &DrawItem, range: MeshRange, mesh: &MeshData) -> Caster {
+    let (lo, hi) = mesh.bounds().map_or((DVec3::ZERO, DVec3::ZERO), |(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
+    let (min, max) = world_bounds(&item.world_from_local, lo, hi);
+    let inverse: DMat3 = item.world_from_local.matrix3.inverse();
+    let (hi, lo) = split_f64(item.world_from_local.translation);
+    Caster {
+        min,
+        max,
+        quads: [
+            quad(inverse.x_axis.as_vec3(), range.nodes),
+            quad(inverse.y_axis.as_vec3(), range.triangles),
+            quad(inverse.z_axis.as_vec3(), 0),
+            quad(hi, 0),
+            quad(lo, 0),
+        ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_build_covers_every_box_once_and_stays_shallow() {
+        let boxes: Vec<(DVec3, DVec3)> = (0..1000)
+            .map(|i| {
+                let c = DVec3::new(f64::from(i * 37 % 101), f64::from(i * 11 % 53), f64::from(i % 7));
+                (c, c + DVec3::ONE)
+            })
+            .collect();
+        let (nodes, order) = build(&boxes, 2);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..1000).collect::<Vec<u32>>());
+        // Walk the tree: every leaf's boxes lie in every ancestor's bounds; depth stays small.
+        let mut stack = vec![(0usize, 1usize)];
+        let mut seen = 0;
+        let mut deepest = 0;
+        while let Some((i, depth)) = stack.pop() {
+            deepest = deepest.max(depth);
+            let n = nodes[i];
+            if n.count == 0 {
+                for child in [i + 1, n.index as usize] {
+                    assert!(nodes[child].min.cmpge(n.min).all() && nodes[child].max.cmple(n.max).all());
+                    stack.push((child, depth + 1));
+                }
+            } else {
+                for &k in &order[n.index as usize..(n.index + n.count) as usize] {
+                    let (lo, hi) = boxes[k as usize];
+                    assert!(lo.cmpge(n.min).all() && hi.cmple(n.max).all());
+                    seen += 1;
+                }
+            }
+        }
+        assert_eq!(seen, 1000);
+        assert!(deepest <= 11, "depth {deepest}");
+    }
+}
