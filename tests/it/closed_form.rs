@@ -171,3 +171,121 @@ fn ambient_only_furnace() {
         assert_gpu_matches_reference(&mut gpu, "furnace", &view, SIZE.0, SIZE.1);
     }
 }
+
+/// Samples `shadowed` at the pixel's centre and 1.5 pixels around it: `Some(value)` where they
+/// agree (the pixel is clear of a shadow's edge), `None` where they do not.
+fn clear_of_edge(x: f64, z: f64, shadowed: impl Fn(f64, f64) -> bool) -> Option<bool> {
+    let pixel = VIEW_HEIGHT / f64::from(SIZE.1);
+    let here = shadowed(x, z);
+    let offsets = [-1.5, 0.0, 1.5];
+    let agree = offsets.iter().all(|&dx| offsets.iter().all(|&dz| shadowed(x + dx * pixel, z + dz * pixel) == here));
+    agree.then_some(here)
+}
+
+#[test]
+fn sphere_above_a_plane_under_a_point_light_casts_a_disk() {
+    // Light at height h straight above a sphere of radius r centred at height c: the tangent
+    // cone has sin(alpha) = r / (h - c) and meets the ground in a disk of radius h tan(alpha).
+    let (h, c, r, k_d) = (2.5_f64, 1.0, 0.5, 0.8);
+    let mut builder = ground_scene(k_d);
+    let sphere =
+        Transform { translation: DVec3::new(0.0, c, 0.0), scale: DVec3::splat(2.0 * r), ..Transform::IDENTITY };
+    builder.mesh(Shape::Sphere { segments: 256 }, sphere, diffuse(0.5));
+    let light = builder.light(LightKind::Point, DVec3::ONE, Attenuation::NONE, light_at(h, DVec3::NEG_Y));
+    builder.shadows_on(light);
+    builder.check_scene_file("shadow-disk");
+    let view = builder.view(true);
+    let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
+    let alpha = (r / (h - c)).asin();
+    let disk = h * alpha.tan();
+    let pixel = VIEW_HEIGHT / f64::from(SIZE.1);
+    let in_disk = |x: f64, z: f64| (x * x + z * z).sqrt() < disk;
+    let formula = |x: f64, z: f64| if in_disk(x, z) { 0.0 } else { k_d * h / (x * x + z * z + h * h).sqrt() };
+    // Skipped: the sphere itself (seen from above it covers radius r) and the disk's rim.
+    let skip = |x: f64, z: f64| (x * x + z * z).sqrt() < r + 2.0 * pixel || clear_of_edge(x, z, in_disk).is_none();
+    let checked = assert_reference_matches(&reference, 1e-12, formula, skip);
+    let shadowed = (0..SIZE.1)
+        .flat_map(|py| (0..SIZE.0).map(move |px| (px, py)))
+        .map(|(px, py)| top_down_world_xz(px, py, SIZE.0, SIZE.1, VIEW_HEIGHT))
+        .filter(|&(x, z)| !skip(x, z) && in_disk(x, z))
+        .count();
+    assert!(checked > 40_000 && shadowed > 400, "{checked} checked, {shadowed} in the shadow");
+    if let Some(mut gpu) = gpu() {
+        assert_gpu_matches_reference(&mut gpu, "shadow-disk", &view, SIZE.0, SIZE.1);
+    }
+}
+
+#[test]
+fn cube_under_a_directional_light_casts_its_projection() {
+    // A cube of side 1 standing on the ground, lit along `d`: a ground point is in shadow
+    // exactly where the ray from it towards the light (along -d) passes through the cube.
+    let d = DVec3::new(0.45, -1.0, 0.3).normalize();
+    let k_d = 0.9;
+    let mut builder = ground_scene(k_d);
+    let cube = Transform { translation: DVec3::new(0.0, 0.5, 0.0), ..Transform::IDENTITY };
+    builder.mesh(Shape::Cube, cube, diffuse(0.5));
+    let light = builder.light(LightKind::Directional, DVec3::ONE, Attenuation::NONE, light_at(5.0, d));
+    builder.shadows_on(light);
+    builder.check_scene_file("shadow-cube");
+    let view = builder.view(true);
+    let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
+    let through_cube = |x: f64, z: f64| {
+        // Slab test of the ray (x, 0, z) + t (-d), t > 0, against [-0.5, 0.5] x [0, 1] x [-0.5, 0.5].
+        let (origin, dir) = (DVec3::new(x, 0.0, z), -d);
+        let (lo, hi) = (DVec3::new(-0.5, 0.0, -0.5), DVec3::new(0.5, 1.0, 0.5));
+        let (t0, t1) = ((lo - origin) / dir, (hi - origin) / dir);
+        let near = t0.min(t1).max_element().max(0.0);
+        let far = t0.max(t1).min_element();
+        near < far
+    };
+    let formula = |x: f64, z: f64| if through_cube(x, z) { 0.0 } else { k_d * -d.y };
+    let pixel = VIEW_HEIGHT / f64::from(SIZE.1);
+    let on_cube = |x: f64, z: f64| x.abs() < 0.5 + 2.0 * pixel && z.abs() < 0.5 + 2.0 * pixel;
+    let skip = |x: f64, z: f64| on_cube(x, z) || clear_of_edge(x, z, through_cube).is_none();
+    let checked = assert_reference_matches(&reference, 1e-12, formula, skip);
+    let shadowed = (0..SIZE.1)
+        .flat_map(|py| (0..SIZE.0).map(move |px| (px, py)))
+        .map(|(px, py)| top_down_world_xz(px, py, SIZE.0, SIZE.1, VIEW_HEIGHT))
+        .filter(|&(x, z)| !skip(x, z) && through_cube(x, z))
+        .count();
+    assert!(checked > 40_000 && shadowed > 300, "{checked} checked, {shadowed} in the shadow");
+    if let Some(mut gpu) = gpu() {
+        assert_gpu_matches_reference(&mut gpu, "shadow-cube", &view, SIZE.0, SIZE.1);
+    }
+}
+
+#[test]
+fn spot_half_blocked_lights_half_its_pool() {
+    // A spot high above the camera shines down; a board between them covers x < 0, so the pool
+    // on the ground is lit only where x > 0. The camera (at height 10) does not see the board.
+    let (h, cutoff_deg, exponent) = (12.0, 14.0_f64, 2.0);
+    let mut builder = ground_scene(1.0);
+    let board = Transform {
+        translation: DVec3::new(-10.0, 11.0, 0.0),
+        scale: DVec3::new(20.0, 1.0, 20.0),
+        ..Transform::IDENTITY
+    };
+    builder.mesh(Shape::Plane, board, diffuse(0.5));
+    let kind = LightKind::Spot { cutoff_deg, exponent };
+    let light = builder.light(kind, DVec3::ONE, Attenuation::NONE, light_at(h, DVec3::NEG_Y));
+    builder.shadows_on(light);
+    builder.check_scene_file("shadow-spot-half");
+    let view = builder.view(true);
+    let reference = lantern::reference::render(&view, SIZE.0, SIZE.1);
+    let edge_radius = h * cutoff_deg.to_radians().tan();
+    let pixel = VIEW_HEIGHT / f64::from(SIZE.1);
+    let formula = |x: f64, z: f64| {
+        let r = (x * x + z * z).sqrt();
+        if r < edge_radius && x > 0.0 { (h / (r * r + h * h).sqrt()).powf(exponent + 1.0) } else { 0.0 }
+    };
+    let near_edge =
+        |x: f64, z: f64| ((x * x + z * z).sqrt() - edge_radius).abs() < 1.5 * pixel || x.abs() < 1.5 * pixel;
+    let checked = assert_reference_matches(&reference, 1e-12, formula, near_edge);
+    let lit = reference.linear.iter().filter(|c| c.x > 0.1).count();
+    let pool = (std::f64::consts::PI * edge_radius * edge_radius / (pixel * pixel)) as usize;
+    assert!(checked > 40_000, "{checked}");
+    assert!(lit > pool * 4 / 10 && lit < pool * 6 / 10, "{lit} lit pixels of a pool of {pool}");
+    if let Some(mut gpu) = gpu() {
+        assert_gpu_matches_reference(&mut gpu, "shadow-spot-half", &view, SIZE.0, SIZE.1);
+    }
+}
