@@ -454,3 +454,110 @@ mod random {
         }
     }
 }
+
+/// Turns every light of `view` to shadows on.
+fn shadows_on(mut view: SceneView) -> SceneView {
+    for light in &mut view.lights {
+        light.shadows = true;
+    }
+    view
+}
+
+/// A ground plane, a sphere, a cube resting on the ground and a thin board above it, lit by a
+/// directional, a point and a spot light with shadows on, all lengths times `scale` and moved by
+/// `offset`; the camera frames it from above and in front.
+fn shadowed_scene(scale: f64, offset: DVec3) -> SceneView {
+    let mut b = Builder::new();
+    let at = |p: DVec3| offset + p * scale;
+    let placed = |p: DVec3, s: DVec3| Transform { translation: at(p), scale: s * scale, ..Transform::IDENTITY };
+    b.mesh(Shape::Plane, placed(DVec3::ZERO, DVec3::splat(12.0)), shiny());
+    b.mesh(Shape::Sphere { segments: 24 }, placed(DVec3::new(0.8, 0.6, 0.0), DVec3::ONE), shiny());
+    // Touching the ground (coplanar bottom face) and a thin board (1e-3 thick) above it.
+    b.mesh(Shape::Cube, placed(DVec3::new(-1.0, 0.4, 0.3), DVec3::splat(0.8)), shiny());
+    b.mesh(Shape::Cube, placed(DVec3::new(-0.4, 1.6, -0.6), DVec3::new(1.2, 1e-3, 0.5)), shiny());
+    let sun = Transform { rotation: facing(DVec3::new(-0.5, -1.0, -0.3)), ..Transform::IDENTITY };
+    b.light(
+        LightKind::Directional,
+        DVec3::splat(0.5),
+        Attenuation::NONE,
+        Transform { translation: at(DVec3::Y), ..sun },
+    );
+    b.light(
+        LightKind::Point,
+        DVec3::splat(0.5),
+        Attenuation::NONE,
+        Transform::from_translation(at(DVec3::new(1.5, 2.5, 1.0))),
+    );
+    let (spot, mut spot_at) = spot_down(35.0, 2.0);
+    spot_at.translation = at(DVec3::new(-0.6, 3.0, 0.4));
+    b.light(spot, DVec3::splat(0.6), Attenuation::NONE, spot_at);
+    let eye = DVec3::new(0.0, 3.5, 4.5);
+    b.camera(
+        Projection::Perspective { fov_y_deg: 50.0, near: 0.05 * scale },
+        Transform { translation: at(eye), rotation: facing(-eye), scale: DVec3::ONE },
+    );
+    shadows_on(b.view(true))
+}
+
+#[test]
+fn exact_shadows_hold_at_extreme_scales_and_far_from_the_origin() {
+    let Some(mut gpu) = gpu() else { return };
+    for scale in [1e-3, 1.0, 1e4] {
+        let view = shadowed_scene(scale, DVec3::ZERO);
+        let comparison = check(&mut gpu, &format!("shadows-scale-{scale:e}"), &view, 96, 64);
+        assert!(comparison.passes_one_step_bound());
+    }
+    let far = DVec3::new(1e7, -0.37e7, 0.81e7);
+    check(&mut gpu, "shadows-far-1e7", &shadowed_scene(1.0, far), 96, 64);
+    check(&mut gpu, "shadows-default-far-1e7", &shadows_on(default_view_at(far)), 96, 64);
+}
+
+#[test]
+fn grazing_light_gives_no_shadow_acne() {
+    // A plane alone under lights a fraction of a degree above its horizon: with shadows on it
+    // must look exactly as with them off, in both renderers (nothing casts onto it but itself).
+    let Some(mut gpu) = gpu() else { return };
+    for (elevation_deg, scale) in [(1.0_f64, 1.0), (0.1, 1.0), (0.5, 1e-3), (0.5, 1e4)] {
+        let direction = DVec3::new(1.0, -elevation_deg.to_radians().tan(), 0.3);
+        let mut b = Builder::new();
+        b.mesh(Shape::Plane, Transform { scale: DVec3::splat(20.0 * scale), ..Transform::IDENTITY }, shiny());
+        let sun = Transform { rotation: facing(direction), ..Transform::IDENTITY };
+        b.light(LightKind::Directional, DVec3::ONE, Attenuation::NONE, sun);
+        let point = Transform::from_translation(DVec3::new(0.0, 0.01, 0.0) * scale);
+        b.light(LightKind::Point, DVec3::splat(0.5), Attenuation::NONE, point);
+        b.camera(
+            Projection::Perspective { fov_y_deg: 50.0, near: 0.1 * scale },
+            Transform {
+                translation: DVec3::new(0.0, 4.0, 4.0) * scale,
+                rotation: facing(DVec3::new(0.0, -1.0, -1.0)),
+                scale: DVec3::ONE,
+            },
+        );
+        let unshadowed = b.view(true);
+        let shadowed = shadows_on(unshadowed.clone());
+        let name = format!("acne-{elevation_deg}deg-{scale:e}");
+        let plain = gpu.render(&unshadowed, 64, 48).unwrap();
+        let with_shadows = gpu.render(&shadowed, 64, 48).unwrap();
+        assert_eq!(max_step(&plain, &with_shadows), 0, "{name}: the GPU's plane shadows itself");
+        let (a, b) = (lantern::reference::render(&unshadowed, 64, 48), lantern::reference::render(&shadowed, 64, 48));
+        assert_eq!(a.linear, b.linear, "{name}: the reference's plane shadows itself");
+        check(&mut gpu, &name, &shadowed, 64, 48);
+    }
+}
+
+#[test]
+fn a_light_inside_a_closed_mesh_lights_nothing_outside() {
+    let Some(mut gpu) = gpu() else { return };
+    let light = Transform::from_translation(DVec3::new(1.0, 0.5, 0.5));
+    let b = plane_and_sphere(LightKind::Point, DVec3::ONE, Attenuation::NONE, light, shiny());
+    let view = shadows_on(with_front_camera(b).view(true));
+    let reference = lantern::reference::render(&view, 64, 48);
+    // Every surface seen from outside gets the light's ambient term only.
+    let ambient = shiny().ambient;
+    for (c, hit) in reference.linear.iter().zip(&reference.hits) {
+        if hit.draw != lantern::reference::BACKGROUND {
+            assert!(c.abs_diff_eq(ambient, 1e-12), "{c} is lit; expected only the ambient {ambient}");
+        }
+    }
+    check_drawing(&mut gpu, "light-inside-sphere", &view, (64, 48), 0.0);
+}
