@@ -75,12 +75,13 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 // The object slot of each instance: batches list their visible objects here.
 @group(0) @binding(4) var<storage, read> instance_slots: array<u32>;
 
-// Exact shadows (src/render/shadow.rs): every casting mesh's BVH in its own frame (nodes: two
-// vec4 of min and max with the child or first triangle, and the triangle count, in w; triangles:
-// three vec4 of corners), and the casting instances (five vec4 each: the columns of
-// local_from_world with the mesh's node and triangle bases in w, then the translation's high
-// and low parts) followed by the top-level BVH over them (four vec4 per node: min high and low,
-// max high and low, with the child or first instance and the instance count in min's w).
+// Exact shadows (src/render/shadow.rs): every casting mesh's BVH in its own frame (nodes in
+// depth-first order, two vec4 each: min and max, with in w the skip link (interior) or first
+// triangle (leaf), and the triangle count, 0 for interior; triangles: three vec4 of corners),
+// and the casting instances (five vec4 each: the columns of local_from_world with the mesh's
+// node base, triangle base and node count in w, then the translation's high and low parts)
+// followed by the top-level BVH over them (four vec4 per node: min high and low, max high and
+// low, with the skip link or first instance and the instance count in min's w).
 // Floats are stored as their bits.
 @group(1) @binding(0) var<storage, read> shadow_blas: array<vec4<u32>>;
 @group(1) @binding(1) var<storage, read> shadow_tlas: array<vec4<u32>>;
@@ -265,7 +266,6 @@ fn sample_texture(t: vec4<u32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
 // Shadow rays (docs/lighting.md, "Shadows"): from the point moved off the surface along its
 // normal by SHADOW_OFFSET_RELATIVE times its distance to the camera, to the light.
 const SHADOW_OFFSET_RELATIVE: f32 = 0.000244140625; // 2^-12, as in src/shading.rs
-const BVH_STACK: u32 = 32u;
 
 fn floats(v: vec4<u32>) -> vec3<f32> {
     return bitcast<vec3<f32>>(v.xyz);
@@ -310,38 +310,33 @@ fn ray_meets_triangle(o: vec3<f32>, d: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, 
     return t > 0.0 && t < t_max;
 }
 
-/// Whether a mesh's BVH (nodes from `node_base`, triangles from `triangle_base`) blocks the ray,
-/// given in the mesh's own frame.
-fn mesh_blocks(node_base: u32, triangle_base: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
+/// Whether a mesh's BVH (`node_count` nodes from `node_base`, triangles from `triangle_base`)
+/// blocks the ray, given in the mesh's own frame. Stackless: nodes are in depth-first order, a
+/// hit interior node goes on to its first child (the next node), a missed one to its skip link
+/// (in `w`), and a leaf to the next node.
+fn mesh_blocks(node_base: u32, triangle_base: u32, node_count: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
     let inv_d = safe_inverse(d);
-    var stack: array<u32, BVH_STACK>;
-    var depth = 1u;
-    stack[0] = 0u;
-    while depth > 0u {
-        depth -= 1u;
-        let node = stack[depth];
+    var node = 0u;
+    while node < node_count {
         let a = shadow_blas[node_base + 2u * node];
         let b = shadow_blas[node_base + 2u * node + 1u];
-        if !ray_meets_box(floats(a), floats(b), o, inv_d, t_max) {
-            continue;
-        }
+        let hit = ray_meets_box(floats(a), floats(b), o, inv_d, t_max);
         if b.w == 0u {
-            if depth + 2u <= BVH_STACK {
-                stack[depth] = a.w;
-                stack[depth + 1u] = node + 1u;
-                depth += 2u;
-            }
+            node = select(a.w, node + 1u, hit);
             continue;
         }
-        for (var k = a.w; k < a.w + b.w; k++) {
-            let at = triangle_base + 3u * k;
-            let v0 = floats(shadow_blas[at]);
-            let v1 = floats(shadow_blas[at + 1u]);
-            let v2 = floats(shadow_blas[at + 2u]);
-            if ray_meets_triangle(o, d, v0, v1, v2, t_max) {
-                return true;
+        if hit {
+            for (var k = a.w; k < a.w + b.w; k++) {
+                let at = triangle_base + 3u * k;
+                let v0 = floats(shadow_blas[at]);
+                let v1 = floats(shadow_blas[at + 1u]);
+                let v2 = floats(shadow_blas[at + 2u]);
+                if ray_meets_triangle(o, d, v0, v1, v2, t_max) {
+                    return true;
+                }
             }
         }
+        node += 1u;
     }
     return false;
 }
@@ -356,23 +351,18 @@ fn instance_blocks(k: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
     let at = 5u * k;
     let c0 = shadow_tlas[at];
     let c1 = shadow_tlas[at + 1u];
-    let local_from_world = mat3x3<f32>(floats(c0), floats(c1), floats(shadow_tlas[at + 2u]));
+    let c2 = shadow_tlas[at + 2u];
+    let local_from_world = mat3x3<f32>(floats(c0), floats(c1), floats(c2));
     let translation = camera_relative(shadow_tlas[at + 3u], shadow_tlas[at + 4u]);
-    return mesh_blocks(c0.w, c1.w, local_from_world * (o - translation), local_from_world * d, t_max);
+    return mesh_blocks(c0.w, c1.w, c2.w, local_from_world * (o - translation), local_from_world * d, t_max);
 }
 
-/// Whether any casting surface meets the camera-relative ray `o + t d` with t in (0, t_max).
+/// Whether any casting surface meets the camera-relative ray `o + t d` with t in (0, t_max):
+/// the top-level BVH, stackless as in [`mesh_blocks`].
 fn ray_blocked(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
-    if frame.counts.z == 0u {
-        return false;
-    }
     let inv_d = safe_inverse(d);
-    var stack: array<u32, BVH_STACK>;
-    var depth = 1u;
-    stack[0] = 0u;
-    while depth > 0u {
-        depth -= 1u;
-        let node = stack[depth];
+    var node = 0u;
+    while node < frame.counts.z {
         let at = frame.counts.y + 4u * node;
         let min_hi = shadow_tlas[at];
         let min_lo = shadow_tlas[at + 1u];
@@ -382,22 +372,19 @@ fn ray_blocked(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
         let pad = max(abs(lo), abs(hi)) * 5e-7;
         lo -= pad;
         hi += pad;
-        if !ray_meets_box(lo, hi, o, inv_d, t_max) {
-            continue;
-        }
+        let hit = ray_meets_box(lo, hi, o, inv_d, t_max);
         if min_lo.w == 0u {
-            if depth + 2u <= BVH_STACK {
-                stack[depth] = min_hi.w;
-                stack[depth + 1u] = node + 1u;
-                depth += 2u;
-            }
+            node = select(min_hi.w, node + 1u, hit);
             continue;
         }
-        for (var k = min_hi.w; k < min_hi.w + min_lo.w; k++) {
-            if instance_blocks(k, o, d, t_max) {
-                return true;
+        if hit {
+            for (var k = min_hi.w; k < min_hi.w + min_lo.w; k++) {
+                if instance_blocks(k, o, d, t_max) {
+                    return true;
+                }
             }
         }
+        node += 1u;
     }
     return false;
 }

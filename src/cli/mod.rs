@@ -34,6 +34,47 @@ pub struct Args {
     pub command: Option<Command>,
 }
 
+/// Shadow technique and quality instead of the scene's own (for lights with shadows on).
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct ShadowArgs {
+    /// How the GPU draws shadows: `exact` (shadow rays, as the reference) or `maps`.
+    #[arg(long, value_parser = parse_technique)]
+    shadows: Option<crate::scene::ShadowTechnique>,
+    /// Texels per side of each shadow map (256 to 4096).
+    #[arg(long)]
+    shadow_map_size: Option<u32>,
+    /// Width of the shadow maps' PCF filter: 1 (off), 3 or 5.
+    #[arg(long)]
+    pcf: Option<u32>,
+}
+
+impl ShadowArgs {
+    /// The scene's settings with these flags applied, checked.
+    fn apply(&self, mut settings: crate::scene::ShadowSettings) -> anyhow::Result<crate::scene::ShadowSettings> {
+        if let Some(technique) = self.shadows {
+            settings.technique = technique;
+        }
+        if let Some(size) = self.shadow_map_size {
+            settings.map_size = size;
+        }
+        if let Some(pcf) = self.pcf {
+            settings.pcf = pcf;
+        }
+        if let Some(problem) = settings.problem() {
+            bail!("{}", problem.replace("shadows: map_size", "--shadow-map-size").replace("shadows: pcf", "--pcf"));
+        }
+        Ok(settings)
+    }
+}
+
+fn parse_technique(text: &str) -> Result<crate::scene::ShadowTechnique, String> {
+    match text {
+        "exact" => Ok(crate::scene::ShadowTechnique::Exact),
+        "maps" => Ok(crate::scene::ShadowTechnique::Maps),
+        _ => Err(format!("expected `exact` or `maps`, found {text:?}")),
+    }
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Open the interactive editor on a scene or model (the built-in default scene when left out).
@@ -59,6 +100,8 @@ pub enum Command {
         /// Use the f64 reference renderer instead of the GPU.
         #[arg(long)]
         reference: bool,
+        #[command(flatten)]
+        shadows: ShadowArgs,
     },
     /// Render on the GPU and with the f64 reference renderer, and report the difference.
     Accuracy {
@@ -73,6 +116,8 @@ pub enum Command {
         /// Write a picture of the per-pixel error here (PNG).
         #[arg(long)]
         heatmap: Option<PathBuf>,
+        #[command(flatten)]
+        shadows: ShadowArgs,
     },
     /// Make a scene file from a model: the model by reference, a camera and two lights framing it.
     Import {
@@ -207,17 +252,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         None => crate::editor::run(args.file.as_deref(), import),
         Some(Command::Edit { file }) => crate::editor::run(file.as_deref(), import),
-        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference }) => render_command(
+        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference, shadows }) => render_command(
             load_scene_with(scene.as_deref(), import)?,
             &output,
             size,
-            &ViewOptions { camera, hide_light_meshes },
+            (&ViewOptions { camera, hide_light_meshes }, shadows),
             reference,
         ),
-        Some(Command::Accuracy { scene, size, camera, heatmap }) => accuracy_command(
+        Some(Command::Accuracy { scene, size, camera, heatmap, shadows }) => accuracy_command(
             (load_scene_with(scene.as_deref(), import)?, scene.as_deref()),
             size,
-            &ViewOptions { camera, hide_light_meshes: false },
+            (&ViewOptions { camera, hide_light_meshes: false }, shadows),
             heatmap.as_deref(),
         ),
         Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
@@ -323,10 +368,11 @@ fn render_command(
     mut loaded: Scene,
     output: &Path,
     (width, height): (u32, u32),
-    options: &ViewOptions,
+    (options, shadows): (&ViewOptions, ShadowArgs),
     force_reference: bool,
 ) -> anyhow::Result<()> {
-    let view = scene_view(&mut loaded, options)?;
+    let mut view = scene_view(&mut loaded, options)?;
+    view.shadows = shadows.apply(view.shadows)?;
     let start = Instant::now();
     let (image, renderer) = if force_reference {
         (crate::reference::render(&view, width, height).to_linear_image(), Renderer::Reference { fallback: false })
@@ -346,10 +392,11 @@ fn render_command(
 fn accuracy_command(
     (mut loaded, scene): (Scene, Option<&Path>),
     (width, height): (u32, u32),
-    options: &ViewOptions,
+    (options, shadows): (&ViewOptions, ShadowArgs),
     heatmap: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let view = scene_view(&mut loaded, options)?;
+    let mut view = scene_view(&mut loaded, options)?;
+    view.shadows = shadows.apply(view.shadows)?;
     let mut gpu = match HeadlessRenderer::new() {
         Ok(gpu) => gpu,
         Err(e) => bail!("accuracy compares the GPU with the reference and needs a GPU adapter: {e}"),
@@ -366,6 +413,15 @@ fn accuracy_command(
     let comparison = Comparison::new(&gpu_image, &reference, &tracer);
     println!("scene: {}", scene.map_or_else(|| "<built-in default scene>".into(), |p| p.display().to_string()));
     println!("size: {width}x{height}, {} triangles, {} lights", view.triangle_count(), view.lights.len());
+    let shadowed = view.lights.iter().filter(|l| l.shadows).count();
+    if shadowed > 0 {
+        let s = view.shadows;
+        let technique = match s.technique {
+            crate::scene::ShadowTechnique::Exact => "exact".to_owned(),
+            crate::scene::ShadowTechnique::Maps => format!("maps of {} texels, PCF {}", s.map_size, s.pcf),
+        };
+        println!("shadows: {shadowed} lights, GPU {technique}, reference exact");
+    }
     println!("GPU ({}): {} per frame", gpu.context.describe(), millis(gpu_time));
     println!("reference (f64, {} threads): {}", rayon::current_num_threads(), millis(reference_time));
     println!("{}", comparison.report());

@@ -547,6 +547,21 @@ impl Document {
                     name.map_or_else(|| "Use the first camera".to_owned(), |n| format!("Make {n} the active camera"));
                 Ok((label, Vec::new()))
             }
+            Edit::SetShadowSettings(shadows) => {
+                if let Some(problem) = shadows.problem() {
+                    return Err(EditError::Refused(problem));
+                }
+                let world = &mut self.scene.world;
+                let settings = SceneSettings { shadows, ..world.resource::<SceneSettings>().clone() };
+                tx.run(world, Op::Settings(Box::new(settings)))?;
+                let technique = match shadows.technique {
+                    crate::scene::ShadowTechnique::Exact => "exact shadows".to_owned(),
+                    crate::scene::ShadowTechnique::Maps => {
+                        format!("shadow maps of {} texels, PCF {}x{}", shadows.map_size, shadows.pcf, shadows.pcf)
+                    }
+                };
+                Ok((format!("Use {technique}"), Vec::new()))
+            }
             Edit::Create { kind, position } => {
                 let id = self.next_id();
                 let name = self.unique_name(kind.base_name());
@@ -842,32 +857,38 @@ impl Document {
         let mut ids = Vec::new();
         for (f, i) in forward.iter().zip(inverse) {
             let (Op::Set { id, value: new }, Op::Set { value: old, .. }) = (f, i) else { continue };
-            let verb = match (new, old) {
-                (Property::Transform(a), Property::Transform(b)) => {
-                    match (a.translation != b.translation, a.rotation != b.rotation, a.scale != b.scale) {
-                        (true, false, false) => "Move",
-                        (false, true, false) => "Rotate",
-                        (false, false, true) => "Scale",
-                        _ => "Transform",
+            let verb =
+                match (new, old) {
+                    (Property::Transform(a), Property::Transform(b)) => {
+                        match (a.translation != b.translation, a.rotation != b.rotation, a.scale != b.scale) {
+                            (true, false, false) => "Move",
+                            (false, true, false) => "Rotate",
+                            (false, false, true) => "Scale",
+                            _ => "Transform",
+                        }
                     }
-                }
-                (Property::Material(_), _) => "Edit the material of",
-                (Property::Light(_), _) => "Edit the light",
-                (Property::Camera(_), _) => "Edit the camera",
-                (Property::Name(n), Property::Name(o)) => {
-                    if forward.len() <= 2 {
-                        return format!(
-                            "Rename {} to {n}",
-                            if o.is_empty() { format!("entity {id}") } else { o.clone() }
-                        );
+                    (Property::Material(_), _) => "Edit the material of",
+                    (Property::Light(a), Property::Light(b)) if Light { shadows: b.shadows, ..*a } == *b => {
+                        if a.shadows { "Turn shadows on for" } else { "Turn shadows off for" }
                     }
-                    "Rename"
-                }
-                (Property::Hidden(true), _) => "Hide",
-                (Property::Hidden(false), _) => "Show",
-                (Property::ModelPath(_), _) => "Move the model file of",
-                _ => "Change",
-            };
+                    (Property::Light(_), _) => "Edit the light",
+                    (Property::CastsShadows(true), _) => "Cast shadows from",
+                    (Property::CastsShadows(false), _) => "Cast no shadows from",
+                    (Property::Camera(_), _) => "Edit the camera",
+                    (Property::Name(n), Property::Name(o)) => {
+                        if forward.len() <= 2 {
+                            return format!(
+                                "Rename {} to {n}",
+                                if o.is_empty() { format!("entity {id}") } else { o.clone() }
+                            );
+                        }
+                        "Rename"
+                    }
+                    (Property::Hidden(true), _) => "Hide",
+                    (Property::Hidden(false), _) => "Show",
+                    (Property::ModelPath(_), _) => "Move the model file of",
+                    _ => "Change",
+                };
             if !verbs.contains(&verb) {
                 verbs.push(verb);
             }

@@ -15,8 +15,8 @@ use crate::assets::mesh::MeshKey;
 use crate::import::Model;
 use crate::scene::SceneSettings;
 use crate::scene::components::{
-    Attenuation, Camera, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial,
-    Projection, Transform,
+    Attenuation, Camera, CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name,
+    PhongMaterial, Projection, Transform,
 };
 use crate::scene::file::{CutoffDeg, FovDeg, NonNegative, Positive, SceneFile};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
@@ -79,6 +79,8 @@ pub enum Property {
     /// The name; empty removes it.
     Name(String),
     Hidden(bool),
+    /// Whether the entity's mesh casts shadows (false: [`CastsNoShadows`]).
+    CastsShadows(bool),
     /// A model root's file, as the scene file writes it (relative to the scene's folder): the
     /// model already loaded stays (the file was copied, not changed).
     ModelPath(String),
@@ -95,6 +97,7 @@ impl Property {
             Property::Name(_) => 4,
             Property::Hidden(_) => 5,
             Property::ModelPath(_) => 6,
+            Property::CastsShadows(_) => 7,
         }
     }
 
@@ -141,7 +144,7 @@ impl Property {
                     }
                 }
             },
-            Property::Name(_) | Property::Hidden(_) => Ok(()),
+            Property::Name(_) | Property::Hidden(_) | Property::CastsShadows(_) => Ok(()),
             Property::ModelPath(p) => {
                 if p.trim().is_empty() {
                     Err("expected a model file's path, found an empty one".into())
@@ -188,6 +191,8 @@ pub enum Edit {
     SetMany(Vec<(u64, Property)>),
     /// Names the camera renders use (`None`: the first camera).
     SetActiveCamera(Option<String>),
+    /// Sets the scene's shadow technique and quality.
+    SetShadowSettings(crate::scene::ShadowSettings),
     /// Makes a new entity at a world position and selects it.
     Create { kind: NewEntity, position: DVec3 },
     /// Adds an imported model (already loaded, off the UI thread) as a new root, and selects it.
@@ -217,6 +222,7 @@ pub struct EntityRecord {
     pub light: Option<Light>,
     pub camera: Option<Camera>,
     pub hidden: bool,
+    pub casts_no_shadows: bool,
     pub model_root: Option<ModelRoot>,
     pub model_node: Option<ModelNodeOf>,
 }
@@ -234,6 +240,7 @@ impl EntityRecord {
             light: None,
             camera: None,
             hidden: false,
+            casts_no_shadows: false,
             model_root: None,
             model_node: None,
         }
@@ -253,6 +260,7 @@ impl EntityRecord {
             light: e.get::<Light>().copied(),
             camera: e.get::<Camera>().copied(),
             hidden: e.contains::<Hidden>(),
+            casts_no_shadows: e.contains::<CastsNoShadows>(),
             model_root: e.get::<ModelRoot>().cloned(),
             model_node: e.get::<ModelNodeOf>().cloned(),
         })
@@ -292,6 +300,9 @@ impl EntityRecord {
         }
         if self.hidden {
             e.insert(Hidden);
+        }
+        if self.casts_no_shadows {
+            e.insert(CastsNoShadows);
         }
         if let Some(root) = &self.model_root {
             e.insert(root.clone());
@@ -491,6 +502,16 @@ fn set(world: &mut World, entity: Entity, id: u64, value: Property) -> Result<Pr
                 e.remove::<Hidden>();
             }
             Property::Hidden(old)
+        }
+        Property::CastsShadows(casts) => {
+            let old = !e.contains::<CastsNoShadows>();
+            if casts == old {
+            } else if casts {
+                e.remove::<CastsNoShadows>();
+            } else {
+                e.insert(CastsNoShadows);
+            }
+            Property::CastsShadows(old)
         }
         Property::ModelPath(path) => {
             let mut root = e.get_mut::<ModelRoot>().ok_or_else(|| format!("entity {id} is not a model"))?;

@@ -78,6 +78,33 @@ impl EditorState {
         }
     }
 
+    /// The scene's shadow technique and quality (saved in the scene, one undo step each).
+    fn shadow_menu(&mut self, ui: &mut egui::Ui) {
+        use crate::scene::{ShadowSettings, ShadowTechnique};
+        let current = self.doc.scene.settings().shadows;
+        let mut chosen = current;
+        ui.label("For lights with Shadows on (inspector)");
+        ui.radio_value(&mut chosen.technique, ShadowTechnique::Exact, "Exact (ray traced, as the reference)")
+            .on_hover_text("A shadow ray per pixel and light: matches `lantern accuracy`'s reference");
+        ui.radio_value(&mut chosen.technique, ShadowTechnique::Maps, "Shadow maps (faster, approximate)");
+        ui.add_enabled_ui(chosen.technique == ShadowTechnique::Maps, |ui| {
+            ui.separator();
+            ui.label("Map size");
+            for size in [512, 1024, 2048, 4096] {
+                ui.radio_value(&mut chosen.map_size, size, format!("{size} x {size}"));
+            }
+            ui.separator();
+            ui.label("Filter (PCF)");
+            for pcf in ShadowSettings::PCF_WIDTHS {
+                let label = if pcf == 1 { "Off (one sample)".to_owned() } else { format!("{pcf} x {pcf}") };
+                ui.radio_value(&mut chosen.pcf, pcf, label);
+            }
+        });
+        if chosen != current {
+            self.apply(crate::editor::edit::Edit::SetShadowSettings(chosen));
+        }
+    }
+
     pub(super) fn view_menu(&mut self, ui: &mut egui::Ui) {
         let views = [
             ("Front", "1", AxisView::Front),
@@ -110,6 +137,8 @@ impl EditorState {
             self.focus_selection();
             ui.close();
         }
+        ui.separator();
+        ui.menu_button("Shadows", |ui| self.shadow_menu(ui));
         ui.separator();
         ui.checkbox(&mut self.viewport.show_all_light_ranges, "Every light's range and cones")
             .on_hover_text("Selected lights always show theirs");

@@ -11,7 +11,7 @@ use super::document::{Edit, Property};
 use super::viewport_panel::{ViewportGpu, select};
 use crate::import::is_model_path;
 use crate::scene::components::{
-    Camera, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
+    Camera, CastsNoShadows, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
 };
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 
@@ -358,6 +358,16 @@ pub fn picked_colour(value: DVec3, shown: [f32; 3], picked: [f32; 3]) -> DVec3 {
 fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
     let Some(m) = state.doc.scene.world.get::<PhongMaterial>(entity).cloned() else { return };
     ui.separator();
+    if state.doc.scene.world.get::<MeshComponent>(entity).is_some() {
+        let mut casts = state.doc.scene.world.get::<CastsNoShadows>(entity).is_none();
+        let toggle = ui.checkbox(&mut casts, "Casts shadows").on_hover_text(
+            "The mesh blocks the light of lights with Shadows on; untick for glass, helpers or a ground that \
+             should not darken what is below it",
+        );
+        if toggle.changed() {
+            state.apply(Edit::Set { id, value: Property::CastsShadows(casts) });
+        }
+    }
     ui.strong("Phong material");
     for (label, value) in
         [("Ambient k_a", m.ambient), ("Diffuse k_d", m.diffuse), ("Specular k_s", m.specular), ("Emissive", m.emissive)]
@@ -402,6 +412,13 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
     }
     if let Some(v) = color_row(ui, state, id, "Colour", light.color) {
         live(state, id, "Colour", Property::Light(Light { color: v, ..light }));
+    }
+    let mut shadows = light.shadows;
+    let toggle = ui
+        .checkbox(&mut shadows, "Shadows")
+        .on_hover_text("Surfaces that cast shadows block this light's diffuse and specular light (its ambient stays)");
+    if toggle.changed() {
+        state.apply(Edit::Set { id, value: Property::Light(Light { shadows, ..light }) });
     }
     if light.kind != LightKind::Directional {
         let a = light.attenuation;

@@ -159,12 +159,13 @@ impl ViewportGpu {
             return false;
         }
         let background = state.doc.scene.settings().background_rgb();
+        let shadows = state.doc.scene.settings().shadows;
         let slots = state.doc.scene.world.resource::<DrawSlots>();
         let recreated = self.renderer.render(
             device,
             queue,
             slots,
-            &ViewportFrame { camera: &view, size, background, lines: &lines, show_light_meshes: true },
+            &ViewportFrame { camera: &view, size, background, lines: &lines, show_light_meshes: true, shadows },
         );
         if recreated {
             let texture_view = self.renderer.texture_view().expect("just rendered");

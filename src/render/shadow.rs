@@ -33,7 +33,8 @@ fn quad(v: Vec3, w: u32) -> Quad {
 }
 
 /// A BVH node as built, in f64: an interior node's first child follows it and `index` is its
-/// second; a leaf holds `count` items from `index` of the build order.
+/// second; a leaf holds `count` items from `index` of the build order. On the GPU an interior
+/// node's `index` is replaced by its skip link (see [`skip_links`]): traversal needs no stack.
 #[derive(Clone, Copy, Debug)]
 struct BuildNode {
     min: DVec3,
@@ -94,6 +95,17 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
     (nodes, order)
 }
 
+/// For each node, the node that follows its subtree in depth-first order (the node count after
+/// the last): where a stackless traversal goes on when it misses the node's box. A leaf's is
+/// the next node; an interior node's is its second child's.
+fn skip_links(nodes: &[BuildNode]) -> Vec<u32> {
+    let mut skip = vec![0u32; nodes.len()];
+    for i in (0..nodes.len()).rev() {
+        skip[i] = if nodes[i].count > 0 { i as u32 + 1 } else { skip[nodes[i].index as usize] };
+    }
+    skip
+}
+
 /// Widens an f32 box a little so slab tests in f32 never lose a ray that grazes it.
 fn padded(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
     let pad = (max - min) * 1e-6 + min.abs().max(max.abs()) * 2e-7;
@@ -108,22 +120,25 @@ fn mesh_bvh(mesh: &MeshData) -> (Vec<Quad>, Vec<Quad>) {
     let boxes: Vec<(DVec3, DVec3)> =
         triangles.iter().map(|t| (t[0].min(t[1]).min(t[2]).as_dvec3(), t[0].max(t[1]).max(t[2]).as_dvec3())).collect();
     let (nodes, order) = build(&boxes, MESH_LEAF_SIZE);
+    let skip = skip_links(&nodes);
     let node_quads = nodes
         .iter()
-        .flat_map(|n| {
+        .zip(&skip)
+        .flat_map(|(n, &skip)| {
             let (lo, hi) = padded(n.min, n.max);
-            [quad(lo, n.index), quad(hi, n.count)]
+            [quad(lo, if n.count > 0 { n.index } else { skip }), quad(hi, n.count)]
         })
         .collect();
     let triangle_quads = order.iter().flat_map(|&k| triangles[k as usize].map(|v| quad(v, 0))).collect();
     (node_quads, triangle_quads)
 }
 
-/// Where a mesh's BVH lies in the bottom-level buffer, in quads.
+/// Where a mesh's BVH lies in the bottom-level buffer, in quads, and its node count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct MeshRange {
     nodes: u32,
     triangles: u32,
+    node_count: u32,
 }
 
 /// One casting instance: its world bounds and its five quads.
@@ -271,7 +286,11 @@ impl ShadowScene {
             self.skipped_meshes.push(key.clone());
             return (None, false);
         }
-        let range = MeshRange { nodes: start as u32, triangles: (start + nodes.len()) as u32 };
+        let range = MeshRange {
+            nodes: start as u32,
+            triangles: (start + nodes.len()) as u32,
+            node_count: (nodes.len() / 2) as u32,
+        };
         let mut added = nodes;
         added.extend(triangles);
         let (bytes, reallocated) = self.blas.append(device, queue, &added);
@@ -291,11 +310,13 @@ impl ShadowScene {
         }
         self.tlas_base = quads.len() as u32;
         self.tlas_nodes = nodes.len() as u32;
-        for node in &nodes {
+        let skip = skip_links(&nodes);
+        for (node, &skip) in nodes.iter().zip(&skip) {
             let pad = (node.max - node.min) * 1e-6;
             let (min_hi, min_lo) = split_f64(node.min - pad);
             let (max_hi, max_lo) = split_f64(node.max + pad);
-            quads.extend([quad(min_hi, node.index), quad(min_lo, node.count), quad(max_hi, 0), quad(max_lo, 0)]);
+            let link = if node.count > 0 { node.index } else { skip };
+            quads.extend([quad(min_hi, link), quad(min_lo, node.count), quad(max_hi, 0), quad(max_lo, 0)]);
         }
         if quads.is_empty() {
             quads.push([0; 4]);
@@ -320,7 +341,7 @@ fn caster(item: &DrawItem, range: MeshRange, mesh: &MeshData) -> Caster {
         quads: [
             quad(inverse.x_axis.as_vec3(), range.nodes),
             quad(inverse.y_axis.as_vec3(), range.triangles),
-            quad(inverse.z_axis.as_vec3(), 0),
+            quad(inverse.z_axis.as_vec3(), range.node_count),
             quad(hi, 0),
             quad(lo, 0),
         ],

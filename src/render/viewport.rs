@@ -39,6 +39,8 @@ pub struct ViewportFrame<'a> {
     pub background: glam::DVec3,
     pub lines: &'a Lines,
     pub show_light_meshes: bool,
+    /// The scene's shadow technique and quality.
+    pub shadows: crate::scene::ShadowSettings,
 }
 
 impl ViewportRenderer {
@@ -88,6 +90,7 @@ impl ViewportRenderer {
             self.targets = Some(create_targets(device, (width, height)));
         }
         let aspect = f64::from(width) / f64::from(height);
+        self.pass.set_scene_shadows(frame.shadows);
         self.pass.prepare_slots(device, queue, slots, &mut self.seen, frame.camera, aspect, frame.show_light_meshes);
         let overlay_bytes = self.overlay.prepare(device, queue, frame.camera, aspect, frame.lines);
         self.stats = self.pass.stats;

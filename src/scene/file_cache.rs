@@ -12,11 +12,13 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemState;
 
 use super::SceneSettings;
-use super::components::{Camera, EntityId, Hidden, Light, MeshComponent, Name, PhongMaterial, Transform};
+use super::components::{
+    Camera, CastsNoShadows, EntityId, Hidden, Light, MeshComponent, Name, PhongMaterial, Transform,
+};
 use super::file::{EntityFile, FORMAT_VERSION, SceneFile, entity_file};
 use super::model::{ModelNodeOf, ModelRoot};
 
-type Changed12 = Or<(
+type Changed13 = Or<(
     Changed<EntityId>,
     Changed<Name>,
     Changed<Transform>,
@@ -27,12 +29,13 @@ type Changed12 = Or<(
     Changed<Light>,
     Changed<Camera>,
     Changed<Hidden>,
+    Changed<CastsNoShadows>,
     Changed<ModelRoot>,
     Changed<ModelNodeOf>,
 )>;
 
 type Watch<'w, 's> = (
-    Query<'w, 's, Entity, Changed12>,
+    Query<'w, 's, Entity, Changed13>,
     RemovedComponents<'w, 's, EntityId>,
     RemovedComponents<'w, 's, Name>,
     RemovedComponents<'w, 's, ChildOf>,
@@ -42,6 +45,7 @@ type Watch<'w, 's> = (
     RemovedComponents<'w, 's, Camera>,
     RemovedComponents<'w, 's, Hidden>,
     RemovedComponents<'w, 's, MeshComponent>,
+    RemovedComponents<'w, 's, CastsNoShadows>,
 );
 
 /// The scene file's entries as of the last [`FileCache::refresh`].
@@ -83,10 +87,12 @@ impl FileCache {
     pub fn refresh(&mut self, world: &mut World) -> FileSnapshot {
         let mut marked: HashSet<Entity> = HashSet::new();
         {
-            let (changed, mut a, mut b, mut c, mut d, mut e, mut f, mut g, mut h, mut i) =
+            let (changed, mut a, mut b, mut c, mut d, mut e, mut f, mut g, mut h, mut i, mut j) =
                 self.watch.get_mut(world).expect("the watch has no failing parameters");
             marked.extend(changed.iter());
-            for removed in [a.read(), b.read(), c.read(), d.read(), e.read(), f.read(), g.read(), h.read(), i.read()] {
+            let removed_lists =
+                [a.read(), b.read(), c.read(), d.read(), e.read(), f.read(), g.read(), h.read(), i.read(), j.read()];
+            for removed in removed_lists {
                 marked.extend(removed);
             }
         }
