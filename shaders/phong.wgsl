@@ -58,8 +58,18 @@ struct Light {
     position_lo: vec4<f32>,
     // xyz: unit direction the light shines along; w: quadratic attenuation.
     direction: vec4<f32>,
-    // x: cos(cutoff); y: exponent f; z: 1 where the light has shadows on.
+    // x: cos(cutoff); y: exponent f; z: shadows: 0 off, 1 on (one shadow map view), 2 on (a
+    // cube of six views); w: the first shadow map view, -1 for none.
     spot: vec4<f32>,
+}
+
+// One shadow map view (src/render/shadow_maps.rs).
+struct ShadowView {
+    clip_from_origin: mat4x4<f32>,
+    // xyz: the camera's position minus the view's origin; w: 1 orthographic.
+    camera_from_origin: vec4<f32>,
+    // x: normal offset of the lookup, world units (orthographic) or per unit of distance.
+    params: vec4<f32>,
 }
 
 const LIGHT_DIRECTIONAL: f32 = 0.0;
@@ -85,6 +95,10 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 // Floats are stored as their bits.
 @group(1) @binding(0) var<storage, read> shadow_blas: array<vec4<u32>>;
 @group(1) @binding(1) var<storage, read> shadow_tlas: array<vec4<u32>>;
+// Shadow maps: the views, their depth (reverse-Z) and a comparison sampler.
+@group(1) @binding(2) var<uniform> shadow_views: array<ShadowView, 128>;
+@group(1) @binding(3) var shadow_maps: texture_depth_2d_array;
+@group(1) @binding(4) var shadow_sampler: sampler_comparison;
 
 // Pipeline specialisations (src/render/phong.rs): features the draw's material has and light
 // types the frame has. Off, their code is compiled out.
@@ -93,8 +107,11 @@ override TEXTURE: bool = true;
 override DIRECTIONAL_LIGHTS: bool = true;
 override POINT_LIGHTS: bool = true;
 override SPOT_LIGHTS: bool = true;
-// Some light has shadows on and something casts them.
+// Some light has shadows on and something casts them: exact shadow rays, or shadow maps
+// filtered over (2 PCF_RADIUS + 1)^2 taps.
 override SHADOWS: bool = false;
+override SHADOW_MAPS: bool = false;
+override PCF_RADIUS: u32 = 1u;
 
 const TEXTURE_ENABLED: u32 = 65536u;
 
@@ -399,6 +416,49 @@ fn in_shadow(kind: f32, light_position: vec3<f32>, p: vec3<f32>, n: vec3<f32>, l
     return ray_blocked(origin, light_position - origin, 1.0);
 }
 
+/// How much of a mapped light reaches camera-relative point `p` with normal `n`, 0 to 1.
+fn map_visibility(light: Light, light_position: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    if light.spot.w < 0.0 {
+        return 1.0;
+    }
+    var index = u32(light.spot.w);
+    if light.spot.z == 2.0 {
+        // Cube faces +X, -X, +Y, -Y, +Z, -Z: the one the major axis points through.
+        let v = p - light_position;
+        let a = abs(v);
+        if a.x >= a.y && a.x >= a.z {
+            index += select(1u, 0u, v.x > 0.0);
+        } else if a.y >= a.z {
+            index += select(3u, 2u, v.y > 0.0);
+        } else {
+            index += select(5u, 4u, v.z > 0.0);
+        }
+    }
+    let view = shadow_views[index];
+    let from_origin = p + view.camera_from_origin.xyz;
+    let scale = select(length(from_origin), 1.0, view.camera_from_origin.w != 0.0);
+    let clip = view.clip_from_origin * vec4<f32>(from_origin + n * (view.params.x * scale), 1.0);
+    if clip.w <= 0.0 {
+        return 1.0;
+    }
+    let ndc = clip.xyz / clip.w;
+    if abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0 || ndc.z > 1.0 {
+        return 1.0;
+    }
+    let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    let texel = 1.0 / f32(textureDimensions(shadow_maps).x);
+    let r = i32(PCF_RADIUS);
+    var lit = 0.0;
+    for (var dy = -r; dy <= r; dy++) {
+        for (var dx = -r; dx <= r; dx++) {
+            let at = uv + vec2<f32>(f32(dx), f32(dy)) * texel;
+            lit += textureSampleCompareLevel(shadow_maps, shadow_sampler, at, index, ndc.z);
+        }
+    }
+    let taps = f32((2 * r + 1) * (2 * r + 1));
+    return lit / taps;
+}
+
 /// The light sums at a point, before the surface colour (texture times vertex colour), which
 /// multiplies k_a and k_d, is applied: colour = emissive + surface * diffuse_ambient + specular.
 struct Lit {
@@ -442,11 +502,16 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
         (*lit).diffuse_ambient += radiance * o.ambient.rgb;
         return;
     }
+    // The share of the light a shadow map lets through scales its diffuse and specular terms.
+    var visible = 1.0;
+    if SHADOW_MAPS && n_dot_l > 0.0 && light.spot.z != 0.0 {
+        visible = map_visibility(light, light_position, p, n);
+    }
     if SPECULAR && n_dot_l > 0.0 {
         let r = 2.0 * n_dot_l * n - l;
-        (*lit).specular += radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
+        (*lit).specular += visible * radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
     }
-    (*lit).diffuse_ambient += radiance * (o.diffuse.rgb * max(n_dot_l, 0.0) + o.ambient.rgb);
+    (*lit).diffuse_ambient += radiance * (visible * o.diffuse.rgb * max(n_dot_l, 0.0) + o.ambient.rgb);
 }
 
 /// The light model of docs/lighting.md at one point: the lights in the object's mask, then any

@@ -106,6 +106,7 @@ impl HeadlessRenderer {
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
+        self.pass.encode_shadow_maps(device, &mut encoder);
         {
             let bg = background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -9,6 +9,7 @@ pub mod headless;
 pub mod overlay;
 pub mod phong;
 pub mod shadow;
+pub mod shadow_maps;
 pub mod viewport;
 
 /// Why the GPU renderer could not run.

@@ -23,6 +23,7 @@ use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
 use super::shadow::ShadowScene;
+use super::shadow_maps::{LightMap, MapInput, ShadowMaps, assign_maps};
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::TextureData;
 use crate::scene::components::{LightKind, Projection};
@@ -99,9 +100,11 @@ pub struct PrepareStats {
     pub slots_uploaded: u32,
     /// Bytes of shadow acceleration structure written by the last frame (part of `bytes_uploaded`).
     pub shadow_bytes_uploaded: u64,
+    /// Shadow map views rendered by the last frame.
+    pub shadow_passes: u32,
 }
 
-struct GpuMesh {
+pub(super) struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
@@ -269,8 +272,18 @@ struct PipelineKey {
     material: MaterialVariant,
     lights: LightVariant,
     shading: ShadingModel,
-    /// Shadow rays are traced (some light has shadows on and something casts them).
-    shadows: bool,
+    shadows: ShadowMode,
+}
+
+/// How a pipeline draws shadows (some light has shadows on and something casts them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+enum ShadowMode {
+    #[default]
+    None,
+    /// Shadow rays through the casters' BVHs.
+    Exact,
+    /// Shadow maps, filtered over `(2 pcf_radius + 1)^2` taps.
+    Maps { pcf_radius: u32 },
 }
 
 /// Objects drawn with one instanced draw: same mesh, same pipeline.
@@ -354,8 +367,13 @@ pub struct PhongPass {
     shadow_bind_group_layout: wgpu::BindGroupLayout,
     /// Some light has shadows on (from the last light list).
     lights_shadowed: bool,
-    /// Pipelines trace shadow rays this frame.
-    shadow_variant: bool,
+    /// How pipelines draw shadows this frame.
+    shadow_variant: ShadowMode,
+    /// Shadow maps, and the view each light's map starts at.
+    shadow_maps: ShadowMaps,
+    light_maps: Vec<LightMap>,
+    /// The technique the light buffer was last written for (`None`: no light has shadows).
+    lights_technique: Option<Option<ShadowTechnique>>,
     /// The scene's shadow settings, unless [`RenderSettings::shadows`] overrides them.
     scene_shadows: ShadowSettings,
     frustum: Option<Frustum>,
@@ -418,7 +436,36 @@ impl PhongPass {
         });
         let shadow_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("phong::shadow_bind_group_layout"),
-            entries: &[storage_entry(0), storage_entry(1)],
+            entries: &[
+                storage_entry(0),
+                storage_entry(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("phong::pipeline_layout"),
@@ -441,7 +488,8 @@ impl PhongPass {
             [&frame_buffer, &objects.buffer, &lights.buffer, &texels, &instances.buffer],
         );
         let shadow = ShadowScene::new(device);
-        let shadow_bind_group = Self::shadow_bind_group(device, &shadow_bind_group_layout, &shadow);
+        let shadow_maps = ShadowMaps::new(device);
+        let shadow_bind_group = Self::shadow_bind_group(device, &shadow_bind_group_layout, &shadow, &shadow_maps);
         Self {
             shader,
             pipeline_layout,
@@ -470,7 +518,10 @@ impl PhongPass {
             shadow_bind_group,
             shadow_bind_group_layout,
             lights_shadowed: false,
-            shadow_variant: false,
+            shadow_variant: ShadowMode::None,
+            shadow_maps,
+            light_maps: Vec::new(),
+            lights_technique: None,
             scene_shadows: ShadowSettings::default(),
             frustum: None,
             camera_position: DVec3::ZERO,
@@ -508,6 +559,7 @@ impl PhongPass {
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
         shadow: &ShadowScene,
+        maps: &ShadowMaps,
     ) -> wgpu::BindGroup {
         let [blas, tlas] = shadow.buffers();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -516,8 +568,30 @@ impl PhongPass {
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: blas.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: tlas.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: maps.views_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&maps.array_view) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&maps.sampler) },
             ],
         })
+    }
+
+    fn rebind_shadows(&mut self, device: &wgpu::Device) {
+        self.shadow_bind_group =
+            Self::shadow_bind_group(device, &self.shadow_bind_group_layout, &self.shadow, &self.shadow_maps);
+    }
+
+    /// Records the shadow map passes this frame needs (none when nothing they show changed);
+    /// call before the pass that [`PhongPass::draw`] records into.
+    pub fn encode_shadow_maps(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+        let meshes = &self.meshes;
+        self.shadow_maps.encode(device, encoder, &self.objects.buffer, |key| {
+            meshes.get(key).map(|m| (m.vertices.slice(..), m.indices.slice(..), m.index_count))
+        });
+    }
+
+    /// What the shadow maps did.
+    pub fn shadow_map_stats(&self) -> crate::render::shadow_maps::MapStats {
+        self.shadow_maps.stats
     }
 
     /// The scene's shadow settings (the viewport passes them each frame; a one-shot view
@@ -618,7 +692,7 @@ impl PhongPass {
         let frame = gpu_frame(&view.camera, view.lights.len(), aspect, [0, 0]);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
         bytes += size_of::<GpuFrame>() as u64;
-        let gpu_lights: Vec<GpuLight> = view.lights.iter().map(gpu_light).collect();
+        let gpu_lights: Vec<GpuLight> = view.lights.iter().map(|l| gpu_light(l, LightMap::None)).collect();
         let mut moved = self.lights.reserve(device, gpu_lights.len());
         bytes += self.lights.write(queue, 0, &gpu_lights);
         moved |= self.objects.reserve(device, view.draws.len());
@@ -644,7 +718,7 @@ impl PhongPass {
                 material: generic,
                 lights: everything,
                 shading: ShadingModel::PerFragment,
-                shadows: false,
+                shadows: ShadowMode::None,
             };
             if !self.pipelines.contains_key(&pipeline) {
                 let created = self.create_pipeline(device, pipeline);
@@ -663,6 +737,7 @@ impl PhongPass {
             light_evaluations: (view.draws.len() * view.lights.len()) as u64,
             slots_uploaded: view.draws.len() as u32,
             shadow_bytes_uploaded: 0,
+            shadow_passes: 0,
         };
     }
 
@@ -721,18 +796,21 @@ impl PhongPass {
         if input.lights_changed {
             self.lights_shadowed = input.lights.iter().any(|l| l.shadows);
         }
-        let exact = self.lights_shadowed && self.shadow_settings().technique == ShadowTechnique::Exact;
+        let shadow_settings = self.shadow_settings();
+        let technique = self.lights_shadowed.then_some(shadow_settings.technique);
+        let exact = technique == Some(ShadowTechnique::Exact);
+        let maps = technique == Some(ShadowTechnique::Maps);
+        let technique_changed = self.lights_technique != Some(technique);
         if self.shadow.update(device, queue, input.items, input.dirty, input.meshes, exact) {
-            self.shadow_bind_group = Self::shadow_bind_group(device, &self.shadow_bind_group_layout, &self.shadow);
+            self.rebind_shadows(device);
         }
         self.stats.shadow_bytes_uploaded = self.shadow.stats.bytes_uploaded;
         bytes += self.shadow.stats.bytes_uploaded;
-        let shadow_variant = exact && self.shadow.tlas_nodes > 0;
-        if shadow_variant != self.shadow_variant {
-            self.shadow_variant = shadow_variant;
-            self.calls_dirty = true;
+        if input.lights_changed || technique_changed {
+            self.light_maps = if maps { assign_maps(input.lights) } else { vec![LightMap::None; input.lights.len()] };
         }
-        let tlas = if shadow_variant { [self.shadow.tlas_base, self.shadow.tlas_nodes] } else { [0, 0] };
+        let tlas =
+            if exact && self.shadow.tlas_nodes > 0 { [self.shadow.tlas_base, self.shadow.tlas_nodes] } else { [0, 0] };
 
         let frame = gpu_frame(input.camera, input.lights.len(), input.aspect, tlas);
         let camera_moved = self.frame_contents != Some(frame);
@@ -752,7 +830,8 @@ impl PhongPass {
         }
         let mut recompute_all = false;
         let brightest = self.brightest_after(input);
-        if input.lights_changed || brightest != self.brightest {
+        if input.lights_changed || brightest != self.brightest || technique_changed {
+            self.lights_technique = Some(technique);
             self.brightest = brightest;
             self.reach = light_reaches(input.lights);
             self.light_variant = LightVariant {
@@ -760,7 +839,8 @@ impl PhongPass {
                 point: input.lights.iter().any(|l| l.kind == LightKind::Point),
                 spot: input.lights.iter().any(|l| matches!(l.kind, LightKind::Spot { .. })),
             };
-            let gpu_lights: Vec<GpuLight> = input.lights.iter().map(gpu_light).collect();
+            let gpu_lights: Vec<GpuLight> =
+                input.lights.iter().zip(&self.light_maps).map(|(l, &map)| gpu_light(l, map)).collect();
             let (light_bytes, lights_moved) = self.lights.update(device, queue, &gpu_lights);
             bytes += light_bytes;
             recompute_all = true;
@@ -801,6 +881,42 @@ impl PhongPass {
             for &slot in input.dirty {
                 self.update_visibility(slot as usize, input.show_light_meshes);
             }
+        }
+
+        // Shadow maps: after the objects, whose slots the depth passes read.
+        self.stats.shadow_passes = 0;
+        if maps {
+            let meshes = &self.meshes;
+            let mesh_bounds =
+                |key: &MeshKey| meshes.get(key).map_or((DVec3::ZERO, DVec3::ZERO), |m: &GpuMesh| m.bounds);
+            let map_input = MapInput {
+                items: input.items,
+                dirty: input.dirty,
+                lights: input.lights,
+                maps: &self.light_maps,
+                camera: input.camera,
+                aspect: input.aspect,
+                map_size: shadow_settings.map_size,
+                pcf: shadow_settings.pcf,
+                mesh_bounds: &mesh_bounds,
+            };
+            if self.shadow_maps.update(device, queue, &map_input) {
+                self.rebind_shadows(device);
+            }
+            self.stats.shadow_passes = self.shadow_maps.stats.passes;
+        } else if technique_changed {
+            self.shadow_maps.deactivate();
+        }
+        let shadow_variant = if exact && self.shadow.tlas_nodes > 0 {
+            ShadowMode::Exact
+        } else if maps && self.light_maps.iter().any(|m| *m != LightMap::None) {
+            ShadowMode::Maps { pcf_radius: shadow_settings.pcf / 2 }
+        } else {
+            ShadowMode::None
+        };
+        if shadow_variant != self.shadow_variant {
+            self.shadow_variant = shadow_variant;
+            self.calls_dirty = true;
         }
 
         if std::mem::take(&mut self.calls_dirty) {
@@ -1001,7 +1117,9 @@ impl PhongPass {
             ("DIRECTIONAL_LIGHTS", flag(key.lights.directional)),
             ("POINT_LIGHTS", flag(key.lights.point)),
             ("SPOT_LIGHTS", flag(key.lights.spot)),
-            ("SHADOWS", flag(key.shadows)),
+            ("SHADOWS", flag(key.shadows == ShadowMode::Exact)),
+            ("SHADOW_MAPS", flag(matches!(key.shadows, ShadowMode::Maps { .. }))),
+            ("PCF_RADIUS", if let ShadowMode::Maps { pcf_radius } = key.shadows { f64::from(pcf_radius) } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         let (vertex_entry, fragment_entry) = match key.shading {
@@ -1155,8 +1273,8 @@ pub fn gpu_object(
     }
 }
 
-/// One light's GPU data.
-pub fn gpu_light(light: &LightView) -> GpuLight {
+/// One light's GPU data, with the shadow map views it starts at (when the technique is maps).
+pub fn gpu_light(light: &LightView, map: LightMap) -> GpuLight {
     let (kind, cos, exponent) = match light.kind {
         LightKind::Directional => (LIGHT_DIRECTIONAL, 0.0, 0.0),
         LightKind::Point => (LIGHT_POINT, 0.0, 0.0),
@@ -1168,6 +1286,11 @@ pub fn gpu_light(light: &LightView) -> GpuLight {
         position_hi: hi.extend(light.constant as f32),
         position_lo: lo.extend(light.linear as f32),
         direction: light.direction.as_vec3().extend(light.quadratic as f32),
-        spot: Vec4::new(cos as f32, exponent as f32, if light.shadows { 1.0 } else { 0.0 }, 0.0),
+        spot: match (light.shadows, map) {
+            (false, _) => Vec4::new(cos as f32, exponent as f32, 0.0, -1.0),
+            (true, LightMap::None) => Vec4::new(cos as f32, exponent as f32, 1.0, -1.0),
+            (true, LightMap::Single(first)) => Vec4::new(cos as f32, exponent as f32, 1.0, first as f32),
+            (true, LightMap::Cube(first)) => Vec4::new(cos as f32, exponent as f32, 2.0, first as f32),
+        },
     }
 }

@@ -99,6 +99,7 @@ impl ViewportRenderer {
         let targets = self.targets.as_ref().expect("created above");
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewport::encoder") });
+        self.pass.encode_shadow_maps(device, &mut encoder);
         {
             let bg = frame.background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
