@@ -90,8 +90,8 @@ const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
 // triangle (leaf), and the triangle count, 0 for interior; triangles: three vec4 of corners),
 // and the casting instances (five vec4 each: the columns of local_from_world with the mesh's
 // node base, triangle base and node count in w, then the translation's high and low parts)
-// followed by the top-level BVH over them (four vec4 per node: min high and low, max high and
-// low, with the skip link or first instance and the instance count in min's w).
+// followed by the top-level BVH over them (two vec4 per node in world f32: min with the skip
+// link or first instance, max with the instance count).
 // Floats are stored as their bits.
 @group(1) @binding(0) var<storage, read> shadow_blas: array<vec4<u32>>;
 @group(1) @binding(1) var<storage, read> shadow_tlas: array<vec4<u32>>;
@@ -375,27 +375,23 @@ fn instance_blocks(k: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
 }
 
 /// Whether any casting surface meets the camera-relative ray `o + t d` with t in (0, t_max):
-/// the top-level BVH, stackless as in [`mesh_blocks`].
+/// the top-level BVH, stackless as in [`mesh_blocks`]. Its boxes are in world f32, widened on
+/// the CPU to hold the rounding of the ray's world origin computed here.
 fn ray_blocked(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
     let inv_d = safe_inverse(d);
+    let world_origin = frame.camera_position_hi.xyz + (frame.camera_position_lo.xyz + o);
     var node = 0u;
     while node < frame.counts.z {
-        let at = frame.counts.y + 4u * node;
-        let min_hi = shadow_tlas[at];
-        let min_lo = shadow_tlas[at + 1u];
-        var lo = camera_relative(min_hi, min_lo);
-        var hi = camera_relative(shadow_tlas[at + 2u], shadow_tlas[at + 3u]);
-        // The subtraction rounds: widen by a few ulps of the result.
-        let pad = max(abs(lo), abs(hi)) * 5e-7;
-        lo -= pad;
-        hi += pad;
-        let hit = ray_meets_box(lo, hi, o, inv_d, t_max);
-        if min_lo.w == 0u {
-            node = select(min_hi.w, node + 1u, hit);
+        let at = frame.counts.y + 2u * node;
+        let lo = shadow_tlas[at];
+        let hi = shadow_tlas[at + 1u];
+        let hit = ray_meets_box(floats(lo), floats(hi), world_origin, inv_d, t_max);
+        if hi.w == 0u {
+            node = select(lo.w, node + 1u, hit);
             continue;
         }
         if hit {
-            for (var k = min_hi.w; k < min_hi.w + min_lo.w; k++) {
+            for (var k = lo.w; k < lo.w + hi.w; k++) {
                 if instance_blocks(k, o, d, t_max) {
                     return true;
                 }
@@ -466,8 +462,20 @@ struct Lit {
     specular: vec3<f32>,
 }
 
-/// Adds light `i` at camera-relative point `p` with normal `n` seen along `e`.
-fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) {
+// What add_light adds: everything (no shadow rays in this pipeline); with shadow rays, first
+// the terms that need none (every ambient term, the lights without shadows), then the shadowed
+// lights' diffuse and specular terms.
+const ALL_TERMS: u32 = 0u;
+const UNSHADOWED_TERMS: u32 = 1u;
+const SHADOWED_TERMS: u32 = 2u;
+
+/// Adds light `i` at camera-relative point `p` with normal `n` seen along `e`; `stage` says which
+/// of its terms (see ALL_TERMS). For SHADOWED_TERMS, a light whose diffuse and specular terms
+/// (times `surface`) fit in what is left of `budget` is added without a shadow ray and spends it.
+fn add_light(
+    lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>,
+    stage: u32, surface: vec3<f32>, budget: ptr<function, f32>,
+) {
     let light = lights[i];
     let kind = light.color.w;
     var l: vec3<f32>;
@@ -498,8 +506,33 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
         }
     }
     let n_dot_l = dot(n, l);
-    if SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0 && in_shadow(kind, light_position, p, n, l) {
+    // A shadow ray matters only for a shadowed light lighting the side it faces.
+    let traced = SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0;
+    if stage == UNSHADOWED_TERMS {
         (*lit).diffuse_ambient += radiance * o.ambient.rgb;
+        if traced {
+            return;
+        }
+    } else if stage == SHADOWED_TERMS {
+        if !traced {
+            return;
+        }
+    }
+    var specular = vec3<f32>(0.0);
+    if SPECULAR && n_dot_l > 0.0 {
+        let r = 2.0 * n_dot_l * n - l;
+        specular = radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
+    }
+    let diffuse = radiance * o.diffuse.rgb * max(n_dot_l, 0.0);
+    if stage == SHADOWED_TERMS {
+        let most = max3(surface * diffuse + specular);
+        if most <= *budget {
+            *budget -= most;
+        } else if in_shadow(kind, light_position, p, n, l) {
+            return;
+        }
+        (*lit).specular += specular;
+        (*lit).diffuse_ambient += diffuse;
         return;
     }
     // The share of the light a shadow map lets through scales its diffuse and specular terms.
@@ -507,17 +540,33 @@ fn add_light(lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f
     if SHADOW_MAPS && n_dot_l > 0.0 && light.spot.z != 0.0 {
         visible = map_visibility(light, light_position, p, n);
     }
-    if SPECULAR && n_dot_l > 0.0 {
-        let r = 2.0 * n_dot_l * n - l;
-        (*lit).specular += visible * radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
+    (*lit).specular += visible * specular;
+    (*lit).diffuse_ambient += visible * diffuse;
+    if stage == ALL_TERMS {
+        (*lit).diffuse_ambient += radiance * o.ambient.rgb;
     }
-    (*lit).diffuse_ambient += radiance * (visible * o.diffuse.rgb * max(n_dot_l, 0.0) + o.ambient.rgb);
 }
 
-/// The light model of docs/lighting.md at one point: the lights in the object's mask, then any
-/// past the first 256.
-fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> Lit {
-    var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
+fn max3(v: vec3<f32>) -> f32 {
+    return max(v.x, max(v.y, v.z));
+}
+
+/// The linear width of one 8-bit sRGB step at linear value `v` (infinite from 1 up: clipped).
+fn srgb_step_width(v: f32) -> f32 {
+    if v >= 1.0 {
+        return 3.0e38;
+    }
+    if v <= 0.0031308 {
+        return 1.0 / (255.0 * 12.92);
+    }
+    return pow(v, 0.5833333) / 112.09;
+}
+
+/// Applies `stage` of every light in the object's mask, then of any past the first 256.
+fn add_lights(
+    lit: ptr<function, Lit>, o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>,
+    stage: u32, surface: vec3<f32>, budget: ptr<function, f32>,
+) {
     let count = frame.counts.x;
     let masked = min(count, 256u);
     for (var word = 0u; word * 32u < masked; word++) {
@@ -531,13 +580,30 @@ fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> Lit {
             let i = word * 32u + firstTrailingBit(bits);
             bits &= bits - 1u;
             if i < masked {
-                add_light(&lit, o, i, p, n, e);
+                add_light(lit, o, i, p, n, e, stage, surface, budget);
             }
         }
     }
     for (var i = 256u; i < count; i++) {
-        add_light(&lit, o, i, p, n, e);
+        add_light(lit, o, i, p, n, e, stage, surface, budget);
     }
+}
+
+/// The light model of docs/lighting.md at one point, for a surface colour `surface` (zero where
+/// it is not known yet: per vertex). With shadow rays, the light that needs none comes first:
+/// with it the point's colour is at least `lower`, and shadowed lights whose terms add up to
+/// under half an 8-bit step there (docs/lighting.md, "Skipped shadow rays") need no ray.
+fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3<f32>) -> Lit {
+    var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
+    var budget = 0.0;
+    if !SHADOWS {
+        add_lights(&lit, o, p, n, e, ALL_TERMS, surface, &budget);
+        return lit;
+    }
+    add_lights(&lit, o, p, n, e, UNSHADOWED_TERMS, surface, &budget);
+    let lower = o.emissive.rgb + surface * lit.diffuse_ambient + lit.specular;
+    budget = 0.5 * min(srgb_step_width(lower.x), min(srgb_step_width(lower.y), srgb_step_width(lower.z)));
+    add_lights(&lit, o, p, n, e, SHADOWED_TERMS, surface, &budget);
     return lit;
 }
 
@@ -580,7 +646,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         n = -n;
     }
     let p = in.camera_relative_position;
-    let lit = light_sums(o, p, n, eye_vector(p));
+    let lit = light_sums(o, p, n, eye_vector(p), surface);
     return vec4<f32>(o.emissive.rgb + surface * lit.diffuse_ambient + lit.specular, 1.0);
 }
 
@@ -604,8 +670,8 @@ fn vs_gouraud(in: VertexIn, @builtin(instance_index) instance: u32) -> GouraudOu
     let o = objects[object_index];
     let placed = place(o, in);
     let e = eye_vector(placed.position);
-    let front = light_sums(o, placed.position, placed.normal, e);
-    let back = light_sums(o, placed.position, -placed.normal, e);
+    let front = light_sums(o, placed.position, placed.normal, e, vec3<f32>(0.0));
+    let back = light_sums(o, placed.position, -placed.normal, e, vec3<f32>(0.0));
     return GouraudOut(
         placed.clip_position, object_index, in.uv, in.color,
         front.diffuse_ambient, front.specular, back.diffuse_ambient, back.specular,

@@ -19,7 +19,7 @@ use crate::scene::components::{
 use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::{SceneView, ViewOptions, find_camera};
-use crate::scene::{Scene, SceneFile};
+use crate::scene::{Scene, SceneFile, ShadowSettings, ShadowTechnique};
 
 /// Image size of every benchmark frame.
 pub const WIDTH: u32 = 640;
@@ -182,6 +182,9 @@ pub struct FrameFigures {
     pub cpu_prepare: Duration,
     pub gpu_frame: Duration,
     pub stats: PrepareStats,
+    /// Shadow map views rendered, and shadow BVH bytes uploaded, per measured frame (means).
+    pub shadow_passes: f64,
+    pub shadow_bytes: f64,
 }
 
 fn median(mut samples: Vec<Duration>) -> Duration {
@@ -200,6 +203,7 @@ fn measure(
     mut prepare: impl FnMut(&mut HeadlessRenderer, &mut Scene) -> Result<(), RenderError>,
 ) -> Result<FrameFigures, RenderError> {
     let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
+    let (mut shadow_passes, mut shadow_bytes) = (0u64, 0u64);
     let background = scene.settings().background_rgb();
     for frame in 0..frames + 3 {
         move_objects(scene, moving, frame);
@@ -212,9 +216,18 @@ fn measure(
             cpu.push(prepared);
             gpu_times.push(start.elapsed());
             stats = gpu.pass_mut().stats;
+            shadow_passes += u64::from(stats.shadow_passes);
+            shadow_bytes += stats.shadow_bytes_uploaded;
         }
     }
-    Ok(FrameFigures { cpu_prepare: median(cpu), gpu_frame: median(gpu_times), stats })
+    let n = frames.max(1) as f64;
+    Ok(FrameFigures {
+        cpu_prepare: median(cpu),
+        gpu_frame: median(gpu_times),
+        stats,
+        shadow_passes: shadow_passes as f64 / n,
+        shadow_bytes: shadow_bytes as f64 / n,
+    })
 }
 
 const ASPECT: f64 = WIDTH as f64 / HEIGHT as f64;
@@ -257,6 +270,44 @@ pub fn measure_naive(
 
 fn ms(d: Duration) -> String {
     format!("{:.3}", d.as_secs_f64() * 1e3)
+}
+
+/// The shadow techniques the benchmarks compare.
+fn shadow_techniques() -> Vec<(&'static str, Option<ShadowSettings>)> {
+    let maps = ShadowSettings { technique: ShadowTechnique::Maps, ..ShadowSettings::default() };
+    vec![("none", None), ("maps 2048, PCF 3x3", Some(maps)), ("exact", Some(ShadowSettings::default()))]
+}
+
+/// Frame cost with shadows on the grid of `objects` x `lights`, static and with 1% of the
+/// objects moving: no shadows, shadow maps and exact shadows, side by side in one run.
+pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<String, RenderError> {
+    let mut report = String::new();
+    let _ = writeln!(
+        report,
+        "| objects | lights | motion | shadows | CPU prepare (ms) | GPU frame (ms) | x unshadowed | shadow passes per frame | shadow BVH bytes per frame |"
+    );
+    let _ = writeln!(report, "|---:|---:|---|---|---:|---:|---:|---:|---:|");
+    for (motion, fraction) in [("static", 0.0), ("1% moving", 0.01)] {
+        let mut unshadowed = None;
+        for (name, shadows) in shadow_techniques() {
+            let mut scene = shadowed_grid_scene(objects, lights, 16, shadows.is_some());
+            let mut gpu = HeadlessRenderer::with_settings(RenderSettings { shadows, ..RenderSettings::default() })?;
+            let figures = measure_incremental(&mut gpu, &mut scene, fraction, frames)?;
+            let gpu_ms = figures.gpu_frame.as_secs_f64();
+            let base = *unshadowed.get_or_insert(gpu_ms);
+            let _ = writeln!(
+                report,
+                "| {objects} | {lights} | {motion} | {name} | {} | {} | {:.2}x | {:.2} | {:.0} |",
+                ms(figures.cpu_prepare),
+                ms(figures.gpu_frame),
+                gpu_ms / base.max(1e-9),
+                figures.shadow_passes,
+                figures.shadow_bytes,
+            );
+            eprintln!("bench: shadows {name}, {motion}: done");
+        }
+    }
+    Ok(report)
 }
 
 /// Relative difference in frame time below which two settings count as equally fast.

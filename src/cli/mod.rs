@@ -270,6 +270,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(Command::Bench { what: Some(BenchWhat::Editor { entities, repeats, model, json }), .. }) => {
             bench_editor_command(entities, repeats, &model, json)
         }
+        Some(Command::Bench { what: Some(BenchWhat::Shadows { objects, lights, frames }), .. }) => {
+            print!("{}", crate::bench::shadow_frames(objects, lights, frames)?);
+            Ok(())
+        }
         Some(Command::Bench { what: None, quick, write }) => bench_command(quick, write.as_deref()),
     }
 }
@@ -277,6 +281,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// What `lantern bench` measures besides frames and quality settings.
 #[derive(Subcommand, Debug)]
 pub enum BenchWhat {
+    /// Frame cost with shadows on the object grid: none, shadow maps and exact, static and with
+    /// 1% of the objects moving (shadow passes and BVH bytes per frame, GPU frame time).
+    Shadows {
+        #[arg(long, default_value_t = 10_000)]
+        objects: usize,
+        #[arg(long, default_value_t = 8)]
+        lights: usize,
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+    },
     /// The editor's edit path on a generated scene: undo and redo of a move, history memory,
     /// deleting a subtree, autosave and import frames, each beside the way it was before.
     Editor {

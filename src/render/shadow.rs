@@ -26,7 +26,7 @@ pub type Quad = [u32; 4];
 
 /// Most triangles per bottom-level leaf, and instances per top-level leaf.
 const MESH_LEAF_SIZE: usize = 4;
-const INSTANCE_LEAF_SIZE: usize = 2;
+const INSTANCE_LEAF_SIZE: usize = 1;
 
 fn quad(v: Vec3, w: u32) -> Quad {
     [v.x.to_bits(), v.y.to_bits(), v.z.to_bits(), w]
@@ -312,11 +312,9 @@ impl ShadowScene {
         self.tlas_nodes = nodes.len() as u32;
         let skip = skip_links(&nodes);
         for (node, &skip) in nodes.iter().zip(&skip) {
-            let pad = (node.max - node.min) * 1e-6;
-            let (min_hi, min_lo) = split_f64(node.min - pad);
-            let (max_hi, max_lo) = split_f64(node.max + pad);
+            let (lo, hi) = world_box(node.min, node.max);
             let link = if node.count > 0 { node.index } else { skip };
-            quads.extend([quad(min_hi, link), quad(min_lo, node.count), quad(max_hi, 0), quad(max_lo, 0)]);
+            quads.extend([quad(lo, link), quad(hi, node.count)]);
         }
         if quads.is_empty() {
             quads.push([0; 4]);
@@ -327,6 +325,15 @@ impl ShadowScene {
         self.stats.casters = casters.len() as u32;
         reallocated
     }
+}
+
+/// A top-level box in world f32, widened so it holds every point the shader may compute for a
+/// ray inside it: the shader's world position of a ray origin (the camera's high and low parts
+/// plus a camera-relative offset) is within an ulp or two of the exact one, so the box grows by
+/// 2^-20 of its coordinates' magnitude (eight ulps) and a millionth of its size.
+fn world_box(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
+    let pad = min.abs().max(max.abs()) * 2f64.powi(-20) + (max - min) * 1e-6;
+    ((min - pad).as_vec3(), (max + pad).as_vec3())
 }
 
 /// An instance's entry: world bounds, the inverse of its linear part, its translation.

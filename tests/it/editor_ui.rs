@@ -334,7 +334,10 @@ fn field_rects(harness: &Harness<'_, EditorApp>) -> Vec<(String, egui::Rect)> {
 fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("typed");
-    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    // Typing at human speed takes longer than autosave's idle time: its repaints would end
+    // `Harness::run` early. Autosave has its own tests.
+    app.state.autosave.idle = std::time::Duration::from_secs(3600);
     let mut harness = editor(app, &gpu);
     harness.run();
     harness.get_by_label("Create").click();
