@@ -26,6 +26,8 @@ enum Action {
     Cutoff(usize, u8),
     Rename(usize, u8),
     Hide(usize),
+    CastShadows(usize),
+    LightShadows(usize),
     Delete(usize),
     Duplicate(usize),
     CopyPaste(usize),
@@ -47,6 +49,8 @@ fn action() -> impl Strategy<Value = Action> {
         (pick.clone(), 1..180u8).prop_map(|(i, c)| Action::Cutoff(i, c)),
         (pick.clone(), any::<u8>()).prop_map(|(i, n)| Action::Rename(i, n)),
         pick.clone().prop_map(Action::Hide),
+        pick.clone().prop_map(Action::CastShadows),
+        pick.clone().prop_map(Action::LightShadows),
         pick.clone().prop_map(Action::Delete),
         pick.clone().prop_map(Action::Duplicate),
         pick.clone().prop_map(Action::CopyPaste),
@@ -124,6 +128,17 @@ fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
             let id = pick(i);
             let hidden = world.get::<lantern::scene::components::Hidden>(get(id)).is_some();
             Edit::Set { id, value: Property::Hidden(!hidden) }
+        }
+        Action::CastShadows(i) => {
+            let id = pick(i);
+            world.get::<lantern::scene::MeshComponent>(get(id))?;
+            let casts = world.get::<lantern::scene::components::CastsNoShadows>(get(id)).is_none();
+            Edit::Set { id, value: Property::CastsShadows(!casts) }
+        }
+        Action::LightShadows(i) => {
+            let id = pick(i);
+            let l = *world.get::<Light>(get(id))?;
+            Edit::Set { id, value: Property::Light(Light { shadows: !l.shadows, ..l }) }
         }
         Action::Delete(i) => Edit::Delete(vec![pick(i)]),
         Action::Duplicate(i) => Edit::Duplicate { ids: vec![pick(i)], offset: DVec3::X },
@@ -338,4 +353,39 @@ fn typing_a_new_name_for_the_active_camera_keeps_it_active() {
     SceneFile::from_ron_str(&text(&mut doc), "renamed live").unwrap();
     doc.undo();
     assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Camera"));
+}
+
+#[test]
+fn shadow_switches_are_one_named_step_each_and_saved() {
+    let mut doc = Document::default_scene();
+    let world = &mut doc.scene.world;
+    let find = |world: &mut bevy_ecs::world::World, name: &str| {
+        world
+            .query::<(&EntityId, &lantern::scene::components::Name)>()
+            .iter(world)
+            .find(|(_, n)| n.0 == name)
+            .unwrap()
+            .0
+            .0
+    };
+    let (cube, lamp) = (find(world, "Cube"), find(world, "Lamp"));
+    let start = text(&mut doc);
+    let summary = doc.apply(Edit::Set { id: cube, value: Property::CastsShadows(false) }).unwrap();
+    assert_eq!(summary.step.as_deref(), Some("Cast no shadows from Cube"));
+    let light = *doc.scene.world.get::<Light>(doc.entity(lamp).unwrap()).unwrap();
+    let summary = doc.apply(Edit::Set { id: lamp, value: Property::Light(Light { shadows: false, ..light }) }).unwrap();
+    assert_eq!(summary.step.as_deref(), Some("Turn shadows off for Lamp"));
+    let saved = text(&mut doc);
+    assert!(saved.contains("casts_shadows: false"), "{saved}");
+    // The scene as saved loads with the same switches.
+    let reloaded = lantern::scene::SceneFile::from_ron_str(&saved, "saved").unwrap();
+    assert_eq!(reloaded.to_ron_string(), saved);
+    let mut scene = reloaded.to_scene();
+    let view =
+        lantern::scene::view::SceneView::extract(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
+    assert_eq!(view.lights.iter().filter(|l| l.shadows).count(), 2, "the lamp's shadows are off");
+    assert_eq!(view.draws.iter().filter(|d| d.entity_id == cube && d.casts_shadows).count(), 0);
+    doc.undo();
+    doc.undo();
+    assert_eq!(text(&mut doc), start, "two undos take both back");
 }

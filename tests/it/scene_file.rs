@@ -184,3 +184,42 @@ fn hidden_entities_and_their_children_are_not_drawn_and_hidden_lights_give_no_li
     let slots = scene.world.resource::<lantern::scene::render_sync::DrawSlots>();
     assert!(slots.items.iter().flatten().any(|d| d.entity_id == 2));
 }
+
+#[test]
+fn shadows_default_off_for_lights_and_on_for_meshes_and_round_trip() {
+    use lantern::scene::view::{SceneView, ViewOptions};
+    // A file written before shadows existed: nothing casts a shadow, and saving it adds nothing.
+    let old = "(format_version: 1, entities: [\
+        (id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1))),\
+        (id: 2, mesh: Some(Primitive(shape: Cube))),\
+        (id: 3, light: Some(Point(color: (1.0, 1.0, 1.0))))])";
+    let file = SceneFile::from_ron_str(old, "old").unwrap();
+    let mut scene = file.to_scene();
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    assert!(!view.lights[0].shadows && view.draws.iter().any(|d| d.casts_shadows) && !view.has_shadows());
+    let saved = SceneFile::from_scene(&mut scene).to_ron_string();
+    assert!(!saved.contains("shadows"), "{saved}");
+    // Switched: written, and read back as written.
+    let new = old
+        .replace("Point(color: (1.0, 1.0, 1.0))", "Point(color: (1.0, 1.0, 1.0), shadows: true)")
+        .replace("(id: 2, mesh", "(id: 2, casts_shadows: false, mesh")
+        .replace(
+            "(format_version: 1,",
+            "(format_version: 1, settings: (shadows: (technique: Maps, map_size: 512, pcf: 5)),",
+        );
+    let file = SceneFile::from_ron_str(&new, "new").unwrap();
+    let mut scene = file.to_scene();
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    assert!(view.lights[0].shadows && view.draws.iter().all(|d| !d.casts_shadows));
+    assert_eq!(view.shadows.map_size, 512);
+    let saved = SceneFile::from_scene(&mut scene).to_ron_string();
+    assert_eq!(SceneFile::from_ron_str(&saved, "saved").unwrap(), file);
+}
+
+#[test]
+fn shadow_settings_out_of_range_are_refused() {
+    let with = |s: &str| format!("(format_version: 1, settings: (shadows: ({s})))");
+    assert_error(&with("map_size: 100"), &["test.lantern.ron", "map_size is 100", "256 to 4096"]);
+    assert_error(&with("pcf: 4"), &["test.lantern.ron", "pcf is 4", "1, 3 or 5"]);
+    assert_error(&with("technique: Raytraced"), &["test.lantern.ron", "Raytraced"]);
+}

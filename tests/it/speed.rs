@@ -197,3 +197,80 @@ fn undo_uploads_one_slot_and_edits_build_no_pipeline() {
     assert!(doc.undo());
     assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded as usize, ids.len());
 }
+
+fn shadow_renderer(technique: lantern::scene::ShadowTechnique) -> Option<HeadlessRenderer> {
+    crate::common::gpu()?;
+    let shadows = lantern::scene::ShadowSettings { technique, ..Default::default() };
+    Some(
+        HeadlessRenderer::with_settings(RenderSettings { shadows: Some(shadows), ..RenderSettings::default() })
+            .unwrap(),
+    )
+}
+
+/// Moves mesh entity `id` by `offset`.
+fn nudge(scene: &mut Scene, id: u64, offset: DVec3) {
+    let world = &mut scene.world;
+    let mut query = world.query_filtered::<(&EntityId, &mut Transform), With<MeshComponent>>();
+    let (_, mut transform) = query.iter_mut(world).find(|(e, _)| e.0 == id).unwrap();
+    transform.translation += offset;
+}
+
+#[test]
+fn exact_shadows_upload_nothing_for_a_static_scene_and_little_for_a_move() {
+    let Some(mut gpu) = shadow_renderer(lantern::scene::ShadowTechnique::Exact) else { return };
+    let mut scene = lantern::bench::shadowed_grid_scene(400, 8, 16, true);
+    let mut seen = SlotsSeen::default();
+    let first = frame(&mut gpu, &mut scene, &mut seen);
+    let built = gpu.pass_mut().shadow_stats();
+    assert!(built.casters >= 400, "{built:?}");
+    assert!(first.shadow_bytes_uploaded > built.blas_bytes, "{first:?}");
+    for _ in 0..3 {
+        let stats = frame(&mut gpu, &mut scene, &mut seen);
+        assert_eq!(stats.shadow_bytes_uploaded, 0, "a static scene uploads no BVH");
+        assert_eq!(stats.bytes_uploaded, 0);
+    }
+    assert_eq!(gpu.pass_mut().shadow_stats().tlas_builds, built.tlas_builds, "nor builds one");
+    // One object moves a little: its entry and the boxes above it, not the whole structure.
+    nudge(&mut scene, 20, DVec3::new(0.0, 0.01, 0.0));
+    let moved = frame(&mut gpu, &mut scene, &mut seen);
+    let tlas_bytes = first.shadow_bytes_uploaded - built.blas_bytes;
+    assert!(moved.shadow_bytes_uploaded > 0, "the move reaches the BVH");
+    assert!(moved.shadow_bytes_uploaded * 10 < tlas_bytes, "{} of {tlas_bytes} bytes", moved.shadow_bytes_uploaded);
+    assert_eq!(frame(&mut gpu, &mut scene, &mut seen).shadow_bytes_uploaded, 0);
+}
+
+#[test]
+fn without_a_shadowed_light_shadows_cost_nothing() {
+    for technique in [lantern::scene::ShadowTechnique::Exact, lantern::scene::ShadowTechnique::Maps] {
+        let Some(mut gpu) = shadow_renderer(technique) else { return };
+        let mut scene = grid_scene(400, 8, 16);
+        let mut seen = SlotsSeen::default();
+        for _ in 0..2 {
+            let stats = frame(&mut gpu, &mut scene, &mut seen);
+            assert_eq!((stats.shadow_bytes_uploaded, stats.shadow_passes), (0, 0), "{technique:?}");
+        }
+        let built = gpu.pass_mut().shadow_stats();
+        assert_eq!((built.casters, built.blas_bytes, built.tlas_builds), (0, 0, 0), "{technique:?}: nothing built");
+        assert_eq!(gpu.pass_mut().shadow_map_stats().passes_total, 0, "{technique:?}: no map drawn");
+    }
+}
+
+#[test]
+fn shadow_maps_are_drawn_again_only_where_something_changed() {
+    let Some(mut gpu) = shadow_renderer(lantern::scene::ShadowTechnique::Maps) else { return };
+    let mut scene = lantern::bench::shadowed_grid_scene(400, 8, 16, true);
+    let mut seen = SlotsSeen::default();
+    let first = frame(&mut gpu, &mut scene, &mut seen);
+    let views = gpu.pass_mut().shadow_map_stats().views;
+    assert!(views >= 8, "{views} views");
+    assert_eq!(first.shadow_passes, views, "every map is drawn once");
+    for _ in 0..3 {
+        assert_eq!(frame(&mut gpu, &mut scene, &mut seen).shadow_passes, 0, "a static scene draws no shadow pass");
+    }
+    // A caster moves: only the views that see it (before or after) are drawn again.
+    nudge(&mut scene, 20, DVec3::new(0.0, 0.01, 0.0));
+    let moved = frame(&mut gpu, &mut scene, &mut seen);
+    assert!(moved.shadow_passes > 0 && moved.shadow_passes < views, "{} of {views} views", moved.shadow_passes);
+    assert!(gpu.pass_mut().shadow_map_stats().casters_drawn < moved.shadow_passes * 400, "casters are culled per view");
+    assert_eq!(frame(&mut gpu, &mut scene, &mut seen).shadow_passes, 0);
+}

@@ -561,3 +561,42 @@ fn a_light_inside_a_closed_mesh_lights_nothing_outside() {
     }
     check_drawing(&mut gpu, "light-inside-sphere", &view, (64, 48), 0.0);
 }
+
+#[test]
+fn shadow_maps_stay_finite_at_the_edges_and_their_error_is_reported() {
+    // Shadow maps are approximate: no bound is asserted, only no NaN and a figure per case
+    // (docs/robustness.md lists them).
+    if gpu().is_none() {
+        return;
+    }
+    let maps =
+        lantern::scene::ShadowSettings { technique: lantern::scene::ShadowTechnique::Maps, ..Default::default() };
+    let far = DVec3::new(1e7, -0.37e7, 0.81e7);
+    let cases = [
+        ("scale-1e-3", shadowed_scene(1e-3, DVec3::ZERO)),
+        ("scale-1", shadowed_scene(1.0, DVec3::ZERO)),
+        ("scale-1e4", shadowed_scene(1e4, DVec3::ZERO)),
+        ("far-1e7", shadowed_scene(1.0, far)),
+        ("default-far-1e7", shadows_on(default_view_at(far))),
+    ];
+    for (name, view) in cases {
+        for pcf in [1, 3, 5] {
+            let settings = lantern::scene::ShadowSettings { pcf, ..maps };
+            let mut gpu = HeadlessRenderer::with_settings(lantern::render::phong::RenderSettings {
+                shadows: Some(settings),
+                ..Default::default()
+            })
+            .unwrap();
+            let image = gpu.render(&view, 96, 64).unwrap();
+            assert_eq!(image.non_finite_count(), 0, "{name}: NaN with shadow maps");
+            let tracer = lantern::reference::Tracer::new(&view, 96, 64);
+            let comparison = Comparison::new(&image, &tracer.render(), &tracer);
+            println!(
+                "shadow maps {name}, PCF {pcf}: max {} steps, mean {:.3}, within 1 step: {}",
+                comparison.max_error(),
+                comparison.mean_error(),
+                comparison.passes_one_step_bound()
+            );
+        }
+    }
+}
