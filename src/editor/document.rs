@@ -524,6 +524,15 @@ impl Document {
     }
 
     /// Turns an edit into ops, applying each as it goes; returns the step's label and the ids made.
+    /// Changes the scene settings as `change` says, as one op of `tx`.
+    fn set_settings(&mut self, tx: &mut Tx, change: impl FnOnce(&mut SceneSettings)) -> Result<(), EditError> {
+        let world = &mut self.scene.world;
+        let mut settings = world.resource::<SceneSettings>().clone();
+        change(&mut settings);
+        tx.run(world, Op::Settings(Box::new(settings)))?;
+        Ok(())
+    }
+
     fn lower(&mut self, edit: Edit, tx: &mut Tx) -> Result<(String, Vec<u64>), EditError> {
         match edit {
             Edit::Set { id, value } => {
@@ -539,28 +548,15 @@ impl Document {
                 Ok((self.label_for_sets(&tx.forward, &tx.inverse_in_order()), Vec::new()))
             }
             Edit::SetActiveCamera(name) => {
-                let world = &mut self.scene.world;
-                let settings =
-                    SceneSettings { active_camera: name.clone(), ..world.resource::<SceneSettings>().clone() };
-                tx.run(world, Op::Settings(Box::new(settings)))?;
+                self.set_settings(tx, |s| s.active_camera.clone_from(&name))?;
                 let label =
                     name.map_or_else(|| "Use the first camera".to_owned(), |n| format!("Make {n} the active camera"));
                 Ok((label, Vec::new()))
             }
             Edit::SetShadowSettings(shadows) => {
-                if let Some(problem) = shadows.problem() {
-                    return Err(EditError::Refused(problem));
-                }
-                let world = &mut self.scene.world;
-                let settings = SceneSettings { shadows, ..world.resource::<SceneSettings>().clone() };
-                tx.run(world, Op::Settings(Box::new(settings)))?;
-                let technique = match shadows.technique {
-                    crate::scene::ShadowTechnique::Exact => "exact shadows".to_owned(),
-                    crate::scene::ShadowTechnique::Maps => {
-                        format!("shadow maps of {} texels, PCF {}x{}", shadows.map_size, shadows.pcf, shadows.pcf)
-                    }
-                };
-                Ok((format!("Use {technique}"), Vec::new()))
+                shadows.problem().map_or(Ok(()), |problem| Err(EditError::Refused(problem)))?;
+                self.set_settings(tx, |s| s.shadows = shadows)?;
+                Ok((shadow_settings_label(&shadows), Vec::new()))
             }
             Edit::Create { kind, position } => {
                 let id = self.next_id();
@@ -1049,4 +1045,14 @@ pub fn folder_of(path: &Path) -> PathBuf {
 
 fn canonical(path: &Path) -> PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// The undo step's name for choosing `shadows`.
+fn shadow_settings_label(shadows: &crate::scene::ShadowSettings) -> String {
+    match shadows.technique {
+        crate::scene::ShadowTechnique::Exact => "Use exact shadows".to_owned(),
+        crate::scene::ShadowTechnique::Maps => {
+            format!("Use shadow maps of {} texels, PCF {}x{}", shadows.map_size, shadows.pcf, shadows.pcf)
+        }
+    }
 }

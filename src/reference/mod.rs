@@ -124,7 +124,7 @@ impl<'a> Tracer<'a> {
             .take(32)
             .collect();
         let casters = view.has_shadows().then(|| {
-            let mut triangles = world_triangles(view, |d| d.blocks_shadow_rays());
+            let mut triangles = world_triangles(view, crate::scene::view::DrawItem::blocks_shadow_rays);
             for tri in &mut triangles {
                 tri.cull_back = false;
             }

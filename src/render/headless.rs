@@ -93,6 +93,29 @@ impl HeadlessRenderer {
         background: glam::DVec3,
         read_back: bool,
     ) -> Result<Option<LinearImage>, RenderError> {
+        self.draw_frame(width, height, background, read_back, None)
+    }
+
+    /// Draws with `draw` instead of the pass (another renderer sharing the targets: the
+    /// benchmarks' naive baseline), and waits for the GPU to finish.
+    pub fn draw_other(
+        &mut self,
+        width: u32,
+        height: u32,
+        background: glam::DVec3,
+        draw: &dyn Fn(&mut wgpu::RenderPass<'_>),
+    ) -> Result<(), RenderError> {
+        self.draw_frame(width, height, background, false, Some(draw)).map(|_| ())
+    }
+
+    fn draw_frame(
+        &mut self,
+        width: u32,
+        height: u32,
+        background: glam::DVec3,
+        read_back: bool,
+        other: Option<&dyn Fn(&mut wgpu::RenderPass<'_>)>,
+    ) -> Result<Option<LinearImage>, RenderError> {
         self.check_size(width, height)?;
         if self.target.as_ref().is_none_or(|t| t.width != width || t.height != height) {
             self.target = Some(create_target(&self.context.device, width, height, self.samples));
@@ -106,7 +129,9 @@ impl HeadlessRenderer {
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
-        self.pass.encode_shadow_maps(device, &mut encoder);
+        if other.is_none() {
+            self.pass.encode_shadow_maps(device, &mut encoder);
+        }
         {
             let bg = background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -127,7 +152,10 @@ impl HeadlessRenderer {
                 }),
                 ..Default::default()
             });
-            self.pass.draw(&mut pass);
+            match other {
+                Some(draw) => draw(&mut pass),
+                None => self.pass.draw(&mut pass),
+            }
         }
         if !read_back {
             queue.submit([encoder.finish()]);

@@ -4,10 +4,12 @@
 //! nothing of egui.
 
 pub mod culling;
+pub mod gpu_buffer;
 pub mod gpu_data;
 pub mod headless;
 pub mod overlay;
 pub mod phong;
+pub mod pipelines;
 pub mod shadow;
 pub mod shadow_maps;
 pub mod viewport;

@@ -19,9 +19,11 @@ use glam::{DMat4, DVec3, Vec4};
 use wgpu::util::DeviceExt as _;
 
 use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_reaches, world_bounds};
+use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
+use super::pipelines::{Faces, LightVariant, MaterialVariant, PipelineKey, Pipelines, ShadowMode};
 use super::shadow::ShadowScene;
 use super::shadow_maps::{LightMap, MapInput, ShadowMaps, assign_maps};
 use crate::assets::mesh::{MeshData, MeshKey};
@@ -104,186 +106,12 @@ pub struct PrepareStats {
     pub shadow_passes: u32,
 }
 
-pub(super) struct GpuMesh {
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
-    bounds: (DVec3, DVec3),
-    closed: bool,
-}
-
-/// A storage buffer with a CPU copy of what it holds, so only changed elements are written.
-pub(super) struct MirroredBuffer<T> {
-    label: &'static str,
-    pub(super) buffer: wgpu::Buffer,
-    capacity: usize,
-    pub(super) contents: Vec<T>,
-}
-
-impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
-    /// Adds `values` at the end, writing only them unless the buffer must grow (then all is
-    /// written to the new one). Returns the bytes written and whether it was reallocated.
-    pub(super) fn append(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, values: &[T]) -> (u64, bool) {
-        let start = self.contents.len();
-        if start + values.len() <= self.capacity {
-            return (self.write(queue, start, values), false);
-        }
-        self.capacity = (start + values.len()).next_power_of_two();
-        self.buffer = Self::allocate(device, self.label, self.capacity);
-        self.contents.extend_from_slice(values);
-        let bytes: &[u8] = bytemuck::cast_slice(&self.contents);
-        queue.write_buffer(&self.buffer, 0, bytes);
-        (bytes.len() as u64, true)
-    }
-
-    pub(super) fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
-        Self { label, buffer: Self::allocate(device, label, capacity), capacity, contents: Vec::new() }
-    }
-
-    fn allocate(device: &wgpu::Device, label: &str, capacity: usize) -> wgpu::Buffer {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: (capacity.max(1) * size_of::<T>()) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
-    }
-
-    /// Grows the buffer to hold `len` elements; returns whether it was reallocated (its bind
-    /// group must then be rebuilt, and everything is written again).
-    fn reserve(&mut self, device: &wgpu::Device, len: usize) -> bool {
-        if len <= self.capacity {
-            return false;
-        }
-        self.capacity = len.next_power_of_two();
-        self.buffer = Self::allocate(device, self.label, self.capacity);
-        self.contents.clear();
-        true
-    }
-
-    /// Makes the buffer hold `new`, writing only runs of elements that differ. Returns the
-    /// bytes written and whether the buffer was reallocated.
-    pub(super) fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
-        let reallocated = self.reserve(device, new.len());
-        let mut bytes = 0;
-        let mut i = 0;
-        while i < new.len() {
-            if self.contents.get(i) == Some(&new[i]) {
-                i += 1;
-                continue;
-            }
-            let start = i;
-            while i < new.len() && self.contents.get(i) != Some(&new[i]) {
-                i += 1;
-            }
-            bytes += self.write(queue, start, &new[start..i]);
-        }
-        self.contents.truncate(new.len());
-        (bytes, reallocated)
-    }
-
-    /// Sets element `index` (growing the copy as needed) without writing it yet.
-    fn set(&mut self, index: usize, value: T) -> bool {
-        if self.contents.len() <= index {
-            self.contents.resize(index + 1, T::default());
-        }
-        let changed = self.contents[index] != value;
-        self.contents[index] = value;
-        changed
-    }
-
-    fn write(&mut self, queue: &wgpu::Queue, start: usize, values: &[T]) -> u64 {
-        if self.contents.len() < start + values.len() {
-            self.contents.resize(start + values.len(), T::default());
-        }
-        self.contents[start..start + values.len()].copy_from_slice(values);
-        let bytes: &[u8] = bytemuck::cast_slice(values);
-        queue.write_buffer(&self.buffer, (start * size_of::<T>()) as u64, bytes);
-        bytes.len() as u64
-    }
-
-    /// Writes the runs of `indices` (sorted) from the CPU copy.
-    fn flush(&self, queue: &wgpu::Queue, indices: &[u32]) -> u64 {
-        let mut bytes = 0;
-        let mut k = 0;
-        while k < indices.len() {
-            let start = indices[k] as usize;
-            let mut end = start + 1;
-            while k + 1 < indices.len() && indices[k + 1] as usize == end {
-                k += 1;
-                end += 1;
-            }
-            k += 1;
-            let run: &[u8] = bytemuck::cast_slice(&self.contents[start..end]);
-            queue.write_buffer(&self.buffer, (start * size_of::<T>()) as u64, run);
-            bytes += run.len() as u64;
-        }
-        bytes
-    }
-}
-
-/// Which faces a pipeline draws. Closed meshes skip their back faces (see
-/// [`MeshData::closed`]); open meshes are drawn two-sided.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum Faces {
-    TwoSided,
-    /// Closed mesh: culls faces wound clockwise on screen.
-    CullBack,
-    /// Closed mesh under a mirroring transform, whose outside is wound clockwise on screen.
-    CullFront,
-}
-
-impl Faces {
-    fn cull_mode(self) -> Option<wgpu::Face> {
-        match self {
-            Self::TwoSided => None,
-            Self::CullBack => Some(wgpu::Face::Back),
-            Self::CullFront => Some(wgpu::Face::Front),
-        }
-    }
-
-    fn for_draw(closed: bool, mirrored: bool) -> Self {
-        match (closed, mirrored) {
-            (false, _) => Self::TwoSided,
-            (true, false) => Self::CullBack,
-            (true, true) => Self::CullFront,
-        }
-    }
-}
-
-/// Material features a pipeline is specialised for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct MaterialVariant {
-    specular: bool,
-    texture: bool,
-}
-
-/// Light types present in the frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-struct LightVariant {
-    directional: bool,
-    point: bool,
-    spot: bool,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PipelineKey {
-    faces: Faces,
-    material: MaterialVariant,
-    lights: LightVariant,
-    shading: ShadingModel,
-    shadows: ShadowMode,
-}
-
-/// How a pipeline draws shadows (some light has shadows on and something casts them).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-enum ShadowMode {
-    #[default]
-    None,
-    /// Shadow rays through the casters' BVHs.
-    Exact,
-    /// Shadow maps, filtered over `(2 pcf_radius + 1)^2` taps.
-    Maps { pcf_radius: u32 },
+pub(crate) struct GpuMesh {
+    pub(crate) vertices: wgpu::Buffer,
+    pub(crate) indices: wgpu::Buffer,
+    pub(crate) index_count: u32,
+    pub(crate) bounds: (DVec3, DVec3),
+    pub(crate) closed: bool,
 }
 
 /// Objects drawn with one instanced draw: same mesh, same pipeline.
@@ -337,23 +165,19 @@ struct FrameInput<'a> {
 
 /// Renders a scene with the light model of `docs/lighting.md`.
 pub struct PhongPass {
-    shader: wgpu::ShaderModule,
-    pipeline_layout: wgpu::PipelineLayout,
-    color_format: wgpu::TextureFormat,
-    sample_count: u32,
-    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    bind_group_layout: wgpu::BindGroupLayout,
-    frame_buffer: wgpu::Buffer,
+    /// The shader, its layouts and every pipeline specialisation built so far.
+    pub(crate) pipelines: Pipelines,
+    pub(crate) frame_buffer: wgpu::Buffer,
     frame_contents: Option<GpuFrame>,
-    objects: MirroredBuffer<GpuObject>,
-    lights: MirroredBuffer<GpuLight>,
-    instances: MirroredBuffer<u32>,
+    pub(crate) objects: MirroredBuffer<GpuObject>,
+    pub(crate) lights: MirroredBuffer<GpuLight>,
+    pub(crate) instances: MirroredBuffer<u32>,
     /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
     texels: wgpu::Buffer,
-    texel_textures: Vec<Arc<TextureData>>,
-    texel_offsets: Vec<u32>,
-    bind_group: wgpu::BindGroup,
-    meshes: HashMap<MeshKey, GpuMesh>,
+    pub(crate) texel_textures: Vec<Arc<TextureData>>,
+    pub(crate) texel_offsets: Vec<u32>,
+    pub(crate) bind_group: wgpu::BindGroup,
+    pub(crate) meshes: HashMap<MeshKey, GpuMesh>,
     slots: Vec<Option<SlotState>>,
     batches: Vec<Batch>,
     batch_of: HashMap<BatchKey, u32>,
@@ -363,8 +187,7 @@ pub struct PhongPass {
     light_variant: LightVariant,
     /// Exact shadows: the casters' BVHs, and their bind group (group 1).
     shadow: ShadowScene,
-    shadow_bind_group: wgpu::BindGroup,
-    shadow_bind_group_layout: wgpu::BindGroupLayout,
+    pub(crate) shadow_bind_group: wgpu::BindGroup,
     /// Some light has shadows on (from the last light list).
     lights_shadowed: bool,
     /// How pipelines draw shadows this frame.
@@ -372,8 +195,9 @@ pub struct PhongPass {
     /// Shadow maps, and the view each light's map starts at.
     shadow_maps: ShadowMaps,
     light_maps: Vec<LightMap>,
-    /// The technique the light buffer was last written for (`None`: no light has shadows).
-    lights_technique: Option<Option<ShadowTechnique>>,
+    /// The technique the light buffer was last written for (`None`: no light has shadows; the
+    /// first frame writes the lights either way, as they are new).
+    lights_technique: Option<ShadowTechnique>,
     /// The scene's shadow settings, unless [`RenderSettings::shadows`] overrides them.
     scene_shadows: ShadowSettings,
     frustum: Option<Frustum>,
@@ -383,8 +207,6 @@ pub struct PhongPass {
     /// The last one-shot view's draws, to find what changed (see [`PhongPass::prepare`]).
     view_items: Vec<Option<DrawItem>>,
     view_lights: Vec<LightView>,
-    /// The naive path's draws: one per object, in view order (see [`PhongPass::prepare_naive`]).
-    naive_calls: Vec<(MeshKey, PipelineKey)>,
     settings: RenderSettings,
     pub stats: PrepareStats,
 }
@@ -401,77 +223,7 @@ impl PhongPass {
         sample_count: u32,
         settings: RenderSettings,
     ) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("phong::shader"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
-        let storage_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("phong::bind_group_layout"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage_entry(1),
-                storage_entry(2),
-                storage_entry(3),
-                storage_entry(4),
-            ],
-        });
-        let shadow_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("phong::shadow_bind_group_layout"),
-            entries: &[
-                storage_entry(0),
-                storage_entry(1),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2Array,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("phong::pipeline_layout"),
-            bind_group_layouts: &[Some(&bind_group_layout), Some(&shadow_bind_group_layout)],
-            immediate_size: 0,
-        });
+        let pipelines = Pipelines::new(device, color_format, sample_count);
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("phong::frame"),
             size: size_of::<GpuFrame>() as u64,
@@ -484,19 +236,15 @@ impl PhongPass {
         let texels = Self::texel_buffer(device, &[0]);
         let bind_group = Self::bind_group(
             device,
-            &bind_group_layout,
+            &pipelines.bind_group_layout,
             [&frame_buffer, &objects.buffer, &lights.buffer, &texels, &instances.buffer],
         );
         let shadow = ShadowScene::new(device);
         let shadow_maps = ShadowMaps::new(device);
-        let shadow_bind_group = Self::shadow_bind_group(device, &shadow_bind_group_layout, &shadow, &shadow_maps);
+        let shadow_bind_group =
+            Self::shadow_bind_group(device, &pipelines.shadow_bind_group_layout, &shadow, &shadow_maps);
         Self {
-            shader,
-            pipeline_layout,
-            color_format,
-            sample_count,
-            pipelines: HashMap::new(),
-            bind_group_layout,
+            pipelines,
             frame_buffer,
             frame_contents: None,
             objects,
@@ -516,7 +264,6 @@ impl PhongPass {
             light_variant: LightVariant::default(),
             shadow,
             shadow_bind_group,
-            shadow_bind_group_layout,
             lights_shadowed: false,
             shadow_variant: ShadowMode::None,
             shadow_maps,
@@ -528,7 +275,6 @@ impl PhongPass {
             calls_dirty: true,
             view_items: Vec::new(),
             view_lights: Vec::new(),
-            naive_calls: Vec::new(),
             settings,
             stats: PrepareStats::default(),
         }
@@ -577,7 +323,7 @@ impl PhongPass {
 
     fn rebind_shadows(&mut self, device: &wgpu::Device) {
         self.shadow_bind_group =
-            Self::shadow_bind_group(device, &self.shadow_bind_group_layout, &self.shadow, &self.shadow_maps);
+            Self::shadow_bind_group(device, &self.pipelines.shadow_bind_group_layout, &self.shadow, &self.shadow_maps);
     }
 
     /// Records the shadow map passes this frame needs (none when nothing they show changed);
@@ -623,7 +369,7 @@ impl PhongPass {
     /// Uploads the texels of every texture when the list changed. Returns the bytes written and
     /// whether a texture the objects already use moved in the buffer (then every object's
     /// texture offset is written again; textures only added at the end move nothing).
-    fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool, bool) {
+    pub(crate) fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool, bool) {
         let kept = self.texel_textures.len() <= textures.len()
             && textures.iter().zip(&self.texel_textures).all(|(a, b)| Arc::ptr_eq(a, b));
         if kept && textures.len() == self.texel_textures.len() {
@@ -676,71 +422,6 @@ impl PhongPass {
         self.view_lights.clone_from(&view.lights);
     }
 
-    /// The baseline a first implementation would be, kept to measure against: every object's
-    /// data written with its own `write_buffer` call every frame, one draw call per object, no
-    /// culling of objects or lights, one unspecialised pipeline per face mode.
-    pub fn prepare_naive(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, view: &SceneView, aspect: f64) {
-        let mut bytes = 0;
-        for draw in &view.draws {
-            if !self.meshes.contains_key(&draw.mesh) {
-                let gpu = upload_mesh(device, &view.meshes[&draw.mesh]);
-                bytes += gpu.vertices.size() + gpu.indices.size();
-                self.meshes.insert(draw.mesh.clone(), gpu);
-            }
-        }
-        bytes += self.update_texels(device, &view.textures).0;
-        let frame = gpu_frame(&view.camera, view.lights.len(), aspect, [0, 0]);
-        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
-        bytes += size_of::<GpuFrame>() as u64;
-        let gpu_lights: Vec<GpuLight> = view.lights.iter().map(|l| gpu_light(l, LightMap::None)).collect();
-        let mut moved = self.lights.reserve(device, gpu_lights.len());
-        bytes += self.lights.write(queue, 0, &gpu_lights);
-        moved |= self.objects.reserve(device, view.draws.len());
-        moved |= self.instances.reserve(device, view.draws.len());
-        if moved {
-            self.rebind(device);
-        }
-        let identity: Vec<u32> = (0..view.draws.len() as u32).collect();
-        if self.instances.contents != identity {
-            bytes += self.instances.write(queue, 0, &identity);
-        }
-        self.naive_calls.clear();
-        self.calls_dirty = true;
-        let everything = LightVariant { directional: true, point: true, spot: true };
-        let generic = MaterialVariant { specular: true, texture: true };
-        for (i, draw) in view.draws.iter().enumerate() {
-            let object = gpu_object(draw, &self.texel_textures, &self.texel_offsets, [u32::MAX; 8]);
-            bytes += self.objects.write(queue, i, &[object]);
-            let mesh = &self.meshes[&draw.mesh];
-            let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;
-            let pipeline = PipelineKey {
-                faces: Faces::for_draw(mesh.closed, mirrored),
-                material: generic,
-                lights: everything,
-                shading: ShadingModel::PerFragment,
-                shadows: ShadowMode::None,
-            };
-            if !self.pipelines.contains_key(&pipeline) {
-                let created = self.create_pipeline(device, pipeline);
-                self.pipelines.insert(pipeline, created);
-            }
-            self.naive_calls.push((draw.mesh.clone(), pipeline));
-        }
-        self.calls.clear();
-        self.stats = PrepareStats {
-            bytes_uploaded: bytes,
-            draw_calls: self.naive_calls.len() as u32,
-            triangles: view.triangle_count() as u64,
-            visible_objects: view.draws.len() as u32,
-            culled_objects: 0,
-            pipelines: self.pipelines.len() as u32,
-            light_evaluations: (view.draws.len() * view.lights.len()) as u64,
-            slots_uploaded: view.draws.len() as u32,
-            shadow_bytes_uploaded: 0,
-            shadow_passes: 0,
-        };
-    }
-
     /// Prepares a frame from the scene's [`DrawSlots`], uploading the slots written since
     /// `seen` and nothing else; `seen` moves on to the newest write.
     #[expect(clippy::too_many_arguments, reason = "the device, the scene's draws and the camera")]
@@ -778,8 +459,8 @@ impl PhongPass {
         );
     }
 
-    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
-        self.naive_calls.clear();
+    /// Uploads the meshes of dirty slots seen for the first time; returns the bytes written.
+    fn upload_new_meshes(&mut self, device: &wgpu::Device, input: &FrameInput<'_>) -> u64 {
         let mut bytes = 0;
         for &slot in input.dirty {
             if let Some(Some(item)) = input.items.get(slot as usize)
@@ -790,6 +471,11 @@ impl PhongPass {
                 self.meshes.insert(item.mesh.clone(), gpu);
             }
         }
+        bytes
+    }
+
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
+        let mut bytes = self.upload_new_meshes(device, input);
         let (texel_bytes, texels_rebound, texels_moved) = self.update_texels(device, input.textures);
         bytes += texel_bytes;
 
@@ -800,7 +486,7 @@ impl PhongPass {
         let technique = self.lights_shadowed.then_some(shadow_settings.technique);
         let exact = technique == Some(ShadowTechnique::Exact);
         let maps = technique == Some(ShadowTechnique::Maps);
-        let technique_changed = self.lights_technique != Some(technique);
+        let technique_changed = self.lights_technique != technique;
         if self.shadow.update(device, queue, input.items, input.dirty, input.meshes, exact) {
             self.rebind_shadows(device);
         }
@@ -831,7 +517,7 @@ impl PhongPass {
         let mut recompute_all = false;
         let brightest = self.brightest_after(input);
         if input.lights_changed || brightest != self.brightest || technique_changed {
-            self.lights_technique = Some(technique);
+            self.lights_technique = technique;
             self.brightest = brightest;
             self.reach = light_reaches(input.lights);
             self.light_variant = LightVariant {
@@ -884,6 +570,27 @@ impl PhongPass {
         }
 
         // Shadow maps: after the objects, whose slots the depth passes read.
+        self.prepare_shadow_maps(device, queue, input, technique, technique_changed);
+
+        if std::mem::take(&mut self.calls_dirty) {
+            bytes += self.build_calls(device, queue);
+        }
+        self.stats.bytes_uploaded = bytes;
+        self.stats.pipelines = self.pipelines.len() as u32;
+    }
+
+    /// Brings the shadow maps up to date (technique `Maps`) or lets them go, and picks the
+    /// pipelines' shadow variant.
+    fn prepare_shadow_maps(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        input: &FrameInput<'_>,
+        technique: Option<ShadowTechnique>,
+        technique_changed: bool,
+    ) {
+        let shadow_settings = self.shadow_settings();
+        let (exact, maps) = (technique == Some(ShadowTechnique::Exact), technique == Some(ShadowTechnique::Maps));
         self.stats.shadow_passes = 0;
         if maps {
             let meshes = &self.meshes;
@@ -918,18 +625,12 @@ impl PhongPass {
             self.shadow_variant = shadow_variant;
             self.calls_dirty = true;
         }
-
-        if std::mem::take(&mut self.calls_dirty) {
-            bytes += self.build_calls(device, queue);
-        }
-        self.stats.bytes_uploaded = bytes;
-        self.stats.pipelines = self.pipelines.len() as u32;
     }
 
-    fn rebind(&mut self, device: &wgpu::Device) {
+    pub(crate) fn rebind(&mut self, device: &wgpu::Device) {
         self.bind_group = Self::bind_group(
             device,
-            &self.bind_group_layout,
+            &self.pipelines.bind_group_layout,
             [&self.frame_buffer, &self.objects.buffer, &self.lights.buffer, &self.texels, &self.instances.buffer],
         );
     }
@@ -1067,10 +768,7 @@ impl PhongPass {
             }
         }
         for key in needed {
-            if !self.pipelines.contains_key(&key) {
-                let pipeline = self.create_pipeline(device, key);
-                self.pipelines.insert(key, pipeline);
-            }
+            self.pipelines.ensure(device, key);
         }
         let visible = instances.len() as u32;
         let total = self.slots.iter().flatten().count() as u32;
@@ -1093,81 +791,13 @@ impl PhongPass {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_bind_group(1, &self.shadow_bind_group, &[]);
         for call in &self.calls {
-            pass.set_pipeline(&self.pipelines[&call.pipeline]);
+            pass.set_pipeline(self.pipelines.get(&call.pipeline));
             let mesh = &self.meshes[&self.batches[call.batch as usize].key.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
         }
-        for (i, (mesh, pipeline)) in self.naive_calls.iter().enumerate() {
-            pass.set_pipeline(&self.pipelines[pipeline]);
-            let mesh = &self.meshes[mesh];
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, i as u32..i as u32 + 1);
-        }
         pass.pop_debug_group();
-    }
-
-    fn create_pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
-        let flag = |b: bool| if b { 1.0 } else { 0.0 };
-        let constants = [
-            ("SPECULAR", flag(key.material.specular)),
-            ("TEXTURE", flag(key.material.texture)),
-            ("DIRECTIONAL_LIGHTS", flag(key.lights.directional)),
-            ("POINT_LIGHTS", flag(key.lights.point)),
-            ("SPOT_LIGHTS", flag(key.lights.spot)),
-            ("SHADOWS", flag(key.shadows == ShadowMode::Exact)),
-            ("SHADOW_MAPS", flag(matches!(key.shadows, ShadowMode::Maps { .. }))),
-            ("PCF_RADIUS", if let ShadowMode::Maps { pcf_radius } = key.shadows { f64::from(pcf_radius) } else { 0.0 }),
-        ];
-        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-        let (vertex_entry, fragment_entry) = match key.shading {
-            ShadingModel::PerFragment => ("vs_main", "fs_main"),
-            ShadingModel::PerVertex => ("vs_gouraud", "fs_gouraud"),
-        };
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("phong::pipeline"),
-            layout: Some(&self.pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &self.shader,
-                entry_point: Some(vertex_entry),
-                compilation_options: options.clone(),
-                buffers: &[wgpu::VertexBufferLayout {
-                    array_stride: size_of::<GpuVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3],
-                }],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Always counter-clockwise, so the shader's `front_facing` means the same in every
-                // pipeline; mirrored transforms choose which face to cull instead.
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: key.faces.cull_mode(),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            }),
-            multisample: wgpu::MultisampleState { count: self.sample_count, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module: &self.shader,
-                entry_point: Some(fragment_entry),
-                compilation_options: options,
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
     }
 }
 
@@ -1179,7 +809,7 @@ fn brightness(item: &DrawItem) -> f64 {
     }
 }
 
-fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
+pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
     let vertices: Vec<GpuVertex> = (0..mesh.positions.len() as u32)
         .map(|i| GpuVertex {
             position: mesh.positions[i as usize],
@@ -1211,7 +841,7 @@ fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
 }
 
 /// The frame uniform; `tlas` is the top-level shadow BVH's first quad and node count.
-fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64, tlas: [u32; 2]) -> GpuFrame {
+pub(crate) fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64, tlas: [u32; 2]) -> GpuFrame {
     let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
     let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
     let (hi, lo) = split_f64(camera.position());

@@ -16,8 +16,8 @@ use std::collections::HashMap;
 use glam::{DMat3, DVec3, Vec3};
 
 use super::culling::world_bounds;
+use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::split_f64;
-use super::phong::MirroredBuffer;
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::scene::view::DrawItem;
 
@@ -71,7 +71,8 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
         }
         nodes.push(BuildNode { min, max, index: start as u32, count: (end - start) as u32 });
         let extent = cmax - cmin;
-        if end - start <= leaf_size || !(extent.max_element() > 0.0) {
+        // A NaN extent (never from finite boxes) also makes a leaf.
+        if end - start <= leaf_size || extent.max_element().is_nan() || extent.max_element() <= 0.0 {
             continue;
         }
         let axis = if extent.x >= extent.y && extent.x >= extent.z {
@@ -84,7 +85,7 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
         let mid = (end - start) / 2;
         let centre = |i: &u32| {
             let (lo, hi) = boxes[*i as usize];
-            (lo[axis] + hi[axis]) / 2.0
+            f64::midpoint(lo[axis], hi[axis])
         };
         order[start..end].select_nth_unstable_by(mid, |a, b| centre(a).total_cmp(&centre(b)));
         nodes[me].count = 0;
@@ -281,7 +282,7 @@ impl ShadowScene {
             tracing::warn!(
                 "mesh {key:?} is too large for the GPU's shadow buffer ({} MiB at most): it casts no shadow in \
                  the exact technique",
-                self.max_quads * size_of::<Quad>() >> 20
+                (self.max_quads * size_of::<Quad>()) >> 20
             );
             self.skipped_meshes.push(key.clone());
             return (None, false);

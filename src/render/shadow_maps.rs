@@ -17,8 +17,9 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3, Vec4};
 
 use super::culling::{Frustum, world_bounds};
+use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::split_f64;
-use super::phong::{DEPTH_FORMAT, MirroredBuffer};
+use super::phong::DEPTH_FORMAT;
 use crate::assets::mesh::MeshKey;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{CameraView, DrawItem, LightView};
@@ -354,6 +355,13 @@ impl ShadowMaps {
         let full = !self.active;
         self.active = true;
         self.pending.clear();
+        let changed_boxes = self.track_casters(input, full);
+        self.update_views(device, queue, input, &changed_boxes)
+    }
+
+    /// Brings the casters' bounds and the scene's bounds up to date; returns the boxes (before
+    /// and after) of the casters that changed: the views that see them are drawn again.
+    fn track_casters(&mut self, input: &MapInput<'_>, full: bool) -> Vec<(DVec3, DVec3)> {
         // Caster bounds: only dirty slots change; a changed caster dirties the views it was or is in.
         let mut changed_boxes: Vec<(DVec3, DVec3)> = Vec::new();
         if self.casters.len() > input.items.len() {
@@ -393,7 +401,17 @@ impl ShadowMaps {
                 })
                 .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
         }
+        changed_boxes
+    }
 
+    /// Finishes [`ShadowMaps::update`] from the casters' changed boxes.
+    fn update_views(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        input: &MapInput<'_>,
+        changed_boxes: &[(DVec3, DVec3)],
+    ) -> bool {
         let mut rebind = false;
         let layers: u32 = input.maps.iter().map(|m| m.views()).sum();
         if layers.max(1) as usize != self.layer_views.len() || input.map_size != self.size {
@@ -626,8 +644,8 @@ fn directional_view(light: &LightView, input: &MapInput<'_>, (min, max): (DVec3,
     let side = (hi.x - lo.x).max(hi.y - lo.y).max(1e-9);
     let side = 2f64.powf(side.log2().ceil());
     let texel = side / f64::from(size);
-    let centre_x = (((lo.x + hi.x) / 2.0) / texel).round() * texel;
-    let centre_y = (((lo.y + hi.y) / 2.0) / texel).round() * texel;
+    let centre_x = (f64::midpoint(lo.x, hi.x) / texel).round() * texel;
+    let centre_y = (f64::midpoint(lo.y, hi.y) / texel).round() * texel;
     let depth = (scene_hi.z - scene_lo.z).max(1e-9);
     let pad = depth * 0.01;
     // Origin on the light's side of the box, in the middle across.

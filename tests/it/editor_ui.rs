@@ -43,7 +43,10 @@ fn temp_dir(name: &str) -> PathBuf {
 fn editor(app: EditorApp, gpu: &egui_wgpu::RenderState) -> Harness<'static, EditorApp> {
     let gpu = gpu.clone();
     let renderer = egui_kittest::wgpu::WgpuTestRenderer::from_render_state(gpu.clone());
-    Harness::builder().with_size([1280.0, 1100.0]).renderer(renderer).build_ui_state(
+    // Up to 8 steps per `run`: a loaded machine (the whole suite at once, exact shadows in the
+    // default scene on a software rasteriser) makes frames slow enough for a timed repaint (a
+    // tooltip, autosave's idle timer) to fall inside one `run`.
+    Harness::builder().with_size([1280.0, 1100.0]).with_max_steps(8).renderer(renderer).build_ui_state(
         move |ui, app: &mut EditorApp| {
             app.ui(ui);
             app.render_viewport(&gpu.device, &gpu.queue, &mut gpu.renderer.write());
@@ -337,7 +340,7 @@ fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
     // Typing at human speed takes longer than autosave's idle time: its repaints would end
     // `Harness::run` early. Autosave has its own tests.
-    app.state.autosave.idle = std::time::Duration::from_secs(3600);
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     harness.get_by_label("Create").click();

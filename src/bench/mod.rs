@@ -1,6 +1,8 @@
 //! `lantern bench`: frame cost against scene size, the incremental renderer against a naive
 //! one, and run time against error for each quality setting. `docs/performance.md` is its output.
 
+pub mod naive;
+
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
@@ -251,20 +253,37 @@ pub fn measure_incremental(
     })
 }
 
-/// Frames of the naive baseline: a full extraction of the scene and one write and one draw
-/// per object, every frame.
+/// Frames of the naive baseline ([`naive::NaivePass`]): a full extraction of the scene and one
+/// write and one draw per object, every frame.
 pub fn measure_naive(
     gpu: &mut HeadlessRenderer,
     scene: &mut Scene,
     moving: f64,
     frames: usize,
 ) -> Result<FrameFigures, RenderError> {
-    measure(gpu, scene, moving, frames, |gpu, scene| {
+    let mut naive = naive::NaivePass::new(&gpu.context.device, crate::render::headless::COLOR_FORMAT);
+    let (mut cpu, mut gpu_times) = (Vec::new(), Vec::new());
+    let background = scene.settings().background_rgb();
+    for frame in 0..frames + 3 {
+        move_objects(scene, moving, frame);
+        let start = Instant::now();
         let view =
             SceneView::extract(scene, &ViewOptions::default()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
-        gpu.pass_mut().prepare_naive(&device, &queue, &view, ASPECT);
-        Ok(())
+        naive.prepare(&gpu.context.device, &gpu.context.queue, &view, ASPECT);
+        let prepared = start.elapsed();
+        let start = Instant::now();
+        gpu.draw_other(WIDTH, HEIGHT, background, &|pass| naive.draw(pass))?;
+        if frame >= 3 {
+            cpu.push(prepared);
+            gpu_times.push(start.elapsed());
+        }
+    }
+    Ok(FrameFigures {
+        cpu_prepare: median(cpu),
+        gpu_frame: median(gpu_times),
+        stats: naive.stats,
+        shadow_passes: 0.0,
+        shadow_bytes: 0.0,
     })
 }
 
@@ -326,10 +345,30 @@ pub struct QualityPoint {
     pub pareto: bool,
 }
 
-/// The quality settings measured: shading model, MSAA, the light budget and sphere tessellation.
-fn quality_settings() -> Vec<(String, RenderSettings, u32, bool)> {
+/// The quality settings measured: shading model, MSAA, the light budget, sphere tessellation
+/// and, where the scene has shadows, the shadow technique, map size and filter.
+fn quality_settings(shadows: bool) -> Vec<(String, RenderSettings, u32, bool)> {
     let base = RenderSettings::default();
-    let mut out = vec![("default (per fragment, budget 1, 64 segments)".to_owned(), base, 64, true)];
+    let label = if shadows {
+        "default (per fragment, budget 1, 64 segments, exact shadows)"
+    } else {
+        "default (per fragment, budget 1, 64 segments)"
+    };
+    let mut out = vec![(label.to_owned(), base, 64, true)];
+    if shadows {
+        for map_size in [512, 1024, 2048, 4096] {
+            for pcf in ShadowSettings::PCF_WIDTHS {
+                let shadows = ShadowSettings { technique: ShadowTechnique::Maps, map_size, pcf };
+                let filter = if pcf == 1 { "PCF off".to_owned() } else { format!("PCF {pcf}x{pcf}") };
+                out.push((
+                    format!("shadow maps {map_size}, {filter}"),
+                    RenderSettings { shadows: Some(shadows), ..base },
+                    64,
+                    false,
+                ));
+            }
+        }
+    }
     out.push(("per vertex (Gouraud)".into(), RenderSettings { shading: ShadingModel::PerVertex, ..base }, 64, false));
     out.push(("MSAA 4x".into(), RenderSettings { samples: 4, ..base }, 64, false));
     for scale in [0.0, 16.0, 256.0, 4096.0] {
@@ -377,7 +416,7 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
         // Render and compare every setting, then time them in interleaved rounds, so drift
         // (rayon's threads winding down after the reference, the CPU's clock) falls on all alike.
         let mut runs = Vec::new();
-        for (label, settings, segments, is_default) in quality_settings() {
+        for (label, settings, segments, is_default) in quality_settings(truth.has_shadows()) {
             let mut scene = quality_scene(scene_name, segments);
             let view = SceneView::extract(&mut scene, &ViewOptions::default())
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
@@ -473,6 +512,12 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
             }
         }
     }
+    let shadow_objects = if quick { 1000 } else { 10_000 };
+    let _ = writeln!(
+        report,
+        "\n### Shadows ({shadow_objects} objects, 8 lights, every light's shadows on; GPU frame in ms, wall time)\n"
+    );
+    report.push_str(&shadow_frames(shadow_objects, 8, frames.min(10))?);
     let points = measure_quality(if quick { 5 } else { 15 })?;
     let _ = writeln!(
         report,
