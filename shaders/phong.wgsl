@@ -462,19 +462,14 @@ struct Lit {
     specular: vec3<f32>,
 }
 
-// What add_light adds: everything (no shadow rays in this pipeline); with shadow rays, first
-// the terms that need none (every ambient term, the lights without shadows), then the shadowed
-// lights' diffuse and specular terms.
-const ALL_TERMS: u32 = 0u;
-const UNSHADOWED_TERMS: u32 = 1u;
-const SHADOWED_TERMS: u32 = 2u;
-
-/// Adds light `i` at camera-relative point `p` with normal `n` seen along `e`; `stage` says which
-/// of its terms (see ALL_TERMS). For SHADOWED_TERMS, a light whose diffuse and specular terms
-/// (times `surface`) fit in what is left of `budget` is added without a shadow ray and spends it.
+/// Adds light `i` at camera-relative point `p` with normal `n` seen along `e`, for a surface
+/// colour `surface` (zero where it is not known yet: per vertex). A shadowed light's ray is
+/// skipped where its diffuse and specular terms, with those skipped before (`skipped`), fit in
+/// half an 8-bit step of what the point has for certain so far (docs/lighting.md, "Skipped
+/// shadow rays"): the step only widens as more light is added, so the bound holds at the end.
 fn add_light(
     lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>,
-    stage: u32, surface: vec3<f32>, budget: ptr<function, f32>,
+    surface: vec3<f32>, skipped: ptr<function, f32>,
 ) {
     let light = lights[i];
     let kind = light.color.w;
@@ -506,34 +501,22 @@ fn add_light(
         }
     }
     let n_dot_l = dot(n, l);
-    // A shadow ray matters only for a shadowed light lighting the side it faces.
-    let traced = SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0;
-    if stage == UNSHADOWED_TERMS {
-        (*lit).diffuse_ambient += radiance * o.ambient.rgb;
-        if traced {
-            return;
-        }
-    } else if stage == SHADOWED_TERMS {
-        if !traced {
-            return;
-        }
-    }
+    (*lit).diffuse_ambient += radiance * o.ambient.rgb;
     var specular = vec3<f32>(0.0);
     if SPECULAR && n_dot_l > 0.0 {
         let r = 2.0 * n_dot_l * n - l;
         specular = radiance * o.specular.rgb * pow_safe(max(dot(r, e), 0.0), o.specular.w);
     }
     let diffuse = radiance * o.diffuse.rgb * max(n_dot_l, 0.0);
-    if stage == SHADOWED_TERMS {
+    // A shadow ray matters only for a shadowed light lighting the side the normal faces.
+    if SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0 {
         let most = max3(surface * diffuse + specular);
-        if most <= *budget {
-            *budget -= most;
+        let lower = o.emissive.rgb + surface * (*lit).diffuse_ambient + (*lit).specular;
+        if *skipped + most <= 0.5 * srgb_step_width(min(lower.x, min(lower.y, lower.z))) {
+            *skipped += most;
         } else if in_shadow(kind, light_position, p, n, l) {
             return;
         }
-        (*lit).specular += specular;
-        (*lit).diffuse_ambient += diffuse;
-        return;
     }
     // The share of the light a shadow map lets through scales its diffuse and specular terms.
     var visible = 1.0;
@@ -542,9 +525,6 @@ fn add_light(
     }
     (*lit).specular += visible * specular;
     (*lit).diffuse_ambient += visible * diffuse;
-    if stage == ALL_TERMS {
-        (*lit).diffuse_ambient += radiance * o.ambient.rgb;
-    }
 }
 
 fn max3(v: vec3<f32>) -> f32 {
@@ -562,11 +542,11 @@ fn srgb_step_width(v: f32) -> f32 {
     return pow(v, 0.5833333) / 112.09;
 }
 
-/// Applies `stage` of every light in the object's mask, then of any past the first 256.
-fn add_lights(
-    lit: ptr<function, Lit>, o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>,
-    stage: u32, surface: vec3<f32>, budget: ptr<function, f32>,
-) {
+/// The light model of docs/lighting.md at one point: the lights in the object's mask, then any
+/// past the first 256.
+fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3<f32>) -> Lit {
+    var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
+    var skipped = 0.0;
     let count = frame.counts.x;
     let masked = min(count, 256u);
     for (var word = 0u; word * 32u < masked; word++) {
@@ -580,30 +560,13 @@ fn add_lights(
             let i = word * 32u + firstTrailingBit(bits);
             bits &= bits - 1u;
             if i < masked {
-                add_light(lit, o, i, p, n, e, stage, surface, budget);
+                add_light(&lit, o, i, p, n, e, surface, &skipped);
             }
         }
     }
     for (var i = 256u; i < count; i++) {
-        add_light(lit, o, i, p, n, e, stage, surface, budget);
+        add_light(&lit, o, i, p, n, e, surface, &skipped);
     }
-}
-
-/// The light model of docs/lighting.md at one point, for a surface colour `surface` (zero where
-/// it is not known yet: per vertex). With shadow rays, the light that needs none comes first:
-/// with it the point's colour is at least `lower`, and shadowed lights whose terms add up to
-/// under half an 8-bit step there (docs/lighting.md, "Skipped shadow rays") need no ray.
-fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3<f32>) -> Lit {
-    var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
-    var budget = 0.0;
-    if !SHADOWS {
-        add_lights(&lit, o, p, n, e, ALL_TERMS, surface, &budget);
-        return lit;
-    }
-    add_lights(&lit, o, p, n, e, UNSHADOWED_TERMS, surface, &budget);
-    let lower = o.emissive.rgb + surface * lit.diffuse_ambient + lit.specular;
-    budget = 0.5 * min(srgb_step_width(lower.x), min(srgb_step_width(lower.y), srgb_step_width(lower.z)));
-    add_lights(&lit, o, p, n, e, SHADOWED_TERMS, surface, &budget);
     return lit;
 }
 
