@@ -274,3 +274,30 @@ fn shadow_maps_are_drawn_again_only_where_something_changed() {
     assert!(gpu.pass_mut().shadow_map_stats().casters_drawn < moved.shadow_passes * 400, "casters are culled per view");
     assert_eq!(frame(&mut gpu, &mut scene, &mut seen).shadow_passes, 0);
 }
+
+#[test]
+fn switching_one_light_s_shadows_off_keeps_the_others() {
+    // The incremental path (the editor's) after a light edit draws what a fresh render draws.
+    let Some(mut gpu) = gpu() else { return };
+    let file = lantern::scene::SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
+    let mut scene = file.to_scene();
+    let mut seen = SlotsSeen::default();
+    frame(&mut gpu, &mut scene, &mut seen);
+    let world = &mut scene.world;
+    let mut lights = world.query::<(&lantern::scene::components::Name, &mut lantern::scene::Light)>();
+    for (name, mut light) in lights.iter_mut(world) {
+        if name.0 == "Lamp" {
+            light.shadows = false;
+        }
+    }
+    scene.update();
+    let camera = find_camera(&mut scene, None).unwrap();
+    let slots = scene.world.resource::<DrawSlots>();
+    let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
+    gpu.pass_mut().prepare_slots(&device, &queue, slots, &mut seen, &camera, 160.0 / 90.0, true);
+    let incremental = gpu.draw_prepared(160, 90, scene.settings().background_rgb(), true).unwrap().unwrap();
+    let view = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap();
+    let fresh = HeadlessRenderer::new().unwrap().render(&view, 160, 90).unwrap();
+    assert_eq!(view.lights.iter().filter(|l| l.shadows).count(), 2);
+    assert!(incremental.pixels == fresh.pixels, "the edited scene draws as a fresh render of it");
+}
