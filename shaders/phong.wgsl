@@ -123,7 +123,8 @@ struct VertexIn {
 }
 
 struct VertexOut {
-    @builtin(position) clip_position: vec4<f32>,
+    // Invariant: the depth prepass and the shading pass compute the same depth bit for bit.
+    @builtin(position) @invariant clip_position: vec4<f32>,
     // World position relative to the camera.
     @location(0) camera_relative_position: vec3<f32>,
     @location(1) world_normal: vec3<f32>,
@@ -615,6 +616,23 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
 
 // Gouraud shading (a quality setting): the light sums at the vertices, for both sides of the
 // surface, interpolated; texture and vertex colour still per fragment.
+
+/// The depth prepass of exact shadows: depth only (the pipeline writes no colour), so the
+/// shading pass then runs its shadow rays once per pixel, for the surface that is seen. Its
+/// position is `vs_main`'s, invariant in both.
+struct DepthOut {
+    @builtin(position) @invariant clip_position: vec4<f32>,
+}
+
+@vertex
+fn vs_depth(in: VertexIn, @builtin(instance_index) instance: u32) -> DepthOut {
+    return DepthOut(place(objects[instance_slots[instance]], in).clip_position);
+}
+
+@fragment
+fn fs_depth() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.0);
+}
 
 struct GouraudOut {
     @builtin(position) clip_position: vec4<f32>,

@@ -182,7 +182,13 @@ fn move_objects(scene: &mut Scene, fraction: f64, frame: usize) {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameFigures {
     pub cpu_prepare: Duration,
+    /// GPU time of the frame's passes from timestamp queries, or the wall time where the adapter
+    /// has none (see [`FrameFigures::timestamps`]).
     pub gpu_frame: Duration,
+    /// Wall time around submit and wait.
+    pub wall_frame: Duration,
+    /// Whether `gpu_frame` came from timestamp queries.
+    pub timestamps: bool,
     pub stats: PrepareStats,
     /// Shadow map views rendered, and shadow BVH bytes uploaded, per measured frame (means).
     pub shadow_passes: f64,
@@ -195,8 +201,8 @@ fn median(mut samples: Vec<Duration>) -> Duration {
 }
 
 /// Times `frames` frames (after 3 warm-up frames) of `prepare` (the CPU preparation) and of
-/// drawing what it prepared (submit and wait: the GPU frame), moving `moving` of the objects
-/// before each.
+/// drawing what it prepared (timestamps around the passes where the adapter has them, and the
+/// wall time of submit and wait), moving `moving` of the objects before each.
 fn measure(
     gpu: &mut HeadlessRenderer,
     scene: &mut Scene,
@@ -204,9 +210,10 @@ fn measure(
     frames: usize,
     mut prepare: impl FnMut(&mut HeadlessRenderer, &mut Scene) -> Result<(), RenderError>,
 ) -> Result<FrameFigures, RenderError> {
-    let (mut cpu, mut gpu_times, mut stats) = (Vec::new(), Vec::new(), PrepareStats::default());
+    let (mut cpu, mut gpu_times, mut walls, mut stats) = (Vec::new(), Vec::new(), Vec::new(), PrepareStats::default());
     let (mut shadow_passes, mut shadow_bytes) = (0u64, 0u64);
     let background = scene.settings().background_rgb();
+    let timestamps = gpu.time_gpu();
     for frame in 0..frames + 3 {
         move_objects(scene, moving, frame);
         let start = Instant::now();
@@ -214,9 +221,11 @@ fn measure(
         let prepared = start.elapsed();
         let start = Instant::now();
         gpu.draw_prepared(WIDTH, HEIGHT, background, false)?;
+        let wall = start.elapsed();
         if frame >= 3 {
             cpu.push(prepared);
-            gpu_times.push(start.elapsed());
+            walls.push(wall);
+            gpu_times.push(gpu.last_gpu_time.unwrap_or(wall));
             stats = gpu.pass_mut().stats;
             shadow_passes += u64::from(stats.shadow_passes);
             shadow_bytes += stats.shadow_bytes_uploaded;
@@ -226,6 +235,8 @@ fn measure(
     Ok(FrameFigures {
         cpu_prepare: median(cpu),
         gpu_frame: median(gpu_times),
+        wall_frame: median(walls),
+        timestamps,
         stats,
         shadow_passes: shadow_passes as f64 / n,
         shadow_bytes: shadow_bytes as f64 / n,
@@ -262,8 +273,9 @@ pub fn measure_naive(
     frames: usize,
 ) -> Result<FrameFigures, RenderError> {
     let mut naive = naive::NaivePass::new(&gpu.context.device, crate::render::headless::COLOR_FORMAT);
-    let (mut cpu, mut gpu_times) = (Vec::new(), Vec::new());
+    let (mut cpu, mut gpu_times, mut walls) = (Vec::new(), Vec::new(), Vec::new());
     let background = scene.settings().background_rgb();
+    let timestamps = gpu.time_gpu();
     for frame in 0..frames + 3 {
         move_objects(scene, moving, frame);
         let start = Instant::now();
@@ -273,14 +285,18 @@ pub fn measure_naive(
         let prepared = start.elapsed();
         let start = Instant::now();
         gpu.draw_other(WIDTH, HEIGHT, background, &|pass| naive.draw(pass))?;
+        let wall = start.elapsed();
         if frame >= 3 {
             cpu.push(prepared);
-            gpu_times.push(start.elapsed());
+            walls.push(wall);
+            gpu_times.push(gpu.last_gpu_time.unwrap_or(wall));
         }
     }
     Ok(FrameFigures {
         cpu_prepare: median(cpu),
         gpu_frame: median(gpu_times),
+        wall_frame: median(walls),
+        timestamps,
         stats: naive.stats,
         shadow_passes: 0.0,
         shadow_bytes: 0.0,
@@ -303,9 +319,9 @@ pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<Str
     let mut report = String::new();
     let _ = writeln!(
         report,
-        "| objects | lights | motion | shadows | CPU prepare (ms) | GPU frame (ms) | x unshadowed | shadow passes per frame | shadow BVH bytes per frame |"
+        "| objects | lights | motion | shadows | CPU prepare (ms) | GPU time (ms) | x unshadowed | frame wall (ms) | shadow passes per frame | shadow BVH bytes per frame |"
     );
-    let _ = writeln!(report, "|---:|---:|---|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(report, "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|");
     for (motion, fraction) in [("static", 0.0), ("1% moving", 0.01)] {
         let mut unshadowed = None;
         for (name, shadows) in shadow_techniques() {
@@ -316,10 +332,11 @@ pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<Str
             let base = *unshadowed.get_or_insert(gpu_ms);
             let _ = writeln!(
                 report,
-                "| {objects} | {lights} | {motion} | {name} | {} | {} | {:.2}x | {:.2} | {:.0} |",
+                "| {objects} | {lights} | {motion} | {name} | {} | {} | {:.2}x | {} | {:.2} | {:.0} |",
                 ms(figures.cpu_prepare),
                 ms(figures.gpu_frame),
                 gpu_ms / base.max(1e-9),
+                ms(figures.wall_frame),
                 figures.shadow_passes,
                 figures.shadow_bytes,
             );
@@ -421,6 +438,7 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             let view = SceneView::extract(&mut scene, &ViewOptions::default())
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
             let mut gpu = HeadlessRenderer::with_settings(settings)?;
+            gpu.time_gpu();
             let image = gpu.render(&view, w, h)?;
             let comparison = Comparison::new(&image, &reference, &tracer);
             runs.push((label, is_default, gpu, view.background, comparison, Vec::new()));
@@ -429,8 +447,9 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             for (_, _, gpu, background, _, times) in &mut runs {
                 let start = Instant::now();
                 gpu.draw_prepared(w, h, *background, false)?;
+                let wall = start.elapsed();
                 if round >= 3 {
-                    times.push(start.elapsed());
+                    times.push(gpu.last_gpu_time.unwrap_or(wall));
                 }
             }
         }
@@ -468,21 +487,24 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
     let objects: &[usize] = if quick { &[1, 1000, 10_000] } else { &[1, 1000, 10_000, 100_000] };
     let lights: &[usize] = if quick { &[1, 8] } else { &[1, 8, 64, 256] };
     let frames = if quick { 8 } else { 20 };
-    let gpu_probe = HeadlessRenderer::new()?;
+    let mut gpu_probe = HeadlessRenderer::new()?;
     let adapter = gpu_probe.context.describe();
+    let gpu_time = if gpu_probe.time_gpu() {
+        "GPU time is from timestamp queries around the frame's passes (shadow maps and the main pass); frame wall is the wall time around submit and wait"
+    } else {
+        "GPU time is wall time around submit and wait (the adapter has no timestamp queries)"
+    };
     let mut report = String::new();
     let _ = writeln!(
         report,
         "Machine: {} CPU threads; GPU adapter: {adapter}.",
         std::thread::available_parallelism().map_or(1, usize::from)
     );
+    let _ =
+        writeln!(report, "Frames: {WIDTH}x{HEIGHT}, medians of {frames} frames after 3 warm-up frames. {gpu_time}.\n");
     let _ = writeln!(
         report,
-        "Frames: {WIDTH}x{HEIGHT}, medians of {frames} frames after 3 warm-up frames. GPU time is wall time around submit and wait (no timestamp queries).\n"
-    );
-    let _ = writeln!(
-        report,
-        "| objects | lights | motion | CPU prepare (ms) | GPU frame (ms) | draw calls | visible | bytes uploaded | naive CPU (ms) | naive GPU (ms) | naive draws | CPU speed-up |"
+        "| objects | lights | motion | CPU prepare (ms) | GPU time (ms) | draw calls | visible | bytes uploaded | naive CPU (ms) | naive GPU time (ms) | naive draws | CPU speed-up |"
     );
     let _ = writeln!(report, "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in objects {
@@ -513,10 +535,7 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
         }
     }
     let shadow_objects = if quick { 1000 } else { 10_000 };
-    let _ = writeln!(
-        report,
-        "\n### Shadows ({shadow_objects} objects, 8 lights, every light's shadows on; GPU frame in ms, wall time)\n"
-    );
+    let _ = writeln!(report, "\n### Shadows ({shadow_objects} objects, 8 lights, every light's shadows on)\n");
     report.push_str(&shadow_frames(shadow_objects, 8, frames.min(10))?);
     let points = measure_quality(if quick { 5 } else { 15 })?;
     let _ = writeln!(
@@ -525,7 +544,7 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
     );
     let _ = writeln!(
         report,
-        "| scene | setting | GPU frame (ms) | max error (steps) | mean error (steps) | within 1 step | Pareto front |"
+        "| scene | setting | GPU time (ms) | max error (steps) | mean error (steps) | within 1 step | Pareto front |"
     );
     let _ = writeln!(report, "|---|---|---:|---:|---:|---|---|");
     for p in &points {

@@ -6,7 +6,7 @@
 use crate::assets::mesh::MeshKey;
 use crate::render::gpu_data::{GpuFrame, GpuLight};
 use crate::render::phong::{PhongPass, PrepareStats, ShadingModel, gpu_frame, gpu_light, gpu_object, upload_mesh};
-use crate::render::pipelines::{Faces, LightVariant, MaterialVariant, PipelineKey, ShadowMode};
+use crate::render::pipelines::{DepthPass, Faces, LightVariant, MaterialVariant, PipelineKey, ShadowMode};
 use crate::render::shadow_maps::LightMap;
 use crate::scene::view::SceneView;
 
@@ -64,6 +64,7 @@ impl NaivePass {
                 lights: everything,
                 shading: ShadingModel::PerFragment,
                 shadows: ShadowMode::None,
+                depth: DepthPass::Single,
             };
             pass.pipelines.ensure(device, pipeline);
             self.calls.push((draw.mesh.clone(), pipeline));

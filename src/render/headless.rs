@@ -1,5 +1,8 @@
 //! Offscreen rendering: draw a [`SceneView`] into a linear float target and read it back.
 
+use std::time::Duration;
+
+use super::gpu_timer::GpuTimer;
 use super::phong::{DEPTH_FORMAT, PhongPass, PrepareStats};
 use super::{GpuContext, RenderError};
 use crate::image_io::LinearImage;
@@ -32,13 +35,17 @@ pub struct HeadlessRenderer {
     pass: PhongPass,
     target: Option<Target>,
     samples: u32,
+    /// Times each frame on the GPU once [`HeadlessRenderer::time_gpu`] turned it on.
+    timer: Option<GpuTimer>,
+    /// The GPU time of the last frame drawn with the timer on.
+    pub last_gpu_time: Option<Duration>,
 }
 
 impl HeadlessRenderer {
     pub fn new() -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
         let pass = PhongPass::new(&context.device, COLOR_FORMAT);
-        Ok(Self { context, pass, target: None, samples: 1 })
+        Ok(Self { context, pass, target: None, samples: 1, timer: None, last_gpu_time: None })
     }
 
     /// What the last render uploaded and drew.
@@ -60,7 +67,15 @@ impl HeadlessRenderer {
             }
         }
         let pass = PhongPass::with_settings(&context.device, format, samples, settings);
-        Ok(Self { context, pass, target: None, samples })
+        Ok(Self { context, pass, target: None, samples, timer: None, last_gpu_time: None })
+    }
+
+    /// Times every later frame with timestamp queries, from the first shadow map pass to the end
+    /// of the main pass (in [`HeadlessRenderer::last_gpu_time`]); false where the adapter has no
+    /// timestamps.
+    pub fn time_gpu(&mut self) -> bool {
+        self.timer = GpuTimer::new(&self.context.device, &self.context.queue);
+        self.timer.is_some()
     }
 
     /// The pass, to prepare frames in other ways (the benchmarks).
@@ -129,6 +144,9 @@ impl HeadlessRenderer {
         let depth_view = target.depth.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("headless::encoder") });
+        if let Some(timer) = &self.timer {
+            timer.begin(&mut encoder);
+        }
         if other.is_none() {
             self.pass.encode_shadow_maps(device, &mut encoder);
         }
@@ -157,9 +175,14 @@ impl HeadlessRenderer {
                 None => self.pass.draw(&mut pass),
             }
         }
+        if let Some(timer) = &self.timer {
+            timer.end(&mut encoder);
+        }
         if !read_back {
             queue.submit([encoder.finish()]);
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+            self.last_gpu_time =
+                self.timer.as_ref().map(|t| t.read(device)).transpose().map_err(RenderError::Readback)?;
             return Ok(None);
         }
         encoder.copy_texture_to_buffer(
@@ -205,6 +228,7 @@ impl HeadlessRenderer {
             }
         }
         target.readback.unmap();
+        self.last_gpu_time = self.timer.as_ref().map(|t| t.read(device)).transpose().map_err(RenderError::Readback)?;
         Ok(Some(LinearImage { width, height, pixels }))
     }
 }

@@ -6,6 +6,7 @@
 pub mod culling;
 pub mod gpu_buffer;
 pub mod gpu_data;
+pub mod gpu_timer;
 pub mod headless;
 pub mod overlay;
 pub mod phong;
@@ -67,6 +68,8 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lantern::device"),
             required_limits: required_limits(&adapter),
+            // Timestamps where the adapter has them (the benchmarks' GPU time); nothing else.
+            required_features: adapter.features() & gpu_timer::TIMER_FEATURES,
             ..Default::default()
         }))?;
         Ok(Self { adapter, device, queue })

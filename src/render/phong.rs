@@ -23,7 +23,7 @@ use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
-use super::pipelines::{Faces, LightVariant, MaterialVariant, PipelineKey, Pipelines, ShadowMode};
+use super::pipelines::{DepthPass, Faces, LightVariant, MaterialVariant, PipelineKey, Pipelines, ShadowMode};
 use super::shadow::ShadowScene;
 use super::shadow_maps::{LightMap, MapInput, ShadowMaps, assign_maps};
 use crate::assets::mesh::{MeshData, MeshKey};
@@ -761,8 +761,12 @@ impl PhongPass {
                     lights: self.light_variant,
                     shading: self.settings.shading,
                     shadows: self.shadow_variant,
+                    depth: DepthPass::for_frame(self.shadow_variant, self.settings.shading),
                 };
                 needed.push(pipeline);
+                if pipeline.depth == DepthPass::AfterPrepass {
+                    needed.push(pipeline.depth_only());
+                }
                 triangles += u64::from(end - start) * u64::from(self.meshes[&batch.key.mesh].index_count / 3);
                 self.calls.push(DrawCall { batch: b as u32, instances: start..end, pipeline });
             }
@@ -790,14 +794,24 @@ impl PhongPass {
         pass.push_debug_group("phong");
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_bind_group(1, &self.shadow_bind_group, &[]);
+        if self.calls.iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
+            pass.push_debug_group("depth prepass");
+            self.record_calls(pass, PipelineKey::depth_only);
+            pass.pop_debug_group();
+        }
+        self.record_calls(pass, |key| key);
+        pass.pop_debug_group();
+    }
+
+    /// Records every draw call with the pipeline `pipeline` picks for its key.
+    fn record_calls(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: impl Fn(PipelineKey) -> PipelineKey) {
         for call in &self.calls {
-            pass.set_pipeline(self.pipelines.get(&call.pipeline));
+            pass.set_pipeline(self.pipelines.get(&pipeline(call.pipeline)));
             let mesh = &self.meshes[&self.batches[call.batch as usize].key.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
         }
-        pass.pop_debug_group();
     }
 }
 

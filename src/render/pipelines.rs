@@ -58,6 +58,40 @@ pub(crate) struct PipelineKey {
     pub(crate) lights: LightVariant,
     pub(crate) shading: ShadingModel,
     pub(crate) shadows: ShadowMode,
+    pub(crate) depth: DepthPass,
+}
+
+impl PipelineKey {
+    /// The depth prepass pipeline that goes with this shading pipeline.
+    pub(crate) fn depth_only(self) -> Self {
+        Self { depth: DepthPass::Prepass, ..self }
+    }
+}
+
+/// How a pipeline uses the depth buffer. Exact shadows trace rays per fragment, so a fragment
+/// shaded and then hidden costs them in vain: there, a depth-only pass over the same draws
+/// runs first, and the shading pass shades only the fragments that pass its depth. Without
+/// exact shadows the prepass does not pay (measured on the 10k-object grid: 1.4x the frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(crate) enum DepthPass {
+    /// One pass: test and write depth while shading.
+    #[default]
+    Single,
+    /// Depth only, no colour.
+    Prepass,
+    /// Shading after the prepass: keeps the fragments at the prepass's depth, writes none.
+    AfterPrepass,
+}
+
+impl DepthPass {
+    /// Whether draws with exact shadows and this shading model get a depth prepass.
+    pub(crate) fn for_frame(shadows: ShadowMode, shading: ShadingModel) -> Self {
+        if shadows == ShadowMode::Exact && shading == ShadingModel::PerFragment {
+            Self::AfterPrepass
+        } else {
+            Self::Single
+        }
+    }
 }
 
 /// How a pipeline draws shadows (some light has shadows on and something casts them).
@@ -199,9 +233,15 @@ impl Pipelines {
             ("PCF_RADIUS", if let ShadowMode::Maps { pcf_radius } = key.shadows { f64::from(pcf_radius) } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-        let (vertex_entry, fragment_entry) = match key.shading {
-            ShadingModel::PerFragment => ("vs_main", "fs_main"),
-            ShadingModel::PerVertex => ("vs_gouraud", "fs_gouraud"),
+        let (vertex_entry, fragment_entry) = match (key.shading, key.depth) {
+            (ShadingModel::PerFragment, DepthPass::Prepass) => ("vs_depth", "fs_depth"),
+            (ShadingModel::PerFragment, _) => ("vs_main", "fs_main"),
+            (ShadingModel::PerVertex, _) => ("vs_gouraud", "fs_gouraud"),
+        };
+        let (depth_write, depth_compare, color_writes) = match key.depth {
+            DepthPass::Single => (true, wgpu::CompareFunction::Greater, wgpu::ColorWrites::ALL),
+            DepthPass::Prepass => (true, wgpu::CompareFunction::Greater, wgpu::ColorWrites::empty()),
+            DepthPass::AfterPrepass => (false, wgpu::CompareFunction::Equal, wgpu::ColorWrites::ALL),
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("phong::pipeline"),
@@ -226,8 +266,8 @@ impl Pipelines {
             },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
+                depth_write_enabled: Some(depth_write),
+                depth_compare: Some(depth_compare),
                 stencil: wgpu::StencilState::default(),
                 bias: wgpu::DepthBiasState::default(),
             }),
@@ -239,7 +279,7 @@ impl Pipelines {
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.color_format,
                     blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
+                    write_mask: color_writes,
                 })],
             }),
             multiview_mask: None,

@@ -43,9 +43,12 @@ struct BuildNode {
     count: u32,
 }
 
-/// Builds a BVH over `boxes` by splitting at the centroid median of the longest axis, so its
-/// depth is `log2(n / leaf_size) + 1` (well inside the shader's stack of 32). Returns the nodes
-/// depth first and the order of the boxes the leaves' ranges index.
+/// Builds a BVH over `boxes` by splitting at the centroid median of the longest axis. Boxes
+/// more than half as long as their node on that axis (a ground plane under a grid of objects)
+/// are split off first, into a subtree of their own: left in a median half they would widen
+/// every node on their way down to the node's whole box, and each ray would walk that path as
+/// well as its own. Returns the nodes depth first and the order of the boxes the leaves' ranges
+/// index.
 fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32>) {
     let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
     let mut nodes = Vec::with_capacity(2 * boxes.len() / leaf_size + 1);
@@ -82,12 +85,25 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
         } else {
             2
         };
-        let mid = (end - start) / 2;
+        let node_extent = max[axis] - min[axis];
+        let is_big = |i: u32| {
+            let (lo, hi) = boxes[i as usize];
+            hi[axis] - lo[axis] > 0.5 * node_extent
+        };
+        let big = order[start..end].iter().filter(|&&i| is_big(i)).count();
+        let mid = if big > 0 && big < end - start {
+            order[start..end].sort_by_key(|&i| !is_big(i));
+            big
+        } else {
+            (end - start) / 2
+        };
         let centre = |i: &u32| {
             let (lo, hi) = boxes[*i as usize];
             f64::midpoint(lo[axis], hi[axis])
         };
-        order[start..end].select_nth_unstable_by(mid, |a, b| centre(a).total_cmp(&centre(b)));
+        if big == 0 || big == end - start {
+            order[start..end].select_nth_unstable_by(mid, |a, b| centre(a).total_cmp(&centre(b)));
+        }
         nodes[me].count = 0;
         // The first child is built next (it follows its parent); the second patches `index`.
         stack.push((start + mid, end, Some(me)));
