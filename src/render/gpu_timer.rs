@@ -30,7 +30,7 @@ impl GpuTimer {
         let buffer = |label, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: 2 * wgpu::QUERY_SIZE as u64,
+                size: 2 * u64::from(wgpu::QUERY_SIZE),
                 usage,
                 mapped_at_creation: false,
             })

@@ -4,6 +4,7 @@
 //! nothing of egui.
 
 pub mod culling;
+pub(crate) mod draw_list;
 pub mod gpu_buffer;
 pub mod gpu_data;
 pub mod gpu_timer;

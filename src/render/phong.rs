@@ -12,18 +12,18 @@
 //!   for materials without specular or texture, built on first use and cached.
 
 use std::collections::HashMap;
-use std::ops::Range;
 use std::sync::Arc;
 
 use glam::{DMat4, DVec3, Vec4};
 use wgpu::util::DeviceExt as _;
 
-use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_reaches, world_bounds};
+use super::culling::Frustum;
+use super::draw_list::DrawList;
 use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
-use super::pipelines::{DepthPass, Faces, LightVariant, MaterialVariant, PipelineKey, Pipelines, ShadowMode};
+use super::pipelines::{DepthPass, LightVariant, PipelineKey, Pipelines, ShadowMode};
 use super::shadow::ShadowScene;
 use super::shadow_maps::{LightMap, MapInput, ShadowMaps, assign_maps};
 use crate::assets::mesh::{MeshData, MeshKey};
@@ -114,42 +114,6 @@ pub(crate) struct GpuMesh {
     pub(crate) closed: bool,
 }
 
-/// Objects drawn with one instanced draw: same mesh, same pipeline.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-struct BatchKey {
-    mesh: MeshKey,
-    faces: Faces,
-    material: MaterialVariant,
-}
-
-/// The slots of one batch.
-struct Batch {
-    key: BatchKey,
-    slots: Vec<u32>,
-}
-
-/// What the pass knows about a slot between frames.
-#[derive(Clone, Copy, Debug)]
-struct SlotState {
-    batch: u32,
-    index_in_batch: u32,
-    min: DVec3,
-    max: DVec3,
-    visible: bool,
-    light_mesh: bool,
-    /// Brightest channel of `k_a + k_d + k_s` (0 for unlit draws).
-    brightness: f64,
-    /// Lights its mask lets through.
-    lights: u32,
-}
-
-/// One instanced draw of the last `prepare`.
-struct DrawCall {
-    batch: u32,
-    instances: Range<u32>,
-    pipeline: PipelineKey,
-}
-
 /// Everything `prepare` reads for one frame.
 struct FrameInput<'a> {
     items: &'a [Option<DrawItem>],
@@ -178,12 +142,8 @@ pub struct PhongPass {
     pub(crate) texel_offsets: Vec<u32>,
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) meshes: HashMap<MeshKey, GpuMesh>,
-    slots: Vec<Option<SlotState>>,
-    batches: Vec<Batch>,
-    batch_of: HashMap<BatchKey, u32>,
-    calls: Vec<DrawCall>,
-    reach: Vec<LightReach>,
-    brightest: f64,
+    /// Each slot's bounds, batch and light mask, and the frame's draw calls.
+    draw_list: DrawList,
     light_variant: LightVariant,
     /// Exact shadows: the casters' BVHs, and their bind group (group 1).
     shadow: ShadowScene,
@@ -200,11 +160,7 @@ pub struct PhongPass {
     lights_technique: Option<ShadowTechnique>,
     /// The scene's shadow settings, unless [`RenderSettings::shadows`] overrides them.
     scene_shadows: ShadowSettings,
-    frustum: Option<Frustum>,
-    camera_position: DVec3,
-    /// Something the draw list depends on changed (a slot's batch, visibility or lights).
-    calls_dirty: bool,
-    /// The last one-shot view's draws, to find what changed (see [`PhongPass::prepare`]).
+    /// The last one-shot view's draws and lights, to find what changed (see [`PhongPass::prepare`]).
     view_items: Vec<Option<DrawItem>>,
     view_lights: Vec<LightView>,
     settings: RenderSettings,
@@ -255,12 +211,7 @@ impl PhongPass {
             texel_offsets: Vec::new(),
             bind_group,
             meshes: HashMap::new(),
-            slots: Vec::new(),
-            batches: Vec::new(),
-            batch_of: HashMap::new(),
-            calls: Vec::new(),
-            reach: Vec::new(),
-            brightest: 0.0,
+            draw_list: DrawList::new(),
             light_variant: LightVariant::default(),
             shadow,
             shadow_bind_group,
@@ -270,9 +221,6 @@ impl PhongPass {
             light_maps: Vec::new(),
             lights_technique: None,
             scene_shadows: ShadowSettings::default(),
-            frustum: None,
-            camera_position: DVec3::ZERO,
-            calls_dirty: true,
             view_items: Vec::new(),
             view_lights: Vec::new(),
             settings,
@@ -506,20 +454,17 @@ impl PhongPass {
             self.frame_contents = Some(frame);
             let clip = input.camera.clip_from_view(input.aspect)
                 * DMat4::from_mat3(input.camera.world_from_view_rotation().transpose());
-            self.frustum = self.settings.frustum_culling.then(|| Frustum::from_clip(&clip));
-            self.camera_position = input.camera.position();
+            let frustum = self.settings.frustum_culling.then(|| Frustum::from_clip(&clip));
+            self.draw_list.set_view(frustum, input.camera.position());
         }
 
         // Slots to recompute: the dirty ones, or all when what every mask depends on changed.
-        if self.slots.len() < input.items.len() {
-            self.slots.resize(input.items.len(), None);
-        }
+        self.draw_list.ensure_slots(input.items.len());
         let mut recompute_all = false;
-        let brightest = self.brightest_after(input);
-        if input.lights_changed || brightest != self.brightest || technique_changed {
+        let brightest = self.draw_list.brightest_after(input.items, input.dirty);
+        if input.lights_changed || brightest != self.draw_list.brightest() || technique_changed {
             self.lights_technique = technique;
-            self.brightest = brightest;
-            self.reach = light_reaches(input.lights);
+            self.draw_list.set_lights(input.lights, brightest);
             self.light_variant = LightVariant {
                 directional: input.lights.iter().any(|l| l.kind == LightKind::Directional),
                 point: input.lights.iter().any(|l| l.kind == LightKind::Point),
@@ -530,7 +475,6 @@ impl PhongPass {
             let (light_bytes, lights_moved) = self.lights.update(device, queue, &gpu_lights);
             bytes += light_bytes;
             recompute_all = true;
-            self.calls_dirty = true;
             if lights_moved {
                 self.rebind(device);
             }
@@ -551,7 +495,16 @@ impl PhongPass {
         };
         let mut written = Vec::with_capacity(work.len());
         for &slot in work {
-            if self.update_slot(slot, input.items.get(slot as usize).and_then(Option::as_ref)) || objects_moved {
+            let item = input.items.get(slot as usize).and_then(Option::as_ref);
+            let mask = self.draw_list.update_slot(slot, item, &self.meshes, self.settings.light_range_scale);
+            let changed = match (item, mask) {
+                (Some(item), Some(mask)) => {
+                    let gpu = gpu_object(item, &self.texel_textures, &self.texel_offsets, mask);
+                    self.objects.set(slot as usize, gpu)
+                }
+                _ => false,
+            };
+            if changed || objects_moved {
                 written.push(slot);
             }
         }
@@ -559,20 +512,13 @@ impl PhongPass {
         self.stats.slots_uploaded = written.len() as u32;
 
         // Visibility: everything when the camera moved, else only what changed.
-        if camera_moved || recompute_all {
-            for slot in 0..self.slots.len() {
-                self.update_visibility(slot, input.show_light_meshes);
-            }
-        } else {
-            for &slot in input.dirty {
-                self.update_visibility(slot as usize, input.show_light_meshes);
-            }
-        }
+        let all_visibility = camera_moved || recompute_all;
+        self.draw_list.update_visibility((!all_visibility).then_some(input.dirty), input.show_light_meshes);
 
         // Shadow maps: after the objects, whose slots the depth passes read.
         self.prepare_shadow_maps(device, queue, input, technique, technique_changed);
 
-        if std::mem::take(&mut self.calls_dirty) {
+        if std::mem::take(&mut self.draw_list.calls_dirty) {
             bytes += self.build_calls(device, queue);
         }
         self.stats.bytes_uploaded = bytes;
@@ -623,7 +569,7 @@ impl PhongPass {
         };
         if shadow_variant != self.shadow_variant {
             self.shadow_variant = shadow_variant;
-            self.calls_dirty = true;
+            self.draw_list.calls_dirty = true;
         }
     }
 
@@ -635,157 +581,33 @@ impl PhongPass {
         );
     }
 
-    /// The brightest material once this frame's changes are in: recomputed over every slot only
-    /// when a changed slot was or becomes the brightest.
-    fn brightest_after(&self, input: &FrameInput<'_>) -> f64 {
-        let mut needs_scan = false;
-        let mut brightest = self.brightest;
-        for &slot in input.dirty {
-            let old = self.slots.get(slot as usize).copied().flatten().map_or(0.0, |s| s.brightness);
-            let new = input.items.get(slot as usize).and_then(Option::as_ref).map_or(0.0, brightness);
-            if new > brightest {
-                brightest = new;
-            } else if old >= self.brightest && new < old {
-                needs_scan = true;
-            }
-        }
-        if needs_scan { input.items.iter().flatten().map(brightness).fold(0.0, f64::max) } else { brightest }
-    }
-
-    /// Recomputes one slot's GPU data, bounds and batch; returns whether its GPU data changed.
-    fn update_slot(&mut self, slot: u32, item: Option<&DrawItem>) -> bool {
-        let index = slot as usize;
-        let old = self.slots[index];
-        let Some(item) = item else {
-            if let Some(old) = old {
-                self.leave_batch(slot, old);
-                self.calls_dirty = true;
-            }
-            self.slots[index] = None;
-            return false;
-        };
-        let mesh = &self.meshes[&item.mesh];
-        let (min, max) = world_bounds(&item.world_from_local, mesh.bounds.0, mesh.bounds.1);
-        let mirrored = item.world_from_local.matrix3.determinant() < 0.0;
-        let material = match item.shading {
-            DrawShading::Phong { specular, texture, .. } => {
-                MaterialVariant { specular: specular.max_element() > 0.0, texture: texture.is_some() }
-            }
-            DrawShading::Unlit { .. } => MaterialVariant { specular: false, texture: false },
-        };
-        let key = BatchKey { mesh: item.mesh.clone(), faces: Faces::for_draw(mesh.closed, mirrored), material };
-        let unlit = matches!(item.shading, DrawShading::Unlit { .. });
-        let mask = if unlit {
-            [0; 8]
-        } else {
-            light_mask(&self.reach, self.brightest, HALF_STEP_LINEAR * self.settings.light_range_scale, min, max)
-        };
-        let gpu = gpu_object(item, &self.texel_textures, &self.texel_offsets, mask);
-        let batch = if let Some(&b) = self.batch_of.get(&key) {
-            b
-        } else {
-            self.batches.push(Batch { key: key.clone(), slots: Vec::new() });
-            let b = (self.batches.len() - 1) as u32;
-            self.batch_of.insert(key, b);
-            b
-        };
-        let mut state = SlotState {
-            batch,
-            index_in_batch: 0,
-            min,
-            max,
-            visible: old.is_some_and(|o| o.visible),
-            light_mesh: item.mesh.is_light_mesh(),
-            brightness: brightness(item),
-            lights: mask.iter().map(|w| w.count_ones()).sum::<u32>() + self.reach.len().saturating_sub(256) as u32,
-        };
-        if old.is_none_or(|o| o.batch != batch || o.lights != state.lights) {
-            self.calls_dirty = true;
-        }
-        match old {
-            Some(old) if old.batch == batch => state.index_in_batch = old.index_in_batch,
-            _ => {
-                if let Some(old) = old {
-                    self.leave_batch(slot, old);
-                }
-                let members = &mut self.batches[batch as usize].slots;
-                state.index_in_batch = members.len() as u32;
-                members.push(slot);
-            }
-        }
-        self.slots[index] = Some(state);
-        self.objects.set(index, gpu)
-    }
-
-    fn leave_batch(&mut self, slot: u32, state: SlotState) {
-        let members = &mut self.batches[state.batch as usize].slots;
-        let at = state.index_in_batch as usize;
-        debug_assert_eq!(members[at], slot);
-        members.swap_remove(at);
-        if let Some(&moved) = members.get(at)
-            && let Some(s) = self.slots[moved as usize].as_mut()
-        {
-            s.index_in_batch = at as u32;
-        }
-    }
-
-    fn update_visibility(&mut self, slot: usize, show_light_meshes: bool) {
-        let frustum = self.frustum;
-        let camera = self.camera_position;
-        if let Some(Some(state)) = self.slots.get_mut(slot) {
-            let visible = (show_light_meshes || !state.light_mesh)
-                && frustum.is_none_or(|f| f.intersects(state.min - camera, state.max - camera));
-            if visible != state.visible {
-                state.visible = visible;
-                self.calls_dirty = true;
-            }
-        }
-    }
-
-    /// Lists the visible slots batch by batch into the instance buffer; returns the bytes
-    /// written (none when nothing changed).
+    /// Lists the visible slots batch by batch into the instance buffer and builds the pipelines
+    /// the draw calls need; returns the bytes written (none when nothing changed).
     fn build_calls(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> u64 {
-        let mut instances: Vec<u32> = Vec::with_capacity(self.instances.contents.len());
-        self.calls.clear();
-        let mut triangles = 0u64;
-        let mut needed = Vec::new();
-        for (b, batch) in self.batches.iter().enumerate() {
-            let start = instances.len() as u32;
-            instances
-                .extend(batch.slots.iter().copied().filter(|&s| self.slots[s as usize].is_some_and(|s| s.visible)));
-            let end = instances.len() as u32;
-            if end > start {
-                let pipeline = PipelineKey {
-                    faces: batch.key.faces,
-                    material: batch.key.material,
-                    lights: self.light_variant,
-                    shading: self.settings.shading,
-                    shadows: self.shadow_variant,
-                    depth: DepthPass::for_frame(self.shadow_variant, self.settings.shading),
-                };
-                needed.push(pipeline);
-                if pipeline.depth == DepthPass::AfterPrepass {
-                    needed.push(pipeline.depth_only());
-                }
-                triangles += u64::from(end - start) * u64::from(self.meshes[&batch.key.mesh].index_count / 3);
-                self.calls.push(DrawCall { batch: b as u32, instances: start..end, pipeline });
+        let (lights, shading, shadows) = (self.light_variant, self.settings.shading, self.shadow_variant);
+        let listed = self.draw_list.list(&self.meshes, self.instances.contents.len(), |batch| PipelineKey {
+            faces: batch.faces,
+            material: batch.material,
+            lights,
+            shading,
+            shadows,
+            depth: DepthPass::for_frame(shadows, shading),
+        });
+        for call in &self.draw_list.calls {
+            self.pipelines.ensure(device, call.pipeline);
+            if call.pipeline.depth == DepthPass::AfterPrepass {
+                self.pipelines.ensure(device, call.pipeline.depth_only());
             }
         }
-        for key in needed {
-            self.pipelines.ensure(device, key);
-        }
-        let visible = instances.len() as u32;
-        let total = self.slots.iter().flatten().count() as u32;
-        self.stats.light_evaluations =
-            instances.iter().filter_map(|&s| self.slots[s as usize]).map(|s| u64::from(s.lights)).sum();
-        let (bytes, moved) = self.instances.update(device, queue, &instances);
+        self.stats.light_evaluations = listed.light_evaluations;
+        let (bytes, moved) = self.instances.update(device, queue, &listed.instances);
         if moved {
             self.rebind(device);
         }
-        self.stats.draw_calls = self.calls.len() as u32;
-        self.stats.triangles = triangles;
-        self.stats.visible_objects = visible;
-        self.stats.culled_objects = total - visible;
+        self.stats.draw_calls = self.draw_list.calls.len() as u32;
+        self.stats.triangles = listed.triangles;
+        self.stats.visible_objects = listed.visible;
+        self.stats.culled_objects = listed.total - listed.visible;
         bytes
     }
 
@@ -794,7 +616,7 @@ impl PhongPass {
         pass.push_debug_group("phong");
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_bind_group(1, &self.shadow_bind_group, &[]);
-        if self.calls.iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
+        if self.draw_list.calls.iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
             pass.push_debug_group("depth prepass");
             self.record_calls(pass, PipelineKey::depth_only);
             pass.pop_debug_group();
@@ -805,21 +627,13 @@ impl PhongPass {
 
     /// Records every draw call with the pipeline `pipeline` picks for its key.
     fn record_calls(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: impl Fn(PipelineKey) -> PipelineKey) {
-        for call in &self.calls {
+        for call in &self.draw_list.calls {
             pass.set_pipeline(self.pipelines.get(&pipeline(call.pipeline)));
-            let mesh = &self.meshes[&self.batches[call.batch as usize].key.mesh];
+            let mesh = &self.meshes[&call.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
         }
-    }
-}
-
-/// Brightest channel of `k_a + k_d + k_s`: what the light ranges are computed for.
-fn brightness(item: &DrawItem) -> f64 {
-    match item.shading {
-        DrawShading::Phong { ambient, diffuse, specular, .. } => (ambient + diffuse + specular).max_element(),
-        DrawShading::Unlit { .. } => 0.0,
     }
 }
 

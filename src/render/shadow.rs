@@ -47,17 +47,19 @@ struct BuildNode {
 /// more than half as long as their node on that axis (a ground plane under a grid of objects)
 /// are split off first, into a subtree of their own: left in a median half they would widen
 /// every node on their way down to the node's whole box, and each ray would walk that path as
-/// well as its own. Returns the nodes depth first and the order of the boxes the leaves' ranges
-/// index.
+/// well as its own. At most [`MAX_SPLIT_OFFS`] such splits lie on any path, so boxes nested in
+/// ever smaller boxes still build in `O(n log n)`. Returns the nodes depth first and the order
+/// of the boxes the leaves' ranges index.
 fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32>) {
+    const MAX_SPLIT_OFFS: u32 = 4;
     let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
     let mut nodes = Vec::with_capacity(2 * boxes.len() / leaf_size + 1);
     if boxes.is_empty() {
         return (nodes, order);
     }
-    // Explicit stack of (range, parent slot to patch with the second child).
-    let mut stack: Vec<(usize, usize, Option<usize>)> = vec![(0, boxes.len(), None)];
-    while let Some((start, end, patch)) = stack.pop() {
+    // Explicit stack of (range, parent slot to patch with the second child, split-offs left).
+    let mut stack: Vec<(usize, usize, Option<usize>, u32)> = vec![(0, boxes.len(), None, MAX_SPLIT_OFFS)];
+    while let Some((start, end, patch, split_offs)) = stack.pop() {
         let me = nodes.len();
         if let Some(parent) = patch {
             nodes[parent].index = me as u32;
@@ -90,8 +92,9 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
             let (lo, hi) = boxes[i as usize];
             hi[axis] - lo[axis] > 0.5 * node_extent
         };
-        let big = order[start..end].iter().filter(|&&i| is_big(i)).count();
-        let mid = if big > 0 && big < end - start {
+        let big = if split_offs > 0 { order[start..end].iter().filter(|&&i| is_big(i)).count() } else { 0 };
+        let split_off = big > 0 && big < end - start;
+        let mid = if split_off {
             order[start..end].sort_by_key(|&i| !is_big(i));
             big
         } else {
@@ -101,13 +104,14 @@ fn build(boxes: &[(DVec3, DVec3)], leaf_size: usize) -> (Vec<BuildNode>, Vec<u32
             let (lo, hi) = boxes[*i as usize];
             f64::midpoint(lo[axis], hi[axis])
         };
-        if big == 0 || big == end - start {
+        if !split_off {
             order[start..end].select_nth_unstable_by(mid, |a, b| centre(a).total_cmp(&centre(b)));
         }
         nodes[me].count = 0;
         // The first child is built next (it follows its parent); the second patches `index`.
-        stack.push((start + mid, end, Some(me)));
-        stack.push((start, start + mid, None));
+        let left = split_offs - u32::from(split_off);
+        stack.push((start + mid, end, Some(me), left));
+        stack.push((start, start + mid, None, left));
     }
     (nodes, order)
 }
@@ -410,5 +414,43 @@ mod tests {
         }
         assert_eq!(seen, 1000);
         assert!(deepest <= 11, "depth {deepest}");
+    }
+
+    #[test]
+    fn a_box_spanning_the_others_gets_its_own_leaf_under_the_root() {
+        // A ground plane under a 20 x 20 grid of unit boxes: its leaf is the root's first child.
+        let mut boxes = vec![(DVec3::new(-1.0, -0.01, -1.0), DVec3::new(41.0, 0.0, 41.0))];
+        for i in 0..400 {
+            let c = DVec3::new(f64::from(i % 20) * 2.0, 0.0, f64::from(i / 20) * 2.0);
+            boxes.push((c, c + DVec3::ONE));
+        }
+        let (nodes, order) = build(&boxes, 1);
+        assert_eq!(nodes[0].count, 0);
+        assert_eq!((nodes[1].count, order[nodes[1].index as usize]), (1, 0));
+        // The rest are split at medians below the second child: no node there holds the plane.
+        let second = nodes[0].index as usize;
+        assert!(nodes[second].max.x <= 40.0 && nodes[second].min.x >= 0.0);
+    }
+
+    #[test]
+    fn boxes_nested_in_ever_smaller_boxes_build_shallow() {
+        // Each box half the size of the one before: only a few are split off one by one.
+        let boxes: Vec<(DVec3, DVec3)> = (0..2000)
+            .map(|i| {
+                let half = 0.5f64.powi(i % 60) * (1.0 + f64::from(i) * 1e-3);
+                (DVec3::splat(-half), DVec3::splat(half))
+            })
+            .collect();
+        let (nodes, _) = build(&boxes, 1);
+        let mut stack = vec![(0usize, 1usize)];
+        let mut deepest = 0;
+        while let Some((i, depth)) = stack.pop() {
+            deepest = deepest.max(depth);
+            if nodes[i].count == 0 {
+                stack.push((i + 1, depth + 1));
+                stack.push((nodes[i].index as usize, depth + 1));
+            }
+        }
+        assert!(deepest <= 12 + 4, "depth {deepest}");
     }
 }
