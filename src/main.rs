@@ -13,7 +13,7 @@ fn main() -> std::process::ExitCode {
     match lantern::cli::run(lantern::cli::Args::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", lantern::cli::error_message(&error));
             std::process::ExitCode::FAILURE
         }
     }

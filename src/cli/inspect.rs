@@ -88,28 +88,32 @@ fn entity_json(world: &World, entity: Entity, library: &mut MeshLibrary) -> Valu
     Value::Object(out)
 }
 
-/// Entities below `at` (roots for `None`), each with its children.
-fn tree(
-    world: &World,
-    at: Option<Entity>,
-    children: &HashMap<Option<Entity>, Vec<Entity>>,
-    library: &mut MeshLibrary,
-) -> Vec<Value> {
-    children
-        .get(&at)
-        .map(|list| {
-            list.iter()
-                .map(|&e| {
-                    let mut v = entity_json(world, e, library);
-                    let kids = tree(world, Some(e), children, library);
-                    if !kids.is_empty() {
-                        v["children"] = Value::Array(kids);
-                    }
-                    v
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+/// The entities in depth-first order, each with its depth, walked with an explicit stack.
+fn depth_first(children: &HashMap<Option<Entity>, Vec<Entity>>) -> Vec<(Entity, usize)> {
+    let mut order = Vec::new();
+    let mut stack: Vec<(Entity, usize)> =
+        children.get(&None).map(|roots| roots.iter().rev().map(|&e| (e, 0)).collect()).unwrap_or_default();
+    while let Some((entity, depth)) = stack.pop() {
+        order.push((entity, depth));
+        if let Some(kids) = children.get(&Some(entity)) {
+            stack.extend(kids.iter().rev().map(|&k| (k, depth + 1)));
+        }
+    }
+    order
+}
+
+/// The root entities, each with its children, built bottom up (no recursion, so a chain of any
+/// depth is fine here).
+fn tree(world: &World, children: &HashMap<Option<Entity>, Vec<Entity>>, library: &mut MeshLibrary) -> Vec<Value> {
+    let mut built: HashMap<Entity, Value> = HashMap::new();
+    for &(entity, _) in depth_first(children).iter().rev() {
+        let mut v = entity_json(world, entity, library);
+        if let Some(kids) = children.get(&Some(entity)) {
+            v["children"] = Value::Array(kids.iter().filter_map(|k| built.remove(k)).collect());
+        }
+        built.insert(entity, v);
+    }
+    children.get(&None).map(|roots| roots.iter().filter_map(|r| built.remove(r)).collect()).unwrap_or_default()
 }
 
 /// The whole report.
@@ -127,7 +131,7 @@ pub fn report(path: &Path, scene: &mut Scene) -> Value {
         children.entry(*parent).or_default().push(*e);
     }
     let mut library = std::mem::take(&mut *world.resource_mut::<MeshLibrary>());
-    let entities = tree(world, None, &children, &mut library);
+    let entities = tree(world, &children, &mut library);
     *world.resource_mut::<MeshLibrary>() = library;
     let lights = world.query::<&Light>().iter(world).count();
     let cameras = world.query::<&Camera>().iter(world).count();
@@ -144,8 +148,23 @@ pub fn report(path: &Path, scene: &mut Scene) -> Value {
     })
 }
 
-fn print_tree(entities: &[Value], depth: usize) {
-    for e in entities {
+/// `text` with control characters (terminal escape sequences among them) written as `\u{1b}`,
+/// so a name in a file cannot drive the terminal it is printed on.
+pub fn printable(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn print_tree(roots: &[Value]) {
+    let mut stack: Vec<(&Value, usize)> = roots.iter().rev().map(|e| (e, 0)).collect();
+    while let Some((e, depth)) = stack.pop() {
         let mut line =
             format!("{:indent$}- {} (id {})", "", e["name"].as_str().unwrap_or(""), e["id"], indent = depth * 2);
         if let Some(key) = e["model_node"].as_str() {
@@ -175,9 +194,9 @@ fn print_tree(entities: &[Value], depth: usize) {
         if let Some(c) = e.get("camera") {
             let _ = write!(line, " camera {c}");
         }
-        println!("{line}");
+        println!("{}", printable(&line));
         if let Some(kids) = e["children"].as_array() {
-            print_tree(kids, depth + 1);
+            stack.extend(kids.iter().rev().map(|k| (k, depth + 1)));
         }
     }
 }
@@ -192,13 +211,51 @@ pub fn run(path: &Path, json_output: bool, import: crate::import::ImportOptions)
         context.import = import;
         SceneFile::load(path)?.to_scene_with(&mut context)
     };
-    let report = report(path, &mut scene);
+    // The report nests children in their parents, and serde_json writes (and drops) nesting
+    // recursively: the report is made on a thread whose stack fits the scene's depth.
+    let depth = tree_depth(&mut scene);
+    if depth > MAX_REPORT_DEPTH {
+        anyhow::bail!(
+            "{}: the entity tree is {depth} levels deep; inspect reports at most {MAX_REPORT_DEPTH} levels",
+            path.display()
+        );
+    }
+    std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .name("inspect".into())
+            .stack_size(STACK_BYTES_BASE + depth * STACK_BYTES_PER_LEVEL)
+            .spawn_scoped(scope, || print_report(path, &mut scene, json_output))
+            .map_err(|e| {
+                anyhow::anyhow!("{}: could not start the report for a tree {depth} deep: {e}", path.display())
+            })?
+            .join()
+            .map_err(|_| anyhow::anyhow!("{}: the report failed", path.display()))?
+    })
+}
+
+/// The deepest entity's depth (roots are 0), walked with an explicit stack.
+fn tree_depth(scene: &mut Scene) -> usize {
+    let world = &mut scene.world;
+    let mut children: HashMap<Option<Entity>, Vec<Entity>> = HashMap::new();
+    for (e, parent) in world.query::<(Entity, Option<&ChildOf>)>().iter(world) {
+        children.entry(parent.map(ChildOf::parent)).or_default().push(e);
+    }
+    depth_first(&children).iter().map(|&(_, d)| d).max().unwrap_or(0)
+}
+
+/// Deepest entity tree `inspect` reports (docs/robustness.md).
+pub const MAX_REPORT_DEPTH: usize = 100_000;
+const STACK_BYTES_BASE: usize = 16 << 20;
+const STACK_BYTES_PER_LEVEL: usize = 4 << 10;
+
+fn print_report(path: &Path, scene: &mut Scene, json_output: bool) -> anyhow::Result<()> {
+    let report = report(path, scene);
     if json_output {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    println!("{} ({})", path.display(), report["kind"].as_str().unwrap_or(""));
-    print_tree(report["entities"].as_array().map_or(&[], Vec::as_slice), 0);
+    println!("{} ({})", printable(&path.display().to_string()), report["kind"].as_str().unwrap_or(""));
+    print_tree(report["entities"].as_array().map_or(&[], Vec::as_slice));
     println!("triangles: {}", report["triangles"]);
     match report["bounds"].as_object() {
         Some(b) => println!("bounds: min {} max {}", b["min"], b["max"]),
@@ -206,7 +263,15 @@ pub fn run(path: &Path, json_output: bool, import: crate::import::ImportOptions)
     }
     println!("lights: {}, cameras: {}", report["lights"], report["cameras"]);
     for warning in report["warnings"].as_array().into_iter().flatten() {
-        println!("warning: {}", warning.as_str().unwrap_or(""));
+        println!("warning: {}", printable(warning.as_str().unwrap_or("")));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn control_characters_are_escaped_and_the_rest_kept() {
+        assert_eq!(super::printable("Lamp \u{1b}[31mred\u{7} é"), "Lamp \\u{1b}[31mred\\u{7} é");
+    }
 }

@@ -3,6 +3,7 @@
 
 mod inspect;
 
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -126,6 +127,9 @@ pub enum Command {
         /// Scene file to write (default: beside the model, named after it, `.lantern.ron`).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Replace the output file if it exists (never the model itself).
+        #[arg(long)]
+        force: bool,
     },
     /// Measure frame cost against scene size (and against a naive renderer) and run time against
     /// error for each quality setting; with `--write`, regenerate `docs/performance.md`.
@@ -147,6 +151,20 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// An error and its causes on one line, each cause left out where the text before it already
+/// says it (most of Lantern's errors name their cause in their own message).
+pub fn error_message(error: &anyhow::Error) -> String {
+    let mut message = error.to_string();
+    for cause in error.chain().skip(1) {
+        let cause = cause.to_string();
+        if !message.contains(&cause) {
+            message.push_str(": ");
+            message.push_str(&cause);
+        }
+    }
+    message
 }
 
 /// Parses `WIDTHxHEIGHT`.
@@ -224,10 +242,19 @@ pub enum Renderer {
 /// [`crate::render::headless_shortfall`]).
 pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow::Result<(LinearImage, Renderer)> {
     match HeadlessRenderer::new() {
-        Ok(mut gpu) => {
-            let image = gpu.render(view, width, height)?;
-            Ok((image, Renderer::Gpu(gpu.context.describe())))
-        }
+        Ok(mut gpu) => match gpu.render(view, width, height) {
+            Ok(image) => Ok((image, Renderer::Gpu(gpu.context.describe()))),
+            // An image larger than the adapter draws or reads back: the reference renderer has no
+            // such limit.
+            Err(e @ (RenderError::BadSize { .. } | RenderError::TooManyPixels { .. })) => {
+                eprintln!("warning: {e}; rendering with the f64 reference renderer instead (slower, same image)");
+                Ok((
+                    crate::reference::render(view, width, height).to_linear_image(),
+                    Renderer::Reference { fallback: true },
+                ))
+            }
+            Err(e) => Err(e.into()),
+        },
         Err(RenderError::NoAdapter(e)) => {
             eprintln!(
                 "warning: no GPU adapter can render Lantern's images ({e}); rendering with the f64 reference renderer instead \
@@ -265,7 +292,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (&ViewOptions { camera, hide_light_meshes: false }, shadows),
             heatmap.as_deref(),
         ),
-        Some(Command::Import { model, output }) => import_command(&model, output.as_deref()),
+        Some(Command::Import { model, output, force }) => import_command(&model, output.as_deref(), force),
         Some(Command::Inspect { file, json }) => inspect::run(&file, json, import),
         Some(Command::Bench { what: Some(BenchWhat::Editor { entities, repeats, model, json }), .. }) => {
             bench_editor_command(entities, repeats, &model, json)
@@ -344,13 +371,9 @@ fn bench_command(quick: bool, write: Option<&Path>) -> anyhow::Result<()> {
 /// The hand-written part of `docs/performance.md`, above the measured tables.
 const PERFORMANCE_HEADER: &str = include_str!("performance_header.md");
 
-fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()> {
+fn import_command(model_path: &Path, output: Option<&Path>, force: bool) -> anyhow::Result<()> {
     if !is_model_path(model_path) {
         bail!("{}: not a model file; expected a .obj, .gltf or .glb file", model_path.display());
-    }
-    let model = load_model(model_path, &ImportOptions::default())?;
-    for warning in &model.warnings {
-        eprintln!("warning: {warning}");
     }
     let output = output.map_or_else(
         || {
@@ -359,10 +382,20 @@ fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()
         },
         Path::to_path_buf,
     );
+    check_import_output(model_path, &output, force)?;
+    let model = load_model(model_path, &ImportOptions::default())?;
+    for warning in &model.warnings {
+        eprintln!("warning: {warning}");
+    }
     let file = scene_for_model(model_path, &model, folder_of(&output), true);
+    // What import writes, render reads: a model so large that its framing camera lands past
+    // what a scene holds is refused here, not by the next command.
+    if let Err(e) = SceneFile::from_ron_str(&file.to_ron_string(), &output.display().to_string()) {
+        bail!("{}: the scene made for this model would not load: {e}", model_path.display());
+    }
     file.save(&output)?;
     let written = file.entities[0].model.as_ref().map_or("", |m| m.path.as_str());
-    if LoadContext::new(".").refuse_outside(written).is_some() {
+    if LoadContext::new(folder_of(&output)).refuse_outside(written).is_some() {
         eprintln!(
             "warning: the model {written:?} is outside the scene's folder; opening the scene will need \
              --allow-outside-paths (or put the scene beside the model)"
@@ -375,6 +408,24 @@ fn import_command(model_path: &Path, output: Option<&Path>) -> anyhow::Result<()
         model.triangle_count(),
         file.entities[0].model.as_ref().map_or("", |m| m.path.as_str())
     );
+    Ok(())
+}
+
+/// Refuses, before any work, an import output that is not a scene file, that is the model
+/// itself (through any link), or that exists when `force` is not given.
+fn check_import_output(model_path: &Path, output: &Path, force: bool) -> anyhow::Result<()> {
+    let is_scene = output.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    if !is_scene {
+        bail!("{}: the output must be a scene file ending in .lantern.ron", output.display());
+    }
+    if let (Ok(model), Ok(out)) = (fs::canonicalize(model_path), fs::canonicalize(output))
+        && model == out
+    {
+        bail!("{}: the output is the model being imported; choose another file with -o", output.display());
+    }
+    if !force && fs::symlink_metadata(output).is_ok() {
+        bail!("{}: already exists; pass --force to replace it, or choose another file with -o", output.display());
+    }
     Ok(())
 }
 

@@ -18,7 +18,7 @@ use crate::scene::components::{
     Attenuation, Camera, CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, Name,
     PhongMaterial, Projection, Transform,
 };
-use crate::scene::file::{CutoffDeg, FovDeg, NonNegative, Positive, SceneFile};
+use crate::scene::file::{CutoffDeg, Finite, FovDeg, NonNegative, Positive, SceneFile};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 
 /// What "Create" makes.
@@ -105,10 +105,12 @@ impl Property {
     pub fn check(&self) -> Result<(), String> {
         match self {
             Property::Transform(t) => {
-                if !(t.translation.is_finite() && t.scale.is_finite() && t.rotation.is_finite()) {
-                    return Err(format!("expected finite numbers, found {t:?}"));
+                let q = t.rotation;
+                for v in t.translation.to_array().into_iter().chain(t.scale.to_array()).chain([q.x, q.y, q.z, q.w]) {
+                    Finite::try_from(v)?;
                 }
-                if t.rotation.length_squared() < 1e-24 {
+                let q = t.rotation;
+                if crate::scene::file::unit_quaternion(q.x, q.y, q.z, q.w).is_none() {
                     return Err("the rotation is a zero quaternion".into());
                 }
                 Ok(())
@@ -137,7 +139,9 @@ impl Property {
                 }
                 Projection::Orthographic { height, near, far } => {
                     Positive::try_from(height)?;
-                    if near.is_finite() && far.is_finite() && far > near {
+                    Finite::try_from(near)?;
+                    Finite::try_from(far)?;
+                    if far > near {
                         Ok(())
                     } else {
                         Err(format!("expected finite near < far, found near {near} and far {far}"))
@@ -167,7 +171,10 @@ impl Property {
 
 /// A colour or reflectance: finite and >= 0 in every channel.
 pub fn check_color(v: DVec3) -> Result<DVec3, String> {
-    if v.is_finite() && v.min_element() >= 0.0 { Ok(v) } else { Err(format!("expected finite values >= 0, found {v}")) }
+    for c in v.to_array() {
+        NonNegative::try_from(c)?;
+    }
+    Ok(v)
 }
 
 /// Attenuation terms: each finite and >= 0, not all zero (that would be infinitely bright).

@@ -20,6 +20,14 @@ use crate::scene::components::{
     Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, TextureBinding, Transform,
 };
 
+/// Most triangles a model may draw, every node's mesh counted (docs/robustness.md).
+pub const MAX_MODEL_TRIANGLES: u64 = 100_000_000;
+/// Most nodes a glTF file may have.
+pub const MAX_MODEL_NODES: usize = 1_000_000;
+
+/// Bytes an accessor without a bufferView may always declare, however small the file's buffers.
+const VIEWLESS_ACCESSOR_MIN_BYTES: usize = 1 << 20;
+
 /// Ambient reflectance as a fraction of the base colour (glTF has no ambient term).
 pub const AMBIENT_FRACTION: f64 = 0.1;
 /// Spot light exponent rule: the factor `(-L.d)^f` is this at the middle of the glTF cone edge.
@@ -49,7 +57,12 @@ pub(super) fn load(
             return Err(ImportError::invalid(
                 path,
                 ": GLB header",
-                format!("declares {declared:?} bytes, but the file has {} (at least 12 are needed)", bytes.len()),
+                match declared {
+                    Some(length) => {
+                        format!("declares {length} bytes, but the file has {} (at least 12 are needed)", bytes.len())
+                    }
+                    None => format!("is cut short: the file has {} bytes, and the header needs 12", bytes.len()),
+                },
             ));
         }
     }
@@ -160,7 +173,8 @@ impl Loader<'_> {
         Ok(())
     }
 
-    /// Checks that every element of `accessor` lies inside its buffer view.
+    /// Checks that every element of `accessor` lies inside its buffer view, or, without one,
+    /// that the file's buffers could hold it.
     fn check_accessor(&self, accessor: &gltf::Accessor, place: &str) -> Result<(), ImportError> {
         let place = format!("{place} accessor {}", accessor.index());
         // The specification requires at least one element (gltf's readers subtract one).
@@ -199,6 +213,22 @@ impl Loader<'_> {
                     view.length()
                 ),
             ));
+        }
+        // Without a bufferView the elements are zeros (with any sparse ones replaced) that gltf
+        // allocates from the declared count: bounded by what the file's buffers hold, so a file
+        // of a few bytes cannot ask for gigabytes.
+        if accessor.view().is_none() {
+            let backed = self.buffers.iter().map(Vec::len).sum::<usize>().max(VIEWLESS_ACCESSOR_MIN_BYTES);
+            if accessor.count().checked_mul(element).is_none_or(|bytes| bytes > backed) {
+                return Err(self.fail(
+                    place,
+                    format!(
+                        "declares {} elements of {element} bytes with no bufferView, more than the {backed} bytes \
+                         the file's buffers hold",
+                        accessor.count()
+                    ),
+                ));
+            }
         }
         if let Some(sparse) = accessor.sparse() {
             let count = sparse.count();
@@ -244,7 +274,50 @@ impl Loader<'_> {
         ))
     }
 
+    /// Refuses, before any node is built, a file whose nodes would draw more than
+    /// [`MAX_MODEL_TRIANGLES`] (every node with a mesh counted, from the accessors' declared
+    /// counts) or that has more than [`MAX_MODEL_NODES`] nodes: a few megabytes of nodes sharing
+    /// one mesh can otherwise ask for billions of triangles.
+    fn check_size(&self) -> Result<(), ImportError> {
+        let nodes = self.document.nodes().len();
+        if nodes > MAX_MODEL_NODES {
+            return Err(
+                self.fail("nodes", format!("the file has {nodes} nodes; Lantern imports at most {MAX_MODEL_NODES}"))
+            );
+        }
+        let per_mesh: Vec<u64> = self
+            .document
+            .meshes()
+            .map(|mesh| {
+                mesh.primitives()
+                    .filter(|p| p.mode() == gltf::mesh::Mode::Triangles)
+                    .map(|p| {
+                        let Some(accessor) = p.indices().or_else(|| p.get(&gltf::Semantic::Positions)) else {
+                            return Ok(0);
+                        };
+                        // A count its data cannot hold is reported as such, naming the accessor.
+                        self.check_accessor(&accessor, &format!("mesh {} primitive {}", mesh.index(), p.index()))?;
+                        Ok(accessor.count() as u64 / 3)
+                    })
+                    .sum::<Result<u64, ImportError>>()
+            })
+            .collect::<Result<_, _>>()?;
+        let drawn: u64 = self.document.nodes().filter_map(|n| n.mesh()).map(|m| per_mesh[m.index()]).sum();
+        if drawn > MAX_MODEL_TRIANGLES {
+            let instances = self.document.nodes().filter(|n| n.mesh().is_some()).count();
+            return Err(self.fail(
+                "nodes",
+                format!(
+                    "{instances} nodes draw {drawn} triangles in all (meshes counted once per node); Lantern \
+                     imports at most {MAX_MODEL_TRIANGLES}"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn build(mut self) -> Result<Model, ImportError> {
+        self.check_size()?;
         let mut model = Model::default();
         let document = self.document.clone();
         // Mesh index -> (first model mesh, material per primitive) so nodes share meshes.

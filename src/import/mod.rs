@@ -8,6 +8,7 @@
 
 mod gltf;
 pub mod mesh_build;
+mod numbers;
 mod obj;
 
 use std::path::{Path, PathBuf};
@@ -174,11 +175,13 @@ fn load_model_bytes_with(
     options: ImportOptions,
     progress: &Progress,
 ) -> Result<Model, ImportError> {
-    match extension(path).as_deref() {
+    let mut model = match extension(path).as_deref() {
         Some("obj") => obj::load(path, bytes, options, progress),
         Some("gltf" | "glb") => gltf::load(path, bytes, options, progress),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
-    }
+    }?;
+    numbers::check(path, &mut model)?;
+    Ok(model)
 }
 
 /// The most bytes Lantern reads from one file (a model, a buffer, an image, a scene).
@@ -200,19 +203,36 @@ pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
     std::fs::read(path)
 }
 
-/// Resolves `reference`, a file a model names, against the model's folder under the rule of
-/// `docs/import.md`: files outside the folder are refused unless the options allow them.
-fn resolve_reference(model: &Path, reference: &str, options: ImportOptions) -> Result<PathBuf, String> {
-    let dir = model.parent().unwrap_or(Path::new(""));
+/// Whether `reference`, a path written in a file in folder `dir`, reaches outside `dir`: it is
+/// absolute, climbs with `..`, or leads through a symbolic link (to a file or a folder) to a
+/// target outside. Links are judged by their canonical target, so a link inside the folder
+/// cannot smuggle in a file from elsewhere; a file that does not exist is judged as written.
+pub fn reference_escapes(dir: &Path, reference: &str) -> bool {
     let relative = Path::new(reference);
-    let escapes = relative.is_absolute()
+    let written_outside = relative.is_absolute()
         || relative
             .components()
             .any(|c| matches!(c, std::path::Component::ParentDir | std::path::Component::Prefix(_)));
-    if escapes && !options.allow_outside_paths {
+    if written_outside {
+        return true;
+    }
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    match (std::fs::canonicalize(dir), std::fs::canonicalize(dir.join(relative))) {
+        (Ok(base), Ok(target)) => !target.starts_with(base),
+        _ => false,
+    }
+}
+
+/// Resolves `reference`, a file a model names, against the model's folder under the rule of
+/// `docs/import.md`: files outside the folder (see [`reference_escapes`]) are refused unless
+/// the options allow them.
+fn resolve_reference(model: &Path, reference: &str, options: ImportOptions) -> Result<PathBuf, String> {
+    let dir = model.parent().unwrap_or(Path::new(""));
+    if !options.allow_outside_paths && reference_escapes(dir, reference) {
         return Err(format!(
-            "{reference:?} is outside the model's folder; Lantern only reads files beside the model or below it"
+            "{reference:?} is outside the model's folder (as written, or through a symbolic link); Lantern \
+             only reads files beside the model or below it"
         ));
     }
-    Ok(dir.join(relative))
+    Ok(dir.join(reference))
 }

@@ -112,6 +112,14 @@ pub(super) fn load(
     }
 
     let face_total: usize = models.iter().map(|m| face_count(&m.mesh)).sum();
+    // tobj drops faces of fewer than 3 corners without a word: counted as the face lines it
+    // did not return (one fast pass; lines indented before `f` are not counted, so this never
+    // reports a face that was kept).
+    let dropped = face_lines(bytes).saturating_sub(face_total);
+    if dropped > 0 {
+        warnings
+            .push(format!("{}: {dropped} faces with fewer than 3 corners left out (a face needs 3)", path.display()));
+    }
     let groups_usable = face_total == scan.faces.len();
     if scan.has_smoothing_groups && !groups_usable {
         warnings.push(format!(
@@ -270,8 +278,15 @@ fn material(
     warnings: &mut Vec<String>,
 ) -> PhongMaterial {
     let default = PhongMaterial::default();
-    let color = |c: Option<[f32; 3]>, fallback: DVec3| {
-        c.map(|c| Vec3::from(c).as_dvec3()).filter(|c| c.is_finite()).map_or(fallback, |c| c.max(DVec3::ZERO))
+    // NaN or a value past f32 (tobj reads `1e39` as infinity) is reported, and the default used.
+    let unusable = std::cell::RefCell::new(Vec::new());
+    let color = |key: &str, c: Option<[f32; 3]>, fallback: DVec3| match c.map(|c| Vec3::from(c).as_dvec3()) {
+        Some(c) if c.is_finite() => c.max(DVec3::ZERO),
+        Some(_) => {
+            unusable.borrow_mut().push(key.to_owned());
+            fallback
+        }
+        None => fallback,
     };
     let diffuse_texture = m.diffuse_texture.as_ref().and_then(|name| {
         // Options such as `-s 1 1 1` may precede the file name; the name is the last word.
@@ -298,14 +313,31 @@ fn material(
             .clone()?;
         Some(TextureBinding { texture, path: None, sampler: Sampler::default(), uv_transform: UvTransform::default() })
     });
-    PhongMaterial {
-        ambient: color(m.ambient, default.ambient),
-        diffuse: color(m.diffuse, default.diffuse),
-        specular: color(m.specular, default.specular),
-        shininess: m.shininess.map(f64::from).filter(|p| p.is_finite() && *p >= 0.0).unwrap_or(default.shininess),
-        emissive: color(m.emissive, DVec3::ZERO),
-        diffuse_texture,
+    let (ambient, diffuse, specular) = (
+        color("Ka", m.ambient, default.ambient),
+        color("Kd", m.diffuse, default.diffuse),
+        color("Ks", m.specular, default.specular),
+    );
+    let emissive = color("Ke", m.emissive, DVec3::ZERO);
+    let shininess = match m.shininess.map(f64::from) {
+        Some(p) if p.is_finite() && p >= 0.0 => p,
+        Some(_) => {
+            unusable.borrow_mut().push("Ns".to_owned());
+            default.shininess
+        }
+        None => default.shininess,
+    };
+    let material = PhongMaterial { ambient, diffuse, specular, shininess, emissive, diffuse_texture };
+    let unusable = unusable.into_inner();
+    if !unusable.is_empty() {
+        warnings.push(format!(
+            "{}: material {:?}: {} not a finite number >= 0 (NaN, or past what f32 holds); the default is used",
+            obj.display(),
+            m.name,
+            unusable.join(", "),
+        ));
     }
+    material
 }
 
 /// Builds one mesh from a tobj model: polygons triangulated, vertices split where position,
@@ -336,13 +368,8 @@ fn build_mesh(
         && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
     let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
 
-    let (triangles, triangle_groups, fan_faces) = triangulate_faces(mesh, groups, has_smoothing_groups);
-    if fan_faces > 0 {
-        warnings.push(format!(
-            "{}: {fan_faces} self-intersecting or degenerate polygons triangulated as fans",
-            path.display()
-        ));
-    }
+    let (triangles, triangle_groups, cuts) = triangulate_faces(mesh, groups, has_smoothing_groups);
+    report_cuts(path, &cuts, warnings);
 
     // Positions welded by exact value, so smooth normals also blend across duplicated
     // positions (unwelded seams, as in the Utah teapot).
@@ -514,19 +541,58 @@ impl SmoothNormals {
     }
 }
 
+/// Warns of the faces that were not cut by ear clipping.
+fn report_cuts(path: &Path, cuts: &Cuts, warnings: &mut Vec<String>) {
+    if cuts.fans > 0 {
+        warnings.push(format!(
+            "{}: {} self-intersecting or degenerate polygons triangulated as fans",
+            path.display(),
+            cuts.fans
+        ));
+    }
+    if cuts.large > 0 {
+        warnings.push(format!(
+            "{}: {} polygons of more than {MAX_EAR_CLIPPED_CORNERS} corners triangulated as fans (ear clipping \
+             grows with the square of the corners)",
+            path.display(),
+            cuts.large
+        ));
+    }
+}
+
+/// Polygons with more corners than this are cut as fans instead of by ear clipping, whose time
+/// grows with the square of the corners (100,000 corners took 32 s).
+pub const MAX_EAR_CLIPPED_CORNERS: usize = 10_000;
+
+/// Faces that were not cut by ear clipping, by why.
+#[derive(Default)]
+struct Cuts {
+    /// Self-intersecting or degenerate polygons.
+    fans: usize,
+    /// Polygons past [`MAX_EAR_CLIPPED_CORNERS`].
+    large: usize,
+}
+
+/// How one face was cut.
+enum Cut {
+    Clipped,
+    Fan,
+    LargeFan,
+}
+
 /// Every face of `mesh` as triangles of corner indices (into `mesh.indices`), each with its
-/// smoothing group, and how many polygons had to be cut as fans.
+/// smoothing group, and how many faces were not cut by ear clipping.
 fn triangulate_faces(
     mesh: &tobj::Mesh,
     groups: Option<&[(usize, u32)]>,
     has_smoothing_groups: bool,
-) -> (Vec<[u32; 3]>, Vec<u32>, usize) {
+) -> (Vec<[u32; 3]>, Vec<u32>, Cuts) {
     let position = |i: u32| Vec3::from_slice(&mesh.positions[3 * i as usize..3 * i as usize + 3]);
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
     let mut triangle_groups: Vec<u32> = Vec::with_capacity(mesh.indices.len());
     let mut polygon = Polygon::default();
     let mut start = 0usize;
-    let mut fan_faces = 0;
+    let mut cuts = Cuts::default();
     for face in 0..face_count(mesh) {
         let arity = if mesh.face_arities.is_empty() { 3 } else { mesh.face_arities[face] as usize };
         // Without `s` statements (or when they cannot be matched) every face is smooth.
@@ -535,13 +601,15 @@ fn triangulate_faces(
             _ => 1,
         };
         let first = triangles.len();
-        if !polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
-            fan_faces += 1;
+        match polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
+            Cut::Clipped => {}
+            Cut::Fan => cuts.fans += 1,
+            Cut::LargeFan => cuts.large += 1,
         }
         triangle_groups.resize(triangle_groups.len() + triangles.len() - first, group);
         start += arity;
     }
-    (triangles, triangle_groups, fan_faces)
+    (triangles, triangle_groups, cuts)
 }
 
 /// Triangulates one face, reusing buffers between faces.
@@ -553,20 +621,21 @@ struct Polygon {
 
 impl Polygon {
     /// Appends the triangles of the face whose corners are `start..start + arity` (as corner
-    /// indices). Returns `false` when a polygon had to be cut as a fan.
+    /// indices), and says how it was cut.
     fn triangulate(
         &mut self,
         start: usize,
         arity: usize,
         position: impl Fn(usize) -> Vec3,
         out: &mut Vec<[u32; 3]>,
-    ) -> bool {
+    ) -> Cut {
         let corner = |i: usize| (start + i) as u32;
         match arity {
-            0..=2 => true,
+            // tobj returns no such faces (they are counted in `load`); nothing to draw.
+            0..=2 => Cut::Clipped,
             3 => {
                 out.push([corner(0), corner(1), corner(2)]);
-                true
+                Cut::Clipped
             }
             4 => {
                 // A quad is cut along the diagonal whose two triangles both face the quad's
@@ -579,7 +648,11 @@ impl Polygon {
                 } else {
                     out.extend([[corner(1), corner(2), corner(3)], [corner(1), corner(3), corner(0)]]);
                 }
-                true
+                Cut::Clipped
+            }
+            _ if arity > MAX_EAR_CLIPPED_CORNERS => {
+                out.extend((1..arity - 1).map(|i| [corner(0), corner(i), corner(i + 1)]));
+                Cut::LargeFan
             }
             _ => {
                 self.corners.clear();
@@ -587,10 +660,17 @@ impl Polygon {
                 self.triangles.clear();
                 let simple = triangulate_polygon(&self.corners, &mut self.triangles);
                 out.extend(self.triangles.iter().map(|t| t.map(corner)));
-                simple
+                if simple { Cut::Clipped } else { Cut::Fan }
             }
         }
     }
+}
+
+/// Lines that start with `f` and whitespace: the face elements of the file.
+fn face_lines(bytes: &[u8]) -> usize {
+    let is_face = |rest: &[u8]| rest.first() == Some(&b'f') && rest.get(1).is_some_and(u8::is_ascii_whitespace);
+    usize::from(is_face(bytes))
+        + memchr::memmem::find_iter(bytes, b"\nf").filter(|&at| is_face(&bytes[at + 1..])).count()
 }
 
 /// Turns a tobj error into one naming the line, found by checking the text again.

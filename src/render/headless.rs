@@ -91,10 +91,19 @@ impl HeadlessRenderer {
         self.draw_prepared(width, height, view.background, true).map(|image| image.expect("read back"))
     }
 
+    /// Refuses sizes the adapter cannot draw or read back: a side past its largest texture,
+    /// or an image whose read-back buffer exceeds its largest buffer.
     fn check_size(&self, width: u32, height: u32) -> Result<(), RenderError> {
-        let max = self.context.device.limits().max_texture_dimension_2d;
+        let limits = self.context.device.limits();
+        let max = limits.max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
+        }
+        let bytes_per_pixel = if self.samples > 1 { 8 } else { BYTES_PER_PIXEL };
+        let row = u64::from(width * bytes_per_pixel).next_multiple_of(u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT));
+        let bytes = row * u64::from(height);
+        if bytes > limits.max_buffer_size {
+            return Err(RenderError::TooManyPixels { width, height, bytes, max_bytes: limits.max_buffer_size });
         }
         Ok(())
     }

@@ -34,6 +34,11 @@ pub enum RenderError {
     /// The image size is zero or larger than the adapter allows.
     #[error("image size {width}x{height} is not supported; expected 1 to {max} pixels on each side")]
     BadSize { width: u32, height: u32, max: u32 },
+    /// The image would need a read-back buffer larger than the adapter's largest buffer.
+    #[error(
+        "image size {width}x{height} needs {bytes} bytes to read back; this GPU adapter's buffers hold at most {max_bytes}"
+    )]
+    TooManyPixels { width: u32, height: u32, bytes: u64, max_bytes: u64 },
     /// Reading the rendered image back failed.
     #[error("reading the rendered image back from the GPU failed: {0}")]
     Readback(String),

@@ -138,6 +138,9 @@ pub struct PhongPass {
     pub(crate) instances: MirroredBuffer<u32>,
     /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
     texels: wgpu::Buffer,
+    /// The scene's textures the buffer was made from, and those it holds (the same, or with
+    /// their largest levels left out where the device's buffers are too small for them).
+    texel_sources: Vec<Arc<TextureData>>,
     pub(crate) texel_textures: Vec<Arc<TextureData>>,
     pub(crate) texel_offsets: Vec<u32>,
     pub(crate) bind_group: wgpu::BindGroup,
@@ -207,6 +210,7 @@ impl PhongPass {
             lights,
             instances,
             texels,
+            texel_sources: Vec::new(),
             texel_textures: Vec::new(),
             texel_offsets: Vec::new(),
             bind_group,
@@ -312,20 +316,27 @@ impl PhongPass {
         })
     }
 
-    /// Rebuilds the texel buffer when the set of textures changed; returns the bytes uploaded
-    /// and whether the buffer is new.
     /// Uploads the texels of every texture when the list changed. Returns the bytes written and
     /// whether a texture the objects already use moved in the buffer (then every object's
-    /// texture offset is written again; textures only added at the end move nothing).
+    /// texture offset is written again; textures only added at the end move nothing). Textures
+    /// that together exceed what one storage buffer may hold on this device lose their largest
+    /// mip levels until they fit (see [`fit_textures`]).
     pub(crate) fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool, bool) {
-        let kept = self.texel_textures.len() <= textures.len()
-            && textures.iter().zip(&self.texel_textures).all(|(a, b)| Arc::ptr_eq(a, b));
-        if kept && textures.len() == self.texel_textures.len() {
+        let kept = self.texel_sources.len() <= textures.len()
+            && textures.iter().zip(&self.texel_sources).all(|(a, b)| Arc::ptr_eq(a, b));
+        if kept && textures.len() == self.texel_sources.len() {
             return (0, false, false);
         }
-        let mut texels: Vec<u32> = Vec::with_capacity(textures.iter().map(|t| t.texel_count()).sum::<usize>().max(1));
+        let limits = device.limits();
+        let budget_bytes = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let (fitted, warnings) = fit_textures(textures, (budget_bytes / 4) as usize);
+        for warning in warnings {
+            tracing::warn!("{warning}");
+        }
+        let moved = !kept || fitted.iter().zip(&self.texel_textures).any(|(a, b)| !Arc::ptr_eq(a, b));
+        let mut texels: Vec<u32> = Vec::with_capacity(fitted.iter().map(|t| t.texel_count()).sum::<usize>().max(1));
         self.texel_offsets.clear();
-        for texture in textures {
+        for texture in &fitted {
             self.texel_offsets.push(texels.len() as u32);
             for level in &texture.levels {
                 texels.extend(level.texels.iter().map(|t| u32::from_le_bytes(*t)));
@@ -335,8 +346,9 @@ impl PhongPass {
             texels.push(0);
         }
         self.texels = Self::texel_buffer(device, &texels);
-        self.texel_textures = textures.to_vec();
-        ((texels.len() * 4) as u64, true, !kept)
+        self.texel_sources = textures.to_vec();
+        self.texel_textures = fitted;
+        ((texels.len() * 4) as u64, true, moved)
     }
 
     /// Prepares a one-shot view (tests, `lantern render`): the draws are compared with the last
@@ -635,6 +647,44 @@ impl PhongPass {
             pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
         }
     }
+}
+
+/// `textures` within `budget` texels in all: while they exceed it, the texture with the most
+/// texels loses its largest mip level (it is then sampled as the next level down, as a texture
+/// half the size); a texture already at 1x1 is kept. Returns them and a warning per texture
+/// made smaller.
+pub fn fit_textures(textures: &[Arc<TextureData>], budget: usize) -> (Vec<Arc<TextureData>>, Vec<String>) {
+    let mut fitted = textures.to_vec();
+    let mut total: usize = fitted.iter().map(|t| t.texel_count()).sum();
+    let mut shrunk = vec![false; fitted.len()];
+    while total > budget {
+        let Some(i) =
+            (0..fitted.len()).filter(|&i| fitted[i].levels.len() > 1).max_by_key(|&i| fitted[i].texel_count())
+        else {
+            break;
+        };
+        let texture = &fitted[i];
+        total -= texture.levels[0].texels.len();
+        fitted[i] = Arc::new(TextureData { label: texture.label.clone(), levels: texture.levels[1..].to_vec() });
+        shrunk[i] = true;
+    }
+    let warnings = fitted
+        .iter()
+        .zip(textures)
+        .zip(shrunk)
+        .filter(|(_, shrunk)| *shrunk)
+        .map(|((used, original), _)| {
+            format!(
+                "texture {}: {}x{} does not fit this GPU's buffers ({budget} texels for all textures); drawn at {}x{}",
+                original.label,
+                original.width(),
+                original.height(),
+                used.width(),
+                used.height()
+            )
+        })
+        .collect();
+    (fitted, warnings)
 }
 
 pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {

@@ -213,6 +213,16 @@ pub enum Projection {
     Orthographic { height: f64, near: f64, far: f64 },
 }
 
+impl Projection {
+    /// Every number it holds.
+    pub fn numbers(&self) -> Vec<f64> {
+        match *self {
+            Self::Perspective { fov_y_deg, near } => vec![fov_y_deg, near],
+            Self::Orthographic { height, near, far } => vec![height, near, far],
+        }
+    }
+}
+
 /// A camera looks along its entity's local -Z with +Y up.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Camera {

@@ -65,7 +65,7 @@ macro_rules! checked_f64 {
                 if $ok {
                     Ok(Self($v))
                 } else {
-                    Err(format!(concat!("expected ", $expected, ", found {}"), $v))
+                    Err(format!(concat!("expected ", $expected, ", found {}"), number_text($v)))
                 }
             }
         }
@@ -78,15 +78,35 @@ macro_rules! checked_f64 {
     };
 }
 
+/// The largest magnitude a number in a scene may have. The GPU computes in f32 (largest
+/// 3.4e38): a light's colour over the smallest attenuation denominator (1e-6), times a material
+/// term, summed over 256 lights, stays finite below this, so the GPU and the f64 reference draw
+/// the same (docs/robustness.md, "Numbers").
+pub const MAX_MAGNITUDE: f64 = 1e15;
+
+/// `v` as a message shows it: `200`, `0.5`, `1e39`, `NaN`.
+fn number_text(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-6..1e16).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
+}
+
+/// Finite and within [`MAX_MAGNITUDE`].
+pub fn representable(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_MAGNITUDE
+}
+
 checked_f64!(
-    /// Any finite number.
-    Finite, |v| v.is_finite(), "a finite number");
+    /// Any finite number of magnitude at most [`MAX_MAGNITUDE`].
+    Finite, |v| representable(v), "a finite number, at most 1e15 in magnitude");
 checked_f64!(
-    /// A finite number >= 0.
-    NonNegative, |v| v.is_finite() && v >= 0.0, "a finite number >= 0");
+    /// Any finite number, however large: a quaternion's components, which are scaled to unit
+    /// length on load and reach the GPU only then.
+    AnyFinite, |v| v.is_finite(), "a finite number");
 checked_f64!(
-    /// A finite number > 0.
-    Positive, |v| v.is_finite() && v > 0.0, "a finite number > 0");
+    /// A finite number >= 0, at most [`MAX_MAGNITUDE`].
+    NonNegative, |v| representable(v) && v >= 0.0, "a finite number >= 0, at most 1e15");
+checked_f64!(
+    /// A finite number > 0, at most [`MAX_MAGNITUDE`].
+    Positive, |v| representable(v) && v > 0.0, "a finite number > 0, at most 1e15");
 checked_f64!(
     /// A spot light's cutoff half-angle in degrees.
     CutoffDeg, |v| v > 0.0 && v <= 180.0, "a cutoff angle in degrees in (0, 180]");
@@ -99,7 +119,7 @@ pub type Vec3File = (Finite, Finite, Finite);
 /// Linear `(r, g, b)`, each >= 0.
 pub type ColorFile = (NonNegative, NonNegative, NonNegative);
 /// Quaternion `(x, y, z, w)`, normalised on load.
-pub type QuatFile = (Finite, Finite, Finite, Finite);
+pub type QuatFile = (AnyFinite, AnyFinite, AnyFinite, AnyFinite);
 
 pub fn vec3_file(v: DVec3) -> Vec3File {
     (Finite(v.x), Finite(v.y), Finite(v.z))
@@ -111,7 +131,7 @@ pub fn color_file(v: DVec3) -> ColorFile {
     (NonNegative(v.x), NonNegative(v.y), NonNegative(v.z))
 }
 pub fn quat_file(q: DQuat) -> QuatFile {
-    (Finite(q.x), Finite(q.y), Finite(q.z), Finite(q.w))
+    (AnyFinite(q.x), AnyFinite(q.y), AnyFinite(q.z), AnyFinite(q.w))
 }
 fn color_from(v: ColorFile) -> DVec3 {
     DVec3::new(v.0.0, v.1.0, v.2.0)
@@ -354,7 +374,7 @@ fn transform_from(t: &TransformFile) -> Transform {
     let (x, y, z, w) = t.rotation;
     Transform {
         translation: vec3_from(t.translation),
-        rotation: normalized_once(DQuat::from_xyzw(x.0, y.0, z.0, w.0)),
+        rotation: unit_quaternion(x.0, y.0, z.0, w.0).unwrap_or(DQuat::IDENTITY),
         scale: vec3_from(t.scale),
     }
 }
@@ -372,7 +392,7 @@ fn is_one3(v: &Vec3File) -> bool {
     *v == one3()
 }
 fn identity_quat() -> QuatFile {
-    (Finite(0.0), Finite(0.0), Finite(0.0), Finite(1.0))
+    (AnyFinite(0.0), AnyFinite(0.0), AnyFinite(0.0), AnyFinite(1.0))
 }
 fn is_identity_quat(q: &QuatFile) -> bool {
     *q == identity_quat()
@@ -559,6 +579,8 @@ pub enum CameraFile {
 impl SceneFile {
     /// Parses and checks scene text; `origin` names it in messages (usually the path).
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Self, SceneFileError> {
+        // A byte order mark some editors write at the start of UTF-8 files is not part of the text.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(SceneFileError::Empty { origin: origin.into() });
         }
@@ -619,22 +641,29 @@ impl SceneFile {
                 }
             }
         }
+        // Entities whose parent chain is known to end at a root: each chain is walked only up to
+        // the first of them, so the check is linear in the entities however deep the tree.
+        let mut reaches_root: HashSet<u64> = HashSet::new();
         for entity in &self.entities {
             if let Some(parent) = entity.parent {
                 if !parent_of.contains_key(&parent) {
                     return Err(fail(entity.id, format!("parent {parent} is not an entity in this file")));
                 }
-                let mut seen = HashSet::from([entity.id]);
+                let mut walked = vec![entity.id];
+                let mut on_walk = HashSet::from([entity.id]);
                 let mut at = Some(parent);
-                while let Some(p) = at {
-                    if !seen.insert(p) {
+                while let Some(p) = at.filter(|p| !reaches_root.contains(p)) {
+                    if !on_walk.insert(p) {
                         return Err(fail(entity.id, "the parent chain loops back on itself".into()));
                     }
-                    at = parent_of[&p];
+                    walked.push(p);
+                    // An unknown parent further up is reported at its own entity.
+                    at = parent_of.get(&p).copied().flatten();
                 }
+                reaches_root.extend(walked);
             }
             let (x, y, z, w) = entity.rotation;
-            if DQuat::from_xyzw(x.0, y.0, z.0, w.0).length_squared() < 1e-24 {
+            if unit_quaternion(x.0, y.0, z.0, w.0).is_none() {
                 return Err(fail(entity.id, "rotation is a zero quaternion; expected (x, y, z, w) of length 1".into()));
             }
             if let Some(MeshRef::Primitive { shape, .. }) = &entity.mesh
@@ -656,7 +685,7 @@ impl SceneFile {
                     }
                     let rotation = node.transform.map(|t| t.rotation);
                     if let Some((x, y, z, w)) = rotation
-                        && DQuat::from_xyzw(x.0, y.0, z.0, w.0).length_squared() < 1e-24
+                        && unit_quaternion(x.0, y.0, z.0, w.0).is_none()
                     {
                         return Err(fail_at(
                             node.id,
@@ -952,10 +981,20 @@ impl IdAllocator {
     }
 }
 
-/// `q` scaled to unit length, left bit-for-bit alone when it already is (to rounding), so that
-/// save, load, save writes identical bytes.
-fn normalized_once(q: DQuat) -> DQuat {
-    if (q.length_squared() - 1.0).abs() < 1e-12 { q } else { q.normalize() }
+/// `(x, y, z, w)` scaled to unit length, left bit-for-bit alone when it already is (to rounding),
+/// so that save, load, save writes identical bytes. It is divided by its largest component first,
+/// so a squared length past f64 (1e200) or below it (1e-200) still gives the rotation meant;
+/// `None` only for a true zero (or a non-finite component).
+pub fn unit_quaternion(x: f64, y: f64, z: f64, w: f64) -> Option<DQuat> {
+    let q = DQuat::from_xyzw(x, y, z, w);
+    let largest = x.abs().max(y.abs()).max(z.abs()).max(w.abs());
+    if largest == 0.0 || !largest.is_finite() {
+        return None;
+    }
+    if (q.length_squared() - 1.0).abs() < 1e-12 {
+        return Some(q);
+    }
+    Some(DQuat::from_xyzw(x / largest, y / largest, z / largest, w / largest).normalize())
 }
 
 /// Where entity `id` is written: the 1-based line of its `occurrence`-th (0-based) `id: N`,

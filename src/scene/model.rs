@@ -97,20 +97,16 @@ impl LoadContext {
     }
 
     /// Why the scene may not read `written` (a path as the scene file writes it): it is
-    /// absolute or climbs out of the scene's folder with `..`, and the import options do not
-    /// allow that (see `docs/robustness.md`). The refusal is also kept in [`LoadContext::refused`].
+    /// absolute, climbs out of the scene's folder with `..`, or leads out of it through a
+    /// symbolic link, and the import options do not allow that (see `docs/robustness.md`). The refusal is also kept in [`LoadContext::refused`].
     pub fn refuse_outside(&mut self, written: &str) -> Option<String> {
-        let path = Path::new(written);
-        let escapes = path.is_absolute()
-            || path
-                .components()
-                .any(|c| matches!(c, std::path::Component::ParentDir | std::path::Component::Prefix(_)));
+        let escapes = crate::import::reference_escapes(&self.base_dir, written);
         if !escapes || self.import.allow_outside_paths || self.is_trusted(written) {
             return None;
         }
         self.refused.push(written.to_owned());
         Some(format!(
-            "{written:?} is outside the scene's folder, so it is not read; open the scene allowing files \
+            "{written:?} is outside the scene's folder (as written, or through a symbolic link), so it is not read; open the scene allowing files \
              outside its folder (`--allow-outside-paths`, or the editor's question) to read it"
         ))
     }

@@ -4,6 +4,8 @@
 //! or parent changed, and [`GlobalTransform`] is written only when its value changes, so a static
 //! scene costs nothing, marks nothing changed, and the renderer uploads nothing.
 
+use std::collections::{HashMap, HashSet};
+
 use bevy_ecs::prelude::*;
 use glam::DAffine3;
 
@@ -20,9 +22,10 @@ type DirtyNode = (With<Transform>, Dirty);
 
 /// Recomputes [`GlobalTransform`] wherever a local transform or the hierarchy changed.
 ///
-/// The work follows what changed, not the size of the scene: only the subtrees below changed
-/// entities are walked (a subtree below two changed entities is walked twice, which gives the
-/// same result). Each walk starts from the parent's current world transform.
+/// The work follows what changed, not the size of the scene: only the subtrees below the topmost
+/// changed entities are walked, each once (a changed entity below another changed one is left to
+/// the upper one's walk, so a chain 20,000 deep, all new, costs 20,000 steps, not 2e8). Each walk
+/// starts from the parent's current world transform.
 pub fn propagate_transforms(
     mut queries: ParamSet<(Query<Entity, DirtyNode>, Query<NodeData>)>,
     mut orphaned: RemovedComponents<ChildOf>,
@@ -30,12 +33,38 @@ pub fn propagate_transforms(
     let mut starts: Vec<Entity> = queries.p0().iter().collect();
     let mut nodes = queries.p1();
     starts.extend(orphaned.read().filter(|e| nodes.contains(*e)));
+    let start_set: HashSet<Entity> = starts.iter().copied().collect();
+    // Whether an entity or one of its ancestors is a start, remembered along every path walked,
+    // so that finding the topmost starts costs each entity once however deep the tree.
+    let mut start_at_or_above: HashMap<Entity, bool> = HashMap::new();
+    let mut path = Vec::new();
     let mut stack: Vec<(Entity, DAffine3)> = Vec::new();
     for start in starts {
         let Ok((_, child_of, _, _)) = nodes.get(start) else {
             continue;
         };
         let parent = child_of.map(ChildOf::parent);
+        // A start below another start is walked by the upper one's walk.
+        let mut at = parent;
+        let mut covered = false;
+        while let Some(entity) = at {
+            if let Some(&known) = start_at_or_above.get(&entity) {
+                covered = known;
+                break;
+            }
+            path.push(entity);
+            if start_set.contains(&entity) {
+                covered = true;
+                break;
+            }
+            at = nodes.get(entity).ok().and_then(|(_, c, _, _)| c.map(ChildOf::parent));
+        }
+        for entity in path.drain(..) {
+            start_at_or_above.insert(entity, covered);
+        }
+        if covered {
+            continue;
+        }
         let world_from_parent = parent.and_then(|p| nodes.get(p).ok()).map_or(DAffine3::IDENTITY, |(_, _, g, _)| g.0);
         stack.push((start, world_from_parent));
         while let Some((entity, world_from_parent)) = stack.pop() {

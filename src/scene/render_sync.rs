@@ -271,16 +271,57 @@ type VisibilityParams<'w, 's> = (
 /// What decides whether an entity is shown: its parent and its own [`Hidden`].
 type Hierarchy<'w, 's> = Query<'w, 's, (Option<&'static ChildOf>, Has<Hidden>)>;
 
-/// Whether `entity` or one of its ancestors is [`Hidden`].
-fn is_hidden(hierarchy: &Hierarchy<'_, '_>, mut entity: Entity) -> bool {
-    while let Ok((parent, hidden)) = hierarchy.get(entity) {
-        if hidden {
-            return true;
-        }
-        let Some(parent) = parent else { return false };
-        entity = parent.parent();
+/// Whether an entity or one of its ancestors is [`Hidden`], remembered for every entity on the
+/// paths walked, so that a frame asking of every entity in a chain 20,000 deep walks it once.
+struct HiddenMemo<'a, 'w, 's> {
+    hierarchy: &'a Hierarchy<'w, 's>,
+    known: std::cell::RefCell<HashMap<Entity, bool>>,
+}
+
+impl<'a, 'w, 's> HiddenMemo<'a, 'w, 's> {
+    fn new(hierarchy: &'a Hierarchy<'w, 's>) -> Self {
+        Self { hierarchy, known: std::cell::RefCell::new(HashMap::new()) }
     }
-    false
+
+    fn is_hidden(&self, entity: Entity) -> bool {
+        let mut known = self.known.borrow_mut();
+        let mut path = Vec::new();
+        let mut at = Some(entity);
+        let mut hidden = false;
+        while let Some(e) = at {
+            if let Some(&k) = known.get(&e) {
+                hidden = k;
+                break;
+            }
+            let Ok((parent, own)) = self.hierarchy.get(e) else { break };
+            path.push(e);
+            if own {
+                hidden = true;
+                break;
+            }
+            at = parent.map(ChildOf::parent);
+        }
+        for e in path {
+            known.insert(e, hidden);
+        }
+        hidden
+    }
+}
+
+/// `starts` and every entity below them.
+fn with_subtrees(
+    mut stack: Vec<Entity>,
+    children: &Query<'_, '_, &'static Children>,
+) -> std::collections::HashSet<Entity> {
+    let mut all = std::collections::HashSet::new();
+    while let Some(entity) = stack.pop() {
+        if all.insert(entity)
+            && let Ok(kids) = children.get(entity)
+        {
+            stack.extend(kids.iter());
+        }
+    }
+    all
 }
 
 /// Brings [`DrawSlots`] up to date with what changed since it last ran.
@@ -304,19 +345,12 @@ pub fn sync_draws(
     mut slots: ResMut<DrawSlots>,
 ) {
     let slots = &mut *slots;
+    let hidden = HiddenMemo::new(&hierarchy);
     // Below an entity hidden, shown or moved in the hierarchy, what is shown may have changed:
     // those subtrees are rechecked, and nothing else.
-    let mut rechecked: std::collections::HashSet<Entity> = std::collections::HashSet::new();
-    let mut stack: Vec<Entity> = visibility_changed.iter().collect();
-    stack.extend(removed_hidden.read());
-    stack.extend(removed_parents.read());
-    while let Some(entity) = stack.pop() {
-        if rechecked.insert(entity)
-            && let Ok(kids) = children.get(entity)
-        {
-            stack.extend(kids.iter());
-        }
-    }
+    let mut starts: Vec<Entity> = visibility_changed.iter().collect();
+    starts.extend(removed_hidden.read().chain(removed_parents.read()));
+    let rechecked = with_subtrees(starts, &children);
     for entity in removed_meshes.read() {
         if !all_meshes.contains(entity) {
             slots.clear((entity, DrawPart::Mesh));
@@ -331,7 +365,7 @@ pub fn sync_draws(
         Option<&PhongMaterial>,
         bool,
     )| {
-        if is_hidden(&hierarchy, entity) {
+        if hidden.is_hidden(entity) {
             slots.clear((entity, DrawPart::Mesh));
             return;
         }
@@ -344,7 +378,7 @@ pub fn sync_draws(
     };
     for row in rechecked.iter().filter_map(|e| all_meshes.get(*e).ok()) {
         let shown = slots.contains((row.0, DrawPart::Mesh));
-        if shown == is_hidden(&hierarchy, row.0) || meshes.contains(row.0) {
+        if shown == hidden.is_hidden(row.0) || meshes.contains(row.0) {
             write_mesh(slots, row);
         }
     }
@@ -368,7 +402,7 @@ pub fn sync_draws(
     }
     let mut write_light =
         |slots: &mut DrawSlots, (entity, id, global, light): (Entity, &EntityId, &GlobalTransform, &Light)| {
-            if is_hidden(&hierarchy, entity) {
+            if hidden.is_hidden(entity) {
                 slots.clear((entity, DrawPart::LightMesh));
                 return;
             }
@@ -387,7 +421,7 @@ pub fn sync_draws(
         // A light below a change in visibility: the light list is made again.
         lights_changed = true;
         let shown = slots.contains((row.0, DrawPart::LightMesh));
-        if shown == is_hidden(&hierarchy, row.0) || changed_lights.contains(row.0) {
+        if shown == hidden.is_hidden(row.0) || changed_lights.contains(row.0) {
             write_light(slots, row);
         }
     }
@@ -400,7 +434,7 @@ pub fn sync_draws(
     if lights_changed {
         let mut all: Vec<(u64, LightView)> = lights
             .iter()
-            .filter(|(entity, ..)| !is_hidden(&hierarchy, *entity))
+            .filter(|(entity, ..)| !hidden.is_hidden(*entity))
             .map(|(_, id, g, l)| (id.0, light_view(g, l)))
             .collect();
         all.sort_by_key(|(id, _)| *id);

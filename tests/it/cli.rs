@@ -227,6 +227,48 @@ fn import_writes_a_scene_that_renders_like_the_model_itself() {
 }
 
 #[test]
+fn import_never_overwrites_unasked_nor_writes_over_its_model_nor_a_non_scene_file() {
+    let dir = temp_dir("import-overwrite");
+    let model = dir.join("tri.obj");
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(&model, obj).unwrap();
+    let import = |extra: &[&str]| lantern().arg("import").arg(&model).args(extra).output().unwrap();
+
+    // The default output is written once; a second import refuses to replace it.
+    assert!(import(&[]).status.success());
+    let scene = dir.join("tri.lantern.ron");
+    let first = std::fs::read(&scene).unwrap();
+    std::fs::write(&scene, b"// the user's edits").unwrap();
+    let again = import(&[]);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && stderr.contains("already exists") && stderr.contains("--force"), "{stderr}");
+    assert_eq!(std::fs::read(&scene).unwrap(), b"// the user's edits");
+    // --force replaces it.
+    assert!(import(&["--force"]).status.success());
+    assert_eq!(std::fs::read(&scene).unwrap(), first);
+
+    // Never over the model itself, not even with --force or through a link.
+    let link = dir.join("link.lantern.ron");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&model, &link).unwrap();
+    for output in [model.to_str().unwrap(), link.to_str().unwrap()] {
+        if !std::path::Path::new(output).exists() {
+            continue;
+        }
+        let out = import(&["--force", "-o", output]);
+        assert!(!out.status.success(), "{output}");
+        assert_eq!(std::fs::read_to_string(&model).unwrap(), obj, "{output}");
+    }
+    // A non-scene output is refused before any work: nothing is written.
+    let png = dir.join("box.png");
+    let out = import(&["-o", png.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains(".lantern.ron"), "{stderr}");
+    assert!(!png.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn without_a_display_the_editor_says_so_and_points_to_render() {
     for args in [&[][..], &["edit"][..], &["assets/scenes/default.lantern.ron"][..]] {
         let output = lantern().env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").args(args).output().unwrap();

@@ -2,6 +2,7 @@
 //! nonsense values get an error naming the file and the place, never a panic, an abort or a
 //! runaway allocation. Crashes found by the fuzz targets (`fuzz/`) are kept here too.
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use lantern::import::{ImportOptions, load_model_bytes};
@@ -171,4 +172,284 @@ fn a_relative_index_before_the_start_of_the_file_is_refused_by_line() {
         load_model_bytes(Path::new("ok.obj"), ok.as_bytes(), &ImportOptions::default()).unwrap().triangle_count(),
         1
     );
+}
+
+/// Every kind of reference (a scene's model and texture, an OBJ's `mtllib` and `map_Kd`, a
+/// glTF's buffer) through a symbolic link to a file or folder outside is refused unless allowed.
+#[cfg(unix)]
+#[test]
+fn symbolic_links_out_of_the_folder_are_refused_for_every_kind_of_reference() {
+    use std::os::unix::fs::symlink;
+    let root = std::env::temp_dir().join(format!("lantern-links-{}", std::process::id()));
+    let (outside, inside) = (root.join("outside"), root.join("scene"));
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::create_dir_all(&inside).unwrap();
+    let triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n";
+    std::fs::write(outside.join("tri.obj"), format!("{triangle}f 1/1 2/2 3/3\n")).unwrap();
+    std::fs::write(outside.join("red.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([255, 0, 0, 255])).save(outside.join("tex.png")).unwrap();
+    let vertices: Vec<u8> =
+        [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(outside.join("tri.bin"), vertices).unwrap();
+    // Links inside the scene's folder: to files, and to the whole outside folder.
+    for (link, target) in
+        [("linked.obj", "tri.obj"), ("linked.mtl", "red.mtl"), ("linked.png", "tex.png"), ("linked.bin", "tri.bin")]
+    {
+        symlink(outside.join(target), inside.join(link)).unwrap();
+    }
+    symlink(&outside, inside.join("sub")).unwrap();
+    // A model inside whose own references lead out through the links.
+    std::fs::write(inside.join("own.obj"), format!("mtllib linked.mtl\n{triangle}usemtl red\nf 1/1 2/2 3/3\n"))
+        .unwrap();
+    std::fs::write(inside.join("own.mtl"), "newmtl t\nmap_Kd linked.png\n").unwrap();
+    std::fs::write(inside.join("tex.obj"), format!("mtllib own.mtl\n{triangle}usemtl t\nf 1/1 2/2 3/3\n")).unwrap();
+    std::fs::write(
+        inside.join("own.gltf"),
+        gltf_claiming(3).replace(
+            "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA",
+            "linked.bin",
+        ),
+    )
+    .unwrap();
+    let strict = ImportOptions::default();
+    let allowed = ImportOptions { allow_outside_paths: true };
+    let warnings_of = |file: &str, options: &ImportOptions| {
+        lantern::import::load_model(&inside.join(file), options).map(|m| m.warnings.join("\n"))
+    };
+    for file in ["own.obj", "tex.obj"] {
+        let warnings = warnings_of(file, &strict).unwrap();
+        assert!(
+            warnings.contains("outside the model's folder") && warnings.contains("symbolic link"),
+            "{file}: {warnings}"
+        );
+        assert!(!warnings_of(file, &allowed).unwrap().contains("outside"), "{file}");
+    }
+    let refused = lantern::import::load_model(&inside.join("own.gltf"), &strict).unwrap_err().to_string();
+    assert!(refused.contains("own.gltf") && refused.contains("outside the model's folder"), "{refused}");
+    assert!(lantern::import::load_model(&inside.join("own.gltf"), &allowed).is_ok());
+
+    // The scene's own references: a model through a file link and through a folder link, and a
+    // texture through a file link.
+    let scene = "(format_version: 1, entities: [\
+        (id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1))),\
+        (id: 2, model: Some((path: \"linked.obj\", first_id: 10))),\
+        (id: 3, model: Some((path: \"sub/tri.obj\", first_id: 20))),\
+        (id: 4, mesh: Some(Primitive(shape: Cube)), material: Some((diffuse_texture: Some(\"linked.png\"))))])";
+    let file = SceneFile::from_ron_str(scene, "links.lantern.ron").unwrap();
+    let mut context = lantern::scene::model::LoadContext::new(&inside);
+    file.to_scene_with(&mut context);
+    let mut refused = context.refused.clone();
+    refused.sort();
+    assert_eq!(refused, ["linked.obj", "linked.png", "sub/tri.obj"]);
+    let mut context = lantern::scene::model::LoadContext::new(&inside);
+    context.import = allowed;
+    file.to_scene_with(&mut context);
+    assert!(context.refused.is_empty() && context.warnings.is_empty(), "{:?}", context.warnings);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// Values finite in f64 but past what the GPU's f32 holds are refused in scene files and model
+/// vertices (with their place), and replaced with a warning in materials.
+#[test]
+fn numbers_past_what_the_gpu_holds_are_refused_or_replaced_with_a_warning() {
+    for (field, value) in [("color", "(1e39, 1.0, 1.0)"), ("color", "(1.0, 2e15, 1.0)")] {
+        let text = format!(
+            "(format_version: 1, entities: [(id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1))),\
+             (id: 2, light: Some(Point({field}: {value})))])"
+        );
+        let message = SceneFile::from_ron_str(&text, "big.lantern.ron").unwrap_err().to_string();
+        assert!(message.contains("big.lantern.ron:1:") && message.contains("at most 1e15"), "{message}");
+    }
+    let triangle = |x: &str| format!("v {x} 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let message = load_model_bytes(Path::new("far.obj"), triangle("1e39").as_bytes(), &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("far.obj") && message.contains("vertex 0") && message.contains("1e15"), "{message}");
+    let message = load_model_bytes(Path::new("far.obj"), triangle("1e20").as_bytes(), &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("position of 100000000000000000000"), "{message}");
+    assert!(load_model_bytes(Path::new("near.obj"), triangle("1e7").as_bytes(), &ImportOptions::default()).is_ok());
+
+    let dir = std::env::temp_dir().join(format!("lantern-numbers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("m.mtl"), "newmtl m\nKd 1e39 0 0\nKs nan 0 0\nNs 1e39\n").unwrap();
+    std::fs::write(dir.join("m.obj"), format!("mtllib m.mtl\nusemtl m\n{}", triangle("0"))).unwrap();
+    let model = lantern::import::load_model(&dir.join("m.obj"), &ImportOptions::default()).unwrap();
+    let warnings = model.warnings.join("\n");
+    assert!(warnings.contains("\"m\"") && warnings.contains("Kd, Ks, Ns"), "{warnings}");
+    let material = model.nodes.iter().find_map(|n| n.mesh.as_ref()).map(|(_, m)| m.clone()).unwrap();
+    let default = lantern::scene::components::PhongMaterial::default();
+    assert_eq!((material.diffuse, material.shininess), (default.diffuse, default.shininess));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Parent chains 20,000 deep, in a scene file and in a glTF, load, propagate and report
+/// without recursion (no stack overflow) and in time linear in the depth.
+#[test]
+fn a_parent_chain_twenty_thousand_deep_loads_and_is_reported() {
+    const DEPTH: u64 = 20_000;
+    let mut text = String::from(
+        "(format_version: 1, entities: [(id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1)), translation: (0.0, 0.0, 5.0)),",
+    );
+    for id in 2..DEPTH + 2 {
+        let parent = if id == 2 { String::new() } else { format!("parent: Some({}), ", id - 1) };
+        let _ = write!(text, "(id: {id}, {parent}translation: (0.0, 0.0, -0.0001)),");
+    }
+    let _ = write!(text, "(id: {}, parent: Some({}), mesh: Some(Primitive(shape: Cube)))])", DEPTH + 2, DEPTH + 1);
+    let file = SceneFile::from_ron_str(&text, "deep.lantern.ron").unwrap();
+    let mut scene = file.to_scene();
+    let view =
+        lantern::scene::view::SceneView::extract(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
+    assert_eq!(view.draws.len(), 1);
+    // Each link moves 1e-4 along -z: the cube sits 2 units in front of the origin.
+    assert!((view.draws[0].world_from_local.translation.z + DEPTH as f64 * 1e-4).abs() < 1e-9);
+
+    // The same depth as glTF nodes, through `inspect` (the report nests every level).
+    let dir = std::env::temp_dir().join(format!("lantern-deep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let nodes: Vec<String> =
+        (0..DEPTH).map(|i| format!("{{\"children\": [{}]}}", i + 1)).chain(["{\"mesh\": 0}".into()]).collect();
+    let gltf = gltf_claiming(3).replace("\"nodes\": [{\"mesh\": 0}]", &format!("\"nodes\": [{}]", nodes.join(",")));
+    let path = dir.join("deep.gltf");
+    std::fs::write(&path, gltf).unwrap();
+    for json in [false, true] {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_lantern"));
+        command.arg("inspect").arg(&path);
+        if json {
+            command.arg("--json");
+        }
+        let out = command.output().unwrap();
+        assert!(out.status.success(), "json {json}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stdout).contains("triangles"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A sparse accessor without a bufferView is zeros gltf allocates from its declared count:
+/// under 1 KB may not ask for gigabytes; a small one is read.
+#[test]
+fn sparse_accessors_without_a_view_are_bounded_by_what_the_file_holds() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
+    for name in [
+        "gltf-sparse-accessor-without-a-view-declaring-1e8.gltf",
+        "gltf-sparse-accessor-without-a-view-declaring-2e32.gltf",
+    ] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(bytes.len() < 1024);
+        let message = load_model_bytes(Path::new(name), &bytes, &ImportOptions::default()).unwrap_err().to_string();
+        assert!(message.starts_with(name) && message.contains("no bufferView"), "{message}");
+    }
+    let name = "gltf-sparse-accessor-without-a-view-small.gltf";
+    let model =
+        load_model_bytes(Path::new(name), &std::fs::read(dir.join(name)).unwrap(), &ImportOptions::default()).unwrap();
+    assert_eq!(model.meshes[0].positions, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+}
+
+/// An ordinary 8192 x 8192 texture is more than one storage buffer holds on lavapipe: its
+/// largest level is left out (with a warning) and the image still matches the reference (the
+/// texture is one colour, so the level drawn does not change it). An image too big to read
+/// back in one buffer is refused by the GPU renderer with the limit, and `render` draws it with
+/// the reference instead.
+#[test]
+fn textures_and_images_past_the_gpus_buffers_render_instead_of_panicking() {
+    use std::sync::Arc;
+
+    use glam::DVec3;
+    use lantern::assets::texture::{Sampler, TextureData, TextureLevel, UvTransform};
+    use lantern::scene::components::TextureBinding;
+    use lantern::scene::mesh_ref::Shape;
+    use lantern::scene::{Attenuation, LightKind, Transform};
+
+    let Some(mut gpu) = crate::common::gpu() else { return };
+    let side = 8192;
+    let level = TextureLevel { width: side, height: side, texels: vec![[200, 120, 40, 255]; (side * side) as usize] };
+    let texture = Arc::new(TextureData::from_level(level, "big.png".into()));
+    let mut b = crate::common::Builder::new();
+    let mut material = crate::common::diffuse(0.8);
+    material.diffuse_texture =
+        Some(TextureBinding { texture, path: None, sampler: Sampler::default(), uv_transform: UvTransform::default() });
+    b.mesh(Shape::Plane, Transform { scale: DVec3::splat(4.0), ..Transform::default() }, material);
+    b.light(
+        LightKind::Directional,
+        DVec3::ONE,
+        Attenuation::NONE,
+        Transform { rotation: crate::common::facing(DVec3::new(0.2, -1.0, 0.1)), ..Transform::default() },
+    );
+    b.top_down_camera(5.0, 5.0);
+    let view = b.view(true);
+    crate::common::assert_gpu_matches_reference(&mut gpu, "big-texture", &view, 64, 64);
+
+    let max_bytes = gpu.context.device.limits().max_buffer_size;
+    let side = ((max_bytes / 16) as f64).sqrt() as u32 + 64;
+    if side <= gpu.context.device.limits().max_texture_dimension_2d {
+        match gpu.render(&view, side, side) {
+            Err(lantern::render::RenderError::TooManyPixels { max_bytes: reported, .. }) => {
+                assert_eq!(reported, max_bytes);
+            }
+            other => panic!("expected TooManyPixels, got {:?}", other.map(|i| (i.width, i.height))),
+        }
+    }
+}
+
+/// Nodes sharing one mesh are counted without being built: past the documented total the file
+/// is refused at once, naming the totals (100,001 nodes of a 1000-triangle mesh: 1.00001e8).
+#[test]
+fn nodes_sharing_a_mesh_cannot_ask_for_more_triangles_than_the_limit() {
+    let dir = std::env::temp_dir().join(format!("lantern-instances-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut data: Vec<u8> =
+        [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    data.extend((0..3000u32).flat_map(|i| (i % 3).to_le_bytes()));
+    std::fs::write(dir.join("mesh.bin"), &data).unwrap();
+    let nodes = 100_001;
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}},
+        "buffers": [{{"byteLength": {}, "uri": "mesh.bin"}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}, {{"buffer": 0, "byteOffset": 36, "byteLength": 12000}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}},
+            {{"bufferView": 1, "componentType": 5125, "count": 3000, "type": "SCALAR"}}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+        "nodes": [{}], "scenes": [{{"nodes": [{}]}}], "scene": 0}}"#,
+        data.len(),
+        vec!["{\"mesh\": 0}"; nodes].join(","),
+        (0..nodes).map(|i| i.to_string()).collect::<Vec<_>>().join(","),
+    );
+    let path = dir.join("many.gltf");
+    std::fs::write(&path, gltf).unwrap();
+    let message = lantern::import::load_model(&path, &ImportOptions::default()).unwrap_err().to_string();
+    assert!(
+        message.contains("many.gltf: nodes:") && message.contains("100001 nodes draw 100001000 triangles"),
+        "{message}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Faces of 1 or 2 corners are left out with a warning; a polygon past the ear-clipping limit
+/// is cut as a fan, with a warning, in time linear in its corners.
+#[test]
+fn short_faces_and_huge_polygons_are_reported_not_silent() {
+    let short = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 3\nf 1 2 3\n";
+    let model = load_model_bytes(Path::new("short.obj"), short.as_bytes(), &ImportOptions::default()).unwrap();
+    assert_eq!(model.triangle_count(), 1);
+    assert!(
+        model.warnings.iter().any(|w| w.contains("short.obj") && w.contains("2 faces with fewer than 3 corners")),
+        "{:?}",
+        model.warnings
+    );
+
+    let corners = 20_000;
+    let mut obj = String::new();
+    for i in 0..corners {
+        let a = std::f64::consts::TAU * f64::from(i) / f64::from(corners);
+        let _ = writeln!(obj, "v {} {} 0", a.cos(), a.sin());
+    }
+    obj.push('f');
+    for i in 1..=corners {
+        let _ = write!(obj, " {i}");
+    }
+    obj.push('\n');
+    let model = load_model_bytes(Path::new("disk.obj"), obj.as_bytes(), &ImportOptions::default()).unwrap();
+    assert_eq!(model.triangle_count(), corners as usize - 2);
+    assert!(model.warnings.iter().any(|w| w.contains("more than 10000 corners")), "{:?}", model.warnings);
 }

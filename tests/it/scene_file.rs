@@ -82,11 +82,11 @@ fn wrong_types_are_refused_with_their_place() {
 fn non_finite_numbers_are_refused() {
     assert_error(
         "(format_version: 1,\nentities: [(id: 1,\n translation: (1.0, NaN, 0.0))])",
-        &["test.lantern.ron:3:", "expected a finite number, found NaN"],
+        &["test.lantern.ron:3:", "expected a finite number, at most 1e15 in magnitude, found NaN"],
     );
     assert_error(
         "(format_version: 1, entities: [(id: 1, light: Some(Directional(color: (inf, 1.0, 1.0))))])",
-        &["test.lantern.ron:1:", "expected a finite number >= 0, found inf"],
+        &["test.lantern.ron:1:", "expected a finite number >= 0, at most 1e15, found inf"],
     );
 }
 
@@ -94,7 +94,7 @@ fn non_finite_numbers_are_refused() {
 fn negative_and_all_zero_attenuation_are_refused() {
     assert_error(
         "(format_version: 1, entities: [(id: 1,\nlight: Some(Point(attenuation: (linear: -0.5))))])",
-        &["test.lantern.ron:2:", "expected a finite number >= 0, found -0.5"],
+        &["test.lantern.ron:2:", "expected a finite number >= 0, at most 1e15, found -0.5"],
     );
     assert_error(
         "(format_version: 1, entities: [(id: 1,\nlight: Some(Point(attenuation: (constant: 0.0))))])",
@@ -222,4 +222,31 @@ fn shadow_settings_out_of_range_are_refused() {
     assert_error(&with("map_size: 100"), &["test.lantern.ron", "map_size is 100", "256 to 4096"]);
     assert_error(&with("pcf: 4"), &["test.lantern.ron", "pcf is 4", "1, 3 or 5"]);
     assert_error(&with("technique: Raytraced"), &["test.lantern.ron", "Raytraced"]);
+}
+
+#[test]
+fn a_byte_order_mark_before_the_text_is_not_an_error() {
+    let text = format!("\u{feff}{}", lantern::DEFAULT_SCENE_RON);
+    let with_mark = SceneFile::from_ron_str(&text, "bom.lantern.ron").unwrap();
+    assert_eq!(with_mark, SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "plain").unwrap());
+}
+
+#[test]
+fn quaternions_whose_squared_length_leaves_f64_keep_their_rotation_and_only_zero_is_refused() {
+    use lantern::scene::components::Transform;
+    let with_rotation = |q: &str| {
+        format!(
+            "(format_version: 1, entities: [(id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1))),\
+             (id: 2, rotation: {q}, mesh: Some(Primitive(shape: Cube)))])"
+        )
+    };
+    // A quarter turn about X, written at 1e200 and at 1e-200: both squared lengths leave f64.
+    let expected = glam::DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    for q in ["(1e200, 0.0, 0.0, 1e200)", "(1e-200, 0.0, 0.0, 1e-200)", "(-3e-310, 0.0, 0.0, -3e-310)"] {
+        let mut scene = SceneFile::from_ron_str(&with_rotation(q), "q").unwrap().to_scene();
+        let world = &mut scene.world;
+        let rotations: Vec<glam::DQuat> = world.query::<&Transform>().iter(world).map(|t| t.rotation).collect();
+        assert!(rotations.iter().any(|r| r.dot(expected).abs() > 1.0 - 1e-12), "{q}: {rotations:?}");
+    }
+    assert_error(&with_rotation("(0.0, 0.0, -0.0, 0.0)"), &["entity 2", "zero quaternion"]);
 }
