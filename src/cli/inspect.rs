@@ -2,6 +2,7 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
@@ -165,8 +166,11 @@ pub fn printable(text: &str) -> String {
 fn print_tree(roots: &[Value]) {
     let mut stack: Vec<(&Value, usize)> = roots.iter().rev().map(|e| (e, 0)).collect();
     while let Some((e, depth)) = stack.pop() {
-        let mut line =
-            format!("{:indent$}- {} (id {})", "", e["name"].as_str().unwrap_or(""), e["id"], indent = depth * 2);
+        let mut line = format!("{:indent$}- ", "", indent = depth.min(INDENTED_DEPTH) * 2);
+        if depth > INDENTED_DEPTH {
+            let _ = write!(line, "[depth {depth}] ");
+        }
+        let _ = write!(line, "{} (id {})", e["name"].as_str().unwrap_or(""), e["id"]);
         if let Some(key) = e["model_node"].as_str() {
             let _ = write!(line, " [node {key}]");
         }
@@ -243,6 +247,11 @@ fn tree_depth(scene: &mut Scene) -> usize {
     depth_first(&children).iter().map(|&(_, d)| d).max().unwrap_or(0)
 }
 
+/// Deepest tree `inspect --json` indents; deeper ones are written compact.
+const PRETTY_JSON_DEPTH: usize = 64;
+/// Deepest level the text tree indents; deeper lines say their depth instead.
+const INDENTED_DEPTH: usize = 32;
+
 /// Deepest entity tree `inspect` reports (docs/robustness.md).
 pub const MAX_REPORT_DEPTH: usize = 100_000;
 const STACK_BYTES_BASE: usize = 16 << 20;
@@ -251,7 +260,17 @@ const STACK_BYTES_PER_LEVEL: usize = 4 << 10;
 fn print_report(path: &Path, scene: &mut Scene, json_output: bool) -> anyhow::Result<()> {
     let report = report(path, scene);
     if json_output {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        // Pretty JSON indents each level further, so a deep tree's text grows with the square
+        // of its depth (5 GB for a chain 20,000 deep): past PRETTY_JSON_DEPTH it is compact.
+        // Either way it is streamed, not built in memory first.
+        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+        if tree_depth(scene) <= PRETTY_JSON_DEPTH {
+            serde_json::to_writer_pretty(&mut out, &report)?;
+        } else {
+            serde_json::to_writer(&mut out, &report)?;
+        }
+        writeln!(out)?;
+        out.flush()?;
         return Ok(());
     }
     println!("{} ({})", printable(&path.display().to_string()), report["kind"].as_str().unwrap_or(""));
