@@ -33,7 +33,8 @@ pub fn propagate_transforms(
     let mut starts: Vec<Entity> = queries.p0().iter().collect();
     let mut nodes = queries.p1();
     starts.extend(orphaned.read().filter(|e| nodes.contains(*e)));
-    let start_set: HashSet<Entity> = starts.iter().copied().collect();
+    // Only starts that propagation can walk cover what is below them.
+    let start_set: HashSet<Entity> = starts.iter().copied().filter(|e| nodes.contains(*e)).collect();
     // Whether an entity or one of its ancestors is a start, remembered along every path walked,
     // so that finding the topmost starts costs each entity once however deep the tree.
     let mut start_at_or_above: HashMap<Entity, bool> = HashMap::new();
