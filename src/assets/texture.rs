@@ -74,6 +74,25 @@ pub enum TextureError {
     Decode(#[from] image::ImageError),
     #[error("the image is {width}x{height}; expected at most {MAX_TEXTURE_SIZE} on each side")]
     TooLarge { width: u32, height: u32 },
+    /// The decoder would fill the missing part of a cut-off file with grey, silently.
+    #[error("the JPEG is cut short (no end-of-image marker after its image data, {bytes} bytes in all)")]
+    TruncatedJpeg { bytes: usize },
+}
+
+/// Whether `bytes` are a JPEG whose image data has no end-of-image marker after it: the file was
+/// cut short. In entropy-coded data a 0xFF byte is always followed by 0x00 or a restart marker,
+/// so the last start-of-scan (FF DA) must be followed by an end-of-image (FF D9); an embedded
+/// thumbnail's own markers come before the main image's scans.
+pub fn is_truncated_jpeg(bytes: &[u8]) -> bool {
+    if !bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        return false;
+    }
+    let last = |marker: u8| bytes.windows(2).rposition(|w| w == [0xFF, marker]);
+    match (last(0xDA), last(0xD9)) {
+        (Some(scan), Some(end)) => end < scan,
+        (_, None) => true,
+        (None, Some(_)) => false,
+    }
 }
 
 /// sRGB-encoded value in [0, 1] to linear.
@@ -95,6 +114,9 @@ impl TextureData {
         let (width, height) = reader.into_dimensions()?;
         if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
             return Err(TextureError::TooLarge { width, height });
+        }
+        if is_truncated_jpeg(bytes) {
+            return Err(TextureError::TruncatedJpeg { bytes: bytes.len() });
         }
         let rgba = image::load_from_memory(bytes)?.to_rgba8();
         let level =

@@ -224,6 +224,18 @@ fn symbolic_links_out_of_the_folder_are_refused_for_every_kind_of_reference() {
         );
         assert!(!warnings_of(file, &allowed).unwrap().contains("outside"), "{file}");
     }
+    // A glTF image through a link: the texture is left out with a warning.
+    let with_image = gltf_claiming(3).replace(
+        "\"meshes\": [{\"primitives\": [{\"attributes\": {\"POSITION\": 0}}]}]",
+        "\"images\": [{\"uri\": \"linked.png\"}], \"textures\": [{\"source\": 0}], \
+         \"materials\": [{\"pbrMetallicRoughness\": {\"baseColorTexture\": {\"index\": 0}}}], \
+         \"meshes\": [{\"primitives\": [{\"attributes\": {\"POSITION\": 0}, \"material\": 0}]}]",
+    );
+    assert!(with_image.contains("linked.png"));
+    std::fs::write(inside.join("image.gltf"), with_image).unwrap();
+    let warnings = warnings_of("image.gltf", &strict).unwrap();
+    assert!(warnings.contains("linked.png") && warnings.contains("outside the model's folder"), "{warnings}");
+    assert!(!warnings_of("image.gltf", &allowed).unwrap().contains("outside"));
     let refused = lantern::import::load_model(&inside.join("own.gltf"), &strict).unwrap_err().to_string();
     assert!(refused.contains("own.gltf") && refused.contains("outside the model's folder"), "{refused}");
     assert!(lantern::import::load_model(&inside.join("own.gltf"), &allowed).is_ok());
@@ -452,4 +464,37 @@ fn short_faces_and_huge_polygons_are_reported_not_silent() {
     let model = load_model_bytes(Path::new("disk.obj"), obj.as_bytes(), &ImportOptions::default()).unwrap();
     assert_eq!(model.triangle_count(), corners as usize - 2);
     assert!(model.warnings.iter().any(|w| w.contains("more than 10000 corners")), "{:?}", model.warnings);
+}
+
+/// A JPEG cut short decodes to grey without a word from the decoder: it is refused by name, and
+/// a model using it is drawn without it, with a warning.
+#[test]
+fn a_truncated_jpeg_is_reported_not_drawn_grey() {
+    use lantern::assets::texture::{TextureData, TextureError, is_truncated_jpeg};
+    let jpeg = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/gltf/MorphPrimitivesTest/glTF/uv_texture.jpg"),
+    )
+    .unwrap();
+    assert!(!is_truncated_jpeg(&jpeg));
+    assert!(TextureData::decode(&jpeg, "whole.jpg".into()).is_ok());
+    let cut = &jpeg[..jpeg.len() * 3 / 5];
+    assert!(is_truncated_jpeg(cut));
+    assert!(matches!(TextureData::decode(cut, "cut.jpg".into()), Err(TextureError::TruncatedJpeg { .. })));
+
+    let dir = std::env::temp_dir().join(format!("lantern-jpeg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("cut.jpg"), cut).unwrap();
+    std::fs::write(dir.join("m.mtl"), "newmtl m\nmap_Kd cut.jpg\n").unwrap();
+    std::fs::write(
+        dir.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let model = lantern::import::load_model(&dir.join("m.obj"), &ImportOptions::default()).unwrap();
+    let warnings = model.warnings.join("\n");
+    assert!(
+        warnings.contains("cut.jpg") && warnings.contains("cut short") && warnings.contains("drawn without it"),
+        "{warnings}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
