@@ -10,6 +10,8 @@ mod gltf;
 pub mod mesh_build;
 mod numbers;
 mod obj;
+mod obj_mesh;
+mod obj_stream;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -157,6 +159,13 @@ pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportE
 /// [`load_model`], reporting its stages to `progress` and stopping when it is cancelled.
 pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress) -> Result<Model, ImportError> {
     progress.set(path, "reading", 0.0)?;
+    if extension(path).as_deref() == Some("obj") {
+        // Read in blocks, each parsed as it arrives: no copy of the whole text is kept.
+        let mut model = obj::load(path, obj_stream::Source::File(path), *options, progress)?;
+        numbers::check(path, &mut model)?;
+        progress.set(path, "done", 1.0)?;
+        return Ok(model);
+    }
     let bytes = read_limited(path).map_err(|source| ImportError::Read { path: path.into(), source })?;
     progress.set(path, "parsing", 0.1)?;
     let model = load_model_bytes_with(path, &bytes, *options, progress)?;
@@ -176,7 +185,7 @@ fn load_model_bytes_with(
     progress: &Progress,
 ) -> Result<Model, ImportError> {
     let mut model = match extension(path).as_deref() {
-        Some("obj") => obj::load(path, bytes, options, progress),
+        Some("obj") => obj::load(path, obj_stream::Source::Bytes(bytes), options, progress),
         Some("gltf" | "glb") => gltf::load(path, bytes, options, progress),
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }?;

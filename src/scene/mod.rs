@@ -97,10 +97,14 @@ impl Scene {
         let mut library = world.resource_mut::<crate::assets::mesh::MeshLibrary>();
         let mut triangles = 0;
         let mut bounds: Option<(glam::DVec3, glam::DVec3)> = None;
+        // The vertices each mesh's triangles use, once per vertex (instances share the list).
+        let mut used: std::collections::HashMap<crate::assets::mesh::MeshKey, Vec<u32>> =
+            std::collections::HashMap::new();
         for (world_from_local, key) in draws {
             let mesh = library.get_or_build(&key);
             triangles += mesh.triangle_count();
-            for &i in &mesh.indices {
+            let used = used.entry(key).or_insert_with(|| mesh.used_vertices());
+            for &i in used.iter() {
                 let p = world_from_local.transform_point3(glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
                 bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
             }

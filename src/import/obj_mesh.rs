@@ -1,0 +1,657 @@
+//! One tobj mesh into a [`MeshData`]: polygons triangulated, positions welded by value, normals
+//! generated where the file has none (smooth across a smoothing group, flat under `s off`),
+//! vertices split where texture coordinate or normal differ, and the closed-surface test.
+//!
+//! This runs on every import, so it is built for speed: nothing is hashed per corner, only the
+//! few positions that may have a twin are hashed at all, and where every position has one
+//! texture coordinate and one normal (most files) tobj's positions and indices become the mesh's
+//! as they are, with no vertex splitting. One mesh is built on one thread: on the development
+//! machine these passes are bound by memory, and two threads sharing them were slower than one
+//! (`docs/import.md`); separate meshes are built in parallel.
+
+use glam::{DVec3, Vec3};
+use rustc_hash::FxHashMap;
+
+use super::mesh_build::triangulate_polygon;
+use crate::assets::mesh::MeshData;
+
+/// Polygons with more corners than this are cut as fans instead of by ear clipping, whose time
+/// grows with the square of the corners (100,000 corners took 32 s).
+pub const MAX_EAR_CLIPPED_CORNERS: usize = 10_000;
+
+/// Faces that were not cut by ear clipping, by why.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Cuts {
+    /// Self-intersecting or degenerate polygons.
+    pub fans: usize,
+    /// Polygons past [`MAX_EAR_CLIPPED_CORNERS`].
+    pub large: usize,
+}
+
+/// What building a mesh found wrong in the file.
+#[derive(Debug, Default)]
+pub struct Findings {
+    pub cuts: Cuts,
+    /// Face corners whose normal in the file is zero-length or not finite.
+    pub bad_normals: usize,
+    /// Some faces refer to normals the file does not have (normals were generated).
+    pub missing_normals: bool,
+}
+
+/// The triangles of a mesh as face-corner indices (into `tobj::Mesh::indices`).
+enum Triangles {
+    /// Every face is a triangle: triangle `t` is corners `3t..3t + 3`.
+    Corners(usize),
+    Listed(Vec<[u32; 3]>),
+}
+
+impl Triangles {
+    fn len(&self) -> usize {
+        match self {
+            Self::Corners(n) => *n,
+            Self::Listed(t) => t.len(),
+        }
+    }
+
+    #[inline]
+    fn get(&self, t: usize) -> [u32; 3] {
+        match self {
+            Self::Corners(_) => {
+                let k = 3 * t as u32;
+                [k, k + 1, k + 2]
+            }
+            Self::Listed(list) => list[t],
+        }
+    }
+}
+
+/// Builds the mesh of `mesh`; `face_groups` gives each face's smoothing group when the file
+/// has `s` statements (faces are all smooth otherwise).
+pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshData, Findings) {
+    let mut findings = Findings::default();
+    let normal_count = (mesh.normals.len() / 3) as u32;
+    let uv_count = (mesh.texcoords.len() / 2) as u32;
+    let has_file_normals = !mesh.normal_indices.is_empty()
+        && mesh.normal_indices.len() == mesh.indices.len()
+        && mesh.normal_indices.iter().all(|&n| n < normal_count);
+    findings.missing_normals = !mesh.normal_indices.is_empty() && !has_file_normals;
+    let has_uvs = !mesh.texcoord_indices.is_empty()
+        && mesh.texcoord_indices.len() == mesh.indices.len()
+        && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
+    let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
+
+    let (triangles, triangle_groups, cuts) = triangulate_faces(&mesh, face_groups);
+    findings.cuts = cuts;
+    let position_count = mesh.positions.len() / 3;
+    let view =
+        MeshView { mesh: &mesh, triangles: &triangles, groups: triangle_groups.as_deref(), has_uvs, has_file_normals };
+    let weld = weld_positions(&mesh.positions);
+    let welded = |t: usize| view.positions_of(t).map(|p| weld[p as usize]);
+    let closed = closed_surface(&triangles, welded, position_count);
+
+    let flat_faces = if has_file_normals {
+        (0..mesh.indices.len()).any(|k| view.file_normal(k).is_none())
+    } else {
+        view.groups.is_some_and(|g| g.contains(&0))
+    };
+    let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
+    // Face normals are kept only where several smoothing groups (or `s off`) need them.
+    let smooth_single = !has_file_normals && single_group && !flat_faces;
+    let face_normals = if !has_file_normals && !smooth_single { view.face_normals() } else { Vec::new() };
+    let smooth = if has_file_normals {
+        SmoothNormals::None
+    } else if smooth_single {
+        SmoothNormals::single(&view, position_count, welded)
+    } else {
+        SmoothNormals::grouped(|t| view.group(t), &face_normals, position_count, welded)
+    };
+    let keys = if flat_faces { None } else { view.key_per_position(single_group) };
+    let mut out = if let Some(keys) = keys {
+        // One vertex per position: tobj's arrays become the mesh's, indices as they are. A
+        // position no triangle uses (tobj makes none) has no key, and gets zeros.
+        let normals: Vec<[f32; 3]> = (0..position_count)
+            .map(|p| match keys.get(p) {
+                UNUSED => [0.0; 3],
+                key if has_file_normals => view.normal_of_index(key as u32).to_array(),
+                key => smooth.normal(weld[p], key as u32).to_array(),
+            })
+            .collect();
+        let uvs: Vec<[f32; 2]> = if has_uvs {
+            (0..position_count)
+                .map(|p| match keys.get(p) {
+                    UNUSED => [0.0; 2],
+                    key => view.uv_of_index((key >> 32) as u32),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let indices = match &triangles {
+            Triangles::Corners(_) => std::mem::take(&mut mesh.indices),
+            Triangles::Listed(list) => list.iter().flatten().map(|&k| mesh.indices[k as usize]).collect(),
+        };
+        let colors = if has_colors { take_triples(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
+        let positions = take_triples(std::mem::take(&mut mesh.positions));
+        MeshData { positions, normals, uvs, colors, indices, closed: false }
+    } else {
+        let (out, bad_normals) = view.split_vertices(&smooth, &weld);
+        findings.bad_normals = bad_normals;
+        out
+    };
+    out.closed = closed;
+    (out, findings)
+}
+
+/// A flat `x y z x y z ...` array as triples, without a copy where its allocation allows.
+fn take_triples(mut flat: Vec<f32>) -> Vec<[f32; 3]> {
+    // A cast needs a capacity of whole triples; shrinking a large allocation moves no bytes
+    // (the allocator remaps it).
+    flat.shrink_to_fit();
+    bytemuck::allocation::try_cast_vec(flat)
+        .unwrap_or_else(|(_, flat)| flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// The key of a position no triangle uses (no real key has both halves all ones: a normal key
+/// has its top bit clear).
+const UNUSED: u64 = u64::MAX;
+
+/// The key of every position's vertex: the same for all, or one each.
+enum PositionKeys {
+    Same(u64),
+    Each(Vec<u64>),
+}
+
+impl PositionKeys {
+    fn get(&self, p: usize) -> u64 {
+        match self {
+            Self::Same(key) => *key,
+            Self::Each(keys) => keys[p],
+        }
+    }
+}
+
+/// A tobj mesh with its triangulation, and what it has.
+struct MeshView<'a> {
+    mesh: &'a tobj::Mesh,
+    triangles: &'a Triangles,
+    /// Each triangle's smoothing group, `None` when all are smooth (group 1).
+    groups: Option<&'a [u32]>,
+    has_uvs: bool,
+    has_file_normals: bool,
+}
+
+impl MeshView<'_> {
+    #[inline]
+    fn position(&self, p: u32) -> Vec3 {
+        Vec3::from_slice(&self.mesh.positions[3 * p as usize..3 * p as usize + 3])
+    }
+
+    #[inline]
+    fn positions_of(&self, t: usize) -> [u32; 3] {
+        self.triangles.get(t).map(|k| self.mesh.indices[k as usize])
+    }
+
+    fn group(&self, t: usize) -> u32 {
+        self.groups.map_or(1, |g| g[t])
+    }
+
+    /// Triangle `t`'s normal, its length twice the triangle's area.
+    #[inline]
+    fn face_normal(&self, t: usize) -> Vec3 {
+        let [a, b, c] = self.positions_of(t).map(|p| self.position(p));
+        (b - a).cross(c - a)
+    }
+
+    /// Every triangle's [`MeshView::face_normal`].
+    fn face_normals(&self) -> Vec<Vec3> {
+        (0..self.triangles.len()).map(|t| self.face_normal(t)).collect()
+    }
+
+    /// The file's normal at face corner `k`, if it is usable (finite and not zero-length).
+    fn file_normal(&self, k: usize) -> Option<Vec3> {
+        let normal = self.normal_of_index(self.mesh.normal_indices[k]);
+        (normal.is_finite() && normal.length_squared() > 0.0).then_some(normal)
+    }
+
+    fn normal_of_index(&self, n: u32) -> Vec3 {
+        Vec3::from_slice(&self.mesh.normals[3 * n as usize..3 * n as usize + 3])
+    }
+
+    /// Texture coordinate `uv` of the file, flipped: OBJ puts v = 0 at the bottom of the
+    /// image, Lantern at the top.
+    fn uv_of_index(&self, uv: u32) -> [f32; 2] {
+        let (u, v) = (self.mesh.texcoords[2 * uv as usize], self.mesh.texcoords[2 * uv as usize + 1]);
+        [u, 1.0 - v]
+    }
+
+    /// The key telling corner `k` of triangle `t` apart from other corners at its position:
+    /// texture coordinate index (high half) and normal key (low half: the file's normal index,
+    /// or the smoothing group; flat faces have no key, each corner is its own vertex).
+    #[inline]
+    fn key(&self, k: usize, t: usize) -> u64 {
+        let uv = if self.has_uvs { self.mesh.texcoord_indices[k] } else { u32::MAX };
+        let normal = if self.has_file_normals { self.mesh.normal_indices[k] } else { self.group(t) };
+        (u64::from(uv) << 32) | u64::from(normal)
+    }
+
+    /// Every position's key, where each position has one (so one vertex each); `None` where some
+    /// position needs several vertices.
+    fn key_per_position(&self, single_group: bool) -> Option<PositionKeys> {
+        if !self.has_uvs && !self.has_file_normals && single_group {
+            return Some(PositionKeys::Same(self.key(0, 0)));
+        }
+        let mut keys = vec![UNUSED; self.mesh.positions.len() / 3];
+        for t in 0..self.triangles.len() {
+            for k in self.triangles.get(t) {
+                let key = self.key(k as usize, t);
+                let slot = &mut keys[self.mesh.indices[k as usize] as usize];
+                if *slot == UNUSED {
+                    *slot = key;
+                } else if *slot != key {
+                    return None;
+                }
+            }
+        }
+        Some(PositionKeys::Each(keys))
+    }
+
+    /// Vertices made per (position, texture coordinate, normal key) through a chain per
+    /// position of the variants made so far; returns the mesh and how many corners had an
+    /// unusable normal in the file.
+    fn split_vertices(&self, smooth: &SmoothNormals, weld: &[u32]) -> (MeshData, usize) {
+        let mesh = self.mesh;
+        let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
+        let mut out = MeshData::default();
+        let mut head: Vec<u32> = vec![u32::MAX; mesh.positions.len() / 3];
+        let mut variants: Vec<(u64, u32)> = Vec::with_capacity(mesh.positions.len() / 3); // (key, next)
+        let mut bad_normals = 0usize;
+        for t in 0..self.triangles.len() {
+            let group = self.group(t);
+            let mut tri = [0u32; 3];
+            for (slot, k) in self.triangles.get(t).into_iter().enumerate() {
+                let k = k as usize;
+                let p = mesh.indices[k];
+                // A zero-length or non-finite normal in the file is replaced by the face's normal.
+                let file_normal = if self.has_file_normals { self.file_normal(k) } else { None };
+                bad_normals += usize::from(self.has_file_normals && file_normal.is_none());
+                let flat = file_normal.is_none() && (self.has_file_normals || group == 0);
+                let key = if flat {
+                    let uv = if self.has_uvs { mesh.texcoord_indices[k] } else { u32::MAX };
+                    (u64::from(uv) << 32) | u64::from((1 << 31) | t as u32)
+                } else {
+                    self.key(k, t)
+                };
+                let mut at = head[p as usize];
+                while at != u32::MAX && variants[at as usize].0 != key {
+                    at = variants[at as usize].1;
+                }
+                if at == u32::MAX {
+                    let n = if let Some(n) = file_normal {
+                        n
+                    } else if flat {
+                        self.face_normal(t).normalize_or_zero()
+                    } else {
+                        smooth.normal(weld[p as usize], group)
+                    };
+                    at = out.push_vertex(self.position(p), if n.is_finite() { n } else { Vec3::ZERO });
+                    variants.push((key, head[p as usize]));
+                    head[p as usize] = at;
+                    if self.has_uvs {
+                        out.uvs.push(self.uv_of_index(mesh.texcoord_indices[k]));
+                    }
+                    if has_colors {
+                        out.colors.push([0, 1, 2].map(|c| mesh.vertex_color[3 * p as usize + c]));
+                    }
+                }
+                tri[slot] = at;
+            }
+            out.push_triangle(tri[0], tri[1], tri[2]);
+        }
+        (out, bad_normals)
+    }
+}
+
+/// Each position's weld: the first position of exactly the same value (bits), so smooth normals
+/// blend across duplicated positions (unwelded seams, as in the Utah teapot).
+///
+/// Most positions have no twin, so only the few that might are hashed exactly: every position
+/// sets the bit of its hash in a bitmap about 16 times larger than the count, and only positions
+/// whose bit was set more than once (a twin, or a rare hash collision) go into a map.
+fn weld_positions(flat: &[f32]) -> Vec<u32> {
+    let count = flat.len() / 3;
+    let bits = |i: usize| [flat[3 * i].to_bits(), flat[3 * i + 1].to_bits(), flat[3 * i + 2].to_bits()];
+    // A multiplicative mix of the bits; the bitmap takes the high half, which every input bit
+    // reaches. (Hashing through `FxBuildHasher` made this three times slower.)
+    let bit_of = |i: usize| {
+        let [x, y, z] = bits(i);
+        let h = (u64::from(x) | (u64::from(y) << 32)).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ u64::from(z).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
+        let h = (h ^ (h >> 31)).wrapping_mul(0xff51_afd7_ed55_8ccd);
+        (h >> 32) as usize & (map_bits(count) - 1)
+    };
+    let mut seen = vec![0u64; map_bits(count) / 64];
+    let mut repeated = vec![0u64; map_bits(count) / 64];
+    for i in 0..count {
+        let bit = bit_of(i);
+        let (word, mask) = (bit / 64, 1u64 << (bit % 64));
+        repeated[word] |= seen[word] & mask;
+        seen[word] |= mask;
+    }
+    drop(seen);
+    let mut weld: Vec<u32> = (0..count as u32).collect();
+    let mut first: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    for (i, twin) in weld.iter_mut().enumerate() {
+        let bit = bit_of(i);
+        if repeated[bit / 64] & (1u64 << (bit % 64)) != 0 {
+            *twin = *first.entry(bits(i)).or_insert(i as u32);
+        }
+    }
+    weld
+}
+
+/// Bits in [`weld_positions`]' bitmap for `count` positions: about 16 per position (a power of
+/// two, at most 2^32), so about 6 % of the positions are hashed exactly, and the bitmaps of a
+/// million positions fit a core's cache.
+fn map_bits(count: usize) -> usize {
+    count.saturating_mul(16).next_power_of_two().clamp(64, 1 << 32)
+}
+
+/// Area-weighted sums of face normals per welded position and smoothing group.
+enum SmoothNormals {
+    /// The file has normals.
+    None,
+    /// One smoothing group: a sum per welded position.
+    Single(Vec<Vec3>),
+    /// Several groups: one slot per welded position for the first group seen there, a map for
+    /// the rare positions shared by several groups. Group 0 (`s off`) is flat and not summed.
+    Grouped { first: Vec<(u32, Vec3)>, more: FxHashMap<(u32, u32), Vec3> },
+}
+
+impl SmoothNormals {
+    fn single(view: &MeshView<'_>, count: usize, welded: impl Fn(usize) -> [u32; 3]) -> Self {
+        let mut sums = vec![Vec3::ZERO; count];
+        for t in 0..view.triangles.len() {
+            let n = view.face_normal(t);
+            for w in welded(t) {
+                sums[w as usize] += n;
+            }
+        }
+        Self::Single(sums)
+    }
+
+    fn grouped(
+        group: impl Fn(usize) -> u32,
+        face_normals: &[Vec3],
+        count: usize,
+        welded: impl Fn(usize) -> [u32; 3],
+    ) -> Self {
+        let mut first = vec![(u32::MAX, Vec3::ZERO); count];
+        let mut more: FxHashMap<(u32, u32), Vec3> = FxHashMap::default();
+        for (t, &n) in face_normals.iter().enumerate() {
+            let group = group(t);
+            if group == 0 {
+                continue;
+            }
+            for w in welded(t) {
+                let slot = &mut first[w as usize];
+                if slot.0 == u32::MAX || slot.0 == group {
+                    *slot = (group, slot.1 + n);
+                } else {
+                    *more.entry((w, group)).or_insert(Vec3::ZERO) += n;
+                }
+            }
+        }
+        Self::Grouped { first, more }
+    }
+
+    fn normal(&self, welded: u32, group: u32) -> Vec3 {
+        let sum = match self {
+            Self::None => Vec3::ZERO,
+            Self::Single(sums) => sums[welded as usize],
+            Self::Grouped { first, more } => {
+                let slot = first[welded as usize];
+                if slot.0 == group { slot.1 } else { more.get(&(welded, group)).copied().unwrap_or(Vec3::ZERO) }
+            }
+        };
+        let n = sum.normalize_or_zero();
+        if n.is_finite() { n } else { Vec3::ZERO }
+    }
+}
+
+/// Whether the triangles enclose a volume: with positions welded, every directed edge a -> b
+/// appears once, and so does b -> a (see [`MeshData::is_closed_surface`]). Each edge is filed
+/// under its smaller end with its direction in the lowest bit, so a closed surface files every
+/// edge there exactly twice, once each way, and each vertex's edges are checked alone. Each half
+/// of the triangles is filed on its own thread.
+fn closed_surface(triangles: &Triangles, welded: impl Fn(usize) -> [u32; 3], vertex_count: usize) -> bool {
+    if triangles.len() == 0 || vertex_count >= (u32::MAX >> 1) as usize {
+        return false;
+    }
+    let edges = |t: usize| {
+        let [a, b, c] = welded(t);
+        [(a, b), (b, c), (c, a)]
+    };
+    let mut row_start = vec![0u32; vertex_count + 1];
+    for t in 0..triangles.len() {
+        for (from, to) in edges(t) {
+            if from == to {
+                return false;
+            }
+            row_start[from.min(to) as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        row_start[v + 1] += row_start[v];
+    }
+    let mut fill = row_start.clone();
+    let mut filed = vec![0u32; triangles.len() * 3];
+    for t in 0..triangles.len() {
+        for (from, to) in edges(t) {
+            let low = from.min(to) as usize;
+            filed[fill[low] as usize] = (from.max(to) << 1) | u32::from(from > to);
+            fill[low] += 1;
+        }
+    }
+    drop(fill);
+    // A closed surface's row holds each neighbour twice, `m << 1` and `m << 1 | 1`, and nothing
+    // else: sorted, it pairs up with no pair repeated.
+    let mut start = 0;
+    for &end in &row_start[1..] {
+        let row = &mut filed[start..end as usize];
+        start = end as usize;
+        let paired = match row.len() {
+            0 => true,
+            2 => row[0] >> 1 == row[1] >> 1 && row[0] != row[1],
+            n if n % 2 == 1 => false,
+            _ => {
+                row.sort_unstable();
+                row.chunks_exact(2).all(|pair| pair[0] & 1 == 0 && pair[1] == pair[0] | 1)
+                    && row.chunks_exact(2).zip(row.chunks_exact(2).skip(1)).all(|(p, q)| p[0] != q[0])
+            }
+        };
+        if !paired {
+            return false;
+        }
+    }
+    true
+}
+
+/// How one face was cut.
+enum Cut {
+    Clipped,
+    Fan,
+    LargeFan,
+}
+
+/// The faces of `mesh` in triangles, each triangle's smoothing group (`None` when all are
+/// smooth), and how many faces were not cut by ear clipping.
+fn triangulate_faces(mesh: &tobj::Mesh, face_groups: Option<&[u32]>) -> (Triangles, Option<Vec<u32>>, Cuts) {
+    if mesh.face_arities.is_empty() {
+        // tobj leaves the arities out when every face is a triangle.
+        return (Triangles::Corners(mesh.indices.len() / 3), face_groups.map(<[u32]>::to_vec), Cuts::default());
+    }
+    let position = |i: u32| Vec3::from_slice(&mesh.positions[3 * i as usize..3 * i as usize + 3]);
+    let estimate = mesh.indices.len().saturating_sub(2 * mesh.face_arities.len());
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(estimate);
+    let mut triangle_groups: Vec<u32> = Vec::with_capacity(if face_groups.is_some() { estimate } else { 0 });
+    let mut polygon = Polygon::default();
+    let mut start = 0usize;
+    let mut cuts = Cuts::default();
+    for (face, &arity) in mesh.face_arities.iter().enumerate() {
+        let arity = arity as usize;
+        let first = triangles.len();
+        match polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
+            Cut::Clipped => {}
+            Cut::Fan => cuts.fans += 1,
+            Cut::LargeFan => cuts.large += 1,
+        }
+        if let Some(groups) = face_groups {
+            triangle_groups.resize(triangle_groups.len() + triangles.len() - first, groups[face]);
+        }
+        start += arity;
+    }
+    (Triangles::Listed(triangles), face_groups.map(|_| triangle_groups), cuts)
+}
+
+/// Triangulates one face, reusing buffers between faces.
+#[derive(Default)]
+struct Polygon {
+    corners: Vec<DVec3>,
+    triangles: Vec<[usize; 3]>,
+}
+
+impl Polygon {
+    /// Appends the triangles of the face whose corners are `start..start + arity` (as corner
+    /// indices), and says how it was cut.
+    fn triangulate(
+        &mut self,
+        start: usize,
+        arity: usize,
+        position: impl Fn(usize) -> Vec3,
+        out: &mut Vec<[u32; 3]>,
+    ) -> Cut {
+        let corner = |i: usize| (start + i) as u32;
+        match arity {
+            // tobj returns no such faces (they are counted while scanning); nothing to draw.
+            0..=2 => Cut::Clipped,
+            3 => {
+                out.push([corner(0), corner(1), corner(2)]);
+                Cut::Clipped
+            }
+            4 => {
+                // A quad is cut along the diagonal whose two triangles both face the quad's
+                // way; for a concave quad only the diagonal through its reflex corner does.
+                let [a, b, c, d] = [0, 1, 2, 3].map(|i| position(start + i));
+                let normal = (c - a).cross(d - b);
+                let first = (b - a).cross(c - a).dot(normal) > 0.0 && (c - a).cross(d - a).dot(normal) > 0.0;
+                if first {
+                    out.extend([[corner(0), corner(1), corner(2)], [corner(0), corner(2), corner(3)]]);
+                } else {
+                    out.extend([[corner(1), corner(2), corner(3)], [corner(1), corner(3), corner(0)]]);
+                }
+                Cut::Clipped
+            }
+            _ if arity > MAX_EAR_CLIPPED_CORNERS => {
+                out.extend((1..arity - 1).map(|i| [corner(0), corner(i), corner(i + 1)]));
+                Cut::LargeFan
+            }
+            _ => {
+                self.corners.clear();
+                self.corners.extend((0..arity).map(|i| position(start + i).as_dvec3()));
+                self.triangles.clear();
+                let simple = triangulate_polygon(&self.corners, &mut self.triangles);
+                out.extend(self.triangles.iter().map(|t| t.map(corner)));
+                if simple { Cut::Clipped } else { Cut::Fan }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> tobj::Mesh {
+        let options =
+            tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
+        let (mut models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| Ok(Default::default())).unwrap();
+        models.remove(0).mesh
+    }
+
+    #[test]
+    fn twins_weld_to_the_first_and_signed_zeros_stay_apart() {
+        let flat = [0.0, 1.0, 2.0, 5.0, 5.0, 5.0, 0.0, 1.0, 2.0, -0.0, 1.0, 2.0, 5.0, 5.0, 5.0];
+        assert_eq!(weld_positions(&flat), [0, 1, 0, 3, 1]);
+    }
+
+    #[test]
+    fn many_positions_weld_exactly() {
+        // Enough positions for the bitmap's collisions to matter: every third is a twin.
+        let mut flat = Vec::new();
+        for i in 0..30_000 {
+            let v = if i % 3 == 2 { (i - 1) as f32 } else { i as f32 };
+            flat.extend([v, v * 0.5, -v]);
+        }
+        let weld = weld_positions(&flat);
+        for (i, &w) in weld.iter().enumerate() {
+            let expected = if i % 3 == 2 { i - 1 } else { i };
+            assert_eq!(w as usize, expected, "position {i}");
+        }
+    }
+
+    #[test]
+    fn the_closed_test_needs_every_edge_once_each_way() {
+        let tetrahedron = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+        assert!(closed_surface(&Triangles::Listed(tetrahedron.to_vec()), |t| tetrahedron[t], 4));
+        let open = &tetrahedron[..3];
+        assert!(!closed_surface(&Triangles::Listed(open.to_vec()), |t| open[t], 4));
+        let twice: Vec<[u32; 3]> = tetrahedron.iter().chain(&tetrahedron).copied().collect();
+        assert!(!closed_surface(&Triangles::Listed(twice.clone()), |t| twice[t], 4), "each edge twice each way");
+        let flipped = [[0, 1, 2], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+        assert!(!closed_surface(&Triangles::Listed(flipped.to_vec()), |t| flipped[t], 4), "one face turned");
+        let degenerate = [[0, 0, 1]];
+        assert!(!closed_surface(&Triangles::Listed(degenerate.to_vec()), |t| degenerate[t], 2));
+    }
+
+    #[test]
+    fn one_vertex_per_position_draws_what_split_vertices_draw() {
+        // A grid of quads with texture coordinates shared per position (so the fast path
+        // applies), and the same grid split through the general path.
+        let mut text = String::new();
+        let n = 12;
+        for j in 0..=n {
+            for i in 0..=n {
+                let (x, y) = (f64::from(i) / f64::from(n), f64::from(j) / f64::from(n));
+                text += &format!("v {x} {y} {}\nvt {x} {y}\n", (x * 3.0).sin() * 0.2);
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i + 1;
+                let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
+                text += &format!("f {a}/{a} {b}/{b} {c}/{c} {d}/{d}\n");
+            }
+        }
+        let mesh = parse(&text);
+        let (fast, findings) = build_mesh(mesh.clone(), None);
+        assert_eq!(findings.bad_normals, 0);
+        assert_eq!(fast.positions.len(), ((n + 1) * (n + 1)) as usize, "one vertex per position");
+        let (triangles, groups, _) = triangulate_faces(&mesh, None);
+        let view = MeshView {
+            mesh: &mesh,
+            triangles: &triangles,
+            groups: groups.as_deref(),
+            has_uvs: true,
+            has_file_normals: false,
+        };
+        let weld = weld_positions(&mesh.positions);
+        let smooth =
+            SmoothNormals::single(&view, mesh.positions.len() / 3, |t| view.positions_of(t).map(|p| weld[p as usize]));
+        let (split, _) = view.split_vertices(&smooth, &weld);
+        let drawn = |m: &MeshData| -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
+            m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
+        };
+        assert_eq!(drawn(&fast), drawn(&split));
+        assert!(!fast.closed, "a grid is open");
+    }
+}
