@@ -569,6 +569,8 @@ impl Polygon {
 
 #[cfg(test)]
 mod tests {
+    use std::fmt::Write as _;
+
     use super::*;
 
     fn parse(text: &str) -> tobj::Mesh {
@@ -622,14 +624,14 @@ mod tests {
         for j in 0..=n {
             for i in 0..=n {
                 let (x, y) = (f64::from(i) / f64::from(n), f64::from(j) / f64::from(n));
-                text += &format!("v {x} {y} {}\nvt {x} {y}\n", (x * 3.0).sin() * 0.2);
+                writeln!(text, "v {x} {y} {}\nvt {x} {y}", (x * 3.0).sin() * 0.2).unwrap();
             }
         }
         for j in 0..n {
             for i in 0..n {
                 let a = j * (n + 1) + i + 1;
                 let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
-                text += &format!("f {a}/{a} {b}/{b} {c}/{c} {d}/{d}\n");
+                writeln!(text, "f {a}/{a} {b}/{b} {c}/{c} {d}/{d}").unwrap();
             }
         }
         let mesh = parse(&text);
