@@ -114,32 +114,11 @@ impl MeshData {
     /// Whether the triangles enclose a volume: every edge, with vertices welded by exact
     /// position, is used exactly once in each direction. Only then may back faces be culled.
     pub fn is_closed_surface(&self) -> bool {
-        if self.indices.is_empty() {
-            return false;
-        }
-        let mut welded: rustc_hash::FxHashMap<[u32; 3], u32> = rustc_hash::FxHashMap::default();
-        welded.reserve(self.positions.len());
-        let ids: Vec<u32> = self
-            .positions
-            .iter()
-            .map(|p| {
-                let next = welded.len() as u32;
-                *welded.entry(p.map(f32::to_bits)).or_insert(next)
-            })
-            .collect();
-        let mut edges: rustc_hash::FxHashMap<u64, i32> = rustc_hash::FxHashMap::default();
-        edges.reserve(self.indices.len() / 2 + 1);
-        for tri in self.indices.chunks_exact(3) {
-            let [a, b, c] = [0, 1, 2].map(|k| ids[tri[k] as usize]);
-            if a == b || b == c || c == a {
-                return false;
-            }
-            for (from, to) in [(a, b), (b, c), (c, a)] {
-                let (key, step) = if from < to { ((from, to), 1) } else { ((to, from), 1 << 16) };
-                *edges.entry(u64::from(key.0) << 32 | u64::from(key.1)).or_insert(0) += step;
-            }
-        }
-        edges.values().all(|&count| count == 1 + (1 << 16))
+        let weld = super::topology::weld_positions(bytemuck::cast_slice(&self.positions));
+        let corner = |k: usize| self.indices.get(k).and_then(|&i| weld.get(i as usize)).copied().unwrap_or(u32::MAX);
+        let welded = |t: usize| [corner(3 * t), corner(3 * t + 1), corner(3 * t + 2)];
+        let used = self.indices.iter().all(|&i| (i as usize) < self.positions.len());
+        used && super::topology::closed_surface(self.indices.len() / 3, welded, self.positions.len())
     }
 }
 

@@ -3,3 +3,4 @@
 pub mod mesh;
 pub mod primitives;
 pub mod texture;
+pub mod topology;

@@ -118,9 +118,12 @@ impl TextureData {
         if is_truncated_jpeg(bytes) {
             return Err(TextureError::TruncatedJpeg { bytes: bytes.len() });
         }
-        let rgba = image::load_from_memory(bytes)?.to_rgba8();
-        let level =
-            TextureLevel { width: rgba.width(), height: rgba.height(), texels: rgba.pixels().map(|p| p.0).collect() };
+        let rgba = image::load_from_memory(bytes)?.into_rgba8();
+        let (width, height) = rgba.dimensions();
+        // The decoder's buffer becomes the texels without another pass where it can.
+        let texels = bytemuck::allocation::try_cast_vec(rgba.into_raw())
+            .unwrap_or_else(|(_, raw)| raw.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect());
+        let level = TextureLevel { width, height, texels };
         Ok(Self::from_level(level, label))
     }
 
@@ -212,6 +215,7 @@ fn sample_level(level: &TextureLevel, sampler: Sampler, uv: DVec2, filter: Filte
 
 fn downsample(level: &TextureLevel) -> TextureLevel {
     let (width, height) = ((level.width / 2).max(1), (level.height / 2).max(1));
+    let tables = srgb_tables();
     let mut texels = Vec::with_capacity((width * height) as usize);
     for y in 0..height {
         for x in 0..width {
@@ -221,18 +225,75 @@ fn downsample(level: &TextureLevel) -> TextureLevel {
                 let sy = (2 * y + dy).min(level.height - 1);
                 let t = level.texels[(sy * level.width + sx) as usize];
                 for c in 0..3 {
-                    sum[c] += srgb_to_linear(f64::from(t[c]) / 255.0);
+                    sum[c] += tables.linear[t[c] as usize];
                 }
                 sum[3] += f64::from(t[3]) / 255.0;
             }
             let encode = |c: usize| {
-                let v = if c < 3 { linear_to_srgb_unit(sum[c] / 4.0) } else { sum[3] / 4.0 };
-                (v * 255.0).round() as u8
+                if c < 3 { tables.encode(sum[c] / 4.0) } else { (sum[3] / 4.0 * 255.0).round() as u8 }
             };
             texels.push([encode(0), encode(1), encode(2), encode(3)]);
         }
     }
     TextureLevel { width, height, texels }
+}
+
+/// The sRGB conversions of 8-bit codes, computed once: the mip chain of a 4096² texture would
+/// otherwise take 67 million `powf` calls.
+struct SrgbTables {
+    /// `srgb_to_linear(code / 255)` for each code.
+    linear: [f64; 256],
+    /// `thresholds[c]`: the smallest linear value that [`srgb8_of_linear`] encodes as `c + 1`
+    /// (and 2, past every value, at 255).
+    thresholds: [f64; 256],
+    /// The code of each bucket's start: bucket `i` holds linear values from `i / BUCKETS`.
+    bucket_codes: Vec<u8>,
+}
+
+/// Buckets of [`SrgbTables::bucket_codes`]: fine enough that a bucket spans about one code
+/// where the curve is steepest (near black).
+const BUCKETS: usize = 4096;
+
+impl SrgbTables {
+    /// [`srgb8_of_linear`], exactly: the number of thresholds at or below `linear`, counted
+    /// from its bucket's first code.
+    fn encode(&self, linear: f64) -> u8 {
+        let linear = linear.clamp(0.0, 1.0);
+        let mut code = self.bucket_codes[(linear * BUCKETS as f64) as usize] as usize;
+        while self.thresholds[code] <= linear {
+            code += 1;
+        }
+        code as u8
+    }
+}
+
+/// A linear value in [0, 1] to the 8-bit sRGB code: encoded, rounded to the nearest code.
+fn srgb8_of_linear(linear: f64) -> u8 {
+    (linear_to_srgb_unit(linear) * 255.0).round() as u8
+}
+
+fn srgb_tables() -> &'static SrgbTables {
+    static TABLES: std::sync::OnceLock<SrgbTables> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let linear = std::array::from_fn(|code| srgb_to_linear(code as f64 / 255.0));
+        // srgb8_of_linear never decreases as its argument grows, so each code's first value is
+        // found by bisection over the f64s themselves (as integers, they order the same way).
+        let thresholds: [f64; 256] = std::array::from_fn(|c| {
+            if c == 255 {
+                return 2.0;
+            }
+            let code = c as u8 + 1;
+            let (mut below, mut at) = (0.0f64.to_bits(), 1.0f64.to_bits());
+            while at - below > 1 {
+                let mid = below + (at - below) / 2;
+                if srgb8_of_linear(f64::from_bits(mid)) >= code { at = mid } else { below = mid }
+            }
+            f64::from_bits(at)
+        });
+        let bucket_codes =
+            (0..=BUCKETS).map(|i| thresholds.partition_point(|&t| t <= i as f64 / BUCKETS as f64) as u8).collect();
+        SrgbTables { linear, thresholds, bucket_codes }
+    })
 }
 
 /// A 2D affine map of texture coordinates (`KHR_texture_transform`): `uv' = m * (u, v, 1)`.
@@ -276,6 +337,30 @@ mod tests {
     fn checker() -> TextureData {
         let texels = (0..16).map(|i| if (i % 4 + i / 4) % 2 == 0 { [255, 255, 255, 255] } else { [0, 0, 0, 255] });
         TextureData::from_level(TextureLevel { width: 4, height: 4, texels: texels.collect() }, "checker".into())
+    }
+
+    #[test]
+    fn the_tables_encode_exactly_as_the_formula() {
+        let tables = srgb_tables();
+        for code in 0..=255u8 {
+            assert_eq!(tables.linear[code as usize], srgb_to_linear(f64::from(code) / 255.0));
+        }
+        // Every threshold and its neighbours, and the averages a 2x2 block can have.
+        for &t in &tables.thresholds[..255] {
+            for x in [f64::from_bits(t.to_bits() - 1), t, f64::from_bits(t.to_bits() + 1)] {
+                assert_eq!(tables.encode(x), srgb8_of_linear(x), "{x}");
+            }
+        }
+        let mut state = 12345u64;
+        for _ in 0..200_000 {
+            let mut sum = 0.0;
+            for _ in 0..4 {
+                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                sum += tables.linear[(state >> 56) as usize];
+            }
+            assert_eq!(tables.encode(sum / 4.0), srgb8_of_linear(sum / 4.0), "{sum}");
+        }
+        assert_eq!((tables.encode(0.0), tables.encode(1.0)), (0, 255));
     }
 
     #[test]

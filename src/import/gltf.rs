@@ -39,7 +39,9 @@ struct Loader<'a> {
     options: ImportOptions,
     document: gltf::Document,
     buffers: Vec<Vec<u8>>,
-    textures: HashMap<usize, Option<Arc<TextureData>>>,
+    /// Decoded images by index, or why one could not be.
+    textures: HashMap<usize, Result<Arc<TextureData>, String>>,
+    failed_textures_warned: HashSet<usize>,
     warnings: Vec<String>,
 }
 
@@ -94,6 +96,7 @@ pub(super) fn load(
         document,
         buffers: Vec::new(),
         textures: HashMap::new(),
+        failed_textures_warned: HashSet::new(),
         warnings: Vec::new(),
     };
     loader.load_buffers(blob)?;
@@ -318,6 +321,7 @@ impl Loader<'_> {
 
     fn build(mut self) -> Result<Model, ImportError> {
         self.check_size()?;
+        self.decode_textures();
         let mut model = Model::default();
         let document = self.document.clone();
         // Mesh index -> (first model mesh, material per primitive) so nodes share meshes.
@@ -562,43 +566,88 @@ impl Loader<'_> {
         }
     }
 
+    /// Decodes, in parallel, every image a drawn primitive's material uses as its base colour
+    /// (the only texture the Phong model reads), before the nodes are built.
+    fn decode_textures(&mut self) {
+        use rayon::prelude::*;
+        let mut used: Vec<usize> = self
+            .document
+            .nodes()
+            .filter_map(|n| n.mesh())
+            .flat_map(|m| m.primitives().collect::<Vec<_>>())
+            .filter(|p| {
+                use gltf::mesh::Mode;
+                matches!(p.mode(), Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)
+            })
+            .filter_map(|p| p.material().pbr_metallic_roughness().base_color_texture())
+            .map(|info| info.texture().source().index())
+            .collect();
+        used.sort_unstable();
+        used.dedup();
+        let sources: Vec<(usize, Result<Vec<u8>, String>, String)> =
+            used.into_iter().map(|index| (index, self.image_bytes(index), self.image_label(index))).collect();
+        let decoded: Vec<(usize, Result<Arc<TextureData>, String>)> = sources
+            .into_par_iter()
+            .map(|(index, bytes, label)| {
+                let data = bytes.and_then(|b| TextureData::decode(&b, label).map_err(|e| e.to_string()));
+                (index, data.map(Arc::new))
+            })
+            .collect();
+        self.textures.extend(decoded);
+    }
+
+    fn image_label(&self, index: usize) -> String {
+        let image = self.document.images().nth(index);
+        image.and_then(|i| i.name().map(str::to_owned)).unwrap_or_else(|| format!("image {index}"))
+    }
+
+    /// The encoded bytes of image `index`, from its buffer view or its URI.
+    fn image_bytes(&self, index: usize) -> Result<Vec<u8>, String> {
+        let Some(image) = self.document.images().nth(index) else {
+            return Err(format!("image {index} does not exist"));
+        };
+        // `Image::source` unwraps what the specification requires (a mimeType with a
+        // bufferView, else a uri); a file without them would panic there.
+        let json = &self.document.as_json().images[index];
+        let well_formed = match &json.buffer_view {
+            Some(view) => json.mime_type.is_some() && view.value() < self.document.views().len(),
+            None => json.uri.is_some(),
+        };
+        if !well_formed {
+            return Err("needs a uri, or a bufferView with a mimeType".to_owned());
+        }
+        match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let start = view.offset();
+                Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
+            }
+            gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
+        }
+    }
+
     fn texture_binding(&mut self, info: &gltf::texture::Info, place: &str) -> Option<TextureBinding> {
         let texture = info.texture();
         let image = texture.source();
         if !self.textures.contains_key(&image.index()) {
-            // `Image::source` unwraps what the specification requires (a mimeType with a
-            // bufferView, else a uri); a file without them would panic there.
-            let json = &self.document.as_json().images[image.index()];
-            let well_formed = match &json.buffer_view {
-                Some(view) => json.mime_type.is_some() && view.value() < self.document.views().len(),
-                None => json.uri.is_some(),
-            };
-            let bytes = if well_formed {
-                match image.source() {
-                    gltf::image::Source::View { view, .. } => {
-                        let start = view.offset();
-                        Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
-                    }
-                    gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
-                }
-            } else {
-                Err("needs a uri, or a bufferView with a mimeType".to_owned())
-            };
-            let label = image.name().map_or_else(|| format!("image {}", image.index()), str::to_owned);
-            let loaded = match bytes.and_then(|b| TextureData::decode(&b, label).map_err(|e| e.to_string())) {
-                Ok(data) => Some(Arc::new(data)),
-                Err(message) => {
+            let data = self.image_bytes(image.index()).and_then(|b| {
+                TextureData::decode(&b, self.image_label(image.index())).map(Arc::new).map_err(|e| e.to_string())
+            });
+            self.textures.insert(image.index(), data);
+        }
+        let texture_data = match &self.textures[&image.index()] {
+            Ok(data) => data.clone(),
+            Err(message) => {
+                // Warned once, at the first primitive that uses it.
+                if self.failed_textures_warned.insert(image.index()) {
                     self.warnings.push(format!(
                         "{}: {place}: image {}: {message}; drawn without the texture",
                         self.path.display(),
                         image.index()
                     ));
-                    None
                 }
-            };
-            self.textures.insert(image.index(), loaded);
-        }
-        let texture_data = self.textures[&image.index()].clone()?;
+                return None;
+            }
+        };
         let mut tex_coord = info.tex_coord();
         let mut uv_transform = UvTransform::default();
         if let Some(t) = info.texture_transform() {

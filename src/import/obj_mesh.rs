@@ -14,6 +14,7 @@ use rustc_hash::FxHashMap;
 
 use super::mesh_build::triangulate_polygon;
 use crate::assets::mesh::MeshData;
+use crate::assets::topology::{closed_surface, weld_positions};
 
 /// Polygons with more corners than this are cut as fans instead of by ear clipping, whose time
 /// grows with the square of the corners (100,000 corners took 32 s).
@@ -87,7 +88,7 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         MeshView { mesh: &mesh, triangles: &triangles, groups: triangle_groups.as_deref(), has_uvs, has_file_normals };
     let weld = weld_positions(&mesh.positions);
     let welded = |t: usize| view.positions_of(t).map(|p| weld[p as usize]);
-    let closed = closed_surface(&triangles, welded, position_count);
+    let closed = closed_surface(triangles.len(), welded, position_count);
 
     let flat_faces = if has_file_normals {
         (0..mesh.indices.len()).any(|k| view.file_normal(k).is_none())
@@ -311,51 +312,6 @@ impl MeshView<'_> {
     }
 }
 
-/// Each position's weld: the first position of exactly the same value (bits), so smooth normals
-/// blend across duplicated positions (unwelded seams, as in the Utah teapot).
-///
-/// Most positions have no twin, so only the few that might are hashed exactly: every position
-/// sets the bit of its hash in a bitmap about 16 times larger than the count, and only positions
-/// whose bit was set more than once (a twin, or a rare hash collision) go into a map.
-fn weld_positions(flat: &[f32]) -> Vec<u32> {
-    let count = flat.len() / 3;
-    let bits = |i: usize| [flat[3 * i].to_bits(), flat[3 * i + 1].to_bits(), flat[3 * i + 2].to_bits()];
-    // A multiplicative mix of the bits; the bitmap takes the high half, which every input bit
-    // reaches. (Hashing through `FxBuildHasher` made this three times slower.)
-    let bit_of = |i: usize| {
-        let [x, y, z] = bits(i);
-        let h = (u64::from(x) | (u64::from(y) << 32)).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            ^ u64::from(z).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
-        let h = (h ^ (h >> 31)).wrapping_mul(0xff51_afd7_ed55_8ccd);
-        (h >> 32) as usize & (map_bits(count) - 1)
-    };
-    let mut seen = vec![0u64; map_bits(count) / 64];
-    let mut repeated = vec![0u64; map_bits(count) / 64];
-    for i in 0..count {
-        let bit = bit_of(i);
-        let (word, mask) = (bit / 64, 1u64 << (bit % 64));
-        repeated[word] |= seen[word] & mask;
-        seen[word] |= mask;
-    }
-    drop(seen);
-    let mut weld: Vec<u32> = (0..count as u32).collect();
-    let mut first: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-    for (i, twin) in weld.iter_mut().enumerate() {
-        let bit = bit_of(i);
-        if repeated[bit / 64] & (1u64 << (bit % 64)) != 0 {
-            *twin = *first.entry(bits(i)).or_insert(i as u32);
-        }
-    }
-    weld
-}
-
-/// Bits in [`weld_positions`]' bitmap for `count` positions: about 16 per position (a power of
-/// two, at most 2^32), so about 6 % of the positions are hashed exactly, and the bitmaps of a
-/// million positions fit a core's cache.
-fn map_bits(count: usize) -> usize {
-    count.saturating_mul(16).next_power_of_two().clamp(64, 1 << 32)
-}
-
 /// Area-weighted sums of face normals per welded position and smoothing group.
 enum SmoothNormals {
     /// The file has normals.
@@ -416,64 +372,6 @@ impl SmoothNormals {
         let n = sum.normalize_or_zero();
         if n.is_finite() { n } else { Vec3::ZERO }
     }
-}
-
-/// Whether the triangles enclose a volume: with positions welded, every directed edge a -> b
-/// appears once, and so does b -> a (see [`MeshData::is_closed_surface`]). Each edge is filed
-/// under its smaller end with its direction in the lowest bit, so a closed surface files every
-/// edge there exactly twice, once each way, and each vertex's edges are checked alone. Each half
-/// of the triangles is filed on its own thread.
-fn closed_surface(triangles: &Triangles, welded: impl Fn(usize) -> [u32; 3], vertex_count: usize) -> bool {
-    if triangles.len() == 0 || vertex_count >= (u32::MAX >> 1) as usize {
-        return false;
-    }
-    let edges = |t: usize| {
-        let [a, b, c] = welded(t);
-        [(a, b), (b, c), (c, a)]
-    };
-    let mut row_start = vec![0u32; vertex_count + 1];
-    for t in 0..triangles.len() {
-        for (from, to) in edges(t) {
-            if from == to {
-                return false;
-            }
-            row_start[from.min(to) as usize + 1] += 1;
-        }
-    }
-    for v in 0..vertex_count {
-        row_start[v + 1] += row_start[v];
-    }
-    let mut fill = row_start.clone();
-    let mut filed = vec![0u32; triangles.len() * 3];
-    for t in 0..triangles.len() {
-        for (from, to) in edges(t) {
-            let low = from.min(to) as usize;
-            filed[fill[low] as usize] = (from.max(to) << 1) | u32::from(from > to);
-            fill[low] += 1;
-        }
-    }
-    drop(fill);
-    // A closed surface's row holds each neighbour twice, `m << 1` and `m << 1 | 1`, and nothing
-    // else: sorted, it pairs up with no pair repeated.
-    let mut start = 0;
-    for &end in &row_start[1..] {
-        let row = &mut filed[start..end as usize];
-        start = end as usize;
-        let paired = match row.len() {
-            0 => true,
-            2 => row[0] >> 1 == row[1] >> 1 && row[0] != row[1],
-            n if n % 2 == 1 => false,
-            _ => {
-                row.sort_unstable();
-                row.chunks_exact(2).all(|pair| pair[0] & 1 == 0 && pair[1] == pair[0] | 1)
-                    && row.chunks_exact(2).zip(row.chunks_exact(2).skip(1)).all(|(p, q)| p[0] != q[0])
-            }
-        };
-        if !paired {
-            return false;
-        }
-    }
-    true
 }
 
 /// How one face was cut.
@@ -578,41 +476,6 @@ mod tests {
             tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
         let (mut models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| Ok(Default::default())).unwrap();
         models.remove(0).mesh
-    }
-
-    #[test]
-    fn twins_weld_to_the_first_and_signed_zeros_stay_apart() {
-        let flat = [0.0, 1.0, 2.0, 5.0, 5.0, 5.0, 0.0, 1.0, 2.0, -0.0, 1.0, 2.0, 5.0, 5.0, 5.0];
-        assert_eq!(weld_positions(&flat), [0, 1, 0, 3, 1]);
-    }
-
-    #[test]
-    fn many_positions_weld_exactly() {
-        // Enough positions for the bitmap's collisions to matter: every third is a twin.
-        let mut flat = Vec::new();
-        for i in 0..30_000 {
-            let v = if i % 3 == 2 { (i - 1) as f32 } else { i as f32 };
-            flat.extend([v, v * 0.5, -v]);
-        }
-        let weld = weld_positions(&flat);
-        for (i, &w) in weld.iter().enumerate() {
-            let expected = if i % 3 == 2 { i - 1 } else { i };
-            assert_eq!(w as usize, expected, "position {i}");
-        }
-    }
-
-    #[test]
-    fn the_closed_test_needs_every_edge_once_each_way() {
-        let tetrahedron = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
-        assert!(closed_surface(&Triangles::Listed(tetrahedron.to_vec()), |t| tetrahedron[t], 4));
-        let open = &tetrahedron[..3];
-        assert!(!closed_surface(&Triangles::Listed(open.to_vec()), |t| open[t], 4));
-        let twice: Vec<[u32; 3]> = tetrahedron.iter().chain(&tetrahedron).copied().collect();
-        assert!(!closed_surface(&Triangles::Listed(twice.clone()), |t| twice[t], 4), "each edge twice each way");
-        let flipped = [[0, 1, 2], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
-        assert!(!closed_surface(&Triangles::Listed(flipped.to_vec()), |t| flipped[t], 4), "one face turned");
-        let degenerate = [[0, 0, 1]];
-        assert!(!closed_surface(&Triangles::Listed(degenerate.to_vec()), |t| degenerate[t], 2));
     }
 
     #[test]
