@@ -1,6 +1,8 @@
-//! Import speed: Lantern's OBJ import against tobj's parse alone on the same file (the
-//! overhead is triangulation, normals, vertex welding and checks), and glTF import of
-//! `FlightHelmet` (95k triangles, 15 PNG textures of which 5 are decoded, with mipmaps).
+//! Import speed in one process: Lantern's OBJ import against tobj's parse alone on the same file
+//! (the overhead is triangulation, normals, vertex welding and checks), and Lantern's glTF import
+//! of `FlightHelmet` (95k triangles; the 5 base-colour PNGs of its 15 decoded, with mip chains)
+//! against `gltf::import` of the same file (which decodes all 15). Whole-process figures on a
+//! generated million-triangle OBJ: `tools/import_speed.py`.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -38,7 +40,8 @@ fn obj(c: &mut Criterion) {
 fn gltf(c: &mut Criterion) {
     let path = Path::new(MODELS).join("gltf/FlightHelmet/glTF/FlightHelmet.gltf");
     let mut group = c.benchmark_group("gltf/FlightHelmet");
-    group.sample_size(10);
+    group.sample_size(20);
+    group.bench_function("gltf::import", |b| b.iter(|| black_box(gltf::import(&path).expect("imports"))));
     group.bench_function("lantern import", |b| {
         b.iter(|| black_box(load_model(&path, &ImportOptions::default()).expect("loads")));
     });

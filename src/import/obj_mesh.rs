@@ -262,7 +262,14 @@ impl MeshView<'_> {
     fn split_vertices(&self, smooth: &SmoothNormals, weld: &[u32]) -> (MeshData, usize) {
         let mesh = self.mesh;
         let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
-        let mut out = MeshData::default();
+        let capacity = mesh.positions.len() / 3;
+        let mut out = MeshData {
+            positions: Vec::with_capacity(capacity),
+            normals: Vec::with_capacity(capacity),
+            uvs: Vec::with_capacity(if self.has_uvs { capacity } else { 0 }),
+            indices: Vec::with_capacity(3 * self.triangles.len()),
+            ..MeshData::default()
+        };
         let mut head: Vec<u32> = vec![u32::MAX; mesh.positions.len() / 3];
         let mut variants: Vec<(u64, u32)> = Vec::with_capacity(mesh.positions.len() / 3); // (key, next)
         let mut bad_normals = 0usize;

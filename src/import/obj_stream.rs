@@ -15,7 +15,9 @@ use super::{ImportError, MAX_FILE_BYTES, Progress};
 /// The largest smoothing group kept apart from the others.
 pub(super) const MAX_SMOOTHING_GROUP: u32 = (1 << 31) - 1;
 
-/// Bytes per block handed to tobj (plus the rest of the line it ends in).
+/// Bytes per block handed to tobj (plus the rest of the line it ends in): the first blocks are
+/// small, so the parse starts as soon as a little is scanned, and each doubles up to the most.
+const FIRST_BLOCK_BYTES: usize = 16 << 10;
 const BLOCK_BYTES: usize = 1 << 20;
 /// Blocks read ahead of the parse.
 const BLOCKS_AHEAD: usize = 4;
@@ -318,8 +320,10 @@ fn scan_source<'a>(
     match source {
         Source::Bytes(bytes) => {
             let mut start = 0;
+            let mut block_bytes = FIRST_BLOCK_BYTES;
             while start < bytes.len() {
-                let end = (start + BLOCK_BYTES).min(bytes.len());
+                let end = (start + block_bytes).min(bytes.len());
+                block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
                 let end = memchr::memchr(b'\n', &bytes[end..]).map_or(bytes.len(), |n| end + n + 1);
                 let block = &bytes[start..end];
                 start = end;
@@ -347,14 +351,15 @@ fn scan_source<'a>(
             }
             let mut file = file.take(MAX_FILE_BYTES);
             let mut tail: Vec<u8> = Vec::new();
+            let mut block_bytes = FIRST_BLOCK_BYTES;
             loop {
                 let mut buffer = spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BLOCK_BYTES + 4096));
                 buffer.clear();
                 buffer.append(&mut tail);
                 let mut eof = false;
-                while buffer.len() < BLOCK_BYTES {
+                while buffer.len() < block_bytes {
                     let filled = buffer.len();
-                    buffer.resize(BLOCK_BYTES.max(filled + 4096), 0);
+                    buffer.resize(block_bytes.max(filled + 4096), 0);
                     match file.read(&mut buffer[filled..]) {
                         Ok(0) => {
                             buffer.truncate(filled);
@@ -383,6 +388,7 @@ fn scan_source<'a>(
                 if blocks.send(Ok(Block::Owned(buffer))).is_err() || eof {
                     break;
                 }
+                block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
             }
         }
     }
