@@ -483,9 +483,21 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
 }
 
 /// Runs the benchmarks and returns the report (Markdown).
-pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String> {
-    let objects: &[usize] = if quick { &[1, 1000, 10_000] } else { &[1, 1000, 10_000, 100_000] };
-    let lights: &[usize] = if quick { &[1, 8] } else { &[1, 8, 64, 256] };
+/// Steps [`run`] reports to its `step` callback: one per grid measurement, the shadow table and
+/// the quality table.
+pub fn run_steps(quick: bool) -> usize {
+    let (objects, lights) = grid_sizes(quick);
+    objects.len() * lights.len() * 2 + 2
+}
+
+fn grid_sizes(quick: bool) -> (&'static [usize], &'static [usize]) {
+    if quick { (&[1, 1000, 10_000], &[1, 8]) } else { (&[1, 1000, 10_000, 100_000], &[1, 8, 64, 256]) }
+}
+
+/// Runs every measurement and returns the report; `step` is called with the name of each of
+/// [`run_steps`] steps as it starts.
+pub fn run(quick: bool, plot: Option<&std::path::Path>, step: &dyn Fn(&str)) -> anyhow::Result<String> {
+    let (objects, lights) = grid_sizes(quick);
     let frames = if quick { 8 } else { 20 };
     let mut gpu_probe = HeadlessRenderer::new()?;
     let adapter = gpu_probe.context.describe();
@@ -510,6 +522,7 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
     for &n in objects {
         for &l in lights {
             for (motion, fraction) in [("static", 0.0), ("1% moving", 0.01)] {
+                step(&format!("{n} objects, {l} lights, {motion}"));
                 let mut scene = grid_scene(n, l, 16);
                 let mut gpu = HeadlessRenderer::new()?;
                 let fast = measure_incremental(&mut gpu, &mut scene, fraction, frames)?;
@@ -530,13 +543,14 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>) -> anyhow::Result<String
                     ms(naive.gpu_frame),
                     naive.stats.draw_calls,
                 );
-                eprintln!("bench: {n} objects, {l} lights, {motion}: done");
             }
         }
     }
     let shadow_objects = if quick { 1000 } else { 10_000 };
     let _ = writeln!(report, "\n### Shadows ({shadow_objects} objects, 8 lights, every light's shadows on)\n");
+    step("shadows");
     report.push_str(&shadow_frames(shadow_objects, 8, frames.min(10))?);
+    step("run time against error");
     let points = measure_quality(if quick { 5 } else { 15 })?;
     let _ = writeln!(
         report,

@@ -2,6 +2,7 @@
 //! command.
 
 mod inspect;
+pub mod progress;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -13,7 +14,7 @@ use clap::{Parser, Subcommand};
 
 use crate::accuracy::Comparison;
 use crate::image_io::LinearImage;
-use crate::import::{ImportOptions, is_model_path, load_model};
+use crate::import::{ImportOptions, is_model_path, load_model_with};
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
 use crate::scene::model::{LoadContext, scene_for_model};
@@ -191,7 +192,10 @@ pub fn model_scene(path: &Path, frame: bool) -> anyhow::Result<Scene> {
 
 /// [`model_scene`] with import options.
 pub fn model_scene_with(path: &Path, frame: bool, import: ImportOptions) -> anyhow::Result<Scene> {
-    let model = Arc::new(load_model(path, &import)?);
+    let (progress, bar) = progress::import(path);
+    let model = load_model_with(path, &import, &progress);
+    bar.finish_and_clear();
+    let model = Arc::new(model?);
     let dir = folder_of(path);
     let file = scene_for_model(path, &model, dir, frame);
     let mut context = LoadContext::new(dir);
@@ -249,7 +253,7 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
             Err(e @ (RenderError::BadSize { .. } | RenderError::TooManyPixels { .. })) => {
                 eprintln!("warning: {e}; rendering with the f64 reference renderer instead (slower, same image)");
                 Ok((
-                    crate::reference::render(view, width, height).to_linear_image(),
+                    progress::reference_render(view, width, height).to_linear_image(),
                     Renderer::Reference { fallback: true },
                 ))
             }
@@ -261,7 +265,7 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
                  (slower, same image). Install mesa-vulkan-drivers for a software GPU."
             );
             Ok((
-                crate::reference::render(view, width, height).to_linear_image(),
+                progress::reference_render(view, width, height).to_linear_image(),
                 Renderer::Reference { fallback: true },
             ))
         }
@@ -355,7 +359,13 @@ fn bench_command(quick: bool, write: Option<&Path>) -> anyhow::Result<()> {
     let plot = write.map(|path| {
         path.with_file_name(format!("{}-pareto.png", path.file_stem().unwrap_or_default().to_string_lossy()))
     });
-    let report = crate::bench::run(quick, plot.as_deref())?;
+    let bar = progress::bar(crate::bench::run_steps(quick) as u64, "bench");
+    let report = crate::bench::run(quick, plot.as_deref(), &|step| {
+        bar.inc(1);
+        bar.set_message(step.to_owned());
+    });
+    bar.finish_and_clear();
+    let report = report?;
     match write {
         Some(path) => {
             let text = format!("{}\n{report}", PERFORMANCE_HEADER.trim_end());
@@ -383,7 +393,10 @@ fn import_command(model_path: &Path, output: Option<&Path>, force: bool) -> anyh
         Path::to_path_buf,
     );
     check_import_output(model_path, &output, force)?;
-    let model = load_model(model_path, &ImportOptions::default())?;
+    let (progress, bar) = progress::import(model_path);
+    let model = load_model_with(model_path, &ImportOptions::default(), &progress);
+    bar.finish_and_clear();
+    let model = model?;
     for warning in &model.warnings {
         eprintln!("warning: {warning}");
     }
@@ -440,7 +453,7 @@ fn render_command(
     view.shadows = shadows.apply(view.shadows)?;
     let start = Instant::now();
     let (image, renderer) = if force_reference {
-        (crate::reference::render(&view, width, height).to_linear_image(), Renderer::Reference { fallback: false })
+        (progress::reference_render(&view, width, height).to_linear_image(), Renderer::Reference { fallback: false })
     } else {
         render_with_fallback(&view, width, height)?
     };
@@ -473,7 +486,7 @@ fn accuracy_command(
     let gpu_time = start.elapsed();
     let start = Instant::now();
     let tracer = crate::reference::Tracer::new(&view, width, height);
-    let reference = tracer.render();
+    let reference = progress::reference_render_with(&tracer, height);
     let reference_time = start.elapsed();
     let comparison = Comparison::new(&gpu_image, &reference, &tracer);
     println!("scene: {}", scene.map_or_else(|| "<built-in default scene>".into(), |p| p.display().to_string()));

@@ -91,23 +91,44 @@ pub enum ImportError {
 }
 
 /// How far an import has come, and a way to stop it, shared between the thread importing and
-/// whoever shows the progress (the editor's import bar). The importer reports named stages and
-/// the fraction of the whole done, and stops at the next stage once cancelled.
-#[derive(Debug, Default)]
+/// whoever shows the progress (the editor's import bar, the command line's). The importer
+/// reports named stages and the fraction of the whole done, to a listener if one is given, and
+/// stops at the next stage once cancelled.
+#[derive(Default)]
 pub struct Progress {
     stage: std::sync::Mutex<&'static str>,
     /// The fraction done, as the bits of an `f32`.
     fraction: std::sync::atomic::AtomicU32,
     cancelled: std::sync::atomic::AtomicBool,
+    listener: Option<ProgressListener>,
+}
+
+/// Called with each stage and fraction an import reports, on the importing thread.
+pub type ProgressListener = Box<dyn Fn(&'static str, f32) + Send + Sync>;
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (stage, fraction) = self.get();
+        f.debug_struct("Progress").field("stage", &stage).field("fraction", &fraction).finish_non_exhaustive()
+    }
 }
 
 impl Progress {
+    /// Progress that also calls `listener` with every report.
+    pub fn with_listener(listener: impl Fn(&'static str, f32) + Send + Sync + 'static) -> Self {
+        Self { listener: Some(Box::new(listener)), ..Self::default() }
+    }
+
     /// Reports `stage` and `fraction` (0 to 1); refuses to go on once cancelled.
     pub fn set(&self, path: &Path, stage: &'static str, fraction: f32) -> Result<(), ImportError> {
         if let Ok(mut s) = self.stage.lock() {
             *s = stage;
         }
-        self.fraction.store(fraction.clamp(0.0, 1.0).to_bits(), std::sync::atomic::Ordering::Relaxed);
+        let fraction = fraction.clamp(0.0, 1.0);
+        self.fraction.store(fraction.to_bits(), std::sync::atomic::Ordering::Relaxed);
+        if let Some(listener) = &self.listener {
+            listener(stage, fraction);
+        }
         if self.is_cancelled() { Err(ImportError::Cancelled { path: path.into() }) } else { Ok(()) }
     }
 

@@ -349,9 +349,19 @@ impl<'a> Tracer<'a> {
 
     /// Renders every pixel centre, rows in parallel.
     pub fn render(&self) -> ReferenceImage {
+        self.render_with_progress(&|_| {})
+    }
+
+    /// [`Tracer::render`], calling `rows_done` with the number of rows finished after each row.
+    pub fn render_with_progress(&self, rows_done: &(dyn Fn(u32) + Sync)) -> ReferenceImage {
+        let done = std::sync::atomic::AtomicU32::new(0);
         let rows: Vec<Vec<(DVec3, PixelHit)>> = (0..self.height)
             .into_par_iter()
-            .map(|y| (0..self.width).map(|x| self.trace(f64::from(x) + 0.5, f64::from(y) + 0.5)).collect())
+            .map(|y| {
+                let row = (0..self.width).map(|x| self.trace(f64::from(x) + 0.5, f64::from(y) + 0.5)).collect();
+                rows_done(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                row
+            })
             .collect();
         let (linear, hits) = rows.into_iter().flatten().unzip();
         ReferenceImage { width: self.width, height: self.height, linear, hits }

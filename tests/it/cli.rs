@@ -285,3 +285,41 @@ fn the_editor_refuses_a_missing_file_by_name() {
     assert!(!output.status.success());
     assert!(stderr.contains("no/such/scene.lantern.ron"), "{stderr}");
 }
+
+/// Long commands draw a bar on stderr only when it is a terminal: piped, they print nothing
+/// extra; under a pseudo-terminal (`script`), the import's stages and the reference's rows show.
+#[test]
+fn progress_bars_are_drawn_only_on_a_terminal() {
+    let dir = temp_dir("progress");
+    // The model beside the scene, so the import has nothing to warn of.
+    let model = dir.join("teapot.obj").display().to_string();
+    std::fs::copy(format!("{MODELS}/obj/Teapot/teapot.obj"), &model).unwrap();
+    let output = dir.join("teapot.lantern.ron");
+    let piped = lantern().args(["import", &model, "-o"]).arg(&output).output().unwrap();
+    assert!(piped.status.success(), "{}", String::from_utf8_lossy(&piped.stderr));
+    assert_eq!(String::from_utf8_lossy(&piped.stderr), "", "nothing extra on a pipe");
+    let image = dir.join("teapot.png");
+    let piped =
+        lantern().args(["render", &model, "--reference", "--size", "64x48", "-o"]).arg(&image).output().unwrap();
+    assert!(piped.status.success(), "{}", String::from_utf8_lossy(&piped.stderr));
+    assert_eq!(String::from_utf8_lossy(&piped.stderr), "");
+
+    if Command::new("script").arg("--version").output().is_err() {
+        eprintln!("SKIPPED: `script` (util-linux) is not installed, so no pseudo-terminal can be made");
+        return;
+    }
+    let command =
+        format!("{} render {model} --reference --size 64x48 -o {}", env!("CARGO_BIN_EXE_lantern"), image.display());
+    let transcript = dir.join("transcript.txt");
+    let on_terminal = Command::new("script")
+        .args(["-q", "-e", "-c", &command])
+        .arg(&transcript)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    assert!(on_terminal.status.success(), "{}", String::from_utf8_lossy(&on_terminal.stderr));
+    let drawn = std::fs::read_to_string(&transcript).unwrap();
+    for expected in ["parsing", "building meshes", "reference", "100%"] {
+        assert!(drawn.contains(expected), "{expected:?} missing from the terminal's output:\n{drawn}");
+    }
+}
