@@ -1,14 +1,20 @@
 //! Lantern: an interactive 3D scene editor with a classic Phong renderer on wgpu, and an f64 CPU
 //! reference renderer of the same light model that serves as its oracle.
 //!
-//! Layers, each knowing only the ones above it in this list:
-//! - [`scene`]: ECS components, hierarchy, scene files, the per-frame [`scene::view::SceneView`].
-//! - [`assets`]: meshes and textures on the CPU, built-in primitives.
-//! - [`import`]: OBJ/MTL and glTF models into plain node trees the scene instantiates.
+//! Layers, each knowing only the ones before it in this list:
+//! - [`elements`]: transforms, Phong materials, lights and cameras as plain data, and the rule
+//!   for the numbers in them; [`assets`]: meshes, textures, mesh references and the built-in
+//!   primitives on the CPU (with [`atomic_write`] and [`image_io`], files on disk).
+//! - [`import`]: OBJ/MTL and glTF models into plain node trees of those elements.
+//! - [`scene`]: ECS components, hierarchy, scene files, the code that turns a file and its models
+//!   into entities (`scene::model`), and the per-frame [`scene::view::SceneView`].
 //! - [`shading`]: the light model in f64, and sRGB encoding.
 //! - [`render`]: the wgpu renderer (no egui).
 //! - [`reference`]: the f64 ray-traced reference renderer.
-//! - [`accuracy`] and [`cli`]: comparisons and the command line, driving the others.
+//! - [`accuracy`], [`bench`], [`cli`] and [`editor`]: comparisons, measurements, the command line
+//!   and the editor, driving the others.
+//!
+//! `tests/it/layers.rs` checks that no module reaches into a layer after its own.
 
 pub mod accuracy;
 pub mod assets;
@@ -16,6 +22,7 @@ pub mod atomic_write;
 pub mod bench;
 pub mod cli;
 pub mod editor;
+pub mod elements;
 pub mod image_io;
 pub mod import;
 pub mod plot;

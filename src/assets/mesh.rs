@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::scene::mesh_ref::{MeshRef, Shading};
+use super::mesh_ref::{MeshRef, Shading};
 
 /// An indexed triangle list in the mesh's local frame.
 ///

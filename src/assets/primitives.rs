@@ -5,7 +5,7 @@ use std::f32::consts::{FRAC_PI_2, PI, TAU};
 use glam::{Quat, Vec3};
 
 use super::mesh::MeshData;
-use crate::scene::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, Shape};
+use super::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, Shape};
 
 /// Builds `shape` with smooth normals (flat-shaded variants come from [`MeshData::to_flat`]).
 pub fn build(shape: Shape) -> MeshData {

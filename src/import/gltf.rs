@@ -16,9 +16,7 @@ use super::Progress;
 use super::{ImportError, ImportOptions, MAX_DATA_URI_BYTES, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Filter, Sampler, TextureData, UvTransform, Wrap};
-use crate::scene::components::{
-    Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, TextureBinding, Transform,
-};
+use crate::elements::{Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, TextureBinding, Transform};
 
 /// Most triangles a model may draw, every node's mesh counted (docs/robustness.md).
 pub const MAX_MODEL_TRIANGLES: u64 = 100_000_000;

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::assets::mesh::MeshData;
-use crate::scene::components::{Camera, Light, PhongMaterial, Transform};
+use crate::elements::{Camera, Light, PhongMaterial, Transform};
 
 /// A node of an imported model.
 #[derive(Clone, Debug, PartialEq)]

@@ -9,8 +9,8 @@ use glam::DVec3;
 
 use super::{ImportError, Model};
 use crate::assets::texture::UvTransform;
-use crate::scene::components::PhongMaterial;
-use crate::scene::file::{MAX_MAGNITUDE, representable};
+use crate::elements::PhongMaterial;
+use crate::elements::{MAX_MAGNITUDE, representable};
 
 /// The first vertex with a component that is not [`representable`], and that component.
 fn first_bad<const N: usize>(values: &[[f32; N]]) -> Option<(usize, f32)> {

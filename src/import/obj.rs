@@ -17,7 +17,7 @@ use super::obj_stream::{self, Source};
 use super::{ImportError, ImportOptions, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Sampler, TextureData, UvTransform};
-use crate::scene::components::{PhongMaterial, TextureBinding, Transform};
+use crate::elements::{PhongMaterial, TextureBinding, Transform};
 
 pub(super) fn load(
     path: &Path,

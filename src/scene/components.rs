@@ -1,18 +1,19 @@
-//! ECS components of a Lantern scene: plain data, no GPU types.
-//!
-//! Transforms are f64 so that a scene far from the origin keeps its precision until the renderer
-//! subtracts the camera position.
+//! ECS components of a Lantern scene: plain data, no GPU types. Transforms, materials, lights
+//! and cameras are defined below the scene and the importer, in [`crate::elements`].
 
 use std::collections::HashMap;
-use std::sync::Arc;
 
 use bevy_ecs::lifecycle::HookContext;
 use bevy_ecs::prelude::*;
 use bevy_ecs::world::DeferredWorld;
-use glam::{DAffine3, DQuat, DVec3};
+use glam::DAffine3;
 
 use crate::assets::mesh::MeshKey;
-use crate::assets::texture::{Sampler, TextureData, UvTransform};
+/// The plain data a model's nodes carry, below both the importer and the scene: here they are
+/// components.
+pub use crate::elements::{
+    Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, Rgb, TextureBinding, Transform,
+};
 
 /// Stable identity of an entity in the scene file. Never reused within a file.
 ///
@@ -63,33 +64,6 @@ fn unindex_entity_id(mut world: DeferredWorld<'_>, context: HookContext) {
 #[derive(Component, Clone, Debug, PartialEq, Eq)]
 pub struct Name(pub String);
 
-/// Transform relative to the parent (or the world for roots): scale, then rotate, then translate.
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Transform {
-    pub translation: DVec3,
-    pub rotation: DQuat,
-    pub scale: DVec3,
-}
-
-impl Default for Transform {
-    fn default() -> Self {
-        Self::IDENTITY
-    }
-}
-
-impl Transform {
-    pub const IDENTITY: Self = Self { translation: DVec3::ZERO, rotation: DQuat::IDENTITY, scale: DVec3::ONE };
-
-    pub fn from_translation(translation: DVec3) -> Self {
-        Self { translation, ..Self::IDENTITY }
-    }
-
-    /// `parent_from_local` as an affine matrix.
-    pub fn to_affine(&self) -> DAffine3 {
-        DAffine3::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
-    }
-}
-
 /// `world_from_local`, written by [`super::propagate::propagate_transforms`] only when it changes.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct GlobalTransform(pub DAffine3);
@@ -97,141 +71,6 @@ pub struct GlobalTransform(pub DAffine3);
 impl Default for GlobalTransform {
     fn default() -> Self {
         Self(DAffine3::IDENTITY)
-    }
-}
-
-/// RGB colour or reflectance, linear, each channel >= 0.
-pub type Rgb = DVec3;
-
-/// Classic Phong material: `k_a`, `k_d`, `k_s` and shininess `p`, plus an emitted colour
-/// (see `docs/lighting.md`).
-#[derive(Component, Clone, Debug, PartialEq)]
-pub struct PhongMaterial {
-    pub ambient: Rgb,
-    pub diffuse: Rgb,
-    pub specular: Rgb,
-    pub shininess: f64,
-    /// Added to the lit colour, independent of lights (glTF and MTL emission).
-    pub emissive: Rgb,
-    /// Texture whose colour multiplies `k_a` and `k_d`.
-    pub diffuse_texture: Option<TextureBinding>,
-}
-
-impl Default for PhongMaterial {
-    fn default() -> Self {
-        Self {
-            ambient: DVec3::splat(0.1),
-            diffuse: DVec3::splat(0.8),
-            specular: DVec3::splat(0.2),
-            shininess: 32.0,
-            emissive: DVec3::ZERO,
-            diffuse_texture: None,
-        }
-    }
-}
-
-/// A texture as a material uses it.
-#[derive(Clone, Debug)]
-pub struct TextureBinding {
-    pub texture: Arc<TextureData>,
-    /// The path as the scene file writes it (relative to the scene); `None` for a texture that
-    /// belongs to an imported model and is found again through the model.
-    pub path: Option<String>,
-    pub sampler: Sampler,
-    pub uv_transform: UvTransform,
-}
-
-impl PartialEq for TextureBinding {
-    fn eq(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.texture, &other.texture)
-            && self.path == other.path
-            && self.sampler == other.sampler
-            && self.uv_transform == other.uv_transform
-    }
-}
-
-/// Distance attenuation `1 / (constant + linear d + quadratic d^2)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Attenuation {
-    pub constant: f64,
-    pub linear: f64,
-    pub quadratic: f64,
-}
-
-impl Default for Attenuation {
-    fn default() -> Self {
-        Self::NONE
-    }
-}
-
-impl Attenuation {
-    /// No falloff with distance.
-    pub const NONE: Self = Self { constant: 1.0, linear: 0.0, quadratic: 0.0 };
-}
-
-/// The three light types of the course notes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LightKind {
-    /// Light from infinitely far along the entity's forward axis.
-    Directional,
-    /// Light from the entity's position in all directions.
-    Point,
-    /// Light from the entity's position in a cone around its forward axis.
-    Spot {
-        /// Half-angle of the cone in degrees, in (0, 180].
-        cutoff_deg: f64,
-        /// Falloff exponent `f` in `(-L.d)^f`, >= 0.
-        exponent: f64,
-    },
-}
-
-/// A light source. Its position and direction come from the entity's [`GlobalTransform`]:
-/// direction is the rotation applied to [`Light::FORWARD_LOCAL`].
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Light {
-    pub kind: LightKind,
-    pub color: Rgb,
-    /// Ignored for directional lights.
-    pub attenuation: Attenuation,
-    /// Surfaces that cast shadows block this light's diffuse and specular terms
-    /// (see `docs/lighting.md`); off by default, as in the course notes' model.
-    pub shadows: bool,
-}
-
-impl Light {
-    /// The axis a light shines along in its own frame (as in Godot and three.js: -Z).
-    pub const FORWARD_LOCAL: DVec3 = DVec3::NEG_Z;
-}
-
-/// How a camera projects.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Projection {
-    /// Perspective with an infinite far plane. The field of view is kept in degrees, as the
-    /// user typed it, so saving never changes it by a rounding step.
-    Perspective { fov_y_deg: f64, near: f64 },
-    /// Orthographic: `height` world units fit the image vertically.
-    Orthographic { height: f64, near: f64, far: f64 },
-}
-
-impl Projection {
-    /// Every number it holds.
-    pub fn numbers(&self) -> Vec<f64> {
-        match *self {
-            Self::Perspective { fov_y_deg, near } => vec![fov_y_deg, near],
-            Self::Orthographic { height, near, far } => vec![height, near, far],
-        }
-    }
-}
-
-/// A camera looks along its entity's local -Z with +Y up.
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
-    pub projection: Projection,
-}
-
-impl Default for Camera {
-    fn default() -> Self {
-        Self { projection: Projection::Perspective { fov_y_deg: 50.0, near: 0.05 } }
     }
 }
 

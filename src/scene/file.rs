@@ -78,20 +78,11 @@ macro_rules! checked_f64 {
     };
 }
 
-/// The largest magnitude a number in a scene may have. The GPU computes in f32 (largest
-/// 3.4e38): a light's colour over the smallest attenuation denominator (1e-6), times a material
-/// term, summed over 256 lights, stays finite below this, so the GPU and the f64 reference draw
-/// the same (docs/robustness.md, "Numbers").
-pub const MAX_MAGNITUDE: f64 = 1e15;
+pub use crate::elements::{MAX_MAGNITUDE, representable};
 
 /// `v` as a message shows it: `200`, `0.5`, `1e39`, `NaN`.
 fn number_text(v: f64) -> String {
     if v.is_finite() && v != 0.0 && !(1e-6..1e16).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
-}
-
-/// Finite and within [`MAX_MAGNITUDE`].
-pub fn representable(v: f64) -> bool {
-    v.is_finite() && v.abs() <= MAX_MAGNITUDE
 }
 
 checked_f64!(

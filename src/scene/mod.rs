@@ -5,7 +5,6 @@
 pub mod components;
 pub mod file;
 pub mod file_cache;
-pub mod mesh_ref;
 pub mod model;
 pub mod pick;
 pub mod propagate;
@@ -17,6 +16,7 @@ pub mod view;
 use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
 use bevy_ecs::schedule::ScheduleLabel;
 
+pub use crate::assets::mesh_ref;
 pub use components::*;
 pub use file::{SceneFile, SceneFileError, SceneSettings, ShadowSettings, ShadowTechnique};
 

@@ -13,6 +13,7 @@ mod gpu_vs_reference;
 mod hostile;
 mod import;
 mod import_render;
+mod layers;
 mod scene_file;
 mod scene_models;
 mod shader_validation;
