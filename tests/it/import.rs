@@ -412,3 +412,69 @@ fn files_outside_the_models_folder_are_refused_unless_allowed() {
     assert_eq!(allowed.triangle_count(), 12);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A generated OBJ grid of `n` x `n` quads, big enough to arrive in several blocks.
+fn grid_obj(n: usize) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            writeln!(text, "v {i} {j} {}", (i * j) % 7).unwrap();
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            writeln!(text, "f {a} {} {} {}", a + 1, a + n + 2, a + n + 1).unwrap();
+        }
+    }
+    text
+}
+
+#[test]
+fn an_import_reports_its_stages_in_order_and_stops_when_cancelled() {
+    use std::sync::{Arc, Mutex};
+
+    use lantern::import::{ImportError, Progress, load_model_with};
+    let dir = std::env::temp_dir().join(format!("lantern-progress-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("grid.obj");
+    std::fs::write(&path, grid_obj(300)).unwrap();
+
+    let reports: Arc<Mutex<Vec<(&'static str, f32)>>> = Arc::default();
+    let seen = reports.clone();
+    let progress = Progress::with_listener(move |stage, fraction| seen.lock().unwrap().push((stage, fraction)));
+    let model = load_model_with(&path, &ImportOptions::default(), &progress).unwrap();
+    assert_eq!(model.triangle_count(), 2 * 300 * 300);
+    let reports = reports.lock().unwrap().clone();
+    assert!(reports.windows(2).all(|w| w[0].1 <= w[1].1), "the fraction never goes back: {reports:?}");
+    let parsing = reports.iter().filter(|(stage, _)| *stage == "parsing").count();
+    assert!(parsing >= 4, "the parse reports as its blocks arrive ({parsing} reports)");
+    let stages: Vec<&str> = reports.iter().map(|(s, _)| *s).fold(Vec::new(), |mut v, s| {
+        if v.last() != Some(&s) {
+            v.push(s);
+        }
+        v
+    });
+    assert_eq!(stages, ["reading", "parsing", "materials and textures", "building meshes", "done"]);
+    assert_eq!(reports.last().unwrap().1, 1.0);
+
+    // Cancelled while parsing (by its own listener, as the editor's Cancel button would): the
+    // import stops with `Cancelled` at its next block.
+    let own = Arc::new(std::sync::OnceLock::<Arc<Progress>>::new());
+    let own_for_listener = own.clone();
+    let cancelling = Arc::new(Progress::with_listener(move |stage, fraction| {
+        if stage == "parsing"
+            && fraction > 0.2
+            && let Some(p) = own_for_listener.get()
+        {
+            p.cancel();
+        }
+    }));
+    own.set(cancelling.clone()).ok().unwrap();
+    match load_model_with(&path, &ImportOptions::default(), &cancelling) {
+        Err(ImportError::Cancelled { path: p }) => assert_eq!(p, path),
+        other => panic!("expected a cancelled import, got {:?}", other.map(|m| m.triangle_count())),
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
