@@ -88,9 +88,84 @@ pub fn shadow_ray(light: &LightView, p: DVec3, n: DVec3, l: DVec3, camera: DVec3
     }
 }
 
+/// One light's part of the colour at a point, and the quantities it came from: what the probe
+/// (`lantern probe`, the editor's probe) shows, and what [`shade_with_shadows`] sums.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightTerms {
+    /// The light reaches the point (a spot's cone holds it); otherwise every term is zero.
+    pub reaches: bool,
+    /// `L.n` (unclamped), and `R.e` (unclamped; 0 where `L.n <= 0`, as no highlight is drawn).
+    pub n_dot_l: f64,
+    pub r_dot_e: f64,
+    /// Distance to the light (`None` for a directional light).
+    pub distance: Option<f64>,
+    /// `1 / (k_c + k_l d + k_q d^2)` (1 for a directional light).
+    pub attenuation: f64,
+    /// `(-L.d)^f` for a spot light (1 for the others; 0 outside the cone).
+    pub spot_factor: f64,
+    /// A surface blocks the light here: only its ambient term is added.
+    pub shadowed: bool,
+    /// `c_l k_a`, `c_l k_d max(L.n, 0)` and `c_l k_s max(R.e, 0)^p`, with `c_l` the light's
+    /// colour arriving here (attenuation and spot factor applied); linear RGB.
+    pub ambient: DVec3,
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+}
+
+impl LightTerms {
+    /// The light's whole part: `ambient + diffuse + specular`, added in that order.
+    pub fn total(&self) -> DVec3 {
+        self.ambient + self.diffuse + self.specular
+    }
+}
+
+/// Light `light`'s terms at point `p` with unit (or zero) normal `n`, seen along unit `e`;
+/// `in_shadow(l)` says whether the light, arriving along `l`, is blocked, and is asked only for
+/// a light with shadows on where `L.n > 0` and the light reaches `p`.
+pub fn light_terms(
+    material: &Material,
+    light: &LightView,
+    p: DVec3,
+    n: DVec3,
+    e: DVec3,
+    in_shadow: impl FnOnce(DVec3) -> bool,
+) -> LightTerms {
+    let mut terms = LightTerms { attenuation: 1.0, spot_factor: 1.0, ..LightTerms::default() };
+    if light.kind != LightKind::Directional {
+        let d = (light.position - p).length();
+        let denominator = light.constant + light.linear * d + light.quadratic * d * d;
+        terms.distance = Some(d);
+        terms.attenuation = 1.0 / denominator.max(ATTENUATION_DENOMINATOR_MIN);
+    }
+    let Some((l, radiance)) = incoming(light, p) else {
+        terms.spot_factor = 0.0;
+        return terms;
+    };
+    if let LightKind::Spot { exponent, .. } = light.kind {
+        terms.spot_factor = pow_safe((-l).dot(light.direction).clamp(0.0, 1.0), exponent);
+    }
+    terms.reaches = true;
+    let n_dot_l = n.dot(l);
+    terms.n_dot_l = n_dot_l;
+    terms.ambient = radiance * material.ambient;
+    if n_dot_l > 0.0 && light.shadows && radiance != DVec3::ZERO && in_shadow(l) {
+        terms.shadowed = true;
+        return terms;
+    }
+    terms.diffuse = radiance * (material.diffuse * n_dot_l.max(0.0));
+    if n_dot_l > 0.0 {
+        let r = 2.0 * n_dot_l * n - l;
+        terms.r_dot_e = r.dot(e);
+        terms.specular = radiance * (material.specular * pow_safe(terms.r_dot_e.max(0.0), material.shininess));
+    }
+    terms
+}
+
 /// [`shade`] with shadows: `in_shadow(i, light, l)` says whether light `i`, arriving along `l`,
 /// is blocked at `p`; it is asked only for lights with shadows on, where `L.n > 0` and the
-/// light reaches `p`. A blocked light adds its ambient term only (`docs/lighting.md`).
+/// light reaches `p`. A blocked light adds its ambient term only (`docs/lighting.md`). The sum
+/// is of each light's [`LightTerms::total`], in the lights' order, so a probe's terms add up to
+/// exactly this colour.
 pub fn shade_with_shadows(
     material: &Material,
     lights: &[LightView],
@@ -101,21 +176,10 @@ pub fn shade_with_shadows(
 ) -> DVec3 {
     let mut color = DVec3::ZERO;
     for (i, light) in lights.iter().enumerate() {
-        let Some((l, radiance)) = incoming(light, p) else {
-            continue;
-        };
-        let n_dot_l = n.dot(l);
-        if n_dot_l > 0.0 && light.shadows && radiance != DVec3::ZERO && in_shadow(i, light, l) {
-            color += radiance * material.ambient;
-            continue;
+        let terms = light_terms(material, light, p, n, e, |l| in_shadow(i, light, l));
+        if terms.reaches {
+            color += terms.total();
         }
-        let specular = if n_dot_l > 0.0 {
-            let r = 2.0 * n_dot_l * n - l;
-            material.specular * pow_safe(r.dot(e).max(0.0), material.shininess)
-        } else {
-            DVec3::ZERO
-        };
-        color += radiance * (material.diffuse * n_dot_l.max(0.0) + specular + material.ambient);
     }
     color
 }

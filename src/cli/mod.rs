@@ -2,6 +2,7 @@
 //! command.
 
 mod inspect;
+mod probe;
 pub mod progress;
 
 use std::fs;
@@ -102,8 +103,30 @@ pub enum Command {
         /// Use the f64 reference renderer instead of the GPU.
         #[arg(long)]
         reference: bool,
+        /// Light only with the light of this name (solo; repeat for several). The other lights'
+        /// meshes still show.
+        #[arg(long = "only-light", value_name = "NAME")]
+        only_lights: Vec<String>,
         #[command(flatten)]
         shadows: ShadowArgs,
+    },
+    /// Why a pixel has its colour: the surface the reference renderer finds there, each light's
+    /// ambient, diffuse and specular terms and share, the light mask's skips, and the GPU's value.
+    Probe {
+        /// Scene or model file; the built-in default scene when left out.
+        scene: Option<PathBuf>,
+        /// The pixel as `X,Y`, from the image's top-left pixel (0,0), as in the PNG.
+        #[arg(long, value_parser = parse_pixel)]
+        pixel: (u32, u32),
+        /// Image size as `WIDTHxHEIGHT` (as `render` would draw it).
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Camera entity to look through.
+        #[arg(long)]
+        camera: Option<String>,
+        /// Print JSON for scripts.
+        #[arg(long)]
+        json: bool,
     },
     /// Render on the GPU and with the f64 reference renderer, and report the difference.
     Accuracy {
@@ -169,6 +192,14 @@ pub fn error_message(error: &anyhow::Error) -> String {
 }
 
 /// Parses `WIDTHxHEIGHT`.
+/// `X,Y` pixel coordinates.
+pub fn parse_pixel(text: &str) -> Result<(u32, u32), String> {
+    let (x, y) = text.split_once(',').ok_or_else(|| format!("expected X,Y (such as 320,180), found {text:?}"))?;
+    let number =
+        |t: &str| t.trim().parse::<u32>().map_err(|_| format!("expected X,Y with whole numbers, found {text:?}"));
+    Ok((number(x)?, number(y)?))
+}
+
 pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let expected = || format!("expected WIDTHxHEIGHT such as 1280x720, found {text:?}");
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(expected)?;
@@ -283,17 +314,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         None => crate::editor::run(args.file.as_deref(), import),
         Some(Command::Edit { file }) => crate::editor::run(file.as_deref(), import),
-        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference, shadows }) => render_command(
-            load_scene_with(scene.as_deref(), import)?,
-            &output,
-            size,
-            (&ViewOptions { camera, hide_light_meshes }, shadows),
-            reference,
-        ),
+        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference, only_lights, shadows }) => {
+            render_command(
+                load_scene_with(scene.as_deref(), import)?,
+                &output,
+                size,
+                (&ViewOptions { camera, hide_light_meshes, only_lights }, shadows),
+                reference,
+            )
+        }
+        Some(Command::Probe { scene, pixel, size, camera, json }) => {
+            probe::run(load_scene_with(scene.as_deref(), import)?, pixel, size, camera, json)
+        }
         Some(Command::Accuracy { scene, size, camera, heatmap, shadows }) => accuracy_command(
             (load_scene_with(scene.as_deref(), import)?, scene.as_deref()),
             size,
-            (&ViewOptions { camera, hide_light_meshes: false }, shadows),
+            (&ViewOptions { camera, ..ViewOptions::default() }, shadows),
             heatmap.as_deref(),
         ),
         Some(Command::Import { model, output, force }) => import_command(&model, output.as_deref(), force),

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::image_io::LinearImage;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{DrawShading, DrawTexture, SceneView, normal_matrix};
-use crate::shading::{Material, cos_cutoff, shade_with_shadows};
+use crate::shading::{LightTerms, Material, cos_cutoff, light_terms, shade_with_shadows};
 use bvh::{Bvh, Triangle};
 
 /// No surface at this pixel.
@@ -207,6 +207,49 @@ impl<'a> Tracer<'a> {
 
     /// The colour and hit at image position (`px`, `py`) in pixels from the top-left corner
     /// (pixel centres are at `x + 0.5`).
+    /// Why pixel position (`px`, `py`) has its colour: the surface hit and each light's terms,
+    /// computed as [`Tracer::trace`] computes the colour, so they add up to it exactly.
+    pub fn probe(&self, px: f64, py: f64) -> Probe {
+        let (origin, dir, t_min, t_max) = self.ray(px, py);
+        let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
+            return Probe::Background { color: self.view.background };
+        };
+        let p = origin + dir * hit.t;
+        let draw = self.bvh.triangles[hit.triangle as usize].draw;
+        match self.surface(hit.triangle, hit.u, hit.v, dir, px, py) {
+            Err(color) => Probe::Unlit { draw, color },
+            Ok(surface) => {
+                let lights: Vec<LightTerms> = self
+                    .view
+                    .lights
+                    .iter()
+                    .enumerate()
+                    .map(|(i, light)| {
+                        light_terms(&surface.material, light, p, surface.n, surface.e, |l| {
+                            self.in_shadow(i, p, surface.n, l)
+                        })
+                    })
+                    .collect();
+                let mut total = surface.emissive;
+                let mut sum = DVec3::ZERO;
+                for terms in lights.iter().filter(|t| t.reaches) {
+                    sum += terms.total();
+                }
+                total += sum;
+                Probe::Surface(Box::new(SurfaceProbe {
+                    draw,
+                    position: p,
+                    normal: surface.n,
+                    eye: surface.e,
+                    material: surface.material,
+                    emissive: surface.emissive,
+                    lights,
+                    total,
+                }))
+            }
+        }
+    }
+
     pub fn trace(&self, px: f64, py: f64) -> (DVec3, PixelHit) {
         let (origin, dir, t_min, t_max) = self.ray(px, py);
         let Some(hit) = self.bvh.closest_hit(origin, dir, t_min, t_max) else {
@@ -215,18 +258,17 @@ impl<'a> Tracer<'a> {
         self.shade_triangle(hit.triangle, hit.u, hit.v, origin + dir * hit.t, dir, px, py)
     }
 
-    /// Shades triangle `k` at barycentrics (`u`, `v`), point `p`, seen along `dir` from the
-    /// camera, at image position (`px`, `py`) (for the texture's level of detail).
-    #[expect(clippy::too_many_arguments, reason = "the hit, the ray and the pixel, each needed")]
-    fn shade_triangle(&self, k: u32, u: f64, v: f64, p: DVec3, dir: DVec3, px: f64, py: f64) -> (DVec3, PixelHit) {
+    /// What the surface of triangle `k` is at barycentrics (`u`, `v`), seen along `dir` at image
+    /// position (`px`, `py`): its material (vertex colour and texture applied), emission, the
+    /// shading normal (turned to face the viewer), the eye direction, and the texel; `Err` with
+    /// the colour of an unlit draw.
+    fn surface(&self, k: u32, u: f64, v: f64, dir: DVec3, px: f64, py: f64) -> Result<Surface, DVec3> {
         let view = self.view;
         let tri = &self.bvh.triangles[k as usize];
         let w = 1.0 - u - v;
         let (mut texel, mut texel_step) = (DVec2::ZERO, 0.0);
         let (material, emissive) = match view.draws[tri.draw as usize].shading {
-            DrawShading::Unlit { color } => {
-                return (color, PixelHit { draw: tri.draw, ..PixelHit::NOTHING });
-            }
+            DrawShading::Unlit { color } => return Err(color),
             DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture } => {
                 let mesh = &view.meshes[&view.draws[tri.draw as usize].mesh];
                 let [a, b, c] = tri.vertices.map(|i| Vec3::from(mesh.color(i)).as_dvec3());
@@ -245,6 +287,19 @@ impl<'a> Tracer<'a> {
             n = -n;
         }
         let e = (-dir).normalize_or_zero();
+        Ok(Surface { material, emissive, n, e, texel, texel_step })
+    }
+
+    /// Shades triangle `k` at barycentrics (`u`, `v`), point `p`, seen along `dir` from the
+    /// camera, at image position (`px`, `py`) (for the texture's level of detail).
+    #[expect(clippy::too_many_arguments, reason = "the hit, the ray and the pixel, each needed")]
+    fn shade_triangle(&self, k: u32, u: f64, v: f64, p: DVec3, dir: DVec3, px: f64, py: f64) -> (DVec3, PixelHit) {
+        let view = self.view;
+        let tri = &self.bvh.triangles[k as usize];
+        let Surface { material, emissive, n, e, texel, texel_step } = match self.surface(k, u, v, dir, px, py) {
+            Ok(surface) => surface,
+            Err(color) => return (color, PixelHit { draw: tri.draw, ..PixelHit::NOTHING }),
+        };
         let mut shadow_mask = 0;
         let color = emissive
             + shade_with_shadows(&material, &view.lights, p, n, e, |i, _, l| {
@@ -399,6 +454,59 @@ fn closest_point_on_triangle_2d(t: [DVec2; 3], p: DVec2) -> (DVec2, [f64; 3]) {
         }
     }
     best
+}
+
+/// The surface at a pixel, as [`Tracer::surface`] finds it.
+struct Surface {
+    material: Material,
+    emissive: DVec3,
+    n: DVec3,
+    e: DVec3,
+    texel: DVec2,
+    texel_step: f64,
+}
+
+/// What a probed pixel shows.
+#[derive(Clone, Debug)]
+pub enum Probe {
+    /// No surface: the background colour.
+    Background {
+        color: DVec3,
+    },
+    /// An unlit draw (a light's mesh) and its colour.
+    Unlit {
+        draw: u32,
+        color: DVec3,
+    },
+    Surface(Box<SurfaceProbe>),
+}
+
+impl Probe {
+    /// The pixel's linear colour, exactly as the reference renders it.
+    pub fn color(&self) -> DVec3 {
+        match self {
+            Self::Background { color } | Self::Unlit { color, .. } => *color,
+            Self::Surface(s) => s.total,
+        }
+    }
+}
+
+/// A lit surface at a probed pixel.
+#[derive(Clone, Debug)]
+pub struct SurfaceProbe {
+    /// Index into the view's draws.
+    pub draw: u32,
+    /// World position, unit shading normal (facing the viewer) and unit direction to the eye.
+    pub position: DVec3,
+    pub normal: DVec3,
+    pub eye: DVec3,
+    /// The material as the light model sees it there (vertex colour and texture applied).
+    pub material: Material,
+    pub emissive: DVec3,
+    /// Each light's terms, in the view's light order.
+    pub lights: Vec<LightTerms>,
+    /// `emissive` plus the sum of the lights' totals: the reference's colour.
+    pub total: DVec3,
 }
 
 /// Renders `view` at `width` x `height`.

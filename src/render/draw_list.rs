@@ -11,7 +11,7 @@ use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_re
 use super::phong::GpuMesh;
 use super::pipelines::{Faces, MaterialVariant, PipelineKey};
 use crate::assets::mesh::MeshKey;
-use crate::scene::view::{DrawItem, DrawShading, LightView};
+use crate::scene::view::{DrawItem, DrawShading, LightView, SceneView};
 
 /// Objects drawn with one instanced draw: same mesh, same pipeline.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -268,6 +268,21 @@ impl DrawList {
 }
 
 /// Brightest channel of `k_a + k_d + k_s`: what the light ranges are computed for.
+/// The light mask the GPU gives draw `draw` of `view` (bit `i` set where light `i`, of the first
+/// 256, is evaluated; lights past 256 always are), with the default light range; `None` for an
+/// unlit draw. The same rule as [`DrawList::update_slot`], for `lantern probe`.
+pub fn light_mask_of_draw(view: &SceneView, draw: usize) -> Option<[u32; 8]> {
+    let item = view.draws.get(draw)?;
+    if matches!(item.shading, DrawShading::Unlit { .. }) {
+        return None;
+    }
+    let (lo, hi) = view.meshes[&item.mesh].bounds()?;
+    let (min, max) = world_bounds(&item.world_from_local, lo.as_dvec3(), hi.as_dvec3());
+    let brightest = view.draws.iter().map(brightness).fold(0.0, f64::max);
+    let scale = super::phong::RenderSettings::default().light_range_scale;
+    Some(light_mask(&light_reaches(&view.lights), brightest, HALF_STEP_LINEAR * scale, min, max))
+}
+
 fn brightness(item: &DrawItem) -> f64 {
     match item.shading {
         DrawShading::Phong { ambient, diffuse, specular, .. } => (ambient + diffuse + specular).max_element(),

@@ -71,6 +71,8 @@ pub struct DrawSlots {
     local_bounds: HashMap<MeshKey, (DVec3, DVec3)>,
     /// Lights in entity-id order.
     pub lights: Vec<LightView>,
+    /// The entity id of each of `lights`.
+    pub light_ids: Vec<u64>,
     /// Bumped whenever `lights` changes.
     pub lights_generation: u64,
 }
@@ -89,6 +91,7 @@ impl Default for DrawSlots {
             meshes: HashMap::new(),
             local_bounds: HashMap::new(),
             lights: Vec::new(),
+            light_ids: Vec::new(),
             lights_generation: 0,
         }
     }
@@ -438,6 +441,7 @@ pub fn sync_draws(
             .map(|(_, id, g, l)| (id.0, light_view(g, l)))
             .collect();
         all.sort_by_key(|(id, _)| *id);
+        slots.light_ids = all.iter().map(|(id, _)| *id).collect();
         slots.lights = all.into_iter().map(|(_, l)| l).collect();
         slots.lights_generation += 1;
     }

@@ -124,6 +124,8 @@ pub struct SceneView {
     pub camera: CameraView,
     pub draws: Vec<DrawItem>,
     pub lights: Vec<LightView>,
+    /// The entity id of each of `lights`.
+    pub light_ids: Vec<u64>,
     pub background: DVec3,
     pub meshes: HashMap<MeshKey, Arc<MeshData>>,
     /// Every texture a draw samples, each once.
@@ -147,6 +149,9 @@ pub struct ViewOptions {
     pub camera: Option<String>,
     /// Leave out light meshes even if the scene shows them.
     pub hide_light_meshes: bool,
+    /// Light entity names: only these give light (solo); every light when empty. Their meshes,
+    /// and the other lights' meshes, still show.
+    pub only_lights: Vec<String>,
 }
 
 /// Why no view could be extracted.
@@ -156,6 +161,8 @@ pub enum ViewError {
     NoSuchCamera(String),
     #[error("the scene has no camera; add an entity with a camera component")]
     NoCamera,
+    #[error("the scene has no light named {0:?}")]
+    NoSuchLight(String),
 }
 
 /// The normal matrix of `m`: the cofactor matrix, which equals `det(m) * inverse(m)^T`, times
@@ -188,16 +195,43 @@ impl SceneView {
         draws.sort_by_key(|d| (d.entity_id, d.mesh.is_light_mesh()));
         let meshes = draws.iter().map(|d| (d.mesh.clone(), slots.meshes[&d.mesh].clone())).collect();
         let lights = slots.lights.clone();
+        let light_ids = slots.light_ids.clone();
         let textures = slots.textures.clone();
-        Ok(Self {
+        let mut view = Self {
             camera,
             draws,
             lights,
+            light_ids,
             background: settings.background_rgb(),
             meshes,
             textures,
             shadows: settings.shadows,
-        })
+        };
+        if !options.only_lights.is_empty() {
+            let named: Vec<(u64, String)> = world
+                .query::<(&EntityId, &Name, &crate::scene::components::Light)>()
+                .iter(world)
+                .map(|(id, name, _)| (id.0, name.0.clone()))
+                .collect();
+            for wanted in &options.only_lights {
+                if !named.iter().any(|(_, name)| name == wanted) {
+                    return Err(ViewError::NoSuchLight(wanted.clone()));
+                }
+            }
+            let kept: Vec<u64> =
+                named.into_iter().filter(|(_, name)| options.only_lights.contains(name)).map(|(id, _)| id).collect();
+            view.retain_lights(|id| kept.contains(&id));
+        }
+        Ok(view)
+    }
+
+    /// Keeps only the lights whose entity id `keep` accepts (solo, `render --only-light`): the
+    /// others give no light, and their meshes still show.
+    pub fn retain_lights(&mut self, keep: impl Fn(u64) -> bool) {
+        let (lights, ids) =
+            self.lights.iter().zip(&self.light_ids).filter(|(_, id)| keep(**id)).map(|(l, id)| (*l, *id)).unzip();
+        self.lights = lights;
+        self.light_ids = ids;
     }
 
     /// Total triangles drawn.

@@ -14,7 +14,7 @@ fn default_scene_matches_the_reference() {
     let file = SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
     let mut scene = file.to_scene();
     for hide_light_meshes in [false, true] {
-        let options = ViewOptions { camera: None, hide_light_meshes };
+        let options = ViewOptions { camera: None, hide_light_meshes, ..ViewOptions::default() };
         let view = SceneView::extract(&mut scene, &options).unwrap();
         let name = if hide_light_meshes { "default-no-light-meshes" } else { "default" };
         assert_gpu_matches_reference(&mut gpu, name, &view, 320, 180);

@@ -14,6 +14,7 @@ mod hostile;
 mod import;
 mod import_render;
 mod layers;
+mod probe;
 mod scene_file;
 mod scene_models;
 mod shader_validation;

@@ -101,7 +101,8 @@ impl Builder {
     }
 
     pub fn view(&mut self, hide_light_meshes: bool) -> SceneView {
-        SceneView::extract(&mut self.scene, &ViewOptions { camera: None, hide_light_meshes }).unwrap()
+        SceneView::extract(&mut self.scene, &ViewOptions { camera: None, hide_light_meshes, ..ViewOptions::default() })
+            .unwrap()
     }
 }
 
