@@ -146,6 +146,8 @@ pub struct Light {
     /// Surfaces that cast shadows block this light's diffuse and specular terms
     /// (see `docs/lighting.md`); off by default, as in the course notes' model.
     pub shadows: bool,
+    /// Muted by the user: it gives no light (its mesh still shows), and stays so in the file.
+    pub muted: bool,
 }
 
 impl Light {

@@ -26,6 +26,7 @@ pub mod elements;
 pub mod image_io;
 pub mod import;
 pub mod plot;
+pub mod probe;
 pub mod reference;
 pub mod render;
 pub mod scene;

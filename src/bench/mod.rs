@@ -134,6 +134,7 @@ fn add_grid_lights(
         color: DVec3::splat(0.35),
         attenuation: Attenuation::NONE,
         shadows,
+        muted: false,
     });
     let lamps = lights.saturating_sub(1);
     let lamp_side = (lamps as f64).sqrt().ceil().max(1.0);
@@ -158,6 +159,7 @@ fn add_grid_lights(
             color,
             attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 1.8 },
             shadows,
+            muted: false,
         });
     }
 }

@@ -1,83 +1,28 @@
-//! `lantern probe SCENE --pixel X,Y`: why a pixel has its colour. The reference renderer traces
-//! the pixel's centre and reports the surface hit and every light's terms, which add up exactly
-//! to the colour it renders; beside them, whether the GPU's light mask skips each light there,
-//! and the GPU's own value for the pixel.
+//! `lantern probe SCENE --pixel X,Y`: why a pixel has its colour ([`crate::probe`]), with the
+//! GPU's own value for the pixel beside the reference's, as text or JSON.
 
 use glam::DVec3;
 use serde_json::{Value, json};
 
-use crate::reference::{Probe, Tracer};
+use crate::probe::{Report, kind_name, share, srgb8};
+use crate::reference::Probe;
 use crate::scene::Scene;
-use crate::scene::components::{EntityId, Light, LightKind, Name};
 use crate::scene::view::{SceneView, ViewOptions};
-use crate::shading::{LightTerms, linear_to_srgb8};
-
-/// One light's row of the report.
-struct LightRow {
-    id: u64,
-    name: String,
-    kind: LightKind,
-    terms: LightTerms,
-    /// Skipped by the GPU's light mask for the draw hit (never for lights past 256).
-    skipped: bool,
-}
+use crate::shading::linear_to_srgb8;
 
 fn rgb(c: DVec3) -> Value {
     json!([c.x, c.y, c.z])
 }
 
-fn srgb8(c: DVec3) -> [u8; 3] {
-    [c.x, c.y, c.z].map(linear_to_srgb8)
-}
-
-/// The share of `part` in `whole`: the sum of its channels over the whole's (0 for a black whole).
-fn share(part: DVec3, whole: DVec3) -> f64 {
-    let whole = whole.x + whole.y + whole.z;
-    if whole > 0.0 { (part.x + part.y + part.z) / whole } else { 0.0 }
-}
-
-fn kind_name(kind: LightKind) -> &'static str {
-    match kind {
-        LightKind::Directional => "directional",
-        LightKind::Point => "point",
-        LightKind::Spot { .. } => "spot",
-    }
-}
-
-/// Names of entities by id.
-fn names(scene: &mut Scene) -> std::collections::HashMap<u64, String> {
-    let world = &mut scene.world;
-    world.query::<(&EntityId, &Name)>().iter(world).map(|(id, name)| (id.0, name.0.clone())).collect()
-}
-
-/// Everything the probe found, for either output.
-struct Report {
-    pixel: (u32, u32),
-    size: (u32, u32),
-    probe: Probe,
-    entity: Option<(u64, String)>,
-    rows: Vec<LightRow>,
-    gpu: Option<[u8; 3]>,
+/// The GPU's sRGB value at the pixel (`None` without an adapter), and which renderer drew it.
+struct Gpu {
+    value: Option<[u8; 3]>,
     renderer: String,
 }
 
-impl Report {
-    fn color(&self) -> DVec3 {
-        self.probe.color()
-    }
-
-    fn what(&self) -> &'static str {
-        match &self.probe {
-            Probe::Surface(_) => "surface",
-            Probe::Unlit { .. } => "light mesh (unlit)",
-            Probe::Background { .. } => "background",
-        }
-    }
-
-    fn difference(&self) -> Option<[i32; 3]> {
-        let reference = srgb8(self.color());
-        self.gpu.map(|g| [0, 1, 2].map(|c| i32::from(g[c]) - i32::from(reference[c])))
-    }
+fn difference(report: &Report, gpu: &Gpu) -> Option<[i32; 3]> {
+    let reference = srgb8(report.color());
+    gpu.value.map(|g| [0, 1, 2].map(|c| i32::from(g[c]) - i32::from(reference[c])))
 }
 
 /// Runs `lantern probe`.
@@ -88,72 +33,39 @@ pub fn run(
     camera: Option<String>,
     json_output: bool,
 ) -> anyhow::Result<()> {
-    let report = gather(scene, pixel, size, camera)?;
+    let (report, gpu) = gather(scene, pixel, size, camera)?;
     if json_output {
-        println!("{}", serde_json::to_string_pretty(&to_json(&report))?);
+        println!("{}", serde_json::to_string_pretty(&to_json(&report, &gpu))?);
     } else {
-        print_text(&report);
+        print_text(&report, &gpu);
     }
     Ok(())
 }
 
-/// Traces the pixel, renders it on the GPU, and names what was found.
+/// Probes the pixel and renders it on the GPU.
 fn gather(
     mut scene: Scene,
     (x, y): (u32, u32),
     (width, height): (u32, u32),
     camera: Option<String>,
-) -> anyhow::Result<Report> {
+) -> anyhow::Result<(Report, Gpu)> {
     if x >= width || y >= height {
         anyhow::bail!("pixel {x},{y} lies outside the {width}x{height} image (pixels count from 0,0 at the top left)");
     }
     let view = SceneView::extract(&mut scene, &ViewOptions { camera, ..ViewOptions::default() })?;
-    let names = names(&mut scene);
-    let kinds: std::collections::HashMap<u64, LightKind> = {
-        let world = &mut scene.world;
-        world.query::<(&EntityId, &Light)>().iter(world).map(|(id, l)| (id.0, l.kind)).collect()
-    };
-    let tracer = Tracer::new(&view, width, height);
-    let probe = tracer.probe(f64::from(x) + 0.5, f64::from(y) + 0.5);
-
-    let (gpu, renderer) = match super::render_with_fallback(&view, width, height) {
+    let report = crate::probe::probe(&mut scene, &view, (x, y), (width, height));
+    let gpu = match super::render_with_fallback(&view, width, height) {
         Ok((image, super::Renderer::Gpu(name))) => {
             let [r, g, b, _] = image.pixel(x, y);
-            (Some([r, g, b].map(|c| linear_to_srgb8(f64::from(c)))), name)
+            Gpu { value: Some([r, g, b].map(|c| linear_to_srgb8(f64::from(c)))), renderer: name }
         }
-        Ok((_, super::Renderer::Reference { .. })) => (None, "none (no GPU adapter)".to_owned()),
-        Err(e) => (None, format!("none ({e})")),
+        Ok((_, super::Renderer::Reference { .. })) => Gpu { value: None, renderer: "none (no GPU adapter)".to_owned() },
+        Err(e) => Gpu { value: None, renderer: format!("none ({e})") },
     };
-
-    let (entity, rows) = match &probe {
-        Probe::Surface(surface) => {
-            let draw = &view.draws[surface.draw as usize];
-            let mask = crate::render::draw_list::light_mask_of_draw(&view, surface.draw as usize);
-            let rows: Vec<LightRow> = surface
-                .lights
-                .iter()
-                .zip(&view.light_ids)
-                .enumerate()
-                .map(|(i, (terms, &id))| LightRow {
-                    id,
-                    name: names.get(&id).cloned().unwrap_or_default(),
-                    kind: kinds.get(&id).copied().unwrap_or(LightKind::Point),
-                    terms: *terms,
-                    skipped: i < 256 && mask.is_some_and(|m| m[i / 32] & (1 << (i % 32)) == 0),
-                })
-                .collect();
-            (Some((draw.entity_id, names.get(&draw.entity_id).cloned().unwrap_or_default())), rows)
-        }
-        Probe::Unlit { draw, .. } => {
-            let id = view.draws[*draw as usize].entity_id;
-            (Some((id, names.get(&id).cloned().unwrap_or_default())), Vec::new())
-        }
-        Probe::Background { .. } => (None, Vec::new()),
-    };
-    Ok(Report { pixel: (x, y), size: (width, height), probe, entity, rows, gpu, renderer })
+    Ok((report, gpu))
 }
 
-fn to_json(report: &Report) -> Value {
+fn to_json(report: &Report, gpu: &Gpu) -> Value {
     let color = report.color();
     let lights: Vec<Value> = report
         .rows
@@ -191,13 +103,13 @@ fn to_json(report: &Report) -> Value {
         "lights": lights,
         "total": rgb(color),
         "srgb8": srgb8(color),
-        "gpu_srgb8": report.gpu,
-        "gpu_renderer": report.renderer,
-        "difference": report.difference(),
+        "gpu_srgb8": gpu.value,
+        "gpu_renderer": gpu.renderer,
+        "difference": difference(report, gpu),
     })
 }
 
-fn print_text(report: &Report) {
+fn print_text(report: &Report, gpu: &Gpu) {
     let printable = super::inspect::printable;
     let ((x, y), (width, height), color) = (report.pixel, report.size, report.color());
     println!("pixel {x},{y} of {width}x{height}: {}", report.what());
@@ -248,8 +160,8 @@ fn print_text(report: &Report) {
     }
     println!("total (linear): ({:.6}, {:.6}, {:.6})", color.x, color.y, color.z);
     println!("reference sRGB8: {:?}", srgb8(color));
-    match (report.gpu, report.difference()) {
-        (Some(g), Some(d)) => println!("GPU sRGB8: {g:?} ({}); difference {d:?}", report.renderer),
-        _ => println!("GPU sRGB8: {}", report.renderer),
+    match (gpu.value, difference(report, gpu)) {
+        (Some(g), Some(d)) => println!("GPU sRGB8: {g:?} ({}); difference {d:?}", gpu.renderer),
+        _ => println!("GPU sRGB8: {}", gpu.renderer),
     }
 }

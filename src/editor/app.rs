@@ -177,6 +177,7 @@ impl EditorApp {
         });
         self.state.dialogs(&ctx);
         self.state.import_progress(&ctx);
+        super::probe_panel::show(&ctx, &mut self.state);
         self.state.finish_live_edit(&ctx);
         self.state.autosave_tick(&ctx, Instant::now());
         if let Some(dock) = self.state.layout_request.take() {

@@ -119,6 +119,7 @@ impl Document {
             light: Some(crate::scene::file::LightFile::Directional {
                 color: crate::scene::file::color_file(DVec3::splat(0.8)),
                 shadows: true,
+                muted: false,
             }),
             ..EntityFile::new(2, "Sun")
         };
@@ -867,6 +868,13 @@ impl Document {
                     (Property::Light(a), Property::Light(b)) if Light { shadows: b.shadows, ..*a } == *b => {
                         if a.shadows { "Turn shadows on for" } else { "Turn shadows off for" }
                     }
+                    (Property::Light(a), Property::Light(b)) if Light { muted: b.muted, ..*a } == *b => {
+                        if a.muted {
+                            "Mute"
+                        } else {
+                            "Unmute"
+                        }
+                    }
                     (Property::Light(_), _) => "Edit the light",
                     (Property::CastsShadows(true), _) => "Cast shadows from",
                     (Property::CastsShadows(false), _) => "Cast no shadows from",
@@ -986,7 +994,7 @@ fn new_entity_record(kind: NewEntity, id: u64, name: &str, position: DVec3) -> E
                 LightKind::Directional => Attenuation::NONE,
                 _ => Attenuation { constant: 1.0, linear: 0.09, quadratic: 0.032 },
             };
-            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation, shadows: true });
+            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation, shadows: true, muted: false });
         }
         NewEntity::Camera => record.camera = Some(Camera::default()),
         NewEntity::Empty => {}

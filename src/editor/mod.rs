@@ -16,6 +16,7 @@ pub mod layout;
 mod menus;
 pub mod modal;
 pub mod panels;
+pub mod probe_panel;
 pub mod viewport_panel;
 pub mod window;
 

@@ -94,6 +94,26 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
     }
 }
 
+/// A light row's mute (saved, one undo step) and solo (view state only) toggles.
+fn light_toggles(ui: &mut egui::Ui, state: &mut EditorState, id: u64, light: Light) {
+    let mute = egui::Button::new(RichText::new("M").small()).selected(light.muted);
+    let hint = if light.muted { "Unmute: give light again" } else { "Mute: give no light (saved; Ctrl+Z undoes)" };
+    if ui.add(mute).on_hover_text(hint).clicked() {
+        state.apply(Edit::Set { id, value: Property::Light(Light { muted: !light.muted, ..light }) });
+    }
+    let solo = state.doc.scene.world.resource::<crate::scene::components::SoloLight>().0;
+    let soloed = solo == Some(id);
+    let hint = if soloed {
+        "End solo: every light lights the view"
+    } else {
+        "Solo: only this light lights the view (not saved)"
+    };
+    if ui.add(egui::Button::new(RichText::new("S").small()).selected(soloed)).on_hover_text(hint).clicked() {
+        state.doc.scene.world.resource_mut::<crate::scene::components::SoloLight>().0 =
+            if soloed { None } else { Some(id) };
+    }
+}
+
 fn outliner_row(
     ui: &mut egui::Ui,
     state: &mut EditorState,
@@ -111,6 +131,9 @@ fn outliner_row(
         let eye = if hidden { "◌" } else { "👁" };
         if ui.small_button(eye).on_hover_text(if hidden { "Show" } else { "Hide" }).clicked() {
             state.apply(Edit::Set { id, value: Property::Hidden(!hidden) });
+        }
+        if let Some(&light) = state.doc.scene.world.get::<Light>(entity) {
+            light_toggles(ui, state, id, light);
         }
         ui.label(icon);
         if let Some((rename_id, text)) = &mut state.renaming
@@ -419,6 +442,13 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
         .on_hover_text("Surfaces that cast shadows block this light's diffuse and specular light (its ambient stays)");
     if toggle.changed() {
         state.apply(Edit::Set { id, value: Property::Light(Light { shadows, ..light }) });
+    }
+    let mut muted = light.muted;
+    let toggle = ui
+        .checkbox(&mut muted, "Muted")
+        .on_hover_text("A muted light gives no light; its mesh still shows. Saved in the scene, undone with Ctrl+Z");
+    if toggle.changed() {
+        state.apply(Edit::Set { id, value: Property::Light(Light { muted, ..light }) });
     }
     if light.kind != LightKind::Directional {
         let a = light.attenuation;

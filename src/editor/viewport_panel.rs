@@ -59,6 +59,10 @@ pub struct ViewportUi {
     pub snap_scale: f64,
     /// Where a box selection began (a drag on empty space).
     pub box_start: Option<Pos2>,
+    /// Clicks probe the pixel (why it has its colour) instead of selecting; Alt+click always does.
+    pub probe_tool: bool,
+    /// The pixel probed last, shown in the Probe window and kept up to date.
+    pub probe: Option<super::probe_panel::ProbeView>,
     /// A Blender-style move, rotate or scale in progress (G, R, S).
     pub modal: Option<super::modal::ModalTransform>,
     /// One to start at the next frame (a duplicate in the Blender keymap follows the mouse).
@@ -96,6 +100,8 @@ impl Default for ViewportUi {
             snap_angle_deg: 15.0,
             snap_scale: 0.1,
             box_start: None,
+            probe_tool: false,
+            probe: None,
             modal: None,
             modal_pending: None,
             keymap: Keymap::Gizmo,
@@ -243,6 +249,15 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     let gizmo_took_it = gizmo(ui, state, rect, aspect);
 
     let modifiers = ui.input(|i| i.modifiers);
+    if response.clicked_by(PointerButton::Primary)
+        && (state.viewport.probe_tool || modifiers.alt)
+        && let Some(at) = response.interact_pointer_pos()
+    {
+        let scale = ui.ctx().pixels_per_point();
+        let pixel = ((at - rect.min) * scale).max(egui::Vec2::ZERO);
+        super::probe_panel::start(state, (pixel.x as u32, pixel.y as u32));
+        return;
+    }
     if response.clicked_by(PointerButton::Primary)
         && !gizmo_took_it
         && let Some(at) = response.interact_pointer_pos()
@@ -571,6 +586,9 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
         .on_hover_text("Grid step for moves, in world units: positions snap to multiples of it");
     ui.add(egui::DragValue::new(&mut v.snap_angle_deg).range(0.1..=180.0).speed(0.5).suffix("°").max_decimals(2))
         .on_hover_text("Rotation step, in degrees");
+    ui.separator();
+    ui.toggle_value(&mut v.probe_tool, "Probe")
+        .on_hover_text("Click a pixel to see why it has its colour: each light's terms (or Alt+click)");
     ui.separator();
     let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };
     if ui.button(label).on_hover_text("Toggle the projection (5)").clicked() {

@@ -723,12 +723,12 @@ fn light(light: &gltf::khr_lights_punctual::Light) -> Light {
     let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
     match light.kind() {
         Kind::Directional => {
-            Light { kind: LightKind::Directional, color, attenuation: Attenuation::NONE, shadows: false }
+            Light { kind: LightKind::Directional, color, attenuation: Attenuation::NONE, shadows: false, muted: false }
         }
-        Kind::Point => Light { kind: LightKind::Point, color, attenuation, shadows: false },
+        Kind::Point => Light { kind: LightKind::Point, color, attenuation, shadows: false, muted: false },
         Kind::Spot { inner_cone_angle, outer_cone_angle } => {
             let (cutoff_deg, exponent) = spot_from_cones(inner_cone_angle.into(), outer_cone_angle.into());
-            Light { kind: LightKind::Spot { cutoff_deg, exponent }, color, attenuation, shadows: false }
+            Light { kind: LightKind::Spot { cutoff_deg, exponent }, color, attenuation, shadows: false, muted: false }
         }
     }
 }

@@ -88,6 +88,11 @@ pub struct Hidden;
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CastsNoShadows;
 
+/// The light that alone lights the view (solo), by entity id: view state, never saved and no
+/// undo step, as in a mixing desk. Muting (`Light::muted`) is the saved counterpart.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SoloLight(pub Option<u64>);
+
 /// Warnings from loading a scene and its models, for the log and `lantern inspect`.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct SceneWarnings(pub Vec<String>);

@@ -537,6 +537,9 @@ pub enum LightFile {
         /// Casting surfaces block its diffuse and specular terms (`docs/lighting.md`).
         #[serde(default, skip_serializing_if = "is_default")]
         shadows: bool,
+        /// Muted: gives no light, its mesh still shows.
+        #[serde(default, skip_serializing_if = "is_default")]
+        muted: bool,
     },
     Point {
         #[serde(default = "white", skip_serializing_if = "is_white")]
@@ -545,6 +548,8 @@ pub enum LightFile {
         attenuation: AttenuationFile,
         #[serde(default, skip_serializing_if = "is_default")]
         shadows: bool,
+        #[serde(default, skip_serializing_if = "is_default")]
+        muted: bool,
     },
     Spot {
         #[serde(default = "white", skip_serializing_if = "is_white")]
@@ -556,6 +561,8 @@ pub enum LightFile {
         exponent: NonNegative,
         #[serde(default, skip_serializing_if = "is_default")]
         shadows: bool,
+        #[serde(default, skip_serializing_if = "is_default")]
+        muted: bool,
     },
 }
 
@@ -1021,20 +1028,26 @@ fn attenuation_to(a: Attenuation) -> AttenuationFile {
 
 fn light_from_file(light: &LightFile) -> Light {
     match *light {
-        LightFile::Directional { color, shadows } => {
-            Light { kind: LightKind::Directional, color: color_from(color), attenuation: Attenuation::NONE, shadows }
-        }
-        LightFile::Point { color, attenuation, shadows } => Light {
+        LightFile::Directional { color, shadows, muted } => Light {
+            kind: LightKind::Directional,
+            color: color_from(color),
+            attenuation: Attenuation::NONE,
+            shadows,
+            muted,
+        },
+        LightFile::Point { color, attenuation, shadows, muted } => Light {
             kind: LightKind::Point,
             color: color_from(color),
             attenuation: attenuation_from(attenuation),
             shadows,
+            muted,
         },
-        LightFile::Spot { color, attenuation, cutoff_deg, exponent, shadows } => Light {
+        LightFile::Spot { color, attenuation, cutoff_deg, exponent, shadows, muted } => Light {
             kind: LightKind::Spot { cutoff_deg: cutoff_deg.0, exponent: exponent.0 },
             color: color_from(color),
             attenuation: attenuation_from(attenuation),
             shadows,
+            muted,
         },
     }
 }
@@ -1042,16 +1055,17 @@ fn light_from_file(light: &LightFile) -> Light {
 fn light_to_file(light: &Light) -> LightFile {
     let color = color_file(light.color);
     let attenuation = attenuation_to(light.attenuation);
-    let shadows = light.shadows;
+    let (shadows, muted) = (light.shadows, light.muted);
     match light.kind {
-        LightKind::Directional => LightFile::Directional { color, shadows },
-        LightKind::Point => LightFile::Point { color, attenuation, shadows },
+        LightKind::Directional => LightFile::Directional { color, shadows, muted },
+        LightKind::Point => LightFile::Point { color, attenuation, shadows, muted },
         LightKind::Spot { cutoff_deg, exponent } => LightFile::Spot {
             color,
             attenuation,
             cutoff_deg: CutoffDeg(cutoff_deg),
             exponent: NonNegative(exponent),
             shadows,
+            muted,
         },
     }
 }

@@ -56,6 +56,7 @@ impl Scene {
         world.insert_resource(SceneSettings::default());
         world.insert_resource(crate::assets::mesh::MeshLibrary::default());
         world.insert_resource(SceneWarnings::default());
+        world.insert_resource(components::SoloLight::default());
         world.insert_resource(render_sync::DrawSlots::default());
         world.insert_resource(components::EntityIndex::default());
         let mut schedule = Schedule::new(SceneUpdate);

@@ -345,7 +345,7 @@ pub fn sync_draws(
     mut removed_lights: RemovedComponents<Light>,
     (hierarchy, children, visibility_changed, mut removed_hidden, mut removed_parents): VisibilityParams,
     mut library: ResMut<MeshLibrary>,
-    mut slots: ResMut<DrawSlots>,
+    (mut slots, solo): (ResMut<DrawSlots>, Res<crate::scene::components::SoloLight>),
 ) {
     let slots = &mut *slots;
     let hidden = HiddenMemo::new(&hierarchy);
@@ -396,7 +396,7 @@ pub fn sync_draws(
         }
     }
 
-    let mut lights_changed = false;
+    let mut lights_changed = solo.is_changed();
     for entity in removed_lights.read() {
         if !lights.contains(entity) {
             slots.clear((entity, DrawPart::LightMesh));
@@ -437,7 +437,9 @@ pub fn sync_draws(
     if lights_changed {
         let mut all: Vec<(u64, LightView)> = lights
             .iter()
-            .filter(|(entity, ..)| !hidden.is_hidden(*entity))
+            .filter(|(entity, id, _, light)| {
+                !hidden.is_hidden(*entity) && !light.muted && solo.0.is_none_or(|s| s == id.0)
+            })
             .map(|(_, id, g, l)| (id.0, light_view(g, l)))
             .collect();
         all.sort_by_key(|(id, _)| *id);

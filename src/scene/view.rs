@@ -184,6 +184,14 @@ impl SceneView {
         scene.update();
         let settings = scene.world.resource::<SceneSettings>().clone();
         let camera = find_camera(scene, options.camera.as_deref().or(settings.active_camera.as_deref()))?;
+        Self::extract_through(scene, options, camera)
+    }
+
+    /// [`SceneView::extract`] seen through `camera` instead of one of the scene's (the editor's
+    /// viewport camera).
+    pub fn extract_through(scene: &mut Scene, options: &ViewOptions, camera: CameraView) -> Result<Self, ViewError> {
+        scene.update();
+        let settings = scene.world.resource::<SceneSettings>().clone();
         let world = &mut scene.world;
 
         let slots = world.resource::<DrawSlots>();

@@ -389,3 +389,45 @@ fn shadow_switches_are_one_named_step_each_and_saved() {
     doc.undo();
     assert_eq!(text(&mut doc), start, "two undos take both back");
 }
+
+/// Muting is an edit (one undo step, saved in the file, the light gives no light but its mesh
+/// stays); solo is view state (no step, never saved).
+#[test]
+fn muting_is_a_saved_step_and_solo_is_view_state() {
+    use lantern::scene::components::{Name, SoloLight};
+    let mut doc = Document::default_scene();
+    let world = &mut doc.scene.world;
+    let lamp = world.query::<(&EntityId, &Name)>().iter(world).find(|(_, n)| n.0 == "Lamp").unwrap().0.0;
+    let start = text(&mut doc);
+    doc.scene.update();
+    let lights_before = doc.scene.world.resource::<DrawSlots>().lights.len();
+    let drawn_before = drawn(doc.scene.world.resource::<DrawSlots>());
+
+    let light = *doc.scene.world.get::<Light>(doc.entity(lamp).unwrap()).unwrap();
+    let summary = doc.apply(Edit::Set { id: lamp, value: Property::Light(Light { muted: true, ..light }) }).unwrap();
+    assert_eq!(summary.step.as_deref(), Some("Mute Lamp"));
+    doc.scene.update();
+    let slots = doc.scene.world.resource::<DrawSlots>();
+    assert_eq!(slots.lights.len(), lights_before - 1, "a muted light gives no light");
+    assert!(!slots.light_ids.contains(&lamp));
+    assert_eq!(drawn(slots), drawn_before, "its mesh still shows");
+    let saved = text(&mut doc);
+    assert!(saved.contains("muted: true"), "{saved}");
+    let mut reloaded = SceneFile::from_ron_str(&saved, "saved").unwrap().to_scene();
+    let view =
+        lantern::scene::view::SceneView::extract(&mut reloaded, &lantern::scene::view::ViewOptions::default()).unwrap();
+    assert_eq!(view.lights.len(), lights_before - 1, "the file keeps it muted");
+    doc.undo();
+    assert_eq!(text(&mut doc), start, "one undo unmutes");
+
+    // Solo: only the lamp lights the view; the history and the file do not change.
+    let steps = (doc.history.len(), doc.history.serial());
+    doc.scene.world.resource_mut::<SoloLight>().0 = Some(lamp);
+    doc.scene.update();
+    assert_eq!(doc.scene.world.resource::<DrawSlots>().light_ids, [lamp]);
+    assert_eq!((doc.history.len(), doc.history.serial()), steps, "no undo step");
+    assert_eq!(text(&mut doc), start, "solo is not saved");
+    doc.scene.world.resource_mut::<SoloLight>().0 = None;
+    doc.scene.update();
+    assert_eq!(doc.scene.world.resource::<DrawSlots>().lights.len(), lights_before);
+}

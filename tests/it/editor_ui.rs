@@ -625,3 +625,68 @@ fn the_editors_view_of_a_scene_comes_back_when_it_is_opened_again() {
     drop(gpu);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The probe: with the toolbar's Probe on, a click on the sphere opens a window listing the
+/// lights at that pixel; muting the lamp in the outliner (one undo step) takes it out there and
+/// changes the viewport; solo saves nothing.
+#[test]
+fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("probe");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Probe").click();
+    harness.run();
+    let state = &mut harness.state_mut().state;
+    let sphere = state
+        .doc
+        .scene
+        .world
+        .query::<(&lantern::scene::EntityId, &Name)>()
+        .iter(&state.doc.scene.world)
+        .find(|(_, n)| n.0 == "Sphere")
+        .map(|(id, _)| id.0)
+        .unwrap();
+    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[sphere]).unwrap();
+    let rect = harness.state().state.viewport.rect;
+    let aspect = f64::from(rect.width()) / f64::from(rect.height());
+    let at = harness.state().state.camera.project((lo + hi) / 2.0, aspect).unwrap();
+    let centre = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
+    let button = |pressed: bool| egui::Event::PointerButton {
+        pos: centre,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: Modifiers::NONE,
+    };
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    harness.event(button(true));
+    harness.event(button(false));
+    harness.run();
+    harness.get_by_label("Entity: Sphere");
+    for light in ["Sun", "Lamp"] {
+        assert!(harness.query_all_by_label(light).count() >= 2, "{light} in the outliner and the probe's table");
+    }
+    let lamp_rows_before = harness.query_all_by_label("Lamp").count();
+    let pixels_before = harness.render().unwrap();
+
+    // Mute the lamp from its outliner row: the probe drops it, the viewport darkens, one step.
+    let steps = harness.state().state.doc.history.len();
+    let mute = harness.query_all_by_label("M").nth(1).expect("the lamp's mute button (Sun, Lamp, Spot)");
+    mute.click();
+    harness.run();
+    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "muting is one undo step");
+    assert_eq!(harness.query_all_by_label("Lamp").count(), lamp_rows_before - 1, "the probe no longer lists it");
+    let pixels_after = harness.render().unwrap();
+    assert_ne!(pixels_before.as_raw(), pixels_after.as_raw(), "the viewport changed");
+
+    // Solo the sun: view state only, not saved.
+    harness.query_all_by_label("S").next().expect("the sun's solo button").click();
+    harness.run();
+    let saved = harness.state_mut().state.doc.to_file().to_ron_string();
+    assert!(saved.contains("muted: true"), "the mute is saved");
+    assert!(!saved.to_lowercase().contains("solo"), "solo is not saved");
+    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "solo makes no step");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -15,7 +15,7 @@ const LAYERS: &[&[&str]] = &[
     &["render", "reference"],
 ];
 /// The top layer: comparisons, measurements, the command line and the editor.
-const DRIVERS: &[&str] = &["accuracy", "bench", "plot", "cli", "editor"];
+const DRIVERS: &[&str] = &["accuracy", "bench", "plot", "probe", "cli", "editor"];
 
 fn layer_of(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&module)).or_else(|| DRIVERS.contains(&module).then_some(LAYERS.len()))
