@@ -106,3 +106,127 @@ pub fn probe(scene: &mut Scene, view: &SceneView, (x, y): (u32, u32), (width, he
     };
     Report { pixel: (x, y), size: (width, height), probe, entity, rows }
 }
+
+/// A false-colour view of an image: what each pixel's light is, rather than its colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FalseColour {
+    /// Each pixel in the colour of the light that adds most to it (a legend names them).
+    BrightestLight,
+    /// Where any channel passes 1 before clamping (clips), and where every channel is under one
+    /// 8-bit step (black in the image); the rest in grey.
+    Exposure,
+}
+
+/// The colours of the brightest-light view, one per light in order (repeating past 12).
+pub const LIGHT_PALETTE: [[u8; 3]; 12] = [
+    [230, 25, 75],
+    [60, 180, 75],
+    [255, 225, 25],
+    [0, 130, 200],
+    [245, 130, 48],
+    [145, 30, 180],
+    [70, 240, 240],
+    [240, 50, 230],
+    [210, 245, 60],
+    [250, 190, 212],
+    [0, 128, 128],
+    [170, 110, 40],
+];
+/// Pixels with no surface, or lit by no light.
+pub const NOTHING_COLOUR: [u8; 3] = [24, 24, 24];
+/// Light meshes (unlit).
+pub const LIGHT_MESH_COLOUR: [u8; 3] = [255, 255, 255];
+/// The exposure view's clipping and too-dark colours.
+pub const CLIPPED_COLOUR: [u8; 3] = [255, 0, 0];
+pub const UNDER_ONE_STEP_COLOUR: [u8; 3] = [0, 64, 255];
+
+/// The false-colour pixel for `probe`, and for the brightest-light view the index of the light.
+pub fn false_colour_of(probe: &Probe, kind: FalseColour) -> ([u8; 3], Option<usize>) {
+    match kind {
+        FalseColour::BrightestLight => match probe {
+            Probe::Background { .. } => (NOTHING_COLOUR, None),
+            Probe::Unlit { .. } => (LIGHT_MESH_COLOUR, None),
+            Probe::Surface(s) => {
+                let brightest = s
+                    .lights
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| t.reaches)
+                    .map(|(i, t)| (i, t.total().x + t.total().y + t.total().z))
+                    .filter(|(_, sum)| *sum > 0.0)
+                    .fold(None, |best: Option<(usize, f64)>, (i, sum)| match best {
+                        Some((_, b)) if b >= sum => best,
+                        _ => Some((i, sum)),
+                    });
+                match brightest {
+                    Some((i, _)) => (LIGHT_PALETTE[i % LIGHT_PALETTE.len()], Some(i)),
+                    None => (NOTHING_COLOUR, None),
+                }
+            }
+        },
+        FalseColour::Exposure => {
+            let c = probe.color();
+            if c.max_element() > 1.0 {
+                (CLIPPED_COLOUR, None)
+            } else if srgb8(c) == [0, 0, 0] {
+                (UNDER_ONE_STEP_COLOUR, None)
+            } else {
+                // Grey by the pixel's own brightness, so the picture stays readable.
+                let grey = linear_to_srgb8(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
+                ([grey; 3], None)
+            }
+        }
+    }
+}
+
+/// The false-colour image of `view` at `width` x `height`, traced by the reference renderer
+/// (rows in parallel), and its legend: each colour with what it means.
+pub fn false_colour_image(
+    scene: &mut Scene,
+    view: &SceneView,
+    (width, height): (u32, u32),
+    kind: FalseColour,
+) -> (image::RgbImage, Vec<([u8; 3], String)>) {
+    use rayon::prelude::*;
+    let tracer = Tracer::new(view, width, height);
+    let rows: Vec<Vec<([u8; 3], Option<usize>)>> = (0..height)
+        .into_par_iter()
+        .map(|y| {
+            (0..width).map(|x| false_colour_of(&tracer.probe(f64::from(x) + 0.5, f64::from(y) + 0.5), kind)).collect()
+        })
+        .collect();
+    let mut image = image::RgbImage::new(width, height);
+    let mut used = vec![false; view.lights.len()];
+    for (y, row) in rows.iter().enumerate() {
+        for (x, (colour, light)) in row.iter().enumerate() {
+            image.put_pixel(x as u32, y as u32, image::Rgb(*colour));
+            if let Some(i) = light {
+                used[*i] = true;
+            }
+        }
+    }
+    let legend = match kind {
+        FalseColour::BrightestLight => {
+            let names = names(scene);
+            let mut legend: Vec<([u8; 3], String)> = view
+                .light_ids
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| used[*i])
+                .map(|(i, id)| {
+                    let name = names.get(id).cloned().unwrap_or_else(|| format!("light {id}"));
+                    (LIGHT_PALETTE[i % LIGHT_PALETTE.len()], name)
+                })
+                .collect();
+            legend.push((NOTHING_COLOUR, "no surface, or no light".to_owned()));
+            legend.push((LIGHT_MESH_COLOUR, "a light's mesh".to_owned()));
+            legend
+        }
+        FalseColour::Exposure => vec![
+            (CLIPPED_COLOUR, "a channel over 1 before clamping (clips)".to_owned()),
+            (UNDER_ONE_STEP_COLOUR, "every channel under one 8-bit step (black)".to_owned()),
+            ([128, 128, 128], "in range: grey by brightness".to_owned()),
+        ],
+    };
+    (image, legend)
+}

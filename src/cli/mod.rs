@@ -107,6 +107,11 @@ pub enum Command {
         /// meshes still show.
         #[arg(long = "only-light", value_name = "NAME")]
         only_lights: Vec<String>,
+        /// Draw a false-colour view instead, traced by the reference renderer: `brightest` (each
+        /// pixel in the colour of the light adding most, with a legend) or `exposure` (clipping
+        /// in red, under one 8-bit step in blue). PNG only.
+        #[arg(long = "false-colour", value_name = "VIEW", value_parser = parse_false_colour)]
+        false_colour: Option<crate::probe::FalseColour>,
         #[command(flatten)]
         shadows: ShadowArgs,
     },
@@ -192,6 +197,38 @@ pub fn error_message(error: &anyhow::Error) -> String {
 }
 
 /// Parses `WIDTHxHEIGHT`.
+fn parse_false_colour(text: &str) -> Result<crate::probe::FalseColour, String> {
+    match text {
+        "brightest" => Ok(crate::probe::FalseColour::BrightestLight),
+        "exposure" => Ok(crate::probe::FalseColour::Exposure),
+        _ => Err(format!("expected `brightest` or `exposure`, found {text:?}")),
+    }
+}
+
+/// `lantern render --false-colour`: the view traced by the reference, written as PNG, and its
+/// legend printed.
+fn false_colour_command(
+    mut loaded: Scene,
+    output: &Path,
+    size: (u32, u32),
+    options: &ViewOptions,
+    kind: crate::probe::FalseColour,
+) -> anyhow::Result<()> {
+    if !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("{}: a false-colour view is written as PNG; name a .png file", output.display());
+    }
+    let view = scene_view(&mut loaded, options)?;
+    let (image, legend) = crate::probe::false_colour_image(&mut loaded, &view, size, kind);
+    let mut bytes = Vec::new();
+    image.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).context("encoding the PNG")?;
+    crate::atomic_write::write_atomic(output, &bytes).with_context(|| format!("writing {}", output.display()))?;
+    println!("wrote {} ({}x{}, false colour, f64 reference renderer)", output.display(), size.0, size.1);
+    for ([r, g, b], meaning) in legend {
+        println!("  rgb({r}, {g}, {b}): {meaning}");
+    }
+    Ok(())
+}
+
 /// `X,Y` pixel coordinates.
 pub fn parse_pixel(text: &str) -> Result<(u32, u32), String> {
     let (x, y) = text.split_once(',').ok_or_else(|| format!("expected X,Y (such as 320,180), found {text:?}"))?;
@@ -314,14 +351,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         None => crate::editor::run(args.file.as_deref(), import),
         Some(Command::Edit { file }) => crate::editor::run(file.as_deref(), import),
-        Some(Command::Render { scene, output, size, camera, hide_light_meshes, reference, only_lights, shadows }) => {
-            render_command(
-                load_scene_with(scene.as_deref(), import)?,
-                &output,
-                size,
-                (&ViewOptions { camera, hide_light_meshes, only_lights }, shadows),
-                reference,
-            )
+        Some(Command::Render {
+            scene,
+            output,
+            size,
+            camera,
+            hide_light_meshes,
+            reference,
+            only_lights,
+            false_colour,
+            shadows,
+        }) => {
+            let loaded = load_scene_with(scene.as_deref(), import)?;
+            let options = ViewOptions { camera, hide_light_meshes, only_lights };
+            match false_colour {
+                Some(kind) => false_colour_command(loaded, &output, size, &options, kind),
+                None => render_command(loaded, &output, size, (&options, shadows), reference),
+            }
         }
         Some(Command::Probe { scene, pixel, size, camera, json }) => {
             probe::run(load_scene_with(scene.as_deref(), import)?, pixel, size, camera, json)

@@ -201,3 +201,78 @@ fn solo_renders_add_up_to_the_full_render() {
 fn common_gpu_missing() -> bool {
     super::common::gpu().is_none()
 }
+
+/// The false-colour views, pixel by pixel against the reference's own terms: the brightest-light
+/// view colours a pixel by the light adding most, the exposure view marks clipping and black.
+#[test]
+fn false_colour_views_mark_the_brightest_light_and_the_exposure() {
+    use lantern::probe::{CLIPPED_COLOUR, LIGHT_PALETTE, UNDER_ONE_STEP_COLOUR};
+    let dir = temp_dir("false-colour");
+    // The default scene with the lamp far too bright, so some of it clips.
+    let scene = dir.join("bright.lantern.ron");
+    let text = lantern::DEFAULT_SCENE_RON;
+    let bright = text.replacen("color: (0.9, 0.65, 0.35)", "color: (9.0, 6.5, 3.5)", 1);
+    assert_ne!(bright, text, "the lamp's colour was found");
+    std::fs::write(&scene, &bright).unwrap();
+    let (width, height) = (48, 27);
+    let mut loaded = SceneFile::from_ron_str(&bright, "bright").unwrap().to_scene();
+    let view = SceneView::extract(&mut loaded, &ViewOptions::default()).unwrap();
+    let tracer = Tracer::new(&view, width, height);
+    for (kind, file) in [("brightest", "brightest.png"), ("exposure", "exposure.png")] {
+        let out_path = dir.join(file);
+        let out = lantern()
+            .args(["render", "--false-colour", kind, "--size", "48x27", "-o"])
+            .arg(&out_path)
+            .arg(&scene)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let legend = String::from_utf8_lossy(&out.stdout).into_owned();
+        let image = image::open(&out_path).unwrap().into_rgb8();
+        let (mut clipped, mut black, mut by_light) = (0, 0, [0usize; 3]);
+        for y in 0..height {
+            for x in 0..width {
+                let probe = tracer.probe(f64::from(x) + 0.5, f64::from(y) + 0.5);
+                let got = image.get_pixel(x, y).0;
+                if kind == "exposure" {
+                    let c = probe.color();
+                    if c.max_element() > 1.0 {
+                        assert_eq!(got, CLIPPED_COLOUR, "pixel {x},{y} clips ({c})");
+                        clipped += 1;
+                    } else if [c.x, c.y, c.z].map(linear_to_srgb8) == [0, 0, 0] {
+                        assert_eq!(got, UNDER_ONE_STEP_COLOUR, "pixel {x},{y} is black");
+                        black += 1;
+                    } else {
+                        assert!(got[0] == got[1] && got[1] == got[2], "pixel {x},{y} in range is grey: {got:?}");
+                    }
+                } else if let Probe::Surface(s) = &probe {
+                    let sums: Vec<f64> =
+                        s.lights.iter().map(|t| if t.reaches { t.total().element_sum() } else { 0.0 }).collect();
+                    let (best, most) =
+                        sums.iter().enumerate().fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+                    if most > 0.0 {
+                        assert_eq!(got, LIGHT_PALETTE[best], "pixel {x},{y}: light {best} adds most ({sums:?})");
+                        by_light[best] += 1;
+                    }
+                }
+            }
+        }
+        if kind == "exposure" {
+            assert!(clipped > 0, "the bright lamp clips somewhere");
+            assert!(legend.contains("clips") && legend.contains("8-bit step"), "{legend}");
+            let _ = black;
+        } else {
+            assert!(by_light[0] > 0 && by_light[1] > 0, "the sun and the lamp each win somewhere: {by_light:?}");
+            for name in ["Sun", "Lamp"] {
+                assert!(legend.contains(name), "the legend names {name}: {legend}");
+            }
+        }
+    }
+    let out = lantern()
+        .args(["render", "--false-colour", "exposure", "-o"])
+        .arg(dir.join("x.exr"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "a false-colour view is PNG only");
+}
