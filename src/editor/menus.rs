@@ -139,6 +139,15 @@ impl EditorState {
         }
         ui.separator();
         ui.menu_button("Shadows", |ui| self.shadow_menu(ui));
+        ui.menu_button("Light view", |ui| {
+            use crate::probe::FalseColour;
+            let v = &mut self.viewport;
+            ui.selectable_value(&mut v.false_colour, None, "Lit").on_hover_text("The shaded picture");
+            ui.selectable_value(&mut v.false_colour, Some(FalseColour::BrightestLight), "Brightest light")
+                .on_hover_text("Each pixel in the colour of the light adding most there (legend in the corner)");
+            ui.selectable_value(&mut v.false_colour, Some(FalseColour::Exposure), "Exposure")
+                .on_hover_text("Red where the picture clips (over 1), blue where it is black (under one 8-bit step)");
+        });
         ui.separator();
         ui.checkbox(&mut self.viewport.show_all_light_ranges, "Every light's range and cones")
             .on_hover_text("Selected lights always show theirs");

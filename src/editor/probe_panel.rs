@@ -108,3 +108,61 @@ pub fn show(ctx: &egui::Context, state: &mut EditorState) {
         state.viewport.probe = None;
     }
 }
+
+/// A false-colour view traced for one state of the scene and camera.
+pub struct FalseColourView {
+    kind: crate::probe::FalseColour,
+    made_for: (u64, u64, [u64; 16]),
+    size: (u32, u32),
+    texture: egui::TextureHandle,
+    legend: Vec<([u8; 3], String)>,
+}
+
+/// Pixels the false-colour views trace, at most: the reference renderer takes about a second
+/// for this many on the development machine, so the view is traced at a reduced size.
+const FALSE_COLOUR_PIXELS: u32 = 120_000;
+
+/// Draws the chosen false-colour view over the viewport, tracing it again when the scene or the
+/// camera changed, with its legend in the corner.
+pub fn false_colour_overlay(ui: &egui::Ui, state: &mut EditorState, rect: egui::Rect, painter: &egui::Painter) {
+    let Some(kind) = state.viewport.false_colour else {
+        state.viewport.false_colour_image = None;
+        return;
+    };
+    let key = state_key(state);
+    let (w, h) = state.viewport.size_px;
+    let scale = (f64::from(FALSE_COLOUR_PIXELS) / f64::from((w * h).max(1))).sqrt().min(1.0);
+    let size = (((f64::from(w) * scale) as u32).max(1), ((f64::from(h) * scale) as u32).max(1));
+    let stale = state
+        .viewport
+        .false_colour_image
+        .as_ref()
+        .is_none_or(|v| v.kind != kind || v.made_for != key || v.size != size);
+    if stale {
+        let camera = state.camera.view();
+        let Ok(view) = SceneView::extract_through(&mut state.doc.scene, &ViewOptions::default(), camera) else {
+            return;
+        };
+        let (image, legend) = crate::probe::false_colour_image(&mut state.doc.scene, &view, size, kind);
+        let pixels = egui::ColorImage::from_rgb([size.0 as usize, size.1 as usize], image.as_raw());
+        let texture = ui.ctx().load_texture("lantern_false_colour", pixels, egui::TextureOptions::NEAREST);
+        state.viewport.false_colour_image = Some(FalseColourView { kind, made_for: key, size, texture, legend });
+    }
+    let Some(view) = &state.viewport.false_colour_image else { return };
+    let uv = egui::Rect::from_min_max(egui::Pos2::ZERO, egui::pos2(1.0, 1.0));
+    painter.image(view.texture.id(), rect, uv, egui::Color32::WHITE);
+    let mut at = rect.left_bottom() + egui::vec2(10.0, -10.0 - 18.0 * view.legend.len() as f32);
+    for ([r, g, b], meaning) in &view.legend {
+        let swatch = egui::Rect::from_min_size(at, egui::vec2(14.0, 14.0));
+        painter.rect_filled(swatch.expand(1.0), 2.0, egui::Color32::BLACK);
+        painter.rect_filled(swatch, 2.0, egui::Color32::from_rgb(*r, *g, *b));
+        painter.text(
+            at + egui::vec2(20.0, 7.0),
+            egui::Align2::LEFT_CENTER,
+            meaning,
+            egui::FontId::proportional(13.0),
+            egui::Color32::WHITE,
+        );
+        at.y += 18.0;
+    }
+}

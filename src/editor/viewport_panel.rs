@@ -61,6 +61,9 @@ pub struct ViewportUi {
     pub box_start: Option<Pos2>,
     /// Clicks probe the pixel (why it has its colour) instead of selecting; Alt+click always does.
     pub probe_tool: bool,
+    /// A false-colour view over the picture (View > Light view), traced by the reference.
+    pub false_colour: Option<crate::probe::FalseColour>,
+    pub(super) false_colour_image: Option<super::probe_panel::FalseColourView>,
     /// The pixel probed last, shown in the Probe window and kept up to date.
     pub probe: Option<super::probe_panel::ProbeView>,
     /// A Blender-style move, rotate or scale in progress (G, R, S).
@@ -101,6 +104,8 @@ impl Default for ViewportUi {
             snap_scale: 0.1,
             box_start: None,
             probe_tool: false,
+            false_colour: None,
+            false_colour_image: None,
             probe: None,
             modal: None,
             modal_pending: None,
@@ -229,6 +234,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
             Color32::LIGHT_GRAY,
         );
     }
+    super::probe_panel::false_colour_overlay(ui, state, rect, &painter);
     let aspect = f64::from(rect.width().max(1.0)) / f64::from(rect.height().max(1.0));
     let to_ndc = |p: Pos2| {
         DVec2::new(

@@ -690,3 +690,34 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     assert_eq!(harness.state().state.doc.history.len(), steps + 1, "solo makes no step");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// View > Light view > Exposure draws the false-colour view over the viewport; Lit takes it away.
+#[test]
+fn the_light_view_menu_draws_a_false_colour_view() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("light-view");
+    let app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    let lit = harness.render().unwrap();
+    harness.get_by_label("View").click();
+    harness.run();
+    harness.get_by_label_contains("Light view").hover();
+    harness.run();
+    harness.get_by_label("Exposure").click();
+    harness.run();
+    assert_eq!(harness.state().state.viewport.false_colour, Some(lantern::probe::FalseColour::Exposure));
+    let exposure = harness.render().unwrap();
+    // The default scene clips on the cone's lit side: pure red pixels appear.
+    let red = exposure.pixels().filter(|p| p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 0).count();
+    assert!(red > 20, "{red} clipping pixels drawn");
+    assert_ne!(lit.as_raw(), exposure.as_raw());
+    harness.get_by_label("View").click();
+    harness.run();
+    harness.get_by_label_contains("Light view").hover();
+    harness.run();
+    harness.get_by_label("Lit").click();
+    harness.run();
+    assert_eq!(harness.state().state.viewport.false_colour, None);
+    let _ = std::fs::remove_dir_all(&dir);
+}
