@@ -450,6 +450,14 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
     if toggle.changed() {
         state.apply(Edit::Set { id, value: Property::Light(Light { muted, ..light }) });
     }
+    let solo = state.doc.scene.world.resource::<crate::scene::components::SoloLight>().0;
+    let mut soloed = solo == Some(id);
+    let toggle = ui
+        .checkbox(&mut soloed, "Solo")
+        .on_hover_text("Only this light lights the view; not saved and no undo step (the outliner's S)");
+    if toggle.changed() {
+        state.doc.scene.world.resource_mut::<crate::scene::components::SoloLight>().0 = soloed.then_some(id);
+    }
     if light.kind != LightKind::Directional {
         let a = light.attenuation;
         let fields = [("Constant k_c", a.constant), ("Linear k_l", a.linear), ("Quadratic k_q", a.quadratic)];
