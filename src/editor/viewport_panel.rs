@@ -264,6 +264,16 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         super::probe_panel::start(state, (pixel.x as u32, pixel.y as u32));
         return;
     }
+    // Holding I (without Ctrl) over the viewport probes the pixel under the cursor as it moves.
+    let holding_i = ui.input(|i| i.key_down(egui::Key::I) && !i.modifiers.command);
+    if holding_i && let Some(at) = response.hover_pos() {
+        let scale = ui.ctx().pixels_per_point();
+        let pixel = ((at - rect.min) * scale).max(egui::Vec2::ZERO);
+        let pixel = (pixel.x as u32, pixel.y as u32);
+        if state.viewport.probe.as_ref().is_none_or(|p| p.pixel != pixel) {
+            super::probe_panel::start(state, pixel);
+        }
+    }
     if response.clicked_by(PointerButton::Primary)
         && !gizmo_took_it
         && let Some(at) = response.interact_pointer_pos()
@@ -594,7 +604,7 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
         .on_hover_text("Rotation step, in degrees");
     ui.separator();
     ui.toggle_value(&mut v.probe_tool, "Probe")
-        .on_hover_text("Click a pixel to see why it has its colour: each light's terms (or Alt+click)");
+        .on_hover_text("Click a pixel to see why it has its colour: each light's terms (or Alt+click, or hold I)");
     ui.separator();
     let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };
     if ui.button(label).on_hover_text("Toggle the projection (5)").clicked() {
