@@ -265,7 +265,9 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         return;
     }
     // Holding I (without Ctrl) over the viewport probes the pixel under the cursor as it moves.
-    let holding_i = ui.input(|i| i.key_down(egui::Key::I) && !i.modifiers.command);
+    // Not while a text field has the keyboard: an "i" typed into the inspector is not a probe.
+    let holding_i =
+        !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_down(egui::Key::I) && !i.modifiers.command);
     if holding_i && let Some(at) = response.hover_pos() {
         let scale = ui.ctx().pixels_per_point();
         let pixel = ((at - rect.min) * scale).max(egui::Vec2::ZERO);

@@ -184,13 +184,18 @@ impl SceneView {
         scene.update();
         let settings = scene.world.resource::<SceneSettings>().clone();
         let camera = find_camera(scene, options.camera.as_deref().or(settings.active_camera.as_deref()))?;
-        Self::extract_through(scene, options, camera)
+        Self::extract_updated(scene, options, camera)
     }
 
     /// [`SceneView::extract`] seen through `camera` instead of one of the scene's (the editor's
     /// viewport camera).
     pub fn extract_through(scene: &mut Scene, options: &ViewOptions, camera: CameraView) -> Result<Self, ViewError> {
         scene.update();
+        Self::extract_updated(scene, options, camera)
+    }
+
+    /// The view of a scene already updated this frame.
+    fn extract_updated(scene: &mut Scene, options: &ViewOptions, camera: CameraView) -> Result<Self, ViewError> {
         let settings = scene.world.resource::<SceneSettings>().clone();
         let world = &mut scene.world;
 
