@@ -181,7 +181,8 @@ pub fn load_model(path: &Path, options: &ImportOptions) -> Result<Model, ImportE
 pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress) -> Result<Model, ImportError> {
     progress.set(path, "reading", 0.0)?;
     if extension(path).as_deref() == Some("obj") {
-        // Read in blocks, each parsed as it arrives: no copy of the whole text is kept.
+        // A large file is read in blocks, each parsed as it arrives: no copy of its whole text
+        // is kept.
         let mut model = obj::load(path, obj_stream::Source::File(path), *options, progress)?;
         numbers::check(path, &mut model)?;
         progress.set(path, "done", 1.0)?;

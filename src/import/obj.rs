@@ -1,9 +1,9 @@
 //! OBJ/MTL import: `tobj` parses; Lantern triangulates polygons by ear clipping, generates
 //! missing normals honouring smoothing groups, maps MTL to Phong and reports errors by line.
 //!
-//! tobj does not report smoothing groups, line numbers or more than one file per `mtllib`: the
-//! text reaches tobj through a scan on a second thread (`obj_stream`) that records them, matched
-//! face by face with tobj's output. The meshes are built by `obj_mesh`.
+//! tobj does not report smoothing groups, line numbers or more than one file per `mtllib`: a
+//! scan beside tobj's parse (`obj_stream`) records them, matched face by face with tobj's
+//! output. The meshes are built by `obj_mesh`.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -29,15 +29,15 @@ pub(super) fn load(
     let load_options =
         tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
     let material_loader = |name: &Path| load_mtl_files(path, name, options, &warnings);
-    let (parsed, scan) = obj_stream::parse_scanned(path, source, progress, (0.1, 0.7), |mut reader| {
-        tobj::load_obj_buf(&mut reader, &load_options, material_loader)
+    let (parsed, scan) = obj_stream::parse_scanned(path, source, progress, (0.1, 0.7), |reader| {
+        tobj::load_obj_buf(reader, &load_options, material_loader)
     });
     if progress.is_cancelled() {
         return Err(ImportError::Cancelled { path: path.into() });
     }
-    let mut scan = scan?;
+    let scan = scan?;
     let (models, materials) = match parsed {
-        Ok(parsed) if scan.relative_index_past_start.is_none() => parsed,
+        Ok(parsed) if scan.misread_index_line.is_none() => parsed,
         parsed => {
             // The error path reads the whole text again, to name the line.
             let bytes = match source {
@@ -46,19 +46,14 @@ pub(super) fn load(
                     super::read_limited(file).map_err(|source| ImportError::Read { path: path.into(), source })?,
                 ),
             };
-            if scan.relative_index_past_start.is_some() {
-                if let Some((line, message)) = find_bad_face(&String::from_utf8_lossy(&bytes)) {
-                    return Err(ImportError::invalid(path, format!(":{line}"), message));
-                }
-                // The scan stopped where tobj's own reading of the line would not have (a
-                // keyword after Unicode whitespace): parse the whole text as it is.
-                warnings.borrow_mut().clear();
-                scan = obj_stream::Scan::unguarded(&bytes);
-                tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes[..]), &load_options, material_loader)
-                    .map_err(|e| located_error(path, &bytes, e))?
-            } else {
-                return Err(located_error(path, &bytes, parsed.err().unwrap_or(tobj::LoadError::GenericFailure)));
+            if scan.misread_index_line.is_some()
+                && let Some((line, message)) = find_bad_face(&String::from_utf8_lossy(&bytes))
+            {
+                return Err(ImportError::invalid(path, format!(":{line}"), message));
             }
+            // Where the scan's line is fine as tobj splits it (at Unicode whitespace), tobj
+            // read it right.
+            parsed.map_err(|e| located_error(path, &bytes, e))?
         }
     };
     progress.set(path, "materials and textures", 0.7)?;

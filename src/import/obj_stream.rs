@@ -1,10 +1,14 @@
-//! The OBJ text on its way to `tobj`: a second thread reads the file in blocks of whole lines
-//! and scans each block (smoothing groups, face, line and point counts, relative indices) before
-//! handing it to tobj's parse, so reading and scanning cost the parse nothing but a core that
-//! would otherwise idle, and no copy of the whole file is kept.
+//! The OBJ text on its way to `tobj`, and the scan beside tobj's parse that records what tobj
+//! does not report: smoothing groups, face, line and point counts, and indices tobj cannot read
+//! right. The scan runs on a second thread, so it costs the parse nothing but a core that would
+//! otherwise idle: over a text in memory (and files up to [`WHOLE_FILE_BYTES`], read at once)
+//! while tobj reads the same bytes, and over larger files block by block as a reading thread
+//! hands them to tobj, so no copy of the whole file is kept.
 //!
-//! The scan is also a guard: tobj overflows on a relative (negative) index before the start of
-//! the file, so a block holding one never reaches it.
+//! The scan is a guard too. tobj resolves an index into its arrays with unchecked arithmetic,
+//! which wraps (overflow checks are off for tobj in every profile) for a relative index before
+//! the start of the file and for a normal index past 2^62: it can read a wrong texture
+//! coordinate or normal without an error. Such a line is recorded, and the import fails there.
 
 use std::io::{BufRead, Read};
 use std::path::Path;
@@ -15,12 +19,22 @@ use super::{ImportError, MAX_FILE_BYTES, Progress};
 /// The largest smoothing group kept apart from the others.
 pub(super) const MAX_SMOOTHING_GROUP: u32 = (1 << 31) - 1;
 
-/// Bytes per block handed to tobj (plus the rest of the line it ends in): the first blocks are
-/// small, so the parse starts as soon as a little is scanned, and each doubles up to the most.
+/// Bytes per block handed to tobj by the reading thread (plus the rest of the line it ends in):
+/// the first blocks are small, so the parse starts at once, and each doubles up to the most.
 const FIRST_BLOCK_BYTES: usize = 16 << 10;
 const BLOCK_BYTES: usize = 1 << 20;
 /// Blocks read ahead of the parse.
 const BLOCKS_AHEAD: usize = 4;
+/// Whole files up to this size are read at once; larger ones stream from the reading thread.
+const WHOLE_FILE_BYTES: u64 = 1 << 20;
+/// Texts in memory shorter than this are scanned before the parse, on the parse's thread: a
+/// thread's start costs more.
+const SCAN_ALONGSIDE_BYTES: usize = 64 << 10;
+/// A parse of a text in memory reports its progress (and sees a cancel) every this many bytes.
+const REPORT_BYTES: usize = 1 << 20;
+/// An index of at least this magnitude is refused: no file holds that many elements, and tobj's
+/// arithmetic wraps for normal indices past about 2^62.
+const MAX_INDEX_MAGNITUDE: u64 = 1 << 62;
 
 /// Where the OBJ text comes from.
 #[derive(Clone, Copy)]
@@ -44,13 +58,11 @@ pub(super) struct Scan {
     pub lines: usize,
     /// `p` lines and `f` lines of one corner.
     pub points: usize,
-    /// The first line whose relative index reaches before the start of the file: the scan
-    /// stopped there, and tobj did not see it.
-    pub relative_index_past_start: Option<usize>,
+    /// The first line with an index tobj may read wrong: 0, relative (negative) before the start
+    /// of the file, or of magnitude [`MAX_INDEX_MAGNITUDE`] or more.
+    pub misread_index_line: Option<usize>,
     /// Counts of `v`, `vt` and `vn` lines seen.
     seen: [i64; 3],
-    /// Whether relative indices are checked (`false` only for [`Scan::unguarded`]).
-    guard: Guard,
     line_number: usize,
     group: u32,
 }
@@ -75,31 +87,46 @@ impl Scan {
         out
     }
 
-    /// The scan of a whole text without the guard, for a text whose guard stopped where tobj's
-    /// own reading would not.
-    pub fn unguarded(text: &[u8]) -> Self {
-        let mut scan = Self { guard: Guard(false), ..Self::default() };
+    /// The scan of a whole text.
+    fn of(text: &[u8]) -> Self {
+        let mut scan = Self::default();
         scan.block(text);
         scan
     }
 
-    /// Scans the complete lines of `block`; returns `false` at a line tobj must not see.
-    fn block(&mut self, block: &[u8]) -> bool {
-        let mut start = 0;
-        for end in memchr::memchr_iter(b'\n', block).chain((block.last() != Some(&b'\n')).then_some(block.len())) {
-            let line = &block[start..end];
-            start = end + 1;
+    /// Scans the lines of `block` (a last line may lack its line end).
+    fn block(&mut self, block: &[u8]) {
+        let mut rest = block;
+        while !rest.is_empty() {
+            let (line, after) = match memchr::memchr(b'\n', rest) {
+                Some(end) => (&rest[..end], &rest[end + 1..]),
+                None => (rest, &[][..]),
+            };
+            rest = after;
             self.line_number += 1;
-            if !self.line(line) {
-                self.relative_index_past_start = Some(self.line_number);
-                return false;
+            if !self.line(line) && self.misread_index_line.is_none() {
+                self.misread_index_line = Some(self.line_number);
             }
+        }
+    }
+
+    /// One line; `false` where it holds an index tobj may read wrong.
+    #[inline]
+    fn line(&mut self, line: &[u8]) -> bool {
+        // The lines of most files, without splitting words.
+        match line {
+            [b'v', b' ' | b'\t', ..] => self.seen[0] += 1,
+            [b'v', b't', b' ' | b'\t', ..] => self.seen[1] += 1,
+            [b'v', b'n', b' ' | b'\t', ..] => self.seen[2] += 1,
+            [b'f', b' ' | b'\t', rest @ ..] => return self.face(rest),
+            [b'#', ..] | [] => {}
+            _ => return self.other_line(line),
         }
         true
     }
 
-    /// One line; `false` where it holds a relative index before the start of the file.
-    fn line(&mut self, line: &[u8]) -> bool {
+    /// A line of another kind, or one with leading whitespace.
+    fn other_line(&mut self, line: &[u8]) -> bool {
         let trimmed = line.trim_ascii_start();
         let Some(&first) = trimmed.first() else { return true };
         if !first.is_ascii() {
@@ -115,28 +142,34 @@ impl Scan {
         self.element(keyword, rest)
     }
 
+    /// An `f` line's corners (after the keyword).
+    #[inline]
+    fn face(&mut self, corners: &[u8]) -> bool {
+        let (words, suspect) = corner_words(corners);
+        let misread = suspect && self.misread_index(corners);
+        self.face_lines += 1;
+        match words {
+            0 => {}
+            1 => self.points += 1,
+            2 => self.lines += 1,
+            _ => self.faces += 1,
+        }
+        !misread
+    }
+
     fn element(&mut self, keyword: &[u8], rest: &[u8]) -> bool {
         match keyword {
             b"v" => self.seen[0] += 1,
             b"vt" => self.seen[1] += 1,
             b"vn" => self.seen[2] += 1,
-            b"f" | b"l" | b"p" => {
-                if self.guard.0 && memchr::memchr(b'-', rest).is_some() && self.reaches_before_start(rest) {
-                    return false;
+            b"f" => return self.face(rest),
+            b"l" | b"p" => {
+                if keyword == b"l" {
+                    self.lines += 1;
+                } else {
+                    self.points += 1;
                 }
-                match keyword {
-                    b"f" => {
-                        self.face_lines += 1;
-                        match rest.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()).take(3).count() {
-                            0 => {}
-                            1 => self.points += 1,
-                            2 => self.lines += 1,
-                            _ => self.faces += 1,
-                        }
-                    }
-                    b"l" => self.lines += 1,
-                    _ => self.points += 1,
-                }
+                return !self.misread_index(rest);
             }
             b"s" => {
                 self.has_smoothing_groups = true;
@@ -165,59 +198,98 @@ impl Scan {
     }
 
     /// Whether a corner's relative index counts back past the first element of its kind.
-    fn reaches_before_start(&self, corners: &[u8]) -> bool {
-        corners.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()).any(|corner| {
+    /// Whether a corner's index is one tobj reads wrong without an error: 0 (tobj takes it for
+    /// a missing index), relative and counting back past the first element of its kind, or of
+    /// magnitude [`MAX_INDEX_MAGNITUDE`] or more. Corners are split as tobj splits them (at
+    /// Unicode whitespace).
+    fn misread_index(&self, corners: &[u8]) -> bool {
+        let misread = |corner: &[u8]| {
             corner.split(|&b| b == b'/').take(3).enumerate().any(|(slot, part)| {
-                part.first() == Some(&b'-')
-                    && std::str::from_utf8(part)
-                        .ok()
-                        .and_then(|p| p.parse::<i64>().ok())
-                        .is_some_and(|index| self.seen[slot].saturating_add(index) < 0)
+                let Some(index) = std::str::from_utf8(part).ok().and_then(|p| p.parse::<i64>().ok()) else {
+                    return false;
+                };
+                index == 0 || self.seen[slot].saturating_add(index) < 0 || index.unsigned_abs() >= MAX_INDEX_MAGNITUDE
             })
-        })
-    }
-}
-
-/// Whether the scan checks relative indices (on by default).
-#[derive(Debug)]
-struct Guard(bool);
-
-impl Default for Guard {
-    fn default() -> Self {
-        Self(true)
-    }
-}
-
-/// A block of whole lines.
-enum Block<'a> {
-    Borrowed(&'a [u8]),
-    Owned(Vec<u8>),
-}
-
-impl Block<'_> {
-    fn bytes(&self) -> &[u8] {
-        match self {
-            Block::Borrowed(b) => b,
-            Block::Owned(v) => v,
+        };
+        if corners.is_ascii() {
+            corners.split(u8::is_ascii_whitespace).any(misread)
+        } else {
+            String::from_utf8_lossy(corners).split_whitespace().any(|c| misread(c.as_bytes()))
         }
     }
 }
 
-/// The parse's side: blocks in the order read, each scanned before it arrives.
-struct ScannedReader<'a, 'p> {
-    blocks: mpsc::Receiver<std::io::Result<Block<'a>>>,
-    spare: mpsc::Sender<Vec<u8>>,
-    current: Block<'a>,
-    at: usize,
-    consumed: u64,
-    total: u64,
-    path: &'p Path,
-    progress: &'p Progress,
-    /// The parse (0 to 1 of the bytes) is reported as this range of the import's fraction.
-    fractions: (f32, f32),
+/// Eight bytes of `bytes` from `at` as one word, padded with spaces past the end.
+#[inline]
+fn chunk(bytes: &[u8], at: usize) -> u64 {
+    if let Some(eight) = bytes.get(at..at + 8) {
+        return u64::from_le_bytes(eight.try_into().unwrap_or_default());
+    }
+    let mut eight = [b' '; 8];
+    for (to, &from) in eight.iter_mut().zip(&bytes[at..]) {
+        *to = from;
+    }
+    u64::from_le_bytes(eight)
 }
 
-impl std::io::Read for ScannedReader<'_, '_> {
+const HIGH_BITS: u64 = 0x8080_8080_8080_8080;
+const LOW_SEVEN: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+
+/// What [`Scan::face`] needs of a face's corners: their words (split at bytes up to b' ', as
+/// tobj's split at whitespace does wherever tobj can read the corners) counted up to 3, and
+/// whether an index may need a closer look ([`Scan::misread_index`]): a `-`, an index starting
+/// with `0`, or eight bytes without a separator or `/` (an index of 15 digits or more has such
+/// eight). Eight bytes at a time, without branches per byte.
+#[inline]
+fn corner_words(corners: &[u8]) -> (u32, bool) {
+    let mut words = 0;
+    let mut suspect = 0;
+    // The high bit of the byte after the last separator, and after the last separator or `/`
+    // (the line's start counts as both).
+    let mut after_separator = 0x80;
+    let mut after_boundary = 0x80;
+    for at in (0..corners.len()).step_by(8) {
+        let x = chunk(corners, at);
+        let separators = bytes_below(x, 0x21);
+        let word_bytes = !separators & HIGH_BITS;
+        // Up to three word starts in this chunk, each set bit cleared in turn.
+        let mut starts = word_bytes & ((separators << 8) | after_separator);
+        for _ in 0..3 {
+            words += u32::from(starts != 0);
+            starts &= starts.wrapping_sub(1);
+        }
+        let boundaries = separators | bytes_equal(x, b'/');
+        let zeros = bytes_equal(x, b'0');
+        suspect |= bytes_equal(x, b'-') | (zeros & ((boundaries << 8) | after_boundary)) | u64::from(boundaries == 0);
+        after_separator = separators >> 56;
+        after_boundary = boundaries >> 56;
+    }
+    (words.min(3), suspect != 0)
+}
+
+/// The high bit of each byte of `x` below `limit` (at most 0x80), exactly: no carry crosses
+/// bytes.
+#[inline]
+fn bytes_below(x: u64, limit: u8) -> u64 {
+    let at_least = (((x & LOW_SEVEN) + u64::from(0x80 - limit) * 0x0101_0101_0101_0101) | x) & HIGH_BITS;
+    !at_least & HIGH_BITS
+}
+
+/// The high bit of each byte of `x` that is `byte`, exactly.
+#[inline]
+fn bytes_equal(x: u64, byte: u8) -> u64 {
+    let differs = x ^ (u64::from(byte) * 0x0101_0101_0101_0101);
+    // A byte of `differs` is zero where `x` holds `byte`; any other sets its high bit here.
+    !((((differs & LOW_SEVEN) + LOW_SEVEN) | differs) & HIGH_BITS) & HIGH_BITS
+}
+
+/// The reader tobj parses from.
+pub(super) enum TextReader<'a, 'p> {
+    Memory(MemoryReader<'a, 'p>),
+    Stream(StreamReader<'p>),
+}
+
+impl std::io::Read for TextReader<'_, '_> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
         let available = self.fill_buf()?;
         let n = available.len().min(out.len());
@@ -227,221 +299,351 @@ impl std::io::Read for ScannedReader<'_, '_> {
     }
 }
 
-impl BufRead for ScannedReader<'_, '_> {
+impl BufRead for TextReader<'_, '_> {
+    #[inline]
     fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        if self.at >= self.current.bytes().len() {
-            let done = std::mem::replace(&mut self.current, Block::Borrowed(&[]));
-            self.consumed += done.bytes().len() as u64;
-            if let Block::Owned(buffer) = done {
-                let _ = self.spare.send(buffer);
-            }
-            self.at = 0;
-            let fraction = self.consumed as f32 / self.total.max(1) as f32;
-            let (from, to) = self.fractions;
-            if self.progress.set(self.path, "parsing", from + (to - from) * fraction).is_err() {
-                return Err(std::io::Error::other("import cancelled"));
-            }
-            match self.blocks.recv() {
-                Ok(Ok(block)) => self.current = block,
-                Ok(Err(e)) => return Err(e),
-                // The scan has sent everything.
-                Err(mpsc::RecvError) => {}
-            }
+        match self {
+            Self::Memory(r) => r.fill_buf(),
+            Self::Stream(r) => r.fill_buf(),
         }
-        Ok(&self.current.bytes()[self.at..])
     }
 
+    #[inline]
     fn consume(&mut self, amount: usize) {
-        self.at += amount;
+        match self {
+            Self::Memory(r) => r.at += amount,
+            Self::Stream(r) => r.at += amount,
+        }
     }
 }
 
-/// Feeds the text of `source` to `parse` through the scanning thread; returns what `parse`
-/// returned and the scan (or why the file could not be read). `fractions` is the range of the
-/// import's progress the parse covers.
+/// How far the parse has come, reported to the import's progress.
+struct ParseProgress<'p> {
+    path: &'p Path,
+    progress: &'p Progress,
+    total: u64,
+    /// The parse (0 to 1 of the bytes) is reported as this range of the import's fraction.
+    fractions: (f32, f32),
+}
+
+impl ParseProgress<'_> {
+    /// Reports `consumed` bytes parsed; fails once the import is cancelled.
+    fn report(&self, consumed: u64) -> std::io::Result<()> {
+        let fraction = consumed as f32 / self.total.max(1) as f32;
+        let (from, to) = self.fractions;
+        self.progress
+            .set(self.path, "parsing", from + (to - from) * fraction)
+            .map_err(|_| std::io::Error::other("import cancelled"))
+    }
+}
+
+/// A text in memory, read as a slice is, with a report every [`REPORT_BYTES`].
+pub(super) struct MemoryReader<'a, 'p> {
+    text: &'a [u8],
+    at: usize,
+    next_report: usize,
+    progress: ParseProgress<'p>,
+}
+
+impl MemoryReader<'_, '_> {
+    #[inline]
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if self.at >= self.next_report {
+            self.progress.report(self.at as u64)?;
+            self.next_report = self.at + REPORT_BYTES;
+        }
+        Ok(&self.text[self.at.min(self.text.len())..])
+    }
+}
+
+/// Blocks of whole lines from the reading thread, in the order read.
+pub(super) struct StreamReader<'p> {
+    blocks: mpsc::Receiver<std::io::Result<Vec<u8>>>,
+    spare: mpsc::Sender<Vec<u8>>,
+    current: Vec<u8>,
+    at: usize,
+    consumed: u64,
+    progress: ParseProgress<'p>,
+}
+
+impl StreamReader<'_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if self.at >= self.current.len() {
+            self.consumed += self.current.len() as u64;
+            let _ = self.spare.send(std::mem::take(&mut self.current));
+            self.at = 0;
+            self.progress.report(self.consumed)?;
+            match self.blocks.recv() {
+                Ok(Ok(block)) => self.current = block,
+                Ok(Err(e)) => return Err(e),
+                // The reading thread has sent everything.
+                Err(mpsc::RecvError) => {}
+            }
+        }
+        Ok(&self.current[self.at..])
+    }
+}
+
+/// Feeds the text of `source` to `parse` with the scan beside it; returns what `parse` returned
+/// and the scan (or why the file could not be read). `fractions` is the range of the import's
+/// progress the parse covers.
 pub(super) fn parse_scanned<T>(
     path: &Path,
     source: Source<'_>,
     progress: &Progress,
     fractions: (f32, f32),
-    parse: impl FnOnce(&mut dyn BufRead) -> T,
+    parse: impl FnOnce(&mut TextReader<'_, '_>) -> T,
 ) -> (T, Result<Scan, ImportError>) {
-    let (block_tx, block_rx) = mpsc::sync_channel(BLOCKS_AHEAD);
-    let (spare_tx, spare_rx) = mpsc::channel::<Vec<u8>>();
-    std::thread::scope(|scope| {
-        let scanner = std::thread::Builder::new()
-            .name("obj scan".into())
-            .spawn_scoped(scope, move || scan_source(path, source, &block_tx, &spare_rx));
-        let scanner = match scanner {
-            Ok(s) => s,
-            Err(e) => {
-                let mut empty = std::io::empty();
-                let error = ImportError::Read { path: path.into(), source: e };
-                return (parse(&mut empty), Err(error));
+    let read_error = |source: std::io::Error| ImportError::Read { path: path.into(), source };
+    let whole;
+    let text: &[u8] = match source {
+        Source::Bytes(bytes) => bytes,
+        Source::File(file_path) => {
+            let read = open_limited(file_path).and_then(|(file, len)| {
+                if len > WHOLE_FILE_BYTES {
+                    return Ok(Err((file, len)));
+                }
+                let mut text = Vec::with_capacity(len as usize + 1);
+                file.take(WHOLE_FILE_BYTES + 1).read_to_end(&mut text)?;
+                Ok(Ok(text))
+            });
+            match read {
+                Ok(Ok(text)) => {
+                    whole = text;
+                    &whole
+                }
+                Ok(Err((file, len))) => return stream(path, file, len, progress, fractions, parse),
+                Err(e) => {
+                    let parsed = parse(&mut memory_reader(&[], path, progress, fractions));
+                    return (parsed, Err(read_error(e)));
+                }
             }
-        };
-        let total = match source {
-            Source::Bytes(b) => b.len() as u64,
-            Source::File(p) => std::fs::metadata(p).map_or(0, |m| m.len()),
-        };
-        let mut reader = ScannedReader {
-            blocks: block_rx,
-            spare: spare_tx,
-            current: Block::Borrowed(&[]),
-            at: 0,
-            consumed: 0,
-            total,
-            path,
-            progress,
-            fractions,
-        };
+        }
+    };
+    let mut reader = memory_reader(text, path, progress, fractions);
+    if text.len() < SCAN_ALONGSIDE_BYTES {
+        let scan = Scan::of(text);
+        return (parse(&mut reader), Ok(scan));
+    }
+    std::thread::scope(|scope| {
+        let scanning = std::thread::Builder::new().name("obj scan".into()).spawn_scoped(scope, || Scan::of(text));
         let parsed = parse(&mut reader);
-        // Dropping the reader stops a scan the parse no longer wants (after a parse error).
-        drop(reader);
-        let scan = scanner.join().unwrap_or_else(|_| {
-            Err(ImportError::Read { path: path.into(), source: std::io::Error::other("the scanning thread failed") })
-        });
+        let scan = match scanning {
+            Ok(scanning) => {
+                scanning.join().map_err(|_| read_error(std::io::Error::other("the scanning thread failed")))
+            }
+            // No thread to spare: scan after the parse.
+            Err(_) => Ok(Scan::of(text)),
+        };
         (parsed, scan)
     })
 }
 
-/// The scanning thread: reads `source` in blocks of whole lines, scans each and sends it on.
-fn scan_source<'a>(
+fn memory_reader<'a, 'p>(
+    text: &'a [u8],
+    path: &'p Path,
+    progress: &'p Progress,
+    fractions: (f32, f32),
+) -> TextReader<'a, 'p> {
+    let progress = ParseProgress { path, progress, total: text.len() as u64, fractions };
+    TextReader::Memory(MemoryReader { text, at: 0, next_report: 0, progress })
+}
+
+/// The parse fed by the reading thread, which scans each block before handing it on.
+fn stream<T>(
     path: &Path,
-    source: Source<'a>,
-    blocks: &mpsc::SyncSender<std::io::Result<Block<'a>>>,
-    spare: &mpsc::Receiver<Vec<u8>>,
-) -> Result<Scan, ImportError> {
-    let mut scan = Scan::default();
-    let stop = |scan: &Scan, blocks: &mpsc::SyncSender<std::io::Result<Block<'a>>>| {
-        let message = format!("a relative index before the start of the file at line {}", scan.line_number);
-        let _ = blocks.send(Err(std::io::Error::other(message)));
-    };
-    match source {
-        Source::Bytes(bytes) => {
-            let mut start = 0;
-            let mut block_bytes = FIRST_BLOCK_BYTES;
-            while start < bytes.len() {
-                let end = (start + block_bytes).min(bytes.len());
-                block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
-                let end = memchr::memchr(b'\n', &bytes[end..]).map_or(bytes.len(), |n| end + n + 1);
-                let block = &bytes[start..end];
-                start = end;
-                if !scan.block(block) {
-                    stop(&scan, blocks);
-                    break;
-                }
-                if blocks.send(Ok(Block::Borrowed(block))).is_err() {
-                    break;
-                }
+    file: std::fs::File,
+    len: u64,
+    progress: &Progress,
+    fractions: (f32, f32),
+    parse: impl FnOnce(&mut TextReader<'_, '_>) -> T,
+) -> (T, Result<Scan, ImportError>) {
+    let read_error = |source: std::io::Error| ImportError::Read { path: path.into(), source };
+    let (block_tx, block_rx) = mpsc::sync_channel(BLOCKS_AHEAD);
+    let (spare_tx, spare_rx) = mpsc::channel::<Vec<u8>>();
+    std::thread::scope(|scope| {
+        let reading = std::thread::Builder::new()
+            .name("obj read".into())
+            .spawn_scoped(scope, move || read_blocks(file, &block_tx, &spare_rx));
+        let reading = match reading {
+            Ok(r) => r,
+            Err(e) => {
+                let parsed = parse(&mut memory_reader(&[], path, progress, fractions));
+                return (parsed, Err(read_error(e)));
             }
-        }
-        Source::File(file_path) => {
-            let read_error = |source: std::io::Error| ImportError::Read { path: path.into(), source };
-            let file = std::fs::File::open(file_path).map_err(read_error)?;
-            let meta = file.metadata().map_err(read_error)?;
-            if !meta.is_file() {
-                return Err(read_error(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file")));
-            }
-            if meta.len() > MAX_FILE_BYTES {
-                return Err(read_error(std::io::Error::new(
-                    std::io::ErrorKind::InvalidData,
-                    format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
-                )));
-            }
-            let mut file = file.take(MAX_FILE_BYTES);
-            let mut tail: Vec<u8> = Vec::new();
-            let mut block_bytes = FIRST_BLOCK_BYTES;
-            loop {
-                let mut buffer = spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BLOCK_BYTES + 4096));
-                buffer.clear();
-                buffer.append(&mut tail);
-                let mut eof = false;
-                while buffer.len() < block_bytes {
-                    let filled = buffer.len();
-                    buffer.resize(block_bytes.max(filled + 4096), 0);
-                    match file.read(&mut buffer[filled..]) {
-                        Ok(0) => {
-                            buffer.truncate(filled);
-                            eof = true;
-                            break;
-                        }
-                        Ok(n) => buffer.truncate(filled + n),
-                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => buffer.truncate(filled),
-                        Err(e) => {
-                            let _ = blocks.send(Err(std::io::Error::new(e.kind(), e.to_string())));
-                            return Err(read_error(e));
-                        }
-                    }
-                }
-                if !eof && let Some(last_newline) = memchr::memrchr(b'\n', &buffer) {
-                    tail.extend_from_slice(&buffer[last_newline + 1..]);
-                    buffer.truncate(last_newline + 1);
-                }
-                if buffer.is_empty() && eof {
-                    break;
-                }
-                if !scan.block(&buffer) {
-                    stop(&scan, blocks);
-                    break;
-                }
-                if blocks.send(Ok(Block::Owned(buffer))).is_err() || eof {
-                    break;
-                }
-                block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
-            }
-        }
+        };
+        let progress = ParseProgress { path, progress, total: len, fractions };
+        let mut reader = TextReader::Stream(StreamReader {
+            blocks: block_rx,
+            spare: spare_tx,
+            current: Vec::new(),
+            at: 0,
+            consumed: 0,
+            progress,
+        });
+        let parsed = parse(&mut reader);
+        // Dropping the reader stops a read the parse no longer wants (after a parse error).
+        drop(reader);
+        let read = reading.join().unwrap_or_else(|_| Err(std::io::Error::other("the reading thread failed")));
+        (parsed, read.map_err(read_error))
+    })
+}
+
+/// Opens a regular file of at most [`MAX_FILE_BYTES`]; returns it and its length.
+fn open_limited(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
     }
-    Ok(scan)
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
+        ));
+    }
+    Ok((file, meta.len()))
+}
+
+/// The reading thread: reads `file` in blocks of whole lines, scans each and sends it on;
+/// returns the scan.
+fn read_blocks(
+    file: std::fs::File,
+    blocks: &mpsc::SyncSender<std::io::Result<Vec<u8>>>,
+    spare: &mpsc::Receiver<Vec<u8>>,
+) -> std::io::Result<Scan> {
+    let mut scan = Scan::default();
+    let mut file = file.take(MAX_FILE_BYTES);
+    let mut tail: Vec<u8> = Vec::new();
+    let mut block_bytes = FIRST_BLOCK_BYTES;
+    loop {
+        let mut buffer = spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BLOCK_BYTES + 4096));
+        buffer.clear();
+        buffer.append(&mut tail);
+        let mut eof = false;
+        while buffer.len() < block_bytes {
+            let filled = buffer.len();
+            buffer.resize(block_bytes.max(filled + 4096), 0);
+            match file.read(&mut buffer[filled..]) {
+                Ok(0) => {
+                    buffer.truncate(filled);
+                    eof = true;
+                    break;
+                }
+                Ok(n) => buffer.truncate(filled + n),
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => buffer.truncate(filled),
+                Err(e) => {
+                    let _ = blocks.send(Err(std::io::Error::new(e.kind(), e.to_string())));
+                    return Err(e);
+                }
+            }
+        }
+        if !eof && let Some(last_newline) = memchr::memrchr(b'\n', &buffer) {
+            tail.extend_from_slice(&buffer[last_newline + 1..]);
+            buffer.truncate(last_newline + 1);
+        }
+        if buffer.is_empty() && eof {
+            return Ok(scan);
+        }
+        scan.block(&buffer);
+        if blocks.send(Ok(buffer)).is_err() || eof {
+            return Ok(scan);
+        }
+        block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn scan_all(text: &str, block: usize) -> Scan {
-        let mut scan = Scan::default();
-        for chunk in text.as_bytes().chunks(block) {
-            // Blocks split at line ends, as the reader does.
-            assert!(scan.block(chunk));
-        }
-        scan
+    fn scan_all(text: &str) -> Scan {
+        Scan::of(text.as_bytes())
     }
 
     #[test]
     fn smoothing_groups_are_recorded_as_runs_of_faces() {
         let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\ns off\nf 1 2 3\nf 1 2\ns 2\nf 1 2 3\nf 1 2 3\n";
-        let scan = scan_all(text, text.len());
+        let scan = scan_all(text);
         assert_eq!((scan.faces, scan.face_lines, scan.lines, scan.points), (4, 5, 1, 0));
         assert_eq!(scan.groups(0, 4), [1, 0, 2, 2]);
         assert_eq!(scan.groups(2, 2), [2, 2]);
     }
 
     #[test]
-    fn a_relative_index_before_the_start_stops_the_scan_at_its_line() {
+    fn an_index_tobj_would_misread_is_recorded_at_its_line_and_the_scan_goes_on() {
         let mut scan = Scan::default();
-        assert!(scan.block(b"v 0 0 0\nv -1 -2 0\nf -1 -2 1\n"));
-        assert!(!scan.block(b"vt 0 0\nf 1/-2 2/-1 1/-1\n"));
-        assert_eq!(scan.relative_index_past_start, Some(5));
+        scan.block(b"v 0 0 0\nv -1 -2 0\nf -1 -2 1\n");
+        assert_eq!(scan.misread_index_line, None, "relative indices within the file");
+        scan.block(b"vt 0 0\nf 1/-2 2/-1 1/-1\nf 1 2 3\nf 1 2 -3\n");
+        assert_eq!(scan.misread_index_line, Some(5));
+        assert_eq!(scan.faces, 4, "counted past the bad line");
+
+        // A normal index past 2^62 wraps in tobj's arithmetic; 2^62 - 1 does not need the check.
+        let huge = Scan::of(b"v 0 0 0\nvn 0 0 1\nf 1//1 1//1 1//4611686018427387904\n");
+        assert_eq!(huge.misread_index_line, Some(3));
+        assert_eq!(Scan::of(b"f 1//1 1//1 1//4611686018427387903\n").misread_index_line, None);
+
+        // Corners split at Unicode whitespace, as tobj splits them: the -9 is a texture
+        // coordinate index (slot 1), before the start of the file's one texture coordinate.
+        let unicode = Scan::of("vt 0 0\nvn 0 0 1\nf 1/1/1\u{a0}2/-9/1 3/1/1\n".as_bytes());
+        assert_eq!(unicode.misread_index_line, Some(3));
+        // An index 0 is no index to tobj.
+        assert_eq!(Scan::of(b"vt 0 0\nf 1/1 2/0 3/1\n").misread_index_line, Some(2));
+        assert_eq!(Scan::of(b"vt 0 0\nf 1/1 2/10 3/1\n").misread_index_line, None);
+        // Lines and points are checked too (tobj reads their indices before it skips them).
+        assert_eq!(Scan::of(b"v 0 0 0\nl 1 -2\n").misread_index_line, Some(2));
     }
 
     #[test]
-    fn a_stream_with_a_bad_index_never_reaches_the_parse() {
-        let text = "v 0 0 0\n".repeat(200_000) + "f -1 -2 -200001\n" + &"f 1 2 3\n".repeat(10);
-        let progress = Progress::default();
-        let (seen, scan) =
-            parse_scanned(Path::new("x.obj"), Source::Bytes(text.as_bytes()), &progress, (0.0, 1.0), |reader| {
-                let mut lines = 0;
-                for line in reader.lines() {
-                    match line {
-                        Ok(l) => assert!(!l.contains("-200001"), "the bad line was handed on"),
-                        Err(_) => break,
-                    }
-                    lines += 1;
-                }
-                lines
+    fn corner_words_agree_with_splitting_the_words() {
+        // Lines of separators, digits, slashes and dashes; every length up to 40 bytes, so every
+        // alignment of the eight-byte steps is met.
+        let alphabet = [b' ', b'\t', b'\r', b'1', b'2', b'/', b'-', b'9', b'0', b'0'];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for case in 0..20_000 {
+            let len = case % 41;
+            let line: Vec<u8> = (0..len)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    alphabet[(state % alphabet.len() as u64) as usize]
+                })
+                .collect();
+            let words = line.split(|&b| b <= b' ').filter(|w| !w.is_empty()).count().min(3) as u32;
+            let (counted, suspect) = corner_words(&line);
+            assert_eq!(counted, words, "{:?}", String::from_utf8_lossy(&line));
+            let parts = || line.split(|&b| b <= b' ' || b == b'/');
+            let zero_first = parts().any(|part| part.first() == Some(&b'0'));
+            if line.contains(&b'-') || zero_first || parts().any(|part| part.len() >= 15) {
+                assert!(suspect, "{:?} holds what needs a closer look", String::from_utf8_lossy(&line));
+            }
+            if !line.contains(&b'-') && !zero_first && parts().all(|part| part.len() < 8) {
+                assert!(!suspect, "{:?} needs no closer look", String::from_utf8_lossy(&line));
+            }
+        }
+    }
+
+    #[test]
+    fn the_parse_reads_the_whole_text_and_the_scan_names_the_bad_line() {
+        let text = "v 0 0 0\n".repeat(200_000) + "vt 0 0\nf 1/-2 2/1 3/1\n" + &"f 1 2 3\n".repeat(10);
+        let dir = std::env::temp_dir().join(format!("lantern-obj-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("bad.obj");
+        std::fs::write(&file, &text).unwrap();
+        // In memory (scanned beside the parse) and from a file larger than a whole read
+        // (streamed, scanned block by block).
+        for source in [Source::Bytes(text.as_bytes()), Source::File(&file)] {
+            let progress = Progress::default();
+            let (lines, scan) = parse_scanned(Path::new("x.obj"), source, &progress, (0.0, 1.0), |reader| {
+                reader.lines().map_while(Result::ok).count()
             });
-        assert!(seen < 200_001, "{seen} lines handed on");
-        assert_eq!(scan.unwrap().relative_index_past_start, Some(200_001));
+            assert_eq!(lines, 200_012);
+            let scan = scan.unwrap();
+            assert_eq!(scan.misread_index_line, Some(200_002));
+            assert_eq!((scan.faces, scan.face_lines), (11, 11));
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

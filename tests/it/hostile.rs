@@ -158,20 +158,45 @@ fn fuzz_regressions_are_errors_not_crashes() {
     assert!(checked >= 1);
 }
 
+/// Indices tobj reads wrong without an error of its own (its arithmetic wraps, or 0 counts as
+/// no index) are refused by line: from memory and from a file, small and large, wherever the
+/// line is.
 #[test]
-fn a_relative_index_before_the_start_of_the_file_is_refused_by_line() {
-    let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf -3/-5 -2/-1 -1/-1\n";
-    let message = load_model_bytes(Path::new("relative.obj"), text.as_bytes(), &ImportOptions::default())
-        .unwrap_err()
-        .to_string();
-    assert!(message.starts_with("relative.obj:5"), "{message}");
-    assert!(message.contains("texture coordinate -5"), "{message}");
-    // Relative indices that stay inside the file still load.
-    let ok = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n";
-    assert_eq!(
-        load_model_bytes(Path::new("ok.obj"), ok.as_bytes(), &ImportOptions::default()).unwrap().triangle_count(),
-        1
-    );
+fn indices_tobj_would_misread_are_refused_by_line() {
+    let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+    let cases = [
+        ("f -3/-5 -2/-1 -1/-1\n", "texture coordinate -5"),
+        ("f 1//1 2//-2 3//1\n", "normal -2"),
+        ("f 1/0 2/1 3/1\n", "texture coordinate 0"),
+        ("f 1//1 2//1 3//6148914691236517207\n", "normal 6148914691236517207"),
+    ];
+    let dir = std::env::temp_dir().join(format!("lantern-misread-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (face, named) in cases {
+        // Alone; before another group (tobj builds a mesh at each group); after 2 MiB of
+        // vertices (read from a file in blocks).
+        let padding = "v 0 0 0\n".repeat(2 << 18);
+        for (prefix, after) in [("", ""), ("", "g next\nf 1 2 3\n"), (padding.as_str(), "")] {
+            let text = format!("{prefix}{head}{face}{after}");
+            let line = prefix.lines().count() + 6;
+            let file = dir.join("misread.obj");
+            std::fs::write(&file, &text).unwrap();
+            for message in [
+                load_model_bytes(&file, text.as_bytes(), &ImportOptions::default()).unwrap_err().to_string(),
+                lantern::import::load_model(&file, &ImportOptions::default()).unwrap_err().to_string(),
+            ] {
+                assert!(message.contains(&format!("misread.obj:{line}:")), "{face:?}: {message}");
+                assert!(message.contains(named), "{face:?}: {message}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    // Relative indices that stay inside the file still load, and so do normal indices in a file
+    // without normals (tobj skips them).
+    for ok in ["v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//0 2//-9 3//1\n"] {
+        let model = load_model_bytes(Path::new("ok.obj"), ok.as_bytes(), &ImportOptions::default());
+        assert_eq!(model.unwrap().triangle_count(), 1, "{ok:?}");
+    }
 }
 
 /// Every kind of reference (a scene's model and texture, an OBJ's `mtllib` and `map_Kd`, a
