@@ -176,13 +176,17 @@ fn build_nodes(
             parts_to_build.push((part, face_start));
         }
     }
-    let built: Vec<(MeshData, Findings)> = parts_to_build
-        .into_par_iter()
-        .map(|(mesh, face_start)| {
-            let groups = scan.map(|s| s.groups(face_start, face_count(&mesh)));
-            build_mesh(mesh, groups.as_deref())
-        })
-        .collect();
+    let build = |(mesh, face_start): (tobj::Mesh, usize)| {
+        let groups = scan.map(|s| s.groups(face_start, face_count(&mesh)));
+        build_mesh(mesh, groups.as_deref())
+    };
+    // One mesh is built here: handing it to the thread pool costs a wake-up (tens of
+    // microseconds) and gains nothing.
+    let built: Vec<(MeshData, Findings)> = if parts_to_build.len() == 1 {
+        parts_to_build.into_iter().map(build).collect()
+    } else {
+        parts_to_build.into_par_iter().map(build).collect()
+    };
     for (mesh, findings) in built {
         report_findings(path, &findings, warnings);
         model.meshes.push(Arc::new(mesh));

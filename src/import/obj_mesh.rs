@@ -84,11 +84,18 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
     let (triangles, triangle_groups, cuts) = triangulate_faces(&mesh, face_groups);
     findings.cuts = cuts;
     let position_count = mesh.positions.len() / 3;
-    let view =
-        MeshView { mesh: &mesh, triangles: &triangles, groups: triangle_groups.as_deref(), has_uvs, has_file_normals };
+    let mut view = MeshView {
+        mesh: &mesh,
+        triangles: &triangles,
+        groups: triangle_groups.as_deref(),
+        has_uvs,
+        has_file_normals,
+        face_normals: Vec::new(),
+    };
+    // Each triangle's welded positions, once for the closed test and the smooth normals.
     let weld = weld_positions(&mesh.positions);
-    let welded = |t: usize| view.positions_of(t).map(|p| weld[p as usize]);
-    let closed = closed_surface(triangles.len(), welded, position_count);
+    let welded: Vec<[u32; 3]> = (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
+    let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
 
     let flat_faces = if has_file_normals {
         (0..mesh.indices.len()).any(|k| view.file_normal(k).is_none())
@@ -96,17 +103,20 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         view.groups.is_some_and(|g| g.contains(&0))
     };
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
-    // Face normals are kept only where several smoothing groups (or `s off`) need them.
-    let smooth_single = !has_file_normals && single_group && !flat_faces;
-    let face_normals = if !has_file_normals && !smooth_single { view.face_normals() } else { Vec::new() };
+    // Face normals, for smooth normals and flat faces where the file has none.
+    if !has_file_normals {
+        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
+    }
     let smooth = if has_file_normals {
         SmoothNormals::None
-    } else if smooth_single {
-        SmoothNormals::single(&view, position_count, welded)
+    } else if single_group && !flat_faces {
+        SmoothNormals::single(&view.face_normals, &welded, position_count)
     } else {
-        SmoothNormals::grouped(|t| view.group(t), &face_normals, position_count, welded)
+        SmoothNormals::grouped(|t| view.group(t), &view.face_normals, position_count, |t| welded[t])
     };
-    let keys = if flat_faces { None } else { view.key_per_position(single_group) };
+    // With more texture coordinates than positions, some position has several.
+    let uvs_split_positions = has_uvs && uv_count as usize > position_count;
+    let keys = if flat_faces || uvs_split_positions { None } else { view.key_per_position(single_group) };
     let mut out = if let Some(keys) = keys {
         // One vertex per position: tobj's arrays become the mesh's, indices as they are. A
         // position no triangle uses (tobj makes none) has no key, and gets zeros.
@@ -133,6 +143,32 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         };
         let colors = if has_colors { take_triples(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
         let positions = take_triples(std::mem::take(&mut mesh.positions));
+        MeshData { positions, normals, uvs, colors, indices, closed: false }
+    } else if let Some(owners) = (!flat_faces && has_uvs).then(|| view.position_per_uv()).flatten() {
+        // One vertex per texture coordinate (positions split only at texture seams, as in most
+        // textured files): tobj's texture coordinates and their indices become the mesh's.
+        let owned = |(p, _): (u32, u32)| p != u32::MAX;
+        let positions: Vec<[f32; 3]> =
+            owners.iter().map(|&o| if owned(o) { view.position(o.0).to_array() } else { [0.0; 3] }).collect();
+        let normals: Vec<[f32; 3]> = owners
+            .iter()
+            .map(|&(p, key)| match (p, has_file_normals) {
+                (u32::MAX, _) => [0.0; 3],
+                (_, true) => view.normal_of_index(key).to_array(),
+                (p, false) => smooth.normal(weld[p as usize], key).to_array(),
+            })
+            .collect();
+        let colors: Vec<[f32; 3]> = if has_colors {
+            let color = |p: u32| [0, 1, 2].map(|c| mesh.vertex_color[3 * p as usize + c]);
+            owners.iter().map(|&o| if owned(o) { color(o.0) } else { [0.0; 3] }).collect()
+        } else {
+            Vec::new()
+        };
+        let uvs = (0..owners.len() as u32).map(|uv| view.uv_of_index(uv)).collect();
+        let indices = match &triangles {
+            Triangles::Corners(_) => std::mem::take(&mut mesh.texcoord_indices),
+            Triangles::Listed(list) => list.iter().flatten().map(|&k| mesh.texcoord_indices[k as usize]).collect(),
+        };
         MeshData { positions, normals, uvs, colors, indices, closed: false }
     } else {
         let (out, bad_normals) = view.split_vertices(&smooth, &weld);
@@ -179,6 +215,9 @@ struct MeshView<'a> {
     groups: Option<&'a [u32]>,
     has_uvs: bool,
     has_file_normals: bool,
+    /// Each triangle's normal, its length twice the triangle's area (empty where the file has
+    /// normals).
+    face_normals: Vec<Vec3>,
 }
 
 impl MeshView<'_> {
@@ -198,14 +237,15 @@ impl MeshView<'_> {
 
     /// Triangle `t`'s normal, its length twice the triangle's area.
     #[inline]
-    fn face_normal(&self, t: usize) -> Vec3 {
+    fn triangle_normal(&self, t: usize) -> Vec3 {
         let [a, b, c] = self.positions_of(t).map(|p| self.position(p));
         (b - a).cross(c - a)
     }
 
-    /// Every triangle's [`MeshView::face_normal`].
-    fn face_normals(&self) -> Vec<Vec3> {
-        (0..self.triangles.len()).map(|t| self.face_normal(t)).collect()
+    /// Triangle `t`'s normal, from [`MeshView::face_normals`] where it is kept.
+    #[inline]
+    fn face_normal(&self, t: usize) -> Vec3 {
+        self.face_normals.get(t).copied().unwrap_or_else(|| self.triangle_normal(t))
     }
 
     /// The file's normal at face corner `k`, if it is usable (finite and not zero-length).
@@ -256,13 +296,35 @@ impl MeshView<'_> {
         Some(PositionKeys::Each(keys))
     }
 
+    /// Each texture coordinate's position and normal key, where each texture coordinate has
+    /// one of each (so one vertex per texture coordinate); `None` where one has several. A
+    /// texture coordinate no triangle uses has the position `u32::MAX`.
+    fn position_per_uv(&self) -> Option<Vec<(u32, u32)>> {
+        let mut owners = vec![(u32::MAX, 0); self.mesh.texcoords.len() / 2];
+        for t in 0..self.triangles.len() {
+            for k in self.triangles.get(t) {
+                let k = k as usize;
+                let normal = if self.has_file_normals { self.mesh.normal_indices[k] } else { self.group(t) };
+                let owner = (self.mesh.indices[k], normal);
+                let slot = &mut owners[self.mesh.texcoord_indices[k] as usize];
+                if slot.0 == u32::MAX {
+                    *slot = owner;
+                } else if *slot != owner {
+                    return None;
+                }
+            }
+        }
+        Some(owners)
+    }
+
     /// Vertices made per (position, texture coordinate, normal key) through a chain per
     /// position of the variants made so far; returns the mesh and how many corners had an
     /// unusable normal in the file.
     fn split_vertices(&self, smooth: &SmoothNormals, weld: &[u32]) -> (MeshData, usize) {
         let mesh = self.mesh;
         let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
-        let capacity = mesh.positions.len() / 3;
+        // Seams add vertices: room for a quarter more than the positions.
+        let capacity = mesh.positions.len() / 3 * 5 / 4;
         let mut out = MeshData {
             positions: Vec::with_capacity(capacity),
             normals: Vec::with_capacity(capacity),
@@ -271,7 +333,7 @@ impl MeshView<'_> {
             ..MeshData::default()
         };
         let mut head: Vec<u32> = vec![u32::MAX; mesh.positions.len() / 3];
-        let mut variants: Vec<(u64, u32)> = Vec::with_capacity(mesh.positions.len() / 3); // (key, next)
+        let mut variants: Vec<(u64, u32)> = Vec::with_capacity(capacity); // (key, next)
         let mut bad_normals = 0usize;
         for t in 0..self.triangles.len() {
             let group = self.group(t);
@@ -331,11 +393,10 @@ enum SmoothNormals {
 }
 
 impl SmoothNormals {
-    fn single(view: &MeshView<'_>, count: usize, welded: impl Fn(usize) -> [u32; 3]) -> Self {
+    fn single(face_normals: &[Vec3], welded: &[[u32; 3]], count: usize) -> Self {
         let mut sums = vec![Vec3::ZERO; count];
-        for t in 0..view.triangles.len() {
-            let n = view.face_normal(t);
-            for w in welded(t) {
+        for (&n, corners) in face_normals.iter().zip(welded) {
+            for &w in corners {
                 sums[w as usize] += n;
             }
         }
@@ -509,21 +570,62 @@ mod tests {
         assert_eq!(findings.bad_normals, 0);
         assert_eq!(fast.positions.len(), ((n + 1) * (n + 1)) as usize, "one vertex per position");
         let (triangles, groups, _) = triangulate_faces(&mesh, None);
-        let view = MeshView {
+        let mut view = MeshView {
             mesh: &mesh,
             triangles: &triangles,
             groups: groups.as_deref(),
             has_uvs: true,
             has_file_normals: false,
+            face_normals: Vec::new(),
         };
+        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
         let weld = weld_positions(&mesh.positions);
-        let smooth =
-            SmoothNormals::single(&view, mesh.positions.len() / 3, |t| view.positions_of(t).map(|p| weld[p as usize]));
+        let welded: Vec<[u32; 3]> =
+            (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
+        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
         let (split, _) = view.split_vertices(&smooth, &weld);
         let drawn = |m: &MeshData| -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
             m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
         };
         assert_eq!(drawn(&fast), drawn(&split));
         assert!(!fast.closed, "a grid is open");
+    }
+
+    #[test]
+    fn one_vertex_per_texture_coordinate_draws_what_split_vertices_draw() {
+        // Two quads sharing an edge whose positions take other texture coordinates in each (a
+        // seam): more texture coordinates than positions, each with one position.
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0.2\nv 0 1 0\nv 2 0 0\nv 2 1 0\n\
+                    vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0 0\nvt 0 1\nvt 1 0\nvt 1 1\n\
+                    f 1/1 2/2 3/3 4/4\nf 2/5 5/7 6/8 3/6\n";
+        let mesh = parse(text);
+        let (fast, _) = build_mesh(mesh.clone(), None);
+        assert_eq!(fast.positions.len(), 8, "one vertex per texture coordinate");
+        let (triangles, groups, _) = triangulate_faces(&mesh, None);
+        let mut view = MeshView {
+            mesh: &mesh,
+            triangles: &triangles,
+            groups: groups.as_deref(),
+            has_uvs: true,
+            has_file_normals: false,
+            face_normals: Vec::new(),
+        };
+        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
+        let weld = weld_positions(&mesh.positions);
+        let welded: Vec<[u32; 3]> =
+            (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
+        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
+        let (split, _) = view.split_vertices(&smooth, &weld);
+        let drawn = |m: &MeshData| -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
+            m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
+        };
+        assert_eq!(drawn(&fast), drawn(&split));
+        // Normals are smooth across the seam: the shared edge's two vertices agree.
+        let normal_at = |m: &MeshData, p: [f32; 3]| -> Vec<[f32; 3]> {
+            (0..m.positions.len()).filter(|&v| m.positions[v] == p).map(|v| m.normals[v]).collect()
+        };
+        let at_seam = normal_at(&fast, [1.0, 1.0, 0.2]);
+        assert_eq!(at_seam.len(), 2);
+        assert_eq!(at_seam[0], at_seam[1]);
     }
 }

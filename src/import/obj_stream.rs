@@ -219,17 +219,21 @@ impl Scan {
     }
 }
 
-/// Eight bytes of `bytes` from `at` as one word, padded with spaces past the end.
+/// Eight bytes of `bytes` from `at` as one word, padded with spaces past the end. A short
+/// tail is shifted out of the last eight bytes (or assembled in a register), never copied
+/// through memory: the copy's store, then load, stalls.
 #[inline]
 fn chunk(bytes: &[u8], at: usize) -> u64 {
-    if let Some(eight) = bytes.get(at..at + 8) {
-        return u64::from_le_bytes(eight.try_into().unwrap_or_default());
+    const SPACES: u64 = 0x2020_2020_2020_2020;
+    let eight = |from: usize| u64::from_le_bytes(bytes[from..from + 8].try_into().unwrap_or_default());
+    if at + 8 <= bytes.len() {
+        return eight(at);
     }
-    let mut eight = [b' '; 8];
-    for (to, &from) in eight.iter_mut().zip(&bytes[at..]) {
-        *to = from;
+    let n = bytes.len() - at;
+    if bytes.len() >= 8 {
+        return (eight(bytes.len() - 8) >> (8 * (8 - n))) | (SPACES << (8 * n));
     }
-    u64::from_le_bytes(eight)
+    bytes[at..].iter().enumerate().fold(SPACES, |x, (i, &b)| (x & !(0xff << (8 * i))) | (u64::from(b) << (8 * i)))
 }
 
 const HIGH_BITS: u64 = 0x8080_8080_8080_8080;
