@@ -616,6 +616,27 @@ impl SceneFile {
             .map_err(|source| SceneFileError::Write { path: path.into(), source })
     }
 
+    /// The first id past [`MAX_ENTITY_ID`]: the id whose line to name, and the message.
+    fn id_past_max(&self) -> Option<(u64, String)> {
+        let past = |what: &str, id: u64| {
+            format!("{what} {id} is past the largest id, {MAX_ENTITY_ID} (2^53); expected a smaller whole number")
+        };
+        for entity in &self.entities {
+            if entity.id > MAX_ENTITY_ID {
+                return Some((entity.id, past("the id", entity.id)));
+            }
+            if let Some(model) = &entity.model {
+                if model.first_id > MAX_ENTITY_ID {
+                    return Some((entity.id, past("the model's first id", model.first_id)));
+                }
+                if let Some(node) = model.nodes.iter().find(|n| n.id > MAX_ENTITY_ID) {
+                    return Some((node.id, past("the id", node.id)));
+                }
+            }
+        }
+        None
+    }
+
     /// Checks what the parser cannot: ids, parents, rotations, segment counts, the active camera.
     fn check(&self, text: &str, origin: &str) -> Result<(), SceneFileError> {
         if self.format_version != FORMAT_VERSION {
@@ -628,6 +649,9 @@ impl SceneFile {
             message,
         };
         let fail = |id: u64, message: String| fail_at(id, 0, message);
+        if let Some((id, message)) = self.id_past_max() {
+            return Err(fail(id, message));
+        }
         let mut parent_of = HashMap::new();
         for entity in &self.entities {
             if parent_of.insert(entity.id, entity.parent).is_some() {
@@ -957,6 +981,11 @@ fn model_file(world: &World, root_entity: Entity, root_id: u64, root: &ModelRoot
     nodes.sort_by_key(|n| n.id);
     ModelFile { path: root.path.clone(), first_id: root.first_id, deleted, nodes }
 }
+
+/// The largest entity id a scene file may hold: exact as a JSON number (`lantern inspect
+/// --json`), and so far from `u64::MAX` that the next id after any in the file (and model nodes'
+/// ids counted from a first id) cannot overflow.
+pub const MAX_ENTITY_ID: u64 = 1 << 53;
 
 /// Entity ids for model nodes: the one asked for when it is free, else a fresh one.
 struct IdAllocator {

@@ -83,11 +83,27 @@ fn scene_file_nonsense_is_an_error_with_a_place() {
         "(format_version: 1, entities: [(id: 1, mesh: Some(Primitive(shape: Sphere(segments: 4000000000))))])",
         "(format_version: 99)",
         "(((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((((",
+        // Ids at u64's end, where the next id would overflow (found by the fuzzer).
+        "(format_version: 1, entities: [(id: 18446744073709551615)])",
+        "(format_version: 1, entities: [(id: 9007199254740993)])",
+        "(format_version: 1, entities: [(id: 1, model: Some((path: \"m.obj\", first_id: 18446744073709551615)))])",
+        "(format_version: 1, entities: [(id: 1, model: Some((path: \"m.obj\", first_id: 2, \
+         nodes: [(id: 18446744073709551615, node: \"a\")])))])",
     ];
     for text in cases {
         let message = SceneFile::from_ron_str(text, "hostile.lantern.ron").unwrap_err().to_string();
         assert!(message.starts_with("hostile.lantern.ron"), "{text}: {message}");
     }
+    // The largest id allowed loads, and the next id after it is allocated without overflow.
+    let file = SceneFile::from_ron_str(
+        "(format_version: 1, entities: [(id: 9007199254740992, name: \"last\")])",
+        "edge.lantern.ron",
+    )
+    .unwrap();
+    let mut scene = file.to_scene_at(Path::new("."));
+    let ids: Vec<u64> =
+        scene.world.query::<&lantern::scene::components::EntityId>().iter(&scene.world).map(|e| e.0).collect();
+    assert!(ids.contains(&9_007_199_254_740_992), "{ids:?}");
 }
 
 /// In the child process of the test below: a save of 512 MiB, slow enough to be killed halfway.
