@@ -144,7 +144,7 @@ fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32,
     let editor = Editor(child);
     let title = format!("{} - Lantern", scene.file_name().unwrap().to_string_lossy());
     let mut window = String::new();
-    wait_for("the editor window", Duration::from_mins(1), || {
+    wait_for("the editor window", Duration::from_mins(5), || {
         xdotool(&["search", "--name", &title]).lines().next().unwrap_or("").clone_into(&mut window);
         !window.is_empty()
     });
@@ -157,6 +157,9 @@ fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32,
     (editor, window, rect)
 }
 
+/// Polls `check` until it holds; fails after `timeout`. The limits are for liveness, not speed:
+/// with the whole suite on CI's two cores (and lavapipe's threads beside it), the editor's window
+/// once took more than a minute to appear.
 fn wait_for(what: &str, timeout: Duration, mut check: impl FnMut() -> bool) {
     let start = Instant::now();
     while !check() {
@@ -183,7 +186,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
 
     // The default scene, with its light meshes.
     let mut shot = RgbImage::new(1, 1);
-    wait_for("the viewport's first frame", Duration::from_mins(1), || {
+    wait_for("the viewport's first frame", Duration::from_mins(5), || {
         shot = screenshot("1-start", rect);
         cube_pixels(&shot).0 > 500
     });
@@ -298,7 +301,7 @@ fn a_model_imports_while_the_window_keeps_answering() {
 
     let (_editor, window, rect) = start_editor(&scene, &dir.join("config"));
     let mut idle = RgbImage::new(1, 1);
-    wait_for("the viewport's first frame", Duration::from_mins(1), || {
+    wait_for("the viewport's first frame", Duration::from_mins(5), || {
         idle = screenshot("import-1-start", rect);
         cube_pixels(&idle).0 > 500
     });
