@@ -152,7 +152,7 @@ pub fn false_colour_of(probe: &Probe, kind: FalseColour) -> ([u8; 3], Option<usi
                     .iter()
                     .enumerate()
                     .filter(|(_, t)| t.reaches)
-                    .map(|(i, t)| (i, t.total().x + t.total().y + t.total().z))
+                    .map(|(i, t)| (i, t.total().element_sum()))
                     .filter(|(_, sum)| *sum > 0.0)
                     .fold(None, |best: Option<(usize, f64)>, (i, sum)| match best {
                         Some((_, b)) if b >= sum => best,

@@ -196,7 +196,7 @@ pub fn error_message(error: &anyhow::Error) -> String {
     message
 }
 
-/// Parses `WIDTHxHEIGHT`.
+/// Parses `brightest` or `exposure` (`render --false-colour`).
 fn parse_false_colour(text: &str) -> Result<crate::probe::FalseColour, String> {
     match text {
         "brightest" => Ok(crate::probe::FalseColour::BrightestLight),
@@ -237,6 +237,7 @@ pub fn parse_pixel(text: &str) -> Result<(u32, u32), String> {
     Ok((number(x)?, number(y)?))
 }
 
+/// Parses `WIDTHxHEIGHT`.
 pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let expected = || format!("expected WIDTHxHEIGHT such as 1280x720, found {text:?}");
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(expected)?;

@@ -221,6 +221,17 @@ pub const MAX_FILE_BYTES: u64 = 4 << 30;
 /// Reads a whole file, refusing what is not a regular file (a device such as `/dev/zero`, a
 /// folder, a pipe) and files over [`MAX_FILE_BYTES`], before anything is allocated for it.
 pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let (file, len) = open_limited(path)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(MAX_FILE_BYTES).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Opens a regular file of at most [`MAX_FILE_BYTES`] (see [`read_limited`]); returns it and its
+/// length.
+pub(crate) fn open_limited(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
+    // Judged before opening: opening a pipe waits for a writer.
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
@@ -231,7 +242,7 @@ pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
             format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
         ));
     }
-    std::fs::read(path)
+    Ok((std::fs::File::open(path)?, meta.len()))
 }
 
 /// Whether `reference`, a path written in a file in folder `dir`, reaches outside `dir`: it is

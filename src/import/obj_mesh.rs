@@ -5,7 +5,9 @@
 //! This runs on every import, so it is built for speed: nothing is hashed per corner, only the
 //! few positions that may have a twin are hashed at all, and where every position has one
 //! texture coordinate and one normal (most files) tobj's positions and indices become the mesh's
-//! as they are, with no vertex splitting. One mesh is built on one thread: on the development
+//! as they are, with no vertex splitting; where every texture coordinate has one position (a
+//! textured file split only at its seams), its texture-coordinate indices do. One mesh is built
+//! on one thread: on the development
 //! machine these passes are bound by memory, and two threads sharing them were slower than one
 //! (`docs/import.md`); separate meshes are built in parallel.
 
@@ -546,6 +548,31 @@ mod tests {
         models.remove(0).mesh
     }
 
+    /// `mesh` (textured, smooth, one group) built through the general path, vertices split per
+    /// position and texture coordinate.
+    fn split_smooth(mesh: &tobj::Mesh) -> MeshData {
+        let (triangles, groups, _) = triangulate_faces(mesh, None);
+        let mut view = MeshView {
+            mesh,
+            triangles: &triangles,
+            groups: groups.as_deref(),
+            has_uvs: true,
+            has_file_normals: false,
+            face_normals: Vec::new(),
+        };
+        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
+        let weld = weld_positions(&mesh.positions);
+        let welded: Vec<[u32; 3]> =
+            (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
+        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
+        view.split_vertices(&smooth, &weld).0
+    }
+
+    /// Each index's position, normal and texture coordinate, in order.
+    fn drawn(m: &MeshData) -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
+        m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
+    }
+
     #[test]
     fn one_vertex_per_position_draws_what_split_vertices_draw() {
         // A grid of quads with texture coordinates shared per position (so the fast path
@@ -569,25 +596,7 @@ mod tests {
         let (fast, findings) = build_mesh(mesh.clone(), None);
         assert_eq!(findings.bad_normals, 0);
         assert_eq!(fast.positions.len(), ((n + 1) * (n + 1)) as usize, "one vertex per position");
-        let (triangles, groups, _) = triangulate_faces(&mesh, None);
-        let mut view = MeshView {
-            mesh: &mesh,
-            triangles: &triangles,
-            groups: groups.as_deref(),
-            has_uvs: true,
-            has_file_normals: false,
-            face_normals: Vec::new(),
-        };
-        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
-        let weld = weld_positions(&mesh.positions);
-        let welded: Vec<[u32; 3]> =
-            (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
-        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
-        let (split, _) = view.split_vertices(&smooth, &weld);
-        let drawn = |m: &MeshData| -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
-            m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
-        };
-        assert_eq!(drawn(&fast), drawn(&split));
+        assert_eq!(drawn(&fast), drawn(&split_smooth(&mesh)));
         assert!(!fast.closed, "a grid is open");
     }
 
@@ -601,25 +610,7 @@ mod tests {
         let mesh = parse(text);
         let (fast, _) = build_mesh(mesh.clone(), None);
         assert_eq!(fast.positions.len(), 8, "one vertex per texture coordinate");
-        let (triangles, groups, _) = triangulate_faces(&mesh, None);
-        let mut view = MeshView {
-            mesh: &mesh,
-            triangles: &triangles,
-            groups: groups.as_deref(),
-            has_uvs: true,
-            has_file_normals: false,
-            face_normals: Vec::new(),
-        };
-        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
-        let weld = weld_positions(&mesh.positions);
-        let welded: Vec<[u32; 3]> =
-            (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
-        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
-        let (split, _) = view.split_vertices(&smooth, &weld);
-        let drawn = |m: &MeshData| -> Vec<([f32; 3], [f32; 3], [f32; 2])> {
-            m.indices.iter().map(|&i| (m.positions[i as usize], m.normals[i as usize], m.uv(i))).collect()
-        };
-        assert_eq!(drawn(&fast), drawn(&split));
+        assert_eq!(drawn(&fast), drawn(&split_smooth(&mesh)));
         // Normals are smooth across the seam: the shared edge's two vertices agree.
         let normal_at = |m: &MeshData, p: [f32; 3]| -> Vec<[f32; 3]> {
             (0..m.positions.len()).filter(|&v| m.positions[v] == p).map(|v| m.normals[v]).collect()

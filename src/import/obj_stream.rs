@@ -14,7 +14,7 @@ use std::io::{BufRead, Read};
 use std::path::Path;
 use std::sync::mpsc;
 
-use super::{ImportError, MAX_FILE_BYTES, Progress};
+use super::{ImportError, MAX_FILE_BYTES, Progress, open_limited};
 
 /// The largest smoothing group kept apart from the others.
 pub(super) const MAX_SMOOTHING_GROUP: u32 = (1 << 31) - 1;
@@ -491,22 +491,6 @@ fn stream<T>(
         let read = reading.join().unwrap_or_else(|_| Err(std::io::Error::other("the reading thread failed")));
         (parsed, read.map_err(read_error))
     })
-}
-
-/// Opens a regular file of at most [`MAX_FILE_BYTES`]; returns it and its length.
-fn open_limited(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
-    let file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
-    if !meta.is_file() {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
-        ));
-    }
-    Ok((file, meta.len()))
 }
 
 /// The reading thread: reads `file` in blocks of whole lines, scans each and sends it on;

@@ -215,6 +215,32 @@ fn indices_tobj_would_misread_are_refused_by_line() {
     }
 }
 
+/// A pipe, a folder or a device named as a model is refused at once, without reading from it
+/// (opening a pipe waits for a writer, so it is judged before it is opened).
+#[cfg(unix)]
+#[test]
+fn a_model_that_is_not_a_regular_file_is_refused_without_waiting() {
+    let dir = std::env::temp_dir().join(format!("lantern-not-a-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pipe = dir.join("pipe.obj");
+    assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
+    std::fs::create_dir_all(dir.join("folder.obj")).unwrap();
+    for path in [pipe, dir.join("folder.obj"), dir.join("pipe.gltf")] {
+        if path.extension().is_some_and(|e| e == "gltf") {
+            assert!(std::process::Command::new("mkfifo").arg(&path).status().unwrap().success());
+        }
+        let (done, finished) = std::sync::mpsc::channel();
+        let loading = path.clone();
+        std::thread::spawn(move || {
+            let _ = done.send(lantern::import::load_model(&loading, &ImportOptions::default()).map(|_| ()));
+        });
+        let result = finished.recv_timeout(std::time::Duration::from_secs(10));
+        let message = result.unwrap_or_else(|_| panic!("{} is still being read", path.display())).unwrap_err();
+        assert!(message.to_string().contains("not a regular file"), "{}: {message}", path.display());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Every kind of reference (a scene's model and texture, an OBJ's `mtllib` and `map_Kd`, a
 /// glTF's buffer) through a symbolic link to a file or folder outside is refused unless allowed.
 #[cfg(unix)]
