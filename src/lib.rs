@@ -14,20 +14,30 @@
 //! - [`accuracy`], [`bench`], [`cli`] and [`editor`]: comparisons, measurements, the command line
 //!   and the editor, driving the others.
 //!
+//! The renderer and the drivers need the `app` feature (on by default); without it the crate is the
+//! scene data, the importers and the reference renderer, which is what the fuzz targets build.
+//!
 //! `tests/it/layers.rs` checks that no module reaches into a layer after its own.
 
+#[cfg(feature = "app")]
 pub mod accuracy;
 pub mod assets;
 pub mod atomic_write;
+#[cfg(feature = "app")]
 pub mod bench;
+#[cfg(feature = "app")]
 pub mod cli;
+#[cfg(feature = "app")]
 pub mod editor;
 pub mod elements;
 pub mod image_io;
 pub mod import;
+#[cfg(feature = "app")]
 pub mod plot;
+#[cfg(feature = "app")]
 pub mod probe;
 pub mod reference;
+#[cfg(feature = "app")]
 pub mod render;
 pub mod scene;
 pub mod shading;

@@ -51,8 +51,7 @@ fn map_bits(count: usize) -> usize {
 /// Whether `triangles` triangles (their corners given by `welded`, as welded positions) enclose
 /// a volume: every directed edge a -> b appears once, and so does b -> a. Each edge is filed
 /// under its smaller end with its direction in the lowest bit, so a closed surface files every
-/// edge there exactly twice, once each way, and each vertex's edges are checked alone. Each half
-/// of the triangles is filed on its own thread.
+/// edge there exactly twice, once each way, and each vertex's edges are checked alone.
 pub fn closed_surface(triangles: usize, welded: impl Fn(usize) -> [u32; 3], vertex_count: usize) -> bool {
     if triangles == 0 || vertex_count >= (u32::MAX >> 1) as usize {
         return false;
@@ -128,6 +127,54 @@ mod tests {
         for (i, &w) in weld.iter().enumerate() {
             let expected = if i % 3 == 2 { i - 1 } else { i };
             assert_eq!(w as usize, expected, "position {i}");
+        }
+    }
+
+    /// The closed test by its definition: every directed edge once, and its reverse once.
+    fn closed_by_definition(triangles: &[[u32; 3]]) -> bool {
+        let mut count: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        for &[a, b, c] in triangles {
+            for edge in [(a, b), (b, c), (c, a)] {
+                *count.entry(edge).or_default() += 1;
+            }
+        }
+        !triangles.is_empty() && count.iter().all(|(&(a, b), &n)| a != b && n == 1 && count.get(&(b, a)) == Some(&1))
+    }
+
+    #[test]
+    fn the_closed_test_agrees_with_its_definition_on_short_and_long_rows() {
+        // A double cone of `sides` sides: its two tips have rows of 2 * sides entries, so both the
+        // entry-against-entry check and the sorted one are taken.
+        let double_cone = |sides: u32| -> Vec<[u32; 3]> {
+            let (top, bottom) = (sides, sides + 1);
+            (0..sides).flat_map(|i| [[i, (i + 1) % sides, top], [(i + 1) % sides, i, bottom]]).collect()
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut random = |below: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % below as u64) as usize
+        };
+        for sides in [3, 5, 8, 9, 20, 40] {
+            let closed = double_cone(sides);
+            let vertices = sides as usize + 2;
+            assert!(closed_surface(closed.len(), |t| closed[t], vertices), "{sides} sides");
+            for _ in 0..200 {
+                let mut mesh = closed.clone();
+                let t = random(mesh.len());
+                match random(4) {
+                    0 => mesh[t].swap(0, 1),
+                    1 => mesh.push(mesh[t]),
+                    2 => drop(mesh.swap_remove(t)),
+                    _ => mesh[t][random(3)] = random(vertices) as u32,
+                }
+                assert_eq!(
+                    closed_surface(mesh.len(), |t| mesh[t], vertices),
+                    closed_by_definition(&mesh),
+                    "{sides} sides: {mesh:?}"
+                );
+            }
         }
     }
 
