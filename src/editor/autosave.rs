@@ -93,6 +93,12 @@ impl Autosave {
         self.written = Some(state);
     }
 
+    /// Whether a recovery file was written since the last save and the document has no unsaved
+    /// changes now (undone or redone back to what was saved): that file holds nothing to recover.
+    pub fn stale(&self, dirty: bool) -> bool {
+        !dirty && self.written.is_some()
+    }
+
     /// Forgets what was written (after a save, the next edit starts a new recovery file).
     pub fn reset(&mut self) {
         self.written = None;

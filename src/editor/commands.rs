@@ -191,6 +191,8 @@ impl EditorState {
                 if let Err(e) = super::camera::SavedView::save(&self.camera.saved(), &self.config_dir, path) {
                     self.warn(format!("could not remember the view of {}: {e}", path.display()));
                 }
+                // After any autosave under way, which would bring its file back.
+                self.flush_autosave();
                 super::autosave::Recovery::remove(&self.config_dir, was.as_deref());
                 super::autosave::Recovery::remove(&self.config_dir, Some(path));
                 self.autosave.reset();

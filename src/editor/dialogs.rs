@@ -1,7 +1,7 @@
 //! The editor's dialogs and questions: the file dialog, unsaved changes, recovery, files
 //! outside the scene's folder, the import in progress, and the status line.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use egui::Color32;
@@ -25,6 +25,20 @@ pub struct Dialogs {
     pub copy_models: Option<Vec<(u64, String)>>,
     /// Unsaved edits from a session that ended without saving, offered back.
     pub recovery: Option<super::autosave::Recovery>,
+    /// The window's size in points when the dialogs were last drawn (the file dialog's is made
+    /// to fit it).
+    pub(super) screen_size: egui::Vec2,
+}
+
+/// The file dialog's fixed size in a window of `screen` points: most of it, within bounds a
+/// file list reads well in (the window's size where it is smaller).
+fn dialog_size(screen: egui::Vec2) -> egui::Vec2 {
+    let wanted = egui::vec2((screen.x * 0.7).clamp(560.0, 1000.0), (screen.y * 0.65).clamp(340.0, 640.0));
+    if screen.x > 0.0 && screen.y > 0.0 {
+        wanted.min(screen - egui::vec2(16.0, 48.0)).max(egui::vec2(340.0, 170.0))
+    } else {
+        wanted
+    }
 }
 
 impl EditorState {
@@ -40,16 +54,22 @@ impl EditorState {
     }
 
     pub(super) fn open_dialog(&mut self, purpose: DialogPurpose) {
-        // Import opens where the last model came from; the others beside the scene.
-        // Each dialog opens where it was last used; else beside the scene.
+        // Import and Open open where they were last used; Save as beside the scene's file, as
+        // other editors do (else where it was last used); each else beside the scene.
+        let scene_dir = self.doc.path.as_deref().and_then(Path::parent).map(Path::to_path_buf);
         let dir = match purpose {
             DialogPurpose::Import => self.settings.last_import_dir.clone(),
             DialogPurpose::Open => self.settings.last_open_dir.clone(),
-            DialogPurpose::SaveAs => self.settings.last_save_dir.clone(),
+            DialogPurpose::SaveAs => scene_dir.or_else(|| self.settings.last_save_dir.clone()),
         }
         .filter(|d| d.is_dir())
         .unwrap_or_else(|| self.doc.base_dir().to_path_buf());
-        let mut dialog = FileDialog::new().initial_directory(dir);
+        // One size for the dialog's whole life: egui-file-dialog's resizable window, with its
+        // panels inside, grew by a few pixels a frame until it filled the screen, and its buttons
+        // moved away from the pointer.
+        let size = dialog_size(self.dialogs.screen_size);
+        let mut dialog =
+            FileDialog::new().initial_directory(dir).resizable(false).default_size(size).min_size(size).max_size(size);
         dialog = match purpose {
             DialogPurpose::Open => dialog
                 .title("Open scene or model")
@@ -59,7 +79,10 @@ impl EditorState {
                 .title("Import model")
                 .add_file_filter_extensions("Models (.obj, .gltf, .glb)", vec!["obj", "gltf", "glb"])
                 .default_file_filter("Models (.obj, .gltf, .glb)"),
-            DialogPurpose::SaveAs => dialog.title("Save scene as").default_file_name("scene.lantern.ron"),
+            DialogPurpose::SaveAs => {
+                let name = self.doc.path.as_deref().and_then(Path::file_name).map(|n| n.to_string_lossy().into_owned());
+                dialog.title("Save scene as").default_file_name(name.as_deref().unwrap_or("scene.lantern.ron"))
+            }
         };
         match purpose {
             DialogPurpose::SaveAs => dialog.save_file(),
@@ -70,6 +93,7 @@ impl EditorState {
     }
 
     pub(super) fn dialogs(&mut self, ctx: &egui::Context) {
+        self.dialogs.screen_size = ctx.content_rect().size();
         if self.dialogs.purpose.is_some() {
             self.dialogs.file.update(ctx);
             if let Some(path) = self.dialogs.file.take_picked() {
@@ -139,7 +163,7 @@ impl EditorState {
             }
             Some("discard") => {
                 self.dialogs.pending = None;
-                super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
+                self.remove_recovery();
                 self.run_pending(pending);
             }
             Some("cancel") => self.dialogs.pending = None,
@@ -162,7 +186,17 @@ impl EditorState {
             return;
         }
         let state = self.doc.history.serial();
-        let (write, wait) = self.autosave.tick(state, self.doc.is_dirty(), now);
+        let dirty = self.doc.is_dirty();
+        if self.autosave.stale(dirty) {
+            // Back at the saved state: the recovery file would offer edits that are not unsaved.
+            // Removed once no write of it is under way (else that write would bring it back).
+            if self.autosave_writer.busy() {
+                ctx.request_repaint_after(std::time::Duration::from_millis(50));
+            } else {
+                self.remove_recovery();
+            }
+        }
+        let (write, wait) = self.autosave.tick(state, dirty, now);
         if let Some(wait) = wait {
             ctx.request_repaint_after(wait);
         }
@@ -178,6 +212,22 @@ impl EditorState {
         let file = self.doc.file_snapshot();
         self.autosave_writer.write(&self.config_dir, recovery, file);
         self.autosave.written(state);
+    }
+
+    /// Removes the document's recovery file, after any write of it under way.
+    pub(super) fn remove_recovery(&mut self) {
+        self.flush_autosave();
+        super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
+        self.autosave.reset();
+    }
+
+    /// Before the editor exits: waits for autosaves being written, and removes the recovery file
+    /// where nothing is unsaved (a quit after "Don't save" removed it already).
+    pub fn before_exit(&mut self) {
+        self.flush_autosave();
+        if !self.doc.is_dirty() {
+            self.remove_recovery();
+        }
     }
 
     /// Waits for autosaves being written (before exiting, and in tests).

@@ -220,6 +220,7 @@ impl ApplicationHandler for Handler {
             state.window.request_redraw();
         }
         if self.app.state.quit {
+            self.app.state.before_exit();
             event_loop.exit();
         }
     }

@@ -319,6 +319,28 @@ impl BufRead for TextReader<'_, '_> {
             Self::Stream(r) => r.at += amount,
         }
     }
+
+    /// tobj reads its text line by line (`BufRead::lines`). Checked one line at a time, as
+    /// `read_line` does by default, the UTF-8 check and its call cost about 8 % of the parse on
+    /// small files; a text in memory is checked a stretch of lines at a time instead, and each
+    /// line is copied from it as it is.
+    fn read_line(&mut self, line: &mut String) -> std::io::Result<usize> {
+        match self {
+            Self::Memory(r) => r.read_line(line),
+            Self::Stream(r) => r.read_line(line),
+        }
+    }
+}
+
+/// `BufRead::read_line` as the standard library does it: the bytes up to and with the next
+/// line end, appended to `line` if they are UTF-8 (else an error, and `line` is left as it was).
+fn read_line_checked(reader: &mut impl BufRead, line: &mut String) -> std::io::Result<usize> {
+    let mut bytes = Vec::new();
+    let read = reader.read_until(b'\n', &mut bytes)?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "stream did not contain valid UTF-8"))?;
+    line.push_str(&text);
+    Ok(read)
 }
 
 /// How far the parse has come, reported to the import's progress.
@@ -347,9 +369,16 @@ pub(super) struct MemoryReader<'a, 'p> {
     at: usize,
     next_report: usize,
     progress: ParseProgress<'p>,
+    /// The lines from `checked_from` on, known to be UTF-8 (they end with a line end or the
+    /// text's end).
+    checked: &'a str,
+    checked_from: usize,
+    /// Lines before this are read as `read_line` reads them by default: a stretch here is not
+    /// UTF-8, and the line that is not is where the parse fails.
+    unchecked_until: usize,
 }
 
-impl MemoryReader<'_, '_> {
+impl<'a> MemoryReader<'a, '_> {
     #[inline]
     fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
         if self.at >= self.next_report {
@@ -358,13 +387,104 @@ impl MemoryReader<'_, '_> {
         }
         Ok(&self.text[self.at.min(self.text.len())..])
     }
+
+    /// The next line (with its line end) appended to `line`, from a stretch of lines checked as
+    /// UTF-8 at once.
+    fn read_line(&mut self, line: &mut String) -> std::io::Result<usize> {
+        let checked_to = self.checked_from + self.checked.len();
+        if self.at < self.checked_from || self.at >= checked_to {
+            if self.at >= self.text.len() {
+                self.fill_buf()?;
+                return Ok(0);
+            }
+            if self.at < self.unchecked_until || !self.check_from_here() {
+                return read_line_checked(self, line);
+            }
+        }
+        if self.at >= self.next_report {
+            self.progress.report(self.at as u64)?;
+            self.next_report = self.at + REPORT_BYTES;
+        }
+        // `at` is at a line's start, so at a character's; a reader moved otherwise reads on as
+        // by default.
+        let Some(rest) = self.checked.get(self.at - self.checked_from..) else {
+            return read_line_checked(self, line);
+        };
+        let len = memchr::memchr(b'\n', rest.as_bytes()).map_or(rest.len(), |end| end + 1);
+        line.push_str(&rest[..len]);
+        self.at += len;
+        Ok(len)
+    }
+
+    /// Checks the lines of about [`CHECKED_BYTES`] from the current one on; `false` where they
+    /// are not UTF-8.
+    fn check_from_here(&mut self) -> bool {
+        let text: &'a [u8] = self.text;
+        let start = self.at;
+        let mut end = (start + CHECKED_BYTES).min(text.len());
+        end = memchr::memchr(b'\n', &text[end..]).map_or(text.len(), |at| end + at + 1);
+        if let Ok(checked) = std::str::from_utf8(&text[start..end]) {
+            (self.checked, self.checked_from) = (checked, start);
+            true
+        } else {
+            self.unchecked_until = end;
+            false
+        }
+    }
+}
+
+impl std::io::Read for MemoryReader<'_, '_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let available = self.fill_buf()?;
+        let n = available.len().min(out.len());
+        out[..n].copy_from_slice(&available[..n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+impl BufRead for MemoryReader<'_, '_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        MemoryReader::fill_buf(self)
+    }
+
+    fn consume(&mut self, amount: usize) {
+        self.at += amount;
+    }
+}
+
+/// Bytes of lines checked as UTF-8 at once by [`MemoryReader::read_line`].
+const CHECKED_BYTES: usize = 64 << 10;
+
+/// A block of the text from the reading thread.
+enum Block {
+    /// Whole lines, checked as UTF-8 on the reading thread: the parse copies them as they are.
+    Lines(String),
+    /// Bytes the parse checks line by line (not UTF-8, or a part of one long line).
+    Bytes(Vec<u8>),
+}
+
+impl Block {
+    fn bytes(&self) -> &[u8] {
+        match self {
+            Self::Lines(text) => text.as_bytes(),
+            Self::Bytes(bytes) => bytes,
+        }
+    }
+
+    fn into_bytes(self) -> Vec<u8> {
+        match self {
+            Self::Lines(text) => text.into_bytes(),
+            Self::Bytes(bytes) => bytes,
+        }
+    }
 }
 
 /// Blocks of whole lines from the reading thread, in the order read.
 pub(super) struct StreamReader<'p> {
-    blocks: mpsc::Receiver<std::io::Result<Vec<u8>>>,
+    blocks: mpsc::Receiver<std::io::Result<Block>>,
     spare: mpsc::Sender<Vec<u8>>,
-    current: Vec<u8>,
+    current: Block,
     at: usize,
     consumed: u64,
     progress: ParseProgress<'p>,
@@ -372,9 +492,9 @@ pub(super) struct StreamReader<'p> {
 
 impl StreamReader<'_> {
     fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        if self.at >= self.current.len() {
-            self.consumed += self.current.len() as u64;
-            let _ = self.spare.send(std::mem::take(&mut self.current));
+        if self.at >= self.current.bytes().len() {
+            self.consumed += self.current.bytes().len() as u64;
+            let _ = self.spare.send(std::mem::replace(&mut self.current, Block::Bytes(Vec::new())).into_bytes());
             self.at = 0;
             self.progress.report(self.consumed)?;
             match self.blocks.recv() {
@@ -384,7 +504,45 @@ impl StreamReader<'_> {
                 Err(mpsc::RecvError) => {}
             }
         }
-        Ok(&self.current[self.at..])
+        Ok(&self.current.bytes()[self.at..])
+    }
+
+    /// The next line appended to `line`: copied from a block of checked lines, else read and
+    /// checked as `read_line` does by default.
+    fn read_line(&mut self, line: &mut String) -> std::io::Result<usize> {
+        if self.at >= self.current.bytes().len() {
+            self.fill_buf()?;
+        }
+        // `at` is at a line's start (so at a character's) in a block of whole lines.
+        let rest = match &self.current {
+            Block::Lines(text) => text.get(self.at..).filter(|rest| !rest.is_empty()),
+            Block::Bytes(_) => None,
+        };
+        let Some(rest) = rest else { return read_line_checked(self, line) };
+        let len = memchr::memchr(b'\n', rest.as_bytes()).map_or(rest.len(), |end| end + 1);
+        line.push_str(&rest[..len]);
+        self.at += len;
+        Ok(len)
+    }
+}
+
+impl std::io::Read for StreamReader<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let available = StreamReader::fill_buf(self)?;
+        let n = available.len().min(out.len());
+        out[..n].copy_from_slice(&available[..n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+impl BufRead for StreamReader<'_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        StreamReader::fill_buf(self)
+    }
+
+    fn consume(&mut self, amount: usize) {
+        self.at += amount;
     }
 }
 
@@ -450,7 +608,15 @@ fn memory_reader<'a, 'p>(
     fractions: (f32, f32),
 ) -> TextReader<'a, 'p> {
     let progress = ParseProgress { path, progress, total: text.len() as u64, fractions };
-    TextReader::Memory(MemoryReader { text, at: 0, next_report: 0, progress })
+    TextReader::Memory(MemoryReader {
+        text,
+        at: 0,
+        next_report: 0,
+        progress,
+        checked: "",
+        checked_from: 0,
+        unchecked_until: 0,
+    })
 }
 
 /// The parse fed by the reading thread, which scans each block before handing it on.
@@ -480,7 +646,7 @@ fn stream<T>(
         let mut reader = TextReader::Stream(StreamReader {
             blocks: block_rx,
             spare: spare_tx,
-            current: Vec::new(),
+            current: Block::Bytes(Vec::new()),
             at: 0,
             consumed: 0,
             progress,
@@ -497,7 +663,7 @@ fn stream<T>(
 /// returns the scan.
 fn read_blocks(
     file: std::fs::File,
-    blocks: &mpsc::SyncSender<std::io::Result<Vec<u8>>>,
+    blocks: &mpsc::SyncSender<std::io::Result<Block>>,
     spare: &mpsc::Receiver<Vec<u8>>,
 ) -> std::io::Result<Scan> {
     let mut scan = Scan::default();
@@ -534,7 +700,13 @@ fn read_blocks(
             return Ok(scan);
         }
         scan.block(&buffer);
-        if blocks.send(Ok(buffer)).is_err() || eof {
+        // Checked here, beside the parse, so the parse need not check each line.
+        let block = if buffer.ends_with(b"\n") || eof {
+            String::from_utf8(buffer).map_or_else(|e| Block::Bytes(e.into_bytes()), Block::Lines)
+        } else {
+            Block::Bytes(buffer)
+        };
+        if blocks.send(Ok(block)).is_err() || eof {
             return Ok(scan);
         }
         block_bytes = (block_bytes * 2).min(BLOCK_BYTES);
@@ -547,6 +719,65 @@ mod tests {
 
     fn scan_all(text: &str) -> Scan {
         Scan::of(text.as_bytes())
+    }
+
+    /// The lines `BufRead::lines` gives, as text or as the kind of error.
+    fn lines_of(reader: impl BufRead) -> Vec<Result<String, std::io::ErrorKind>> {
+        reader.lines().map(|line| line.map_err(|e| e.kind())).collect()
+    }
+
+    #[test]
+    fn a_text_in_memory_gives_the_lines_the_standard_reader_gives() {
+        let progress = Progress::default();
+        // A character of three bytes across the end of the first checked stretch, a line that
+        // is not UTF-8 past it (only its stretch is read line by line), line ends of both kinds,
+        // and no line end at the end.
+        let mut long = "v 1 2 3\r\n".repeat(CHECKED_BYTES / 9);
+        while long.len() < CHECKED_BYTES - 1 {
+            long.push('#');
+        }
+        long.push_str("\u{20ac} tail\n");
+        let mut bad = long.clone().into_bytes();
+        bad.extend_from_slice(b"f 1 2 \xff3\n");
+        bad.extend_from_slice("v 0 0 0\n".repeat(CHECKED_BYTES / 4).as_bytes());
+        bad.extend_from_slice("# \u{e9}\nv 1 1 1".as_bytes());
+        let texts: [&[u8]; 6] = [b"", b"\n", b"v 1 2 3", b"\xc3\n\n", long.as_bytes(), &bad];
+        for text in texts {
+            let mut reader = memory_reader(text, Path::new("t.obj"), &progress, (0.0, 1.0));
+            assert_eq!(
+                lines_of(&mut reader),
+                lines_of(std::io::Cursor::new(text)),
+                "{:?}",
+                &text[..text.len().min(20)]
+            );
+        }
+    }
+
+    #[test]
+    fn a_streamed_file_gives_the_lines_the_standard_reader_gives() {
+        // Past a whole read, so it streams: a first line longer than the first blocks (so blocks
+        // end inside it, one inside a character), a line that is not UTF-8, and a last line
+        // with no line end.
+        let mut text = "# ".repeat(40_000).into_bytes();
+        text.extend_from_slice("\u{20ac}".repeat(20_000).as_bytes());
+        text.extend_from_slice(b"\n");
+        text.extend_from_slice("v 1 2 3\r\n".repeat(150_000).as_bytes());
+        text.extend_from_slice(b"# \xe9t\xe9\n");
+        text.extend_from_slice("f 1 2 3\n".repeat(100_000).as_bytes());
+        text.extend_from_slice(b"v 0 0 0");
+        assert!(text.len() as u64 > WHOLE_FILE_BYTES);
+        let dir = std::env::temp_dir().join(format!("lantern-obj-stream-lines-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("long.obj");
+        std::fs::write(&file, &text).unwrap();
+        let progress = Progress::default();
+        let (lines, scan) =
+            parse_scanned(Path::new("x.obj"), Source::File(&file), &progress, (0.0, 1.0), |reader| lines_of(reader));
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(scan.unwrap().faces, 100_000);
+        let expected = lines_of(std::io::Cursor::new(&text));
+        assert_eq!(lines.len(), expected.len());
+        assert!(lines == expected, "the streamed lines differ from the standard reader's");
     }
 
     #[test]

@@ -317,10 +317,14 @@ fn a_model_imports_while_the_window_keeps_answering() {
     xdotool(&["mousemove", &fx.to_string(), &fy.to_string()]);
     std::thread::sleep(Duration::from_millis(80));
     xdotool(&["click", "1"]);
-    std::thread::sleep(Duration::from_millis(200));
-    let during = screenshot("import-3-menu-during-import", rect);
+    // Polled, not slept on: with the whole suite beside it, a frame can take much longer than
+    // the 200 ms this once waited.
     let menu_area = (0, 20, 220, 200);
-    assert!(changed_pixels(&idle, &during, menu_area) > 2000, "the File menu opened while the model was importing");
+    let mut during = RgbImage::new(1, 1);
+    wait_for("the File menu, opened while the model imports", Duration::from_secs(30), || {
+        during = screenshot("import-3-menu-during-import", rect);
+        changed_pixels(&idle, &during, menu_area) > 2000
+    });
     let progress_area = (rect.2 / 2 - 200, rect.3 - 200, 400, 170);
     let importing = changed_pixels(&idle, &during, progress_area) > 1500;
     let after = started.elapsed().as_secs_f64();

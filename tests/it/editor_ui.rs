@@ -313,6 +313,74 @@ fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn a_recovery_file_goes_once_the_scene_is_back_at_what_was_saved() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("recovery-stale");
+    let path = dir.join("scene.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let config = dir.join("config");
+    let recovery_file = lantern::editor::autosave::recovery_path(&config, Some(&path));
+    let mut harness = editor(EditorApp::new(Document::open(&path).unwrap(), config.clone()), &gpu);
+    harness.run();
+    let ctx = harness.ctx.clone();
+    let autosaved_edit = |harness: &mut Harness<'_, EditorApp>| {
+        harness.get_by_label("Create").click();
+        harness.run();
+        harness.get_by_label("Arrow").click();
+        harness.run();
+        let later = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        harness.state_mut().state.autosave_tick(&ctx, std::time::Instant::now());
+        harness.state_mut().state.autosave_tick(&ctx, later);
+        harness.state_mut().state.flush_autosave();
+        assert!(recovery_file.exists(), "the edit was autosaved");
+    };
+
+    // Undone back to the saved scene: nothing is left to recover.
+    autosaved_edit(&mut harness);
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run();
+    assert!(!harness.state().title().contains('*'), "back at the saved scene");
+    harness.state_mut().state.autosave_tick(&ctx, std::time::Instant::now());
+    assert!(!recovery_file.exists(), "a recovery file of a scene with nothing unsaved is removed");
+
+    // Undone, then quit at once (no frame in between): the quit removes it.
+    autosaved_edit(&mut harness);
+    harness.state_mut().state.undo();
+    harness.state_mut().state.before_exit();
+    assert!(!recovery_file.exists(), "a clean quit leaves no recovery file");
+
+    // Quit with the edit unsaved: the recovery file stays for the next start.
+    harness.state_mut().state.redo();
+    harness.state_mut().state.autosave_tick(&ctx, std::time::Instant::now() + std::time::Duration::from_secs(10));
+    harness.state_mut().state.before_exit();
+    assert!(recovery_file.exists(), "unsaved edits stay recoverable");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_file_dialog_keeps_its_size_while_it_is_open() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("dialog-size");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::I);
+    harness.run();
+    // The dialog's buttons sit at its lower right: they move if it grows. (In the real window
+    // the resizable dialog grew by a few pixels a second; this harness's frames did not show it,
+    // so this holds the fixed size, and the walkthrough in docs/editor.md saw the growth.)
+    let cancel = |harness: &Harness<'_, EditorApp>| harness.get_by_label("\u{1f6ab} Cancel").rect();
+    let first = cancel(&harness);
+    for i in 0..120 {
+        // The pointer over the file list, as a user reading it.
+        harness.event(egui::Event::PointerMoved(first.center() - egui::vec2(200.0 + i as f32, 100.0)));
+        harness.step();
+    }
+    assert_eq!(cancel(&harness), first, "the dialog kept its size over 120 frames");
+    assert!(first.max.x <= 1280.0 && first.max.y <= 1100.0, "inside the window: {first:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Types `keys` one character per frame, as a person types (each keystroke is its own frame).
 fn type_slowly(harness: &mut Harness<'_, EditorApp>, label: &str, keys: &str) {
     harness.get_by_role_and_label(Role::SpinButton, label).click();
