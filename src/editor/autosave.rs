@@ -1,7 +1,8 @@
 //! Autosave and recovery: unsaved edits are written to a recovery file after a few seconds of
 //! idle time, and the next start offers them back. Recovery files live in the settings folder
 //! (`<settings>/recovery/`), one per scene file (and one for untitled scenes), written
-//! atomically; saving, or choosing not to save, removes them.
+//! atomically; saving, choosing not to save, going back to the saved state and quitting with
+//! nothing unsaved remove them.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;

@@ -322,8 +322,8 @@ impl BufRead for TextReader<'_, '_> {
 
     /// tobj reads its text line by line (`BufRead::lines`). Checked one line at a time, as
     /// `read_line` does by default, the UTF-8 check and its call cost about 8 % of the parse on
-    /// small files; a text in memory is checked a stretch of lines at a time instead, and each
-    /// line is copied from it as it is.
+    /// small files. Instead a text in memory is checked a stretch of lines at a time, a streamed
+    /// block on the reading thread, and each line is copied from what was checked.
     fn read_line(&mut self, line: &mut String) -> std::io::Result<usize> {
         match self {
             Self::Memory(r) => r.read_line(line),
