@@ -83,7 +83,7 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
     let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
 
-    let (triangles, triangle_groups, cuts) = triangulate_faces(&mesh, face_groups);
+    let (triangles, triangle_groups, cuts, listed_normals) = triangulate_faces(&mesh, face_groups, !has_file_normals);
     findings.cuts = cuts;
     let position_count = mesh.positions.len() / 3;
     let mut view = MeshView {
@@ -107,7 +107,8 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
     // Face normals, for smooth normals and flat faces where the file has none.
     if !has_file_normals {
-        view.face_normals = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
+        view.face_normals =
+            listed_normals.unwrap_or_else(|| (0..triangles.len()).map(|t| view.triangle_normal(t)).collect());
     }
     let smooth = if has_file_normals {
         SmoothNormals::None
@@ -452,23 +453,31 @@ enum Cut {
 }
 
 /// The faces of `mesh` in triangles, each triangle's smoothing group (`None` when all are
-/// smooth), and how many faces were not cut by ear clipping.
-fn triangulate_faces(mesh: &tobj::Mesh, face_groups: Option<&[u32]>) -> (Triangles, Option<Vec<u32>>, Cuts) {
+/// smooth), how many faces were not cut by ear clipping, and with `want_normals` each listed
+/// triangle's normal as [`MeshView::triangle_normal`] computes it (while its corners are at hand).
+fn triangulate_faces(
+    mesh: &tobj::Mesh,
+    face_groups: Option<&[u32]>,
+    want_normals: bool,
+) -> (Triangles, Option<Vec<u32>>, Cuts, Option<Vec<Vec3>>) {
     if mesh.face_arities.is_empty() {
         // tobj leaves the arities out when every face is a triangle.
-        return (Triangles::Corners(mesh.indices.len() / 3), face_groups.map(<[u32]>::to_vec), Cuts::default());
+        let triangles = Triangles::Corners(mesh.indices.len() / 3);
+        return (triangles, face_groups.map(<[u32]>::to_vec), Cuts::default(), None);
     }
     let position = |i: u32| Vec3::from_slice(&mesh.positions[3 * i as usize..3 * i as usize + 3]);
     let estimate = mesh.indices.len().saturating_sub(2 * mesh.face_arities.len());
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(estimate);
     let mut triangle_groups: Vec<u32> = Vec::with_capacity(if face_groups.is_some() { estimate } else { 0 });
+    let mut normals: Vec<Vec3> = Vec::with_capacity(if want_normals { estimate } else { 0 });
     let mut polygon = Polygon::default();
     let mut start = 0usize;
     let mut cuts = Cuts::default();
     for (face, &arity) in mesh.face_arities.iter().enumerate() {
         let arity = arity as usize;
         let first = triangles.len();
-        match polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles) {
+        let normals = want_normals.then_some(&mut normals);
+        match polygon.triangulate(start, arity, |k| position(mesh.indices[k]), &mut triangles, normals) {
             Cut::Clipped => {}
             Cut::Fan => cuts.fans += 1,
             Cut::LargeFan => cuts.large += 1,
@@ -478,7 +487,7 @@ fn triangulate_faces(mesh: &tobj::Mesh, face_groups: Option<&[u32]>) -> (Triangl
         }
         start += arity;
     }
-    (Triangles::Listed(triangles), face_groups.map(|_| triangle_groups), cuts)
+    (Triangles::Listed(triangles), face_groups.map(|_| triangle_groups), cuts, want_normals.then_some(normals))
 }
 
 /// Triangulates one face, reusing buffers between faces.
@@ -490,8 +499,49 @@ struct Polygon {
 
 impl Polygon {
     /// Appends the triangles of the face whose corners are `start..start + arity` (as corner
-    /// indices), and says how it was cut.
+    /// indices), and their normals to `normals` if given; says how it was cut.
     fn triangulate(
+        &mut self,
+        start: usize,
+        arity: usize,
+        position: impl Fn(usize) -> Vec3,
+        out: &mut Vec<[u32; 3]>,
+        normals: Option<&mut Vec<Vec3>>,
+    ) -> Cut {
+        let first = out.len();
+        if arity == 4 {
+            // A quad is cut along the diagonal whose two triangles both face the quad's way; for
+            // a concave quad only the diagonal through its reflex corner does. The normals are
+            // those of the triangles as listed, `(b - a) x (c - a)` for `[a, b, c]`.
+            let [a, b, c, d] = [0, 1, 2, 3].map(|i| position(start + i));
+            let normal = (c - a).cross(d - b);
+            let (abc, acd) = ((b - a).cross(c - a), (c - a).cross(d - a));
+            let corner = |i: usize| (start + i) as u32;
+            if abc.dot(normal) > 0.0 && acd.dot(normal) > 0.0 {
+                out.extend([[corner(0), corner(1), corner(2)], [corner(0), corner(2), corner(3)]]);
+                if let Some(normals) = normals {
+                    normals.extend([abc, acd]);
+                }
+            } else {
+                out.extend([[corner(1), corner(2), corner(3)], [corner(1), corner(3), corner(0)]]);
+                if let Some(normals) = normals {
+                    normals.extend([(c - b).cross(d - b), (d - b).cross(a - b)]);
+                }
+            }
+            return Cut::Clipped;
+        }
+        let cut = self.triangulate_other(start, arity, &position, out);
+        if let Some(normals) = normals {
+            normals.extend(out[first..].iter().map(|t| {
+                let [a, b, c] = t.map(|k| position(k as usize));
+                (b - a).cross(c - a)
+            }));
+        }
+        cut
+    }
+
+    /// [`Polygon::triangulate`] for faces other than quads.
+    fn triangulate_other(
         &mut self,
         start: usize,
         arity: usize,
@@ -504,19 +554,6 @@ impl Polygon {
             0..=2 => Cut::Clipped,
             3 => {
                 out.push([corner(0), corner(1), corner(2)]);
-                Cut::Clipped
-            }
-            4 => {
-                // A quad is cut along the diagonal whose two triangles both face the quad's
-                // way; for a concave quad only the diagonal through its reflex corner does.
-                let [a, b, c, d] = [0, 1, 2, 3].map(|i| position(start + i));
-                let normal = (c - a).cross(d - b);
-                let first = (b - a).cross(c - a).dot(normal) > 0.0 && (c - a).cross(d - a).dot(normal) > 0.0;
-                if first {
-                    out.extend([[corner(0), corner(1), corner(2)], [corner(0), corner(2), corner(3)]]);
-                } else {
-                    out.extend([[corner(1), corner(2), corner(3)], [corner(1), corner(3), corner(0)]]);
-                }
                 Cut::Clipped
             }
             _ if arity > MAX_EAR_CLIPPED_CORNERS => {
@@ -551,7 +588,7 @@ mod tests {
     /// `mesh` (textured, smooth, one group) built through the general path, vertices split per
     /// position and texture coordinate.
     fn split_smooth(mesh: &tobj::Mesh) -> MeshData {
-        let (triangles, groups, _) = triangulate_faces(mesh, None);
+        let (triangles, groups, _, _) = triangulate_faces(mesh, None, false);
         let mut view = MeshView {
             mesh,
             triangles: &triangles,
@@ -566,6 +603,31 @@ mod tests {
             (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
         let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
         view.split_vertices(&smooth, &weld).0
+    }
+
+    #[test]
+    fn the_normals_made_while_cutting_faces_are_the_listed_triangles_normals() {
+        // Quads cut along either diagonal (a convex one, one concave at each end of the first
+        // diagonal), a pentagon and a triangle.
+        let text = "v 0 0 0\nv 2 0 0\nv 2 2 0.5\nv 0 2 0\nv 0.8 0.8 0\nv 1.2 1.2 0\nv 3 1 1\n\
+                    f 1 2 3 4\nf 1 2 5 4\nf 2 3 4 6\nf 1 2 7 3 4\nf 1 2 3\n";
+        let mesh = parse(text);
+        let (triangles, _, _, normals) = triangulate_faces(&mesh, None, true);
+        let view = MeshView {
+            mesh: &mesh,
+            triangles: &triangles,
+            groups: None,
+            has_uvs: false,
+            has_file_normals: false,
+            face_normals: Vec::new(),
+        };
+        let Triangles::Listed(list) = &triangles else { panic!("faces other than triangles are listed") };
+        assert!(list.contains(&[9, 10, 11]), "the third quad is cut along its second diagonal: {list:?}");
+        let normals = normals.expect("asked for");
+        assert_eq!(normals.len(), triangles.len());
+        let listed: Vec<Vec3> = (0..triangles.len()).map(|t| view.triangle_normal(t)).collect();
+        assert_eq!(normals, listed, "bit for bit");
+        assert!(triangulate_faces(&mesh, None, false).3.is_none());
     }
 
     /// Each index's position, normal and texture coordinate, in order.
