@@ -295,11 +295,7 @@ pub(super) enum TextReader<'a, 'p> {
 
 impl std::io::Read for TextReader<'_, '_> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        let available = self.fill_buf()?;
-        let n = available.len().min(out.len());
-        out[..n].copy_from_slice(&available[..n]);
-        self.consume(n);
-        Ok(n)
+        read_buffered(self, out)
     }
 }
 
@@ -330,6 +326,15 @@ impl BufRead for TextReader<'_, '_> {
             Self::Stream(r) => r.read_line(line),
         }
     }
+}
+
+/// `Read::read` of a reader that keeps its own buffer: what `fill_buf` has, as far as `out` holds.
+fn read_buffered(reader: &mut impl BufRead, out: &mut [u8]) -> std::io::Result<usize> {
+    let available = reader.fill_buf()?;
+    let n = available.len().min(out.len());
+    out[..n].copy_from_slice(&available[..n]);
+    reader.consume(n);
+    Ok(n)
 }
 
 /// `BufRead::read_line` as the standard library does it: the bytes up to and with the next
@@ -435,11 +440,7 @@ impl<'a> MemoryReader<'a, '_> {
 
 impl std::io::Read for MemoryReader<'_, '_> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        let available = self.fill_buf()?;
-        let n = available.len().min(out.len());
-        out[..n].copy_from_slice(&available[..n]);
-        self.at += n;
-        Ok(n)
+        read_buffered(self, out)
     }
 }
 
@@ -528,11 +529,7 @@ impl StreamReader<'_> {
 
 impl std::io::Read for StreamReader<'_> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        let available = StreamReader::fill_buf(self)?;
-        let n = available.len().min(out.len());
-        out[..n].copy_from_slice(&available[..n]);
-        self.at += n;
-        Ok(n)
+        read_buffered(self, out)
     }
 }
 
