@@ -1,7 +1,7 @@
 //! Small OBJ files' import against tobj's parse alone, alternated in one process: each round
 //! parses the file with tobj (the options Lantern's importer uses) and then imports it with
-//! Lantern, and the medians of each are compared. Alternating keeps the ratio honest on a machine
-//! whose speed drifts during a run, which criterion's one-after-the-other groups do not.
+//! Lantern; the figure is the median of the rounds' ratios. Alternating keeps the ratio honest on
+//! a machine whose speed drifts during a run, which criterion's one-after-the-other groups do not.
 //!
 //! `cargo run --release --example obj_import_alternated -- [--rounds N] FILE.obj ...`
 
@@ -42,8 +42,11 @@ fn main() {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         };
-        let (parse, import) = (median(parse_ms), median(import_ms));
+        // Each round's ratio compares two runs a few milliseconds apart, so the machine's drift
+        // between rounds cancels; their median is the figure.
+        let ratios: Vec<f64> = import_ms.iter().zip(&parse_ms).map(|(i, p)| i / p).collect();
+        let (parse, import, ratio) = (median(parse_ms), median(import_ms), median(ratios));
         let name = path.file_name().map_or(file.clone(), |n| n.to_string_lossy().into_owned());
-        println!("| {name} | {parse:.3} ms | {import:.3} ms | {:.3} |", import / parse);
+        println!("| {name} | {parse:.3} ms | {import:.3} ms | {ratio:.3} |");
     }
 }
