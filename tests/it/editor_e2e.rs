@@ -25,8 +25,17 @@ fn have_display() -> bool {
     if !ok {
         assert!(std::env::var_os("CI").is_none(), "CI must provide a display (Xvfb), xdotool and ImageMagick");
         eprintln!("\n!!! SKIPPING WINDOW TEST: no DISPLAY, xdotool or ImageMagick `import` on this machine.\n");
+        return false;
     }
-    ok
+    // A DISPLAY that names no running server is a broken machine, not a missing display.
+    let answers = Command::new("xdotool").arg("getdisplaygeometry").output().unwrap();
+    assert!(
+        answers.status.success(),
+        "DISPLAY={} does not answer: {}",
+        std::env::var("DISPLAY").unwrap_or_default(),
+        String::from_utf8_lossy(&answers.stderr).trim()
+    );
+    true
 }
 
 /// One window test at a time: they share the display, its focus and its pointer.
@@ -38,12 +47,32 @@ fn xdotool(args: &[&str]) -> String {
 }
 
 /// Kills the editor when the test ends, however it ends.
-struct Editor(Child);
+struct Editor {
+    child: Child,
+    /// Where the editor's stderr goes, for a failure to quote.
+    stderr_path: PathBuf,
+}
+
+impl Editor {
+    /// What a failure says of the editor: whether it is still running, and the end of its stderr.
+    fn describe(&mut self) -> String {
+        let state = match self.child.try_wait() {
+            Ok(Some(status)) => format!("the editor exited ({status})"),
+            Ok(None) => "the editor is still running".to_owned(),
+            Err(e) => format!("the editor's state is unknown ({e})"),
+        };
+        let stderr = std::fs::read_to_string(&self.stderr_path).unwrap_or_default();
+        let tail: Vec<&str> = stderr.lines().rev().take(30).collect();
+        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        let windows = xdotool(&["search", "--name", "."]).lines().count();
+        format!("{state}; {windows} windows on the display; its stderr ends:\n{}", tail.join("\n"))
+    }
+}
 
 impl Drop for Editor {
     fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
 
@@ -134,17 +163,18 @@ fn cube_y(path: &Path) -> f64 {
 /// Starts the editor on `scene` with settings in `config`, waits for its window and focuses it;
 /// returns the process (killed when dropped), the window id and its rectangle on screen.
 fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32, u32)) {
+    let stderr_path = scene.with_extension("editor-stderr.txt");
     let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
         .arg(scene)
         .env("LANTERN_CONFIG_DIR", config)
         .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
+        .stderr(std::fs::File::create(&stderr_path).unwrap())
         .spawn()
         .unwrap();
-    let editor = Editor(child);
+    let mut editor = Editor { child, stderr_path };
     let title = format!("{} - Lantern", scene.file_name().unwrap().to_string_lossy());
     let mut window = String::new();
-    wait_for("the editor window", Duration::from_mins(5), || {
+    wait_for(&mut editor, &format!("a window titled {title:?}"), Duration::from_mins(5), || {
         xdotool(&["search", "--name", &title]).lines().next().unwrap_or("").clone_into(&mut window);
         !window.is_empty()
     });
@@ -157,13 +187,20 @@ fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32,
     (editor, window, rect)
 }
 
-/// Polls `check` until it holds; fails after `timeout`. The limits are for liveness, not speed:
-/// with the whole suite on CI's two cores (and lavapipe's threads beside it), the editor's window
-/// once took more than a minute to appear.
-fn wait_for(what: &str, timeout: Duration, mut check: impl FnMut() -> bool) {
+/// Polls `check` until it holds; fails after `timeout`, or as soon as the editor exits, with
+/// what the editor printed. The limits are for liveness, not speed: with the whole suite on CI's
+/// two cores (and lavapipe's threads beside it), the editor's window once took more than a
+/// minute to appear.
+fn wait_for(editor: &mut Editor, what: &str, timeout: Duration, mut check: impl FnMut() -> bool) {
     let start = Instant::now();
     while !check() {
-        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
+        let exited = matches!(editor.child.try_wait(), Ok(Some(_)));
+        assert!(
+            !exited && start.elapsed() < timeout,
+            "gave up waiting for {what} after {:.0} s: {}",
+            start.elapsed().as_secs_f64(),
+            editor.describe()
+        );
         std::thread::sleep(Duration::from_millis(250));
     }
 }
@@ -181,12 +218,12 @@ fn click_drag_undo_and_save_in_the_real_window() {
     std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
     let start_y = cube_y(&scene);
 
-    let (_editor, window, rect) = start_editor(&scene, &dir.join("config"));
+    let (mut editor, window, rect) = start_editor(&scene, &dir.join("config"));
     let to_screen = |(x, y): (f64, f64)| (rect.0 + x.round() as i32, rect.1 + y.round() as i32);
 
     // The default scene, with its light meshes.
     let mut shot = RgbImage::new(1, 1);
-    wait_for("the viewport's first frame", Duration::from_mins(5), || {
+    wait_for(&mut editor, "the viewport's first frame", Duration::from_mins(5), || {
         shot = screenshot("1-start", rect);
         cube_pixels(&shot).0 > 500
     });
@@ -199,7 +236,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
     // Click the cube: it is selected (its box and the gizmo appear).
     let (x, y) = to_screen(cube_centre);
     xdotool(&["mousemove", &x.to_string(), &y.to_string(), "click", "1"]);
-    wait_for("the selection highlight", Duration::from_secs(30), || {
+    wait_for(&mut editor, "the selection highlight", Duration::from_secs(30), || {
         shot = screenshot("2-selected", rect);
         find(&shot, is_highlight).0 > 50 && find(&shot, is_gizmo_y).0 > 20
     });
@@ -225,14 +262,14 @@ fn click_drag_undo_and_save_in_the_real_window() {
 
     xdotool(&["windowfocus", "--sync", &window]);
     xdotool(&["key", "ctrl+s"]);
-    wait_for("the save after the drag", Duration::from_secs(30), || cube_y(&scene) > start_y + 0.1);
+    wait_for(&mut editor, "the save after the drag", Duration::from_secs(30), || cube_y(&scene) > start_y + 0.1);
     let moved_y = cube_y(&scene);
 
     // Undo, save: the file is back where it started.
     xdotool(&["key", "ctrl+z"]);
     std::thread::sleep(Duration::from_millis(500));
     xdotool(&["key", "ctrl+s"]);
-    wait_for("the save after undo", Duration::from_secs(30), || cube_y(&scene) == start_y);
+    wait_for(&mut editor, "the save after undo", Duration::from_secs(30), || cube_y(&scene) == start_y);
     let back = screenshot("4-undone", rect);
     let (_, back_centre) = cube_pixels(&back);
     // Still selected, so compared with the selected picture (the gizmo covers part of it).
@@ -299,9 +336,9 @@ fn a_model_imports_while_the_window_keeps_answering() {
         format!("(layout: \"default\", recent: [], last_import_dir: Some({:?}))", models.display().to_string());
     std::fs::write(dir.join("config/editor.ron"), settings).unwrap();
 
-    let (_editor, window, rect) = start_editor(&scene, &dir.join("config"));
+    let (mut editor, window, rect) = start_editor(&scene, &dir.join("config"));
     let mut idle = RgbImage::new(1, 1);
-    wait_for("the viewport's first frame", Duration::from_mins(5), || {
+    wait_for(&mut editor, "the viewport's first frame", Duration::from_mins(5), || {
         idle = screenshot("import-1-start", rect);
         cube_pixels(&idle).0 > 500
     });
@@ -321,7 +358,7 @@ fn a_model_imports_while_the_window_keeps_answering() {
     // the 200 ms this once waited.
     let menu_area = (0, 20, 220, 200);
     let mut during = RgbImage::new(1, 1);
-    wait_for("the File menu, opened while the model imports", Duration::from_secs(30), || {
+    wait_for(&mut editor, "the File menu, opened while the model imports", Duration::from_secs(30), || {
         during = screenshot("import-3-menu-during-import", rect);
         changed_pixels(&idle, &during, menu_area) > 2000
     });
@@ -336,12 +373,12 @@ fn a_model_imports_while_the_window_keeps_answering() {
     let has_model = |path: &Path| std::fs::read_to_string(path).unwrap().contains("big-grid.obj");
     let mut done = RgbImage::new(1, 1);
     xdotool(&["windowfocus", "--sync", &window]);
-    wait_for("the imported model, saved", Duration::from_mins(2), || {
+    wait_for(&mut editor, "the imported model, saved", Duration::from_mins(2), || {
         xdotool(&["key", "ctrl+s"]);
         std::thread::sleep(Duration::from_millis(300));
         has_model(&scene)
     });
-    wait_for("the imported model on screen", Duration::from_secs(30), || {
+    wait_for(&mut editor, "the imported model on screen", Duration::from_secs(30), || {
         done = screenshot("import-4-imported", rect);
         // Selected (the gizmo is on it) and framed, and the outliner has its row.
         find(&done, is_gizmo_y).0 > 20 && changed_pixels(&idle, &done, (rect.2 - 330, 240, 320, 30)) > 100
@@ -349,7 +386,7 @@ fn a_model_imports_while_the_window_keeps_answering() {
     xdotool(&["key", "ctrl+z"]);
     std::thread::sleep(Duration::from_millis(400));
     xdotool(&["key", "ctrl+s"]);
-    wait_for("the save after undoing the import", Duration::from_secs(30), || !has_model(&scene));
+    wait_for(&mut editor, "the save after undoing the import", Duration::from_secs(30), || !has_model(&scene));
     assert_eq!(std::fs::read_to_string(&scene).unwrap(), lantern::DEFAULT_SCENE_RON, "one undo takes the import back");
     screenshot("import-5-undone", rect);
     let _ = std::fs::remove_dir_all(&dir);
