@@ -1,6 +1,5 @@
 //! The `lantern` binary end to end: render outputs, the no-adapter fallback, clear errors.
 
-use std::path::PathBuf;
 use std::process::Command;
 
 fn lantern() -> Command {
@@ -9,10 +8,8 @@ fn lantern() -> Command {
     command
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("lantern-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp_dir(name: &str) -> crate::common::Scratch {
+    crate::common::Scratch::new(&format!("cli-{name}"))
 }
 
 fn reference_of_default_scene(width: u32, height: u32) -> lantern::image_io::LinearImage {
@@ -39,7 +36,6 @@ fn without_an_adapter_render_falls_back_to_the_reference_image() {
     assert_eq!((written.width(), written.height()), (128, 72));
     let written: Vec<[f32; 4]> = written.pixels().map(|p| p.0).collect();
     assert_eq!(written, expected.pixels, "the fallback image is the reference image, bit for bit");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -74,7 +70,6 @@ fn an_adapter_that_cannot_render_float_targets_is_passed_over_not_a_crash() {
         .max()
         .unwrap();
     assert!(worst <= 1, "GL render differs from the reference by {worst} 8-bit steps");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -95,7 +90,6 @@ fn render_writes_srgb_png_and_hides_light_meshes_on_request() {
     assert_eq!(with, expected);
     let differing = with.pixels().zip(without.pixels()).filter(|(a, b)| a != b).count();
     assert!(differing > 10, "hiding the light meshes changed only {differing} pixels");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -116,7 +110,6 @@ fn bad_input_exits_non_zero_with_a_clear_message() {
         assert!(stderr.contains(expected), "{args:?}: {stderr:?} lacks {expected:?}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -145,7 +138,6 @@ fn accuracy_prints_every_figure_and_writes_a_heatmap() {
         assert!(stdout.contains(figure), "{stdout:?} lacks {figure:?}");
     }
     assert_eq!(image::open(&heatmap).unwrap().width(), 128);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models");
@@ -223,7 +215,6 @@ fn import_writes_a_scene_that_renders_like_the_model_itself() {
     // The box fills the middle of the frame: the centre is not background.
     let centre = a.get_pixel(80, 60).0;
     assert!(centre[0] + centre[1] + centre[2] > 0.2, "{centre:?}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -265,7 +256,6 @@ fn import_never_overwrites_unasked_nor_writes_over_its_model_nor_a_non_scene_fil
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains(".lantern.ron"), "{stderr}");
     assert!(!png.exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -211,9 +211,7 @@ fn click_drag_undo_and_save_in_the_real_window() {
         return;
     }
     let _display = DISPLAY_LOCK.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-    let dir = std::env::temp_dir().join(format!("lantern-e2e-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("e2e");
     let scene = dir.join("e2e.lantern.ron");
     std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
     let start_y = cube_y(&scene);
@@ -281,7 +279,6 @@ fn click_drag_undo_and_save_in_the_real_window() {
         "undo restores the file byte for byte"
     );
     eprintln!("cube y: {start_y} -> {moved_y} -> {}", cube_y(&scene));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A flat grid of `n` by `n` quads as an OBJ file (2 n^2 triangles once triangulated).
@@ -321,8 +318,7 @@ fn a_model_imports_while_the_window_keeps_answering() {
         return;
     }
     let _display = DISPLAY_LOCK.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-    let dir = std::env::temp_dir().join(format!("lantern-e2e-import-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::Scratch::new("e2e-import");
     std::fs::create_dir_all(dir.join("config")).unwrap();
     let scene = dir.join("import.lantern.ron");
     std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
@@ -389,5 +385,4 @@ fn a_model_imports_while_the_window_keeps_answering() {
     wait_for(&mut editor, "the save after undoing the import", Duration::from_secs(30), || !has_model(&scene));
     assert_eq!(std::fs::read_to_string(&scene).unwrap(), lantern::DEFAULT_SCENE_RON, "one undo takes the import back");
     screenshot("import-5-undone", rect);
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -251,8 +251,7 @@ proptest! {
 
 #[test]
 fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
-    let dir = std::env::temp_dir().join(format!("lantern-history-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("history");
     let path = dir.join("scene.lantern.ron");
     let mut doc = Document::default_scene();
     assert!(!doc.is_dirty());
@@ -268,7 +267,6 @@ fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
     let reopened = Document::open(&path).unwrap();
     assert!(!reopened.is_dirty());
     assert_eq!(std::fs::read_to_string(&path).unwrap(), text(&mut doc));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! other GPU tests use: add a spot light, change its cutoff in the inspector, undo, redo, save,
 //! reopen; the file says what the UI showed.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use egui::accesskit::Role;
 use egui::{Key, Modifiers};
@@ -33,11 +33,8 @@ fn render_state() -> Option<egui_wgpu::RenderState> {
     }
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("lantern-editor-ui-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp_dir(name: &str) -> crate::common::Scratch {
+    crate::common::Scratch::new(&format!("editor-ui-{name}"))
 }
 
 fn editor(app: EditorApp, gpu: &egui_wgpu::RenderState) -> Harness<'static, EditorApp> {
@@ -141,7 +138,6 @@ fn add_a_spot_light_edit_its_cutoff_undo_redo_save_and_reopen() {
     harness.run();
     assert_eq!(field(&harness, "Cutoff"), 45.0);
     assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -168,7 +164,6 @@ fn an_idle_editor_draws_no_viewport_frames() {
         harness.step();
     }
     assert_eq!(harness.state().gpu.as_ref().unwrap().frames, after);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -192,7 +187,6 @@ fn layouts_switch_save_and_come_back_on_the_next_start() {
     let app = EditorApp::new(Document::default_scene(), config.clone());
     assert_eq!(app.state.layout_name, "lighting", "the last layout comes back");
     assert!(Path::new(&config).join("editor.ron").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -226,7 +220,6 @@ fn closing_with_unsaved_changes_asks_first() {
     harness.get_by_label("Don't save").click();
     harness.run();
     assert!(harness.state().state.quit, "don't save closes");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -257,7 +250,6 @@ fn a_scene_with_files_outside_its_folder_asks_before_reading_them() {
     let world = &mut harness.state_mut().state.doc.scene.world;
     let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
     assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "{meshes:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -310,7 +302,6 @@ fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
     let mut harness = editor(app, &gpu);
     harness.run();
     assert!(harness.query_by_label("Recover unsaved changes?").is_none());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -355,7 +346,6 @@ fn a_recovery_file_goes_once_the_scene_is_back_at_what_was_saved() {
     harness.state_mut().state.autosave_tick(&ctx, std::time::Instant::now() + std::time::Duration::from_secs(10));
     harness.state_mut().state.before_exit();
     assert!(recovery_file.exists(), "unsaved edits stay recoverable");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -378,7 +368,6 @@ fn the_file_dialog_keeps_its_size_while_it_is_open() {
     }
     assert_eq!(cancel(&harness), first, "the dialog kept its size over 120 frames");
     assert!(first.max.x <= 1280.0 && first.max.y <= 1100.0, "inside the window: {first:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Types `keys` one character per frame, as a person types (each keystroke is its own frame).
@@ -454,7 +443,6 @@ fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     harness.get_by_label("Spot light").click();
     harness.run();
     assert!(harness.query_by_label_contains("the value was not changed").is_none(), "a selection change clears it");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -486,7 +474,6 @@ fn opening_and_closing_the_colour_picker_changes_nothing() {
     harness.run();
     assert_eq!(harness.state().state.doc.history.current_index(), steps, "no step");
     assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before, "no value rewritten");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -568,7 +555,6 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     drop(harness);
     let stranger = EditorApp::new(Document::open(&scene_path).unwrap(), dir.join("someone-else"));
     assert!(stranger.state.dialogs.outside.is_none(), "the copy is inside the scene's folder");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -616,7 +602,6 @@ fn a_drag_on_empty_space_box_selects() {
     harness.event(button(false, end));
     harness.run();
     assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube's centre");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The id and x position of the entity named `name`.
@@ -668,7 +653,6 @@ fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amo
     assert_eq!(moved, x + 2.0, "moved by the typed amount along X");
     assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step");
     assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Cube"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -691,7 +675,6 @@ fn the_editors_view_of_a_scene_comes_back_when_it_is_opened_again() {
     let app = EditorApp::new(Document::open(&path).unwrap(), config);
     assert_eq!(app.state.camera.saved(), view, "the view came back");
     drop(gpu);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The probe: with the toolbar's Probe on, a click on the sphere opens a window listing the
@@ -756,7 +739,6 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     assert!(saved.contains("muted: true"), "the mute is saved");
     assert!(!saved.to_lowercase().contains("solo"), "solo is not saved");
     assert_eq!(harness.state().state.doc.history.len(), steps + 1, "solo makes no step");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// View > Light view > Exposure draws the false-colour view over the viewport; Lit takes it away.
@@ -787,5 +769,4 @@ fn the_light_view_menu_draws_a_false_colour_view() {
     harness.get_by_label("Lit").click();
     harness.run();
     assert_eq!(harness.state().state.viewport.false_colour, None);
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -116,9 +116,7 @@ fn a_save_killed_halfway_leaves_the_previous_file() {
         lantern::atomic_write::write_atomic(Path::new(&path), &big).unwrap();
         return;
     }
-    let dir = std::env::temp_dir().join(format!("lantern-killed-save-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("killed-save");
     let path = dir.join("scene.lantern.ron");
     lantern::atomic_write::write_atomic(&path, lantern::DEFAULT_SCENE_RON.as_bytes()).unwrap();
 
@@ -148,7 +146,6 @@ fn a_save_killed_halfway_leaves_the_previous_file() {
     assert!(!status.success(), "killed before it finished");
     assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON, "the previous file is intact");
     SceneFile::from_ron_str(&std::fs::read_to_string(&path).unwrap(), "after").unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Inputs the fuzz targets crashed on, kept as files (`tests/fuzz-regressions/`): each loads
@@ -186,8 +183,7 @@ fn indices_tobj_would_misread_are_refused_by_line() {
         ("f 1/0 2/1 3/1\n", "texture coordinate 0"),
         ("f 1//1 2//1 3//6148914691236517207\n", "normal 6148914691236517207"),
     ];
-    let dir = std::env::temp_dir().join(format!("lantern-misread-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("misread");
     for (face, named) in cases {
         // Alone; before another group (tobj builds a mesh at each group); after 2 MiB of
         // vertices (read from a file in blocks).
@@ -206,7 +202,6 @@ fn indices_tobj_would_misread_are_refused_by_line() {
             }
         }
     }
-    std::fs::remove_dir_all(&dir).ok();
     // Relative indices that stay inside the file still load, and so do normal indices in a file
     // without normals (tobj skips them).
     for ok in ["v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//0 2//-9 3//1\n"] {
@@ -220,8 +215,7 @@ fn indices_tobj_would_misread_are_refused_by_line() {
 #[cfg(unix)]
 #[test]
 fn a_model_that_is_not_a_regular_file_is_refused_without_waiting() {
-    let dir = std::env::temp_dir().join(format!("lantern-not-a-file-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("not-a-file");
     let pipe = dir.join("pipe.obj");
     assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
     std::fs::create_dir_all(dir.join("folder.obj")).unwrap();
@@ -238,7 +232,6 @@ fn a_model_that_is_not_a_regular_file_is_refused_without_waiting() {
         let message = result.unwrap_or_else(|_| panic!("{} is still being read", path.display())).unwrap_err();
         assert!(message.to_string().contains("not a regular file"), "{}: {message}", path.display());
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Every kind of reference (a scene's model and texture, an OBJ's `mtllib` and `map_Kd`, a
@@ -247,7 +240,7 @@ fn a_model_that_is_not_a_regular_file_is_refused_without_waiting() {
 #[test]
 fn symbolic_links_out_of_the_folder_are_refused_for_every_kind_of_reference() {
     use std::os::unix::fs::symlink;
-    let root = std::env::temp_dir().join(format!("lantern-links-{}", std::process::id()));
+    let root = crate::common::Scratch::new("links");
     let (outside, inside) = (root.join("outside"), root.join("scene"));
     std::fs::create_dir_all(&outside).unwrap();
     std::fs::create_dir_all(&inside).unwrap();
@@ -324,7 +317,6 @@ fn symbolic_links_out_of_the_folder_are_refused_for_every_kind_of_reference() {
     context.import = allowed;
     file.to_scene_with(&mut context);
     assert!(context.refused.is_empty() && context.warnings.is_empty(), "{:?}", context.warnings);
-    std::fs::remove_dir_all(&root).unwrap();
 }
 
 /// Values finite in f64 but past what the GPU's f32 holds are refused in scene files and model
@@ -350,8 +342,7 @@ fn numbers_past_what_the_gpu_holds_are_refused_or_replaced_with_a_warning() {
     assert!(message.contains("position of 100000000000000000000"), "{message}");
     assert!(load_model_bytes(Path::new("near.obj"), triangle("1e7").as_bytes(), &ImportOptions::default()).is_ok());
 
-    let dir = std::env::temp_dir().join(format!("lantern-numbers-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("numbers");
     std::fs::write(dir.join("m.mtl"), "newmtl m\nKd 1e39 0 0\nKs nan 0 0\nNs 1e39\n").unwrap();
     std::fs::write(dir.join("m.obj"), format!("mtllib m.mtl\nusemtl m\n{}", triangle("0"))).unwrap();
     let model = lantern::import::load_model(&dir.join("m.obj"), &ImportOptions::default()).unwrap();
@@ -360,7 +351,6 @@ fn numbers_past_what_the_gpu_holds_are_refused_or_replaced_with_a_warning() {
     let material = model.nodes.iter().find_map(|n| n.mesh.as_ref()).map(|(_, m)| m.clone()).unwrap();
     let default = lantern::scene::components::PhongMaterial::default();
     assert_eq!((material.diffuse, material.shininess), (default.diffuse, default.shininess));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Parent chains 20,000 deep, in a scene file and in a glTF, load, propagate and report
@@ -385,8 +375,7 @@ fn a_parent_chain_twenty_thousand_deep_loads_and_is_reported() {
     assert!((view.draws[0].world_from_local.translation.z + DEPTH as f64 * 1e-4).abs() < 1e-9);
 
     // The same depth as glTF nodes, through `inspect` (the report nests every level).
-    let dir = std::env::temp_dir().join(format!("lantern-deep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("deep");
     let nodes: Vec<String> =
         (0..DEPTH).map(|i| format!("{{\"children\": [{}]}}", i + 1)).chain(["{\"mesh\": 0}".into()]).collect();
     let gltf = gltf_claiming(3).replace("\"nodes\": [{\"mesh\": 0}]", &format!("\"nodes\": [{}]", nodes.join(",")));
@@ -402,7 +391,6 @@ fn a_parent_chain_twenty_thousand_deep_loads_and_is_reported() {
         assert!(out.status.success(), "json {json}: {}", String::from_utf8_lossy(&out.stderr));
         assert!(String::from_utf8_lossy(&out.stdout).contains("triangles"));
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A sparse accessor without a bufferView is zeros gltf allocates from its declared count:
@@ -475,8 +463,7 @@ fn textures_and_images_past_the_gpus_buffers_render_instead_of_panicking() {
 /// is refused at once, naming the totals (100,001 nodes of a 1000-triangle mesh: 1.00001e8).
 #[test]
 fn nodes_sharing_a_mesh_cannot_ask_for_more_triangles_than_the_limit() {
-    let dir = std::env::temp_dir().join(format!("lantern-instances-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("instances");
     let mut data: Vec<u8> =
         [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
     data.extend((0..3000u32).flat_map(|i| (i % 3).to_le_bytes()));
@@ -501,7 +488,6 @@ fn nodes_sharing_a_mesh_cannot_ask_for_more_triangles_than_the_limit() {
         message.contains("many.gltf: nodes:") && message.contains("100001 nodes draw 100001000 triangles"),
         "{message}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Faces of 1 or 2 corners are left out with a warning; a polygon past the ear-clipping limit
@@ -548,8 +534,7 @@ fn a_truncated_jpeg_is_reported_not_drawn_grey() {
     assert!(is_truncated_jpeg(cut));
     assert!(matches!(TextureData::decode(cut, "cut.jpg".into()), Err(TextureError::TruncatedJpeg { .. })));
 
-    let dir = std::env::temp_dir().join(format!("lantern-jpeg-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("jpeg");
     std::fs::write(dir.join("cut.jpg"), cut).unwrap();
     std::fs::write(dir.join("m.mtl"), "newmtl m\nmap_Kd cut.jpg\n").unwrap();
     std::fs::write(
@@ -563,5 +548,4 @@ fn a_truncated_jpeg_is_reported_not_drawn_grey() {
         warnings.contains("cut.jpg") && warnings.contains("cut short") && warnings.contains("drawn without it"),
         "{warnings}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -358,8 +358,7 @@ fn skins_and_morph_targets_are_drawn_at_rest_with_a_note() {
 
 #[test]
 fn khr_lights_punctual_become_lantern_lights() {
-    let dir = std::env::temp_dir().join(format!("lantern-lights-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("lights");
     let path = dir.join("lights.gltf");
     std::fs::write(
         &path,
@@ -393,12 +392,11 @@ fn khr_lights_punctual_become_lantern_lights() {
     assert!((cutoff_deg - 0.6f64.to_degrees()).abs() < 1e-4);
     // Halfway between the cones the spot factor is one half.
     assert!((0.4f64.cos().powf(exponent) - 0.5).abs() < 1e-6, "exponent {exponent}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn files_outside_the_models_folder_are_refused_unless_allowed() {
-    let dir = std::env::temp_dir().join(format!("lantern-outside-{}", std::process::id()));
+    let dir = crate::common::Scratch::new("outside");
     std::fs::create_dir_all(dir.join("inner")).unwrap();
     std::fs::copy(model_path("gltf/Box/glTF/Box0.bin"), dir.join("Box0.bin")).unwrap();
     let text = std::fs::read_to_string(model_path("gltf/Box/glTF/Box.gltf"))
@@ -410,7 +408,6 @@ fn files_outside_the_models_folder_are_refused_unless_allowed() {
     assert!(error.contains("outside the model's folder"), "{error}");
     let allowed = load_model(&path, &ImportOptions { allow_outside_paths: true }).unwrap();
     assert_eq!(allowed.triangle_count(), 12);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A generated OBJ grid of `n` x `n` quads, big enough to arrive in several blocks.
@@ -436,8 +433,7 @@ fn an_import_reports_its_stages_in_order_and_stops_when_cancelled() {
     use std::sync::{Arc, Mutex};
 
     use lantern::import::{ImportError, Progress, load_model_with};
-    let dir = std::env::temp_dir().join(format!("lantern-progress-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("progress");
     let path = dir.join("grid.obj");
     std::fs::write(&path, grid_obj(300)).unwrap();
 
@@ -476,5 +472,4 @@ fn an_import_reports_its_stages_in_order_and_stops_when_cancelled() {
         Err(ImportError::Cancelled { path: p }) => assert_eq!(p, path),
         other => panic!("expected a cancelled import, got {:?}", other.map(|m| m.triangle_count())),
     }
-    std::fs::remove_dir_all(&dir).ok();
 }

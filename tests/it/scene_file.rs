@@ -29,8 +29,7 @@ fn assert_error(text: &str, expected: &[&str]) {
 
 #[test]
 fn save_load_save_gives_identical_bytes() {
-    let dir = std::env::temp_dir().join(format!("lantern-roundtrip-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("roundtrip");
     let path = dir.join("scene.lantern.ron");
     let file = SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap();
     let mut scene = file.to_scene();
@@ -45,7 +44,6 @@ fn save_load_save_gives_identical_bytes() {
     SceneFile::from_scene(&mut SceneFile::load(&path).unwrap().to_scene()).save(&path).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), first);
     assert_eq!(SceneFile::load(&path).unwrap(), SceneFile::from_scene(&mut scene));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

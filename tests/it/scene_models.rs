@@ -13,9 +13,8 @@ use lantern::scene::{EntityId, MeshComponent, Name, PhongMaterial, Scene, SceneF
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models");
 
 /// A fresh folder holding `models/cube.obj` (with its MTL) and the scene path beside it.
-fn workspace(name: &str) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("lantern-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+fn workspace(name: &str) -> (crate::common::Scratch, PathBuf) {
+    let dir = crate::common::Scratch::new(name);
     std::fs::create_dir_all(dir.join("models")).unwrap();
     for file in ["cube.obj", "cube.mtl"] {
         std::fs::copy(Path::new(MODELS).join("obj/CubeNoNormals").join(file), dir.join("models").join(file)).unwrap();
@@ -107,7 +106,6 @@ fn a_scene_stores_the_model_path_and_only_the_changes() {
     let mut reopened = open(&scene_path);
     assert_eq!(state(&mut reopened), before, "reopening rebuilds the same entities");
     assert_eq!(save(&mut reopened, &scene_path), text, "save, open, save is byte-identical");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -137,7 +135,6 @@ fn a_deleted_model_leaves_a_placeholder_and_keeps_the_changes() {
     let mut restored = open(&scene_path);
     assert!(restored.warnings().is_empty(), "{:?}", restored.warnings());
     assert_eq!(state(&mut restored), state(&mut scene));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -166,7 +163,6 @@ fn a_model_replaced_by_another_shape_keeps_the_rest_of_the_scene() {
         assert!(resaved.contains(needle), "{needle} kept: {resaved}");
     }
     assert!(text.contains("Marker"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -200,5 +196,4 @@ fn files_outside_the_scene_folder_are_refused_unless_allowed() {
     let mut allowed = open(&scene_path);
     let front = entity_named(&mut allowed, "front cube");
     assert_ne!(allowed.world.get::<MeshComponent>(front).unwrap().0, MeshKey::Placeholder);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

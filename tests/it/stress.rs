@@ -318,8 +318,7 @@ fn model_view(dir: &std::path::Path, name: &str, text: &str) -> (SceneView, Vec<
 #[test]
 fn hostile_geometry_renders_without_nan() {
     let Some(mut gpu) = gpu() else { return };
-    let dir = std::env::temp_dir().join(format!("lantern-stress-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::Scratch::new("stress");
     let quad = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\n";
     let cases = [
         // Zero-area triangles (repeated and collinear corners) next to a real one.
@@ -345,7 +344,6 @@ fn hostile_geometry_renders_without_nan() {
         }
         check(&mut gpu, name, &view, SIZE, SIZE);
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Shared test helpers: a GPU renderer or a loud skip, small scene builders, artefact output.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
 use lantern::accuracy::Comparison;
@@ -177,4 +177,44 @@ pub fn assert_gpu_matches_reference(
     let checked = check_against_reference(gpu, name, view, width, height);
     println!("{name}:\n{}", checked.comparison.report());
     (checked.image, checked.reference)
+}
+
+/// A fresh folder for one test under the system's temporary folder (`lantern-NAME-` and a random
+/// suffix, so runs and tests never share one). It is removed when the test passes, and kept, its
+/// path printed, when the test fails, for a look at what it left.
+pub struct Scratch(tempfile::TempDir);
+
+impl Scratch {
+    pub fn new(name: &str) -> Self {
+        Self(tempfile::Builder::new().prefix(&format!("lantern-{name}-")).tempdir().unwrap())
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.path().as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.disable_cleanup(true);
+            eprintln!("kept the failed test's folder {}", self.0.path().display());
+        }
+    }
 }
