@@ -94,9 +94,16 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         has_file_normals,
         face_normals: Vec::new(),
     };
-    // Each triangle's welded positions, once for the closed test and the smooth normals.
+    // Each triangle's welded positions, once for the closed test and the smooth normals. Where
+    // no position welds and every face is a triangle (most large files), they are tobj's
+    // indices as they are: no pass and no copy (a million triangles' copy was 12 MB of fresh
+    // pages, about 3,000 page faults).
     let weld = weld_positions(&mesh.positions);
-    let welded: Vec<[u32; 3]> = (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
+    let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
+    let welded: std::borrow::Cow<[[u32; 3]]> = match &triangles {
+        Triangles::Corners(n) if unwelded => std::borrow::Cow::Borrowed(bytemuck::cast_slice(&mesh.indices[..3 * n])),
+        _ => (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect(),
+    };
     let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
 
     let flat_faces = if has_file_normals {
@@ -105,17 +112,22 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         view.groups.is_some_and(|g| g.contains(&0))
     };
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
-    // Face normals, for smooth normals and flat faces where the file has none.
+    // Face normals where the file has none: kept where cutting the faces made them, or where
+    // flat faces use them again for their corners; otherwise the smooth sums take each as it is
+    // computed (a million triangles' normals were 12 MB of fresh pages).
     if !has_file_normals {
-        view.face_normals =
-            listed_normals.unwrap_or_else(|| (0..triangles.len()).map(|t| view.triangle_normal(t)).collect());
+        view.face_normals = match listed_normals {
+            Some(normals) => normals,
+            None if flat_faces => (0..triangles.len()).map(|t| view.triangle_normal(t)).collect(),
+            None => Vec::new(),
+        };
     }
     let smooth = if has_file_normals {
         SmoothNormals::None
     } else if single_group && !flat_faces {
-        SmoothNormals::single(&view.face_normals, &welded, position_count)
+        SmoothNormals::single(|t| view.face_normal(t), &welded, position_count)
     } else {
-        SmoothNormals::grouped(|t| view.group(t), &view.face_normals, position_count, |t| welded[t])
+        SmoothNormals::grouped(|t| view.group(t), |t| view.face_normal(t), &welded, position_count)
     };
     // With more texture coordinates than positions, some position has several.
     let uvs_split_positions = has_uvs && uv_count as usize > position_count;
@@ -396,9 +408,11 @@ enum SmoothNormals {
 }
 
 impl SmoothNormals {
-    fn single(face_normals: &[Vec3], welded: &[[u32; 3]], count: usize) -> Self {
+    /// Sums of `face_normal(t)` per welded position, over the triangles `welded` lists.
+    fn single(face_normal: impl Fn(usize) -> Vec3, welded: &[[u32; 3]], count: usize) -> Self {
         let mut sums = vec![Vec3::ZERO; count];
-        for (&n, corners) in face_normals.iter().zip(welded) {
+        for (t, corners) in welded.iter().enumerate() {
+            let n = face_normal(t);
             for &w in corners {
                 sums[w as usize] += n;
             }
@@ -408,18 +422,19 @@ impl SmoothNormals {
 
     fn grouped(
         group: impl Fn(usize) -> u32,
-        face_normals: &[Vec3],
+        face_normal: impl Fn(usize) -> Vec3,
+        welded: &[[u32; 3]],
         count: usize,
-        welded: impl Fn(usize) -> [u32; 3],
     ) -> Self {
         let mut first = vec![(u32::MAX, Vec3::ZERO); count];
         let mut more: FxHashMap<(u32, u32), Vec3> = FxHashMap::default();
-        for (t, &n) in face_normals.iter().enumerate() {
+        for (t, &corners) in welded.iter().enumerate() {
             let group = group(t);
             if group == 0 {
                 continue;
             }
-            for w in welded(t) {
+            let n = face_normal(t);
+            for w in corners {
                 let slot = &mut first[w as usize];
                 if slot.0 == u32::MAX || slot.0 == group {
                     *slot = (group, slot.1 + n);
@@ -601,7 +616,7 @@ mod tests {
         let weld = weld_positions(&mesh.positions);
         let welded: Vec<[u32; 3]> =
             (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
-        let smooth = SmoothNormals::single(&view.face_normals, &welded, mesh.positions.len() / 3);
+        let smooth = SmoothNormals::single(|t| view.face_normal(t), &welded, mesh.positions.len() / 3);
         view.split_vertices(&smooth, &weld).0
     }
 
@@ -660,6 +675,41 @@ mod tests {
         assert_eq!(fast.positions.len(), ((n + 1) * (n + 1)) as usize, "one vertex per position");
         assert_eq!(drawn(&fast), drawn(&split_smooth(&mesh)));
         assert!(!fast.closed, "a grid is open");
+    }
+
+    #[test]
+    fn triangles_without_twins_use_tobj_indices_and_draw_what_split_vertices_draw() {
+        // An octahedron of triangles: its welded triangles are tobj's indices as they are (no
+        // copy) and its face normals are summed as they are computed. The same octahedron with
+        // one position written twice (a twin to weld) takes the copying path. Both are closed,
+        // and both draw what the general path, with its kept face normals, draws.
+        let corners = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n";
+        let faces = [[1, 3, 5], [3, 2, 5], [2, 4, 5], [4, 1, 5], [3, 1, 6], [2, 3, 6], [4, 2, 6], [1, 4, 6]];
+        for twin in [false, true] {
+            let mut text = corners.to_owned();
+            if twin {
+                text.push_str("v 1 0 0\n");
+            }
+            for p in 1..=if twin { 7 } else { 6 } {
+                writeln!(text, "vt 0.{p} 0.5").unwrap();
+            }
+            for (f, face) in faces.iter().enumerate() {
+                // With a twin, the last four faces take position 7 for position 1.
+                let at = |p: u32| if twin && f >= 4 && p == 1 { 7 } else { p };
+                let [a, b, c] = face.map(at);
+                writeln!(text, "f {a}/{a} {b}/{b} {c}/{c}").unwrap();
+            }
+            let mesh = parse(&text);
+            assert!(mesh.face_arities.is_empty(), "tobj lists no arities for triangles");
+            let weld = weld_positions(&mesh.positions);
+            assert_eq!(weld.iter().enumerate().all(|(p, &w)| w == p as u32), !twin);
+            let (fast, _) = build_mesh(mesh.clone(), None);
+            assert!(fast.closed, "an octahedron is closed (twin {twin})");
+            assert_eq!(drawn(&fast), drawn(&split_smooth(&mesh)), "twin {twin}");
+            // Smooth: the tip at +z has the mean of its four faces' normals, straight up.
+            let tip = fast.positions.iter().position(|&p| p == [0.0, 0.0, 1.0]).unwrap();
+            assert!(Vec3::from(fast.normals[tip]).abs_diff_eq(Vec3::Z, 1e-6), "{:?}", fast.normals[tip]);
+        }
     }
 
     #[test]
