@@ -11,6 +11,8 @@
 //! machine these passes are bound by memory, and two threads sharing them were slower than one
 //! (`docs/import.md`); separate meshes are built in parallel.
 
+use std::borrow::Cow;
+
 use glam::{DVec3, Vec3};
 use rustc_hash::FxHashMap;
 
@@ -94,16 +96,9 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         has_file_normals,
         face_normals: Vec::new(),
     };
-    // Each triangle's welded positions, once for the closed test and the smooth normals. Where
-    // no position welds and every face is a triangle (most large files), they are tobj's
-    // indices as they are: no pass and no copy (a million triangles' copy was 12 MB of fresh
-    // pages, about 3,000 page faults).
+    // Each triangle's welded positions, once for the closed test and the smooth normals.
     let weld = weld_positions(&mesh.positions);
-    let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
-    let welded: std::borrow::Cow<[[u32; 3]]> = match &triangles {
-        Triangles::Corners(n) if unwelded => std::borrow::Cow::Borrowed(bytemuck::cast_slice(&mesh.indices[..3 * n])),
-        _ => (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect(),
-    };
+    let welded = view.welded_triangles(&weld);
     let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
 
     let flat_faces = if has_file_normals {
@@ -112,22 +107,10 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         view.groups.is_some_and(|g| g.contains(&0))
     };
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
-    // Face normals where the file has none: kept where cutting the faces made them, or where
-    // flat faces use them again for their corners; otherwise the smooth sums take each as it is
-    // computed (a million triangles' normals were 12 MB of fresh pages).
-    if !has_file_normals {
-        view.face_normals = match listed_normals {
-            Some(normals) => normals,
-            None if flat_faces => (0..triangles.len()).map(|t| view.triangle_normal(t)).collect(),
-            None => Vec::new(),
-        };
-    }
     let smooth = if has_file_normals {
         SmoothNormals::None
-    } else if single_group && !flat_faces {
-        SmoothNormals::single(|t| view.face_normal(t), &welded, position_count)
     } else {
-        SmoothNormals::grouped(|t| view.group(t), |t| view.face_normal(t), &welded, position_count)
+        view.smooth_normals(listed_normals, flat_faces, single_group, &welded)
     };
     // With more texture coordinates than positions, some position has several.
     let uvs_split_positions = has_uvs && uv_count as usize > position_count;
@@ -235,7 +218,7 @@ struct MeshView<'a> {
     face_normals: Vec<Vec3>,
 }
 
-impl MeshView<'_> {
+impl<'a> MeshView<'a> {
     #[inline]
     fn position(&self, p: u32) -> Vec3 {
         Vec3::from_slice(&self.mesh.positions[3 * p as usize..3 * p as usize + 3])
@@ -244,6 +227,40 @@ impl MeshView<'_> {
     #[inline]
     fn positions_of(&self, t: usize) -> [u32; 3] {
         self.triangles.get(t).map(|k| self.mesh.indices[k as usize])
+    }
+
+    /// Each triangle's welded positions. Where no position welds and every face is a triangle
+    /// (most large files), they are tobj's indices as they are: no pass and no copy (a million
+    /// triangles' copy was 12 MB of fresh pages, about 3,000 page faults).
+    fn welded_triangles(&self, weld: &[u32]) -> Cow<'a, [[u32; 3]]> {
+        let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
+        match self.triangles {
+            Triangles::Corners(n) if unwelded => Cow::Borrowed(bytemuck::cast_slice(&self.mesh.indices[..3 * n])),
+            _ => (0..self.triangles.len()).map(|t| self.positions_of(t).map(|p| weld[p as usize])).collect(),
+        }
+    }
+
+    /// The smooth normals where the file has none. Face normals are kept where cutting the faces
+    /// made them (`listed`) or where flat faces use them again for their corners; otherwise the
+    /// sums take each as it is computed (a million triangles' normals were 12 MB of fresh pages).
+    fn smooth_normals(
+        &mut self,
+        listed: Option<Vec<Vec3>>,
+        flat_faces: bool,
+        single_group: bool,
+        welded: &[[u32; 3]],
+    ) -> SmoothNormals {
+        self.face_normals = match listed {
+            Some(normals) => normals,
+            None if flat_faces => (0..self.triangles.len()).map(|t| self.triangle_normal(t)).collect(),
+            None => Vec::new(),
+        };
+        let count = self.mesh.positions.len() / 3;
+        if single_group && !flat_faces {
+            SmoothNormals::single(|t| self.face_normal(t), welded, count)
+        } else {
+            SmoothNormals::grouped(|t| self.group(t), |t| self.face_normal(t), welded, count)
+        }
     }
 
     fn group(&self, t: usize) -> u32 {
