@@ -90,15 +90,15 @@ impl MeshData {
         Some(iter.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
 
-    /// The vertices some triangle uses, each once, in order.
-    pub fn used_vertices(&self) -> Vec<u32> {
+    /// Whether some triangle uses each vertex.
+    pub fn used_vertices(&self) -> Vec<bool> {
         let mut used = vec![false; self.positions.len()];
         for &i in &self.indices {
             if let Some(u) = used.get_mut(i as usize) {
                 *u = true;
             }
         }
-        (0..self.positions.len() as u32).filter(|&i| used[i as usize]).collect()
+        used
     }
 
     /// Texture coordinate of vertex `i` (zero when the mesh has none).

@@ -97,19 +97,23 @@ impl Scene {
             world.query::<(&GlobalTransform, &MeshComponent)>().iter(world).map(|(g, m)| (g.0, m.0.clone())).collect();
         let mut library = world.resource_mut::<crate::assets::mesh::MeshLibrary>();
         let mut triangles = 0;
-        let mut bounds: Option<(glam::DVec3, glam::DVec3)> = None;
-        // The vertices each mesh's triangles use, once per vertex (instances share the list).
-        let mut used: std::collections::HashMap<crate::assets::mesh::MeshKey, Vec<u32>> =
+        // The vertices each mesh's triangles use (instances share the mask), each taken once:
+        // a mask, not a list of indices, and no `Option` per vertex (a million triangles' list
+        // was 2 MB of fresh pages).
+        let mut used: std::collections::HashMap<crate::assets::mesh::MeshKey, Vec<bool>> =
             std::collections::HashMap::new();
+        let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
+        let mut any = false;
         for (world_from_local, key) in draws {
             let mesh = library.get_or_build(&key);
             triangles += mesh.triangle_count();
             let used = used.entry(key).or_insert_with(|| mesh.used_vertices());
-            for &i in used.iter() {
-                let p = world_from_local.transform_point3(glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
-                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            for (position, _) in mesh.positions.iter().zip(used.iter()).filter(|(_, used)| **used) {
+                let p = world_from_local.transform_point3(glam::Vec3::from(*position).as_dvec3());
+                (lo, hi) = (lo.min(p), hi.max(p));
+                any = true;
             }
         }
-        (triangles, bounds)
+        (triangles, any.then_some((lo, hi)))
     }
 }
