@@ -164,15 +164,41 @@ fn cube_y(path: &Path) -> f64 {
 /// returns the process (killed when dropped), the window id and its rectangle on screen.
 fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32, u32)) {
     let stderr_path = scene.with_extension("editor-stderr.txt");
-    let child = Command::new(env!("CARGO_BIN_EXE_lantern"))
-        .arg(scene)
-        .env("LANTERN_CONFIG_DIR", config)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&stderr_path).unwrap())
-        .spawn()
-        .unwrap();
-    let mut editor = Editor { child, stderr_path };
+    let spawn = || Editor {
+        child: Command::new(env!("CARGO_BIN_EXE_lantern"))
+            .arg(scene)
+            .env("LANTERN_CONFIG_DIR", config)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&stderr_path).unwrap())
+            .spawn()
+            .unwrap(),
+        stderr_path: stderr_path.clone(),
+    };
     let title = format!("{} - Lantern", scene.file_name().unwrap().to_string_lossy());
+    // An X server resets when its last client leaves, and refuses a client that connects during
+    // the reset: between two editors (one killed, the next started) this one can be refused.
+    // `.ci/run` starts Xvfb with -noreset; on a display started without it, a refused connection,
+    // and only that, is tried again, loudly.
+    let mut editor = spawn();
+    for attempt in 1..=3 {
+        let start = Instant::now();
+        let refused = loop {
+            if !xdotool(&["search", "--name", &title]).is_empty() || start.elapsed() > Duration::from_secs(10) {
+                break false;
+            }
+            if matches!(editor.child.try_wait(), Ok(Some(_))) {
+                let stderr = std::fs::read_to_string(&stderr_path).unwrap_or_default();
+                break stderr.contains("could not connect to the display");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        };
+        if !refused || attempt == 3 {
+            break;
+        }
+        eprintln!("\n!!! the display refused the editor's connection (attempt {attempt}); starting it again\n");
+        std::thread::sleep(Duration::from_secs(1));
+        editor = spawn();
+    }
     let mut window = String::new();
     wait_for(&mut editor, &format!("a window titled {title:?}"), Duration::from_mins(5), || {
         xdotool(&["search", "--name", &title]).lines().next().unwrap_or("").clone_into(&mut window);
