@@ -4,6 +4,7 @@
 //! has it), Ctrl+Z and Ctrl+S (the file is back to the start). State is checked through the
 //! saved file; pixels only loosely. Screenshots go to `tests/artifacts/editor-e2e-*.png`.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -195,7 +196,11 @@ fn start_editor(scene: &Path, config: &Path) -> (Editor, String, (i32, i32, u32,
         if !refused || attempt == 3 {
             break;
         }
-        eprintln!("\n!!! the display refused the editor's connection (attempt {attempt}); starting it again\n");
+        // Past the test harness's capture (which `eprintln!` goes to), so a passing run shows it.
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n!!! the display refused the editor's connection (attempt {attempt}); starting it again\n"
+        );
         std::thread::sleep(Duration::from_secs(1));
         editor = spawn();
     }
