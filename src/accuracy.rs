@@ -73,8 +73,34 @@ fn subpixel_best(tracer: &Tracer<'_>, gpu8: [i32; 3], x: i64, y: i64) -> impl It
 impl Comparison {
     /// Compares `gpu` with `reference`, which `tracer` rendered.
     pub fn new(gpu: &LinearImage, reference: &ReferenceImage, tracer: &Tracer<'_>) -> Self {
-        assert_eq!((gpu.width, gpu.height), (reference.width, reference.height), "images differ in size");
-        let (w, h) = (i64::from(gpu.width), i64::from(gpu.height));
+        let gpu8: Vec<Option<[i32; 3]>> = gpu
+            .pixels
+            .iter()
+            .map(|&[r, g, b, _]| {
+                (r.is_finite() && g.is_finite() && b.is_finite())
+                    .then(|| srgb8(DVec3::new(f64::from(r), f64::from(g), f64::from(b))))
+            })
+            .collect();
+        Self::compare(gpu.width, gpu.height, &gpu8, reference, tracer)
+    }
+
+    /// Compares an 8-bit sRGB image (the editor's viewport texture, read back) with `reference`.
+    pub fn from_srgb8(gpu: &image::RgbaImage, reference: &ReferenceImage, tracer: &Tracer<'_>) -> Self {
+        let gpu8: Vec<Option<[i32; 3]>> =
+            gpu.pixels().map(|p| Some([i32::from(p.0[0]), i32::from(p.0[1]), i32::from(p.0[2])])).collect();
+        Self::compare(gpu.width(), gpu.height(), &gpu8, reference, tracer)
+    }
+
+    /// Per pixel, the GPU's 8-bit value (`None`: not finite) against the reference's.
+    fn compare(
+        width: u32,
+        height: u32,
+        gpu: &[Option<[i32; 3]>],
+        reference: &ReferenceImage,
+        tracer: &Tracer<'_>,
+    ) -> Self {
+        assert_eq!((width, height), (reference.width, reference.height), "images differ in size");
+        let (w, h) = (i64::from(width), i64::from(height));
         let reference8: Vec<[i32; 3]> = reference.linear.iter().map(|&c| srgb8(c)).collect();
         let mut errors = Vec::with_capacity((w * h) as usize);
         let mut edge = Vec::with_capacity((w * h) as usize);
@@ -83,15 +109,13 @@ impl Comparison {
         for y in 0..h {
             for x in 0..w {
                 let i = (y * w + x) as usize;
-                let [r, g, b, _] = gpu.pixels[i];
-                if !(r.is_finite() && g.is_finite() && b.is_finite()) {
+                let Some(gpu8) = gpu[i] else {
                     non_finite += 1;
                     errors.push(255);
                     edge.push(false);
                     squared_error_sum += 3.0 * 255.0 * 255.0;
                     continue;
-                }
-                let gpu8 = srgb8(DVec3::new(f64::from(r), f64::from(g), f64::from(b)));
+                };
                 let neighbours = (-1..=1)
                     .flat_map(|dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
                     .filter(|&(nx, ny)| nx >= 0 && ny >= 0 && nx < w && ny < h)
@@ -122,7 +146,7 @@ impl Comparison {
                 squared_error_sum += best.iter().map(|&e| f64::from(e * e)).sum::<f64>();
             }
         }
-        Self { width: gpu.width, height: gpu.height, errors, edge, non_finite, squared_error_sum }
+        Self { width, height, errors, edge, non_finite, squared_error_sum }
     }
 
     pub fn pixel_count(&self) -> usize {

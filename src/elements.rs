@@ -135,12 +135,27 @@ pub enum LightKind {
     },
 }
 
+/// Why a light's c_l (colour times intensity) cannot be used, or `None`: each channel must stay
+/// within [`MAX_MAGNITUDE`], as every number the GPU uses.
+pub fn radiance_problem(radiance: DVec3) -> Option<String> {
+    radiance.to_array().iter().any(|c| !representable(*c)).then(|| {
+        format!(
+            "light: colour x intensity is ({:e}, {:e}, {:e}); expected each channel at most 1e15 \
+             (lower the intensity or the colour)",
+            radiance.x, radiance.y, radiance.z
+        )
+    })
+}
+
 /// A light source. Its position and direction come from the entity's [`GlobalTransform`]:
 /// direction is the rotation applied to [`Light::FORWARD_LOCAL`].
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
+    /// The light's colour; the light model's c_l is `color * intensity`.
     pub color: Rgb,
+    /// A factor on the colour: power apart from hue (1 in files that do not say).
+    pub intensity: f64,
     /// Ignored for directional lights.
     pub attenuation: Attenuation,
     /// Surfaces that cast shadows block this light's diffuse and specular terms
@@ -153,6 +168,11 @@ pub struct Light {
 impl Light {
     /// The axis a light shines along in its own frame (as in Godot and three.js: -Z).
     pub const FORWARD_LOCAL: DVec3 = DVec3::NEG_Z;
+
+    /// The light model's c_l: the colour times the intensity.
+    pub fn radiance(&self) -> DVec3 {
+        self.color * self.intensity
+    }
 }
 
 /// How a camera projects.

@@ -227,3 +227,57 @@ mod tests {
         assert!((cos_cutoff(60.0) - 0.5).abs() < 1e-15);
     }
 }
+
+/// The linear sRGB colour of a black body at `kelvin` (clamped to 1000 to 40,000 K), scaled so
+/// its brightest channel is 1: Planck's law integrated over 380 to 780 nm against the CIE 1931
+/// observer (the multi-lobe fit of Wyman, Sloan and Shirley 2013), then XYZ to linear sRGB (D65).
+pub fn blackbody_linear_rgb(kelvin: f64) -> DVec3 {
+    let t = if kelvin.is_finite() { kelvin.clamp(1000.0, 40_000.0) } else { 6500.0 };
+    let lobe = |lambda: f64, mu: f64, below: f64, above: f64| {
+        let s = if lambda < mu { below } else { above };
+        (-0.5 * ((lambda - mu) / s).powi(2)).exp()
+    };
+    // Second radiation constant hc/k, in nm K.
+    let c2 = 1.438_776_9e7;
+    let mut xyz = DVec3::ZERO;
+    let mut lambda = 380.0;
+    while lambda <= 780.0 {
+        let x = 1.056 * lobe(lambda, 599.8, 37.9, 31.0) + 0.362 * lobe(lambda, 442.0, 16.0, 26.7)
+            - 0.065 * lobe(lambda, 501.1, 20.4, 26.2);
+        let y = 0.821 * lobe(lambda, 568.8, 46.9, 40.5) + 0.286 * lobe(lambda, 530.9, 16.3, 31.1);
+        let z = 1.217 * lobe(lambda, 437.0, 11.8, 36.0) + 0.681 * lobe(lambda, 459.0, 26.0, 13.8);
+        let planck = lambda.powi(-5) / ((c2 / (lambda * t)).exp() - 1.0);
+        xyz += DVec3::new(x, y, z) * planck;
+        lambda += 5.0;
+    }
+    let rgb = DVec3::new(
+        3.240_454_2 * xyz.x - 1.537_138_5 * xyz.y - 0.498_531_4 * xyz.z,
+        -0.969_266_0 * xyz.x + 1.876_010_8 * xyz.y + 0.041_556_0 * xyz.z,
+        0.055_643_4 * xyz.x - 0.204_025_9 * xyz.y + 1.057_225_2 * xyz.z,
+    )
+    .max(DVec3::ZERO);
+    let peak = rgb.max_element();
+    if peak > 0.0 { rgb / peak } else { DVec3::ONE }
+}
+
+#[cfg(test)]
+mod blackbody_tests {
+    use super::blackbody_linear_rgb;
+
+    #[test]
+    fn black_bodies_run_from_red_through_white_to_blue() {
+        let candle = blackbody_linear_rgb(1900.0);
+        assert!(candle.x == 1.0 && candle.z < 0.05, "{candle}");
+        let daylight = blackbody_linear_rgb(6504.0);
+        assert!(daylight.min_element() > 0.85, "near D65 white: {daylight}");
+        let sky = blackbody_linear_rgb(12_000.0);
+        assert!(sky.z == 1.0 && sky.x < 0.8, "{sky}");
+        // Warmer is redder, all along.
+        let mut last = 0.0;
+        for k in [2000.0, 3000.0, 4000.0, 5000.0, 6000.0] {
+            let c = blackbody_linear_rgb(k);
+            assert!(c.z / c.x > last, "{k} K: {c}");
+            last = c.z / c.x;
+        }
+    }
+}

@@ -30,8 +30,25 @@ def write_torus(out, triangles=1_000_000, major=1.0, minor=0.35):
     return 2 * rings * sides
 
 
-if __name__ == "__main__":
-    n = int(sys.argv[2]) if len(sys.argv) > 2 else 1_000_000
-    with open(sys.argv[1], "w") if len(sys.argv) > 1 else sys.stdout as f:
-        count = write_torus(f, n)
+def main(argv):
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        description="Write a torus OBJ of about TRIANGLES triangles (one mesh, no normals): "
+        "the input of tools/import_speed.py and of the editor's big-model checks."
+    )
+    parser.add_argument("output", nargs="?", help="the OBJ file to write (default: standard output)")
+    parser.add_argument("triangles", nargs="?", type=int, default=1_000_000, help="about how many triangles")
+    args = parser.parse_args(argv)
+    if args.triangles < 18:
+        parser.error(f"triangles is {args.triangles}; expected at least 18 (3 rings of 3 sides)")
+    if args.output is None:
+        count = write_torus(sys.stdout, args.triangles)
+    else:
+        with open(args.output, "w") as f:
+            count = write_torus(f, args.triangles)
     print(f"{count} triangles", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

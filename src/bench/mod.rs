@@ -132,6 +132,7 @@ fn add_grid_lights(
     scene.world.entity_mut(sun).insert(Light {
         kind: LightKind::Directional,
         color: DVec3::splat(0.35),
+        intensity: 1.0,
         attenuation: Attenuation::NONE,
         shadows,
         muted: false,
@@ -157,6 +158,7 @@ fn add_grid_lights(
         scene.world.entity_mut(lamp).insert(Light {
             kind: if spot { LightKind::Spot { cutoff_deg: 30.0, exponent: 4.0 } } else { LightKind::Point },
             color,
+            intensity: 1.0,
             attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 1.8 },
             shadows,
             muted: false,

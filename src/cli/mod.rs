@@ -384,6 +384,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(Command::Bench { what: Some(BenchWhat::Editor { entities, repeats, model, json }), .. }) => {
             bench_editor_command(entities, repeats, &model, json)
         }
+        Some(Command::Bench {
+            what: Some(BenchWhat::Interactive { scenes, steps, idle_seconds, no_reference, big_model, json }),
+            ..
+        }) => bench_interactive_command(&scenes, steps, idle_seconds, !no_reference, big_model, json),
         Some(Command::Bench { what: Some(BenchWhat::Shadows { objects, lights, frames }), .. }) => {
             print!("{}", crate::bench::shadow_frames(objects, lights, frames)?);
             Ok(())
@@ -405,6 +409,30 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 10)]
         frames: usize,
     },
+    /// The editor's frames while dragging the spot, orbiting and moving the gizmo on the default
+    /// scene, with FlightHelmet and the teapot, and with a million-triangle OBJ, at 1280x800,
+    /// with the frame budget and without it; how long the full picture takes after the last
+    /// input, its error against the reference, and an idle editor's frames and CPU over 10 s.
+    Interactive {
+        /// Which scenes: 0 the default scene, 1 with FlightHelmet and the teapot, 2 with the big OBJ.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0, 1, 2])]
+        scenes: Vec<usize>,
+        /// Pointer moves per gesture.
+        #[arg(long, default_value_t = 30)]
+        steps: u32,
+        /// How long the idle editor is watched (figures are scaled to 10 s).
+        #[arg(long, default_value_t = 10.0)]
+        idle_seconds: f64,
+        /// Skip comparing the settled picture with the reference renderer.
+        #[arg(long)]
+        no_reference: bool,
+        /// The big OBJ of scene 2 (default: a generated million-triangle torus).
+        #[arg(long)]
+        big_model: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// The editor's edit path on a generated scene: undo and redo of a move, history memory,
     /// deleting a subtree, autosave and import frames, each beside the way it was before.
     Editor {
@@ -421,6 +449,51 @@ pub enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+}
+
+fn bench_interactive_command(
+    scenes: &[usize],
+    steps: u32,
+    idle_seconds: f64,
+    reference: bool,
+    big_model: Option<PathBuf>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let options = crate::editor::bench_interactive::InteractiveOptions {
+        steps,
+        idle_seconds,
+        reference,
+        big_model,
+        ..Default::default()
+    };
+    let figures = crate::editor::bench_interactive::run(&options, scenes)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&figures)?);
+        return Ok(());
+    }
+    println!(
+        "adapter {}, window {}x{}, budget {} ms",
+        figures.adapter, figures.window[0], figures.window[1], figures.budget_ms
+    );
+    println!("idle: {} UI frames and {:.3} CPU s in 10 s", figures.idle_ui_frames_10s, figures.idle_cpu_seconds_10s);
+    println!(
+        "{:44} {:>10} {:>10} {:>10} {:>8} | without budget: {:>8} {:>8} {:>8}",
+        "scene", "p50 ms", "p95 ms", "settle ms", "steps", "p50", "p95", "settle"
+    );
+    for s in &figures.scenes {
+        println!(
+            "{:44} {:>10.1} {:>10.1} {:>10.0} {:>8} | {:>24.1} {:>8.1} {:>8.0}",
+            s.name,
+            s.drag_frame_ms_p50,
+            s.drag_frame_ms_p95,
+            s.settle_ms,
+            s.settled_max_error_steps.map_or_else(|| "-".to_owned(), |e| e.to_string()),
+            s.without_budget.drag_frame_ms_p50,
+            s.without_budget.drag_frame_ms_p95,
+            s.without_budget.settle_ms,
+        );
+    }
+    Ok(())
 }
 
 fn bench_editor_command(entities: usize, repeats: usize, model: &Path, json: bool) -> anyhow::Result<()> {

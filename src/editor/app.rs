@@ -48,7 +48,7 @@ pub enum Pending {
 }
 
 /// The outliner's rows (entity, depth), with the document instance and state they were made for.
-pub(super) type OutlinerRows = ((u64, (u64, bool)), Vec<(bevy_ecs::entity::Entity, usize)>);
+pub(super) type OutlinerRows = ((u64, (u64, bool), String), Vec<(bevy_ecs::entity::Entity, usize)>);
 
 /// Everything the panels share.
 pub struct EditorState {
@@ -64,8 +64,12 @@ pub struct EditorState {
     pub inspector_error: Option<(String, String)>,
     /// The entity the inspector showed last (a refused value's message goes with it).
     pub(super) inspected: Option<u64>,
+    /// The Euler angles the inspector showed last: entity, the rotation they were for, degrees.
+    pub(super) euler_shown: Option<(u64, glam::DQuat, glam::DVec3)>,
     /// The outliner's rows (entity and depth) and the document state they were made for.
     pub(super) outliner_rows: Option<OutlinerRows>,
+    /// The outliner's search text: only rows whose name contains it (and those above them) show.
+    pub outliner_filter: String,
     /// The history state the History panel last scrolled to.
     pub(super) history_seen: Option<(usize, usize)>,
     /// The last message for the user (an error, a finished import), shown in the status line
@@ -90,6 +94,30 @@ pub struct EditorState {
     pub autosave: super::autosave::Autosave,
     /// Writes recovery files off the UI thread.
     pub autosave_writer: super::autosave::Writer,
+}
+
+/// What the panels show that an action in the middle of a pass can change: the document and
+/// its step, the selection, the soloed light, the layout. (A drag's live values are left out:
+/// they change every frame of the drag, and the next frame shows them.)
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct ShownState {
+    document: (u64, u64),
+    selection: Vec<u64>,
+    solo: Option<u64>,
+    layout: String,
+    status: Option<String>,
+}
+
+impl EditorState {
+    pub(super) fn shown_state(&self) -> ShownState {
+        ShownState {
+            document: (self.doc.instance(), self.doc.history.serial()),
+            selection: self.doc.selection.clone(),
+            solo: self.doc.scene.world.get_resource::<crate::scene::components::SoloLight>().and_then(|s| s.0),
+            layout: self.layout_name.clone(),
+            status: self.status.as_ref().map(|(_, text)| text.clone()),
+        }
+    }
 }
 
 /// The editor: its state and the dock layout of its panels.
@@ -122,8 +150,10 @@ impl EditorApp {
             layout_name,
             inspector_error: None,
             inspected: None,
+            euler_shown: None,
             history_seen: None,
             outliner_rows: None,
+            outliner_filter: String::new(),
             status: None,
             import_job: None,
             focus_after_update: false,
@@ -138,19 +168,20 @@ impl EditorApp {
             doc,
         };
         state.viewport.keymap = state.settings.keymap;
+        state.camera.axis_views_orthographic = state.settings.axis_views_orthographic;
+        if let Some(ms) = state.settings.frame_budget_ms.filter(|ms| ms.is_finite() && *ms >= 0.0) {
+            state.viewport.frame_budget_ms = ms;
+        }
         state.document_opened();
         Self { dock, state, gpu: None }
     }
 
     /// The window title: the file's name, a star when there are unsaved changes.
     pub fn title(&self) -> String {
-        let name = self
-            .state
-            .doc
-            .path
-            .as_ref()
-            .and_then(|p| p.file_name())
-            .map_or_else(|| "Untitled".to_owned(), |n| n.to_string_lossy().into_owned());
+        let name = self.state.doc.path.as_ref().and_then(|p| p.file_name()).map_or_else(
+            || self.state.doc.unsaved_name.clone().unwrap_or_else(|| "Untitled".to_owned()),
+            |n| n.to_string_lossy().into_owned(),
+        );
         let star = if self.state.doc.is_dirty() { "*" } else { "" };
         format!("{name}{star} - Lantern")
     }
@@ -163,6 +194,7 @@ impl EditorApp {
     /// One frame of the user interface.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
+        let shown_before = self.state.shown_state();
         self.state.dropped_files(&ctx);
         self.state.shortcuts(&ctx);
         egui::Panel::top("lantern_menu").show_inside(ui, |ui| self.menu_bar(ui));
@@ -189,6 +221,12 @@ impl EditorApp {
         if std::mem::take(&mut self.state.focus_after_update) {
             self.state.focus_selection();
         }
+        // A step, an undo, a selection or a solo made during this pass: the panels drawn before
+        // it show the old values (a mute button, the inspector). Drawn again at once, so the
+        // frame on screen shows the change everywhere, the viewport included (drawn after).
+        if self.state.shown_state() != shown_before {
+            ctx.request_discard("the scene changed during the pass");
+        }
     }
 
     /// Draws the viewport if anything it shows changed; returns whether it drew.
@@ -198,7 +236,7 @@ impl EditorApp {
         queue: &wgpu::Queue,
         egui_renderer: &mut egui_wgpu::Renderer,
     ) -> bool {
-        let gpu = self.gpu.get_or_insert_with(|| ViewportGpu::new(device));
+        let gpu = self.gpu.get_or_insert_with(|| ViewportGpu::new(device, queue));
         gpu.render(device, queue, egui_renderer, &self.state)
     }
 

@@ -38,6 +38,11 @@ pub struct ViewportCamera {
     pub fov_y_deg: f64,
     pub orthographic: bool,
     pub rotate_mode: RotateMode,
+    /// Axis views (1, 3, 7) switch to orthographic, and rotating away switches back, as in
+    /// Blender (View > Axis views are orthographic).
+    pub axis_views_orthographic: bool,
+    /// The view is orthographic because an axis view made it so.
+    pub(super) ortho_from_axis_view: bool,
 }
 
 impl Default for ViewportCamera {
@@ -47,6 +52,8 @@ impl Default for ViewportCamera {
             fov_y_deg: 45.0,
             orthographic: false,
             rotate_mode: RotateMode::Orbit,
+            axis_views_orthographic: false,
+            ortho_from_axis_view: false,
         };
         camera.trackball.orbit(0.6, -0.45);
         camera
@@ -67,7 +74,20 @@ impl ViewportCamera {
             fov_y_deg,
             orthographic,
             rotate_mode: RotateMode::Orbit,
+            axis_views_orthographic: false,
+            ortho_from_axis_view: false,
         }
+    }
+
+    /// Looks from `world_from_local`'s place along its -Z (a light's direction), orbiting a
+    /// point `distance` ahead; keeps this camera's settings.
+    pub fn look_from(&mut self, world_from_local: glam::DAffine3, distance: f64) {
+        let (_, rotation, position) = world_from_local.to_scale_rotation_translation();
+        let rotation = rotation.normalize();
+        self.trackball.rotation = rotation;
+        self.trackball.distance = distance.max(1e-3);
+        self.trackball.pivot = position + rotation * DVec3::new(0.0, 0.0, -self.trackball.distance);
+        self.ortho_from_axis_view = false;
     }
 
     fn half_height_at_pivot(&self) -> f64 {
@@ -106,6 +126,10 @@ impl ViewportCamera {
 
     /// A rotate drag from `from` to `to` (normalised viewport coordinates).
     pub fn rotate(&mut self, from: DVec2, to: DVec2, aspect: f64) {
+        if std::mem::take(&mut self.ortho_from_axis_view) {
+            // Rotated away from an axis view: perspective again, as in Blender.
+            self.orthographic = false;
+        }
         match self.rotate_mode {
             RotateMode::Trackball => {
                 // The sphere is round on screen: scale x by the aspect ratio.
@@ -157,8 +181,13 @@ impl ViewportCamera {
         self.trackball.distance = radius / (self.fov_y_deg.to_radians() / 2.0).sin() * 1.2;
     }
 
-    /// Looks along an axis at the pivot, keeping the distance.
+    /// Looks along an axis at the pivot, keeping the distance (orthographic too, where axis
+    /// views are).
     pub fn axis_view(&mut self, view: AxisView) {
+        if self.axis_views_orthographic && !self.orthographic {
+            self.orthographic = true;
+            self.ortho_from_axis_view = true;
+        }
         self.trackball.rotation = match view {
             AxisView::Front => DQuat::IDENTITY,
             AxisView::Right => DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),

@@ -223,14 +223,33 @@ impl EditorState {
         }
     }
 
-    /// Where new entities appear: the viewport's pivot.
-    fn spawn_point(&self) -> glam::DVec3 {
-        self.camera.trackball.pivot
+    /// What placing a new entity needs of the view (see `placement`).
+    fn place_view(&self) -> super::placement::PlaceView {
+        let world_from_view = self.camera.world_from_view();
+        super::placement::PlaceView {
+            pivot: self.camera.trackball.pivot,
+            right: world_from_view.matrix3 * DVec3::X,
+            toward_viewer: world_from_view.matrix3 * DVec3::Z,
+            distance: self.camera.trackball.distance,
+            step: self.viewport.snap_distance,
+        }
     }
 
+    /// Creates `kind` where it can be seen and used: an object rests on the surface under the
+    /// pivot, beside what is there; a light or camera goes above and beside, aimed at the pivot.
     pub fn create(&mut self, kind: NewEntity) {
-        let position = self.spawn_point();
-        self.apply(Edit::Create { kind, position });
+        use super::placement;
+        let view = self.place_view();
+        let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+        let (position, aim_at) = match kind {
+            NewEntity::Primitive(shape) => {
+                let (lo, hi) = placement::primitive_bounds(shape);
+                (placement::place_object(slots, &view, lo, hi), None)
+            }
+            NewEntity::Light(_) | NewEntity::Camera => (placement::place_aimed(slots, &view).0, Some(view.pivot)),
+            NewEntity::Empty => (placement::place_object(slots, &view, DVec3::ZERO, DVec3::ZERO), None),
+        };
+        self.apply(Edit::Create { kind, position, aim_at });
     }
 
     /// Starts importing a model on a worker thread; it is added as one step when it is ready
@@ -250,7 +269,7 @@ impl EditorState {
             self.settings.last_import_dir = Some(dir.to_path_buf());
             self.trust(dir);
         }
-        let position = self.spawn_point();
+        let position = self.camera.trackball.pivot;
         self.import_job = Some(ImportJob::start(path, self.doc.import_options(), position));
     }
 
@@ -260,13 +279,12 @@ impl EditorState {
             ImportOutcome::Loaded(model) => {
                 let warnings = model.warnings.clone();
                 // Beside what is already there, so the new model is not hidden inside it.
-                let taken = super::viewport_panel::solid_boxes(
-                    self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>(),
-                );
-                let right = self.camera.world_from_view().matrix3 * DVec3::X;
-                let position = model.bounds().map_or(job.position, |(lo, hi)| {
-                    super::viewport_panel::free_place(job.position, lo, hi, &taken, right)
-                });
+                // Resting on the surface under the pivot, beside what is already there.
+                let view = super::placement::PlaceView { pivot: job.position, ..self.place_view() };
+                let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+                let position = model
+                    .bounds()
+                    .map_or(job.position, |(lo, hi)| super::placement::place_object(slots, &view, lo, hi));
                 let edit = Edit::AddModel { path: job.path.clone(), model, position };
                 if let Some(summary) = self.apply(edit) {
                     let ms = job.started.elapsed().as_millis();
@@ -353,7 +371,9 @@ impl EditorState {
 
     pub(super) fn finish_live_edit(&mut self, ctx: &egui::Context) {
         let busy = ctx.input(|i| i.pointer.any_down()) || ctx.memory(|m| m.focused().is_some());
-        if self.doc.has_live() && !busy && !self.viewport.gizmo_active {
+        // A Blender-style transform is one live edit from its key to Enter, a click or Escape,
+        // whatever the pointer does meanwhile.
+        if self.doc.has_live() && !busy && !self.viewport.gizmo_active && self.viewport.modal.is_none() {
             self.finish_live_edit_now();
         }
     }
@@ -372,6 +392,7 @@ impl EditorState {
             || self.dialogs.outside.is_some()
             || self.dialogs.recovery.is_some()
             || self.dialogs.copy_models.is_some()
+            || self.dialogs.overwrite.is_some()
     }
 
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
@@ -423,6 +444,9 @@ impl EditorState {
         if pressed(Modifiers::ALT, Key::P) {
             self.clear_parent();
         }
+        if pressed(ctrl, Key::T) {
+            self.aim_at_active();
+        }
         for (key, back) in [(Key::Num1, AxisView::Back), (Key::Num3, AxisView::Left), (Key::Num7, AxisView::Bottom)] {
             if pressed(ctrl, key) {
                 self.camera.axis_view(back);
@@ -462,6 +486,9 @@ impl EditorState {
         }
         if pressed(Key::H) {
             self.toggle_hidden();
+        }
+        if pressed(Key::End) {
+            self.drop_to_floor();
         }
         if pressed(Key::F2)
             && let Some(&id) = self.doc.selection.last()
@@ -510,11 +537,49 @@ impl EditorState {
     pub fn look_through_scene_camera(&mut self) {
         if let Ok(view) = crate::scene::view::find_camera(&mut self.doc.scene, None) {
             let distance = self.camera.trackball.distance;
-            self.camera =
-                ViewportCamera { rotate_mode: self.camera.rotate_mode, ..ViewportCamera::from_view(&view, distance) };
+            self.camera = ViewportCamera {
+                rotate_mode: self.camera.rotate_mode,
+                axis_views_orthographic: self.camera.axis_views_orthographic,
+                ..ViewportCamera::from_view(&view, distance)
+            };
         } else {
             self.error("the scene has no camera to look through");
         }
+    }
+
+    /// View > Look through the selected light (or camera): the viewport looks from its place
+    /// along its direction.
+    pub fn look_through_selected(&mut self) {
+        let Some(&id) = self.doc.selection.last() else {
+            self.info("select a light or camera to look through");
+            return;
+        };
+        let Some(world_from_local) = self.doc.world_from_local(id) else { return };
+        let distance = self.camera.trackball.distance;
+        self.camera.look_from(world_from_local, distance);
+    }
+
+    /// View > Align the selected to the view: the active entity (a light, say) moves and turns
+    /// to where the viewport looks from, keeping its scale, as one step.
+    pub fn align_selected_to_view(&mut self) {
+        let Some(&id) = self.doc.selection.last() else {
+            self.info("select a light or camera to align to the view");
+            return;
+        };
+        self.align_to_view(id);
+    }
+
+    /// `id` moves and turns to the viewport's eye, as one step.
+    fn align_to_view(&mut self, id: u64) {
+        let Some(entity) = self.doc.entity(id) else { return };
+        let world = &self.doc.scene.world;
+        let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+        let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
+        let world_from_parent = parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+        let (_, rotation, translation) =
+            (world_from_parent.inverse() * self.camera.world_from_view()).to_scale_rotation_translation();
+        let new = Transform { translation, rotation: rotation.normalize(), scale: old.scale };
+        self.apply(Edit::Set { id, value: Property::Transform(new) });
     }
 
     /// View > Align the scene camera to the view: the active camera moves to where the
@@ -532,15 +597,83 @@ impl EditorState {
             self.error("the scene has no camera to align");
             return;
         };
-        let Some(entity) = self.doc.entity(id) else { return };
-        let world = &self.doc.scene.world;
-        let old = world.get::<Transform>(entity).copied().unwrap_or_default();
-        let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
-        let world_from_parent = parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
-        let (_, rotation, translation) =
-            (world_from_parent.inverse() * self.camera.world_from_view()).to_scale_rotation_translation();
-        let new = Transform { translation, rotation: rotation.normalize(), scale: old.scale };
-        self.apply(Edit::Set { id, value: Property::Transform(new) });
+        self.align_to_view(id);
+    }
+
+    /// Edit > Drop to floor: each selected entity moves straight down (or up) until its bounds
+    /// rest on the first surface below it (else the ground at y = 0), as one step.
+    pub fn drop_to_floor(&mut self) {
+        let ids = self.doc.selection.clone();
+        let mut sets = Vec::new();
+        for &id in &ids {
+            let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[id]) else { continue };
+            let own = super::viewport_panel::with_descendants(&self.doc, &[id]);
+            let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+            let centre = (lo + hi) / 2.0;
+            let lift = 1e-9 * (hi - lo).abs().max_element().max(1.0);
+            let floor =
+                super::placement::floor_below(slots, DVec3::new(centre.x, lo.y + lift, centre.z), |e| own.contains(&e))
+                    .unwrap_or(0.0);
+            let Some(entity) = self.doc.entity(id) else { continue };
+            let world = &self.doc.scene.world;
+            let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+            let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
+            let world_from_parent =
+                parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+            let world_from_local = world_from_parent * old.to_affine();
+            let moved = glam::DAffine3::from_translation(DVec3::Y * (floor - lo.y)) * world_from_local;
+            let (_, _, translation) = (world_from_parent.inverse() * moved).to_scale_rotation_translation();
+            let new = super::viewport_panel::keep_unchanged(old, Transform { translation, ..old });
+            sets.push((id, Property::Transform(new)));
+        }
+        if sets.is_empty() {
+            self.info("nothing selected to drop to the floor");
+            return;
+        }
+        if let Some(summary) = self.apply(Edit::SetMany(sets))
+            && summary.step.is_none()
+        {
+            self.info("already on the floor");
+        }
+    }
+
+    /// Turns the selected lights and cameras (not `exclude`) to look at `target` (their -Z
+    /// towards it), keeping their place and scale, as one step: Blender's Track To, once.
+    pub fn aim_selection_at(&mut self, target: DVec3, exclude: Option<u64>) {
+        let mut sets = Vec::new();
+        for &id in &self.doc.selection {
+            if Some(id) == exclude {
+                continue;
+            }
+            let Some(entity) = self.doc.entity(id) else { continue };
+            let world = &self.doc.scene.world;
+            let aims = world.get::<crate::scene::components::Light>(entity).is_some()
+                || world.get::<crate::scene::components::Camera>(entity).is_some();
+            if !aims {
+                continue;
+            }
+            let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+            let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
+            let world_from_parent =
+                parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+            let position = (world_from_parent * old.to_affine()).translation;
+            let world_rotation = super::placement::look_at(position, target);
+            let (_, parent_rotation, _) = world_from_parent.to_scale_rotation_translation();
+            let rotation = (parent_rotation.inverse() * world_rotation).normalize();
+            sets.push((id, Property::Transform(Transform { rotation, ..old })));
+        }
+        if sets.is_empty() {
+            self.info("select a light or camera to aim (and, for Aim at active, the target last)");
+            return;
+        }
+        self.apply(Edit::SetMany(sets));
+    }
+
+    /// Ctrl+T: the selected lights and cameras aim at the active entity's centre.
+    pub fn aim_at_active(&mut self) {
+        let Some(&active) = self.doc.selection.last() else { return };
+        let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[active]) else { return };
+        self.aim_selection_at((lo + hi) / 2.0, Some(active));
     }
 
     /// F: frames the selection (or everything when nothing is selected).

@@ -25,6 +25,8 @@ pub struct Dialogs {
     pub copy_models: Option<Vec<(u64, String)>>,
     /// Unsaved edits from a session that ended without saving, offered back.
     pub recovery: Option<super::autosave::Recovery>,
+    /// A Save as target that exists under the name Lantern gave it, waiting for Replace or Cancel.
+    pub overwrite: Option<PathBuf>,
     /// The window's size in points when the dialogs were last drawn (the file dialog's is made
     /// to fit it).
     pub(super) screen_size: egui::Vec2,
@@ -39,6 +41,18 @@ fn dialog_size(screen: egui::Vec2) -> egui::Vec2 {
     } else {
         wanted
     }
+}
+
+/// `path` named as a scene file: whatever was typed ("myscene", "myscene.ron", "myscene.lantern")
+/// ends in `.lantern.ron`.
+pub fn scene_file_path(path: &Path) -> PathBuf {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else { return path.to_path_buf() };
+    if name.ends_with(".lantern.ron") {
+        return path.to_path_buf();
+    }
+    let stem = name.strip_suffix(".ron").unwrap_or(&name);
+    let stem = stem.strip_suffix(".lantern").unwrap_or(stem);
+    path.with_file_name(format!("{stem}.lantern.ron"))
 }
 
 impl EditorState {
@@ -81,7 +95,13 @@ impl EditorState {
                 .default_file_filter("Models (.obj, .gltf, .glb)"),
             DialogPurpose::SaveAs => {
                 let name = self.doc.path.as_deref().and_then(Path::file_name).map(|n| n.to_string_lossy().into_owned());
-                dialog.title("Save scene as").default_file_name(name.as_deref().unwrap_or("scene.lantern.ron"))
+                // The list shows scene files; whatever name is typed gets `.lantern.ron` (the
+                // dialog selects the name up to its last dot, so typing over it gives "name.ron").
+                dialog
+                    .title("Save scene as")
+                    .add_save_extension("Lantern scenes (.lantern.ron)", "ron")
+                    .default_save_extension("Lantern scenes (.lantern.ron)")
+                    .default_file_name(name.as_deref().unwrap_or("scene.lantern.ron"))
             }
         };
         match purpose {
@@ -109,11 +129,12 @@ impl EditorState {
                     Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
                     Some(DialogPurpose::Import) => self.import(&path),
                     Some(DialogPurpose::SaveAs) => {
-                        // A save the unsaved-changes question asked for carries on with the action.
-                        if self.save_to(&path)
-                            && let Some(pending) = self.dialogs.pending.take()
-                        {
-                            self.run_pending(pending);
+                        let scene = scene_file_path(&path);
+                        if scene != path && scene.exists() {
+                            // The dialog asked about the name as typed, not this one.
+                            self.dialogs.overwrite = Some(scene);
+                        } else {
+                            self.save_as_now(&scene);
                         }
                     }
                     None => {}
@@ -127,6 +148,7 @@ impl EditorState {
             // The question waits while its Save as dialog is open.
             return;
         }
+        self.overwrite_question(ctx);
         self.outside_question(ctx);
         self.recovery_question(ctx);
         self.copy_question(ctx);
@@ -164,10 +186,54 @@ impl EditorState {
             Some("discard") => {
                 self.dialogs.pending = None;
                 self.remove_recovery();
+                // These changes are thrown away: no autosave may write them again before the
+                // action runs (a quit ends this frame, after the autosave's tick).
+                self.autosave.written(self.doc.history.serial());
                 self.run_pending(pending);
             }
             Some("cancel") => self.dialogs.pending = None,
             _ => {}
+        }
+    }
+
+    /// Saves to `path` from Save as; a save the unsaved-changes question asked for carries on
+    /// with its action.
+    fn save_as_now(&mut self, path: &Path) {
+        if self.save_to(path)
+            && let Some(pending) = self.dialogs.pending.take()
+        {
+            self.run_pending(pending);
+        }
+    }
+
+    /// Save as named a file that exists once `.lantern.ron` was added: replace it?
+    fn overwrite_question(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.dialogs.overwrite.clone() else { return };
+        let mut answer = None;
+        egui::Modal::new(egui::Id::new("lantern_overwrite")).show(ctx, |ui| {
+            let name =
+                path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            ui.heading(format!("Replace {name}?"));
+            ui.label(format!("{} already exists. Replacing it loses what it holds.", path.display()));
+            ui.horizontal(|ui| {
+                if ui.button("Replace").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Cancel").clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        match answer {
+            Some(true) => {
+                self.dialogs.overwrite = None;
+                self.save_as_now(&path);
+            }
+            Some(false) => {
+                self.dialogs.overwrite = None;
+                self.dialogs.pending = None;
+            }
+            None => {}
         }
     }
 
@@ -180,9 +246,13 @@ impl EditorState {
                 self.warn(format!("autosave failed: {e}"));
             }
         }
+        if self.quit {
+            // Closing: what was to be kept is saved or written, and "Don't save" removed the rest.
+            return;
+        }
         if self.doc.has_live() {
-            // A drag in progress: wait until it is a step.
-            ctx.request_repaint_after(self.autosave.idle);
+            // A drag in progress: wait until it is a step. Its end is input, which brings a
+            // frame, so no frame is asked for here.
             return;
         }
         let state = self.doc.history.serial();
@@ -473,4 +543,19 @@ fn copy_folder(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<
         std::fs::copy(&file, &dest)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::scene_file_path;
+
+    #[test]
+    fn a_saved_scene_keeps_its_double_extension_whatever_is_typed() {
+        for typed in ["myscene", "myscene.ron", "myscene.lantern", "myscene.lantern.ron"] {
+            assert_eq!(scene_file_path(&Path::new("/s").join(typed)), Path::new("/s/myscene.lantern.ron"), "{typed}");
+        }
+        assert_eq!(scene_file_path(Path::new("/s/a.b")), Path::new("/s/a.b.lantern.ron"));
+    }
 }

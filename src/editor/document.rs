@@ -59,6 +59,8 @@ pub struct Document {
     pub scene: Scene,
     /// The file it was opened from or last saved to; `None` until saved.
     pub path: Option<PathBuf>,
+    /// What the window calls it while it has no file ("Default scene"; `None`: "Untitled").
+    pub unsaved_name: Option<String>,
     /// Loads models and textures once; its folder is the one paths in the file are relative to.
     context: LoadContext,
     pub history: History,
@@ -85,6 +87,7 @@ impl Document {
         Self {
             scene,
             path,
+            unsaved_name: None,
             context,
             saved_serial: Some(history.serial()),
             history,
@@ -95,11 +98,14 @@ impl Document {
         }
     }
 
-    /// The built-in default scene, untitled.
+    /// The built-in default scene, not yet saved anywhere (its title says what it is).
     pub fn default_scene() -> Self {
         let file = SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "<built-in default scene>")
             .expect("the built-in scene is valid");
-        Self::from_file(&file, None, LoadContext::new(current_dir()))
+        Self {
+            unsaved_name: Some("Default scene".to_owned()),
+            ..Self::from_file(&file, None, LoadContext::new(current_dir()))
+        }
     }
 
     /// File > New: an empty scene with a camera and a light, untitled.
@@ -118,6 +124,7 @@ impl Document {
             rotation: crate::scene::file::quat_file(DQuat::from_euler(glam::EulerRot::YXZ, 0.5, -0.9, 0.0)),
             light: Some(crate::scene::file::LightFile::Directional {
                 color: crate::scene::file::color_file(DVec3::splat(0.8)),
+                intensity: crate::scene::file::NonNegative(1.0),
                 shadows: true,
                 muted: false,
             }),
@@ -287,15 +294,49 @@ impl Document {
     /// Records the live edit in progress as one step; returns its label, or `None` when there
     /// was none or it ended where it began.
     pub fn commit_live(&mut self) -> Option<String> {
+        self.commit_live_as(None, None)
+    }
+
+    /// Records the live edit in progress as one step, its label followed by `detail` ("Move
+    /// Cube" and "by 2 along X"); with `into_step`, the serial of the current step, as part of
+    /// that step instead, renamed with the same label (a duplicate that follows the mouse is one
+    /// action). Returns the label, or `None` when there was no live edit or it ended where it
+    /// began.
+    pub fn commit_live_as(&mut self, detail: Option<&str>, into_step: Option<u64>) -> Option<String> {
         let live = self.live.take()?;
         if same_values(&live.forward, &live.inverse) {
             return None;
         }
-        let label = self.label_for_sets(&live.forward, &live.inverse);
+        let mut label = self.label_for_sets(&live.forward, &live.inverse);
+        if let Some(detail) = detail.filter(|d| !d.is_empty()) {
+            label = format!("{label} {detail}");
+        }
         let mut inverse = live.inverse;
         inverse.reverse();
+        if into_step == Some(self.history.serial()) {
+            let whole = match self.history.undo_label() {
+                Some(first) => format!("{first}, {}", lowercase_first(&label)),
+                None => label,
+            };
+            if self.history.amend_current(whole.clone(), live.forward.clone(), inverse.clone(), self.selection.clone())
+            {
+                return Some(whole);
+            }
+            label = whole;
+        }
         self.history.push(label.clone(), live.forward, inverse, live.selection_before, self.selection.clone());
         Some(label)
+    }
+
+    /// Undoes the current step and forgets it, as if it had never been made (a Blender-keys
+    /// duplicate cancelled with Escape). `step` is its serial: anything else changes nothing.
+    pub fn discard_step(&mut self, step: u64) -> bool {
+        self.cancel_live();
+        if self.history.serial() != step || !self.undo() {
+            return false;
+        }
+        self.history.drop_redo_tail();
+        true
     }
 
     /// Throws away the live edit in progress (a drag cancelled with Escape).
@@ -559,10 +600,14 @@ impl Document {
                 self.set_settings(tx, |s| s.shadows = shadows)?;
                 Ok((shadow_settings_label(&shadows), Vec::new()))
             }
-            Edit::Create { kind, position } => {
+            Edit::Create { kind, position, aim_at } => {
                 let id = self.next_id();
                 let name = self.unique_name(kind.base_name());
-                tx.run(&mut self.scene.world, Op::Spawn(vec![new_entity_record(kind, id, &name, position)]))?;
+                let mut record = new_entity_record(kind, id, &name, position);
+                if let Some(target) = aim_at.filter(|t| t.is_finite() && *t != position) {
+                    record.transform.rotation = super::placement::look_at(position, target);
+                }
+                tx.run(&mut self.scene.world, Op::Spawn(vec![record]))?;
                 self.selection = vec![id];
                 Ok((format!("Create {name}"), vec![id]))
             }
@@ -848,8 +893,19 @@ impl Document {
         }
     }
 
-    /// The label of a step of value sets: what changed, and whose.
+    /// The label of a step of value sets: what changed, and whose; one typed field of one
+    /// entity says which and from what to what ("Cutoff of Spot 22° -> 45°").
     fn label_for_sets(&self, forward: &[Op], inverse: &[Op]) -> String {
+        if let ([Op::Set { id, value: new }], [Op::Set { value: old, .. }]) = (forward, inverse)
+            && let Some(change) = one_field_change(new, old)
+        {
+            let (field, from, to) = change;
+            return format!("{field} of {} {from} -> {to}", self.display_name(*id));
+        }
+        self.label_for_sets_by_verb(forward, inverse)
+    }
+
+    fn label_for_sets_by_verb(&self, forward: &[Op], inverse: &[Op]) -> String {
         let mut verbs = Vec::new();
         let mut ids = Vec::new();
         for (f, i) in forward.iter().zip(inverse) {
@@ -994,7 +1050,14 @@ fn new_entity_record(kind: NewEntity, id: u64, name: &str, position: DVec3) -> E
                 LightKind::Directional => Attenuation::NONE,
                 _ => Attenuation { constant: 1.0, linear: 0.09, quadratic: 0.032 },
             };
-            record.light = Some(Light { kind, color: DVec3::splat(0.8), attenuation, shadows: true, muted: false });
+            record.light = Some(Light {
+                kind,
+                color: DVec3::splat(0.8),
+                intensity: 1.0,
+                attenuation,
+                shadows: true,
+                muted: false,
+            });
         }
         NewEntity::Camera => record.camera = Some(Camera::default()),
         NewEntity::Empty => {}
@@ -1047,6 +1110,90 @@ fn current_dir() -> PathBuf {
 }
 
 /// The folder a file is in (`.` for a bare name).
+/// The one number field a light, material or camera edit changed, with its old and new value
+/// as the inspector shows them; `None` when it changed none or more than one.
+fn one_field_change(new: &Property, old: &Property) -> Option<(&'static str, String, String)> {
+    let number = |v: f64| {
+        let text = format!("{v:.4}");
+        text.trim_end_matches('0').trim_end_matches('.').to_owned()
+    };
+    let colour = |c: DVec3| format!("({}, {}, {})", number(c.x), number(c.y), number(c.z));
+    let mut changes: Vec<(&'static str, String, String)> = Vec::new();
+    let mut field = |name: &'static str, a: f64, b: f64, unit: &str| {
+        if a.to_bits() != b.to_bits() {
+            changes.push((name, format!("{}{unit}", number(b)), format!("{}{unit}", number(a))));
+        }
+    };
+    let mut colours: Vec<(&'static str, DVec3, DVec3)> = Vec::new();
+    match (new, old) {
+        (Property::Light(a), Property::Light(b)) => {
+            if a.shadows != b.shadows || a.muted != b.muted {
+                return None;
+            }
+            colours.push(("Colour", a.color, b.color));
+            field("Intensity", a.intensity, b.intensity, "");
+            field("Constant k_c", a.attenuation.constant, b.attenuation.constant, "");
+            field("Linear k_l", a.attenuation.linear, b.attenuation.linear, "");
+            field("Quadratic k_q", a.attenuation.quadratic, b.attenuation.quadratic, "");
+            match (a.kind, b.kind) {
+                (
+                    LightKind::Spot { cutoff_deg: c1, exponent: e1 },
+                    LightKind::Spot { cutoff_deg: c0, exponent: e0 },
+                ) => {
+                    field("Cutoff", c1, c0, "°");
+                    field("Exponent", e1, e0, "");
+                }
+                (k1, k0) if k1 != k0 => return None,
+                _ => {}
+            }
+        }
+        (Property::Material(a), Property::Material(b)) => {
+            if a.diffuse_texture != b.diffuse_texture {
+                return None;
+            }
+            colours.push(("Ambient k_a", a.ambient, b.ambient));
+            colours.push(("Diffuse k_d", a.diffuse, b.diffuse));
+            colours.push(("Specular k_s", a.specular, b.specular));
+            colours.push(("Emissive", a.emissive, b.emissive));
+            field("Shininess", a.shininess, b.shininess, "");
+        }
+        (Property::Camera(a), Property::Camera(b)) => match (a.projection, b.projection) {
+            (
+                crate::elements::Projection::Perspective { fov_y_deg: f1, near: n1 },
+                crate::elements::Projection::Perspective { fov_y_deg: f0, near: n0 },
+            ) => {
+                field("Field of view", f1, f0, "°");
+                field("Near", n1, n0, "");
+            }
+            (
+                crate::elements::Projection::Orthographic { height: h1, near: n1, far: r1 },
+                crate::elements::Projection::Orthographic { height: h0, near: n0, far: r0 },
+            ) => {
+                field("Height", h1, h0, "");
+                field("Near", n1, n0, "");
+                field("Far", r1, r0, "");
+            }
+            _ => return None,
+        },
+        _ => return None,
+    }
+    for (name, a, b) in colours {
+        if a.to_array().map(f64::to_bits) != b.to_array().map(f64::to_bits) {
+            changes.push((name, colour(b), colour(a)));
+        }
+    }
+    match <[_; 1]>::try_from(changes) {
+        Ok([one]) => Some(one),
+        Err(_) => None,
+    }
+}
+
+/// `text` with its first letter in lower case ("Move Cube" becomes "move Cube").
+fn lowercase_first(text: &str) -> String {
+    let mut chars = text.chars();
+    chars.next().map_or_else(String::new, |c| c.to_lowercase().chain(chars).collect())
+}
+
 pub fn folder_of(path: &Path) -> PathBuf {
     path.parent().filter(|p| !p.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf)
 }

@@ -123,6 +123,10 @@ impl Property {
             }
             Property::Light(l) => {
                 check_color(l.color)?;
+                NonNegative::try_from(l.intensity)?;
+                if let Some(problem) = crate::elements::radiance_problem(l.radiance()) {
+                    return Err(problem);
+                }
                 if l.kind != LightKind::Directional {
                     check_attenuation(l.attenuation)?;
                 }
@@ -200,8 +204,9 @@ pub enum Edit {
     SetActiveCamera(Option<String>),
     /// Sets the scene's shadow technique and quality.
     SetShadowSettings(crate::scene::ShadowSettings),
-    /// Makes a new entity at a world position and selects it.
-    Create { kind: NewEntity, position: DVec3 },
+    /// Makes a new entity at a world position and selects it; with `aim_at`, turned so that its
+    /// -Z (a light's direction, a camera's view) points at that world point.
+    Create { kind: NewEntity, position: DVec3, aim_at: Option<DVec3> },
     /// Adds an imported model (already loaded, off the UI thread) as a new root, and selects it.
     AddModel { path: PathBuf, model: Arc<Model>, position: DVec3 },
     /// Deletes entities and everything below them.

@@ -167,6 +167,32 @@ impl History {
         self.applied += 1;
     }
 
+    /// Adds `forward` and `inverse` to the current step, renamed `label`: the step and what
+    /// follows it are one action (a duplicate moved into place with the mouse). The step names a
+    /// new state. Returns `false`, changing nothing, when there is no current step.
+    pub(crate) fn amend_current(&mut self, label: String, forward: Vec<Op>, inverse: Vec<Op>, after: Vec<u64>) -> bool {
+        let Some(step) = self.applied.checked_sub(1).and_then(|at| self.steps.get_mut(at)) else { return false };
+        self.bytes -= step.heap_bytes();
+        step.label = label;
+        step.forward.extend(forward);
+        // The later ops are undone first.
+        let mut inverse = inverse;
+        inverse.append(&mut step.inverse);
+        step.inverse = inverse;
+        step.selection_after = after;
+        step.serial = self.next_serial;
+        self.next_serial += 1;
+        self.bytes += step.heap_bytes();
+        true
+    }
+
+    /// Forgets the steps that could be redone (an action undone because it was cancelled).
+    pub(crate) fn drop_redo_tail(&mut self) {
+        for dropped in self.steps.drain(self.applied..) {
+            self.bytes -= dropped.heap_bytes();
+        }
+    }
+
     /// Every op kept, for rewriting the paths they hold (Save as into another folder).
     pub(crate) fn ops_mut(&mut self) -> impl Iterator<Item = &mut Op> {
         self.steps.iter_mut().flat_map(|s| s.forward.iter_mut().chain(s.inverse.iter_mut()))
@@ -208,6 +234,24 @@ mod tests {
         history.step_back();
         assert_eq!(history.serial(), opened);
         assert!(history.step_back().is_none());
+    }
+
+    #[test]
+    fn an_amended_step_is_one_action_and_a_new_state() {
+        let mut history = History::new();
+        history.push("Duplicate".into(), vec![op(1.0)], vec![op(0.0)], vec![1], vec![2]);
+        let before = history.serial();
+        assert!(history.amend_current("Duplicate and move".into(), vec![op(2.0)], vec![op(1.0)], vec![3]));
+        assert_ne!(history.serial(), before);
+        assert_eq!(history.labels().collect::<Vec<_>>(), ["Open", "Duplicate and move"]);
+        let step = history.step_back().unwrap();
+        assert_eq!(step.forward, vec![op(1.0), op(2.0)]);
+        assert_eq!(step.inverse, vec![op(1.0), op(0.0)], "the move is undone before the duplicate");
+        assert_eq!((step.selection_before.clone(), step.selection_after.clone()), (vec![1], vec![3]));
+        history.drop_redo_tail();
+        assert_eq!(history.labels().collect::<Vec<_>>(), ["Open"]);
+        assert_eq!(history.heap_bytes(), 0);
+        assert!(!history.amend_current("x".into(), vec![], vec![], vec![]), "nothing to amend");
     }
 
     #[test]

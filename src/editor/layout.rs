@@ -106,6 +106,10 @@ pub struct EditorSettings {
     /// Folders this user imported models from or saved scenes to: a scene's files in them are
     /// read without asking (see `docs/robustness.md`).
     pub trusted_dirs: Vec<PathBuf>,
+    /// The viewport's frame budget while interacting, milliseconds (0: never lower the quality).
+    pub frame_budget_ms: Option<f64>,
+    /// Axis views switch to orthographic (Blender's auto perspective).
+    pub axis_views_orthographic: bool,
 }
 
 impl EditorSettings {

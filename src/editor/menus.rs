@@ -132,7 +132,34 @@ impl EditorState {
             self.align_scene_camera_to_view();
             ui.close();
         }
+        let one = self.doc.selection.last().is_some();
+        if ui
+            .add_enabled(one, egui::Button::new("Look through the selected"))
+            .on_hover_text("The viewport looks from the active light or camera, along its direction")
+            .clicked()
+        {
+            self.look_through_selected();
+            ui.close();
+        }
+        if ui
+            .add_enabled(one, egui::Button::new("Align the selected to the view"))
+            .on_hover_text(
+                "The active light or camera moves and turns to where the viewport looks from (one undo step)",
+            )
+            .clicked()
+        {
+            self.align_selected_to_view();
+            ui.close();
+        }
         ui.checkbox(&mut self.camera.orthographic, "Orthographic (5)");
+        let before = self.camera.axis_views_orthographic;
+        ui.checkbox(&mut self.camera.axis_views_orthographic, "Axis views are orthographic").on_hover_text(
+            "Front, right and top views (1, 3, 7) switch to orthographic; rotating away switches back, as in Blender",
+        );
+        if self.camera.axis_views_orthographic != before {
+            self.settings.axis_views_orthographic = self.camera.axis_views_orthographic;
+            self.save_settings();
+        }
         if ui.add(egui::Button::new("Frame selected").shortcut_text("F")).clicked() {
             self.focus_selection();
             ui.close();
@@ -151,6 +178,10 @@ impl EditorState {
         ui.separator();
         ui.checkbox(&mut self.viewport.show_all_light_ranges, "Every light's range and cones")
             .on_hover_text("Selected lights always show theirs");
+        ui.checkbox(&mut self.viewport.show_overlay, "Overlays").on_hover_text(
+            "The grid, axes, selection boxes, light gizmos and camera frames over the picture; off, the viewport \
+             shows what `lantern render` draws",
+        );
         ui.separator();
         ui.label("Rotate with");
         ui.radio_value(&mut self.camera.rotate_mode, super::camera::RotateMode::Orbit, "Orbit (turntable)");
@@ -172,5 +203,24 @@ impl EditorState {
             self.settings.keymap = self.viewport.keymap;
             self.save_settings();
         }
+        ui.separator();
+        ui.horizontal(|ui| {
+            let mut budget = self.viewport.frame_budget_ms;
+            let on = budget > 0.0;
+            ui.label("Frame budget").on_hover_text(
+                "While you drag, orbit or fly, viewport frames are drawn at the render scale (and, if need be, \
+                 without shadows) that keeps each frame within this many milliseconds, measured on the scene in \
+                 hand; the full picture follows when input stops. 0: always the full picture",
+            );
+            let field = ui.add(egui::DragValue::new(&mut budget).range(0.0..=1000.0).speed(1.0).suffix(" ms"));
+            if field.changed() && budget.is_finite() {
+                self.viewport.frame_budget_ms = budget;
+                self.settings.frame_budget_ms = Some(budget);
+                self.save_settings();
+            }
+            if !on {
+                ui.weak("(off)");
+            }
+        });
     }
 }

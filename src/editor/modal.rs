@@ -25,6 +25,9 @@ pub struct ModalTransform {
     pivot: DVec3,
     /// Each entity: id, `world_from_local`, `world_from_parent` and the local transform at the start.
     starts: Vec<(u64, DAffine3, DAffine3, Transform)>,
+    /// The history serial of the duplicate this transform places (Ctrl+D in the Blender keys):
+    /// confirming makes the duplicate and the move one step, cancelling removes the duplicate.
+    pub duplicate_step: Option<u64>,
 }
 
 impl ModalTransform {
@@ -43,7 +46,7 @@ impl ModalTransform {
             return None;
         }
         let pivot = starts.iter().map(|s| s.1.translation).sum::<DVec3>() / starts.len() as f64;
-        Some(Self { kind, axis: None, typed: String::new(), start_mouse: mouse, pivot, starts })
+        Some(Self { kind, axis: None, typed: String::new(), start_mouse: mouse, pivot, starts, duplicate_step: None })
     }
 
     /// The typed amount, when it is a number.
@@ -68,6 +71,33 @@ impl ModalTransform {
         format!(
             "{verb}{along}: {amount:.4}{unit}{typed}   X/Y/Z axis, type a number, Enter or click confirms, Esc cancels"
         )
+    }
+
+    /// A typed amount as it applies to the local transform of an entity without rotation
+    /// between its axes and the world's: a move by a vector, a scale by factors.
+    fn exact_amount(&self) -> Option<Exact> {
+        let v = self.typed_value()?;
+        let axis = self.axis.map(|a| DVec3::AXES[a]);
+        match self.kind {
+            GizmoKind::Translate => Some(Exact::Move(axis.unwrap_or(DVec3::X) * v)),
+            GizmoKind::Scale => Some(Exact::Scale(axis.map_or(DVec3::splat(v), |a| DVec3::ONE + a * (v - 1.0)))),
+            GizmoKind::Rotate => None,
+        }
+    }
+
+    /// What the history step says after the entities' names: the amount and the axis ("by 2
+    /// along X", "by 90° about Z", "by 1.5x").
+    pub fn detail(&self, amount: f64) -> String {
+        let axis = self.axis.map(|a| ["X", "Y", "Z"][a]);
+        let amount = short_number(amount);
+        match (self.kind, axis) {
+            (GizmoKind::Translate, Some(a)) => format!("by {amount} along {a}"),
+            (GizmoKind::Translate, None) => format!("by {amount}"),
+            (GizmoKind::Rotate, Some(a)) => format!("by {amount}° about {a}"),
+            (GizmoKind::Rotate, None) => format!("by {amount}° about the view"),
+            (GizmoKind::Scale, Some(a)) => format!("by {amount}x along {a}"),
+            (GizmoKind::Scale, None) => format!("by {amount}x"),
+        }
     }
 
     /// `world_from_local` of each entity for the pointer at `mouse`, and the amount shown.
@@ -159,6 +189,29 @@ impl ModalTransform {
     }
 }
 
+/// A typed amount, exactly.
+#[derive(Clone, Copy, Debug)]
+enum Exact {
+    Move(DVec3),
+    Scale(DVec3),
+}
+
+/// `new`, with a part that a typed amount gives exactly put exactly: the matrices it went
+/// through (about the pivot, into the parent's frame) leave rounding noise (a scale of 2 read
+/// 2.0000000000000004). Only where the exact value is within that noise of `new`.
+fn exactly(start: Transform, new: Transform, exact: Option<Exact>) -> Transform {
+    let near = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-12 * a.abs().max_element().max(1.0);
+    match exact {
+        Some(Exact::Move(delta)) if near(start.translation + delta, new.translation) => {
+            Transform { translation: start.translation + delta, ..new }
+        }
+        Some(Exact::Scale(factors)) if near(start.scale * factors, new.scale) => {
+            Transform { scale: start.scale * factors, ..new }
+        }
+        _ => new,
+    }
+}
+
 /// Runs the transform in progress, if any: returns whether it has the pointer and the keys.
 pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> bool {
     let Some(mut modal) = state.viewport.modal.take() else { return false };
@@ -185,17 +238,27 @@ pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> b
         (i.pointer.hover_pos().unwrap_or(modal.start_mouse), confirm, cancel)
     });
     if cancel {
-        state.doc.cancel_live();
+        // Everything back as it was, bit for bit: the values the live edit began from, and no
+        // duplicate.
+        match modal.duplicate_step {
+            Some(step) => {
+                if !state.doc.discard_step(step) {
+                    state.doc.cancel_live();
+                }
+            }
+            None => state.doc.cancel_live(),
+        }
         return true;
     }
     let (worlds, amount) = modal.transforms(state, mouse, rect, aspect);
+    let exact = modal.exact_amount();
     let sets: Vec<(u64, Property)> = modal
         .starts
         .iter()
         .zip(worlds)
         .map(|((id, _, world_from_parent, local), world)| {
             let (scale, rotation, translation) = (world_from_parent.inverse() * world).to_scale_rotation_translation();
-            let new = Transform { translation, rotation: rotation.normalize(), scale };
+            let new = exactly(*local, Transform { translation, rotation: rotation.normalize(), scale }, exact);
             (*id, Property::Transform(keep_unchanged(*local, new)))
         })
         .collect();
@@ -203,7 +266,7 @@ pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> b
         state.error(e.to_string());
     }
     if confirm {
-        state.doc.commit_live();
+        state.doc.commit_live_as(Some(&modal.detail(amount)), modal.duplicate_step);
         return true;
     }
     let painter = ui.painter_at(rect);
@@ -228,4 +291,25 @@ pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> b
     // Pointer moves and keys bring the next frame; nothing else needs one.
     state.viewport.modal = Some(modal);
     true
+}
+
+/// `value` with at most four decimals and no trailing zeros ("2", "0.5", "-90", "1.2346").
+fn short_number(value: f64) -> String {
+    let text = format!("{value:.4}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".to_owned() } else { text.to_owned() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_number;
+
+    #[test]
+    fn amounts_in_step_names_are_short() {
+        assert_eq!(short_number(2.0), "2");
+        assert_eq!(short_number(-90.0), "-90");
+        assert_eq!(short_number(0.5), "0.5");
+        assert_eq!(short_number(1.234_56), "1.2346");
+        assert_eq!(short_number(-0.000_01), "0");
+    }
 }

@@ -41,7 +41,18 @@ fn icon(state: &EditorState, entity: Entity) -> &'static str {
 pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
     // The rows, made again only when the document changed (a step, an undo, another file):
     // not every frame, whatever the scene's size.
-    let key = (state.doc.instance(), state.doc.state_serial());
+    // Search by name: matching rows with the rows above them, so the hierarchy still reads.
+    ui.horizontal(|ui| {
+        ui.label("🔍").on_hover_text("Show only the entities whose name contains this (and what holds them)");
+        let field = egui::TextEdit::singleline(&mut state.outliner_filter)
+            .hint_text("Search by name")
+            .desired_width(f32::INFINITY);
+        let response = ui.add(field);
+        if response.has_focus() && ui.input(|i| i.key_pressed(egui::Key::Escape)) {
+            state.outliner_filter.clear();
+        }
+    });
+    let key = (state.doc.instance(), state.doc.state_serial(), state.outliner_filter.clone());
     if state.outliner_rows.as_ref().is_none_or(|(k, _)| *k != key) {
         let (roots, children) = state.doc.hierarchy();
         let mut rows = Vec::new();
@@ -52,6 +63,7 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             }
             rows.push((entity, depth));
         }
+        let rows = filtered_rows(state, rows, &key.2);
         state.outliner_rows = Some((key, rows));
     }
     // Taken out for the frame and put back, not copied.
@@ -92,6 +104,31 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
     {
         state.apply(Edit::Reparent { ids: vec![id], parent });
     }
+}
+
+/// The outliner's rows (depth first) whose name contains `filter` (any case), with every row
+/// above each of them; all rows when `filter` is empty.
+fn filtered_rows(state: &EditorState, rows: Vec<(Entity, usize)>, filter: &str) -> Vec<(Entity, usize)> {
+    let filter = filter.trim().to_lowercase();
+    if filter.is_empty() {
+        return rows;
+    }
+    let world = &state.doc.scene.world;
+    let mut keep = vec![false; rows.len()];
+    // The rows above the current one, by depth.
+    let mut path: Vec<usize> = Vec::new();
+    for (i, &(entity, depth)) in rows.iter().enumerate() {
+        path.truncate(depth);
+        let name = world.get::<Name>(entity).map(|n| n.0.to_lowercase()).unwrap_or_default();
+        if name.contains(&filter) {
+            keep[i] = true;
+            for &above in &path {
+                keep[above] = true;
+            }
+        }
+        path.push(i);
+    }
+    rows.into_iter().zip(keep).filter_map(|(row, keep)| keep.then_some(row)).collect()
 }
 
 /// A light row's mute (saved, one undo step) and solo (view state only) toggles.
@@ -244,10 +281,25 @@ fn live(state: &mut EditorState, id: u64, label: &str, value: Property) {
 }
 
 /// Shows the message for a refused value beside the field's row, floating, so no field moves.
+/// How long a refused value's message floats below its field before it waits for the pointer.
+const MESSAGE_SECONDS: f64 = 4.0;
+
 fn field_message(ui: &egui::Ui, state: &EditorState, id: u64, label: &str, row: egui::Rect) {
     let Some((field, message)) = &state.inspector_error else { return };
     if *field != field_key(id, label) {
         return;
+    }
+    // Shown for a few seconds, then only while the pointer is on the row (its label stays red):
+    // it floats over the field below, which the user may want to use next.
+    let now = ui.input(|i| i.time);
+    let since_id = egui::Id::new(("lantern_field_message_since", field, message));
+    let since = ui.ctx().data_mut(|d| *d.get_temp_mut_or_insert_with(since_id, || now));
+    let left = MESSAGE_SECONDS - (now - since);
+    if left <= 0.0 && !ui.rect_contains_pointer(row) {
+        return;
+    }
+    if left > 0.0 {
+        ui.ctx().request_repaint_after(std::time::Duration::from_secs_f64(left));
     }
     egui::Area::new(egui::Id::new(("lantern_field_message", field)))
         .order(egui::Order::Tooltip)
@@ -272,7 +324,10 @@ fn hint(label: &str) -> &'static str {
         "Specular k_s" => "Specular reflectance k_s, linear RGB, each >= 0",
         "Emissive" => "Emitted colour, linear RGB, added whatever the lights",
         "Shininess" => "Phong exponent p in max(R.e, 0)^p, >= 0",
-        "Colour" => "The light's colour c_l, linear RGB, each >= 0 (above 1 is brighter)",
+        "Colour" => "The light's colour, linear RGB, each >= 0; c_l = colour x intensity",
+        "Intensity" => {
+            "A factor on the colour, >= 0: the light model's c_l is colour x intensity (power apart from hue)"
+        }
         "Constant k_c" => "Attenuation 1 / (k_c + k_l d + k_q d^2): constant term, >= 0",
         "Linear k_l" => "Attenuation 1 / (k_c + k_l d + k_q d^2): linear term per world unit, >= 0",
         "Quadratic k_q" => "Attenuation 1 / (k_c + k_l d + k_q d^2): quadratic term per square world unit, >= 0",
@@ -311,14 +366,45 @@ fn vec3_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value:
         ui.label(label).on_hover_text(hint(label));
         for (axis, c) in ["X", "Y", "Z"].iter().zip([&mut v.x, &mut v.y, &mut v.z]) {
             let l = ui.label(*axis);
+            let unit = match label {
+                "Position" => "in world units, relative to the parent",
+                "Rotation" => "in degrees (Euler XYZ)",
+                _ => "a factor along the entity's own axis",
+            };
             changed |= ui
                 .add(egui::DragValue::new(c).speed(speed).max_decimals(5).update_while_editing(false))
                 .labelled_by(l.id)
+                .on_hover_text(format!("{label} {axis}: {unit}; drag, or type and press Enter"))
                 .changed();
         }
     });
     field_message(ui, state, id, label, row.response.rect);
     (changed && v != value).then_some(v)
+}
+
+/// Euler XYZ degrees of `q`: of the two triples that give it, (x, y, z) and (x + 180, 180 - y,
+/// z + 180), the one nearest `previous` (each angle within 180 of it), else the one with Y in
+/// [-90, 90]; rounding noise (-0.0, 1e-14) shown as 0.
+pub fn euler_near(q: DQuat, previous: Option<DVec3>) -> DVec3 {
+    let (x, y, z) = q.to_euler(EulerRot::XYZ);
+    let a = DVec3::new(x, y, z) * (180.0 / std::f64::consts::PI);
+    let b = DVec3::new(a.x + 180.0, 180.0 - a.y, a.z + 180.0);
+    let wrap = |v: f64, near: f64| v - ((v - near) / 360.0).round() * 360.0;
+    let clean = |v: DVec3| {
+        v.to_array()
+            .map(|c| {
+                let r = (c * 1e9).round() / 1e9;
+                if r == 0.0 { 0.0 } else { r }
+            })
+            .into()
+    };
+    let Some(p) = previous else {
+        return clean(DVec3::new(wrap(a.x, 0.0), a.y, wrap(a.z, 0.0)));
+    };
+    let near = |v: DVec3| DVec3::new(wrap(v.x, p.x), wrap(v.y, p.y), wrap(v.z, p.z));
+    let (a, b) = (near(a), near(b));
+    let best = if (b - p).length_squared() < (a - p).length_squared() - 1e-9 { b } else { a };
+    clean(best)
 }
 
 fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
@@ -328,12 +414,19 @@ fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity,
     if let Some(v) = vec3_row(ui, state, id, "Position", t.translation, 0.01) {
         live(state, id, "Position", Property::Transform(Transform { translation: v, ..t }));
     }
-    // Euler degrees shown (XYZ, as Blender), the quaternion stored.
-    let (x, y, z) = t.rotation.to_euler(EulerRot::XYZ);
-    let euler = DVec3::new(x, y, z) * (180.0 / std::f64::consts::PI);
+    // Euler degrees shown (XYZ, as Blender), the quaternion stored. The angles the user typed
+    // or dragged stay as they were while the rotation is theirs; after other turns (a gizmo,
+    // undo), of the two Euler triples of the rotation the one nearest the angles shown before.
+    let remembered = state.euler_shown.filter(|(i, _, _)| *i == id);
+    let euler = match remembered {
+        Some((_, q, angles)) if q == t.rotation => angles,
+        _ => euler_near(t.rotation, remembered.map(|(_, _, a)| a)),
+    };
+    state.euler_shown = Some((id, t.rotation, euler));
     if let Some(v) = vec3_row(ui, state, id, "Rotation", euler, 0.5) {
         let r = v * (std::f64::consts::PI / 180.0);
         let rotation = DQuat::from_euler(EulerRot::XYZ, r.x, r.y, r.z).normalize();
+        state.euler_shown = Some((id, rotation, v));
         live(state, id, "Rotation", Property::Transform(Transform { rotation, ..t }));
     }
     if let Some(v) = vec3_row(ui, state, id, "Scale", t.scale, 0.01) {
@@ -351,15 +444,24 @@ fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value
         if v.max_element() <= 1.0 {
             let shown = v.as_vec3().to_array();
             let mut rgb = shown;
-            if ui.color_edit_button_rgb(&mut rgb).labelled_by(l.id).changed() {
+            let picker = ui.color_edit_button_rgb(&mut rgb).labelled_by(l.id).on_hover_text(
+                "Pick a colour: the picker shows it as display sRGB (0-255, hex); the R G B fields beside it are the \
+                 linear values the light model uses (0.5 linear is 188 in sRGB)",
+            );
+            if picker.changed() {
                 v = picked_colour(v, shown, rgb);
                 changed = v != value;
             }
         }
+        // Narrow enough that B fits beside the picker in the inspector's default width.
+        let width = ((ui.available_width() - 3.0 * 14.0) / 3.0).clamp(36.0, 60.0);
         for (c, name) in [&mut v.x, &mut v.y, &mut v.z].into_iter().zip(["R", "G", "B"]) {
-            ui.label(name);
-            changed |=
-                ui.add(egui::DragValue::new(c).speed(0.005).max_decimals(4).update_while_editing(false)).changed();
+            ui.label(name).on_hover_text("Linear, as the light model uses it");
+            let field = egui::DragValue::new(c).speed(0.005).max_decimals(4).update_while_editing(false);
+            changed |= ui
+                .add_sized([width, ui.spacing().interact_size.y], field)
+                .on_hover_text(format!("{label} {name}, linear (the picker shows display sRGB)"))
+                .changed();
         }
     });
     field_message(ui, state, id, label, row.response.rect);
@@ -372,7 +474,9 @@ pub fn picked_colour(value: DVec3, shown: [f32; 3], picked: [f32; 3]) -> DVec3 {
     let mut v = value;
     for (channel, (new, old)) in picked.iter().zip(shown).enumerate() {
         if *new != old {
-            v[channel] = f64::from(*new);
+            // The shortest decimal of the picker's f32 (0.21404114, not 0.21404114365577698):
+            // what was picked, not its binary noise.
+            v[channel] = new.to_string().parse::<f64>().unwrap_or(f64::from(*new));
         }
     }
     v
@@ -436,6 +540,29 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
     if let Some(v) = color_row(ui, state, id, "Colour", light.color) {
         live(state, id, "Colour", Property::Light(Light { color: v, ..light }));
     }
+    ui.horizontal(|ui| {
+        if let Some(v) = number(ui, state, id, "Intensity", light.intensity, 0.01) {
+            live(state, id, "Intensity", Property::Light(Light { intensity: v, ..light }));
+        }
+        // A colour from a temperature, as lamps are sold: one step.
+        ui.menu_button("K", |ui| {
+            let key = egui::Id::new(("lantern_kelvin", id));
+            let mut kelvin = ui.ctx().data_mut(|d| *d.get_temp_mut_or_insert_with(key, || 6500.0_f64));
+            ui.label("Colour temperature");
+            ui.add(egui::Slider::new(&mut kelvin, 1000.0..=20000.0).logarithmic(true).suffix(" K").max_decimals(0));
+            ui.ctx().data_mut(|d| d.insert_temp(key, kelvin));
+            let rgb = crate::shading::blackbody_linear_rgb(kelvin);
+            let swatch = egui::Rgba::from_rgb(rgb.x as f32, rgb.y as f32, rgb.z as f32);
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(120.0, 16.0), egui::Sense::hover());
+            ui.painter().rect_filled(rect, 2.0, swatch);
+            if ui.button("Set the colour").on_hover_text("The colour of a black body at this temperature, brightest channel 1; the intensity stays").clicked() {
+                state.apply(Edit::Set { id, value: Property::Light(Light { color: rgb, ..light }) });
+                ui.close();
+            }
+        })
+        .response
+        .on_hover_text("Set the colour from a colour temperature in kelvin (candle 1900 K, tungsten 2700-3200 K, daylight 5500-6500 K)");
+    });
     let mut shadows = light.shadows;
     let toggle = ui
         .checkbox(&mut shadows, "Shadows")
@@ -652,13 +779,42 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
                 format!("{:.2} ms", state.viewport.frame_ms),
                 "Wall time of the last window frame: the panels, the viewport if it was drawn, and egui's drawing",
             );
+            row(
+                "Frame rate",
+                format!("{} fps", state.viewport.frames_in_last_second(std::time::Instant::now())),
+                "Window frames drawn in the last second (an idle editor draws none, so this falls to 0)",
+            );
             if let Some(gpu) = gpu {
                 let s = gpu.stats;
                 row(
                     "Last viewport draw",
                     format!("{:.2} ms", gpu.render_ms),
-                    "CPU time of the last frame that drew the viewport (uploads and command recording); frames that \
-                     do not redraw the viewport keep showing it",
+                    "Wall time of the last frame that drew the viewport: uploads, command recording and the GPU's \
+                     work until it finished; frames that do not redraw the viewport keep showing it",
+                );
+                row(
+                    "Viewport GPU time",
+                    gpu.gpu_ms.map_or_else(|| "no timestamps".to_owned(), |ms| format!("{ms:.2} ms")),
+                    "The GPU's time for the last viewport frame's passes, from timestamp queries (where the adapter \
+                     has none, the draw time above includes the GPU's work)",
+                );
+                row(
+                    "UI outside the viewport",
+                    gpu.budget.ui_ms().map_or_else(|| "-".to_owned(), |ms| format!("{ms:.1} ms")),
+                    "What a window frame costs besides the viewport (panels, egui's drawing), averaged; the frame \
+                     budget leaves room for it",
+                );
+                row(
+                    "Picture",
+                    gpu.mark(state.doc.scene.settings().shadows),
+                    "What the viewport shows: the full picture with the scene's own settings, or a preview at a lower \
+                     render scale (or without shadows) while you drag, orbit or fly, so frames keep to the budget",
+                );
+                row(
+                    "Frame budget",
+                    format!("{:.0} ms", gpu.budget.budget_ms),
+                    "While interacting, viewport frames are drawn at the render scale that fits this budget, measured \
+                     on the scene in hand; the full picture follows when input stops (View > Frame budget)",
                 );
                 row(
                     "Viewport draws",
@@ -738,5 +894,30 @@ mod tests {
         assert_eq!(picked_colour(value, shown, shown), value, "opened and closed: not rewritten through f32");
         let picked = [shown[0], 0.5, shown[2]];
         assert_eq!(picked_colour(value, shown, picked), DVec3::new(0.9, 0.5, 0.12), "only the changed channel");
+    }
+}
+
+#[cfg(test)]
+mod euler_tests {
+    use glam::{DQuat, DVec3, EulerRot};
+
+    use super::euler_near;
+
+    #[test]
+    fn euler_angles_stay_near_what_was_shown() {
+        // A 120-degree turn about Y from no rotation reads (0, 120, 0), not (-180, 60, -180).
+        let q = DQuat::from_rotation_y(120f64.to_radians());
+        let e = euler_near(q, Some(DVec3::ZERO));
+        assert!((e - DVec3::new(0.0, 120.0, 0.0)).length() < 1e-6, "{e}");
+        // No -0.0 or rounding noise.
+        let e = euler_near(DQuat::IDENTITY, None);
+        assert_eq!(e.to_array().map(f64::to_bits), [0.0f64; 3].map(f64::to_bits));
+        // Whatever is shown gives the same rotation back.
+        for previous in [None, Some(DVec3::new(170.0, 10.0, -170.0)), Some(DVec3::new(0.0, 200.0, 0.0))] {
+            let q = DQuat::from_euler(EulerRot::XYZ, 0.3, 2.0, -1.1);
+            let r = euler_near(q, previous) * (std::f64::consts::PI / 180.0);
+            let back = DQuat::from_euler(EulerRot::XYZ, r.x, r.y, r.z);
+            assert!(back.dot(q).abs() > 1.0 - 1e-12, "{previous:?}");
+        }
     }
 }

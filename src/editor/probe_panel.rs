@@ -15,16 +15,21 @@ pub struct ProbeView {
     /// Physical pixels from the viewport's top-left.
     pub pixel: (u32, u32),
     pub report: Option<Report>,
-    /// The scene and camera the report was made for: history serial, lights generation, camera.
-    made_for: (u64, u64, [u64; 16]),
+    /// The scene and camera the report was made for: history serial, draw slots written,
+    /// lights generation, camera.
+    made_for: ProbeKey,
 }
 
+/// What a report depends on: history serial, the draw slots' writes (a drag's live moves),
+/// lights generation (mute, solo), the camera and the viewport's size.
+type ProbeKey = (u64, crate::scene::render_sync::SlotCursor, u64, [u64; 16], (u32, u32));
+
 /// What the report depends on, to know when to trace again.
-fn state_key(state: &EditorState) -> (u64, u64, [u64; 16]) {
+fn state_key(state: &EditorState) -> ProbeKey {
     let slots = state.doc.scene.world.resource::<DrawSlots>();
     let camera = state.camera.view().world_from_view;
     let matrix = glam::DMat4::from(camera).to_cols_array().map(f64::to_bits);
-    (state.doc.history.serial(), slots.lights_generation, matrix)
+    (state.doc.history.serial(), slots.cursor(), slots.lights_generation, matrix, state.viewport.size_px)
 }
 
 /// Traces `pixel` of the viewport as it is now.
@@ -112,7 +117,7 @@ pub fn show(ctx: &egui::Context, state: &mut EditorState) {
 /// A false-colour view traced for one state of the scene and camera.
 pub struct FalseColourView {
     kind: crate::probe::FalseColour,
-    made_for: (u64, u64, [u64; 16]),
+    made_for: ProbeKey,
     size: (u32, u32),
     texture: egui::TextureHandle,
     legend: Vec<([u8; 3], String)>,
@@ -138,7 +143,9 @@ pub fn false_colour_overlay(ui: &egui::Ui, state: &mut EditorState, rect: egui::
         .false_colour_image
         .as_ref()
         .is_none_or(|v| v.kind != kind || v.made_for != key || v.size != size);
-    if stale {
+    // Traced again once a drag ends (about a second each: during a drag it would stop the frame).
+    let traced = state.viewport.false_colour_image.is_some();
+    if stale && !(traced && state.viewport.interacting) {
         let camera = state.camera.view();
         let Ok(view) = SceneView::extract_through(&mut state.doc.scene, &ViewOptions::default(), camera) else {
             return;

@@ -13,6 +13,7 @@ use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoInteraction, GizmoMode, Gizm
 
 use super::app::EditorState;
 use super::document::{Document, Edit, Property};
+use crate::render::budget::{FrameBudget, Quality};
 use crate::render::overlay::Lines;
 use crate::render::phong::PrepareStats;
 use crate::render::viewport::{ViewportFrame, ViewportRenderer};
@@ -48,10 +49,21 @@ pub struct ViewportUi {
     pub snapping: bool,
     /// A gizmo drag is in progress.
     pub gizmo_active: bool,
+    /// During a gizmo drag: each entity's world transform as the pointer has it, before snapping.
+    pub(super) gizmo_unsnapped: Option<Vec<(u64, GizmoTransform)>>,
+    /// Where each entity of a gizmo drag began (world translation).
+    pub(super) gizmo_drag_start: Vec<(u64, DVec3)>,
     /// Right mouse held: fly mode (mouse look, WASD).
     pub flying: bool,
     /// Wall time of the last whole frame (UI and viewport), for the Stats panel.
     pub frame_ms: f64,
+    /// When the last window frames ended (the last second's), for the frame rate.
+    pub frame_ends: std::collections::VecDeque<Instant>,
+    /// The user is dragging, orbiting, flying, scrolling or in a Blender-style transform: the
+    /// viewport keeps to its frame budget.
+    pub interacting: bool,
+    /// The viewport's frame budget while interacting, milliseconds (0: always the full picture).
+    pub frame_budget_ms: f64,
     /// Snapping steps: world units for moves (to the grid, absolute), degrees for rotations,
     /// and a factor step for scaling.
     pub snap_distance: f64,
@@ -59,6 +71,8 @@ pub struct ViewportUi {
     pub snap_scale: f64,
     /// Where a box selection began (a drag on empty space).
     pub box_start: Option<Pos2>,
+    /// I was pressed alone and is still held: the pixel under the cursor is probed as it moves.
+    pub(super) holding_i: bool,
     /// Clicks probe the pixel (why it has its colour) instead of selecting; Alt+click always does.
     pub probe_tool: bool,
     /// A false-colour view over the picture (View > Light view), traced by the reference.
@@ -74,6 +88,24 @@ pub struct ViewportUi {
     pub keymap: Keymap,
     /// Show every light's range and cones, not only the selected ones' (View menu).
     pub show_all_light_ranges: bool,
+    /// Draw the overlay (grid, axes, selection boxes, light gizmos, camera frames) over the
+    /// picture (View > Overlays); off, the viewport shows what `lantern render` draws.
+    pub show_overlay: bool,
+}
+
+impl ViewportUi {
+    /// Records that a window frame ended at `at`.
+    pub fn frame_ended(&mut self, at: Instant) {
+        self.frame_ends.push_back(at);
+        while self.frame_ends.front().is_some_and(|t| at.duration_since(*t).as_secs_f64() > 1.0) {
+            self.frame_ends.pop_front();
+        }
+    }
+
+    /// Window frames drawn in the second before `now`.
+    pub fn frames_in_last_second(&self, now: Instant) -> usize {
+        self.frame_ends.iter().filter(|t| now.saturating_duration_since(**t).as_secs_f64() <= 1.0).count()
+    }
 }
 
 /// The transform keys.
@@ -97,13 +129,19 @@ impl Default for ViewportUi {
             gizmo_local: false,
             snapping: false,
             gizmo_active: false,
+            gizmo_unsnapped: None,
+            gizmo_drag_start: Vec::new(),
             flying: false,
             frame_ms: 0.0,
+            frame_ends: std::collections::VecDeque::new(),
+            interacting: false,
+            frame_budget_ms: 50.0,
             snap_distance: 0.25,
             snap_angle_deg: 15.0,
             snap_scale: 0.1,
             box_start: None,
             probe_tool: false,
+            holding_i: false,
             false_colour: None,
             false_colour_image: None,
             probe: None,
@@ -111,6 +149,7 @@ impl Default for ViewportUi {
             modal_pending: None,
             keymap: Keymap::Gizmo,
             show_all_light_ranges: false,
+            show_overlay: true,
         }
     }
 }
@@ -123,29 +162,65 @@ pub struct ViewportGpu {
     last_view: Option<CameraView>,
     last_size: (u32, u32),
     last_lines: Lines,
+    /// The scene settings the last frame was drawn with: background and shadows.
+    last_settings: Option<(DVec3, crate::scene::ShadowSettings)>,
     /// Viewport frames drawn so far (an idle editor draws none).
     pub frames: u64,
-    /// CPU time of the last viewport frame (prepare and submit), milliseconds.
+    /// Wall time of the last viewport frame, the GPU's work included (the renderer waits for
+    /// it), milliseconds.
     pub render_ms: f64,
+    /// The GPU's own time for the last viewport frame, from timestamp queries where the
+    /// adapter has them.
+    pub gpu_ms: Option<f64>,
     pub stats: PrepareStats,
+    /// Chooses each frame's quality while the user interacts.
+    pub budget: FrameBudget,
+    /// The quality of the picture on screen.
+    pub shown: Quality,
+    /// When the picture on screen, a preview, was drawn: the full one follows once input stops
+    /// or nothing has changed for [`SETTLE_AFTER`].
+    preview_at: Option<Instant>,
+    /// The render scales previews have used, lowest first (for `lantern bench interactive`).
+    pub scales_used: Vec<f32>,
+    /// Some preview was drawn without shadows.
+    pub previews_without_shadows: bool,
 }
 
+/// How long a preview stays on screen while nothing changes (the pointer held still in a drag)
+/// before the full picture is drawn.
+pub const SETTLE_AFTER: std::time::Duration = std::time::Duration::from_millis(150);
+
 impl ViewportGpu {
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         Self {
-            renderer: ViewportRenderer::new(device),
+            renderer: ViewportRenderer::new(device, queue),
             texture_id: None,
             redraw: Redraw::default(),
             last_view: None,
             last_size: (0, 0),
             last_lines: Lines::default(),
+            last_settings: None,
             frames: 0,
             render_ms: 0.0,
+            gpu_ms: None,
             stats: PrepareStats::default(),
+            budget: FrameBudget::default(),
+            shown: Quality::FULL,
+            preview_at: None,
+            scales_used: Vec::new(),
+            previews_without_shadows: false,
         }
     }
 
-    /// Draws a frame when the scene, the camera, the size or the overlay changed.
+    /// When the window should wake to draw the full picture in place of a preview, if one is
+    /// on screen.
+    pub fn settle_in(&self) -> Option<std::time::Duration> {
+        self.preview_at.map(|at| SETTLE_AFTER.saturating_sub(at.elapsed()))
+    }
+
+    /// Draws a frame when the scene, its settings, the camera, the size or the overlay
+    /// changed, or when a preview is on screen and input has stopped. While `interacting` (a
+    /// drag, an orbit, a Blender-style transform) the frame keeps to the budget.
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -157,51 +232,91 @@ impl ViewportGpu {
         if size.0 == 0 || size.1 == 0 {
             return false;
         }
-        let started = Instant::now();
         let view = state.camera.view();
         let lines = overlay_lines(state);
+        let background = state.doc.scene.settings().background_rgb();
+        let shadows = state.doc.scene.settings().shadows;
         let requests = RedrawRequests {
             camera_moved: self.last_view != Some(view),
             resized: self.last_size != size,
             ui: self.last_lines != lines,
-            input: false,
+            input: self.last_settings != Some((background, shadows)),
         };
-        if !self.redraw.needed(&state.doc.scene, requests) {
+        let interacting = state.viewport.interacting;
+        self.budget.budget_ms = state.viewport.frame_budget_ms;
+        self.budget.enabled = state.viewport.frame_budget_ms > 0.0;
+        let changed = self.redraw.needed(&state.doc.scene, requests);
+        let settle = !changed
+            && !self.shown.is_full()
+            && (!interacting || self.preview_at.is_some_and(|at| at.elapsed() >= SETTLE_AFTER));
+        if !changed && !settle {
             return false;
         }
-        let background = state.doc.scene.settings().background_rgb();
-        let shadows = state.doc.scene.settings().shadows;
-        let slots = state.doc.scene.world.resource::<DrawSlots>();
-        let recreated = self.renderer.render(
-            device,
-            queue,
-            slots,
-            &ViewportFrame { camera: &view, size, background, lines: &lines, show_light_meshes: true, shadows },
+        let pixels = u64::from(size.0) * u64::from(size.1);
+        let quality = if settle { Quality::FULL } else { self.budget.choose(interacting, pixels) };
+        let drawn = (
+            ((size.0 as f32 * quality.scale).round() as u32).max(1),
+            ((size.1 as f32 * quality.scale).round() as u32).max(1),
         );
-        if recreated {
+        let slots = state.doc.scene.world.resource::<DrawSlots>();
+        let frame = ViewportFrame {
+            camera: &view,
+            size: drawn,
+            background,
+            lines: &lines,
+            show_light_meshes: true,
+            shadows,
+            frame_shadows: quality.shadows,
+        };
+        let switched = self.renderer.render(device, queue, slots, &frame);
+        if switched {
             let texture_view = self.renderer.texture_view().expect("just rendered");
+            // A preview is magnified smoothly; the full picture maps pixel to pixel.
+            let filter = if quality.scale < 1.0 { wgpu::FilterMode::Linear } else { wgpu::FilterMode::Nearest };
             match self.texture_id {
                 None => {
-                    self.texture_id =
-                        Some(egui_renderer.register_native_texture(device, texture_view, wgpu::FilterMode::Nearest));
+                    self.texture_id = Some(egui_renderer.register_native_texture(device, texture_view, filter));
                 }
                 Some(id) => {
-                    egui_renderer.update_egui_texture_from_wgpu_texture(
-                        device,
-                        texture_view,
-                        wgpu::FilterMode::Nearest,
-                        id,
-                    );
+                    egui_renderer.update_egui_texture_from_wgpu_texture(device, texture_view, filter, id);
                 }
             }
         }
         self.last_view = Some(view);
         self.last_size = size;
         self.last_lines = lines;
+        self.last_settings = Some((background, shadows));
         self.frames += 1;
         self.stats = self.renderer.stats;
-        self.render_ms = started.elapsed().as_secs_f64() * 1e3;
+        self.render_ms = self.renderer.last_frame_ms;
+        self.gpu_ms = self.renderer.last_gpu_ms;
+        self.budget.record(quality, pixels, self.render_ms, None);
+        self.shown = quality;
+        self.preview_at = (!quality.is_full()).then(Instant::now);
+        if !quality.is_full() {
+            if !self.scales_used.contains(&quality.scale) {
+                self.scales_used.push(quality.scale);
+                self.scales_used.sort_by(f32::total_cmp);
+            }
+            self.previews_without_shadows |= !quality.shadows;
+        }
         true
+    }
+
+    /// What the picture on screen is, for the viewport's mark: "full, exact shadows", "preview
+    /// 1/2, no shadows".
+    pub fn mark(&self, shadows: crate::scene::ShadowSettings) -> String {
+        let technique = match shadows.technique {
+            crate::scene::ShadowTechnique::Exact => "exact".to_owned(),
+            crate::scene::ShadowTechnique::Maps => format!("maps {}, PCF {}", shadows.map_size, shadows.pcf),
+        };
+        if self.shown.is_full() {
+            format!("full: {technique}")
+        } else if self.shown.shadows {
+            format!("preview {}: {technique}", self.shown.scale_text())
+        } else {
+            format!("preview {}: no shadows", self.shown.scale_text())
+        }
     }
 
     /// The texture of the last frame (for tests that read the viewport back).
@@ -235,6 +350,30 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         );
     }
     super::probe_panel::false_colour_overlay(ui, state, rect, &painter);
+    if let Some(probe) = &state.viewport.probe {
+        // The probed pixel, marked where it is.
+        let ppp = ui.ctx().pixels_per_point();
+        let at = rect.min + egui::vec2(probe.pixel.0 as f32 + 0.5, probe.pixel.1 as f32 + 0.5) / ppp;
+        let mark = [egui::Stroke::new(3.0, Color32::from_black_alpha(180)), egui::Stroke::new(1.0, Color32::WHITE)];
+        for stroke in mark {
+            painter.circle_stroke(at, 6.0, stroke);
+            for d in [egui::vec2(1.0, 0.0), egui::vec2(0.0, 1.0)] {
+                painter.line_segment([at + d * 9.0, at + d * 14.0], stroke);
+                painter.line_segment([at - d * 9.0, at - d * 14.0], stroke);
+            }
+        }
+    }
+    if let Some(gpu) = gpu {
+        // What the picture is: the full one with the scene's settings, or a preview while dragging.
+        let mark = gpu.mark(state.doc.scene.settings().shadows);
+        let color =
+            if gpu.shown.is_full() { Color32::from_rgb(150, 210, 150) } else { Color32::from_rgb(240, 190, 90) };
+        let at = rect.right_bottom() - egui::vec2(8.0, 6.0);
+        let galley = painter.layout_no_wrap(mark, egui::FontId::proportional(12.0), color);
+        let text_rect = egui::Align2::RIGHT_BOTTOM.anchor_size(at, galley.size());
+        painter.rect_filled(text_rect.expand(3.0), 3.0, Color32::from_black_alpha(140));
+        painter.galley(text_rect.min, galley, color);
+    }
     let aspect = f64::from(rect.width().max(1.0)) / f64::from(rect.height().max(1.0));
     let to_ndc = |p: Pos2| {
         DVec2::new(
@@ -244,9 +383,22 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     };
 
     if let Some(kind) = state.viewport.modal_pending.take() {
+        // The duplicate just made follows the mouse; it and its move are one step.
         let mouse = ui.input(|i| i.pointer.hover_pos()).unwrap_or(rect.center());
-        state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse);
+        let step = state.doc.history.serial();
+        state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse).map(|mut m| {
+            m.duplicate_step = Some(step);
+            m
+        });
     }
+    state.viewport.interacting = state.viewport.modal.is_some()
+        || state.viewport.flying
+        || state.viewport.gizmo_active
+        || ui.input(|i| {
+            (i.pointer.any_down() && i.pointer.hover_pos().is_some_and(|p| rect.contains(p)))
+                || i.time_since_last_scroll() < 0.25
+        })
+        || response.dragged();
     if super::modal::run(ui, state, rect, aspect) {
         // A Blender-style transform has the pointer and the keys.
         return;
@@ -266,8 +418,41 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     }
     // Holding I (without Ctrl) over the viewport probes the pixel under the cursor as it moves.
     // Not while a text field has the keyboard: an "i" typed into the inspector is not a probe.
-    let holding_i =
-        !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_down(egui::Key::I) && !i.modifiers.command);
+    // T over the viewport: the selected lights and cameras look at the point under the pointer.
+    if !ui.ctx().egui_wants_keyboard_input()
+        && response.hovered()
+        && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::T))
+        && let Some(at) = response.hover_pos()
+    {
+        let ray = state.camera.ray(to_ndc(at), aspect);
+        let slots = state.doc.scene.world.resource::<DrawSlots>();
+        match crate::scene::pick::pick_where(slots, ray, |item| !item.mesh.is_light_mesh()) {
+            Some(hit) => state.aim_selection_at(hit.point, None),
+            None => state.info("nothing under the pointer to aim at"),
+        }
+    }
+    // A hold begins with a press of I alone; Ctrl+I (import) is a chord, never the hold, even
+    // when Ctrl is let go before the I.
+    let (pressed_alone, chord, down) = ui.input(|i| {
+        let mut alone = false;
+        let mut chord = false;
+        for event in &i.events {
+            if let egui::Event::Key { key: egui::Key::I, pressed: true, repeat: false, modifiers, .. } = event {
+                if modifiers.is_none() {
+                    alone = true;
+                } else {
+                    chord = true;
+                }
+            }
+        }
+        (alone, chord, i.key_down(egui::Key::I))
+    });
+    if chord || !down {
+        state.viewport.holding_i = false;
+    } else if pressed_alone {
+        state.viewport.holding_i = true;
+    }
+    let holding_i = state.viewport.holding_i && !ui.ctx().egui_wants_keyboard_input();
     if holding_i && let Some(at) = response.hover_pos() {
         let scale = ui.ctx().pixels_per_point();
         let pixel = ((at - rect.min) * scale).max(egui::Vec2::ZERO);
@@ -292,12 +477,14 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
 /// The toolbar strip's height in points.
 const TOOLBAR_HEIGHT: f32 = 30.0;
 
-/// A drag on empty space draws a box; on release everything whose centre is inside is
-/// selected (Shift adds, Ctrl removes).
+/// A drag on empty space draws a box; on release everything drawn wholly inside it is selected
+/// (Shift adds, Ctrl removes).
 fn box_select(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, rect: Rect, aspect: f64, gizmo: bool) {
     let modifiers = ui.input(|i| i.modifiers);
     if response.drag_started_by(PointerButton::Primary) && !gizmo && !modifiers.alt {
-        state.viewport.box_start = response.interact_pointer_pos();
+        // Where the button went down: a drag is noticed only once the pointer has moved a few
+        // pixels, and the box must not lose them.
+        state.viewport.box_start = ui.input(|i| i.pointer.press_origin()).or_else(|| response.interact_pointer_pos());
     }
     let Some(start) = state.viewport.box_start else { return };
     if gizmo || state.viewport.gizmo_active {
@@ -325,15 +512,29 @@ fn box_select(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response,
     state.doc.select(selection);
 }
 
-/// Entities whose drawn box's centre lands inside `area` of the viewport `rect`, by id.
-fn in_box(state: &EditorState, rect: Rect, area: Rect, aspect: f64) -> Vec<u64> {
+/// Entities whose drawing lies wholly inside `area` of the viewport `rect` on screen (each
+/// corner of its box projected inside), by id: as in Godot, a box drawn around two objects on
+/// the ground takes the objects and not the ground it merely overlaps.
+pub fn in_box(state: &EditorState, rect: Rect, area: Rect, aspect: f64) -> Vec<u64> {
     let slots = state.doc.scene.world.resource::<DrawSlots>();
     let mut ids = Vec::new();
     for item in slots.items.iter().flatten() {
-        let centre = slots.local_bounds(&item.mesh).map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) / 2.0);
-        let Some(at) = state.camera.project(item.world_from_local.transform_point3(centre), aspect) else { continue };
-        let p = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
-        if area.contains(p) && !ids.contains(&item.entity_id) {
+        let (lo, hi) = slots.local_bounds(&item.mesh).unwrap_or((DVec3::ZERO, DVec3::ZERO));
+        let inside = (0..8).all(|i| {
+            let corner = DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            // A corner behind the eye is off the screen: not inside.
+            state.camera.project(item.world_from_local.transform_point3(corner), aspect).is_some_and(|at| {
+                area.contains(egui::pos2(
+                    rect.left() + at.x as f32 * rect.width(),
+                    rect.top() + at.y as f32 * rect.height(),
+                ))
+            })
+        });
+        if inside && !ids.contains(&item.entity_id) {
             ids.push(item.entity_id);
         }
     }
@@ -408,6 +609,16 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
     }
     if button(ui, any, "Clear parent", "Alt+P") {
         state.clear_parent();
+        ui.close();
+    }
+    ui.separator();
+    if button(ui, any, "Drop to floor", "End") {
+        state.drop_to_floor();
+        ui.close();
+    }
+    let aims = state.doc.selection.len() >= 2;
+    if button(ui, aims, "Aim lights at active", "Ctrl+T") {
+        state.aim_at_active();
         ui.close();
     }
 }
@@ -496,6 +707,15 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
             targets.push((id, GizmoTransform::from_scale_rotation_translation(scale, rotation, translation)));
         }
     }
+    // The gizmo adds each frame's pointer motion to the transforms it is given. During a drag it
+    // is given the unsnapped ones it made last frame, so a snapped move follows the pointer: the
+    // scene gets the grid point nearest the unsnapped position, all along the drag.
+    if state.viewport.gizmo_active
+        && let Some(unsnapped) = &state.viewport.gizmo_unsnapped
+        && unsnapped.iter().map(|(id, _)| *id).eq(targets.iter().map(|(id, _)| *id))
+    {
+        targets.clone_from(unsnapped);
+    }
     if targets.is_empty() || state.viewport.flying {
         state.viewport.gizmo_active = false;
         return false;
@@ -542,14 +762,24 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
     draw_gizmo(ui, rect, gizmo.draw());
 
     if let Some((_, new)) = result {
+        if !state.viewport.gizmo_active {
+            state.viewport.gizmo_drag_start = targets.iter().map(|(id, t)| (*id, DVec3::from(t.translation))).collect();
+        }
+        let new_targets = new.clone();
         let mut sets = Vec::with_capacity(targets.len());
         for ((id, before), new) in targets.iter().zip(new) {
             let mut translation = DVec3::from(new.translation);
             if let Some(step) = grid {
-                // Each coordinate the drag moved lands on a multiple of the step, exactly.
-                let old = DVec3::from(before.translation);
+                // Each coordinate the drag moved from where it began lands on a multiple of the
+                // step, exactly; the others keep their values bit for bit.
+                let start = state
+                    .viewport
+                    .gizmo_drag_start
+                    .iter()
+                    .find(|(i, _)| i == id)
+                    .map_or(DVec3::from(before.translation), |(_, t)| *t);
                 for axis in 0..3 {
-                    if (translation[axis] - old[axis]).abs() > 1e-9 * old[axis].abs().max(1.0) {
+                    if (translation[axis] - start[axis]).abs() > 1e-9 * start[axis].abs().max(1.0) {
                         translation[axis] = snap_to(translation[axis], step);
                     }
                 }
@@ -572,9 +802,11 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
         if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
             state.error(e.to_string());
         }
+        state.viewport.gizmo_unsnapped = Some(targets.iter().map(|(id, _)| *id).zip(new_targets).collect());
         state.viewport.gizmo_active = true;
     } else if !down {
         state.viewport.gizmo_active = false;
+        state.viewport.gizmo_unsnapped = None;
     }
     focused || state.viewport.gizmo_active
 }
@@ -645,43 +877,6 @@ pub fn keep_unchanged(old: Transform, new: Transform) -> Transform {
     }
 }
 
-/// The world boxes of what the scene draws that has volume (flat ground planes and light
-/// meshes left out): where a new model should not be put.
-pub fn solid_boxes(slots: &DrawSlots) -> Vec<(DVec3, DVec3)> {
-    slots
-        .items
-        .iter()
-        .flatten()
-        .filter(|item| !item.mesh.is_light_mesh())
-        .filter_map(|item| {
-            let (lo, hi) = slots.local_bounds(&item.mesh)?;
-            let (lo, hi) = crate::render::culling::world_bounds(&item.world_from_local, lo, hi);
-            ((hi - lo).min_element() > 1e-6).then_some((lo, hi))
-        })
-        .collect()
-}
-
-/// Where to put a model whose box is `(lo, hi)` in its own frame, wanted at `at`: there, or
-/// the nearest place along `right` (the view's right, kept horizontal) where its box overlaps
-/// none of `taken`, in steps of its width (at most 32 steps each way).
-pub fn free_place(at: DVec3, lo: DVec3, hi: DVec3, taken: &[(DVec3, DVec3)], right: DVec3) -> DVec3 {
-    let overlaps = |p: DVec3| {
-        let (a, b) = (lo + p, hi + p);
-        taken.iter().any(|(c, d)| a.cmplt(*d).all() && c.cmplt(b).all())
-    };
-    let along = DVec3::new(right.x, 0.0, right.z).try_normalize().unwrap_or(DVec3::X);
-    let width = (hi - lo).abs().dot(along.abs()).max(1e-3) * 1.05;
-    for k in 0..=32 {
-        for side in [1.0, -1.0] {
-            let p = at + along * (side * f64::from(k) * width);
-            if !overlaps(p) {
-                return p;
-            }
-        }
-    }
-    at
-}
-
 /// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
 /// as typed (6.4, not 6.400000000000001).
 pub fn snap_to(value: f64, step: f64) -> f64 {
@@ -694,7 +889,7 @@ pub fn snap_to(value: f64, step: f64) -> f64 {
 }
 
 /// The entities of `ids` and everything below them.
-fn with_descendants(doc: &Document, ids: &[u64]) -> HashSet<u64> {
+pub fn with_descendants(doc: &Document, ids: &[u64]) -> HashSet<u64> {
     let mut out = HashSet::new();
     let mut stack: Vec<Entity> = ids.iter().filter_map(|id| doc.entity(*id)).collect();
     while let Some(e) = stack.pop() {
@@ -780,6 +975,9 @@ fn grid_lines(lines: &mut Lines, camera: &super::camera::ViewportCamera) {
 /// Reads the draw slots and world transforms as the frame's schedule run left them.
 pub fn overlay_lines(state: &EditorState) -> Lines {
     let mut lines = Lines::default();
+    if !state.viewport.show_overlay {
+        return lines;
+    }
     grid_lines(&mut lines, &state.camera);
     let eye = state.camera.world_from_view().translation;
     let doc = &state.doc;
@@ -947,19 +1145,6 @@ mod tests {
         assert_eq!(snap_to(-1.13, 0.5), -1.0);
         assert_eq!(snap_to(7.0, 3.0), 6.0);
         assert_eq!(snap_to(1.0, 0.0), 1.0, "no step: unchanged");
-    }
-
-    #[test]
-    fn a_new_model_goes_beside_what_is_there() {
-        let taken = [(DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 2.0, 1.0))];
-        let (lo, hi) = (DVec3::new(-0.5, 0.0, -0.5), DVec3::new(0.5, 1.0, 0.5));
-        let p = free_place(DVec3::ZERO, lo, hi, &taken, DVec3::X);
-        assert!(p.x.abs() >= 1.5 - 1e-9 && p.y == 0.0 && p.z == 0.0, "beside the box, on the same line: {p}");
-        assert_eq!(
-            free_place(DVec3::new(5.0, 0.0, 0.0), lo, hi, &taken, DVec3::X),
-            DVec3::new(5.0, 0.0, 0.0),
-            "free: stays"
-        );
     }
 
     #[test]

@@ -13,6 +13,7 @@ use winit::window::{Window, WindowId};
 
 use super::app::EditorApp;
 use super::document::Document;
+use super::frame::FramePainter;
 
 /// Opens the editor on `path` (a scene or a model) or the built-in default scene.
 pub fn run(path: Option<&Path>, import: crate::import::ImportOptions) -> anyhow::Result<()> {
@@ -53,10 +54,8 @@ struct WindowState {
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
     egui: egui_winit::State,
-    renderer: egui_wgpu::Renderer,
+    painter: FramePainter,
     title: String,
 }
 
@@ -72,6 +71,8 @@ impl WindowState {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lantern::editor"),
             required_limits: crate::render::required_limits(&adapter),
+            // Timestamps, where the adapter has them, for the viewport's GPU time (Stats).
+            required_features: adapter.features() & crate::render::gpu_timer::TIMER_FEATURES,
             ..Default::default()
         }))?;
         let caps = surface.get_capabilities(&adapter);
@@ -98,81 +99,51 @@ impl WindowState {
             None,
             Some(max_texture_side),
         );
-        let renderer = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
         tracing::info!("editor on {} ({:?})", adapter.get_info().name, adapter.get_info().backend);
-        Ok(Self { window, surface, config, device, queue, egui, renderer, title: title.to_owned() })
+        let painter = FramePainter::new(device, queue, format);
+        Ok(Self { window, surface, config, egui, painter, title: title.to_owned() })
     }
 
     fn resize(&mut self, width: u32, height: u32) {
         if width > 0 && height > 0 {
             self.config.width = width;
             self.config.height = height;
-            self.surface.configure(&self.device, &self.config);
+            self.surface.configure(&self.painter.device, &self.config);
         }
     }
 
-    /// One frame: the UI, the viewport if it changed, then egui on top. Returns egui's wish
-    /// for the next frame.
+    /// One frame: the UI, the viewport if it changed, then egui on top. Returns when the next
+    /// frame is wanted.
     fn frame(&mut self, app: &mut EditorApp) -> Duration {
-        let started = Instant::now();
         let input = self.egui.take_egui_input(&self.window);
         let ctx = self.egui.egui_ctx().clone();
-        let output = ctx.run_ui(input, |ui| app.ui(ui));
-        self.egui.handle_platform_output(&self.window, output.platform_output);
-        app.render_viewport(&self.device, &self.queue, &mut self.renderer);
-
-        let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
-        for (id, delta) in &output.textures_delta.set {
-            self.renderer.update_texture(&self.device, &self.queue, *id, delta);
-        }
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.config.width, self.config.height],
-            pixels_per_point: output.pixels_per_point,
-        };
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.device, &self.config);
-                None
-            }
-            _ => None,
-        };
-        if let Some(frame) = frame {
+        let device = self.painter.device.clone();
+        let (surface, config, window) = (&self.surface, &self.config, &self.window);
+        let target = || {
+            let frame = match surface.get_current_texture() {
+                wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+                wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                    surface.configure(&device, config);
+                    return None;
+                }
+                _ => return None,
+            };
             let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-            let mut encoder =
-                self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("editor::egui") });
-            let mut commands = self.renderer.update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
-            {
-                let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("editor::egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    ..Default::default()
-                });
-                self.renderer.render(&mut pass.forget_lifetime(), &jobs, &screen);
-            }
-            commands.push(encoder.finish());
-            self.queue.submit(commands);
-            self.window.pre_present_notify();
-            frame.present();
-        }
-        for id in &output.textures_delta.free {
-            self.renderer.free_texture(id);
-        }
+            let window = window.clone();
+            let present: Box<dyn FnOnce()> = Box::new(move || {
+                window.pre_present_notify();
+                frame.present();
+            });
+            Some((view, present))
+        };
+        let outcome = self.painter.frame(&ctx, app, input, [self.config.width, self.config.height], target);
+        self.egui.handle_platform_output(&self.window, outcome.platform_output);
         let title = app.title();
         if title != self.title {
             self.window.set_title(&title);
             self.title = title;
         }
-        app.state.viewport.frame_ms = started.elapsed().as_secs_f64() * 1e3;
-        output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay)
+        outcome.repaint_delay
     }
 }
 

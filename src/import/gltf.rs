@@ -722,13 +722,27 @@ fn light(light: &gltf::khr_lights_punctual::Light) -> Light {
     // Inverse-square falloff as glTF asks, with k_c = 1 keeping the light finite at distance 0.
     let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
     match light.kind() {
-        Kind::Directional => {
-            Light { kind: LightKind::Directional, color, attenuation: Attenuation::NONE, shadows: false, muted: false }
+        Kind::Directional => Light {
+            kind: LightKind::Directional,
+            color,
+            intensity: 1.0,
+            attenuation: Attenuation::NONE,
+            shadows: false,
+            muted: false,
+        },
+        Kind::Point => {
+            Light { kind: LightKind::Point, color, intensity: 1.0, attenuation, shadows: false, muted: false }
         }
-        Kind::Point => Light { kind: LightKind::Point, color, attenuation, shadows: false, muted: false },
         Kind::Spot { inner_cone_angle, outer_cone_angle } => {
             let (cutoff_deg, exponent) = spot_from_cones(inner_cone_angle.into(), outer_cone_angle.into());
-            Light { kind: LightKind::Spot { cutoff_deg, exponent }, color, attenuation, shadows: false, muted: false }
+            Light {
+                kind: LightKind::Spot { cutoff_deg, exponent },
+                color,
+                intensity: 1.0,
+                attenuation,
+                shadows: false,
+                muted: false,
+            }
         }
     }
 }

@@ -3,6 +3,7 @@
 //! It reads plain [`crate::scene::view::SceneView`] data and owns every GPU resource; it knows
 //! nothing of egui.
 
+pub mod budget;
 pub mod culling;
 pub(crate) mod draw_list;
 pub mod gpu_buffer;

@@ -155,6 +155,9 @@ pub struct PhongPass {
     lights_shadowed: bool,
     /// How pipelines draw shadows this frame.
     shadow_variant: ShadowMode,
+    /// This frame is drawn without shadows (a preview while dragging: `render::budget`); the
+    /// shadows' data is kept up to date all the same.
+    frame_shadows_off: bool,
     /// Shadow maps, and the view each light's map starts at.
     shadow_maps: ShadowMaps,
     light_maps: Vec<LightMap>,
@@ -221,6 +224,7 @@ impl PhongPass {
             shadow_bind_group,
             lights_shadowed: false,
             shadow_variant: ShadowMode::None,
+            frame_shadows_off: false,
             shadow_maps,
             light_maps: Vec::new(),
             lights_technique: None,
@@ -296,6 +300,11 @@ impl PhongPass {
     /// carries its own).
     pub fn set_scene_shadows(&mut self, shadows: ShadowSettings) {
         self.scene_shadows = shadows;
+    }
+
+    /// Draws the next frames without shadows (`false`) or with them as the scene has them.
+    pub fn set_frame_shadows(&mut self, on: bool) {
+        self.frame_shadows_off = !on;
     }
 
     /// The shadow settings in effect.
@@ -572,7 +581,9 @@ impl PhongPass {
         } else if technique_changed {
             self.shadow_maps.deactivate();
         }
-        let shadow_variant = if exact && self.shadow.tlas_nodes > 0 {
+        let shadow_variant = if self.frame_shadows_off {
+            ShadowMode::None
+        } else if exact && self.shadow.tlas_nodes > 0 {
             ShadowMode::Exact
         } else if maps && self.light_maps.iter().any(|m| *m != LightMap::None) {
             ShadowMode::Maps { pcf_radius: shadow_settings.pcf / 2 }

@@ -26,11 +26,21 @@ struct Targets {
 pub struct ViewportRenderer {
     pass: PhongPass,
     overlay: OverlayPass,
-    targets: Option<Targets>,
+    /// Targets of the sizes drawn lately (the full size and a preview's), the last drawn first.
+    targets: Vec<Targets>,
     seen: SlotsSeen,
     /// What the last frame did, overlay uploads included.
     pub stats: PrepareStats,
+    /// Timestamps around each frame's passes, where the device has them.
+    timer: Option<super::gpu_timer::GpuTimer>,
+    /// How long the last frame took: recording and submitting, then the GPU until it finished.
+    pub last_frame_ms: f64,
+    /// The GPU's own time for the last frame's passes, from timestamps (`None`: not available).
+    pub last_gpu_ms: Option<f64>,
 }
+
+/// Sizes of targets kept: the full size and one preview size.
+const TARGETS_KEPT: usize = 2;
 
 /// What to draw in one frame.
 pub struct ViewportFrame<'a> {
@@ -41,16 +51,21 @@ pub struct ViewportFrame<'a> {
     pub show_light_meshes: bool,
     /// The scene's shadow technique and quality.
     pub shadows: crate::scene::ShadowSettings,
+    /// Draw the shadows (`false`: this frame without them, a preview).
+    pub frame_shadows: bool,
 }
 
 impl ViewportRenderer {
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         Self {
             pass: PhongPass::new(device, VIEWPORT_FORMAT),
             overlay: OverlayPass::new(device, VIEWPORT_FORMAT, 1),
-            targets: None,
+            targets: Vec::new(),
             seen: SlotsSeen::default(),
             stats: PrepareStats::default(),
+            timer: super::gpu_timer::GpuTimer::new(device, queue),
+            last_frame_ms: 0.0,
+            last_gpu_ms: None,
         }
     }
 
@@ -63,17 +78,18 @@ impl ViewportRenderer {
 
     /// The colour texture of the last frame, if one was drawn.
     pub fn texture(&self) -> Option<&wgpu::Texture> {
-        self.targets.as_ref().map(|t| &t.color)
+        self.targets.first().map(|t| &t.color)
     }
 
     /// The colour texture as a UI samples it ([`DISPLAY_FORMAT`]: encoded values, no
-    /// decoding); it changes only when the size does.
+    /// decoding); it changes only when the size drawn does.
     pub fn texture_view(&self) -> Option<&wgpu::TextureView> {
-        self.targets.as_ref().map(|t| &t.display_view)
+        self.targets.first().map(|t| &t.display_view)
     }
 
-    /// Uploads what changed and draws a frame. Returns whether the target was (re)created, so
-    /// the caller can register the new view with its UI.
+    /// Uploads what changed, draws a frame and waits for the GPU to finish it (its time is
+    /// [`ViewportRenderer::last_frame_ms`]). Returns whether it went into another texture than
+    /// the last frame (a new size, or a preview's), so the caller can show the new view.
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -84,21 +100,31 @@ impl ViewportRenderer {
         if self.seen.slots.is_some_and(|cursor| !slots.is_same_instance(cursor)) {
             self.scene_replaced(device);
         }
+        let started = std::time::Instant::now();
         let (width, height) = (frame.size.0.max(1), frame.size.1.max(1));
-        let recreated = self.targets.as_ref().is_none_or(|t| t.size != (width, height));
-        if recreated {
-            self.targets = Some(create_targets(device, (width, height)));
+        let switched = self.targets.first().is_none_or(|t| t.size != (width, height));
+        if switched {
+            let targets = match self.targets.iter().position(|t| t.size == (width, height)) {
+                Some(at) => self.targets.remove(at),
+                None => create_targets(device, (width, height)),
+            };
+            self.targets.insert(0, targets);
+            self.targets.truncate(TARGETS_KEPT);
         }
         let aspect = f64::from(width) / f64::from(height);
         self.pass.set_scene_shadows(frame.shadows);
+        self.pass.set_frame_shadows(frame.frame_shadows);
         self.pass.prepare_slots(device, queue, slots, &mut self.seen, frame.camera, aspect, frame.show_light_meshes);
         let overlay_bytes = self.overlay.prepare(device, queue, frame.camera, aspect, frame.lines);
         self.stats = self.pass.stats;
         self.stats.bytes_uploaded += overlay_bytes;
 
-        let targets = self.targets.as_ref().expect("created above");
+        let targets = self.targets.first().expect("inserted above");
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewport::encoder") });
+        if let Some(timer) = &self.timer {
+            timer.begin(&mut encoder);
+        }
         self.pass.encode_shadow_maps(device, &mut encoder);
         {
             let bg = frame.background;
@@ -123,8 +149,18 @@ impl ViewportRenderer {
             self.pass.draw(&mut pass);
             self.overlay.draw(&mut pass);
         }
-        queue.submit([encoder.finish()]);
-        recreated
+        if let Some(timer) = &self.timer {
+            timer.end(&mut encoder);
+        }
+        let submission = queue.submit([encoder.finish()]);
+        // The frame's cost, GPU included: the frame budget needs it, and on a software
+        // rasteriser the window's present would wait for this work anyway.
+        if let Err(e) = device.poll(wgpu::PollType::Wait { submission_index: Some(submission), timeout: None }) {
+            tracing::warn!("waiting for the viewport frame: {e}");
+        }
+        self.last_frame_ms = started.elapsed().as_secs_f64() * 1e3;
+        self.last_gpu_ms = self.timer.as_ref().and_then(|t| t.read(device).ok()).map(|d| d.as_secs_f64() * 1e3);
+        switched
     }
 }
 
@@ -157,4 +193,58 @@ fn create_targets(device: &wgpu::Device, size: (u32, u32)) -> Targets {
         color,
         depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
     }
+}
+
+/// Reads an RGBA8 texture (the viewport's, [`VIEWPORT_FORMAT`]) back as its stored bytes:
+/// sRGB-encoded values, as a screenshot shows them. Waits for the GPU.
+pub fn read_back_rgba8(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+) -> Result<image::RgbaImage, String> {
+    let (width, height) = (texture.width(), texture.height());
+    let row_bytes = width * 4;
+    let padded = row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("viewport::readback"),
+        size: u64::from(padded) * u64::from(height),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder =
+        device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewport::readback") });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+    );
+    queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |result| {
+        sender.send(result).ok();
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| e.to_string())?;
+    receiver.recv().map_err(|e| e.to_string())?.map_err(|e| e.to_string())?;
+    let mut bytes = Vec::with_capacity((row_bytes * height) as usize);
+    {
+        let data = slice.get_mapped_range();
+        for row in data.chunks_exact(padded as usize) {
+            bytes.extend_from_slice(&row[..row_bytes as usize]);
+        }
+    }
+    buffer.unmap();
+    image::RgbaImage::from_raw(width, height, bytes).ok_or_else(|| "the read-back has the wrong size".to_owned())
 }

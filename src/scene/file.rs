@@ -534,6 +534,9 @@ pub enum LightFile {
     Directional {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
+        /// A factor on the colour (c_l = colour x intensity); 1 when left out.
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        intensity: NonNegative,
         /// Casting surfaces block its diffuse and specular terms (`docs/lighting.md`).
         #[serde(default, skip_serializing_if = "is_default")]
         shadows: bool,
@@ -544,6 +547,8 @@ pub enum LightFile {
     Point {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        intensity: NonNegative,
         #[serde(default, skip_serializing_if = "is_default")]
         attenuation: AttenuationFile,
         #[serde(default, skip_serializing_if = "is_default")]
@@ -554,6 +559,8 @@ pub enum LightFile {
     Spot {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        intensity: NonNegative,
         #[serde(default, skip_serializing_if = "is_default")]
         attenuation: AttenuationFile,
         cutoff_deg: CutoffDeg,
@@ -683,6 +690,9 @@ impl SceneFile {
                     at = parent_of.get(&p).copied().flatten();
                 }
                 reaches_root.extend(walked);
+            }
+            if let Some(message) = entity.light.as_ref().and_then(light_problem) {
+                return Err(fail(entity.id, message));
             }
             let (x, y, z, w) = entity.rotation;
             if unit_quaternion(x.0, y.0, z.0, w.0).is_none() {
@@ -1055,25 +1065,34 @@ fn attenuation_to(a: Attenuation) -> AttenuationFile {
     }
 }
 
+/// What is wrong with a light that each of its numbers cannot say alone: its c_l, colour times
+/// intensity, past [`MAX_MAGNITUDE`] (the GPU's f32 must hold it).
+fn light_problem(light: &LightFile) -> Option<String> {
+    crate::elements::radiance_problem(light_from_file(light).radiance())
+}
+
 fn light_from_file(light: &LightFile) -> Light {
     match *light {
-        LightFile::Directional { color, shadows, muted } => Light {
+        LightFile::Directional { color, intensity, shadows, muted } => Light {
             kind: LightKind::Directional,
             color: color_from(color),
+            intensity: intensity.0,
             attenuation: Attenuation::NONE,
             shadows,
             muted,
         },
-        LightFile::Point { color, attenuation, shadows, muted } => Light {
+        LightFile::Point { color, intensity, attenuation, shadows, muted } => Light {
             kind: LightKind::Point,
             color: color_from(color),
+            intensity: intensity.0,
             attenuation: attenuation_from(attenuation),
             shadows,
             muted,
         },
-        LightFile::Spot { color, attenuation, cutoff_deg, exponent, shadows, muted } => Light {
+        LightFile::Spot { color, intensity, attenuation, cutoff_deg, exponent, shadows, muted } => Light {
             kind: LightKind::Spot { cutoff_deg: cutoff_deg.0, exponent: exponent.0 },
             color: color_from(color),
+            intensity: intensity.0,
             attenuation: attenuation_from(attenuation),
             shadows,
             muted,
@@ -1085,11 +1104,13 @@ fn light_to_file(light: &Light) -> LightFile {
     let color = color_file(light.color);
     let attenuation = attenuation_to(light.attenuation);
     let (shadows, muted) = (light.shadows, light.muted);
+    let intensity = NonNegative(light.intensity);
     match light.kind {
-        LightKind::Directional => LightFile::Directional { color, shadows, muted },
-        LightKind::Point => LightFile::Point { color, attenuation, shadows, muted },
+        LightKind::Directional => LightFile::Directional { color, intensity, shadows, muted },
+        LightKind::Point => LightFile::Point { color, intensity, attenuation, shadows, muted },
         LightKind::Spot { cutoff_deg, exponent } => LightFile::Spot {
             color,
+            intensity,
             attenuation,
             cutoff_deg: CutoffDeg(cutoff_deg),
             exponent: NonNegative(exponent),

@@ -374,7 +374,12 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
                 translation: vec3_file(at),
                 rotation: quat_file(looking(at)),
                 scale: vec3_file(DVec3::splat(radius * 0.4)),
-                light: Some(LightFile::Directional { color: color_file(color), shadows: false, muted: false }),
+                light: Some(LightFile::Directional {
+                    color: color_file(color),
+                    intensity: super::file::NonNegative(1.0),
+                    shadows: false,
+                    muted: false,
+                }),
                 ..entity(id, name)
             });
         }

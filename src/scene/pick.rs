@@ -27,9 +27,15 @@ pub struct PickHit {
 /// The first drawn surface along `ray`, over everything the scene draws (light meshes included
 /// when they are drawn). Hidden entities are not drawn, so they cannot be picked.
 pub fn pick(slots: &DrawSlots, ray: Ray) -> Option<PickHit> {
+    pick_where(slots, ray, |_| true)
+}
+
+/// The nearest hit of `ray` among the drawn items `keep` accepts (placement looks for the
+/// surface under a point among objects, not light meshes).
+pub fn pick_where(slots: &DrawSlots, ray: Ray, keep: impl Fn(&super::view::DrawItem) -> bool) -> Option<PickHit> {
     let direction = ray.direction.try_normalize()?;
     let mut best: Option<PickHit> = None;
-    for item in slots.items.iter().flatten() {
+    for item in slots.items.iter().flatten().filter(|item| keep(item)) {
         let Some(mesh) = slots.meshes.get(&item.mesh) else { continue };
         let Some(bounds) = slots.local_bounds(&item.mesh) else { continue };
         let Some(t_local) = hit_mesh(mesh, bounds, item.world_from_local, ray.origin, direction) else { continue };

@@ -228,7 +228,7 @@ pub fn light_view(global: &GlobalTransform, light: &Light) -> LightView {
     let a = light.attenuation;
     LightView {
         kind: light.kind,
-        color: light.color,
+        color: light.radiance(),
         constant: a.constant,
         linear: a.linear,
         quadratic: a.quadratic,

@@ -82,6 +82,7 @@ fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
         Action::Create(kind, p) => Edit::Create {
             kind: NewEntity::ALL[kind].1,
             position: DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) / 8.0,
+            aim_at: (kind % 2 == 0).then_some(DVec3::ZERO),
         },
         Action::Move(i, d) => {
             let id = pick(i);
@@ -256,7 +257,7 @@ fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
     let mut doc = Document::default_scene();
     assert!(!doc.is_dirty());
     let cube = NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube);
-    let id = doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO }).unwrap().created[0];
+    let id = doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO, aim_at: None }).unwrap().created[0];
     assert!(doc.is_dirty());
     doc.save(&path).unwrap();
     assert!(!doc.is_dirty());
@@ -289,10 +290,12 @@ fn one_action_on_many_entities_is_one_step_named_for_them() {
     let mut made = Vec::new();
     for _ in 0..10 {
         let cube = NewEntity::Primitive(lantern::scene::mesh_ref::Shape::Cube);
-        made.push(doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO }).unwrap().created[0]);
+        made.push(doc.apply(Edit::Create { kind: cube, position: DVec3::ZERO, aim_at: None }).unwrap().created[0]);
     }
-    let lamp =
-        doc.apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y }).unwrap().created[0];
+    let lamp = doc
+        .apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y, aim_at: None })
+        .unwrap()
+        .created[0];
     let before = doc.history.current_index();
     let summary = doc.apply(Edit::Reparent { ids: made.clone(), parent: Some(lamp) }).unwrap();
     assert_eq!(doc.history.current_index(), before + 1, "ten reparents are one step");
@@ -317,7 +320,8 @@ fn one_action_on_many_entities_is_one_step_named_for_them() {
 #[test]
 fn a_drag_is_one_step_and_a_refused_value_changes_nothing() {
     let mut doc = Document::default_scene();
-    let spot = doc.apply(Edit::Create { kind: NewEntity::ALL[8].1, position: DVec3::ZERO }).unwrap().created[0];
+    let spot =
+        doc.apply(Edit::Create { kind: NewEntity::ALL[8].1, position: DVec3::ZERO, aim_at: None }).unwrap().created[0];
     let light = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
     let before = doc.history.current_index();
     for cutoff in [31.0, 35.0, 40.0] {
@@ -326,7 +330,7 @@ fn a_drag_is_one_step_and_a_refused_value_changes_nothing() {
     }
     assert_eq!(doc.history.current_index(), before, "nothing recorded while dragging");
     assert!(doc.is_dirty());
-    assert_eq!(doc.commit_live().as_deref(), Some("Edit the light Spot light"));
+    assert_eq!(doc.commit_live().as_deref(), Some("Cutoff of Spot light 30° -> 40°"), "the field, from and to");
     assert_eq!(doc.history.current_index(), before + 1);
     let bad = LightKind::Spot { cutoff_deg: 200.0, exponent: 2.0 };
     let refused = doc.apply(Edit::Set { id: spot, value: Property::Light(Light { kind: bad, ..light }) });

@@ -14,7 +14,7 @@ use lantern::scene::components::{Light, LightKind, Name};
 
 /// A wgpu device for the UI and the viewport, or `None` (with a loud note) where there is no
 /// adapter; under CI a missing adapter fails.
-fn render_state() -> Option<egui_wgpu::RenderState> {
+pub(crate) fn render_state() -> Option<egui_wgpu::RenderState> {
     let setup = egui_kittest::wgpu::default_wgpu_setup();
     let instance = pollster::block_on(setup.new_instance());
     let config = egui_wgpu::WgpuConfiguration { wgpu_setup: setup, ..Default::default() };
@@ -33,11 +33,11 @@ fn render_state() -> Option<egui_wgpu::RenderState> {
     }
 }
 
-fn temp_dir(name: &str) -> crate::common::Scratch {
+pub(crate) fn temp_dir(name: &str) -> crate::common::Scratch {
     crate::common::Scratch::new(&format!("editor-ui-{name}"))
 }
 
-fn editor(app: EditorApp, gpu: &egui_wgpu::RenderState) -> Harness<'static, EditorApp> {
+pub(crate) fn editor(app: EditorApp, gpu: &egui_wgpu::RenderState) -> Harness<'static, EditorApp> {
     let gpu = gpu.clone();
     let renderer = egui_kittest::wgpu::WgpuTestRenderer::from_render_state(gpu.clone());
     // Up to 8 steps per `run`: a loaded machine (the whole suite at once, exact shadows in the
@@ -371,7 +371,7 @@ fn the_file_dialog_keeps_its_size_while_it_is_open() {
 }
 
 /// Types `keys` one character per frame, as a person types (each keystroke is its own frame).
-fn type_slowly(harness: &mut Harness<'_, EditorApp>, label: &str, keys: &str) {
+pub(crate) fn type_slowly(harness: &mut Harness<'_, EditorApp>, label: &str, keys: &str) {
     harness.get_by_role_and_label(Role::SpinButton, label).click();
     harness.run();
     harness.key_press_modifiers(Modifiers::COMMAND, Key::A);
@@ -581,10 +581,22 @@ fn a_drag_on_empty_space_box_selects() {
     let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[cube]).unwrap();
     let rect = harness.state().state.viewport.rect;
     let aspect = f64::from(rect.width()) / f64::from(rect.height());
-    let at = harness.state().state.camera.project((lo + hi) / 2.0, aspect).unwrap();
-    let centre = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
-    let start = centre - egui::vec2(60.0, 60.0);
-    let end = centre + egui::vec2(30.0, 30.0);
+    // A box a little larger than the cube on screen.
+    let mut min = egui::pos2(f32::INFINITY, f32::INFINITY);
+    let mut max = egui::pos2(f32::NEG_INFINITY, f32::NEG_INFINITY);
+    for i in 0..8 {
+        let corner = glam::DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        );
+        let at = harness.state().state.camera.project(corner, aspect).unwrap();
+        let p = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
+        min = min.min(p);
+        max = max.max(p);
+    }
+    let start = min - egui::vec2(6.0, 6.0);
+    let end = max + egui::vec2(6.0, 6.0);
     let button = |pressed: bool, pos: egui::Pos2| egui::Event::PointerButton {
         pos,
         button: egui::PointerButton::Primary,
@@ -601,11 +613,11 @@ fn a_drag_on_empty_space_box_selects() {
     }
     harness.event(button(false, end));
     harness.run();
-    assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube's centre");
+    assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube");
 }
 
 /// The id and x position of the entity named `name`.
-fn entity_x(app: &mut EditorApp, name: &str) -> Option<(u64, f64)> {
+pub(crate) fn entity_x(app: &mut EditorApp, name: &str) -> Option<(u64, f64)> {
     let world = &mut app.state.doc.scene.world;
     world
         .query::<(&lantern::scene::EntityId, &Name, &lantern::scene::Transform)>()
@@ -641,18 +653,28 @@ fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amo
     let centre = harness.state().state.viewport.rect.center();
     harness.event(egui::Event::PointerMoved(centre));
     harness.run();
+    // The pointer moves between the keys, as a person's does.
+    let wiggle = |harness: &mut Harness<'_, EditorApp>, by: egui::Vec2| {
+        for i in 1..=4 {
+            harness.event(egui::Event::PointerMoved(centre + by * (i as f32 / 4.0)));
+            harness.run();
+        }
+    };
     harness.key_press(Key::G);
     harness.run();
+    wiggle(&mut harness, egui::vec2(25.0, -10.0));
     harness.key_press(Key::X);
     harness.run();
+    wiggle(&mut harness, egui::vec2(-15.0, 12.0));
     harness.event(egui::Event::Text("2".into()));
     harness.run();
+    wiggle(&mut harness, egui::vec2(30.0, 4.0));
     harness.key_press(Key::Enter);
     harness.run();
     let (_, moved) = entity_x(harness.state_mut(), "Cube").unwrap();
     assert_eq!(moved, x + 2.0, "moved by the typed amount along X");
     assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step");
-    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Cube"));
+    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Cube by 2 along X"));
 }
 
 #[test]

@@ -8,6 +8,7 @@ mod closed_form;
 mod common;
 mod editor_e2e;
 mod editor_history;
+mod editor_second_hour;
 mod editor_ui;
 mod gpu_vs_reference;
 mod hostile;

@@ -65,7 +65,9 @@ impl Builder {
         attenuation: Attenuation,
         transform: Transform,
     ) -> bevy_ecs::entity::Entity {
-        self.spawn(transform).insert(Light { kind, color, attenuation, shadows: false, muted: false }).id()
+        self.spawn(transform)
+            .insert(Light { kind, color, intensity: 1.0, attenuation, shadows: false, muted: false })
+            .id()
     }
 
     /// Turns light `light`'s shadows on.

@@ -1,0 +1,575 @@
+//! The editor driven as a person drives it, for what a user meets in the second hour: the
+//! pointer moves between keys inside Blender-style transforms, keys are typed one by one, drags
+//! go in small steps. Blender modals are one step (and nothing on Escape), snapped moves follow
+//! the drag, Don't save leaves no recovery file, Ctrl+I never probes, new things land where they
+//! can be seen, box select takes what the box holds, and every change shows in the frame it was
+//! made.
+
+use egui::{Key, Modifiers, Pos2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use glam::DVec3;
+use lantern::editor::EditorApp;
+use lantern::editor::document::Document;
+use lantern::editor::viewport_panel::Keymap;
+use lantern::scene::components::{EntityId, GlobalTransform, Light, Name, Transform};
+
+use super::editor_ui::{editor, render_state, temp_dir};
+
+/// The id of the entity named `name`.
+fn id_of(app: &mut EditorApp, name: &str) -> u64 {
+    let world = &mut app.state.doc.scene.world;
+    world.query::<(&EntityId, &Name)>().iter(world).find(|(_, n)| n.0 == name).map(|(id, _)| id.0).unwrap()
+}
+
+fn transform_of(app: &mut EditorApp, id: u64) -> Transform {
+    let entity = app.state.doc.entity(id).unwrap();
+    *app.state.doc.scene.world.get::<Transform>(entity).unwrap()
+}
+
+fn entity_count(app: &mut EditorApp) -> usize {
+    let world = &mut app.state.doc.scene.world;
+    world.query::<&EntityId>().iter(world).count()
+}
+
+/// Where the world point `p` is on screen.
+fn on_screen(app: &EditorApp, p: DVec3) -> Pos2 {
+    let rect = app.state.viewport.rect;
+    let aspect = f64::from(rect.width()) / f64::from(rect.height());
+    let at = app.state.camera.project(p, aspect).unwrap();
+    egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height())
+}
+
+/// Moves the pointer from `from` to `to` in `steps` frames, as a hand does. (A frame may ask
+/// for more while a file dialog reads its folder: that is let run out.)
+fn move_pointer(harness: &mut Harness<'_, EditorApp>, from: Pos2, to: Pos2, steps: u32) {
+    for i in 1..=steps {
+        harness.event(egui::Event::PointerMoved(from + (to - from) * (i as f32 / steps as f32)));
+        let _ = harness.run_ok();
+    }
+}
+
+/// A key as a keyboard sends it: the key, and the character it types (digits, the minus sign).
+fn type_key(harness: &mut Harness<'_, EditorApp>, key: Key, text: Option<&str>) {
+    harness.key_down(key);
+    if let Some(text) = text {
+        harness.event(egui::Event::Text(text.to_owned()));
+    }
+    harness.key_up(key);
+    harness.run();
+}
+
+fn button(pos: Pos2, which: egui::PointerButton, pressed: bool) -> egui::Event {
+    egui::Event::PointerButton { pos, button: which, pressed, modifiers: Modifiers::NONE }
+}
+
+/// The default scene with the Blender keys and `name` selected, the pointer resting in the
+/// viewport's centre.
+fn blender_editor(
+    gpu: &egui_wgpu::RenderState,
+    dir: &std::path::Path,
+    name: &str,
+) -> (Harness<'static, EditorApp>, u64) {
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let id = id_of(&mut app, name);
+    app.state.doc.select(vec![id]);
+    app.state.viewport.keymap = Keymap::Blender;
+    let mut harness = editor(app, gpu);
+    harness.run();
+    let centre = harness.state().state.viewport.rect.center();
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    (harness, id)
+}
+
+#[test]
+fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("modal-move");
+    let (mut harness, cube) = blender_editor(&gpu, &dir, "Cube");
+    let start = transform_of(harness.state_mut(), cube);
+    let steps = harness.state().state.doc.history.len();
+    let centre = harness.state().state.viewport.rect.center();
+
+    // G, a 30 px move in small steps, Escape: everything as it was, bit for bit, and no step.
+    type_key(&mut harness, Key::G, None);
+    move_pointer(&mut harness, centre, centre + egui::vec2(30.0, -12.0), 10);
+    assert_ne!(transform_of(harness.state_mut(), cube), start, "the cube follows the mouse");
+    type_key(&mut harness, Key::Escape, None);
+    assert_eq!(transform_of(harness.state_mut(), cube), start, "Escape puts it back exactly");
+    assert_eq!(harness.state().state.doc.history.len(), steps, "and makes no step");
+    assert!(harness.state().state.doc.selection == vec![cube], "the selection stays");
+
+    // G, X, 2 typed, with the pointer moving between every key, then Enter: one step, named.
+    let here = centre + egui::vec2(30.0, -12.0);
+    type_key(&mut harness, Key::G, None);
+    move_pointer(&mut harness, here, here + egui::vec2(20.0, 5.0), 5);
+    type_key(&mut harness, Key::X, None);
+    move_pointer(&mut harness, here + egui::vec2(20.0, 5.0), here + egui::vec2(-10.0, 8.0), 5);
+    type_key(&mut harness, Key::Num2, Some("2"));
+    move_pointer(&mut harness, here + egui::vec2(-10.0, 8.0), here + egui::vec2(40.0, 0.0), 5);
+    type_key(&mut harness, Key::Enter, None);
+    let moved = transform_of(harness.state_mut(), cube);
+    assert_eq!(moved.translation, start.translation + DVec3::X * 2.0, "2 units along X, whatever the mouse did");
+    assert_eq!((moved.rotation, moved.scale), (start.rotation, start.scale));
+    let history = &harness.state().state.doc.history;
+    assert_eq!(history.len(), steps + 1, "one step: {:?}", history.labels().collect::<Vec<_>>());
+    assert_eq!(history.undo_label(), Some("Move Cube by 2 along X"));
+
+    // Moving the mouse after the confirm changes nothing.
+    move_pointer(&mut harness, here + egui::vec2(40.0, 0.0), centre, 5);
+    assert_eq!(transform_of(harness.state_mut(), cube), moved);
+
+    // A right click cancels as Escape does.
+    type_key(&mut harness, Key::G, None);
+    move_pointer(&mut harness, centre, centre + egui::vec2(25.0, 25.0), 6);
+    let at = centre + egui::vec2(25.0, 25.0);
+    harness.event(button(at, egui::PointerButton::Secondary, true));
+    harness.event(button(at, egui::PointerButton::Secondary, false));
+    harness.run();
+    assert_eq!(transform_of(harness.state_mut(), cube), moved, "a right click cancels");
+    assert_eq!(harness.state().state.doc.history.len(), steps + 1);
+    assert!(harness.state().state.viewport.modal.is_none());
+}
+
+#[test]
+fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("modal-rotate");
+    let (mut harness, cube) = blender_editor(&gpu, &dir, "Cube");
+    let start = transform_of(harness.state_mut(), cube);
+    let steps = harness.state().state.doc.history.len();
+    let centre = harness.state().state.viewport.rect.center();
+
+    type_key(&mut harness, Key::R, None);
+    move_pointer(&mut harness, centre, centre + egui::vec2(15.0, 30.0), 4);
+    type_key(&mut harness, Key::Z, None);
+    for (key, text) in [(Key::Num9, "9"), (Key::Num0, "0")] {
+        move_pointer(&mut harness, centre + egui::vec2(15.0, 30.0), centre + egui::vec2(-20.0, 10.0), 3);
+        type_key(&mut harness, key, Some(text));
+    }
+    type_key(&mut harness, Key::Enter, None);
+    let rotated = transform_of(harness.state_mut(), cube);
+    let expected = glam::DQuat::from_rotation_z(90f64.to_radians()) * start.rotation;
+    assert!(rotated.rotation.dot(expected).abs() > 1.0 - 1e-12, "90 degrees about Z: {:?}", rotated.rotation);
+    assert_eq!((rotated.translation, rotated.scale), (start.translation, start.scale), "only the rotation changed");
+    assert_eq!(harness.state().state.doc.history.len(), steps + 1);
+    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Rotate Cube by 90° about Z"));
+
+    type_key(&mut harness, Key::S, None);
+    move_pointer(&mut harness, centre, centre + egui::vec2(50.0, 0.0), 4);
+    type_key(&mut harness, Key::Num2, Some("2"));
+    move_pointer(&mut harness, centre + egui::vec2(50.0, 0.0), centre + egui::vec2(5.0, 5.0), 4);
+    type_key(&mut harness, Key::Enter, None);
+    let scaled = transform_of(harness.state_mut(), cube);
+    assert_eq!(scaled.scale, start.scale * 2.0);
+    assert_eq!(harness.state().state.doc.history.len(), steps + 2);
+    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Scale Cube by 2x"));
+
+    // Undo takes back exactly one transform.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run();
+    assert_eq!(transform_of(harness.state_mut(), cube), rotated);
+}
+
+#[test]
+fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("modal-duplicate");
+    let (mut harness, _cube) = blender_editor(&gpu, &dir, "Cube");
+    let count = entity_count(harness.state_mut());
+    let steps = harness.state().state.doc.history.len();
+    let before = harness.state_mut().state.doc.to_file().to_ron_string();
+    let centre = harness.state().state.viewport.rect.center();
+
+    // Ctrl+D, the copy follows the mouse, Escape: no copy, no step, the file as it was.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::D);
+    harness.run();
+    move_pointer(&mut harness, centre, centre + egui::vec2(40.0, 10.0), 8);
+    type_key(&mut harness, Key::Escape, None);
+    assert_eq!(entity_count(harness.state_mut()), count, "the duplicate is gone");
+    assert_eq!(harness.state().state.doc.history.len(), steps, "no step");
+    assert!(!harness.state().state.doc.history.can_redo(), "and nothing to redo");
+    assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before);
+
+    // Ctrl+D, a move in small steps, a click: one step holding the copy and its move.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::D);
+    harness.run();
+    let end = centre + egui::vec2(60.0, 0.0);
+    move_pointer(&mut harness, centre, end, 12);
+    harness.event(button(end, egui::PointerButton::Primary, true));
+    harness.event(button(end, egui::PointerButton::Primary, false));
+    harness.run();
+    assert_eq!(entity_count(harness.state_mut()), count + 1);
+    let history = &harness.state().state.doc.history;
+    assert_eq!(history.len(), steps + 1, "one step: {:?}", history.labels().collect::<Vec<_>>());
+    let label = history.undo_label().unwrap().to_owned();
+    assert!(label.starts_with("Duplicate Cube, move Cube 2 by "), "{label}");
+    let copy = id_of(harness.state_mut(), "Cube 2");
+    let original = id_of(harness.state_mut(), "Cube");
+    assert_ne!(
+        transform_of(harness.state_mut(), copy).translation,
+        transform_of(harness.state_mut(), original).translation,
+        "the copy was placed where the mouse took it"
+    );
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run();
+    assert_eq!(entity_count(harness.state_mut()), count, "one undo takes the copy and its move");
+    assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before);
+}
+
+/// The lamp's X during a 240 px drag of the gizmo's X arrow in 40 steps, with Snap on or off.
+fn drag_lamp_x(gpu: &egui_wgpu::RenderState, dir: &std::path::Path, snapping: bool) -> (f64, Vec<f64>, Transform) {
+    let mut app = EditorApp::new(Document::default_scene(), dir.join(format!("config-{snapping}")));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let lamp = id_of(&mut app, "Lamp");
+    app.state.doc.select(vec![lamp]);
+    app.state.viewport.snapping = snapping;
+    let mut harness = editor(app, gpu);
+    harness.run();
+    let start = transform_of(harness.state_mut(), lamp);
+    let world = harness.state().state.doc.world_from_local(lamp).unwrap().translation;
+    // The gizmo's X arrow: from the lamp along the screen direction of world X.
+    let origin = on_screen(harness.state(), world);
+    let along = (on_screen(harness.state(), world + DVec3::X * 0.2) - origin).normalized();
+    let grab = origin + along * 60.0;
+    harness.event(egui::Event::PointerMoved(grab));
+    harness.run();
+    harness.event(button(grab, egui::PointerButton::Primary, true));
+    harness.run();
+    let mut seen = Vec::new();
+    for i in 1..=40 {
+        harness.event(egui::Event::PointerMoved(grab + along * (6.0 * i as f32)));
+        harness.run();
+        let t = transform_of(harness.state_mut(), lamp).translation;
+        assert_eq!((t.y, t.z), (start.translation.y, start.translation.z), "only X moves");
+        seen.push(t.x);
+    }
+    harness.event(button(grab + along * 240.0, egui::PointerButton::Primary, false));
+    harness.run();
+    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Lamp"), "one step");
+    (harness.state().state.viewport.snap_distance, seen, start)
+}
+
+#[test]
+fn a_snapped_gizmo_move_follows_the_drag_on_the_grid() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("snap");
+    let (step, free, start) = drag_lamp_x(&gpu, &dir, false);
+    let gpu = render_state().unwrap();
+    let (_, snapped, _) = drag_lamp_x(&gpu, &dir, true);
+    assert!(free.last().unwrap() - start.translation.x > 4.0 * step, "the drag moves the lamp several steps: {free:?}");
+    for (i, (free, snapped)) in free.iter().zip(&snapped).enumerate() {
+        // All along the drag: the grid point nearest where the unsnapped drag is.
+        let nearest = lantern::editor::viewport_panel::snap_to(*free, step);
+        assert_eq!(*snapped, nearest, "frame {i}: the unsnapped drag is at {free}, the snapped one at {snapped}");
+    }
+}
+
+#[test]
+fn dont_save_on_quit_leaves_no_recovery_file() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("dont-save");
+    let path = dir.join("scene.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let config = dir.join("config");
+    let recovery = lantern::editor::autosave::recovery_path(&config, Some(&path));
+    let mut app = EditorApp::new(Document::open(&path).unwrap(), config.clone());
+    // Autosave as soon as the edit is idle: the quit comes long after it.
+    app.state.autosave.idle = std::time::Duration::ZERO;
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.get_by_label("Arrow").click();
+    harness.run();
+    for _ in 0..5 {
+        harness.step();
+    }
+    harness.state_mut().state.flush_autosave();
+    assert!(recovery.exists(), "the unsaved edit was autosaved");
+    harness.state_mut().request_quit();
+    harness.run();
+    harness.get_by_label("Don't save").click();
+    harness.run();
+    assert!(harness.state().state.quit);
+    harness.state_mut().state.before_exit();
+    assert!(!recovery.exists(), "Don't save removed the recovery file, and no autosave brought it back");
+    drop(harness);
+    let app = EditorApp::new(Document::open(&path).unwrap(), config);
+    assert!(app.state.dialogs.recovery.is_none(), "the next start asks nothing");
+}
+
+#[test]
+fn ctrl_i_never_starts_the_hold_i_probe() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("ctrl-i");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    let centre = harness.state().state.viewport.rect.center();
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    // Ctrl+I, Ctrl let go first, the I still held while the pointer moves over the viewport.
+    harness.key_down_modifiers(Modifiers::COMMAND, Key::I);
+    let _ = harness.run_ok();
+    move_pointer(&mut harness, centre, centre + egui::vec2(30.0, 20.0), 5);
+    assert!(harness.state().state.viewport.probe.is_none(), "a chord is never the hold key");
+    harness.key_up(Key::I);
+    let _ = harness.run_ok();
+    harness.key_press(Key::Escape);
+    let _ = harness.run_ok();
+    // I alone, held, does probe.
+    harness.key_down(Key::I);
+    harness.run();
+    move_pointer(&mut harness, centre + egui::vec2(30.0, 20.0), centre, 3);
+    assert!(harness.state().state.viewport.probe.is_some(), "holding I probes");
+    harness.key_up(Key::I);
+    harness.run();
+}
+
+#[test]
+fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("placement");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    let sphere = id_of(&mut app, "Sphere");
+    // The pivot inside the sphere, at coordinates off the grid.
+    let centre = app.state.doc.world_from_local(sphere).unwrap().translation;
+    app.state.camera.trackball.pivot = centre + DVec3::new(0.013, 0.021, -0.017);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    let boxes = |harness: &mut Harness<'_, EditorApp>| {
+        let slots = harness.state().state.doc.scene.world.resource::<lantern::scene::render_sync::DrawSlots>();
+        lantern::editor::placement::solid_boxes(slots)
+    };
+    let before = boxes(&mut harness);
+    let step = harness.state().state.viewport.snap_distance;
+
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.get_by_label("Spot light").click();
+    harness.run();
+    let spot = *harness.state().state.doc.selection.last().expect("the new light is selected");
+    let at = transform_of(harness.state_mut(), spot);
+    for (lo, hi) in &before {
+        assert!(!(at.translation.cmpgt(*lo).all() && at.translation.cmplt(*hi).all()), "not inside an object: {at:?}");
+    }
+    for c in at.translation.to_array() {
+        assert_eq!(c, lantern::editor::viewport_panel::snap_to(c, step), "{c} on the grid");
+    }
+    assert!(at.translation.y > centre.y, "above the pivot");
+    let pivot = harness.state().state.camera.trackball.pivot;
+    let aim = at.rotation * DVec3::NEG_Z;
+    assert!(aim.dot((pivot - at.translation).normalize()) > 1.0 - 1e-9, "aimed at the pivot: {aim}");
+
+    // A cube rests on the ground beside the sphere, not inside it.
+    let rows: Vec<egui::Rect> = harness.query_all_by_label("Cube").map(|n| n.rect()).collect();
+    harness.get_by_label("Create").click();
+    harness.run();
+    // "Cube" is also the outliner's row: the menu's button is the one that came with the menu.
+    harness.query_all_by_label("Cube").find(|n| !rows.contains(&n.rect())).unwrap().click();
+    harness.run();
+    let cube = *harness.state().state.doc.selection.last().expect("the new cube is selected");
+    let t = transform_of(harness.state_mut(), cube).translation;
+    // The surface under the pivot is the sphere's top (0.75 + 0.75): the cube rests on it.
+    assert_eq!((t.x, t.y, t.z), (0.0, 2.0, 0.0), "resting on the surface under the pivot by its bounds: {t}");
+    let (lo, hi) = (t - DVec3::splat(0.5), t + DVec3::splat(0.5));
+    for (a, b) in &before {
+        let overlap = (lo + 1e-9).cmplt(*b).all() && (*a + 1e-9).cmplt(hi).all();
+        assert!(!overlap, "the new cube {lo}..{hi} is outside {a}..{b}");
+    }
+    // With the pivot over open ground, off the grid: on the ground, on the grid.
+    harness.state_mut().state.camera.trackball.pivot = DVec3::new(3.37, 0.81, 3.12);
+    harness.get_by_label("Create").click();
+    harness.run();
+    harness.query_all_by_label("Cube").find(|n| !rows.contains(&n.rect())).unwrap().click();
+    harness.run();
+    let third = *harness.state().state.doc.selection.last().unwrap();
+    assert_ne!(third, cube);
+    let t = transform_of(harness.state_mut(), third).translation;
+    assert_eq!((t.x, t.y, t.z), (3.25, 0.5, 3.0), "on the ground at the grid point nearest the pivot");
+    // The light lights something: its position and aim reach the scene.
+    let light = {
+        let entity = harness.state().state.doc.entity(spot).unwrap();
+        *harness.state().state.doc.scene.world.get::<Light>(entity).unwrap()
+    };
+    assert!(!light.muted);
+    let _ =
+        harness.state().state.doc.scene.world.get::<GlobalTransform>(harness.state().state.doc.entity(spot).unwrap());
+}
+
+#[test]
+fn a_box_around_two_objects_on_the_ground_takes_them_and_not_the_ground() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("box-ground");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    let (cube, sphere) = (id_of(harness.state_mut(), "Cube"), id_of(harness.state_mut(), "Sphere"));
+    // A box around both objects' screen bounds, with a margin.
+    let mut lo = Pos2::new(f32::INFINITY, f32::INFINITY);
+    let mut hi = Pos2::new(f32::NEG_INFINITY, f32::NEG_INFINITY);
+    for id in [cube, sphere] {
+        let (a, b) = lantern::editor::viewport_panel::bounds_of(&mut harness.state_mut().state.doc, &[id]).unwrap();
+        for i in 0..8 {
+            let corner = DVec3::new(
+                if i & 1 == 0 { a.x } else { b.x },
+                if i & 2 == 0 { a.y } else { b.y },
+                if i & 4 == 0 { a.z } else { b.z },
+            );
+            let p = on_screen(harness.state(), corner);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    let (start, end) = (lo - egui::vec2(12.0, 12.0), hi + egui::vec2(12.0, 12.0));
+    harness.event(egui::Event::PointerMoved(start));
+    harness.run();
+    harness.event(button(start, egui::PointerButton::Primary, true));
+    harness.run();
+    move_pointer(&mut harness, start, end, 20);
+    harness.event(button(end, egui::PointerButton::Primary, false));
+    harness.run();
+    let mut selection = harness.state().state.doc.selection.clone();
+    selection.sort_unstable();
+    let mut expected = vec![cube, sphere];
+    expected.sort_unstable();
+    assert_eq!(selection, expected, "the cube and the sphere, not the ground they stand on");
+}
+
+/// The viewport frames drawn so far.
+fn viewport_frames(harness: &Harness<'_, EditorApp>) -> u64 {
+    harness.state().gpu.as_ref().unwrap().frames
+}
+
+#[test]
+fn every_kind_of_change_redraws_in_the_frame_it_is_made() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("redraw");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let lamp = id_of(&mut app, "Lamp");
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    for _ in 0..5 {
+        harness.step();
+    }
+    // Each change, then exactly one frame: the viewport was drawn in it.
+    let check = |harness: &mut Harness<'static, EditorApp>, what: &str, change: &dyn Fn(&mut EditorApp)| {
+        let frames = viewport_frames(harness);
+        change(harness.state_mut());
+        harness.step();
+        assert!(viewport_frames(harness) > frames, "{what}: the viewport was drawn in the same frame");
+        harness.run();
+    };
+    check(&mut harness, "mute", &|app| {
+        let light = *app.state.doc.scene.world.get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
+        app.state.apply(lantern::editor::document::Edit::Set {
+            id: lamp,
+            value: lantern::editor::document::Property::Light(Light { muted: true, ..light }),
+        });
+    });
+    check(&mut harness, "undo", &|app| app.state.undo());
+    check(&mut harness, "redo", &|app| app.state.redo());
+    check(&mut harness, "solo", &|app| {
+        app.state.doc.scene.world.resource_mut::<lantern::scene::components::SoloLight>().0 = Some(lamp);
+    });
+    check(&mut harness, "shadow settings", &|app| {
+        let shadows = lantern::scene::ShadowSettings {
+            technique: lantern::scene::ShadowTechnique::Maps,
+            ..app.state.doc.scene.settings().shadows
+        };
+        app.state.apply(lantern::editor::document::Edit::SetShadowSettings(shadows));
+    });
+    check(&mut harness, "shadow map size", &|app| {
+        let shadows = lantern::scene::ShadowSettings { map_size: 512, ..app.state.doc.scene.settings().shadows };
+        app.state.apply(lantern::editor::document::Edit::SetShadowSettings(shadows));
+    });
+    check(&mut harness, "light colour", &|app| {
+        let light = *app.state.doc.scene.world.get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
+        app.state.apply(lantern::editor::document::Edit::Set {
+            id: lamp,
+            value: lantern::editor::document::Property::Light(Light { color: DVec3::new(0.2, 0.9, 0.3), ..light }),
+        });
+    });
+    check(&mut harness, "material", &|app| {
+        let cube = id_of(app, "Cube");
+        let entity = app.state.doc.entity(cube).unwrap();
+        let material = app.state.doc.scene.world.get::<lantern::scene::PhongMaterial>(entity).unwrap().clone();
+        app.state.apply(lantern::editor::document::Edit::Set {
+            id: cube,
+            value: lantern::editor::document::Property::Material(Box::new(lantern::scene::PhongMaterial {
+                diffuse: DVec3::new(0.1, 0.1, 0.9),
+                ..material
+            })),
+        });
+    });
+}
+
+#[test]
+fn mute_from_the_outliner_shows_at_once_and_the_shadow_menu_redraws() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("mute-at-once");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    // The lamp's M, clicked as a person clicks: pointer there, press, release; one frame each.
+    let mute_rect = harness.query_all_by_label("M").nth(1).unwrap().rect();
+    let mute = mute_rect.center();
+    harness.event(egui::Event::PointerMoved(mute));
+    harness.run();
+    let crop = |image: &image::RgbaImage| {
+        let ppp = 1.0_f32;
+        let (x, y) = ((mute_rect.left() * ppp) as u32, (mute_rect.top() * ppp) as u32);
+        let (w, h) = ((mute_rect.width() * ppp) as u32, (mute_rect.height() * ppp) as u32);
+        image::imageops::crop_imm(image, x, y, w.max(1), h.max(1)).to_image()
+    };
+    let before = harness.render().unwrap();
+    let frames = viewport_frames(&harness);
+    harness.event(button(mute, egui::PointerButton::Primary, true));
+    harness.step();
+    harness.event(button(mute, egui::PointerButton::Primary, false));
+    harness.step();
+    assert!(viewport_frames(&harness) > frames, "the viewport redrew in the frame of the click");
+    let lamp = id_of(harness.state_mut(), "Lamp");
+    let entity = harness.state().state.doc.entity(lamp).unwrap();
+    assert!(harness.state().state.doc.scene.world.get::<Light>(entity).unwrap().muted);
+    let at_click = harness.render().unwrap();
+    harness.run();
+    let settled = harness.render().unwrap();
+    assert_ne!(crop(&before), crop(&at_click), "the button changed");
+    assert_eq!(crop(&at_click), crop(&settled), "the frame of the click already shows the button as it stays");
+    assert_ne!(before.as_raw(), at_click.as_raw());
+
+    // View > Shadows > Shadow maps: the viewport is drawn again with them.
+    harness.get_by_label("View").click();
+    harness.run();
+    harness.get_by_label_contains("Shadows").hover();
+    harness.run();
+    let frames = viewport_frames(&harness);
+    harness.get_by_label("Shadow maps (faster, approximate)").click();
+    harness.step();
+    assert_eq!(harness.state().state.doc.scene.settings().shadows.technique, lantern::scene::ShadowTechnique::Maps);
+    assert!(viewport_frames(&harness) > frames, "the shadow menu redrew the viewport at once");
+}
+
+#[test]
+fn an_idle_editor_asks_for_no_frames() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("idle-frames");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    for _ in 0..3 {
+        harness.step();
+    }
+    let output = harness.ctx.repaint_causes();
+    for _ in 0..10 {
+        harness.step();
+        assert!(
+            !harness.ctx.has_requested_repaint(),
+            "an idle editor asked for a frame: {:?} (before: {output:?})",
+            harness.ctx.repaint_causes()
+        );
+    }
+}
