@@ -147,6 +147,14 @@ impl WindowState {
     }
 }
 
+/// Whether a window event needs a frame, given egui-winit's answer. egui-winit says yes to
+/// `RedrawRequested` itself: obeyed, every frame asked for the next one, and an idle editor drew
+/// about 26 frames a second (1.4 of two cores, measured under Xvfb). A frame asks for the next
+/// only through its own repaint delay.
+fn event_wants_frame(event: &WindowEvent, egui_repaint: bool) -> bool {
+    egui_repaint && !matches!(event, WindowEvent::RedrawRequested)
+}
+
 impl ApplicationHandler for Handler {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.window.is_some() {
@@ -167,6 +175,10 @@ impl ApplicationHandler for Handler {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(state) = &mut self.window else { return };
         let response = state.egui.on_window_event(&state.window, &event);
+        let repaint = event_wants_frame(&event, response.repaint);
+        if repaint && tracing::enabled!(target: "lantern::repaint", tracing::Level::DEBUG) {
+            tracing::debug!(target: "lantern::repaint", "window event asks for a frame: {event:?}");
+        }
         match event {
             WindowEvent::CloseRequested => {
                 self.app.request_quit();
@@ -178,6 +190,7 @@ impl ApplicationHandler for Handler {
             }
             WindowEvent::RedrawRequested => {
                 let delay = state.frame(&mut self.app);
+                tracing::debug!(target: "lantern::repaint", "the next frame wanted in {delay:?}");
                 self.next_repaint = None;
                 if delay.is_zero() {
                     state.window.request_redraw();
@@ -187,7 +200,7 @@ impl ApplicationHandler for Handler {
             }
             _ => {}
         }
-        if response.repaint {
+        if repaint {
             state.window.request_redraw();
         }
         if self.app.state.quit {
@@ -208,5 +221,19 @@ impl ApplicationHandler for Handler {
             Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
             None => event_loop.set_control_flow(ControlFlow::Wait),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use winit::event::WindowEvent;
+
+    use super::event_wants_frame;
+
+    #[test]
+    fn a_frame_does_not_ask_for_the_next_by_being_drawn() {
+        assert!(!event_wants_frame(&WindowEvent::RedrawRequested, true));
+        assert!(event_wants_frame(&WindowEvent::Focused(true), true));
+        assert!(!event_wants_frame(&WindowEvent::Focused(true), false));
     }
 }
