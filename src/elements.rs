@@ -135,7 +135,7 @@ pub enum LightKind {
     },
 }
 
-/// Why a light's c_l (colour times intensity) cannot be used, or `None`: each channel must stay
+/// Why a light's `c_l` (colour times intensity) cannot be used, or `None`: each channel must stay
 /// within [`MAX_MAGNITUDE`], as every number the GPU uses.
 pub fn radiance_problem(radiance: DVec3) -> Option<String> {
     radiance.to_array().iter().any(|c| !representable(*c)).then(|| {
@@ -152,7 +152,7 @@ pub fn radiance_problem(radiance: DVec3) -> Option<String> {
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
-    /// The light's colour; the light model's c_l is `color * intensity`.
+    /// The light's colour; the light model's `c_l` is `color * intensity`.
     pub color: Rgb,
     /// A factor on the colour: power apart from hue (1 in files that do not say).
     pub intensity: f64,
@@ -169,7 +169,7 @@ impl Light {
     /// The axis a light shines along in its own frame (as in Godot and three.js: -Z).
     pub const FORWARD_LOCAL: DVec3 = DVec3::NEG_Z;
 
-    /// The light model's c_l: the colour times the intensity.
+    /// The light model's `c_l`: the colour times the intensity.
     pub fn radiance(&self) -> DVec3 {
         self.color * self.intensity
     }

@@ -410,11 +410,11 @@ pub enum BenchWhat {
         frames: usize,
     },
     /// The editor's frames while dragging the spot, orbiting and moving the gizmo on the default
-    /// scene, with FlightHelmet and the teapot, and with a million-triangle OBJ, at 1280x800,
+    /// scene, with `FlightHelmet` and the teapot, and with a million-triangle OBJ, at 1280x800,
     /// with the frame budget and without it; how long the full picture takes after the last
     /// input, its error against the reference, and an idle editor's frames and CPU over 10 s.
     Interactive {
-        /// Which scenes: 0 the default scene, 1 with FlightHelmet and the teapot, 2 with the big OBJ.
+        /// Which scenes: 0 the default scene, 1 with `FlightHelmet` and the teapot, 2 with the big OBJ.
         #[arg(long, value_delimiter = ',', default_values_t = vec![0, 1, 2])]
         scenes: Vec<usize>,
         /// Pointer moves per gesture.
@@ -462,8 +462,8 @@ fn bench_interactive_command(
     let options = crate::editor::bench_interactive::InteractiveOptions {
         steps,
         idle_seconds,
-        reference,
         big_model,
+        reference,
         ..Default::default()
     };
     let figures = crate::editor::bench_interactive::run(&options, scenes)?;

@@ -64,7 +64,7 @@ pub struct InteractiveOptions {
     /// Pointer moves per gesture.
     pub steps: u32,
     pub idle_seconds: f64,
-    /// Models added to the default scene for the second scene (FlightHelmet, the teapot).
+    /// Models added to the default scene for the second scene (`FlightHelmet`, the teapot).
     pub models: Vec<PathBuf>,
     /// The big OBJ of the third scene; generated (a million-triangle torus) when it is `None`.
     pub big_model: Option<PathBuf>,

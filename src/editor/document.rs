@@ -575,6 +575,25 @@ impl Document {
         Ok(())
     }
 
+    /// A new entity of `kind` at `position`, turned to look at `aim_at` if given, selected.
+    fn create_ops(
+        &mut self,
+        tx: &mut Tx,
+        kind: NewEntity,
+        position: DVec3,
+        aim_at: Option<DVec3>,
+    ) -> Result<(String, Vec<u64>), EditError> {
+        let id = self.next_id();
+        let name = self.unique_name(kind.base_name());
+        let mut record = new_entity_record(kind, id, &name, position);
+        if let Some(target) = aim_at.filter(|t| t.is_finite() && *t != position) {
+            record.transform.rotation = super::placement::look_at(position, target);
+        }
+        tx.run(&mut self.scene.world, Op::Spawn(vec![record]))?;
+        self.selection = vec![id];
+        Ok((format!("Create {name}"), vec![id]))
+    }
+
     fn lower(&mut self, edit: Edit, tx: &mut Tx) -> Result<(String, Vec<u64>), EditError> {
         match edit {
             Edit::Set { id, value } => {
@@ -600,17 +619,7 @@ impl Document {
                 self.set_settings(tx, |s| s.shadows = shadows)?;
                 Ok((shadow_settings_label(&shadows), Vec::new()))
             }
-            Edit::Create { kind, position, aim_at } => {
-                let id = self.next_id();
-                let name = self.unique_name(kind.base_name());
-                let mut record = new_entity_record(kind, id, &name, position);
-                if let Some(target) = aim_at.filter(|t| t.is_finite() && *t != position) {
-                    record.transform.rotation = super::placement::look_at(position, target);
-                }
-                tx.run(&mut self.scene.world, Op::Spawn(vec![record]))?;
-                self.selection = vec![id];
-                Ok((format!("Create {name}"), vec![id]))
-            }
+            Edit::Create { kind, position, aim_at } => self.create_ops(tx, kind, position, aim_at),
             Edit::AddModel { path, model, position } => {
                 let id = self.next_id();
                 let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());

@@ -132,25 +132,7 @@ impl EditorState {
             self.align_scene_camera_to_view();
             ui.close();
         }
-        let one = self.doc.selection.last().is_some();
-        if ui
-            .add_enabled(one, egui::Button::new("Look through the selected"))
-            .on_hover_text("The viewport looks from the active light or camera, along its direction")
-            .clicked()
-        {
-            self.look_through_selected();
-            ui.close();
-        }
-        if ui
-            .add_enabled(one, egui::Button::new("Align the selected to the view"))
-            .on_hover_text(
-                "The active light or camera moves and turns to where the viewport looks from (one undo step)",
-            )
-            .clicked()
-        {
-            self.align_selected_to_view();
-            ui.close();
-        }
+        self.selected_view_items(ui);
         ui.checkbox(&mut self.camera.orthographic, "Orthographic (5)");
         let before = self.camera.axis_views_orthographic;
         ui.checkbox(&mut self.camera.axis_views_orthographic, "Axis views are orthographic").on_hover_text(
@@ -204,6 +186,34 @@ impl EditorState {
             self.save_settings();
         }
         ui.separator();
+        self.frame_budget_item(ui);
+    }
+
+    /// View > Look through the selected, Align the selected to the view.
+    fn selected_view_items(&mut self, ui: &mut egui::Ui) {
+        let one = self.doc.selection.last().is_some();
+        if ui
+            .add_enabled(one, egui::Button::new("Look through the selected"))
+            .on_hover_text("The viewport looks from the active light or camera, along its direction")
+            .clicked()
+        {
+            self.look_through_selected();
+            ui.close();
+        }
+        if ui
+            .add_enabled(one, egui::Button::new("Align the selected to the view"))
+            .on_hover_text(
+                "The active light or camera moves and turns to where the viewport looks from (one undo step)",
+            )
+            .clicked()
+        {
+            self.align_selected_to_view();
+            ui.close();
+        }
+    }
+
+    /// View > Frame budget: milliseconds a frame may take while interacting (remembered).
+    fn frame_budget_item(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let mut budget = self.viewport.frame_budget_ms;
             let on = budget > 0.0;

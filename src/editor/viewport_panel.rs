@@ -350,30 +350,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         );
     }
     super::probe_panel::false_colour_overlay(ui, state, rect, &painter);
-    if let Some(probe) = &state.viewport.probe {
-        // The probed pixel, marked where it is.
-        let ppp = ui.ctx().pixels_per_point();
-        let at = rect.min + egui::vec2(probe.pixel.0 as f32 + 0.5, probe.pixel.1 as f32 + 0.5) / ppp;
-        let mark = [egui::Stroke::new(3.0, Color32::from_black_alpha(180)), egui::Stroke::new(1.0, Color32::WHITE)];
-        for stroke in mark {
-            painter.circle_stroke(at, 6.0, stroke);
-            for d in [egui::vec2(1.0, 0.0), egui::vec2(0.0, 1.0)] {
-                painter.line_segment([at + d * 9.0, at + d * 14.0], stroke);
-                painter.line_segment([at - d * 9.0, at - d * 14.0], stroke);
-            }
-        }
-    }
-    if let Some(gpu) = gpu {
-        // What the picture is: the full one with the scene's settings, or a preview while dragging.
-        let mark = gpu.mark(state.doc.scene.settings().shadows);
-        let color =
-            if gpu.shown.is_full() { Color32::from_rgb(150, 210, 150) } else { Color32::from_rgb(240, 190, 90) };
-        let at = rect.right_bottom() - egui::vec2(8.0, 6.0);
-        let galley = painter.layout_no_wrap(mark, egui::FontId::proportional(12.0), color);
-        let text_rect = egui::Align2::RIGHT_BOTTOM.anchor_size(at, galley.size());
-        painter.rect_filled(text_rect.expand(3.0), 3.0, Color32::from_black_alpha(140));
-        painter.galley(text_rect.min, galley, color);
-    }
+    marks(ui, state, gpu, rect, &painter);
     let aspect = f64::from(rect.width().max(1.0)) / f64::from(rect.height().max(1.0));
     let to_ndc = |p: Pos2| {
         DVec2::new(
@@ -418,6 +395,57 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     }
     // Holding I (without Ctrl) over the viewport probes the pixel under the cursor as it moves.
     // Not while a text field has the keyboard: an "i" typed into the inspector is not a probe.
+    held_keys(ui, state, &response, rect, aspect);
+    if response.clicked_by(PointerButton::Primary)
+        && !gizmo_took_it
+        && let Some(at) = response.interact_pointer_pos()
+    {
+        let ray = state.camera.ray(to_ndc(at), aspect);
+        let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
+        let selection = select(&state.doc.selection, hit, modifiers.shift || modifiers.command);
+        state.doc.select(selection);
+    }
+    box_select(ui, state, &response, rect, aspect, gizmo_took_it);
+    context_menu(state, &response, aspect, to_ndc);
+}
+
+/// The probed pixel's mark, and what the picture is (full or a preview), in the corner.
+fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Rect, painter: &egui::Painter) {
+    if let Some(probe) = &state.viewport.probe {
+        // The probed pixel, marked where it is.
+        let ppp = ui.ctx().pixels_per_point();
+        let at = rect.min + egui::vec2(probe.pixel.0 as f32 + 0.5, probe.pixel.1 as f32 + 0.5) / ppp;
+        let mark = [egui::Stroke::new(3.0, Color32::from_black_alpha(180)), egui::Stroke::new(1.0, Color32::WHITE)];
+        for stroke in mark {
+            painter.circle_stroke(at, 6.0, stroke);
+            for d in [egui::vec2(1.0, 0.0), egui::vec2(0.0, 1.0)] {
+                painter.line_segment([at + d * 9.0, at + d * 14.0], stroke);
+                painter.line_segment([at - d * 9.0, at - d * 14.0], stroke);
+            }
+        }
+    }
+    if let Some(gpu) = gpu {
+        // What the picture is: the full one with the scene's settings, or a preview while dragging.
+        let mark = gpu.mark(state.doc.scene.settings().shadows);
+        let color =
+            if gpu.shown.is_full() { Color32::from_rgb(150, 210, 150) } else { Color32::from_rgb(240, 190, 90) };
+        let at = rect.right_bottom() - egui::vec2(8.0, 6.0);
+        let galley = painter.layout_no_wrap(mark, egui::FontId::proportional(12.0), color);
+        let text_rect = egui::Align2::RIGHT_BOTTOM.anchor_size(at, galley.size());
+        painter.rect_filled(text_rect.expand(3.0), 3.0, Color32::from_black_alpha(140));
+        painter.galley(text_rect.min, galley, color);
+    }
+}
+
+/// Keys over the viewport that act where the pointer is: T aims the selected lights at the
+/// surface under it; holding I probes the pixel under it.
+fn held_keys(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, rect: Rect, aspect: f64) {
+    let to_ndc = |p: Pos2| {
+        DVec2::new(
+            f64::from((p.x - rect.left()) / rect.width()) * 2.0 - 1.0,
+            1.0 - f64::from((p.y - rect.top()) / rect.height()) * 2.0,
+        )
+    };
     // T over the viewport: the selected lights and cameras look at the point under the pointer.
     if !ui.ctx().egui_wants_keyboard_input()
         && response.hovered()
@@ -461,17 +489,6 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
             super::probe_panel::start(state, pixel);
         }
     }
-    if response.clicked_by(PointerButton::Primary)
-        && !gizmo_took_it
-        && let Some(at) = response.interact_pointer_pos()
-    {
-        let ray = state.camera.ray(to_ndc(at), aspect);
-        let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
-        let selection = select(&state.doc.selection, hit, modifiers.shift || modifiers.command);
-        state.doc.select(selection);
-    }
-    box_select(ui, state, &response, rect, aspect, gizmo_took_it);
-    context_menu(state, &response, aspect, to_ndc);
 }
 
 /// The toolbar strip's height in points.
@@ -766,39 +783,7 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
             state.viewport.gizmo_drag_start = targets.iter().map(|(id, t)| (*id, DVec3::from(t.translation))).collect();
         }
         let new_targets = new.clone();
-        let mut sets = Vec::with_capacity(targets.len());
-        for ((id, before), new) in targets.iter().zip(new) {
-            let mut translation = DVec3::from(new.translation);
-            if let Some(step) = grid {
-                // Each coordinate the drag moved from where it began lands on a multiple of the
-                // step, exactly; the others keep their values bit for bit.
-                let start = state
-                    .viewport
-                    .gizmo_drag_start
-                    .iter()
-                    .find(|(i, _)| i == id)
-                    .map_or(DVec3::from(before.translation), |(_, t)| *t);
-                for axis in 0..3 {
-                    if (translation[axis] - start[axis]).abs() > 1e-9 * start[axis].abs().max(1.0) {
-                        translation[axis] = snap_to(translation[axis], step);
-                    }
-                }
-            }
-            let world_from_local = DAffine3::from_scale_rotation_translation(
-                DVec3::from(new.scale),
-                DQuat::from(new.rotation).normalize(),
-                translation,
-            );
-            let Some(entity) = state.doc.entity(*id) else { continue };
-            let world = &state.doc.scene.world;
-            let old = world.get::<Transform>(entity).copied().unwrap_or_default();
-            let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
-            let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
-            let (scale, rotation, translation) =
-                (world_from_parent.inverse() * world_from_local).to_scale_rotation_translation();
-            let new = Transform { translation, rotation: rotation.normalize(), scale };
-            sets.push((*id, Property::Transform(keep_unchanged(old, new))));
-        }
+        let sets = gizmo_sets(state, &targets, new, grid);
         if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
             state.error(e.to_string());
         }
@@ -809,6 +794,49 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
         state.viewport.gizmo_unsnapped = None;
     }
     focused || state.viewport.gizmo_active
+}
+
+/// The local transforms the gizmo's `new` world transforms of `targets` give, moves snapped to
+/// the `grid` step: each coordinate the drag moved from where it began lands on a multiple of
+/// the step, exactly; the others keep their values bit for bit.
+fn gizmo_sets(
+    state: &EditorState,
+    targets: &[(u64, GizmoTransform)],
+    new: Vec<GizmoTransform>,
+    grid: Option<f64>,
+) -> Vec<(u64, Property)> {
+    let mut sets = Vec::with_capacity(targets.len());
+    for ((id, before), new) in targets.iter().zip(new) {
+        let mut translation = DVec3::from(new.translation);
+        if let Some(step) = grid {
+            let start = state
+                .viewport
+                .gizmo_drag_start
+                .iter()
+                .find(|(i, _)| i == id)
+                .map_or(DVec3::from(before.translation), |(_, t)| *t);
+            for axis in 0..3 {
+                if (translation[axis] - start[axis]).abs() > 1e-9 * start[axis].abs().max(1.0) {
+                    translation[axis] = snap_to(translation[axis], step);
+                }
+            }
+        }
+        let world_from_local = DAffine3::from_scale_rotation_translation(
+            DVec3::from(new.scale),
+            DQuat::from(new.rotation).normalize(),
+            translation,
+        );
+        let Some(entity) = state.doc.entity(*id) else { continue };
+        let world = &state.doc.scene.world;
+        let old = world.get::<Transform>(entity).copied().unwrap_or_default();
+        let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
+        let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+        let (scale, rotation, translation) =
+            (world_from_parent.inverse() * world_from_local).to_scale_rotation_translation();
+        let new = Transform { translation, rotation: rotation.normalize(), scale };
+        sets.push((*id, Property::Transform(keep_unchanged(old, new))));
+    }
+    sets
 }
 
 fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {

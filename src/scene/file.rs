@@ -534,7 +534,7 @@ pub enum LightFile {
     Directional {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: ColorFile,
-        /// A factor on the colour (c_l = colour x intensity); 1 when left out.
+        /// A factor on the colour (`c_l` = colour x intensity); 1 when left out.
         #[serde(default = "one", skip_serializing_if = "is_one")]
         intensity: NonNegative,
         /// Casting surfaces block its diffuse and specular terms (`docs/lighting.md`).
@@ -1065,7 +1065,7 @@ fn attenuation_to(a: Attenuation) -> AttenuationFile {
     }
 }
 
-/// What is wrong with a light that each of its numbers cannot say alone: its c_l, colour times
+/// What is wrong with a light that each of its numbers cannot say alone: its `c_l`, colour times
 /// intensity, past [`MAX_MAGNITUDE`] (the GPU's f32 must hold it).
 fn light_problem(light: &LightFile) -> Option<String> {
     crate::elements::radiance_problem(light_from_file(light).radiance())
