@@ -37,6 +37,8 @@ pub(super) enum DialogPurpose {
     Open,
     SaveAs,
     Import,
+    /// The Render window's picture, in this format ("png" or "exr").
+    SaveRender(&'static str),
 }
 
 /// An action that would lose unsaved changes, waiting for the user's answer.
@@ -94,6 +96,8 @@ pub struct EditorState {
     pub autosave: super::autosave::Autosave,
     /// Writes recovery files off the UI thread.
     pub autosave_writer: super::autosave::Writer,
+    /// The Render window (F12): what to render, the render running, the last picture.
+    pub render: super::render_window::RenderWindow,
 }
 
 /// What the panels show that an action in the middle of a pass can change: the document and
@@ -165,6 +169,7 @@ impl EditorApp {
             dialogs: super::dialogs::Dialogs::default(),
             autosave: super::autosave::Autosave::default(),
             autosave_writer: super::autosave::Writer::default(),
+            render: super::render_window::RenderWindow::default(),
             doc,
         };
         state.viewport.keymap = state.settings.keymap;
@@ -209,6 +214,7 @@ impl EditorApp {
         });
         self.state.dialogs(&ctx);
         self.state.import_progress(&ctx);
+        self.state.render_window(&ctx);
         super::probe_panel::show(&ctx, &mut self.state);
         self.state.finish_live_edit(&ctx);
         self.state.autosave_tick(&ctx, Instant::now());
@@ -246,6 +252,20 @@ impl EditorApp {
             ui.menu_button("Edit", |ui| self.state.edit_menu(ui));
             ui.menu_button("Create", |ui| self.state.create_menu(ui));
             ui.menu_button("View", |ui| self.state.view_menu(ui));
+            ui.menu_button("Render", |ui| {
+                if ui
+                    .add(egui::Button::new("Render image").shortcut_text("F12"))
+                    .on_hover_text("The active camera's picture at a chosen size, with the scene's own settings")
+                    .clicked()
+                {
+                    self.state.render_image();
+                    ui.close();
+                }
+                if ui.button("Render window").clicked() {
+                    self.state.render.open = true;
+                    ui.close();
+                }
+            });
             ui.menu_button("Window", |ui| self.window_menu(ui));
         });
     }

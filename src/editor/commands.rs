@@ -419,6 +419,9 @@ impl EditorState {
         if pressed(ctrl, Key::N) {
             self.guard(Pending::New);
         }
+        if pressed(Modifiers::NONE, Key::F12) {
+            self.render_image();
+        }
         // A Blender-style transform in progress takes X, Y, Z, digits, Enter and Escape.
         if typing || self.viewport.modal.is_some() {
             return;
@@ -542,6 +545,8 @@ impl EditorState {
                 axis_views_orthographic: self.camera.axis_views_orthographic,
                 ..ViewportCamera::from_view(&view, distance)
             };
+            // Its frame is drawn while the view stays where the camera is.
+            self.viewport.through_camera = Some(self.camera.view());
         } else {
             self.error("the scene has no camera to look through");
         }

@@ -75,6 +75,7 @@ impl EditorState {
             DialogPurpose::Import => self.settings.last_import_dir.clone(),
             DialogPurpose::Open => self.settings.last_open_dir.clone(),
             DialogPurpose::SaveAs => scene_dir.or_else(|| self.settings.last_save_dir.clone()),
+            DialogPurpose::SaveRender(_) => self.settings.last_save_dir.clone().or(scene_dir),
         }
         .filter(|d| d.is_dir())
         .unwrap_or_else(|| self.doc.base_dir().to_path_buf());
@@ -103,9 +104,21 @@ impl EditorState {
                     .default_save_extension("Lantern scenes (.lantern.ron)")
                     .default_file_name(name.as_deref().unwrap_or("scene.lantern.ron"))
             }
+            DialogPurpose::SaveRender(_) => dialog,
         };
+        if let DialogPurpose::SaveRender(extension) = purpose {
+            let stem = self.doc.path.as_deref().and_then(Path::file_name).map_or_else(
+                || "render".to_owned(),
+                |n| n.to_string_lossy().trim_end_matches(".ron").trim_end_matches(".lantern").to_owned(),
+            );
+            dialog = dialog
+                .title("Save the render as")
+                .add_save_extension(&format!("{} images", extension.to_uppercase()), extension)
+                .default_save_extension(&format!("{} images", extension.to_uppercase()))
+                .default_file_name(&format!("{stem}.{extension}"));
+        }
         match purpose {
-            DialogPurpose::SaveAs => dialog.save_file(),
+            DialogPurpose::SaveAs | DialogPurpose::SaveRender(_) => dialog.save_file(),
             _ => dialog.pick_file(),
         }
         self.dialogs.file = dialog;
@@ -120,7 +133,7 @@ impl EditorState {
                 let folder = path.parent().map(std::path::Path::to_path_buf);
                 match self.dialogs.purpose {
                     Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
-                    Some(DialogPurpose::SaveAs) => self.settings.last_save_dir = folder,
+                    Some(DialogPurpose::SaveAs | DialogPurpose::SaveRender(_)) => self.settings.last_save_dir = folder,
                     Some(DialogPurpose::Import) => self.settings.last_import_dir = folder,
                     None => {}
                 }
@@ -128,6 +141,7 @@ impl EditorState {
                 match self.dialogs.purpose.take() {
                     Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
                     Some(DialogPurpose::Import) => self.import(&path),
+                    Some(DialogPurpose::SaveRender(extension)) => self.save_render(&path, extension),
                     Some(DialogPurpose::SaveAs) => {
                         let scene = scene_file_path(&path);
                         if scene != path && scene.exists() {

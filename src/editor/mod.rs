@@ -15,11 +15,14 @@ pub mod frame;
 pub mod history;
 pub mod import_job;
 pub mod layout;
+pub mod light_handles;
 mod menus;
 pub mod modal;
 pub mod panels;
 pub mod placement;
 pub mod probe_panel;
+pub mod render_job;
+pub mod render_window;
 pub mod viewport_panel;
 pub mod window;
 

@@ -71,6 +71,11 @@ pub struct ViewportUi {
     pub snap_scale: f64,
     /// Where a box selection began (a drag on empty space).
     pub box_start: Option<Pos2>,
+    /// The view when the viewport last looked through the scene camera (numpad 0): while the
+    /// view is still that, the camera's frame (what a render captures) is drawn.
+    pub through_camera: Option<CameraView>,
+    /// A drag of one of the selected light's handles (cutoff, falloff, range).
+    pub handle_drag: Option<super::light_handles::HandleDrag>,
     /// I was pressed alone and is still held: the pixel under the cursor is probed as it moves.
     pub(super) holding_i: bool,
     /// Clicks probe the pixel (why it has its colour) instead of selecting; Alt+click always does.
@@ -142,6 +147,8 @@ impl Default for ViewportUi {
             box_start: None,
             probe_tool: false,
             holding_i: false,
+            handle_drag: None,
+            through_camera: None,
             false_colour: None,
             false_colour_image: None,
             probe: None,
@@ -371,6 +378,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     state.viewport.interacting = state.viewport.modal.is_some()
         || state.viewport.flying
         || state.viewport.gizmo_active
+        || state.viewport.handle_drag.is_some()
         || ui.input(|i| {
             (i.pointer.any_down() && i.pointer.hover_pos().is_some_and(|p| rect.contains(p)))
                 || i.time_since_last_scroll() < 0.25
@@ -381,7 +389,10 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         return;
     }
     camera_input(ui, state, &response, aspect, to_ndc);
-    let gizmo_took_it = gizmo(ui, state, rect, aspect);
+    // The selected light's handles (cutoff, falloff, range) come before the gizmo: a press on
+    // one is theirs.
+    let handles_took_it = super::light_handles::run(ui, state, &response, rect, aspect);
+    let gizmo_took_it = if handles_took_it { true } else { gizmo(ui, state, rect, aspect) };
 
     let modifiers = ui.input(|i| i.modifiers);
     if response.clicked_by(PointerButton::Primary)
@@ -409,8 +420,39 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     context_menu(state, &response, aspect, to_ndc);
 }
 
-/// The probed pixel's mark, and what the picture is (full or a preview), in the corner.
+/// The probed pixel's mark, what the picture is (full or a preview) in the corner, and the scene
+/// camera's frame while the view looks through it.
 fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Rect, painter: &egui::Painter) {
+    if state.viewport.through_camera.is_some_and(|v| v == state.camera.view()) {
+        // What a render at the Render window's size captures: the camera's vertical field of
+        // view, so the frame is the viewport's height at the render's aspect, centred.
+        let (w, h) = state.render.size;
+        let aspect = w.max(1) as f32 / h.max(1) as f32;
+        let size = if rect.height() * aspect <= rect.width() {
+            egui::vec2(rect.height() * aspect, rect.height())
+        } else {
+            egui::vec2(rect.width(), rect.width() / aspect)
+        };
+        let frame = Rect::from_center_size(rect.center(), size);
+        let dim = Color32::from_black_alpha(110);
+        for outside in [
+            Rect::from_min_max(rect.min, egui::pos2(frame.left(), rect.bottom())),
+            Rect::from_min_max(egui::pos2(frame.right(), rect.top()), rect.max),
+            Rect::from_min_max(egui::pos2(frame.left(), rect.top()), egui::pos2(frame.right(), frame.top())),
+            Rect::from_min_max(egui::pos2(frame.left(), frame.bottom()), egui::pos2(frame.right(), rect.bottom())),
+        ] {
+            painter.rect_filled(outside, 0.0, dim);
+        }
+        painter.rect_stroke(frame, 0.0, egui::Stroke::new(1.5, Color32::from_gray(230)), egui::StrokeKind::Inside);
+        let name = state.doc.scene.settings().active_camera.clone().unwrap_or_else(|| "Camera".to_owned());
+        painter.text(
+            frame.left_top() + egui::vec2(6.0, 4.0),
+            egui::Align2::LEFT_TOP,
+            format!("{name}: {w} x {h} (Render window size)"),
+            egui::FontId::proportional(12.0),
+            Color32::from_gray(230),
+        );
+    }
     if let Some(probe) = &state.viewport.probe {
         // The probed pixel, marked where it is.
         let ppp = ui.ctx().pixels_per_point();
@@ -1067,6 +1109,12 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
         }
     }
     lines
+}
+
+/// The brightest channel of `k_a + k_d + k_s` over the drawn materials: what a light's range is
+/// measured against.
+pub fn brightest_material(doc: &Document) -> f64 {
+    SceneExtent::of(doc.scene.world.resource::<DrawSlots>()).brightest
 }
 
 /// What the light gizmos need of the scene: its box and its brightest material.

@@ -573,3 +573,101 @@ fn an_idle_editor_asks_for_no_frames() {
         );
     }
 }
+
+#[test]
+fn f12_renders_the_active_camera_at_the_typed_size_as_lantern_render_does() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("render-window");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    // Render > Render window, the size typed key by key, then Render.
+    harness.get_by_label("Render").click();
+    harness.run();
+    harness.get_by_label("Render window").click();
+    harness.run();
+    super::editor_ui::type_slowly(&mut harness, "Width", "320");
+    harness.key_press(Key::Enter);
+    harness.run();
+    super::editor_ui::type_slowly(&mut harness, "Height", "180");
+    harness.key_press(Key::Enter);
+    harness.run();
+    assert_eq!(harness.state().state.render.size, (320, 180));
+    harness.key_press(Key::F12);
+    let _ = harness.run_ok();
+    let started = std::time::Instant::now();
+    while harness.state().state.render.job.is_some() {
+        assert!(started.elapsed().as_secs() < 120, "the render finishes");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        harness.step();
+    }
+    let _ = harness.run_ok();
+    let result = harness.state().state.render.result.as_ref().expect("a picture");
+    assert_eq!((result.image.width, result.image.height), (320, 180));
+    harness.get_by_label("Save PNG...");
+    // The same picture as `lantern render` of the scene's own camera at that size.
+    let mut scene = Document::default_scene().scene;
+    let view =
+        lantern::scene::view::SceneView::extract(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
+    let mut renderer = lantern::render::headless::HeadlessRenderer::new().unwrap();
+    let expected = renderer.render(&view, 320, 180).unwrap();
+    assert!(result.image.pixels == expected.pixels, "the Render window's picture is lantern render's, bit for bit");
+    // Saved as a PNG, atomically, where the user says.
+    let path = dir.join("out");
+    harness.state_mut().state.save_render(&path, "png");
+    let saved = image::open(dir.join("out.png")).unwrap().to_rgba8();
+    assert_eq!(saved.as_raw(), expected.to_srgb8().as_raw());
+}
+
+#[test]
+fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("cone-handle");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let spot = id_of(&mut app, "Spot");
+    app.state.doc.select(vec![spot]);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    let cutoff = |harness: &Harness<'_, EditorApp>| {
+        let entity = harness.state().state.doc.entity(spot).unwrap();
+        match harness.state().state.doc.scene.world.get::<Light>(entity).unwrap().kind {
+            lantern::scene::components::LightKind::Spot { cutoff_deg, .. } => cutoff_deg,
+            _ => unreachable!("the spot is a spot"),
+        }
+    };
+    let before = cutoff(&harness);
+    let steps = harness.state().state.doc.history.len();
+    let rect = harness.state().state.viewport.rect;
+    let aspect = f64::from(rect.width()) / f64::from(rect.height());
+    let points = lantern::editor::light_handles::screen_points(&harness.state().state, rect, aspect);
+    let (_, rim) = *points
+        .iter()
+        .find(|(k, _)| *k == lantern::editor::light_handles::HandleKind::Cutoff)
+        .expect("a selected spot has a cutoff handle");
+    let world_from_local = harness.state().state.doc.world_from_local(spot).unwrap();
+    let light_at = on_screen(harness.state(), world_from_local.translation);
+    let axis_at = on_screen(harness.state(), world_from_local.translation + world_from_local.matrix3 * DVec3::NEG_Z);
+    // Away from the cone's axis on screen, across the spoke the handle is on: a hand widening it.
+    let axis = (axis_at - light_at).normalized();
+    let spoke = rim - light_at;
+    let out = (spoke - axis * spoke.dot(axis)).normalized();
+    harness.event(egui::Event::PointerMoved(rim));
+    harness.run();
+    harness.event(button(rim, egui::PointerButton::Primary, true));
+    harness.run();
+    move_pointer(&mut harness, rim, rim + out * 50.0, 10);
+    let during = cutoff(&harness);
+    assert!(during > before + 1.0, "the cutoff follows the drag, wider: {before} -> {during}");
+    harness.event(button(rim + out * 50.0, egui::PointerButton::Primary, false));
+    harness.run();
+    let after = cutoff(&harness);
+    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "one step");
+    let label = harness.state().state.doc.history.undo_label().unwrap().to_owned();
+    assert!(label.starts_with("Cutoff of Spot "), "{label}");
+    assert_eq!(after, (after * 10.0).round() / 10.0, "a tenth of a degree, as typed values are");
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run();
+    assert_eq!(cutoff(&harness), before, "undo puts it back exactly");
+}
