@@ -88,6 +88,9 @@ impl Default for InteractiveOptions {
     }
 }
 
+/// A frame asked for further ahead than this counts as none (see [`Bench::frame`]).
+const IDLE_AFTER: Duration = Duration::from_secs(5);
+
 /// A headless editor window: the app, its egui context and the painter into an offscreen target.
 struct Bench {
     app: EditorApp,
@@ -96,8 +99,10 @@ struct Bench {
     target: wgpu::Texture,
     size: [u32; 2],
     started: Instant,
-    /// When the last frame asked for the next one.
+    /// When the last frame asked for the next one (within [`IDLE_AFTER`]).
     next_at: Option<Instant>,
+    /// When it asked for the next one, however far ahead.
+    wants_at: Option<Instant>,
 }
 
 impl Bench {
@@ -120,7 +125,16 @@ impl Bench {
             app.state.viewport.frame_budget_ms = 0.0;
         }
         let painter = FramePainter::new(gpu.device, gpu.queue, format);
-        Ok(Self { app, ctx: egui::Context::default(), painter, target, size, started: Instant::now(), next_at: None })
+        Ok(Self {
+            app,
+            ctx: egui::Context::default(),
+            painter,
+            target,
+            size,
+            started: Instant::now(),
+            next_at: None,
+            wants_at: None,
+        })
     }
 
     /// One frame with `events`; returns its wall time in milliseconds.
@@ -147,8 +161,10 @@ impl Bench {
             Some((view, present))
         };
         let outcome = self.painter.frame(&self.ctx, &mut self.app, input, self.size, target);
-        self.next_at =
-            (outcome.repaint_delay < Duration::from_hours(1)).then(|| Instant::now() + outcome.repaint_delay);
+        // A wish for a frame more than a few seconds away (a tooltip's, autosave's idle timer)
+        // is idle here: the gestures and the settling it waits for take less.
+        self.next_at = (outcome.repaint_delay < IDLE_AFTER).then(|| Instant::now() + outcome.repaint_delay);
+        self.wants_at = Instant::now().checked_add(outcome.repaint_delay);
         outcome.frame_ms
     }
 
@@ -220,7 +236,7 @@ fn play(bench: &mut Bench, script: Vec<Vec<Event>>) -> Gesture {
     let mut waited = 0;
     while !bench.gpu().shown.is_full() && waited < 20 {
         let at = bench.next_at.unwrap_or_else(Instant::now);
-        std::thread::sleep(at.saturating_duration_since(Instant::now()));
+        std::thread::sleep(at.saturating_duration_since(Instant::now()).min(Duration::from_secs(1)));
         bench.frame(Vec::new(), Modifiers::NONE);
         waited += 1;
     }
@@ -458,7 +474,7 @@ fn idle(bench: &mut Bench, seconds: f64) -> (u64, f64) {
     let started = Instant::now();
     let mut frames = 0u64;
     while started.elapsed().as_secs_f64() < seconds {
-        match bench.next_at {
+        match bench.wants_at {
             Some(at) if at <= Instant::now() => {
                 bench.frame(Vec::new(), Modifiers::NONE);
                 frames += 1;
