@@ -43,6 +43,10 @@ pub struct SceneFigures {
     pub settled_max_error_steps: Option<u8>,
     /// Pixels of the settled picture more than one step from the reference.
     pub settled_pixels_over_one_step: Option<usize>,
+    /// The viewport's part of the frames that drew it (its GPU work included), and what the
+    /// rest of a window frame costs (the panels, egui's drawing), as the budget measured it.
+    pub viewport_ms_p50: f64,
+    pub ui_ms: f64,
     /// The render scales the previews used, lowest first, and whether any dropped shadows.
     pub preview_scales: Vec<f32>,
     pub previews_without_shadows: bool,
@@ -55,6 +59,8 @@ pub struct GestureFigures {
     pub drag_frame_ms_p50: f64,
     pub drag_frame_ms_p95: f64,
     pub settle_ms: f64,
+    /// The viewport's part of the frames that drew it (its GPU work included).
+    pub viewport_ms_p50: f64,
 }
 
 /// What to measure.
@@ -209,6 +215,8 @@ impl Bench {
 /// The frames of one gesture and how long the full picture took after its last input.
 struct Gesture {
     frames_ms: Vec<f64>,
+    /// The viewport's part of the frames that drew it.
+    viewport_ms: Vec<f64>,
     settle_ms: f64,
 }
 
@@ -220,17 +228,35 @@ fn key(key: egui::Key, pressed: bool) -> Event {
     Event::Key { key, pressed, repeat: false, modifiers: Modifiers::NONE, physical_key: None }
 }
 
-/// Plays `events` one frame each, the moves timed, then waits for the full picture.
+/// Plays `script` one frame each, then waits for the full picture. Its first two frames set the
+/// gesture up (the pointer there, the button or key down) and its last ends it (the release,
+/// Enter): the frames between, the pointer's moves, are the drag frames timed; the last one's
+/// frame is part of the settling.
 fn play(bench: &mut Bench, script: Vec<Vec<Event>>) -> Gesture {
     let mut frames_ms = Vec::new();
+    let mut viewport_ms = Vec::new();
     let last = script.len().saturating_sub(1);
     let mut last_input = Instant::now();
     for (i, events) in script.into_iter().enumerate() {
         if i == last {
             last_input = Instant::now();
         }
+        let drawn = bench.app.gpu.as_ref().map_or(0, |g| g.frames);
         let ms = bench.frame(events, Modifiers::NONE);
-        frames_ms.push(ms);
+        let gpu = bench.gpu();
+        if (2..last).contains(&i) {
+            frames_ms.push(ms);
+            if gpu.frames > drawn {
+                viewport_ms.push(gpu.render_ms);
+            }
+        }
+        if std::env::var_os("LANTERN_BENCH_FRAMES").is_some() {
+            eprintln!(
+                "frame {i}: {ms:.1} ms, viewport {} ({:.1} ms)",
+                if gpu.frames > drawn { gpu.mark(bench.app.state.doc.scene.settings().shadows) } else { "-".into() },
+                gpu.render_ms
+            );
+        }
     }
     // The full picture: drawn in the last frame, or once the editor wakes to settle.
     let mut waited = 0;
@@ -240,7 +266,7 @@ fn play(bench: &mut Bench, script: Vec<Vec<Event>>) -> Gesture {
         bench.frame(Vec::new(), Modifiers::NONE);
         waited += 1;
     }
-    Gesture { frames_ms, settle_ms: last_input.elapsed().as_secs_f64() * 1e3 }
+    Gesture { frames_ms, viewport_ms, settle_ms: last_input.elapsed().as_secs_f64() * 1e3 }
 }
 
 /// The three gestures on the scene in `bench`: the spot dragged with G, an orbit, a gizmo move
@@ -275,9 +301,14 @@ fn gestures(bench: &mut Bench, steps: u32) -> Vec<Gesture> {
     if let Some(id) = bench.select("Cube") {
         bench.frame(Vec::new(), Modifiers::NONE);
         let world = bench.app.state.doc.world_from_local(id).map(|m| m.translation);
+        // The gizmo's arrow that is longest on screen from this view, grabbed along its length.
         let grab = world.and_then(|p| {
             let origin = bench.on_screen(p)?;
-            let along = (bench.on_screen(p + DVec3::X * 0.2)? - origin).normalized();
+            let along = [DVec3::X, DVec3::Y, DVec3::Z]
+                .into_iter()
+                .filter_map(|axis| Some(bench.on_screen(p + axis * 0.2)? - origin))
+                .max_by(|a, b| a.length().total_cmp(&b.length()))?
+                .normalized();
             Some((origin + along * 60.0, along))
         });
         if let Some((grab, along)) = grab {
@@ -422,6 +453,8 @@ fn run_in(options: &InteractiveOptions, scenes: &[usize], scratch: &Path) -> any
     for &case in scenes {
         let (name, doc) = scene(case, options, scratch)?;
         let (_, doc_without) = scene(case, options, scratch)?;
+        let mut doc = doc;
+        doc.update();
         let triangles = {
             let slots = doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
             slots
@@ -435,18 +468,22 @@ fn run_in(options: &InteractiveOptions, scenes: &[usize], scratch: &Path) -> any
         let (mut bench, with) = measure(doc, scratch.join("config-with"), options, true)?;
         let frames = |g: &[Gesture]| g.iter().flat_map(|g| g.frames_ms.iter().copied()).collect::<Vec<_>>();
         let settle = |g: &[Gesture]| percentile(&g.iter().map(|g| g.settle_ms).collect::<Vec<_>>(), 0.5);
+        let viewport = |g: &[Gesture]| g.iter().flat_map(|g| g.viewport_ms.iter().copied()).collect::<Vec<_>>();
         let mut scene_figures = SceneFigures {
             name,
             triangles,
             drag_frame_ms_p50: percentile(&frames(&with), 0.5),
             drag_frame_ms_p95: percentile(&frames(&with), 0.95),
             settle_ms: settle(&with),
+            viewport_ms_p50: percentile(&viewport(&with), 0.5),
+            ui_ms: bench.gpu().budget.ui_ms().unwrap_or(f64::NAN),
             preview_scales: bench.gpu().scales_used.clone(),
             previews_without_shadows: bench.gpu().previews_without_shadows,
             without_budget: GestureFigures {
                 drag_frame_ms_p50: percentile(&frames(&without), 0.5),
                 drag_frame_ms_p95: percentile(&frames(&without), 0.95),
                 settle_ms: settle(&without),
+                viewport_ms_p50: percentile(&viewport(&without), 0.5),
             },
             ..SceneFigures::default()
         };

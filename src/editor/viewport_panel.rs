@@ -191,6 +191,8 @@ pub struct ViewportGpu {
     pub scales_used: Vec<f32>,
     /// Some preview was drawn without shadows.
     pub previews_without_shadows: bool,
+    /// Pipelines built as of the last frame (a frame that builds one is not measured).
+    pipelines_seen: u32,
 }
 
 /// How long a preview stays on screen while nothing changes (the pointer held still in a drag)
@@ -216,6 +218,7 @@ impl ViewportGpu {
             preview_at: None,
             scales_used: Vec::new(),
             previews_without_shadows: false,
+            pipelines_seen: 0,
         }
     }
 
@@ -297,7 +300,13 @@ impl ViewportGpu {
         self.stats = self.renderer.stats;
         self.render_ms = self.renderer.last_frame_ms;
         self.gpu_ms = self.renderer.last_gpu_ms;
-        self.budget.record(quality, pixels, self.render_ms, None);
+        // A frame that built pipelines (the first, a new kind of light or material) or drew
+        // into a new target says nothing about what the next ones cost.
+        let one_off = self.stats.pipelines != self.pipelines_seen || (switched && self.frames == 1);
+        self.pipelines_seen = self.stats.pipelines;
+        if !one_off {
+            self.budget.record(quality, pixels, self.render_ms, None);
+        }
         self.shown = quality;
         self.preview_at = (!quality.is_full()).then(Instant::now);
         if !quality.is_full() {

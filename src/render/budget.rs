@@ -124,8 +124,11 @@ impl FrameBudget {
                 return Quality { scale, shadows: true };
             }
         }
+        // Unmeasured without shadows: taken to cost what it costs with them (it costs no more),
+        // so the first frame without shadows is not tried at a size that cannot fit.
+        let without = if self.without_shadows.samples.is_empty() { &self.with_shadows } else { &self.without_shadows };
         for scale in SCALES {
-            if fits(&self.without_shadows, scale) {
+            if fits(without, scale) {
                 return Quality { scale, shadows: false };
             }
         }
@@ -199,8 +202,8 @@ mod tests {
         budget.record(Quality { scale: 0.125, shadows: true }, PIXELS, 100.0, Some(110.0));
         let q = budget.choose(true, PIXELS);
         assert!(!q.shadows, "{q:?}");
-        assert_eq!(q.scale, 1.0, "unmeasured without shadows: tried at full size");
-        budget.record(q, PIXELS, 20.0, Some(30.0));
+        assert_eq!(q.scale, 0.125, "unmeasured without shadows: taken to cost what it costs with them");
+        budget.record(Quality { scale: 1.0, shadows: false }, PIXELS, 20.0, Some(30.0));
         assert_eq!(budget.choose(true, PIXELS), Quality { scale: 1.0, shadows: false });
         assert_eq!(budget.choose(false, PIXELS), Quality::FULL, "still: the scene's own settings");
     }
