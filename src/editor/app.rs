@@ -72,6 +72,8 @@ pub struct EditorState {
     pub(super) outliner_rows: Option<OutlinerRows>,
     /// The outliner's search text: only rows whose name contains it (and those above them) show.
     pub outliner_filter: String,
+    /// The search field had the keyboard in the last pass (Escape there clears it).
+    pub(super) outliner_search_focused: bool,
     /// The history state the History panel last scrolled to.
     pub(super) history_seen: Option<(usize, usize)>,
     /// The last message for the user (an error, a finished import), shown in the status line
@@ -158,6 +160,7 @@ impl EditorApp {
             history_seen: None,
             outliner_rows: None,
             outliner_filter: String::new(),
+            outliner_search_focused: false,
             status: None,
             import_job: None,
             focus_after_update: false,

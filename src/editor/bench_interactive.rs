@@ -213,6 +213,7 @@ impl Bench {
 }
 
 /// The frames of one gesture and how long the full picture took after its last input.
+#[expect(clippy::struct_field_names, reason = "every figure is in milliseconds, and says so")]
 struct Gesture {
     frames_ms: Vec<f64>,
     /// The viewport's part of the frames that drew it.

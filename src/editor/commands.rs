@@ -180,7 +180,7 @@ impl EditorState {
         let was = self.doc.path.clone();
         match self.doc.save(path) {
             Ok(()) => {
-                self.info(format!("saved {}", path.display()));
+                self.notify(format!("saved {}", path.display()));
                 if let Some(dir) = path.parent() {
                     self.trust(dir);
                 }

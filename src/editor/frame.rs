@@ -93,8 +93,12 @@ impl FramePainter {
             Some(gpu) => {
                 // What the frame cost outside the viewport: the budget leaves room for it.
                 gpu.budget.record_ui(frame_ms - if drew_viewport { gpu.render_ms } else { 0.0 });
+                // The corner mark described the picture before this frame's: one more frame says
+                // what is on screen now.
+                let stale_mark = app.state.viewport.mark_shown.get().is_some_and(|q| q != gpu.shown);
                 // A preview on screen: wake to draw the full picture once input stops.
-                gpu.settle_in().map_or(egui_delay, |settle| egui_delay.min(settle))
+                let delay = gpu.settle_in().map_or(egui_delay, |settle| egui_delay.min(settle));
+                if stale_mark { Duration::ZERO } else { delay }
             }
             None => egui_delay,
         };

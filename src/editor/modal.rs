@@ -25,6 +25,9 @@ pub struct ModalTransform {
     pivot: DVec3,
     /// Each entity: id, `world_from_local`, `world_from_parent` and the local transform at the start.
     starts: Vec<(u64, DAffine3, DAffine3, Transform)>,
+    /// The values it set last frame: a frame that would set the same sets nothing (the scene
+    /// stays unchanged, so the viewport can settle while the mouse rests).
+    last_sets: Option<Vec<(u64, Transform)>>,
     /// The history serial of the duplicate this transform places (Ctrl+D in the Blender keys):
     /// confirming makes the duplicate and the move one step, cancelling removes the duplicate.
     pub duplicate_step: Option<u64>,
@@ -46,7 +49,16 @@ impl ModalTransform {
             return None;
         }
         let pivot = starts.iter().map(|s| s.1.translation).sum::<DVec3>() / starts.len() as f64;
-        Some(Self { kind, axis: None, typed: String::new(), start_mouse: mouse, pivot, starts, duplicate_step: None })
+        Some(Self {
+            kind,
+            axis: None,
+            typed: String::new(),
+            start_mouse: mouse,
+            pivot,
+            starts,
+            last_sets: None,
+            duplicate_step: None,
+        })
     }
 
     /// The typed amount, when it is a number.
@@ -262,8 +274,13 @@ pub fn run(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> b
             (*id, Property::Transform(keep_unchanged(*local, new)))
         })
         .collect();
-    if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
-        state.error(e.to_string());
+    let values: Vec<(u64, Transform)> =
+        sets.iter().filter_map(|(id, p)| if let Property::Transform(t) = p { Some((*id, *t)) } else { None }).collect();
+    if modal.last_sets.as_ref() != Some(&values) {
+        if let Err(e) = state.doc.apply_live(Edit::SetMany(sets)) {
+            state.error(e.to_string());
+        }
+        modal.last_sets = Some(values);
     }
     if confirm {
         state.doc.commit_live_as(Some(&modal.detail(amount)), modal.duplicate_step);

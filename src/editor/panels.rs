@@ -43,12 +43,19 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
     // not every frame, whatever the scene's size.
     // Search by name: matching rows with the rows above them, so the hierarchy still reads.
     ui.horizontal(|ui| {
-        ui.label("🔍").on_hover_text("Show only the entities whose name contains this (and what holds them)");
+        let label =
+            ui.label("Search").on_hover_text("Show only the entities whose name contains this (and what holds them)");
         let field = egui::TextEdit::singleline(&mut state.outliner_filter)
-            .hint_text("Search by name")
+            .hint_text("name, any case")
             .desired_width(f32::INFINITY);
-        let response = ui.add(field);
-        if response.has_focus() && ui.input(|i| i.key_pressed(egui::Key::Escape)) {
+        // Escape in the field clears it (the field takes the key and gives up the focus, so the
+        // key is read before it).
+        let escape = ui.input(|i| {
+            i.raw.events.iter().any(|e| matches!(e, egui::Event::Key { key: egui::Key::Escape, pressed: true, .. }))
+        });
+        let response = ui.add(field).labelled_by(label.id);
+        let focused_before = std::mem::replace(&mut state.outliner_search_focused, response.has_focus());
+        if escape && (focused_before || response.has_focus()) {
             state.outliner_filter.clear();
         }
     });
@@ -103,6 +110,16 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
         && parent != Some(id)
     {
         state.apply(Edit::Reparent { ids: vec![id], parent });
+    }
+}
+
+impl EditorState {
+    /// The names of the outliner's rows as last laid out (for tests).
+    pub fn outliner_rows_shown(&self) -> Vec<String> {
+        let Some((_, rows)) = &self.outliner_rows else { return Vec::new() };
+        rows.iter()
+            .map(|(entity, _)| self.doc.scene.world.get::<Name>(*entity).map_or_else(String::new, |n| n.0.clone()))
+            .collect()
     }
 }
 
@@ -766,6 +783,12 @@ pub fn log(ui: &mut egui::Ui, state: &mut EditorState) {
 /// Frame time, draw calls, triangles, lights and bytes uploaded by the last viewport frame,
 /// each with what it measures on hover.
 pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu>) {
+    let fps = state.viewport.frames_in_last_second(std::time::Instant::now());
+    if fps > 0 {
+        // Once, when these frames are more than a second old: the rate then reads 0 instead of
+        // the drag's.
+        ui.ctx().request_repaint_after(std::time::Duration::from_millis(1100));
+    }
     let lights = state.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>().lights.len();
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         egui::Grid::new("stats").num_columns(2).striped(true).show(ui, |ui| {
@@ -781,7 +804,7 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
             );
             row(
                 "Frame rate",
-                format!("{} fps", state.viewport.frames_in_last_second(std::time::Instant::now())),
+                format!("{fps} fps"),
                 "Window frames drawn in the last second (an idle editor draws none, so this falls to 0)",
             );
             if let Some(gpu) = gpu {

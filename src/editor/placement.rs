@@ -39,12 +39,17 @@ pub fn solid_boxes(slots: &DrawSlots) -> Vec<(DVec3, DVec3)> {
 /// The height of the surface under `(x, z)`: the first object hit by a ray straight down from
 /// above the whole scene (light meshes left out), else the ground grid at 0.
 pub fn surface_below(slots: &DrawSlots, x: f64, z: f64) -> f64 {
+    surface_hit(slots, x, z).unwrap_or(0.0)
+}
+
+/// The height of the first object under `(x, z)`, if any (light meshes left out).
+fn surface_hit(slots: &DrawSlots, x: f64, z: f64) -> Option<f64> {
     let top = scene_top(slots);
     if !top.is_finite() {
-        return 0.0;
+        return None;
     }
     let ray = Ray { origin: DVec3::new(x, top + 1.0, z), direction: DVec3::NEG_Y };
-    pick_where(slots, ray, |item| !item.mesh.is_light_mesh()).map_or(0.0, |hit| hit.point.y)
+    pick_where(slots, ray, |item| !item.mesh.is_light_mesh()).map(|hit| hit.point.y)
 }
 
 /// The height of the first surface below `from`, the entities `skip` accepts left out (light
@@ -82,9 +87,13 @@ pub fn place_object(slots: &DrawSlots, view: &PlaceView, lo: DVec3, hi: DVec3) -
     let snap = |v: f64| super::viewport_panel::snap_to(v, view.step);
     let along = DVec3::new(view.right.x, 0.0, view.right.z).try_normalize().unwrap_or(DVec3::X);
     let width = (hi - lo).abs().dot(along.abs()).max(1e-3) * 1.05;
-    // On the surface, its height cleaned of the ray's rounding noise (2.0000000000000027).
+    // On the surface, its height cleaned of the ray's rounding noise (2.0000000000000027); a
+    // place with nothing under it (past the ground's edge) is taken only when no place over
+    // something is free.
     let resting = |x: f64, z: f64| DVec3::new(x, (surface_below(slots, x, z) * 1e9).round() / 1e9 - lo.y, z);
+    let over_something = |x: f64, z: f64| surface_hit(slots, x, z).is_some() || scene_top(slots) <= 0.0;
     let mut first = None;
+    let mut over_nothing = None;
     for k in 0..=32 {
         for side in [1.0, -1.0] {
             if k == 0 && side < 0.0 {
@@ -96,23 +105,27 @@ pub fn place_object(slots: &DrawSlots, view: &PlaceView, lo: DVec3, hi: DVec3) -
                 let p = resting(x, z);
                 first.get_or_insert(p);
                 if !overlaps(lo + p, hi + p, &taken) {
-                    return p;
+                    if over_something(x, z) {
+                        return p;
+                    }
+                    over_nothing.get_or_insert(p);
                 }
             }
         }
     }
-    first.unwrap_or(view.pivot)
+    over_nothing.or(first).unwrap_or(view.pivot)
 }
 
 /// Where a new light or camera goes and how it is turned: a little above, to the right of and
 /// towards the viewer from the pivot (farther for a farther view), on the grid, above any
 /// object it would be inside, looking at the pivot (its -Z towards it).
 pub fn place_aimed(slots: &DrawSlots, view: &PlaceView) -> (DVec3, DQuat) {
-    let scale = (view.distance / 6.0).clamp(1.0, 1e6);
+    // Within the view: a fraction of its height at the pivot (the view's 45 degrees or so).
+    let scale = (view.distance * 0.25).clamp(0.5, 1e6);
     let toward = DVec3::new(view.toward_viewer.x, 0.0, view.toward_viewer.z).try_normalize().unwrap_or(DVec3::Z);
     let right = DVec3::new(view.right.x, 0.0, view.right.z).try_normalize().unwrap_or(DVec3::X);
     let target = view.pivot;
-    let wanted = target + (right * 1.5 + DVec3::Y * 2.5 + toward * 1.0) * scale;
+    let wanted = target + (right * 0.8 + DVec3::Y * 1.0 + toward * 0.6) * scale;
     let snap = |v: f64| super::viewport_panel::snap_to(v, view.step);
     let mut position = DVec3::new(snap(wanted.x), snap(wanted.y), snap(wanted.z));
     // Out of any object it would be inside, upwards.

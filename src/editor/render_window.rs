@@ -24,13 +24,16 @@ pub struct RenderWindow {
     /// The camera to render from (`None`: the scene's active camera).
     pub camera: Option<String>,
     pub size: (u32, u32),
+    /// Draw the light meshes (the editor's markers for lights), as `lantern render` does unless
+    /// `--hide-light-meshes`; off by default, as a final render in Blender or Godot.
+    pub light_meshes: bool,
     pub job: Option<RenderJob>,
     pub result: Option<Rendered>,
 }
 
 impl Default for RenderWindow {
     fn default() -> Self {
-        Self { open: false, camera: None, size: (1280, 720), job: None, result: None }
+        Self { open: false, camera: None, size: (1280, 720), light_meshes: false, job: None, result: None }
     }
 }
 
@@ -50,7 +53,11 @@ impl EditorState {
         if self.render.job.is_some() {
             return;
         }
-        let options = ViewOptions { camera: self.render.camera.clone(), ..ViewOptions::default() };
+        let options = ViewOptions {
+            camera: self.render.camera.clone(),
+            hide_light_meshes: !self.render.light_meshes,
+            ..ViewOptions::default()
+        };
         match SceneView::extract(&mut self.doc.scene, &options) {
             Ok(view) => {
                 let camera = self.render.camera.clone().unwrap_or_else(|| {
@@ -144,6 +151,8 @@ impl EditorState {
                 .labelled_by(l.id)
                 .on_hover_text("Height in pixels");
         });
+        ui.checkbox(&mut self.render.light_meshes, "Light meshes")
+            .on_hover_text("Draw the lights' markers (sphere, cone, arrow) in the picture, as `lantern render` does");
         if ui
             .add(egui::Button::new("Render").shortcut_text("F12"))
             .on_hover_text("The camera's picture with the scene's own settings, as `lantern render` draws it")

@@ -43,6 +43,8 @@ pub struct ViewportUi {
     pub size_px: (u32, u32),
     /// Where the picture is, in points, as last laid out.
     pub rect: Rect,
+    /// The whole panel, the toolbar's strip included.
+    pub panel_rect: Rect,
     pub gizmo: Gizmo,
     pub gizmo_kind: GizmoKind,
     pub gizmo_local: bool,
@@ -64,6 +66,9 @@ pub struct ViewportUi {
     pub interacting: bool,
     /// The viewport's frame budget while interacting, milliseconds (0: always the full picture).
     pub frame_budget_ms: f64,
+    /// The picture the corner mark described in the last UI pass: the viewport is drawn after
+    /// the UI, so when the picture then changes, the window draws one more frame to say so.
+    pub mark_shown: std::cell::Cell<Option<Quality>>,
     /// Snapping steps: world units for moves (to the grid, absolute), degrees for rotations,
     /// and a factor step for scaling.
     pub snap_distance: f64,
@@ -129,6 +134,7 @@ impl Default for ViewportUi {
         Self {
             size_px: (0, 0),
             rect: Rect::NOTHING,
+            panel_rect: Rect::NOTHING,
             gizmo: Gizmo::default(),
             gizmo_kind: GizmoKind::Translate,
             gizmo_local: false,
@@ -141,6 +147,7 @@ impl Default for ViewportUi {
             frame_ends: std::collections::VecDeque::new(),
             interacting: false,
             frame_budget_ms: 50.0,
+            mark_shown: std::cell::Cell::new(None),
             snap_distance: 0.25,
             snap_angle_deg: 15.0,
             snap_scale: 0.1,
@@ -350,6 +357,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     toolbar(ui, state, bar);
     let ppp = ui.ctx().pixels_per_point();
     state.viewport.rect = rect;
+    state.viewport.panel_rect = full;
     state.viewport.size_px = ((rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32);
     let response = ui.allocate_rect(rect, Sense::click_and_drag());
     let painter = ui.painter_at(rect);
@@ -478,6 +486,7 @@ fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Re
     if let Some(gpu) = gpu {
         // What the picture is: the full one with the scene's settings, or a preview while dragging.
         let mark = gpu.mark(state.doc.scene.settings().shadows);
+        state.viewport.mark_shown.set(Some(gpu.shown));
         let color =
             if gpu.shown.is_full() { Color32::from_rgb(150, 210, 150) } else { Color32::from_rgb(240, 190, 90) };
         let at = rect.right_bottom() - egui::vec2(8.0, 6.0);
@@ -827,7 +836,9 @@ fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> boo
         &gizmo_targets,
     );
     let focused = gizmo.is_focused();
-    draw_gizmo(ui, rect, gizmo.draw());
+    // Clipped to the whole panel, the toolbar's strip included: a gizmo near the picture's top
+    // edge is drawn whole (over the toolbar) rather than cut.
+    draw_gizmo(ui, state.viewport.panel_rect.union(rect), gizmo.draw());
 
     if let Some((_, new)) = result {
         if !state.viewport.gizmo_active {

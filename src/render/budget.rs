@@ -132,7 +132,12 @@ impl FrameBudget {
                 return Quality { scale, shadows: false };
             }
         }
-        Quality { scale: SCALES[SCALES.len() - 1], shadows: false }
+        // Nothing fits: the largest scale that costs about what the smallest does (a part that
+        // does not shrink with the pixels, the geometry, makes smaller scales only blurrier).
+        let cost = |scale: f32| without.predict(megapixels * f64::from(scale) * f64::from(scale)).unwrap_or(0.0);
+        let least = cost(SCALES[SCALES.len() - 1]);
+        let scale = SCALES.into_iter().find(|s| cost(*s) <= least * 1.1 + 1.0).unwrap_or(SCALES[SCALES.len() - 1]);
+        Quality { scale, shadows: false }
     }
 
     /// Records what a viewport frame of `quality` and `pixels` (before scaling) cost, and the
@@ -202,10 +207,25 @@ mod tests {
         budget.record(Quality { scale: 0.125, shadows: true }, PIXELS, 100.0, Some(110.0));
         let q = budget.choose(true, PIXELS);
         assert!(!q.shadows, "{q:?}");
-        assert_eq!(q.scale, 0.125, "unmeasured without shadows: taken to cost what it costs with them");
+        // Unmeasured without shadows: taken to cost what it costs with them, whose fixed part
+        // (98 ms) no scale fits under; so the largest scale that costs about what 1/8 does.
+        assert_eq!(q.scale, 0.25, "{q:?}");
         budget.record(Quality { scale: 1.0, shadows: false }, PIXELS, 20.0, Some(30.0));
         assert_eq!(budget.choose(true, PIXELS), Quality { scale: 1.0, shadows: false });
         assert_eq!(budget.choose(false, PIXELS), Quality::FULL, "still: the scene's own settings");
+    }
+
+    #[test]
+    fn where_nothing_fits_the_scale_goes_no_lower_than_pays() {
+        let mut budget = FrameBudget::default();
+        // 150 ms that do not shrink with the pixels (the geometry), and a little that does.
+        for (scale, ms) in [(1.0, 170.0), (0.5, 155.0), (0.25, 151.0)] {
+            budget.record(Quality { scale, shadows: false }, PIXELS, ms, Some(ms + 30.0));
+            budget.record(Quality { scale, shadows: true }, PIXELS, ms + 50.0, Some(ms + 80.0));
+        }
+        let q = budget.choose(true, PIXELS);
+        assert!(!q.shadows);
+        assert!(q.scale >= 0.375, "1/8 would be no faster, only blurrier: {q:?}");
     }
 
     #[test]

@@ -606,10 +606,11 @@ fn f12_renders_the_active_camera_at_the_typed_size_as_lantern_render_does() {
     let result = harness.state().state.render.result.as_ref().expect("a picture");
     assert_eq!((result.image.width, result.image.height), (320, 180));
     harness.get_by_label("Save PNG...");
-    // The same picture as `lantern render` of the scene's own camera at that size.
+    // The same picture as `lantern render --hide-light-meshes` of the scene's own camera at that
+    // size (light meshes are off in the Render window unless ticked).
     let mut scene = Document::default_scene().scene;
-    let view =
-        lantern::scene::view::SceneView::extract(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
+    let options = lantern::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
+    let view = lantern::scene::view::SceneView::extract(&mut scene, &options).unwrap();
     let mut renderer = lantern::render::headless::HeadlessRenderer::new().unwrap();
     let expected = renderer.render(&view, 320, 180).unwrap();
     assert!(result.image.pixels == expected.pixels, "the Render window's picture is lantern render's, bit for bit");
@@ -670,4 +671,153 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     harness.run();
     assert_eq!(cutoff(&harness), before, "undo puts it back exactly");
+}
+
+#[test]
+fn the_outliner_search_typed_key_by_key_shows_the_matching_rows_and_what_holds_them() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("outliner-search");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    let rows = |harness: &Harness<'_, EditorApp>| harness.state().state.outliner_rows_shown();
+    assert!(rows(&harness).contains(&"Cube".to_owned()));
+    harness.get_by_role_and_label(egui::accesskit::Role::TextInput, "Search").click();
+    harness.run();
+    for c in "sp".chars() {
+        harness.event(egui::Event::Text(c.to_string()));
+        harness.run();
+    }
+    let shown = rows(&harness);
+    assert!(shown.contains(&"Sphere".to_owned()) && shown.contains(&"Spot".to_owned()), "{shown:?}");
+    assert!(!shown.contains(&"Cube".to_owned()), "{shown:?}");
+    // Typing into the field is not a shortcut: S (solo? scale?) and X (delete) did nothing.
+    assert!(harness.state().state.doc.history.len() == 1, "no step from the typed keys");
+    harness.key_press(Key::Escape);
+    harness.run();
+    assert!(rows(&harness).contains(&"Cube".to_owned()), "Escape clears the search");
+}
+
+#[test]
+fn end_drops_the_selection_to_the_floor_and_t_aims_the_lights_at_the_pointer() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("drop-aim");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let cube = id_of(&mut app, "Cube");
+    // The cube lifted off the ground.
+    let lifted = Transform { translation: DVec3::new(-2.0, 3.25, 0.0), ..transform_of(&mut app, cube) };
+    app.state.apply(lantern::editor::document::Edit::Set {
+        id: cube,
+        value: lantern::editor::document::Property::Transform(lifted),
+    });
+    app.state.doc.select(vec![cube]);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    let centre = harness.state().state.viewport.rect.center();
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    harness.key_press(Key::End);
+    harness.run();
+    let dropped = transform_of(harness.state_mut(), cube);
+    // A cube turned about Y rests with its lowest corner at the ground: 0.5 above it.
+    assert!((dropped.translation.y - 0.5).abs() < 1e-9, "on the ground: {}", dropped.translation);
+    assert_eq!((dropped.translation.x, dropped.translation.z), (-2.0, 0.0), "straight down");
+    assert!(harness.state().state.doc.history.undo_label().unwrap().starts_with("Move Cube"));
+
+    // The lamp selected, T with the pointer over the sphere: the lamp looks at the sphere's surface.
+    let lamp = id_of(harness.state_mut(), "Lamp");
+    harness.state_mut().state.doc.select(vec![lamp]);
+    let sphere = id_of(harness.state_mut(), "Sphere");
+    let at = on_screen(harness.state(), harness.state().state.doc.world_from_local(sphere).unwrap().translation);
+    move_pointer(&mut harness, centre, at, 5);
+    harness.key_press(Key::T);
+    harness.run();
+    let lamp_world = harness.state().state.doc.world_from_local(lamp).unwrap();
+    let aim = (lamp_world.matrix3 * DVec3::NEG_Z).normalize();
+    let to_sphere =
+        (harness.state().state.doc.world_from_local(sphere).unwrap().translation - lamp_world.translation).normalize();
+    assert!(aim.dot(to_sphere) > 0.95, "the lamp looks at the sphere: {aim} vs {to_sphere}");
+    assert_eq!(transform_of(harness.state_mut(), lamp).translation, lamp_world.translation, "it turned in place");
+}
+
+#[test]
+fn axis_views_turn_orthographic_and_an_orbit_turns_them_back() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("axis-ortho");
+    let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
+    app.state.camera.axis_views_orthographic = true;
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    let centre = harness.state().state.viewport.rect.center();
+    harness.event(egui::Event::PointerMoved(centre));
+    harness.run();
+    harness.key_press(Key::Num1);
+    harness.run();
+    assert!(harness.state().state.camera.orthographic, "the front view is orthographic");
+    harness.event(button(centre, egui::PointerButton::Middle, true));
+    harness.run();
+    move_pointer(&mut harness, centre, centre + egui::vec2(40.0, 0.0), 8);
+    harness.event(button(centre + egui::vec2(40.0, 0.0), egui::PointerButton::Middle, false));
+    harness.run();
+    assert!(!harness.state().state.camera.orthographic, "rotating away is perspective again");
+}
+
+#[test]
+fn save_as_typed_key_by_key_keeps_the_double_extension() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("save-as-name");
+    let path = dir.join("scene.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let mut app = EditorApp::new(Document::open(&path).unwrap(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::S);
+    let _ = harness.run_ok();
+    for _ in 0..10 {
+        harness.step();
+    }
+    // The dialog selects "scene.lantern" of "scene.lantern.ron": typed over, as a person does.
+    for c in "myscene".chars() {
+        harness.event(egui::Event::Text(c.to_string()));
+        let _ = harness.run_ok();
+    }
+    harness.key_press(Key::Enter);
+    for _ in 0..10 {
+        harness.step();
+    }
+    assert!(dir.join("myscene.lantern.ron").exists(), "saved as myscene.lantern.ron");
+    assert!(!dir.join("myscene.ron").exists());
+    assert_eq!(harness.state().state.doc.path.as_deref(), Some(dir.join("myscene.lantern.ron").as_path()));
+}
+
+#[test]
+fn a_box_drag_works_after_selecting_in_the_outliner() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("box-after-outliner");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), dir.join("config")), &gpu);
+    harness.run();
+    // The Sphere's outliner row, clicked as a person clicks it.
+    let row = harness.query_all_by_label("Sphere").next().unwrap().rect().center();
+    harness.event(egui::Event::PointerMoved(row));
+    harness.run();
+    // A quick click: press and release reach the window together, in one frame (as xdotool's
+    // click, and a person's fast one, do).
+    harness.input_mut().events.push(button(row, egui::PointerButton::Primary, true));
+    harness.input_mut().events.push(button(row, egui::PointerButton::Primary, false));
+    harness.run();
+    let sphere = id_of(harness.state_mut(), "Sphere");
+    assert_eq!(harness.state().state.doc.selection, vec![sphere]);
+    // Then a drag on empty space in the viewport, from its top left corner.
+    let rect = harness.state().state.viewport.rect;
+    let start = rect.left_top() + egui::vec2(20.0, 20.0);
+    let end = rect.center();
+    move_pointer(&mut harness, row, start, 8);
+    harness.event(button(start, egui::PointerButton::Primary, true));
+    harness.run();
+    move_pointer(&mut harness, start, end, 12);
+    assert!(harness.state().state.viewport.box_start.is_some(), "a box is being drawn");
+    harness.event(button(end, egui::PointerButton::Primary, false));
+    harness.run();
+    assert_ne!(harness.state().state.doc.selection, vec![sphere], "the box chose what it holds");
 }
