@@ -47,9 +47,11 @@ pub struct SceneFigures {
     /// rest of a window frame costs (the panels, egui's drawing), as the budget measured it.
     pub viewport_ms_p50: f64,
     pub ui_ms: f64,
-    /// The render scales the previews used, lowest first, and whether any dropped shadows.
+    /// The render scales the previews used, lowest first, whether any dropped shadows and
+    /// whether any drew the big meshes' coarse versions.
     pub preview_scales: Vec<f32>,
     pub previews_without_shadows: bool,
+    pub previews_coarse: bool,
     pub without_budget: GestureFigures,
 }
 
@@ -480,6 +482,7 @@ fn run_in(options: &InteractiveOptions, scenes: &[usize], scratch: &Path) -> any
             ui_ms: bench.gpu().budget.ui_ms().unwrap_or(f64::NAN),
             preview_scales: bench.gpu().scales_used.clone(),
             previews_without_shadows: bench.gpu().previews_without_shadows,
+            previews_coarse: bench.gpu().previews_coarse,
             without_budget: GestureFigures {
                 drag_frame_ms_p50: percentile(&frames(&without), 0.5),
                 drag_frame_ms_p95: percentile(&frames(&without), 0.95),

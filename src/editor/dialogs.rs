@@ -27,6 +27,9 @@ pub struct Dialogs {
     pub recovery: Option<super::autosave::Recovery>,
     /// A Save as target that exists under the name Lantern gave it, waiting for Replace or Cancel.
     pub overwrite: Option<PathBuf>,
+    /// The frame in which the file dialog's choice was taken (the dialog leaves the screen in
+    /// the frames after it, before the work the choice starts).
+    pub(super) closed_at_frame: Option<u64>,
     /// The window's size in points when the dialogs were last drawn (the file dialog's is made
     /// to fit it).
     pub(super) screen_size: egui::Vec2,
@@ -130,6 +133,10 @@ impl EditorState {
         if self.dialogs.purpose.is_some() {
             self.dialogs.file.update(ctx);
             if let Some(path) = self.dialogs.file.take_picked() {
+                // The frames that take the dialog off the screen are drawn before any heavy
+                // work the choice starts (a model added, drawn in full): it vanishes at once.
+                self.dialogs.closed_at_frame = Some(ctx.cumulative_frame_nr());
+                ctx.request_repaint();
                 let folder = path.parent().map(std::path::Path::to_path_buf);
                 match self.dialogs.purpose {
                     Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
@@ -327,7 +334,12 @@ impl EditorState {
     /// the viewport; when it is done, the model is added (or the reason it was not is shown).
     pub(super) fn import_progress(&mut self, ctx: &egui::Context) {
         let Some(job) = &self.import_job else { return };
-        if let Some(outcome) = job.poll() {
+        let dialog_just_closed =
+            self.dialogs.closed_at_frame.is_some_and(|at| ctx.cumulative_frame_nr() <= at + 1);
+        if dialog_just_closed {
+            // The dialog's frames first (see `dialogs`); the model is added in the next one.
+            ctx.request_repaint();
+        } else if let Some(outcome) = job.poll() {
             let job = self.import_job.take().expect("polled above");
             self.finish_import(&job, outcome);
             return;

@@ -43,6 +43,18 @@ fn trace(state: &mut EditorState, pixel: (u32, u32)) -> Option<Report> {
     Some(crate::probe::probe(&mut state.doc.scene, &view, pixel, size))
 }
 
+/// Where the Probe window goes for a probe of `pixel` (physical pixels of a picture of
+/// `size_px`, shown in `rect`): the right corner on the other side of the picture's middle row,
+/// as the window's pivot, its corner and the id of that corner's window.
+fn probe_corner(rect: egui::Rect, pixel: (u32, u32), size_px: (u32, u32)) -> (egui::Align2, egui::Pos2, &'static str) {
+    const MARGIN: f32 = 8.0;
+    if pixel.1.saturating_mul(2) >= size_px.1 {
+        (egui::Align2::RIGHT_TOP, rect.right_top() + egui::vec2(-MARGIN, MARGIN), "lantern_probe_top")
+    } else {
+        (egui::Align2::RIGHT_BOTTOM, rect.right_bottom() - egui::vec2(MARGIN, MARGIN), "lantern_probe_bottom")
+    }
+}
+
 /// Probes `pixel` and opens the window.
 pub fn start(state: &mut EditorState, pixel: (u32, u32)) {
     let report = trace(state, pixel);
@@ -61,10 +73,12 @@ pub fn show(ctx: &egui::Context, state: &mut EditorState) {
     }
     let Some(probe) = &state.viewport.probe else { return };
     let mut open = true;
-    // Over the viewport's lower right corner, clear of its toolbar and of the pixel's row.
-    let corner = state.viewport.rect.right_bottom() - egui::vec2(8.0, 8.0);
-    let window = egui::Window::new("Probe").id(egui::Id::new("lantern_probe")).open(&mut open).resizable(true);
-    window.pivot(egui::Align2::RIGHT_BOTTOM).default_pos(corner).show(ctx, |ui| {
+    // In the viewport's right corner away from the probed pixel: clear of the picture's centre,
+    // of the legend (lower left) and of the pixel and its marker. Each corner is its own window
+    // id, so a window the user moved stays where they put it for pixels on that side.
+    let (pivot, corner, id) = probe_corner(state.viewport.rect, probe.pixel, state.viewport.size_px);
+    let window = egui::Window::new("Probe").id(egui::Id::new(id)).open(&mut open).resizable(true);
+    window.pivot(pivot).default_pos(corner).show(ctx, |ui| {
         let (x, y) = probe.pixel;
         let Some(report) = &probe.report else {
             ui.label(format!("Pixel {x},{y}: outside the viewport"));
@@ -171,5 +185,23 @@ pub fn false_colour_overlay(ui: &egui::Ui, state: &mut EditorState, rect: egui::
             egui::Color32::WHITE,
         );
         at.y += 18.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::probe_corner;
+
+    #[test]
+    fn the_probe_window_goes_to_the_side_away_from_the_pixel() {
+        let rect = egui::Rect::from_min_size(egui::pos2(100.0, 50.0), egui::vec2(800.0, 600.0));
+        let size_px = (800, 600);
+        let (pivot, corner, low_id) = probe_corner(rect, (400, 500), size_px);
+        assert_eq!(pivot, egui::Align2::RIGHT_TOP, "a pixel in the lower half puts the window at the top");
+        assert_eq!(corner, egui::pos2(892.0, 58.0));
+        let (pivot, corner, high_id) = probe_corner(rect, (790, 10), size_px);
+        assert_eq!(pivot, egui::Align2::RIGHT_BOTTOM);
+        assert_eq!(corner, egui::pos2(892.0, 642.0));
+        assert_ne!(low_id, high_id, "each corner remembers its own position");
     }
 }

@@ -198,6 +198,8 @@ pub struct ViewportGpu {
     pub scales_used: Vec<f32>,
     /// Some preview was drawn without shadows.
     pub previews_without_shadows: bool,
+    /// Some preview drew the big meshes' coarse versions.
+    pub previews_coarse: bool,
     /// Pipelines built as of the last frame (a frame that builds one is not measured).
     pipelines_seen: u32,
 }
@@ -225,6 +227,7 @@ impl ViewportGpu {
             preview_at: None,
             scales_used: Vec::new(),
             previews_without_shadows: false,
+            previews_coarse: false,
             pipelines_seen: 0,
         }
     }
@@ -270,6 +273,7 @@ impl ViewportGpu {
             return false;
         }
         let pixels = u64::from(size.0) * u64::from(size.1);
+        self.budget.coarse_available = self.renderer.coarse_in_view();
         let quality = if settle { Quality::FULL } else { self.budget.choose(interacting, pixels) };
         let drawn = (
             ((size.0 as f32 * quality.scale).round() as u32).max(1),
@@ -284,6 +288,7 @@ impl ViewportGpu {
             show_light_meshes: true,
             shadows,
             frame_shadows: quality.shadows,
+            frame_coarse: quality.coarse,
         };
         let switched = self.renderer.render(device, queue, slots, &frame);
         if switched {
@@ -322,6 +327,7 @@ impl ViewportGpu {
                 self.scales_used.sort_by(f32::total_cmp);
             }
             self.previews_without_shadows |= !quality.shadows;
+            self.previews_coarse |= quality.coarse;
         }
         true
     }
@@ -337,6 +343,8 @@ impl ViewportGpu {
             format!("full: {technique}")
         } else if self.shown.shadows {
             format!("preview {}: {technique}", self.shown.scale_text())
+        } else if self.shown.coarse {
+            format!("preview {}: no shadows, coarse meshes", self.shown.scale_text())
         } else {
             format!("preview {}: no shadows", self.shown.scale_text())
         }

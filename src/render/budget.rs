@@ -2,8 +2,9 @@
 //! the quality that fits the budget, chosen from the cost measured on the scene in hand; when
 //! input stops, the full image with the scene's own settings. Lowering the render scale costs
 //! least error, so it goes first; switching shadows off for the frame comes only where even the
-//! smallest scale does not fit. Where the full frame fits (a real GPU, a small scene), nothing is
-//! ever lowered.
+//! smallest scale does not fit, and the big meshes' coarse versions (`render::coarse`) only where
+//! the geometry itself does not fit. Where the full frame fits (a real GPU, a small scene),
+//! nothing is ever lowered.
 
 /// The render scales a preview may use (of each side), best first.
 pub const SCALES: [f32; 6] = [1.0, 0.75, 0.5, 0.375, 0.25, 0.125];
@@ -15,11 +16,19 @@ pub struct Quality {
     pub scale: f32,
     /// Shadows as the scene has them; `false` draws this frame without shadows.
     pub shadows: bool,
+    /// Big meshes drawn by their coarse versions (never with shadows: a coarse surface would
+    /// shadow itself against the full one).
+    pub coarse: bool,
 }
 
 impl Quality {
     /// The scene's own settings at full resolution: what `lantern render` draws.
-    pub const FULL: Self = Self { scale: 1.0, shadows: true };
+    pub const FULL: Self = Self { scale: 1.0, shadows: true, coarse: false };
+
+    /// A preview at `scale` with shadows as the scene has them or none, every mesh in full.
+    pub const fn at(scale: f32, shadows: bool) -> Self {
+        Self { scale, shadows, coarse: false }
+    }
 
     pub fn is_full(self) -> bool {
         self == Self::FULL
@@ -77,6 +86,13 @@ impl Cost {
         };
         Some(fixed + per_mp * megapixels)
     }
+
+    /// The part of the prediction that grows with the pixels (with frames of one size only,
+    /// nothing is known of it: `None`).
+    fn predict_per_pixel_part(&self, megapixels: f64) -> Option<f64> {
+        let fixed = self.predict(0.0)?;
+        Some(self.predict(megapixels)? - fixed)
+    }
 }
 
 /// Chooses each frame's quality from measured costs.
@@ -88,6 +104,10 @@ pub struct FrameBudget {
     pub enabled: bool,
     with_shadows: Cost,
     without_shadows: Cost,
+    coarse: Cost,
+    /// Some mesh in view has a coarse version (set by the viewport each frame): the last
+    /// resort of a frame whose geometry does not fit.
+    pub coarse_available: bool,
     /// Milliseconds of a window frame spent outside the viewport (the panels, egui's drawing),
     /// `None` until measured.
     ui_ms: Option<f64>,
@@ -100,6 +120,8 @@ impl Default for FrameBudget {
             enabled: true,
             with_shadows: Cost::default(),
             without_shadows: Cost::default(),
+            coarse: Cost::default(),
+            coarse_available: false,
             ui_ms: None,
         }
     }
@@ -121,7 +143,7 @@ impl FrameBudget {
         };
         for scale in SCALES {
             if fits(&self.with_shadows, scale) {
-                return Quality { scale, shadows: true };
+                return Quality::at(scale, true);
             }
         }
         // Unmeasured without shadows: taken to cost what it costs with them (it costs no more),
@@ -129,22 +151,45 @@ impl FrameBudget {
         let without = if self.without_shadows.samples.is_empty() { &self.with_shadows } else { &self.without_shadows };
         for scale in SCALES {
             if fits(without, scale) {
-                return Quality { scale, shadows: false };
+                return Quality::at(scale, false);
             }
         }
-        // Nothing fits: the largest scale that costs about what the smallest does (a part that
-        // does not shrink with the pixels, the geometry, makes smaller scales only blurrier).
-        let cost = |scale: f32| without.predict(megapixels * f64::from(scale) * f64::from(scale)).unwrap_or(0.0);
-        let least = cost(SCALES[SCALES.len() - 1]);
-        let scale = SCALES.into_iter().find(|s| cost(*s) <= least * 1.1 + 1.0).unwrap_or(SCALES[SCALES.len() - 1]);
-        Quality { scale, shadows: false }
+        let scaled = |scale: f32| megapixels * f64::from(scale) * f64::from(scale);
+        if self.coarse_available {
+            // The geometry does not fit: the coarse meshes. Unmeasured, they are taken to cost
+            // the per-pixel part of the frame without shadows (the geometry is what they cut).
+            let predict = |scale: f32| {
+                if self.coarse.samples.is_empty() {
+                    without.predict_per_pixel_part(scaled(scale))
+                } else {
+                    self.coarse.predict(scaled(scale))
+                }
+            };
+            if let Some(scale) = SCALES.into_iter().find(|s| predict(*s).is_none_or(|ms| ms <= room)) {
+                return Quality { scale, shadows: false, coarse: true };
+            }
+            return Quality { scale: Self::no_lower_than_pays(predict), shadows: false, coarse: true };
+        }
+        // Nothing fits.
+        Quality::at(Self::no_lower_than_pays(|scale| without.predict(scaled(scale))), false)
+    }
+
+    /// The largest scale that costs about what the smallest does, by `predict` (a part that
+    /// does not shrink with the pixels, the geometry, makes smaller scales only blurrier).
+    fn no_lower_than_pays(predict: impl Fn(f32) -> Option<f64>) -> f32 {
+        let smallest = SCALES[SCALES.len() - 1];
+        let cost = |scale: f32| predict(scale).unwrap_or(0.0);
+        let least = cost(smallest);
+        SCALES.into_iter().find(|s| cost(*s) <= least * 1.1 + 1.0).unwrap_or(smallest)
     }
 
     /// Records what a viewport frame of `quality` and `pixels` (before scaling) cost, and the
     /// whole window frame it was part of.
     pub fn record(&mut self, quality: Quality, pixels: u64, viewport_ms: f64, window_frame_ms: Option<f64>) {
         let scaled = pixels as f64 / 1e6 * f64::from(quality.scale) * f64::from(quality.scale);
-        if quality.shadows {
+        if quality.coarse {
+            self.coarse.record(viewport_ms, scaled);
+        } else if quality.shadows {
             self.with_shadows.record(viewport_ms, scaled);
         } else {
             self.without_shadows.record(viewport_ms, scaled);
@@ -204,14 +249,14 @@ mod tests {
         assert_eq!(q.scale, 0.375);
         assert!(!budget.full_fits(PIXELS));
         // Shadows so slow that even 1/8 does not fit: they go for the frame.
-        budget.record(Quality { scale: 0.125, shadows: true }, PIXELS, 100.0, Some(110.0));
+        budget.record(Quality::at(0.125, true), PIXELS, 100.0, Some(110.0));
         let q = budget.choose(true, PIXELS);
         assert!(!q.shadows, "{q:?}");
         // Unmeasured without shadows: taken to cost what it costs with them, whose fixed part
         // (98 ms) no scale fits under; so the largest scale that costs about what 1/8 does.
         assert_eq!(q.scale, 0.25, "{q:?}");
-        budget.record(Quality { scale: 1.0, shadows: false }, PIXELS, 20.0, Some(30.0));
-        assert_eq!(budget.choose(true, PIXELS), Quality { scale: 1.0, shadows: false });
+        budget.record(Quality::at(1.0, false), PIXELS, 20.0, Some(30.0));
+        assert_eq!(budget.choose(true, PIXELS), Quality::at(1.0, false));
         assert_eq!(budget.choose(false, PIXELS), Quality::FULL, "still: the scene's own settings");
     }
 
@@ -220,12 +265,40 @@ mod tests {
         let mut budget = FrameBudget::default();
         // 150 ms that do not shrink with the pixels (the geometry), and a little that does.
         for (scale, ms) in [(1.0, 170.0), (0.5, 155.0), (0.25, 151.0)] {
-            budget.record(Quality { scale, shadows: false }, PIXELS, ms, Some(ms + 30.0));
-            budget.record(Quality { scale, shadows: true }, PIXELS, ms + 50.0, Some(ms + 80.0));
+            budget.record(Quality::at(scale, false), PIXELS, ms, Some(ms + 30.0));
+            budget.record(Quality::at(scale, true), PIXELS, ms + 50.0, Some(ms + 80.0));
         }
         let q = budget.choose(true, PIXELS);
         assert!(!q.shadows);
         assert!(q.scale >= 0.375, "1/8 would be no faster, only blurrier: {q:?}");
+    }
+
+    #[test]
+    fn where_the_geometry_does_not_fit_the_coarse_meshes_are_the_last_resort() {
+        let mut budget = FrameBudget::default();
+        for (scale, ms) in [(1.0, 170.0), (0.5, 155.0), (0.25, 151.0)] {
+            budget.record(Quality::at(scale, false), PIXELS, ms, Some(ms + 30.0));
+            budget.record(Quality::at(scale, true), PIXELS, ms + 50.0, Some(ms + 80.0));
+        }
+        assert!(!budget.choose(true, PIXELS).coarse, "no mesh has a coarse version");
+        budget.coarse_available = true;
+        // Unmeasured: the per-pixel part alone (about 20 ms at full size) fits the 20 ms left
+        // at 3/4, not at full size.
+        let q = budget.choose(true, PIXELS);
+        assert_eq!(q, Quality { scale: 0.75, shadows: false, coarse: true });
+        // Measured: 4 ms of geometry and 20 ms per full frame of pixels: 1/2 fits (9 ms), 3/4
+        // (15.2 ms) too.
+        for (scale, ms) in [(0.75, 15.2), (0.5, 9.0), (0.75, 15.2), (0.5, 9.0)] {
+            budget.record(Quality { scale, shadows: false, coarse: true }, PIXELS, ms, Some(ms + 30.0));
+        }
+        assert_eq!(budget.choose(true, PIXELS), Quality { scale: 0.75, shadows: false, coarse: true });
+        // Where a lower scale fits without them, the meshes stay whole.
+        for _ in 0..8 {
+            budget.record(Quality::at(0.125, false), PIXELS, 10.0, Some(40.0));
+            budget.record(Quality::at(0.25, false), PIXELS, 12.0, Some(42.0));
+        }
+        assert!(!budget.choose(true, PIXELS).coarse, "{:?}", budget.choose(true, PIXELS));
+        assert_eq!(budget.choose(false, PIXELS), Quality::FULL, "still: the scene's own settings");
     }
 
     #[test]
@@ -237,8 +310,8 @@ mod tests {
 
     #[test]
     fn marks_name_the_scale() {
-        assert_eq!(Quality { scale: 0.5, shadows: true }.scale_text(), "1/2");
-        assert_eq!(Quality { scale: 0.25, shadows: true }.scale_text(), "1/4");
+        assert_eq!(Quality::at(0.5, true).scale_text(), "1/2");
+        assert_eq!(Quality::at(0.25, true).scale_text(), "1/4");
         assert_eq!(Quality::FULL.scale_text(), "1");
     }
 }

@@ -4,6 +4,7 @@
 //! nothing of egui.
 
 pub mod budget;
+pub mod coarse;
 pub mod culling;
 pub(crate) mod draw_list;
 pub mod gpu_buffer;

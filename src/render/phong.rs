@@ -110,6 +110,9 @@ pub(crate) struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
     pub(crate) index_count: u32,
+    /// The coarse version's indices (into the same vertices) and their count, where the pass
+    /// makes them and the mesh is big (`render::coarse`).
+    pub(crate) coarse: Option<(wgpu::Buffer, u32)>,
     pub(crate) bounds: (DVec3, DVec3),
     pub(crate) closed: bool,
 }
@@ -158,6 +161,12 @@ pub struct PhongPass {
     /// This frame is drawn without shadows (a preview while dragging: `render::budget`); the
     /// shadows' data is kept up to date all the same.
     frame_shadows_off: bool,
+    /// Big meshes get coarse versions when uploaded (the viewport's pass: previews draw them).
+    make_coarse: bool,
+    /// This frame draws the coarse versions (a preview whose geometry does not fit).
+    frame_coarse: bool,
+    /// Some mesh of the last draw list has a coarse version.
+    coarse_in_view: bool,
     /// Shadow maps, and the view each light's map starts at.
     shadow_maps: ShadowMaps,
     light_maps: Vec<LightMap>,
@@ -225,6 +234,9 @@ impl PhongPass {
             lights_shadowed: false,
             shadow_variant: ShadowMode::None,
             frame_shadows_off: false,
+            make_coarse: false,
+            frame_coarse: false,
+            coarse_in_view: false,
             shadow_maps,
             light_maps: Vec::new(),
             lights_technique: None,
@@ -305,6 +317,29 @@ impl PhongPass {
     /// Draws the next frames without shadows (`false`) or with them as the scene has them.
     pub fn set_frame_shadows(&mut self, on: bool) {
         self.frame_shadows_off = !on;
+    }
+
+    /// Makes coarse versions of the big meshes uploaded from now on, for previews
+    /// ([`PhongPass::set_frame_coarse`]).
+    #[must_use]
+    pub fn with_coarse_meshes(mut self) -> Self {
+        self.make_coarse = true;
+        self
+    }
+
+    /// Draws the next frames with the big meshes' coarse versions (`true`, a preview; never
+    /// with shadows) or in full.
+    pub fn set_frame_coarse(&mut self, coarse: bool) {
+        if coarse != self.frame_coarse {
+            self.frame_coarse = coarse;
+            // The triangle count in the stats changes with it.
+            self.draw_list.calls_dirty = true;
+        }
+    }
+
+    /// Whether some mesh the last frame listed has a coarse version.
+    pub fn coarse_in_view(&self) -> bool {
+        self.coarse_in_view
     }
 
     /// The shadow settings in effect.
@@ -435,8 +470,19 @@ impl PhongPass {
             if let Some(Some(item)) = input.items.get(slot as usize)
                 && !self.meshes.contains_key(&item.mesh)
             {
-                let gpu = upload_mesh(device, &input.meshes[&item.mesh]);
-                bytes += gpu.vertices.size() + gpu.indices.size();
+                let mesh = &input.meshes[&item.mesh];
+                let mut gpu = upload_mesh(device, mesh);
+                if self.make_coarse {
+                    gpu.coarse = super::coarse::coarse_indices(mesh).map(|indices| {
+                        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("phong::mesh_coarse_indices"),
+                            contents: bytemuck::cast_slice(&indices),
+                            usage: wgpu::BufferUsages::INDEX,
+                        });
+                        (buffer, indices.len() as u32)
+                    });
+                }
+                bytes += gpu.vertices.size() + gpu.indices.size() + gpu.coarse.as_ref().map_or(0, |(b, _)| b.size());
                 self.meshes.insert(item.mesh.clone(), gpu);
             }
         }
@@ -628,7 +674,17 @@ impl PhongPass {
             self.rebind(device);
         }
         self.stats.draw_calls = self.draw_list.calls.len() as u32;
-        self.stats.triangles = listed.triangles;
+        self.coarse_in_view = self.draw_list.calls.iter().any(|call| self.meshes[&call.mesh].coarse.is_some());
+        self.stats.triangles = if self.frame_coarse {
+            // What is drawn: the coarse versions where there are some.
+            self.draw_list
+                .calls
+                .iter()
+                .map(|call| u64::from(self.draw_count(&self.meshes[&call.mesh]) / 3) * call.instances.len() as u64)
+                .sum()
+        } else {
+            listed.triangles
+        };
         self.stats.visible_objects = listed.visible;
         self.stats.culled_objects = listed.total - listed.visible;
         bytes
@@ -654,8 +710,20 @@ impl PhongPass {
             pass.set_pipeline(self.pipelines.get(&pipeline(call.pipeline)));
             let mesh = &self.meshes[&call.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, call.instances.clone());
+            let indices = match &mesh.coarse {
+                Some((coarse, _)) if self.frame_coarse => coarse,
+                _ => &mesh.indices,
+            };
+            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.draw_count(mesh), 0, call.instances.clone());
+        }
+    }
+
+    /// The indices this frame draws of `mesh`: its coarse version's in a coarse frame.
+    fn draw_count(&self, mesh: &GpuMesh) -> u32 {
+        match &mesh.coarse {
+            Some((_, count)) if self.frame_coarse => *count,
+            _ => mesh.index_count,
         }
     }
 }
@@ -724,6 +792,7 @@ pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
             usage: wgpu::BufferUsages::INDEX,
         }),
         index_count: mesh.indices.len() as u32,
+        coarse: None,
         bounds,
         closed: mesh.closed,
     }

@@ -53,12 +53,14 @@ pub struct ViewportFrame<'a> {
     pub shadows: crate::scene::ShadowSettings,
     /// Draw the shadows (`false`: this frame without them, a preview).
     pub frame_shadows: bool,
+    /// Draw the big meshes' coarse versions (a preview whose geometry does not fit).
+    pub frame_coarse: bool,
 }
 
 impl ViewportRenderer {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         Self {
-            pass: PhongPass::new(device, VIEWPORT_FORMAT),
+            pass: PhongPass::new(device, VIEWPORT_FORMAT).with_coarse_meshes(),
             overlay: OverlayPass::new(device, VIEWPORT_FORMAT, 1),
             targets: Vec::new(),
             seen: SlotsSeen::default(),
@@ -72,8 +74,13 @@ impl ViewportRenderer {
     /// Forgets what was uploaded for a scene whose slots are gone (another file was opened):
     /// called by [`ViewportRenderer::render`] when the slots are not the ones it drew.
     fn scene_replaced(&mut self, device: &wgpu::Device) {
-        self.pass = PhongPass::new(device, VIEWPORT_FORMAT);
+        self.pass = PhongPass::new(device, VIEWPORT_FORMAT).with_coarse_meshes();
         self.seen = SlotsSeen::default();
+    }
+
+    /// Whether some mesh of the last frame has a coarse version a preview could draw.
+    pub fn coarse_in_view(&self) -> bool {
+        self.pass.coarse_in_view()
     }
 
     /// The colour texture of the last frame, if one was drawn.
@@ -114,6 +121,7 @@ impl ViewportRenderer {
         let aspect = f64::from(width) / f64::from(height);
         self.pass.set_scene_shadows(frame.shadows);
         self.pass.set_frame_shadows(frame.frame_shadows);
+        self.pass.set_frame_coarse(frame.frame_coarse && !frame.frame_shadows);
         self.pass.prepare_slots(device, queue, slots, &mut self.seen, frame.camera, aspect, frame.show_light_meshes);
         let overlay_bytes = self.overlay.prepare(device, queue, frame.camera, aspect, frame.lines);
         self.stats = self.pass.stats;

@@ -301,3 +301,73 @@ fn switching_one_light_s_shadows_off_keeps_the_others() {
     assert_eq!(view.lights.iter().filter(|l| l.shadows).count(), 2);
     assert!(incremental.pixels == fresh.pixels, "the edited scene draws as a fresh render of it");
 }
+
+/// The viewport's coarse meshes (previews whose geometry does not fit the frame budget): a big
+/// mesh gets one, a coarse frame draws a fraction of its triangles and still shows the object
+/// where it is, and the next full frame is the full picture again, bit for bit.
+#[test]
+fn coarse_previews_draw_fewer_triangles_and_leave_the_full_picture_intact() {
+    use lantern::render::overlay::Lines;
+    use lantern::render::viewport::{ViewportFrame, ViewportRenderer, read_back_rgba8};
+    use lantern::scene::mesh_ref::Shape;
+    use lantern::scene::{Attenuation, LightKind, Projection};
+
+    let Some(gpu) = gpu() else { return };
+    let (device, queue) = (gpu.context.device.clone(), gpu.context.queue.clone());
+    let mut builder = crate::common::Builder::new();
+    // 128 segments: 128 x 64 quads, over 16,000 triangles (coarse versions start above 4,096).
+    let sphere = Shape::Sphere { segments: 128 };
+    builder.mesh(sphere, Transform::default(), crate::common::diffuse(0.8));
+    builder.light(
+        LightKind::Directional,
+        DVec3::ONE,
+        Attenuation::default(),
+        Transform { rotation: crate::common::facing(DVec3::new(-0.3, -0.5, -1.0)), ..Transform::default() },
+    );
+    builder.camera(
+        Projection::Perspective { fov_y_deg: 35.0, near: 0.1 },
+        Transform {
+            translation: DVec3::new(0.0, 0.0, 2.5),
+            rotation: crate::common::facing(DVec3::NEG_Z),
+            scale: DVec3::ONE,
+        },
+    );
+    let mut scene = builder.scene;
+    scene.update();
+    let camera = find_camera(&mut scene, None).unwrap();
+    let shadows = scene.settings().shadows;
+    let slots = scene.world.resource::<DrawSlots>();
+    let lines = Lines::default();
+    let mut renderer = ViewportRenderer::new(&device, &queue);
+    let mut draw = |coarse: bool| {
+        let frame = ViewportFrame {
+            camera: &camera,
+            size: (160, 160),
+            background: DVec3::ZERO,
+            lines: &lines,
+            show_light_meshes: false,
+            shadows,
+            frame_shadows: !coarse,
+            frame_coarse: coarse,
+        };
+        renderer.render(&device, &queue, slots, &frame);
+        let picture = read_back_rgba8(&device, &queue, renderer.texture().unwrap()).unwrap();
+        (renderer.stats.triangles, renderer.coarse_in_view(), picture)
+    };
+    let (full_triangles, coarse_in_view, full) = draw(false);
+    assert!(full_triangles > 16_000, "{full_triangles}");
+    assert!(coarse_in_view, "the sphere is big enough for a coarse version");
+    let (coarse_triangles, _, coarse) = draw(true);
+    assert!(coarse_triangles * 4 <= full_triangles, "{coarse_triangles} of {full_triangles}");
+    assert!(coarse_triangles >= 256, "{coarse_triangles}");
+    // The same object where it was: lit pixels agree but for the silhouette's and shading's
+    // small changes.
+    let lit = |p: &image::Rgba<u8>| p.0[..3].iter().any(|&c| c > 8);
+    let (full_lit, coarse_lit) = (full.pixels().filter(|p| lit(p)).count(), coarse.pixels().filter(|p| lit(p)).count());
+    assert!(full_lit > 5_000, "{full_lit}");
+    assert!(full_lit.abs_diff(coarse_lit) * 20 < full_lit, "{coarse_lit} lit pixels against {full_lit}");
+    assert_ne!(full.as_raw(), coarse.as_raw(), "the coarse frame drew other triangles");
+    let (again_triangles, _, again) = draw(false);
+    assert_eq!(again_triangles, full_triangles);
+    assert_eq!(again.as_raw(), full.as_raw(), "the full picture after a coarse one is the full picture");
+}
