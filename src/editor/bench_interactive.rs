@@ -116,7 +116,8 @@ struct Bench {
 impl Bench {
     fn new(doc: Document, config_dir: PathBuf, size: [u32; 2], budget_on: bool) -> anyhow::Result<Self> {
         let gpu = crate::render::GpuContext::new_headless()?;
-        let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+        // What the window's surface has (`window`): a plain 8-bit format.
+        let format = wgpu::TextureFormat::Rgba8Unorm;
         let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("bench::window"),
             size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },

@@ -334,8 +334,7 @@ impl EditorState {
     /// the viewport; when it is done, the model is added (or the reason it was not is shown).
     pub(super) fn import_progress(&mut self, ctx: &egui::Context) {
         let Some(job) = &self.import_job else { return };
-        let dialog_just_closed =
-            self.dialogs.closed_at_frame.is_some_and(|at| ctx.cumulative_frame_nr() <= at + 1);
+        let dialog_just_closed = self.dialogs.closed_at_frame.is_some_and(|at| ctx.cumulative_frame_nr() <= at + 1);
         if dialog_just_closed {
             // The dialog's frames first (see `dialogs`); the model is added in the next one.
             ctx.request_repaint();

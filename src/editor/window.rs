@@ -76,7 +76,12 @@ impl WindowState {
             ..Default::default()
         }))?;
         let caps = surface.get_capabilities(&adapter);
-        let format = caps.formats.iter().copied().find(wgpu::TextureFormat::is_srgb).unwrap_or(caps.formats[0]);
+        // A plain 8-bit format, as egui prefers: egui's colours are sRGB-encoded already and
+        // blended as such, and the viewport's encoded values pass through unchanged. An sRGB
+        // target would have every pixel decoded in the shader and encoded again on store
+        // (slower on a software rasteriser, and a rounding step away from the viewport's bytes).
+        let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
+            .map_err(|e| anyhow::anyhow!("the window's surface offers no format: {e}"))?;
         let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,

@@ -20,7 +20,7 @@ const TARGET_TRIANGLES: std::ops::RangeInclusive<usize> = 256..=16_384;
 /// simplifier must not see them; the loaders refuse such meshes anyway).
 pub fn coarse_indices(mesh: &MeshData) -> Option<Vec<u32>> {
     let triangles = mesh.triangle_count();
-    let valid = mesh.indices.len() % 3 == 0
+    let valid = mesh.indices.len().is_multiple_of(3)
         && mesh.indices.iter().all(|&i| (i as usize) < mesh.positions.len())
         && mesh.positions.iter().flatten().all(|c| c.is_finite());
     if triangles <= COARSE_ABOVE_TRIANGLES || !valid {

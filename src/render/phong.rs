@@ -131,6 +131,10 @@ struct FrameInput<'a> {
 }
 
 /// Renders a scene with the light model of `docs/lighting.md`.
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "independent switches: what the lights need, what a preview frame leaves out"
+)]
 pub struct PhongPass {
     /// The shader, its layouts and every pipeline specialisation built so far.
     pub(crate) pipelines: Pipelines,
