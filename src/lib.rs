@@ -9,6 +9,7 @@
 //! - [`scene`]: ECS components, hierarchy, scene files, the code that turns a file and its models
 //!   into entities (`scene::model`), and the per-frame [`scene::view::SceneView`].
 //! - [`shading`]: the light model in f64, and sRGB encoding.
+//! - [`export`]: a scene as glTF 2.0 for other tools (scene data only).
 //! - [`render`]: the wgpu renderer (no egui).
 //! - [`reference`]: the f64 ray-traced reference renderer.
 //! - [`accuracy`], [`bench`], [`cli`] and [`editor`]: comparisons, measurements, the command line
@@ -30,6 +31,7 @@ pub mod cli;
 #[cfg(feature = "app")]
 pub mod editor;
 pub mod elements;
+pub mod export;
 pub mod image_io;
 pub mod import;
 #[cfg(feature = "app")]

@@ -159,6 +159,12 @@ impl MeshLibrary {
         self.meshes.entry(key.clone()).or_insert_with(|| Arc::new(build_mesh(key))).clone()
     }
 
+    /// The mesh for `key` without storing anything: the stored one, or a built-in shape made
+    /// afresh (readers such as the export, which must not change the scene).
+    pub fn get_or_make(&self, key: &MeshKey) -> Arc<MeshData> {
+        self.meshes.get(key).cloned().unwrap_or_else(|| Arc::new(build_mesh(key)))
+    }
+
     /// Adds (or replaces) a mesh, as the model importer does.
     pub fn insert(&mut self, key: MeshKey, mesh: Arc<MeshData>) {
         self.meshes.insert(key, mesh);

@@ -1,6 +1,7 @@
 //! The command line: `lantern render`, `accuracy`, `import`, `inspect`, and what runs with no
 //! command.
 
+mod export;
 mod inspect;
 mod probe;
 pub mod progress;
@@ -159,6 +160,32 @@ pub enum Command {
         /// Replace the output file if it exists (never the model itself).
         #[arg(long)]
         force: bool,
+    },
+    /// Export a scene or model to glTF 2.0 (`KHR_lights_punctual` lights, Phong materials as
+    /// metallic-roughness with `KHR_materials_specular`; docs/export.md): `.glb`, or `.gltf`
+    /// with its buffer and images beside it. Prints what a standard reader will see differently.
+    Export {
+        /// Scene file or model; the built-in default scene when left out.
+        scene: Option<PathBuf>,
+        /// Output file: `.glb` or `.gltf`.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Put the buffer and images into the `.gltf` as data URIs.
+        #[arg(long)]
+        embed: bool,
+        /// Replace output files that exist (never a file the export reads).
+        #[arg(long)]
+        force: bool,
+        /// Exit with success even where some entities' models are missing (they are left out).
+        #[arg(long)]
+        allow_missing: bool,
+        /// Where the file's coordinates start: `world`, `scene` (the centre of what is drawn),
+        /// `camera` (the active camera) or X,Y,Z; recorded in the file, restored on import.
+        #[arg(long, default_value = "world", value_parser = export::parse_origin)]
+        origin: export::Origin,
+        /// Print JSON for scripts.
+        #[arg(long)]
+        json: bool,
     },
     /// Measure frame cost against scene size (and against a naive renderer) and run time against
     /// error for each quality setting; with `--write`, regenerate `docs/performance.md`.
@@ -380,6 +407,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             heatmap.as_deref(),
         ),
         Some(Command::Import { model, output, force }) => import_command(&model, output.as_deref(), force),
+        Some(Command::Export { scene, output, embed, force, allow_missing, origin, json }) => {
+            let loaded = load_scene_with(scene.as_deref(), import)?;
+            let args = export::ExportArgs {
+                scene_path: scene.as_deref(),
+                output: &output,
+                embed,
+                force,
+                allow_missing,
+                origin,
+                json,
+            };
+            export::run(loaded, &args)
+        }
         Some(Command::Inspect { file, json }) => inspect::run(&file, json, import),
         Some(Command::Bench { what: Some(BenchWhat::Editor { entities, repeats, model, json }), .. }) => {
             bench_editor_command(entities, repeats, &model, json)

@@ -39,6 +39,8 @@ pub(super) enum DialogPurpose {
     Import,
     /// The Render window's picture, in this format ("png" or "exr").
     SaveRender(&'static str),
+    /// The scene as glTF (`.glb` or `.gltf`).
+    ExportGltf,
 }
 
 /// An action that would lose unsaved changes, waiting for the user's answer.

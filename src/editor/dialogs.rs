@@ -78,7 +78,9 @@ impl EditorState {
             DialogPurpose::Import => self.settings.last_import_dir.clone(),
             DialogPurpose::Open => self.settings.last_open_dir.clone(),
             DialogPurpose::SaveAs => scene_dir.or_else(|| self.settings.last_save_dir.clone()),
-            DialogPurpose::SaveRender(_) => self.settings.last_save_dir.clone().or(scene_dir),
+            DialogPurpose::SaveRender(_) | DialogPurpose::ExportGltf => {
+                self.settings.last_save_dir.clone().or(scene_dir)
+            }
         }
         .filter(|d| d.is_dir())
         .unwrap_or_else(|| self.doc.base_dir().to_path_buf());
@@ -108,6 +110,18 @@ impl EditorState {
                     .default_file_name(name.as_deref().unwrap_or("scene.lantern.ron"))
             }
             DialogPurpose::SaveRender(_) => dialog,
+            DialogPurpose::ExportGltf => {
+                let stem = self.doc.path.as_deref().and_then(Path::file_name).map_or_else(
+                    || "scene".to_owned(),
+                    |n| n.to_string_lossy().trim_end_matches(".ron").trim_end_matches(".lantern").to_owned(),
+                );
+                dialog
+                    .title("Export glTF")
+                    .add_save_extension("glTF binary (.glb)", "glb")
+                    .add_save_extension("glTF with files beside (.gltf)", "gltf")
+                    .default_save_extension("glTF binary (.glb)")
+                    .default_file_name(&format!("{stem}.glb"))
+            }
         };
         if let DialogPurpose::SaveRender(extension) = purpose {
             let stem = self.doc.path.as_deref().and_then(Path::file_name).map_or_else(
@@ -121,7 +135,7 @@ impl EditorState {
                 .default_file_name(&format!("{stem}.{extension}"));
         }
         match purpose {
-            DialogPurpose::SaveAs | DialogPurpose::SaveRender(_) => dialog.save_file(),
+            DialogPurpose::SaveAs | DialogPurpose::SaveRender(_) | DialogPurpose::ExportGltf => dialog.save_file(),
             _ => dialog.pick_file(),
         }
         self.dialogs.file = dialog;
@@ -140,7 +154,9 @@ impl EditorState {
                 let folder = path.parent().map(std::path::Path::to_path_buf);
                 match self.dialogs.purpose {
                     Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
-                    Some(DialogPurpose::SaveAs | DialogPurpose::SaveRender(_)) => self.settings.last_save_dir = folder,
+                    Some(DialogPurpose::SaveAs | DialogPurpose::SaveRender(_) | DialogPurpose::ExportGltf) => {
+                        self.settings.last_save_dir = folder;
+                    }
                     Some(DialogPurpose::Import) => self.settings.last_import_dir = folder,
                     None => {}
                 }
@@ -149,6 +165,7 @@ impl EditorState {
                     Some(DialogPurpose::Open) => self.guard(Pending::Open(path)),
                     Some(DialogPurpose::Import) => self.import(&path),
                     Some(DialogPurpose::SaveRender(extension)) => self.save_render(&path, extension),
+                    Some(DialogPurpose::ExportGltf) => self.export_gltf(&path),
                     Some(DialogPurpose::SaveAs) => {
                         let scene = scene_file_path(&path);
                         if scene != path && scene.exists() {

@@ -39,6 +39,14 @@ impl EditorState {
             self.open_dialog(DialogPurpose::Import);
             ui.close();
         }
+        if ui
+            .button("Export glTF...")
+            .on_hover_text("The scene as glTF 2.0 (.glb, or .gltf with its files beside it) for other tools")
+            .clicked()
+        {
+            self.open_dialog(DialogPurpose::ExportGltf);
+            ui.close();
+        }
         ui.separator();
         if ui.button("Quit").clicked() {
             self.guard(Pending::Quit);

@@ -11,6 +11,7 @@ mod commands;
 pub mod dialogs;
 pub mod document;
 pub mod edit;
+mod export;
 pub mod frame;
 pub mod history;
 pub mod import_job;

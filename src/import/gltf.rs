@@ -13,6 +13,9 @@ use base64::Engine as _;
 use glam::{DQuat, DVec2, DVec3, Vec3};
 
 use super::Progress;
+use super::lantern_extras::{
+    self, AssetExtras, LightExtras, MaterialExtras, NodeExtras, StandardLight, StandardMaterial,
+};
 use super::{ImportError, ImportOptions, MAX_DATA_URI_BYTES, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Filter, Sampler, TextureData, UvTransform, Wrap};
@@ -322,6 +325,8 @@ impl Loader<'_> {
         self.decode_textures();
         let mut model = Model::default();
         let document = self.document.clone();
+        model.lantern = self.lantern_asset();
+        let from_lantern = model.lantern.is_some();
         // Mesh index -> (first model mesh, material per primitive) so nodes share meshes.
         let mut meshes: HashMap<usize, Vec<(u32, PhongMaterial)>> = HashMap::new();
         let scene = document.default_scene().or_else(|| document.scenes().next());
@@ -360,6 +365,12 @@ impl Loader<'_> {
             };
             let name = node.name().map_or_else(|| format!("Node {}", node.index()), str::to_owned);
             let key = format!("node{}", node.index());
+            let node_extras = if from_lantern {
+                lantern_extras::read::<NodeExtras>(node.extras().as_ref().map(|raw| raw.get())).and_then(Result::ok)
+            } else {
+                None
+            };
+            let light = node.light().map(|l| self.light(&l, from_lantern));
             let mut this = ModelNode {
                 key: key.clone(),
                 name: name.clone(),
@@ -367,7 +378,8 @@ impl Loader<'_> {
                 transform,
                 mesh: None,
                 camera: node.camera().map(|c| camera(&c)),
-                light: node.light().map(|l| light(&l)),
+                light,
+                casts_shadows: node_extras.is_none_or(|x| x.casts_shadows),
             };
             let mut primitive_nodes = Vec::new();
             if let Some(mesh) = node.mesh() {
@@ -387,6 +399,7 @@ impl Loader<'_> {
                                 mesh: Some(part.clone()),
                                 camera: None,
                                 light: None,
+                                casts_shadows: this.casts_shadows,
                             });
                         }
                     }
@@ -408,6 +421,28 @@ impl Loader<'_> {
         }
         model.warnings = self.warnings;
         Ok(model)
+    }
+
+    /// `asset.extras.lantern`: whether Lantern wrote the file, in a format this build reads.
+    fn lantern_asset(&mut self) -> Option<AssetExtras> {
+        let asset_extras = self.document.as_json().asset.extras.as_ref().map(|raw| raw.get());
+        match lantern_extras::read::<AssetExtras>(asset_extras) {
+            Some(Ok(asset)) if asset.format == lantern_extras::FORMAT => Some(asset),
+            Some(Ok(asset)) => {
+                self.warnings.push(format!(
+                    "{}: written by a Lantern of another format ({}); read by its standard values",
+                    self.path.display(),
+                    asset.format
+                ));
+                None
+            }
+            Some(Err(e)) => {
+                self.warnings
+                    .push(format!("{}: asset.extras.lantern: {e}; read by its standard values", self.path.display()));
+                None
+            }
+            None => None,
+        }
     }
 
     /// Builds every drawable primitive of `mesh` into `model.meshes`.
@@ -554,6 +589,24 @@ impl Loader<'_> {
                 material.alpha_mode()
             ));
         }
+        if let Some(extras) = lantern_extras::read::<MaterialExtras>(material.extras().as_ref().map(|raw| raw.get())) {
+            let what = format!("{}: {place}: material {:?}", self.path.display(), material.name().unwrap_or(""));
+            match extras {
+                Ok(extras) if extras.digest == lantern_extras::material_digest(&standard_material(material)) => {
+                    match extras.material(diffuse_texture.clone()) {
+                        Ok(exact) => return exact,
+                        Err(e) => {
+                            self.warnings
+                                .push(format!("{what}: extras.lantern: {e}; derived from its standard values"));
+                        }
+                    }
+                }
+                Ok(_) => self.warnings.push(format!(
+                    "{what}: its standard values changed since Lantern wrote it: derived from them, not restored"
+                )),
+                Err(e) => self.warnings.push(format!("{what}: extras.lantern: {e}; derived from its standard values")),
+            }
+        }
         PhongMaterial {
             ambient: base * AMBIENT_FRACTION,
             diffuse: base * (1.0 - metallic),
@@ -562,6 +615,27 @@ impl Loader<'_> {
             emissive: emissive.max(DVec3::ZERO),
             diffuse_texture,
         }
+    }
+
+    /// A `KHR_lights_punctual` light: exactly as Lantern wrote it where the file says so and
+    /// its standard values are still those (`lantern_extras`), else by the rule of
+    /// [`light`].
+    fn light(&mut self, gltf_light: &gltf::khr_lights_punctual::Light, from_lantern: bool) -> Light {
+        if from_lantern
+            && let Some(extras) = lantern_extras::read::<LightExtras>(gltf_light.extras().as_ref().map(|raw| raw.get()))
+        {
+            let what = format!("{}: light {:?}", self.path.display(), gltf_light.name().unwrap_or(""));
+            match extras.map(|x| (lantern_extras::light_digest(&standard_light(gltf_light)) == x.digest, x.light())) {
+                Ok((true, Ok(exact))) => return exact,
+                Ok((false, _)) => self.warnings.push(format!(
+                    "{what}: its standard values changed since Lantern wrote it: derived from them, not restored"
+                )),
+                Ok((true, Err(e))) | Err(e) => {
+                    self.warnings.push(format!("{what}: extras.lantern: {e}; derived from its standard values"));
+                }
+            }
+        }
+        light(gltf_light)
     }
 
     /// Decodes, in parallel, every image a drawn primitive's material uses as its base colour
@@ -714,6 +788,33 @@ fn camera(camera: &gltf::Camera) -> Camera {
         }
     };
     Camera { projection }
+}
+
+/// A material's standard values as `lantern_extras` digests them.
+fn standard_material(material: &gltf::Material) -> StandardMaterial {
+    let pbr = material.pbr_metallic_roughness();
+    let specular = material.specular();
+    StandardMaterial {
+        base_color: pbr.base_color_factor(),
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        emissive: material.emissive_factor(),
+        emissive_strength: material.emissive_strength().unwrap_or(1.0),
+        specular: specular.as_ref().map_or(1.0, gltf::material::Specular::specular_factor),
+        specular_color: specular.as_ref().map_or([1.0; 3], gltf::material::Specular::specular_color_factor),
+        has_texture: pbr.base_color_texture().is_some(),
+    }
+}
+
+/// A light's standard values as `lantern_extras` digests them.
+fn standard_light(light: &gltf::khr_lights_punctual::Light) -> StandardLight {
+    use gltf::khr_lights_punctual::Kind;
+    let (kind, cones) = match light.kind() {
+        Kind::Directional => ("directional", [0.0; 2]),
+        Kind::Point => ("point", [0.0; 2]),
+        Kind::Spot { inner_cone_angle, outer_cone_angle } => ("spot", [inner_cone_angle, outer_cone_angle]),
+    };
+    StandardLight { kind, color: light.color(), intensity: light.intensity(), range: light.range(), cones }
 }
 
 fn light(light: &gltf::khr_lights_punctual::Light) -> Light {

@@ -6,7 +6,8 @@
 //! names the file and the place in it (line, or mesh/primitive/accessor). What can be drawn
 //! anyway (a missing MTL file, a missing texture, skins and animations) becomes a warning.
 
-mod gltf;
+pub mod gltf;
+pub mod lantern_extras;
 pub mod mesh_build;
 mod numbers;
 mod obj;
@@ -32,6 +33,8 @@ pub struct ModelNode {
     pub mesh: Option<(u32, PhongMaterial)>,
     pub camera: Option<Camera>,
     pub light: Option<Light>,
+    /// Its mesh casts shadows (false only where a Lantern export said so).
+    pub casts_shadows: bool,
 }
 
 /// An imported model: its nodes (parents before children) and the meshes they share.
@@ -41,6 +44,9 @@ pub struct Model {
     pub nodes: Vec<ModelNode>,
     /// What was skipped or replaced, each naming the file.
     pub warnings: Vec<String>,
+    /// The file was exported by Lantern (`asset.extras.lantern`): its own camera, lights and
+    /// origin, so a scene made for it adds no framing.
+    pub lantern: Option<lantern_extras::AssetExtras>,
 }
 
 impl Model {

@@ -150,6 +150,7 @@ fn build_nodes(
             mesh: None,
             camera: None,
             light: None,
+            casts_shadows: true,
         });
         let single = parts.len() == 1;
         for (part, face_start) in parts {
@@ -171,6 +172,7 @@ fn build_nodes(
                     mesh: Some((mesh_index, material)),
                     camera: None,
                     light: None,
+                    casts_shadows: true,
                 });
             }
             parts_to_build.push((part, face_start));

@@ -227,6 +227,9 @@ pub fn instantiate(
         if let Some(light) = node.light {
             entity.insert(light);
         }
+        if !node.casts_shadows && node.mesh.is_some() {
+            entity.insert(super::CastsNoShadows);
+        }
         entity.insert(ModelNodeOf { root: root_id, key: node.key.clone(), base: Some(base), loaded_override: change });
         made.push(Some(entity.id()));
         by_key.insert(node.key.clone(), entity.id());
@@ -342,7 +345,14 @@ pub fn scene_for_model(model_path: &Path, model: &Model, scene_dir: &Path, frame
         ..entity(1, &name)
     }];
     let mut settings = SceneSettings::default();
-    if frame {
+    if let Some(lantern) = &model.lantern {
+        // A scene Lantern exported: its own camera and lights, at its own place in the world.
+        entities[0].translation = vec3_file(DVec3::from_array(lantern.origin));
+        if let Some(saved) = lantern.settings.clone().and_then(|v| serde_json::from_value::<SceneSettings>(v).ok()) {
+            settings = saved;
+        }
+        settings.active_camera.clone_from(&lantern.active_camera);
+    } else if frame {
         let (lo, hi) = model.bounds().unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)));
         let center = (lo + hi) / 2.0;
         let radius = ((hi - lo).length() / 2.0).max(1e-6);

@@ -821,3 +821,44 @@ fn a_box_drag_works_after_selecting_in_the_outliner() {
     harness.run();
     assert_ne!(harness.state().state.doc.selection, vec![sphere], "the box chose what it holds");
 }
+
+#[test]
+fn file_export_gltf_writes_the_scene_for_other_tools() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("export-gltf");
+    let path = dir.join("lit.lantern.ron");
+    std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
+    let mut app = EditorApp::new(Document::open(&path).unwrap(), dir.join("config"));
+    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    let mut harness = editor(app, &gpu);
+    harness.run();
+    // File, then Export glTF..., clicked as a person clicks.
+    for label in ["File", "Export glTF..."] {
+        let at = harness.query_by_label(label).unwrap().rect().center();
+        harness.event(egui::Event::PointerMoved(at));
+        harness.run();
+        harness.event(button(at, egui::PointerButton::Primary, true));
+        harness.event(button(at, egui::PointerButton::Primary, false));
+        let _ = harness.run_ok();
+    }
+    for _ in 0..10 {
+        harness.step();
+    }
+    // The dialog offers "lit.glb" with "lit" selected: typed over, key by key.
+    for c in "for-web".chars() {
+        harness.event(egui::Event::Text(c.to_string()));
+        let _ = harness.run_ok();
+    }
+    harness.key_press(Key::Enter);
+    for _ in 0..10 {
+        harness.step();
+    }
+    let written = dir.join("for-web.glb");
+    let bytes = std::fs::read(&written).expect("exported where the name was typed");
+    let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
+    assert_eq!(gltf.document.lights().map(Iterator::count), Some(3));
+    let status = harness.state().state.status.clone().map(|(_, text)| text).unwrap_or_default();
+    assert!(status.starts_with(&format!("exported {}", written.display())), "{status}");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON, "the scene is untouched");
+    assert!(!harness.state().state.doc.is_dirty(), "exporting is not an edit");
+}

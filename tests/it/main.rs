@@ -10,6 +10,7 @@ mod editor_e2e;
 mod editor_history;
 mod editor_second_hour;
 mod editor_ui;
+mod export;
 mod gpu_vs_reference;
 mod hostile;
 mod import;

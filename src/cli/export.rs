@@ -1,0 +1,137 @@
+//! `lantern export`: a scene (or model) to glTF 2.0, refusing outputs that would replace what
+//! the run reads or a file that exists (unless `--force`), written atomically.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, bail};
+use glam::DVec3;
+
+use crate::export::files::{check_target, inputs, missing_models};
+use crate::export::gltf::{Container, export};
+use crate::scene::Scene;
+
+/// Where the file's coordinates start (`--origin`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Origin {
+    /// The world's origin: translations as they are.
+    World,
+    /// The centre of the box over everything drawn.
+    Scene,
+    /// The active camera's position.
+    Camera,
+    At(DVec3),
+}
+
+pub fn parse_origin(text: &str) -> Result<Origin, String> {
+    match text {
+        "world" => Ok(Origin::World),
+        "scene" => Ok(Origin::Scene),
+        "camera" => Ok(Origin::Camera),
+        _ => {
+            let parts: Vec<f64> =
+                text.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
+                    format!("expected `world`, `scene`, `camera` or X,Y,Z (three numbers), found {text:?}")
+                })?;
+            match parts.as_slice() {
+                [x, y, z] if parts.iter().all(|v| crate::elements::representable(*v)) => {
+                    Ok(Origin::At(DVec3::new(*x, *y, *z)))
+                }
+                _ => {
+                    Err(format!("expected `world`, `scene`, `camera` or X,Y,Z (three finite numbers), found {text:?}"))
+                }
+            }
+        }
+    }
+}
+
+/// What the command was asked.
+#[expect(clippy::struct_excessive_bools, reason = "the command's independent flags")]
+pub struct ExportArgs<'a> {
+    pub scene_path: Option<&'a Path>,
+    pub output: &'a Path,
+    pub embed: bool,
+    pub force: bool,
+    pub allow_missing: bool,
+    pub origin: Origin,
+    pub json: bool,
+}
+
+pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
+    let output = args.output;
+    let container = match output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("glb") if args.embed => bail!("{}: --embed is for .gltf files (a .glb holds its data)", output.display()),
+        Some("glb") => Container::Glb,
+        Some("gltf") => Container::Gltf { embed: args.embed },
+        _ => bail!("{}: the output must end in .glb or .gltf", output.display()),
+    };
+    let stem = output.file_stem().map_or_else(|| "scene".to_owned(), |s| s.to_string_lossy().into_owned());
+    let folder = output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !folder.is_dir() {
+        bail!("{}: the folder {} does not exist", output.display(), folder.display());
+    }
+    let inputs = inputs(&mut scene, args.scene_path);
+    let missing = missing_models(&mut scene);
+    let origin = match args.origin {
+        Origin::World => DVec3::ZERO,
+        Origin::At(at) => at,
+        Origin::Scene => crate::export::gltf::drawn_bounds(&mut scene).map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) / 2.0),
+        Origin::Camera => crate::scene::view::find_camera(&mut scene, None)
+            .map(|camera| camera.position())
+            .map_err(|e| anyhow::anyhow!("--origin camera: {e}"))?,
+    };
+    let exported = export(&mut scene, &stem, container, origin)?;
+    let mut files: Vec<(PathBuf, &[u8])> = vec![(output.to_path_buf(), exported.main.as_slice())];
+    for (name, bytes) in &exported.beside {
+        files.push((folder.join(name), bytes.as_slice()));
+    }
+    // Every target is checked before any is written.
+    for (path, _) in &files {
+        check_target(path, &inputs, args.force).map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    for (path, bytes) in &files {
+        crate::atomic_write::write_atomic(path, bytes)
+            .with_context(|| format!("{}: cannot write it", path.display()))?;
+    }
+    let summary = &exported.summary;
+    if args.json {
+        let report = serde_json::json!({
+            "output": output.display().to_string(),
+            "files": files.iter().map(|(p, b)| serde_json::json!({ "path": p.display().to_string(), "bytes": b.len() })).collect::<Vec<_>>(),
+            "summary": summary,
+            "missing": missing,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "wrote {} ({} nodes, {} meshes, {} materials, {} textures, {} lights, {} cameras, {} triangles{})",
+            output.display(),
+            summary.nodes,
+            summary.meshes,
+            summary.materials,
+            summary.textures,
+            summary.lights,
+            summary.cameras,
+            summary.triangles,
+            if exported.beside.is_empty() {
+                String::new()
+            } else {
+                format!("; {} files beside it", exported.beside.len())
+            },
+        );
+        if !summary.hidden.is_empty() {
+            println!("left out, hidden: {}", summary.hidden.join(", "));
+        }
+        for note in &summary.approximations {
+            println!("approximated: {note}");
+        }
+    }
+    if !missing.is_empty() {
+        let list = missing.join(", ");
+        if args.allow_missing {
+            eprintln!("warning: left out, their models are missing: {list}");
+        } else {
+            bail!("left out, their models are missing: {list} (the file was written; --allow-missing accepts this)");
+        }
+    }
+    Ok(())
+}

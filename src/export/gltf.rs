@@ -1,0 +1,808 @@
+//! A scene as glTF 2.0: the hierarchy as nodes (TRS), one glTF mesh per shared mesh and
+//! material (instancing kept), Phong materials as metallic-roughness with
+//! `KHR_materials_specular`, base-colour textures as PNG, cameras, and lights through
+//! `KHR_lights_punctual`, each light, material and node carrying `extras.lantern` so Lantern
+//! reads its own files back without loss. The JSON is written with `serde_json`; the
+//! standard values follow `export::mapping`.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use base64::Engine as _;
+use bevy_ecs::prelude::*;
+use glam::{DVec3, Vec3};
+use serde_json::{Value, json};
+
+use super::mapping::{self, DistanceSpan};
+use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::texture::{Filter, Sampler, TextureData, Wrap};
+use crate::elements::{Camera, Light, PhongMaterial, Projection, Transform};
+use crate::import::lantern_extras::{
+    self, AssetExtras, LightExtras, MaterialExtras, NodeExtras, StandardLight, StandardMaterial,
+};
+use crate::scene::{CastsNoShadows, EntityId, GlobalTransform, Hidden, MeshComponent, Name, Scene};
+
+/// How the file holds its data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Container {
+    /// One binary `.glb`: JSON, then every buffer and image in one chunk.
+    Glb,
+    /// A `.gltf` JSON file, its buffer and images written beside it (`embed`: as data URIs in
+    /// the JSON instead).
+    Gltf { embed: bool },
+}
+
+/// What an export wrote and what it could not say exactly.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ExportSummary {
+    pub nodes: usize,
+    pub meshes: usize,
+    pub materials: usize,
+    pub textures: usize,
+    pub lights: usize,
+    pub cameras: usize,
+    /// Triangles drawn, every instance counted.
+    pub triangles: u64,
+    /// Hidden entities left out (with what is under them), by name.
+    pub hidden: Vec<String>,
+    /// What a standard reader will see differently, one line each, naming the light or material.
+    pub approximations: Vec<String>,
+}
+
+/// The files of an export: the main one, and those beside it (name, bytes) for a `.gltf`.
+#[derive(Clone, Debug)]
+pub struct ExportOutput {
+    pub main: Vec<u8>,
+    pub beside: Vec<(String, Vec<u8>)>,
+    pub summary: ExportSummary,
+}
+
+/// Why a scene could not be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("the scene's data is {bytes} bytes; a .glb holds at most 4 GiB (export as .gltf)")]
+    TooLarge { bytes: u64 },
+    #[error("texture {label}: cannot encode it as PNG: {message}")]
+    Texture { label: String, message: String },
+}
+
+/// One entity as read from the world.
+struct EntityData {
+    entity: Entity,
+    id: u64,
+    name: String,
+    transform: Transform,
+    world_from_local: glam::DAffine3,
+    parent: Option<Entity>,
+    hidden: bool,
+    mesh: Option<(MeshKey, PhongMaterial)>,
+    casts_shadows: bool,
+    light: Option<Light>,
+    camera: Option<Camera>,
+}
+
+/// Exports `scene` (its world transforms brought up to date first). `stem` names the files
+/// written beside a `.gltf` (`STEM.bin`, `STEM_N.png`); `origin` is subtracted from the top-level
+/// nodes' translations (and recorded in `asset.extras.lantern`).
+pub fn export(scene: &mut Scene, stem: &str, container: Container, origin: DVec3) -> Result<ExportOutput, ExportError> {
+    scene.update();
+    let entities = read_entities(&mut scene.world);
+    let by_entity: HashMap<Entity, usize> = entities.iter().enumerate().map(|(i, e)| (e.entity, i)).collect();
+    let mut children: HashMap<Option<Entity>, Vec<usize>> = HashMap::new();
+    for (i, e) in entities.iter().enumerate() {
+        let parent = e.parent.filter(|p| by_entity.contains_key(p));
+        children.entry(parent).or_default().push(i);
+    }
+    for list in children.values_mut() {
+        list.sort_by_key(|&i| entities[i].id);
+    }
+    let active_camera = scene.settings().active_camera.clone();
+    let mut writer = Writer::new(container, stem);
+    // Depth first, parents before children; a hidden entity takes its subtree with it.
+    let mut order: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut stack: Vec<(usize, Option<usize>)> =
+        children.get(&None).into_iter().flatten().rev().map(|&i| (i, None)).collect();
+    while let Some((i, parent_node)) = stack.pop() {
+        let e = &entities[i];
+        if e.hidden {
+            writer.summary.hidden.push(e.name.clone());
+            continue;
+        }
+        let node = order.len();
+        order.push((i, parent_node));
+        for &child in children.get(&Some(e.entity)).into_iter().flatten().rev() {
+            stack.push((child, Some(node)));
+        }
+    }
+    let library = scene.world.resource::<MeshLibrary>();
+    let meshes: Vec<Option<Arc<MeshData>>> = order
+        .iter()
+        .map(|&(i, _)| entities[i].mesh.as_ref().filter(|(key, _)| *key != MeshKey::Placeholder))
+        .map(|mesh| mesh.map(|(key, _)| library.get_or_make(key)))
+        .collect();
+    let span_bounds = lit_bounds(&order, &entities, &meshes);
+    let mut nodes: Vec<Value> = Vec::with_capacity(order.len());
+    let mut roots = Vec::new();
+    let mut node_children: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
+    for (node, &(i, parent)) in order.iter().enumerate() {
+        let e = &entities[i];
+        match parent {
+            Some(p) => node_children[p].push(node),
+            None => roots.push(node),
+        }
+        let mut translation = e.transform.translation;
+        if parent.is_none() {
+            translation -= origin;
+        }
+        let mut value = json!({ "name": e.name });
+        let object = value.as_object_mut().expect("an object");
+        if translation != DVec3::ZERO {
+            object.insert("translation".into(), f32s(translation.to_array()));
+        }
+        let q = e.transform.rotation;
+        if q != glam::DQuat::IDENTITY {
+            let q = q.normalize();
+            object.insert("rotation".into(), f32s([q.x, q.y, q.z, q.w]));
+        }
+        if e.transform.scale != DVec3::ONE {
+            object.insert("scale".into(), f32s(e.transform.scale.to_array()));
+        }
+        if let (Some((key, material)), Some(mesh)) = (&e.mesh, &meshes[node]) {
+            let gltf_mesh = writer.mesh(key, mesh, material, &e.name)?;
+            object.insert("mesh".into(), json!(gltf_mesh));
+            writer.summary.triangles += mesh.triangle_count() as u64;
+        }
+        if let Some(camera) = &e.camera {
+            object.insert("camera".into(), json!(writer.camera(camera, &e.name)));
+        }
+        if let Some(light) = &e.light {
+            let span = span_bounds.map(|(lo, hi)| distance_span(e.world_from_local.translation, lo, hi));
+            let index = writer.light(light, &e.name, span);
+            object.insert("extensions".into(), json!({ "KHR_lights_punctual": { "light": index } }));
+        }
+        let extras = NodeExtras { id: e.id, casts_shadows: e.casts_shadows };
+        object.insert("extras".into(), json!({ "lantern": extras }));
+        nodes.push(value);
+    }
+    for (node, list) in node_children.into_iter().enumerate() {
+        if !list.is_empty() {
+            nodes[node].as_object_mut().expect("an object").insert("children".into(), json!(list));
+        }
+    }
+    writer.summary.nodes = nodes.len();
+    let settings = serde_json::to_value(scene.settings()).ok();
+    let asset = AssetExtras { format: lantern_extras::FORMAT, active_camera, origin: origin.to_array(), settings };
+    writer.finish(&nodes, &roots, &asset)
+}
+
+/// The world box over every mesh an export of `scene` would write (hidden ones left out).
+pub fn drawn_bounds(scene: &mut Scene) -> Option<(DVec3, DVec3)> {
+    scene.update();
+    let entities = read_entities(&mut scene.world);
+    let hidden: std::collections::HashSet<Entity> = entities.iter().filter(|e| e.hidden).map(|e| e.entity).collect();
+    let by_entity: HashMap<Entity, &EntityData> = entities.iter().map(|e| (e.entity, e)).collect();
+    let shown = |e: &EntityData| {
+        let mut at = Some(e);
+        while let Some(entity) = at {
+            if hidden.contains(&entity.entity) {
+                return false;
+            }
+            at = entity.parent.and_then(|p| by_entity.get(&p).copied());
+        }
+        true
+    };
+    let order: Vec<(usize, Option<usize>)> =
+        entities.iter().enumerate().filter(|(_, e)| shown(e)).map(|(i, _)| (i, None)).collect();
+    let library = scene.world.resource::<MeshLibrary>();
+    let meshes: Vec<Option<Arc<MeshData>>> = order
+        .iter()
+        .map(|&(i, _)| entities[i].mesh.as_ref().filter(|(key, _)| *key != MeshKey::Placeholder))
+        .map(|mesh| mesh.map(|(key, _)| library.get_or_make(key)))
+        .collect();
+    lit_bounds(&order, &entities, &meshes)
+}
+
+fn read_entities(world: &mut World) -> Vec<EntityData> {
+    let mut query = world.query::<(
+        Entity,
+        &EntityId,
+        Option<&Name>,
+        &Transform,
+        &GlobalTransform,
+        Option<&ChildOf>,
+        Has<Hidden>,
+        Option<&MeshComponent>,
+        Option<&PhongMaterial>,
+        Has<CastsNoShadows>,
+        Option<&Light>,
+        Option<&Camera>,
+    )>();
+    let mut out: Vec<EntityData> = query
+        .iter(world)
+        .map(|(entity, id, name, transform, global, parent, hidden, mesh, material, casts_none, light, camera)| {
+            EntityData {
+                entity,
+                id: id.0,
+                name: name.map_or_else(|| format!("Entity {}", id.0), |n| n.0.clone()),
+                transform: *transform,
+                world_from_local: global.0,
+                parent: parent.map(ChildOf::parent),
+                hidden,
+                mesh: mesh.map(|m| (m.0.clone(), material.cloned().unwrap_or_default())),
+                casts_shadows: !casts_none,
+                light: light.copied(),
+                camera: camera.copied(),
+            }
+        })
+        .collect();
+    out.sort_by_key(|e| e.id);
+    out
+}
+
+/// The world box over every exported mesh: what the lights' falloff is fitted over.
+fn lit_bounds(
+    order: &[(usize, Option<usize>)],
+    entities: &[EntityData],
+    meshes: &[Option<Arc<MeshData>>],
+) -> Option<(DVec3, DVec3)> {
+    let mut bounds: Option<(DVec3, DVec3)> = None;
+    for (node, &(i, _)) in order.iter().enumerate() {
+        let Some((lo, hi)) = meshes[node].as_ref().and_then(|m| m.bounds()) else { continue };
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        for corner in 0..8 {
+            let local = DVec3::new(
+                if corner & 1 == 0 { lo.x } else { hi.x },
+                if corner & 2 == 0 { lo.y } else { hi.y },
+                if corner & 4 == 0 { lo.z } else { hi.z },
+            );
+            let p = entities[i].world_from_local.transform_point3(local);
+            bounds = Some(bounds.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
+        }
+    }
+    bounds
+}
+
+/// From a light at `at` to the nearest and the farthest point of the box.
+fn distance_span(at: DVec3, lo: DVec3, hi: DVec3) -> DistanceSpan {
+    let near = (at.clamp(lo, hi) - at).length();
+    let far_corner = DVec3::new(
+        if (at.x - lo.x).abs() > (at.x - hi.x).abs() { lo.x } else { hi.x },
+        if (at.y - lo.y).abs() > (at.y - hi.y).abs() { lo.y } else { hi.y },
+        if (at.z - lo.z).abs() > (at.z - hi.z).abs() { lo.z } else { hi.z },
+    );
+    DistanceSpan { near, far: (far_corner - at).length() }
+}
+
+/// A JSON array of numbers as f32 holds them: what a reader gets back exactly.
+fn f32s<const N: usize>(values: [f64; N]) -> Value {
+    json!(values.iter().map(|v| f64::from(*v as f32)).collect::<Vec<_>>())
+}
+
+fn f32_of(v: f64) -> f64 {
+    f64::from(v as f32)
+}
+
+/// The accessors of one mesh's geometry.
+struct Geometry {
+    attributes: serde_json::Map<String, Value>,
+    indices: usize,
+}
+
+/// Collects buffers, accessors, meshes, materials, textures, cameras and lights.
+struct Writer {
+    container: Container,
+    stem: String,
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+    geometry: HashMap<MeshKey, Geometry>,
+    meshes: Vec<Value>,
+    mesh_of: HashMap<(MeshKey, usize), usize>,
+    materials: Vec<Value>,
+    material_of: HashMap<String, usize>,
+    images: Vec<Value>,
+    beside: Vec<(String, Vec<u8>)>,
+    samplers: Vec<Value>,
+    sampler_of: HashMap<String, usize>,
+    textures: Vec<Value>,
+    texture_of: HashMap<(usize, String), usize>,
+    cameras: Vec<Value>,
+    lights: Vec<Value>,
+    extensions_used: std::collections::BTreeSet<&'static str>,
+    summary: ExportSummary,
+}
+
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const FLOAT: u32 = 5126;
+const UNSIGNED_INT: u32 = 5125;
+
+impl Writer {
+    fn new(container: Container, stem: &str) -> Self {
+        Self {
+            container,
+            stem: stem.to_owned(),
+            bin: Vec::new(),
+            views: Vec::new(),
+            accessors: Vec::new(),
+            geometry: HashMap::new(),
+            meshes: Vec::new(),
+            mesh_of: HashMap::new(),
+            materials: Vec::new(),
+            material_of: HashMap::new(),
+            images: Vec::new(),
+            beside: Vec::new(),
+            samplers: Vec::new(),
+            sampler_of: HashMap::new(),
+            textures: Vec::new(),
+            texture_of: HashMap::new(),
+            cameras: Vec::new(),
+            lights: Vec::new(),
+            extensions_used: std::collections::BTreeSet::new(),
+            summary: ExportSummary::default(),
+        }
+    }
+
+    /// Appends `bytes` as a buffer view (4-byte aligned) and returns its index.
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut view = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    /// A float accessor of `N` components per element.
+    fn float_accessor<const N: usize>(&mut self, values: &[[f32; N]], with_bounds: bool) -> usize {
+        let view = self.view(bytemuck::cast_slice(values.as_flattened()), Some(ARRAY_BUFFER));
+        let kind = match N {
+            2 => "VEC2",
+            3 => "VEC3",
+            _ => "VEC4",
+        };
+        let mut accessor = json!({ "bufferView": view, "componentType": FLOAT, "count": values.len(), "type": kind });
+        if with_bounds && !values.is_empty() {
+            let mut lo = [f32::INFINITY; N];
+            let mut hi = [f32::NEG_INFINITY; N];
+            for v in values {
+                for k in 0..N {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+            }
+            accessor["min"] = json!(lo.iter().map(|v| f64::from(*v)).collect::<Vec<_>>());
+            accessor["max"] = json!(hi.iter().map(|v| f64::from(*v)).collect::<Vec<_>>());
+        }
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+
+    fn geometry(&mut self, key: &MeshKey, mesh: &MeshData) {
+        if self.geometry.contains_key(key) {
+            return;
+        }
+        let mut attributes = serde_json::Map::new();
+        attributes.insert("POSITION".into(), json!(self.float_accessor(&mesh.positions, true)));
+        attributes.insert("NORMAL".into(), json!(self.float_accessor(&unit_normals(mesh), false)));
+        if !mesh.uvs.is_empty() {
+            attributes.insert("TEXCOORD_0".into(), json!(self.float_accessor(&mesh.uvs, false)));
+        }
+        if !mesh.colors.is_empty() {
+            attributes.insert("COLOR_0".into(), json!(self.float_accessor(&mesh.colors, false)));
+        }
+        let view = self.view(bytemuck::cast_slice(&mesh.indices), Some(ELEMENT_ARRAY_BUFFER));
+        self.accessors.push(
+            json!({ "bufferView": view, "componentType": UNSIGNED_INT, "count": mesh.indices.len(), "type": "SCALAR" }),
+        );
+        let indices = self.accessors.len() - 1;
+        self.geometry.insert(key.clone(), Geometry { attributes, indices });
+    }
+
+    fn mesh(
+        &mut self,
+        key: &MeshKey,
+        mesh: &MeshData,
+        material: &PhongMaterial,
+        name: &str,
+    ) -> Result<usize, ExportError> {
+        let material = self.material(material, mesh.closed, name)?;
+        if let Some(&index) = self.mesh_of.get(&(key.clone(), material)) {
+            return Ok(index);
+        }
+        self.geometry(key, mesh);
+        let geometry = &self.geometry[key];
+        self.meshes.push(json!({
+            "name": name,
+            "primitives": [{
+                "attributes": geometry.attributes,
+                "indices": geometry.indices,
+                "material": material,
+                "mode": 4,
+            }],
+        }));
+        self.summary.meshes += 1;
+        let index = self.meshes.len() - 1;
+        self.mesh_of.insert((key.clone(), material), index);
+        Ok(index)
+    }
+
+    fn material(&mut self, material: &PhongMaterial, closed: bool, name: &str) -> Result<usize, ExportError> {
+        let texture_ptr = material.diffuse_texture.as_ref().map(|t| Arc::as_ptr(&t.texture) as usize);
+        let key = format!(
+            "{:?} {:?} {:?} {} {:?} {:?} {closed}",
+            material.ambient,
+            material.diffuse,
+            material.specular,
+            material.shininess,
+            material.emissive,
+            (texture_ptr, material.diffuse_texture.as_ref().map(|t| (t.sampler, t.uv_transform.rows))),
+        );
+        if let Some(&index) = self.material_of.get(&key) {
+            return Ok(index);
+        }
+        let standard = mapping::material(material);
+        for note in &standard.approximations {
+            self.summary.approximations.push(format!("material of {name}: {note}"));
+        }
+        let base = standard.base_color.map(f32_of);
+        let mut pbr = json!({
+            "baseColorFactor": [base[0], base[1], base[2], 1.0],
+            "metallicFactor": 0.0,
+            "roughnessFactor": f32_of(standard.roughness),
+        });
+        let has_texture = match &material.diffuse_texture {
+            Some(binding) => {
+                let texture = self.texture(&binding.texture, binding.sampler)?;
+                let mut info = json!({ "index": texture });
+                let [[a, b, tx], [c, d, ty]] = binding.uv_transform.rows;
+                if (a, b, tx, c, d, ty) != (1.0, 0.0, 0.0, 0.0, 1.0, 0.0) {
+                    if b == 0.0 && c == 0.0 {
+                        self.extensions_used.insert("KHR_texture_transform");
+                        info["extensions"] = json!({ "KHR_texture_transform": {
+                            "offset": [f32_of(tx), f32_of(ty)], "scale": [f32_of(a), f32_of(d)],
+                        }});
+                    } else {
+                        self.summary
+                            .approximations
+                            .push(format!("material of {name}: a rotated or sheared texture transform is not written"));
+                    }
+                }
+                pbr["baseColorTexture"] = info;
+                true
+            }
+            None => false,
+        };
+        let specular_color = standard.specular_color.map(f32_of);
+        let emissive = standard.emissive.map(f32_of);
+        let mut extensions = json!({
+            "KHR_materials_specular": { "specularFactor": 1.0, "specularColorFactor": specular_color },
+        });
+        self.extensions_used.insert("KHR_materials_specular");
+        if standard.emissive_strength != 1.0 {
+            extensions["KHR_materials_emissive_strength"] =
+                json!({ "emissiveStrength": f32_of(standard.emissive_strength) });
+            self.extensions_used.insert("KHR_materials_emissive_strength");
+        }
+        let digest = lantern_extras::material_digest(&StandardMaterial {
+            base_color: [base[0] as f32, base[1] as f32, base[2] as f32, 1.0],
+            metallic: 0.0,
+            roughness: standard.roughness as f32,
+            emissive: emissive.map(|c| c as f32),
+            emissive_strength: standard.emissive_strength as f32,
+            specular: 1.0,
+            specular_color: specular_color.map(|c| c as f32),
+            has_texture,
+        });
+        let mut value = json!({
+            "name": name,
+            "pbrMetallicRoughness": pbr,
+            "extensions": extensions,
+            "extras": { "lantern": MaterialExtras::new(material, digest) },
+        });
+        if emissive != [0.0; 3] {
+            value["emissiveFactor"] = json!(emissive);
+        }
+        if !closed {
+            // Lantern draws open meshes from both sides.
+            value["doubleSided"] = json!(true);
+        }
+        self.materials.push(value);
+        self.summary.materials += 1;
+        let index = self.materials.len() - 1;
+        self.material_of.insert(key, index);
+        Ok(index)
+    }
+
+    fn texture(&mut self, texture: &Arc<TextureData>, sampler: Sampler) -> Result<usize, ExportError> {
+        let sampler_key = format!("{sampler:?}");
+        let sampler_index = if let Some(&i) = self.sampler_of.get(&sampler_key) {
+            i
+        } else {
+            self.samplers.push(sampler_json(sampler));
+            self.sampler_of.insert(sampler_key.clone(), self.samplers.len() - 1);
+            self.samplers.len() - 1
+        };
+        let image_key = (Arc::as_ptr(texture) as usize, sampler_key);
+        if let Some(&i) = self.texture_of.get(&image_key) {
+            return Ok(i);
+        }
+        let image = match self.images.iter().position(|i| i["extras"]["ptr"] == json!(image_key.0)) {
+            Some(i) => i,
+            None => self.image(texture)?,
+        };
+        self.textures.push(json!({ "source": image, "sampler": sampler_index }));
+        self.summary.textures += 1;
+        self.texture_of.insert(image_key, self.textures.len() - 1);
+        Ok(self.textures.len() - 1)
+    }
+
+    /// Level 0 of `texture` as a PNG image.
+    fn image(&mut self, texture: &Arc<TextureData>) -> Result<usize, ExportError> {
+        let fail = |message: String| ExportError::Texture { label: texture.label.clone(), message };
+        let level = texture.levels.first().ok_or_else(|| fail("it has no levels".into()))?;
+        let pixels: Vec<u8> = level.texels.iter().flatten().copied().collect();
+        let rgba = image::RgbaImage::from_raw(level.width, level.height, pixels)
+            .ok_or_else(|| fail("its texels do not fill its size".into()))?;
+        let mut png = Vec::new();
+        rgba.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(|e| fail(e.to_string()))?;
+        let index = self.images.len();
+        // The pointer finds the image again for another sampler; it is removed before writing.
+        let mut value = json!({ "extras": { "ptr": Arc::as_ptr(texture) as usize } });
+        match self.container {
+            Container::Glb => {
+                let view = self.view(&png, None);
+                value["bufferView"] = json!(view);
+                value["mimeType"] = json!("image/png");
+            }
+            Container::Gltf { embed: true } => {
+                let data = base64::engine::general_purpose::STANDARD.encode(&png);
+                value["uri"] = json!(format!("data:image/png;base64,{data}"));
+            }
+            Container::Gltf { embed: false } => {
+                let file = format!("{}_{index}.png", self.stem);
+                value["uri"] = json!(uri_escape(&file));
+                self.beside.push((file, png));
+            }
+        }
+        self.images.push(value);
+        Ok(index)
+    }
+
+    fn camera(&mut self, camera: &Camera, name: &str) -> usize {
+        let value = match camera.projection {
+            Projection::Perspective { fov_y_deg, near } => json!({
+                "name": name,
+                "type": "perspective",
+                "perspective": { "yfov": f32_of(fov_y_deg.to_radians()), "znear": f32_of(near) },
+            }),
+            Projection::Orthographic { height, near, far } => json!({
+                "name": name,
+                "type": "orthographic",
+                "orthographic": {
+                    "xmag": f32_of(height / 2.0), "ymag": f32_of(height / 2.0),
+                    "znear": f32_of(near), "zfar": f32_of(far),
+                },
+            }),
+        };
+        if matches!(camera.projection, Projection::Orthographic { .. }) {
+            self.summary.approximations.push(format!(
+                "camera {name}: orthographic xmag is written equal to ymag (Lantern fits the height; the width follows the image)"
+            ));
+        }
+        self.cameras.push(value);
+        self.summary.cameras += 1;
+        self.cameras.len() - 1
+    }
+
+    fn light(&mut self, light: &Light, name: &str, span: Option<DistanceSpan>) -> usize {
+        let standard = mapping::light(light, span);
+        for note in &standard.approximations {
+            self.summary.approximations.push(format!("light {name}: {note}"));
+        }
+        let lost = if light.shadows {
+            "its ambient term (k_a c_l) and its shadows have"
+        } else {
+            "its ambient term (k_a c_l) has"
+        };
+        self.summary
+            .approximations
+            .push(format!("light {name}: {lost} no place in KHR_lights_punctual (kept in extras.lantern)"));
+        let color = standard.color.map(f32_of);
+        let intensity = f32_of(standard.intensity);
+        let cones = standard.cones.map(|[inner, outer]| [f32_of(inner), f32_of(outer)]);
+        let digest = lantern_extras::light_digest(&StandardLight {
+            kind: standard.kind,
+            color: color.map(|c| c as f32),
+            intensity: intensity as f32,
+            range: None,
+            cones: cones.map_or([0.0; 2], |c| c.map(|a| a as f32)),
+        });
+        let mut value = json!({
+            "name": name,
+            "type": standard.kind,
+            "color": color,
+            "intensity": intensity,
+            "extras": { "lantern": LightExtras::new(light, digest) },
+        });
+        if let Some([inner, outer]) = cones {
+            value["spot"] = json!({ "innerConeAngle": inner, "outerConeAngle": outer });
+        }
+        self.extensions_used.insert("KHR_lights_punctual");
+        self.lights.push(value);
+        self.summary.lights += 1;
+        self.lights.len() - 1
+    }
+
+    fn finish(mut self, nodes: &[Value], roots: &[usize], asset: &AssetExtras) -> Result<ExportOutput, ExportError> {
+        for image in &mut self.images {
+            image.as_object_mut().expect("an object").remove("extras");
+        }
+        let mut root = json!({
+            "asset": {
+                "version": "2.0",
+                "generator": concat!("Lantern ", env!("CARGO_PKG_VERSION")),
+                "extras": { "lantern": asset },
+            },
+            "scene": 0,
+            "scenes": [{ "nodes": roots }],
+            "nodes": nodes,
+        });
+        let object = root.as_object_mut().expect("an object");
+        let lists = [
+            ("meshes", std::mem::take(&mut self.meshes)),
+            ("materials", std::mem::take(&mut self.materials)),
+            ("accessors", std::mem::take(&mut self.accessors)),
+            ("bufferViews", std::mem::take(&mut self.views)),
+            ("images", std::mem::take(&mut self.images)),
+            ("samplers", std::mem::take(&mut self.samplers)),
+            ("textures", std::mem::take(&mut self.textures)),
+            ("cameras", std::mem::take(&mut self.cameras)),
+        ];
+        for (name, list) in lists {
+            if !list.is_empty() {
+                object.insert(name.into(), Value::Array(list));
+            }
+        }
+        if !self.lights.is_empty() {
+            object.insert("extensions".into(), json!({ "KHR_lights_punctual": { "lights": self.lights } }));
+        }
+        if !self.extensions_used.is_empty() {
+            object.insert("extensionsUsed".into(), json!(self.extensions_used));
+        }
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut beside = std::mem::take(&mut self.beside);
+        if !self.bin.is_empty() {
+            let mut buffer = json!({ "byteLength": self.bin.len() });
+            match self.container {
+                Container::Glb => {}
+                Container::Gltf { embed: true } => {
+                    let data = base64::engine::general_purpose::STANDARD.encode(&self.bin);
+                    buffer["uri"] = json!(format!("data:application/octet-stream;base64,{data}"));
+                }
+                Container::Gltf { embed: false } => {
+                    let file = format!("{}.bin", self.stem);
+                    buffer["uri"] = json!(uri_escape(&file));
+                    beside.push((file, std::mem::take(&mut self.bin)));
+                }
+            }
+            object.insert("buffers".into(), json!([buffer]));
+        }
+        let text = serde_json::to_string(&root).expect("JSON values serialise");
+        let main = match self.container {
+            Container::Glb => glb(text.into_bytes(), &self.bin)?,
+            Container::Gltf { .. } => text.into_bytes(),
+        };
+        Ok(ExportOutput { main, beside, summary: self.summary })
+    }
+}
+
+/// A GLB container: the header, the JSON chunk (padded with spaces), the binary chunk.
+fn glb(mut json: Vec<u8>, bin: &[u8]) -> Result<Vec<u8>, ExportError> {
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let bin_chunk = if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let total = 12 + 8 + json.len() + bin_chunk;
+    let total_u32 = u32::try_from(total).map_err(|_| ExportError::TooLarge { bytes: total as u64 })?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&total_u32.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(bin);
+    }
+    Ok(out)
+}
+
+fn sampler_json(sampler: Sampler) -> Value {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => 10497,
+        Wrap::MirroredRepeat => 33648,
+        Wrap::ClampToEdge => 33071,
+    };
+    let mag = match sampler.mag {
+        Filter::Nearest => 9728,
+        Filter::Linear => 9729,
+    };
+    let min = match (sampler.min, sampler.mipmap) {
+        (Filter::Nearest, None) => 9728,
+        (Filter::Linear, None) => 9729,
+        (Filter::Nearest, Some(Filter::Nearest)) => 9984,
+        (Filter::Linear, Some(Filter::Nearest)) => 9985,
+        (Filter::Nearest, Some(Filter::Linear)) => 9986,
+        (Filter::Linear, Some(Filter::Linear)) => 9987,
+    };
+    json!({ "magFilter": mag, "minFilter": min, "wrapS": wrap(sampler.wrap_u), "wrapT": wrap(sampler.wrap_v) })
+}
+
+/// Normals of unit length, as glTF requires; a zero normal ("none") becomes the mean of its
+/// triangles' face normals (what Lantern shades such a vertex with), or +Y where it has none.
+fn unit_normals(mesh: &MeshData) -> Vec<[f32; 3]> {
+    let mut normals: Vec<Vec3> = mesh.normals.iter().map(|n| Vec3::from(*n)).collect();
+    normals.resize(mesh.positions.len(), Vec3::ZERO);
+    let missing: Vec<bool> = normals.iter().map(|n| !(n.length_squared() > 0.0 && n.is_finite())).collect();
+    if missing.iter().any(|m| *m) {
+        let mut faces = vec![Vec3::ZERO; normals.len()];
+        for t in mesh.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(mesh.positions[t[k] as usize]));
+            let face = (b - a).cross(c - a);
+            for &i in t {
+                faces[i as usize] += face;
+            }
+        }
+        for (i, n) in normals.iter_mut().enumerate() {
+            if missing[i] {
+                *n = faces[i];
+            }
+        }
+    }
+    normals.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y).to_array()).collect()
+}
+
+/// `name` as a relative URI: every byte but the unreserved ones percent-encoded.
+pub fn uri_escape(name: &str) -> String {
+    let mut out = String::new();
+    for byte in name.bytes() {
+        if byte.is_ascii_alphanumeric() || b"-._~".contains(&byte) {
+            out.push(byte as char);
+        } else {
+            let _ = write!(out, "%{byte:02X}");
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uris_escape_what_they_must() {
+        assert_eq!(uri_escape("my scene#1.bin"), "my%20scene%231.bin");
+        assert_eq!(uri_escape("été.png"), "%C3%A9t%C3%A9.png");
+    }
+
+    #[test]
+    fn the_default_scene_exports_as_a_glb_that_gltf_reads() {
+        let mut scene = crate::scene::SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "default").unwrap().to_scene();
+        let out = export(&mut scene, "default", Container::Glb, DVec3::ZERO).unwrap();
+        let gltf = gltf::Gltf::from_slice(&out.main).expect("gltf reads it");
+        assert_eq!(gltf.document.lights().map(Iterator::count), Some(3));
+        assert_eq!(gltf.document.cameras().count(), 1);
+        assert!(out.summary.meshes >= 5, "{:?}", out.summary);
+        assert_eq!(out.summary.nodes, gltf.document.nodes().count());
+    }
+}

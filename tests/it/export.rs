@@ -1,0 +1,363 @@
+//! glTF export: Lantern reads its own files back exactly (renders within a step of the
+//! original, GPU and reference), the standard values follow `docs/export.md`, a file another tool
+//! changed is derived from and says so, the command refuses to replace what it reads, and two
+//! readers that are not Lantern (the Khronos validator, glTF Transform) accept every fixture.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::DVec3;
+use lantern::elements::{Attenuation, Light, LightKind, Transform};
+use lantern::export::gltf::{Container, export};
+use lantern::scene::view::ViewOptions;
+use lantern::scene::{Scene, SceneFile};
+
+fn lantern() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_lantern"));
+    command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    command
+}
+
+fn default_scene() -> Scene {
+    SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap().to_scene()
+}
+
+fn scene_file(path: &str) -> Scene {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path);
+    lantern::cli::load_scene(Some(&path)).unwrap()
+}
+
+/// Exports `scene` as `NAME.glb` into `dir` and returns the path.
+fn write_glb(scene: &mut Scene, dir: &Path, name: &str) -> PathBuf {
+    let out = export(scene, name, Container::Glb, DVec3::ZERO).unwrap();
+    let path = dir.join(format!("{name}.glb"));
+    std::fs::write(&path, &out.main).unwrap();
+    path
+}
+
+/// The largest difference in 8-bit sRGB steps between two reference renders, over pixels whose
+/// 3x3 neighbourhood is the same surface in both (edges may move by a rounding of f32).
+fn max_interior_steps(a: &lantern::image_io::LinearImage, b: &lantern::image_io::LinearImage) -> (u8, u32) {
+    let (a, b) = (a.to_srgb8(), b.to_srgb8());
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (w, h) = a.dimensions();
+    let step =
+        |x: u32, y: u32| (0..3).map(|c| a.get_pixel(x, y).0[c].abs_diff(b.get_pixel(x, y).0[c])).max().unwrap_or(0);
+    let (mut worst, mut edge_pixels) = (0, 0);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let s = step(x, y);
+            if s <= 1 {
+                continue;
+            }
+            // An edge pixel: some neighbour differs by much in the original itself.
+            let centre = a.get_pixel(x, y).0;
+            let is_edge = (y - 1..=y + 1)
+                .any(|ny| (x - 1..=x + 1).any(|nx| (0..3).any(|c| a.get_pixel(nx, ny).0[c].abs_diff(centre[c]) > 24)));
+            if is_edge {
+                edge_pixels += 1;
+            } else {
+                worst = worst.max(s);
+            }
+        }
+    }
+    (worst, edge_pixels)
+}
+
+fn reference(scene: &mut Scene, width: u32, height: u32) -> lantern::image_io::LinearImage {
+    let view = lantern::cli::scene_view(scene, &ViewOptions::default()).unwrap();
+    lantern::reference::render(&view, width, height).to_linear_image()
+}
+
+/// Export, import, render: within a step of the original on every interior pixel, by the
+/// reference and by the GPU, for the default scene and every closed-form scene.
+#[test]
+fn lantern_reads_its_own_exports_back_exactly() {
+    let dir = crate::common::Scratch::new("export-round-trip");
+    let mut cases: Vec<(String, Scene)> = vec![("default".into(), default_scene())];
+    let closed = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/closed-form");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&closed).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for file in files.iter().filter(|f| f.to_string_lossy().ends_with(".lantern.ron")) {
+        let name = file.file_name().unwrap().to_string_lossy().replace(".lantern.ron", "");
+        cases.push((name, lantern::cli::load_scene(Some(file)).unwrap()));
+    }
+    assert!(cases.len() > 3, "the closed-form scenes are there: {}", cases.len());
+    let mut gpu = crate::common::gpu();
+    for (name, mut original) in cases {
+        let path = write_glb(&mut original, &dir, &name);
+        let mut back = lantern::cli::load_scene(Some(&path)).unwrap();
+        assert!(back.warnings().is_empty(), "{name}: {:?}", back.warnings());
+        let (a, b) = (reference(&mut original, 96, 54), reference(&mut back, 96, 54));
+        let (steps, edges) = max_interior_steps(&a, &b);
+        assert!(steps <= 1, "{name}: reference renders {steps} steps apart inside surfaces");
+        assert!(edges <= 96, "{name}: {edges} edge pixels moved");
+        if let Some(gpu) = gpu.as_mut() {
+            let view_a = lantern::cli::scene_view(&mut original, &ViewOptions::default()).unwrap();
+            let view_b = lantern::cli::scene_view(&mut back, &ViewOptions::default()).unwrap();
+            let (ga, gb) = (gpu.render(&view_a, 96, 54).unwrap(), gpu.render(&view_b, 96, 54).unwrap());
+            let (steps, _) = max_interior_steps(&ga, &gb);
+            assert!(steps <= 1, "{name}: GPU renders {steps} steps apart inside surfaces");
+        }
+        // What is drawn and what lights it are the same.
+        let count = |scene: &mut Scene| {
+            let world = &mut scene.world;
+            let lights: Vec<Light> = world.query::<&Light>().iter(world).copied().collect();
+            let meshes = world.query::<&lantern::scene::MeshComponent>().iter(world).count();
+            (lights, meshes)
+        };
+        let ((mut la, ma), (mut lb, mb)) = (count(&mut original), count(&mut back));
+        let key = |l: &Light| format!("{l:?}");
+        la.sort_by_key(key);
+        lb.sort_by_key(key);
+        assert_eq!(la, lb, "{name}: every light exactly as it was");
+        assert_eq!(ma, mb, "{name}: every mesh");
+    }
+}
+
+fn light_scene() -> Scene {
+    let mut scene = default_scene();
+    let world = &mut scene.world;
+    let mut spawn = |id: u64, name: &str, light: Light, at: DVec3| {
+        world.spawn((
+            lantern::scene::EntityId(id),
+            lantern::scene::Name(name.into()),
+            Transform::from_translation(at),
+            lantern::scene::GlobalTransform::default(),
+            light,
+        ));
+    };
+    let base = Light {
+        kind: LightKind::Point,
+        color: DVec3::new(0.5, 1.0, 0.25),
+        intensity: 4.0,
+        attenuation: Attenuation { constant: 0.0, linear: 0.0, quadratic: 0.5 },
+        shadows: false,
+        muted: false,
+    };
+    spawn(900, "Quadratic", base, DVec3::new(0.0, 3.0, 0.0));
+    spawn(
+        901,
+        "Wide spot",
+        Light {
+            kind: LightKind::Spot { cutoff_deg: 120.0, exponent: 4.0 },
+            attenuation: Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.0 },
+            ..base
+        },
+        DVec3::new(1.0, 3.0, 0.0),
+    );
+    spawn(902, "Muted", Light { muted: true, ..base }, DVec3::new(-1.0, 3.0, 0.0));
+    scene.world.flush();
+    scene
+}
+
+/// The standard values as `docs/export.md` gives them, read back by the `gltf` crate.
+#[test]
+fn exported_lights_follow_the_documented_mapping() {
+    let mut scene = light_scene();
+    let out = export(&mut scene, "lights", Container::Glb, DVec3::ZERO).unwrap();
+    let gltf = gltf::Gltf::from_slice(&out.main).unwrap();
+    let lights: Vec<_> = gltf.document.lights().unwrap().collect();
+    let named = |name: &str| lights.iter().find(|l| l.name() == Some(name)).unwrap();
+    let quadratic = named("Quadratic");
+    // c_l = (2, 4, 1): colour normalised by its peak 4, intensity pi * 4 / k_q.
+    assert_eq!(quadratic.color(), [0.5, 1.0, 0.25]);
+    assert!((f64::from(quadratic.intensity()) - PI * 4.0 / 0.5).abs() < 1e-4);
+    let spot = named("Wide spot");
+    match spot.kind() {
+        gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+            assert!((f64::from(outer_cone_angle) - PI / 2.0).abs() < 1e-6, "a cutoff past 90 degrees is written as 90");
+            assert!(inner_cone_angle < outer_cone_angle && inner_cone_angle >= 0.0);
+        }
+        _ => panic!("Wide spot is not written as a spot"),
+    }
+    assert_eq!(named("Muted").intensity(), 0.0);
+    let notes = out.summary.approximations.join("\n");
+    for expected in [
+        "light Wide spot: cutoff 120 degrees is past the format's 90",
+        "light Wide spot: falloff",
+        "light Muted: muted",
+    ] {
+        assert!(notes.contains(expected), "{expected:?} in:\n{notes}");
+    }
+    assert!(!notes.contains("light Quadratic: falloff"), "a purely quadratic falloff is exact:\n{notes}");
+}
+
+/// A light whose standard values another tool changed is derived from them, with a warning;
+/// untouched ones come back exactly.
+#[test]
+fn a_changed_standard_value_is_derived_from_and_said() {
+    let dir = crate::common::Scratch::new("export-changed");
+    let mut scene = light_scene();
+    let out = export(&mut scene, "changed", Container::Gltf { embed: true }, DVec3::ZERO).unwrap();
+    let mut json: serde_json::Value = serde_json::from_slice(&out.main).unwrap();
+    let lights = json["extensions"]["KHR_lights_punctual"]["lights"].as_array_mut().unwrap();
+    let quadratic = lights.iter_mut().find(|l| l["name"] == "Quadratic").unwrap();
+    quadratic["intensity"] = serde_json::json!(3.0);
+    let path = dir.join("changed.gltf");
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    let mut back = lantern::cli::load_scene(Some(&path)).unwrap();
+    let warnings = back.warnings().join("\n");
+    assert!(warnings.contains("light \"Quadratic\": its standard values changed since Lantern wrote it"), "{warnings}");
+    let world = &mut back.world;
+    let lights: Vec<(String, Light)> =
+        world.query::<(&lantern::scene::Name, &Light)>().iter(world).map(|(n, l)| (n.0.clone(), *l)).collect();
+    let get = |name: &str| lights.iter().find(|(n, _)| n == name).unwrap().1;
+    assert_eq!(get("Quadratic").radiance(), DVec3::new(1.5, 3.0, 0.75), "derived: colour x the new intensity");
+    assert_eq!(get("Muted").attenuation.quadratic, 0.5, "untouched: exact");
+    assert!(get("Muted").muted);
+}
+
+#[test]
+fn the_command_writes_glb_and_gltf_and_refuses_to_replace_what_it_reads() {
+    let dir = crate::common::Scratch::new("export-cli");
+    let scene = dir.join("scene.lantern.ron");
+    std::fs::write(&scene, lantern::DEFAULT_SCENE_RON).unwrap();
+    let run = |args: &[&str]| lantern().args(args).output().unwrap();
+    let text = |o: &std::process::Output| {
+        format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    };
+
+    let glb = dir.join("out.glb");
+    let first = run(&["export", scene.to_str().unwrap(), "-o", glb.to_str().unwrap()]);
+    assert!(first.status.success(), "{}", text(&first));
+    assert!(text(&first).contains("3 lights"), "{}", text(&first));
+    assert_eq!(&std::fs::read(&glb).unwrap()[..4], b"glTF");
+    let again = run(&["export", scene.to_str().unwrap(), "-o", glb.to_str().unwrap()]);
+    assert!(!again.status.success() && text(&again).contains("already exists; pass --force"), "{}", text(&again));
+    let forced = run(&["export", scene.to_str().unwrap(), "-o", glb.to_str().unwrap(), "--force"]);
+    assert!(forced.status.success(), "{}", text(&forced));
+
+    // The scene itself, under its own name, through a symbolic link and through a hard link.
+    let before = std::fs::read(&scene).unwrap();
+    let as_gltf = dir.join("scene.gltf");
+    std::os::unix::fs::symlink(&scene, &as_gltf).unwrap();
+    let hard = dir.join("hard.gltf");
+    std::fs::hard_link(&scene, &hard).unwrap();
+    for target in [&as_gltf, &hard] {
+        let refused = run(&["export", scene.to_str().unwrap(), "-o", target.to_str().unwrap(), "--force"]);
+        assert!(!refused.status.success(), "{}", text(&refused));
+        assert!(text(&refused).contains("is a file this export reads"), "{}", text(&refused));
+    }
+    assert_eq!(std::fs::read(&scene).unwrap(), before, "the scene is untouched");
+
+    // A .gltf with its buffer beside it, and one with everything inside.
+    let gltf = dir.join("my scene.gltf");
+    let beside = run(&["export", scene.to_str().unwrap(), "-o", gltf.to_str().unwrap()]);
+    assert!(beside.status.success(), "{}", text(&beside));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&gltf).unwrap()).unwrap();
+    assert_eq!(json["buffers"][0]["uri"], "my%20scene.bin");
+    assert!(dir.join("my scene.bin").is_file());
+    let embedded = dir.join("embedded.gltf");
+    let inside = run(&["export", scene.to_str().unwrap(), "-o", embedded.to_str().unwrap(), "--embed"]);
+    assert!(inside.status.success(), "{}", text(&inside));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&embedded).unwrap()).unwrap();
+    assert!(json["buffers"][0]["uri"].as_str().unwrap().starts_with("data:application/octet-stream;base64,"));
+    assert!(!dir.join("embedded.bin").exists());
+
+    let wrong = run(&["export", scene.to_str().unwrap(), "-o", dir.join("x.obj").to_str().unwrap()]);
+    assert!(!wrong.status.success() && text(&wrong).contains("must end in .glb or .gltf"), "{}", text(&wrong));
+    let folder = run(&["export", scene.to_str().unwrap(), "-o", dir.join("nowhere/x.glb").to_str().unwrap()]);
+    assert!(!folder.status.success() && text(&folder).contains("does not exist"), "{}", text(&folder));
+}
+
+#[test]
+fn missing_models_are_listed_and_fail_unless_allowed() {
+    let dir = crate::common::Scratch::new("export-missing");
+    let scene = dir.join("missing.lantern.ron");
+    let text = lantern::DEFAULT_SCENE_RON.replacen(
+        "entities: [",
+        "entities: [\n        (id: 500, name: \"Gone\", model: Some((path: \"gone.glb\", first_id: 501))),",
+        1,
+    );
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("missing.glb");
+    let failed = lantern().args(["export", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    let said = String::from_utf8_lossy(&failed.stderr).to_string();
+    assert!(!failed.status.success(), "{said}");
+    assert!(said.contains("left out, their models are missing: Gone"), "{said}");
+    assert!(out.is_file(), "what is there is written");
+    let allowed = lantern()
+        .args(["export", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--force", "--allow-missing"])
+        .output()
+        .unwrap();
+    assert!(allowed.status.success(), "{}", String::from_utf8_lossy(&allowed.stderr));
+}
+
+/// Where the checkers are: `tools/gltf-check` after `npm ci` (`.ci/run` installs them).
+fn checker() -> Option<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tools/gltf-check");
+    if dir.join("node_modules/gltf-validator").is_dir() && Command::new("node").arg("--version").output().is_ok() {
+        return Some(dir.join("check.mjs"));
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "under CI the glTF checkers must be installed (npm ci in tools/gltf-check)"
+    );
+    eprintln!("\n!!! SKIPPING the glTF-Validator and glTF Transform checks: run `npm ci` in tools/gltf-check.\n");
+    None
+}
+
+/// The Khronos validator finds no error in any fixture (warnings only of the kinds
+/// `docs/export.md` lists), and glTF Transform reads the values Lantern meant to write.
+#[test]
+fn readers_that_are_not_lantern_accept_every_fixture() {
+    let Some(check) = checker() else { return };
+    let dir = crate::common::Scratch::new("export-readers");
+    let documented = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/export.md")).unwrap();
+    let mut fixtures: Vec<(String, Scene)> = vec![
+        ("default".into(), default_scene()),
+        ("lights".into(), light_scene()),
+        ("closed-form-spot".into(), scene_file("assets/scenes/closed-form/spot-cone.lantern.ron")),
+        ("flight-helmet".into(), scene_file("assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf")),
+    ];
+    for (name, scene) in &mut fixtures {
+        for container in [Container::Glb, Container::Gltf { embed: false }] {
+            let out = export(scene, name, container, DVec3::ZERO).unwrap();
+            let file = dir.join(format!("{name}.{}", if container == Container::Glb { "glb" } else { "gltf" }));
+            std::fs::write(&file, &out.main).unwrap();
+            for (beside, bytes) in &out.beside {
+                std::fs::write(dir.join(beside), bytes).unwrap();
+            }
+            let run = Command::new("node").arg(&check).arg(&file).output().unwrap();
+            assert!(run.status.success(), "{name}: {}", String::from_utf8_lossy(&run.stderr));
+            let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+            let validator = &report["validator"];
+            assert_eq!(validator["errors"], 0, "{name}: {}", validator["error_messages"]);
+            for code in validator["warnings"].as_array().unwrap().iter().chain(validator["infos"].as_array().unwrap()) {
+                let code = code.as_str().unwrap();
+                assert!(documented.contains(&format!("`{code}`")), "{name}: {code} is not explained in docs/export.md");
+            }
+            // glTF Transform reads what was meant: every node, mesh, camera and light.
+            let gltf = gltf::Gltf::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+            assert_eq!(report["nodes"].as_array().unwrap().len(), out.summary.nodes, "{name}");
+            assert_eq!(report["meshes"].as_array().unwrap().len(), out.summary.meshes, "{name}");
+            assert_eq!(report["cameras"].as_array().unwrap().len(), out.summary.cameras, "{name}");
+            let lights = report["lights"].as_array().unwrap();
+            assert_eq!(lights.len(), out.summary.lights, "{name}");
+            if let Some(ours) = gltf.document.lights() {
+                for light in ours {
+                    let theirs = lights.iter().find(|l| l["name"] == light.name().unwrap_or("")).unwrap();
+                    let kind = match light.kind() {
+                        gltf::khr_lights_punctual::Kind::Directional => "directional",
+                        gltf::khr_lights_punctual::Kind::Point => "point",
+                        gltf::khr_lights_punctual::Kind::Spot { .. } => "spot",
+                    };
+                    assert_eq!(theirs["type"], kind, "{name}");
+                    assert_eq!(theirs["intensity"].as_f64().unwrap() as f32, light.intensity(), "{name}");
+                    let color: Vec<f32> =
+                        theirs["color"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap() as f32).collect();
+                    assert_eq!(color, light.color(), "{name}");
+                }
+            }
+            let triangles: u64 = report["meshes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .flat_map(|m| m["indices"].as_array().unwrap().iter().map(|i| i.as_u64().unwrap() / 3))
+                .sum();
+            assert!(triangles > 0, "{name}");
+        }
+    }
+}
