@@ -171,6 +171,9 @@ pub fn export(scene: &mut Scene, stem: &str, container: Container, origin: DVec3
         }
     }
     writer.summary.nodes = nodes.len();
+    if let Some(note) = precision_note(&order, &entities, origin, span_bounds) {
+        writer.summary.approximations.push(note);
+    }
     let settings = serde_json::to_value(scene.settings()).ok();
     let asset = AssetExtras { format: lantern_extras::FORMAT, active_camera, origin: origin.to_array(), settings };
     writer.finish(&nodes, &roots, &asset)
@@ -261,6 +264,28 @@ fn lit_bounds(
         }
     }
     bounds
+}
+
+/// Where the top-level nodes are so far from the file's origin that f32 keeps their positions
+/// coarser than a millionth of the scene's size: by how much, and what to do.
+fn precision_note(
+    order: &[(usize, Option<usize>)],
+    entities: &[EntityData],
+    origin: DVec3,
+    bounds: Option<(DVec3, DVec3)>,
+) -> Option<String> {
+    let farthest = order
+        .iter()
+        .filter(|(_, parent)| parent.is_none())
+        .map(|&(i, _)| (entities[i].transform.translation - origin).abs().max_element())
+        .fold(0.0, f64::max);
+    let spacing = farthest * f64::from(f32::EPSILON);
+    let size = bounds.map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-9));
+    (spacing > size * 1e-6).then(|| {
+        format!(
+            "positions up to {farthest:.4e} from the file's origin: f32 keeps them to {spacing:.3e} units in a scene              {size:.3e} across (--origin scene keeps them exact)"
+        )
+    })
 }
 
 /// From a light at `at` to the nearest and the farthest point of the box.

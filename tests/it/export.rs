@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::DVec3;
+use lantern::assets::mesh::MeshKey;
 use lantern::elements::{Attenuation, Light, LightKind, Transform};
 use lantern::export::gltf::{Container, export};
 use lantern::scene::view::ViewOptions;
@@ -84,6 +85,7 @@ fn lantern_reads_its_own_exports_back_exactly() {
         cases.push((name, lantern::cli::load_scene(Some(file)).unwrap()));
     }
     assert!(cases.len() > 3, "the closed-form scenes are there: {}", cases.len());
+    cases.push(("every-light-instancing-hierarchy".into(), fixture_scene()));
     let mut gpu = crate::common::gpu();
     for (name, mut original) in cases {
         let path = write_glb(&mut original, &dir, &name);
@@ -148,6 +150,92 @@ fn light_scene() -> Scene {
         DVec3::new(1.0, 3.0, 0.0),
     );
     spawn(902, "Muted", Light { muted: true, ..base }, DVec3::new(-1.0, 3.0, 0.0));
+    scene.world.flush();
+    scene
+}
+
+/// Every light type with each kind of attenuation, a mesh shared by 40 entities in three
+/// materials, and a chain of 12 nested entities each turned and scaled.
+fn fixture_scene() -> Scene {
+    use bevy_ecs::prelude::ChildOf;
+    use lantern::scene::mesh_ref::{MeshRef, Shading, Shape};
+    use lantern::scene::{EntityId, GlobalTransform, MeshComponent, Name, PhongMaterial};
+    let mut scene = light_scene();
+    let world = &mut scene.world;
+    let attenuations = [
+        Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.0 },
+        Attenuation { constant: 0.0, linear: 0.7, quadratic: 0.0 },
+        Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.05 },
+        Attenuation { constant: 0.0, linear: 0.0, quadratic: 0.25 },
+    ];
+    let mut id = 1000;
+    for (a, attenuation) in attenuations.into_iter().enumerate() {
+        for (k, kind) in [
+            LightKind::Point,
+            LightKind::Spot { cutoff_deg: 25.0, exponent: 0.0 },
+            LightKind::Spot { cutoff_deg: 60.0, exponent: 12.0 },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            id += 1;
+            let light = Light {
+                kind,
+                color: DVec3::new(0.3, 0.2, 0.1),
+                intensity: 1.5,
+                attenuation,
+                shadows: k == 1,
+                muted: false,
+            };
+            let at = DVec3::new(a as f64 * 1.5 - 2.0, 2.0 + k as f64 * 0.5, 2.0);
+            let rotation = glam::DQuat::from_rotation_x(-1.2);
+            world.spawn((
+                EntityId(id),
+                Name(format!("Light {a}-{k}")),
+                Transform { translation: at, rotation, scale: DVec3::ONE },
+                GlobalTransform::default(),
+                light,
+            ));
+        }
+    }
+    let cube = MeshKey::Ref(MeshRef::Primitive { shape: Shape::Cube, shading: Shading::Flat });
+    for i in 0..40 {
+        id += 1;
+        let material =
+            PhongMaterial { diffuse: DVec3::new(0.2 + 0.3 * f64::from(i % 3), 0.5, 0.4), ..PhongMaterial::default() };
+        world.spawn((
+            EntityId(id),
+            Name(format!("Crate {i}")),
+            Transform {
+                translation: DVec3::new(f64::from(i % 8) * 0.7 - 2.5, 0.15, f64::from(i / 8) * 0.7 - 3.0),
+                rotation: glam::DQuat::from_rotation_y(f64::from(i) * 0.3),
+                scale: DVec3::splat(0.3),
+            },
+            GlobalTransform::default(),
+            MeshComponent(cube.clone()),
+            material,
+        ));
+    }
+    let mut parent = None;
+    for depth in 0..12 {
+        id += 1;
+        let mut entity = world.spawn((
+            EntityId(id),
+            Name(format!("Link {depth}")),
+            Transform {
+                translation: DVec3::new(0.3, 0.2, 0.0),
+                rotation: glam::DQuat::from_rotation_z(0.25),
+                scale: DVec3::splat(0.9),
+            },
+            GlobalTransform::default(),
+            MeshComponent(cube.clone()),
+            PhongMaterial::default(),
+        ));
+        if let Some(parent) = parent {
+            entity.insert(ChildOf(parent));
+        }
+        parent = Some(entity.id());
+    }
     scene.world.flush();
     scene
 }
@@ -309,6 +397,7 @@ fn readers_that_are_not_lantern_accept_every_fixture() {
     let mut fixtures: Vec<(String, Scene)> = vec![
         ("default".into(), default_scene()),
         ("lights".into(), light_scene()),
+        ("every-light-instancing-hierarchy".into(), fixture_scene()),
         ("closed-form-spot".into(), scene_file("assets/scenes/closed-form/spot-cone.lantern.ron")),
         ("flight-helmet".into(), scene_file("assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf")),
     ];
@@ -351,6 +440,9 @@ fn readers_that_are_not_lantern_accept_every_fixture() {
                     assert_eq!(color, light.color(), "{name}");
                 }
             }
+            if container == Container::Glb && out.summary.textures == 0 {
+                three_reads(&check.with_file_name("three.mjs"), &file, &gltf, name);
+            }
             let triangles: u64 = report["meshes"]
                 .as_array()
                 .unwrap()
@@ -360,4 +452,75 @@ fn readers_that_are_not_lantern_accept_every_fixture() {
             assert!(triangles > 0, "{name}");
         }
     }
+}
+
+/// three.js's `GLTFLoader` in Node: the lights arrive with their colour, intensity, decay 2 and
+/// angles (three's penumbra is `1 - inner / outer`), the meshes with their vertex counts, and
+/// every node's `extras.lantern` in its `userData`.
+fn three_reads(script: &Path, file: &Path, gltf: &gltf::Gltf, name: &str) {
+    let run = Command::new("node").arg(script).arg(file).output().unwrap();
+    assert!(run.status.success(), "{name}: three.js: {}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let lights = report["lights"].as_array().unwrap();
+    let ours: Vec<_> = gltf.document.lights().map(Iterator::collect).unwrap_or_default();
+    assert_eq!(lights.len(), ours.len(), "{name}");
+    // three.js names objects as `PropertyBinding.sanitizeNodeName` makes them.
+    let sanitized = |n: &str| -> String {
+        n.chars().filter(|c| !"[].:/".contains(*c)).map(|c| if c.is_whitespace() { '_' } else { c }).collect()
+    };
+    for light in &ours {
+        let wanted = sanitized(light.name().unwrap_or(""));
+        let theirs = lights.iter().find(|l| l["name"] == wanted.as_str()).unwrap_or_else(|| panic!("{name}: {wanted}"));
+        assert_eq!(theirs["intensity"].as_f64().unwrap() as f32, light.intensity(), "{name}");
+        let color: Vec<f32> = theirs["color"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap() as f32).collect();
+        assert_eq!(color, light.color(), "{name}");
+        match light.kind() {
+            gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                assert_eq!(theirs["type"], "SpotLight");
+                assert_eq!(theirs["decay"], 2, "{name}: inverse square");
+                assert_eq!(theirs["angle"].as_f64().unwrap() as f32, outer_cone_angle, "{name}");
+                let penumbra = theirs["penumbra"].as_f64().unwrap();
+                let expected = 1.0 - f64::from(inner_cone_angle) / f64::from(outer_cone_angle);
+                assert!((penumbra - expected).abs() < 1e-6, "{name}: penumbra {penumbra} for {expected}");
+            }
+            gltf::khr_lights_punctual::Kind::Point => {
+                assert_eq!(theirs["type"], "PointLight");
+                assert_eq!(theirs["decay"], 2, "{name}: inverse square");
+            }
+            gltf::khr_lights_punctual::Kind::Directional => assert_eq!(theirs["type"], "DirectionalLight"),
+        }
+    }
+    let vertices: Vec<u64> =
+        report["meshes"].as_array().unwrap().iter().map(|m| m["vertices"].as_u64().unwrap()).collect();
+    let drawn = gltf.document.nodes().filter(|n| n.mesh().is_some()).count();
+    assert_eq!(vertices.len(), drawn, "{name}: a three.js mesh per drawn node");
+    assert!(vertices.iter().all(|v| *v > 0), "{name}");
+    assert_eq!(report["nodes_with_lantern"].as_u64().unwrap() as usize, gltf.document.nodes().count(), "{name}");
+}
+
+/// A scene 1e7 from the world's origin keeps its precision when exported relative to it, and
+/// Lantern puts it back where it was; exported as it is, the export says how much f32 loses.
+#[test]
+fn far_from_the_origin_the_file_is_relative_to_an_origin() {
+    let dir = crate::common::Scratch::new("export-far");
+    let far = DVec3::new(1e7, 0.0, -1e7);
+    let mut scene = default_scene();
+    {
+        let world = &mut scene.world;
+        let mut roots = world.query_filtered::<&mut Transform, bevy_ecs::query::Without<bevy_ecs::prelude::ChildOf>>();
+        for mut transform in roots.iter_mut(world) {
+            transform.translation += far;
+        }
+    }
+    let near = export(&mut scene, "far", Container::Glb, far).unwrap();
+    assert!(!near.summary.approximations.iter().any(|a| a.contains("f32")), "{:?}", near.summary.approximations);
+    let path = dir.join("far.glb");
+    std::fs::write(&path, &near.main).unwrap();
+    let mut back = lantern::cli::load_scene(Some(&path)).unwrap();
+    let (a, b) = (reference(&mut scene, 96, 54), reference(&mut back, 96, 54));
+    let (steps, _) = max_interior_steps(&a, &b);
+    assert!(steps <= 1, "{steps} steps apart: the scene came back where it was");
+    let as_is = export(&mut scene, "far", Container::Glb, DVec3::ZERO).unwrap();
+    let notes = as_is.summary.approximations.join("\n");
+    assert!(notes.contains("f32 keeps"), "{notes}");
 }
