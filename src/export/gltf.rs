@@ -283,7 +283,7 @@ fn precision_note(
     let size = bounds.map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-9));
     (spacing > size * 1e-6).then(|| {
         format!(
-            "positions up to {farthest:.4e} from the file's origin: f32 keeps them to {spacing:.3e} units in a scene              {size:.3e} across (--origin scene keeps them exact)"
+            "positions up to {farthest:.4e} from the file's origin: f32 keeps them to {spacing:.3e} units in a scene {size:.3e} across (--origin scene keeps them exact)"
         )
     })
 }

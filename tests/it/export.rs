@@ -522,5 +522,6 @@ fn far_from_the_origin_the_file_is_relative_to_an_origin() {
     assert!(steps <= 1, "{steps} steps apart: the scene came back where it was");
     let as_is = export(&mut scene, "far", Container::Glb, DVec3::ZERO).unwrap();
     let notes = as_is.summary.approximations.join("\n");
+    println!("{notes}");
     assert!(notes.contains("f32 keeps"), "{notes}");
 }
