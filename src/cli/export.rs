@@ -10,6 +10,36 @@ use crate::export::files::{check_target, inputs, missing_models};
 use crate::export::gltf::{Container, export};
 use crate::scene::Scene;
 
+/// The fidelity report through the active camera, light meshes hidden (the file has none), and
+/// its heatmaps written into `heatmaps`.
+fn fidelity_report(
+    scene: &mut Scene,
+    (width, height): (u32, u32),
+    heatmaps: Option<&Path>,
+) -> anyhow::Result<crate::export::report::FidelityReport> {
+    let options = crate::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
+    let view = super::scene_view(scene, &options)?;
+    let report = crate::export::report::fidelity(scene, &view, width, height);
+    if let Some(dir) = heatmaps {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot make the folder", dir.display()))?;
+        let mut pictures = vec![("all-lights".to_owned(), &report.all_steps)];
+        for (light, steps) in report.lights.iter().zip(&report.light_steps) {
+            let name: String =
+                light.name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+            pictures.push((format!("light-{name}"), steps));
+        }
+        for (name, steps) in pictures {
+            let path = dir.join(format!("{name}.png"));
+            let mut png = Vec::new();
+            crate::export::report::heatmap(steps, width, height)
+                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+            crate::atomic_write::write_atomic(&path, &png)
+                .with_context(|| format!("{}: cannot write it", path.display()))?;
+        }
+    }
+    Ok(report)
+}
+
 /// Where the file's coordinates start (`--origin`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Origin {
@@ -53,6 +83,8 @@ pub struct ExportArgs<'a> {
     pub force: bool,
     pub allow_missing: bool,
     pub origin: Origin,
+    /// The fidelity report's image size and heatmap folder, when asked for.
+    pub report: Option<((u32, u32), Option<&'a Path>)>,
     pub json: bool,
 }
 
@@ -93,12 +125,17 @@ pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
             .with_context(|| format!("{}: cannot write it", path.display()))?;
     }
     let summary = &exported.summary;
+    let fidelity = match args.report {
+        Some(((width, height), heatmaps)) => Some(fidelity_report(&mut scene, (width, height), heatmaps)?),
+        None => None,
+    };
     if args.json {
         let report = serde_json::json!({
             "output": output.display().to_string(),
             "files": files.iter().map(|(p, b)| serde_json::json!({ "path": p.display().to_string(), "bytes": b.len() })).collect::<Vec<_>>(),
             "summary": summary,
             "missing": missing,
+            "fidelity": fidelity,
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -123,6 +160,18 @@ pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
         }
         for note in &summary.approximations {
             println!("approximated: {note}");
+        }
+        if let Some(report) = &fidelity {
+            println!(
+                "a reader of the standard values alone against Lantern (f64 reference, {}x{}, 8-bit steps):",
+                report.width, report.height
+            );
+            for light in report.lights.iter().chain([&report.all]) {
+                println!(
+                    "  {}: max {}, mean {:.3}, {} pixels over 1",
+                    light.name, light.max_steps, light.mean_steps, light.pixels_over_one_step
+                );
+            }
         }
     }
     if !missing.is_empty() {

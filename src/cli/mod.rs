@@ -183,6 +183,18 @@ pub enum Command {
         /// `camera` (the active camera) or X,Y,Z; recorded in the file, restored on import.
         #[arg(long, default_value = "world", value_parser = export::parse_origin)]
         origin: export::Origin,
+        /// Say how far a reader of the standard values alone (inverse-square falloff, the
+        /// format's cone edge, no ambient) will be from Lantern's picture, per light, by the f64
+        /// reference through the active camera.
+        #[arg(long)]
+        report: bool,
+        /// Write the report's heatmaps here (PNG, one for all lights and one per light); implies
+        /// --report.
+        #[arg(long, value_name = "DIR")]
+        heatmap: Option<PathBuf>,
+        /// The report's image size as `WIDTHxHEIGHT`.
+        #[arg(long, default_value = "320x180", value_parser = parse_size)]
+        report_size: (u32, u32),
         /// Print JSON for scripts.
         #[arg(long)]
         json: bool,
@@ -407,7 +419,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             heatmap.as_deref(),
         ),
         Some(Command::Import { model, output, force }) => import_command(&model, output.as_deref(), force),
-        Some(Command::Export { scene, output, embed, force, allow_missing, origin, json }) => {
+        Some(Command::Export {
+            scene,
+            output,
+            embed,
+            force,
+            allow_missing,
+            origin,
+            report,
+            heatmap,
+            report_size,
+            json,
+        }) => {
             let loaded = load_scene_with(scene.as_deref(), import)?;
             let args = export::ExportArgs {
                 scene_path: scene.as_deref(),
@@ -416,6 +439,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 force,
                 allow_missing,
                 origin,
+                report: (report || heatmap.is_some()).then_some((report_size, heatmap.as_deref())),
                 json,
             };
             export::run(loaded, &args)

@@ -182,6 +182,16 @@ impl EditorApp {
         if let Some(ms) = state.settings.frame_budget_ms.filter(|ms| ms.is_finite() && *ms >= 0.0) {
             state.viewport.frame_budget_ms = ms;
         }
+        if let Some((on, distance, angle_deg)) = state.settings.snap {
+            // Within the toolbar's ranges, or left at the defaults.
+            state.viewport.snapping = on;
+            if (0.001..=1000.0).contains(&distance) {
+                state.viewport.snap_distance = distance;
+            }
+            if (0.1..=180.0).contains(&angle_deg) {
+                state.viewport.snap_angle_deg = angle_deg;
+            }
+        }
         state.document_opened();
         Self { dock, state, gpu: None }
     }

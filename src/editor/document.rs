@@ -514,12 +514,14 @@ impl Document {
         next
     }
 
-    /// A name not used yet: `base`, else `base 2`, `base 3`...
+    /// A name not used yet: `base`, else the next by [`numbered`] ("Cube 2" taken gives
+    /// "Cube 3", not "Cube 2 2").
     pub fn unique_name(&mut self, base: &str) -> String {
-        // Only names starting with `base` can be taken by it or its numbered forms.
+        let (stem, _) = name_stem(base);
+        // Only names starting with the stem can be taken by it or its numbered forms.
         let world = &mut self.scene.world;
         let names: HashSet<String> =
-            world.query::<&Name>().iter(world).filter(|n| n.0.starts_with(base)).map(|n| n.0.clone()).collect();
+            world.query::<&Name>().iter(world).filter(|n| n.0.starts_with(stem)).map(|n| n.0.clone()).collect();
         if !names.contains(base) {
             return base.to_owned();
         }
@@ -1102,15 +1104,30 @@ fn rebase_file(file: &mut SceneFile, rebase: &dyn Fn(&mut String)) {
     }
 }
 
-/// `base 2`, `base 3`... the first that `used` says is free.
+/// `base` without the number at its end, and that number ("Cube 2" -> ("Cube", Some(2))).
+fn name_stem(base: &str) -> (&str, Option<u64>) {
+    match base.rsplit_once(' ') {
+        Some((stem, number))
+            if !stem.is_empty() && !number.is_empty() && number.bytes().all(|b| b.is_ascii_digit()) =>
+        {
+            (stem, number.parse::<u64>().ok())
+        }
+        _ => (base, None),
+    }
+}
+
+/// The next free name after `base`, as Godot numbers copies: a name ending in a number counts on
+/// from it ("Cube 2" -> "Cube 3", "Room 101" -> "Room 102"), another gets `base 2`, `base 3`...;
+/// the first that `used` says is free.
 fn numbered(base: &str, used: impl Fn(&str) -> bool) -> String {
-    let mut i = 2u64;
+    let (stem, number) = name_stem(base);
+    let mut i = number.map_or(2, |n| n.saturating_add(1));
     loop {
-        let name = format!("{base} {i}");
+        let name = format!("{stem} {i}");
         if !used(&name) {
             return name;
         }
-        i += 1;
+        i = i.saturating_add(1);
     }
 }
 
@@ -1218,5 +1235,22 @@ fn shadow_settings_label(shadows: &crate::scene::ShadowSettings) -> String {
         crate::scene::ShadowTechnique::Maps => {
             format!("Use shadow maps of {} texels, PCF {}x{}", shadows.map_size, shadows.pcf, shadows.pcf)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::numbered;
+
+    #[test]
+    fn a_copy_of_a_numbered_name_counts_on_from_its_stem() {
+        let taken = ["Cube", "Cube 2", "Lamp 2", "Room 101"];
+        let used = |n: &str| taken.contains(&n);
+        assert_eq!(numbered("Cube", used), "Cube 3");
+        assert_eq!(numbered("Cube 2", used), "Cube 3", "not \"Cube 2 2\"");
+        assert_eq!(numbered("Lamp 2", used), "Lamp 3");
+        assert_eq!(numbered("Room 101", used), "Room 102");
+        assert_eq!(numbered("Take 1", used), "Take 2");
+        assert_eq!(numbered("Top 10 ", used), "Top 10  2", "no number at the very end");
     }
 }

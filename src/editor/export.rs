@@ -54,7 +54,22 @@ impl EditorState {
                 return;
             }
         }
+        // How far a reader of the standard values is from what the viewport shows, by the
+        // reference at a small size (a fraction of a second on the default scene).
+        let options = crate::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
+        let camera = self.camera.view();
+        let fidelity = crate::scene::view::SceneView::extract_through(&mut self.doc.scene, &options, camera)
+            .ok()
+            .map(|view| crate::export::report::fidelity(&mut self.doc.scene, &view, 160, 90));
         let summary = &exported.summary;
+        if let Some(report) = &fidelity {
+            for light in &report.lights {
+                self.info(format!(
+                    "export: a reader of the standard values, {} alone: max {} steps, mean {:.2}",
+                    light.name, light.max_steps, light.mean_steps
+                ));
+            }
+        }
         for note in &summary.approximations {
             self.info(format!("export: {note}"));
         }
@@ -64,8 +79,14 @@ impl EditorState {
         if !missing.is_empty() {
             self.warn(format!("export: left out, their models are missing: {}", missing.join(", ")));
         }
+        let reader = fidelity.map_or_else(String::new, |r| {
+            format!(
+                "; a glTF reader's picture: max {} steps, mean {:.2} from this view",
+                r.all.max_steps, r.all.mean_steps
+            )
+        });
         self.notify(format!(
-            "exported {} ({} nodes, {} lights, {} meshes; {} approximations listed in the Log)",
+            "exported {} ({} nodes, {} lights, {} meshes{reader}; {} approximations in the Log)",
             path.display(),
             summary.nodes,
             summary.lights,

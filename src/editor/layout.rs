@@ -110,6 +110,9 @@ pub struct EditorSettings {
     pub frame_budget_ms: Option<f64>,
     /// Axis views switch to orthographic (Blender's auto perspective).
     pub axis_views_orthographic: bool,
+    /// The toolbar's Snap, grid step (world units) and rotation step (degrees).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub snap: Option<(bool, f64, f64)>,
 }
 
 impl EditorSettings {

@@ -929,13 +929,20 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
     ui.selectable_value(&mut v.gizmo_local, false, "World").on_hover_text("Gizmo axes along the world's");
     ui.selectable_value(&mut v.gizmo_local, true, "Local").on_hover_text("Gizmo axes along the entity's own");
     ui.separator();
+    let snap_before = (v.snapping, v.snap_distance, v.snap_angle_deg);
     ui.checkbox(&mut v.snapping, "Snap").on_hover_text("Snap moves to the grid and rotations to steps (or hold Ctrl)");
     ui.add(egui::DragValue::new(&mut v.snap_distance).range(0.001..=1000.0).speed(0.01).suffix(" u").max_decimals(3))
         .on_hover_text("Grid step for moves, in world units: positions snap to multiples of it");
     ui.add(egui::DragValue::new(&mut v.snap_angle_deg).range(0.1..=180.0).speed(0.5).suffix("°").max_decimals(2))
         .on_hover_text("Rotation step, in degrees");
+    let snap = (v.snapping, v.snap_distance, v.snap_angle_deg);
+    if snap != snap_before {
+        // Remembered for the next start, as the keymap and the layout are.
+        state.settings.snap = Some(snap);
+        state.save_settings();
+    }
     ui.separator();
-    ui.toggle_value(&mut v.probe_tool, "Probe")
+    ui.toggle_value(&mut state.viewport.probe_tool, "Probe")
         .on_hover_text("Click a pixel to see why it has its colour: each light's terms (or Alt+click, or hold I)");
     ui.separator();
     let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };

@@ -289,7 +289,7 @@ fn precision_note(
 }
 
 /// From a light at `at` to the nearest and the farthest point of the box.
-fn distance_span(at: DVec3, lo: DVec3, hi: DVec3) -> DistanceSpan {
+pub(crate) fn distance_span(at: DVec3, lo: DVec3, hi: DVec3) -> DistanceSpan {
     let near = (at.clamp(lo, hi) - at).length();
     let far_corner = DVec3::new(
         if (at.x - lo.x).abs() > (at.x - hi.x).abs() { lo.x } else { hi.x },

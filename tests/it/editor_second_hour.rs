@@ -862,3 +862,24 @@ fn file_export_gltf_writes_the_scene_for_other_tools() {
     assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON, "the scene is untouched");
     assert!(!harness.state().state.doc.is_dirty(), "exporting is not an edit");
 }
+
+#[test]
+fn snap_and_its_steps_are_remembered_on_the_next_start() {
+    let Some(gpu) = render_state() else { return };
+    let dir = temp_dir("snap-remembered");
+    let config = dir.join("config");
+    let mut harness = editor(EditorApp::new(Document::default_scene(), config.clone()), &gpu);
+    harness.run();
+    assert!(!harness.state().state.viewport.snapping);
+    let snap = harness.query_by_label("Snap").unwrap().rect().center();
+    harness.event(egui::Event::PointerMoved(snap));
+    harness.run();
+    harness.event(button(snap, egui::PointerButton::Primary, true));
+    harness.event(button(snap, egui::PointerButton::Primary, false));
+    harness.run();
+    assert!(harness.state().state.viewport.snapping, "ticked");
+    drop(harness);
+    let next = EditorApp::new(Document::default_scene(), config);
+    assert!(next.state.viewport.snapping, "the next start has Snap on");
+    assert_eq!(next.state.viewport.snap_distance, 0.25);
+}

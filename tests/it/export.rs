@@ -525,3 +525,72 @@ fn far_from_the_origin_the_file_is_relative_to_an_origin() {
     println!("{notes}");
     assert!(notes.contains("f32 keeps"), "{notes}");
 }
+
+/// Where glTF can say it exactly (a directional light, a point light with purely quadratic
+/// falloff, no ambient term), a reader of the standard values draws Lantern's picture: 0 steps.
+/// Where it cannot, the report says how far and where, per light.
+#[test]
+fn the_fidelity_report_is_zero_where_the_format_is_exact() {
+    use lantern::scene::mesh_ref::Shape;
+    use lantern::scene::{PhongMaterial, Projection};
+    let mut builder = crate::common::Builder::new();
+    let material = PhongMaterial { ambient: DVec3::ZERO, ..PhongMaterial::default() };
+    builder.mesh(Shape::Plane, Transform { scale: DVec3::splat(8.0), ..Transform::default() }, material.clone());
+    builder.mesh(Shape::Sphere { segments: 48 }, Transform::from_translation(DVec3::new(0.0, 0.5, 0.0)), material);
+    builder.light(
+        LightKind::Point,
+        DVec3::new(1.0, 0.8, 0.6),
+        Attenuation { constant: 0.0, linear: 0.0, quadratic: 0.3 },
+        Transform::from_translation(DVec3::new(1.0, 2.0, 1.0)),
+    );
+    builder.light(
+        LightKind::Directional,
+        DVec3::splat(0.3),
+        Attenuation::NONE,
+        Transform { rotation: crate::common::facing(DVec3::new(-0.3, -1.0, -0.2)), ..Transform::default() },
+    );
+    builder.camera(
+        Projection::Perspective { fov_y_deg: 50.0, near: 0.1 },
+        Transform {
+            translation: DVec3::new(0.0, 2.5, 5.0),
+            rotation: crate::common::facing(DVec3::new(0.0, -0.4, -1.0)),
+            scale: DVec3::ONE,
+        },
+    );
+    let mut scene = builder.scene;
+    let options = ViewOptions { hide_light_meshes: true, ..ViewOptions::default() };
+    let view = lantern::cli::scene_view(&mut scene, &options).unwrap();
+    let exact = lantern::export::report::fidelity(&mut scene, &view, 96, 54);
+    assert_eq!(exact.all.max_steps, 0, "{exact:?}");
+    assert!(exact.lights.iter().all(|l| l.max_steps == 0), "{exact:?}");
+
+    // The default scene: ambient terms, a fitted falloff and a fitted cone.
+    let mut scene = default_scene();
+    let view = lantern::cli::scene_view(&mut scene, &options).unwrap();
+    let report = lantern::export::report::fidelity(&mut scene, &view, 96, 54);
+    assert_eq!(report.lights.len(), 3);
+    assert!(report.all.max_steps > 1, "{report:?}");
+    let spot = report.lights.iter().find(|l| l.name == "Spot").unwrap();
+    assert!(spot.pixels_over_one_step > 0, "the spot's fitted falloff shows: {spot:?}");
+    assert!(report.all.mean_steps.is_finite() && report.all.mean_steps > 0.0);
+}
+
+#[test]
+fn the_command_reports_fidelity_and_writes_heatmaps() {
+    let dir = crate::common::Scratch::new("export-report");
+    let out = dir.join("report.glb");
+    let maps = dir.join("maps");
+    let run = lantern()
+        .args(["export", "-o", out.to_str().unwrap(), "--heatmap", maps.to_str().unwrap(), "--report-size", "64x36"])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&run.stdout).to_string();
+    assert!(run.status.success(), "{said}{}", String::from_utf8_lossy(&run.stderr));
+    assert!(said.contains("a reader of the standard values alone against Lantern (f64 reference, 64x36"), "{said}");
+    assert!(said.contains("  Spot: max "), "{said}");
+    assert!(said.contains("  all lights: max "), "{said}");
+    for name in ["all-lights", "light-Sun", "light-Lamp", "light-Spot"] {
+        let map = image::open(maps.join(format!("{name}.png"))).unwrap();
+        assert_eq!((map.width(), map.height()), (64, 36), "{name}");
+    }
+}

@@ -12,7 +12,8 @@ const LAYERS: &[&[&str]] = &[
     &["scene"],
     &["shading"],
     &["image_io"],
-    &["render", "reference", "export"],
+    &["render", "reference"],
+    &["export"],
 ];
 /// The top layer: comparisons, measurements, the command line and the editor.
 const DRIVERS: &[&str] = &["accuracy", "bench", "plot", "probe", "cli", "editor"];
