@@ -344,6 +344,35 @@ fn the_command_writes_glb_and_gltf_and_refuses_to_replace_what_it_reads() {
     assert!(json["buffers"][0]["uri"].as_str().unwrap().starts_with("data:application/octet-stream;base64,"));
     assert!(!dir.join("embedded.bin").exists());
 
+    // A directory, a device, a folder that cannot be written: refused or an error, nothing left.
+    let folder_named = dir.join("folder.glb");
+    std::fs::create_dir(&folder_named).unwrap();
+    let into_folder = run(&["export", scene.to_str().unwrap(), "-o", folder_named.to_str().unwrap(), "--force"]);
+    assert!(
+        !into_folder.status.success() && text(&into_folder).contains("is not a regular file"),
+        "{}",
+        text(&into_folder)
+    );
+    let device = dir.join("full.glb");
+    std::os::unix::fs::symlink("/dev/full", &device).unwrap();
+    let onto_device = run(&["export", scene.to_str().unwrap(), "-o", device.to_str().unwrap(), "--force"]);
+    assert!(
+        !onto_device.status.success() && text(&onto_device).contains("is not a regular file"),
+        "{}",
+        text(&onto_device)
+    );
+    assert!(std::fs::symlink_metadata(&device).unwrap().file_type().is_symlink(), "the link is left as it was");
+    let locked = dir.join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::set_permissions(&locked, std::os::unix::fs::PermissionsExt::from_mode(0o555)).unwrap();
+    let probe = locked.join("probe");
+    let writable = std::fs::write(&probe, b"").is_ok(); // root writes anyway
+    if !writable {
+        let refused = run(&["export", scene.to_str().unwrap(), "-o", locked.join("x.glb").to_str().unwrap()]);
+        assert!(!refused.status.success() && text(&refused).contains("cannot write it"), "{}", text(&refused));
+        assert_eq!(std::fs::read_dir(&locked).unwrap().count(), 0, "no partial file");
+    }
+    std::fs::set_permissions(&locked, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
     let wrong = run(&["export", scene.to_str().unwrap(), "-o", dir.join("x.obj").to_str().unwrap()]);
     assert!(!wrong.status.success() && text(&wrong).contains("must end in .glb or .gltf"), "{}", text(&wrong));
     let folder = run(&["export", scene.to_str().unwrap(), "-o", dir.join("nowhere/x.glb").to_str().unwrap()]);
@@ -398,12 +427,22 @@ fn readers_that_are_not_lantern_accept_every_fixture() {
         ("default".into(), default_scene()),
         ("lights".into(), light_scene()),
         ("every-light-instancing-hierarchy".into(), fixture_scene()),
-        ("closed-form-spot".into(), scene_file("assets/scenes/closed-form/spot-cone.lantern.ron")),
         ("flight-helmet".into(), scene_file("assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf")),
+        ("far".into(), far_scene()),
     ];
+    let closed = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/closed-form");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&closed).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for file in files.iter().filter(|f| f.to_string_lossy().ends_with(".lantern.ron")) {
+        let name = file.file_name().unwrap().to_string_lossy().replace(".lantern.ron", "");
+        fixtures.push((format!("closed-form-{name}"), lantern::cli::load_scene(Some(file)).unwrap()));
+    }
+    assert!(fixtures.len() > 8, "every closed-form scene is a fixture");
     for (name, scene) in &mut fixtures {
+        // The far scene is written relative to where it is, as `--origin` would.
+        let origin = if name == "far" { FAR } else { DVec3::ZERO };
         for container in [Container::Glb, Container::Gltf { embed: false }] {
-            let out = export(scene, name, container, DVec3::ZERO).unwrap();
+            let out = export(scene, name, container, origin).unwrap();
             let file = dir.join(format!("{name}.{}", if container == Container::Glb { "glb" } else { "gltf" }));
             std::fs::write(&file, &out.main).unwrap();
             for (beside, bytes) in &out.beside {
@@ -498,21 +537,27 @@ fn three_reads(script: &Path, file: &Path, gltf: &gltf::Gltf, name: &str) {
     assert_eq!(report["nodes_with_lantern"].as_u64().unwrap() as usize, gltf.document.nodes().count(), "{name}");
 }
 
+/// Where the far fixture is: 1e7 from the world's origin.
+const FAR: DVec3 = DVec3::new(1e7, 0.0, -1e7);
+
+/// The default scene moved to [`FAR`].
+fn far_scene() -> Scene {
+    let mut scene = default_scene();
+    let world = &mut scene.world;
+    let mut roots = world.query_filtered::<&mut Transform, bevy_ecs::query::Without<bevy_ecs::prelude::ChildOf>>();
+    for mut transform in roots.iter_mut(world) {
+        transform.translation += FAR;
+    }
+    scene
+}
+
 /// A scene 1e7 from the world's origin keeps its precision when exported relative to it, and
 /// Lantern puts it back where it was; exported as it is, the export says how much f32 loses.
 #[test]
 fn far_from_the_origin_the_file_is_relative_to_an_origin() {
     let dir = crate::common::Scratch::new("export-far");
-    let far = DVec3::new(1e7, 0.0, -1e7);
-    let mut scene = default_scene();
-    {
-        let world = &mut scene.world;
-        let mut roots = world.query_filtered::<&mut Transform, bevy_ecs::query::Without<bevy_ecs::prelude::ChildOf>>();
-        for mut transform in roots.iter_mut(world) {
-            transform.translation += far;
-        }
-    }
-    let near = export(&mut scene, "far", Container::Glb, far).unwrap();
+    let mut scene = far_scene();
+    let near = export(&mut scene, "far", Container::Glb, FAR).unwrap();
     assert!(!near.summary.approximations.iter().any(|a| a.contains("f32")), "{:?}", near.summary.approximations);
     let path = dir.join("far.glb");
     std::fs::write(&path, &near.main).unwrap();
