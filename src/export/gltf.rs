@@ -88,39 +88,11 @@ struct EntityData {
 pub fn export(scene: &mut Scene, stem: &str, container: Container, origin: DVec3) -> Result<ExportOutput, ExportError> {
     scene.update();
     let entities = read_entities(&mut scene.world);
-    let by_entity: HashMap<Entity, usize> = entities.iter().enumerate().map(|(i, e)| (e.entity, i)).collect();
-    let mut children: HashMap<Option<Entity>, Vec<usize>> = HashMap::new();
-    for (i, e) in entities.iter().enumerate() {
-        let parent = e.parent.filter(|p| by_entity.contains_key(p));
-        children.entry(parent).or_default().push(i);
-    }
-    for list in children.values_mut() {
-        list.sort_by_key(|&i| entities[i].id);
-    }
     let active_camera = scene.settings().active_camera.clone();
     let mut writer = Writer::new(container, stem);
-    // Depth first, parents before children; a hidden entity takes its subtree with it.
-    let mut order: Vec<(usize, Option<usize>)> = Vec::new();
-    let mut stack: Vec<(usize, Option<usize>)> =
-        children.get(&None).into_iter().flatten().rev().map(|&i| (i, None)).collect();
-    while let Some((i, parent_node)) = stack.pop() {
-        let e = &entities[i];
-        if e.hidden {
-            writer.summary.hidden.push(e.name.clone());
-            continue;
-        }
-        let node = order.len();
-        order.push((i, parent_node));
-        for &child in children.get(&Some(e.entity)).into_iter().flatten().rev() {
-            stack.push((child, Some(node)));
-        }
-    }
-    let library = scene.world.resource::<MeshLibrary>();
-    let meshes: Vec<Option<Arc<MeshData>>> = order
-        .iter()
-        .map(|&(i, _)| entities[i].mesh.as_ref().filter(|(key, _)| *key != MeshKey::Placeholder))
-        .map(|mesh| mesh.map(|(key, _)| library.get_or_make(key)))
-        .collect();
+    let (order, hidden) = exported_order(&entities);
+    writer.summary.hidden = hidden;
+    let meshes = meshes_of(&scene.world, &order, &entities);
     let span_bounds = lit_bounds(&order, &entities, &meshes);
     let mut nodes: Vec<Value> = Vec::with_capacity(order.len());
     let mut roots = Vec::new();
@@ -183,27 +155,51 @@ pub fn export(scene: &mut Scene, stem: &str, container: Container, origin: DVec3
 pub fn drawn_bounds(scene: &mut Scene) -> Option<(DVec3, DVec3)> {
     scene.update();
     let entities = read_entities(&mut scene.world);
-    let hidden: std::collections::HashSet<Entity> = entities.iter().filter(|e| e.hidden).map(|e| e.entity).collect();
-    let by_entity: HashMap<Entity, &EntityData> = entities.iter().map(|e| (e.entity, e)).collect();
-    let shown = |e: &EntityData| {
-        let mut at = Some(e);
-        while let Some(entity) = at {
-            if hidden.contains(&entity.entity) {
-                return false;
-            }
-            at = entity.parent.and_then(|p| by_entity.get(&p).copied());
+    let (order, _) = exported_order(&entities);
+    let meshes = meshes_of(&scene.world, &order, &entities);
+    lit_bounds(&order, &entities, &meshes)
+}
+
+/// The entities an export writes, depth first with parents before children (each with the
+/// index of its parent's node), and the names of the hidden ones left out: a hidden entity
+/// takes its subtree with it.
+fn exported_order(entities: &[EntityData]) -> (Vec<(usize, Option<usize>)>, Vec<String>) {
+    let by_entity: HashMap<Entity, usize> = entities.iter().enumerate().map(|(i, e)| (e.entity, i)).collect();
+    let mut children: HashMap<Option<Entity>, Vec<usize>> = HashMap::new();
+    for (i, e) in entities.iter().enumerate() {
+        let parent = e.parent.filter(|p| by_entity.contains_key(p));
+        children.entry(parent).or_default().push(i);
+    }
+    for list in children.values_mut() {
+        list.sort_by_key(|&i| entities[i].id);
+    }
+    let mut order: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut hidden = Vec::new();
+    let mut stack: Vec<(usize, Option<usize>)> =
+        children.get(&None).into_iter().flatten().rev().map(|&i| (i, None)).collect();
+    while let Some((i, parent_node)) = stack.pop() {
+        let e = &entities[i];
+        if e.hidden {
+            hidden.push(e.name.clone());
+            continue;
         }
-        true
-    };
-    let order: Vec<(usize, Option<usize>)> =
-        entities.iter().enumerate().filter(|(_, e)| shown(e)).map(|(i, _)| (i, None)).collect();
-    let library = scene.world.resource::<MeshLibrary>();
-    let meshes: Vec<Option<Arc<MeshData>>> = order
+        let node = order.len();
+        order.push((i, parent_node));
+        for &child in children.get(&Some(e.entity)).into_iter().flatten().rev() {
+            stack.push((child, Some(node)));
+        }
+    }
+    (order, hidden)
+}
+
+/// Each exported node's mesh (none for a missing model's placeholder).
+fn meshes_of(world: &World, order: &[(usize, Option<usize>)], entities: &[EntityData]) -> Vec<Option<Arc<MeshData>>> {
+    let library = world.resource::<MeshLibrary>();
+    order
         .iter()
         .map(|&(i, _)| entities[i].mesh.as_ref().filter(|(key, _)| *key != MeshKey::Placeholder))
         .map(|mesh| mesh.map(|(key, _)| library.get_or_make(key)))
-        .collect();
-    lit_bounds(&order, &entities, &meshes)
+        .collect()
 }
 
 fn read_entities(world: &mut World) -> Vec<EntityData> {

@@ -639,3 +639,29 @@ fn the_command_reports_fidelity_and_writes_heatmaps() {
         assert_eq!((map.width(), map.height()), (64, 36), "{name}");
     }
 }
+
+/// A hidden entity is left out with everything under it, and the summary says so.
+#[test]
+fn hidden_entities_are_left_out_and_listed() {
+    let mut scene = fixture_scene();
+    let hide = |scene: &mut Scene, name: &str| {
+        let world = &mut scene.world;
+        let entity = world
+            .query::<(bevy_ecs::entity::Entity, &lantern::scene::Name)>()
+            .iter(world)
+            .find(|(_, n)| n.0 == name)
+            .map(|(e, _)| e)
+            .unwrap();
+        world.entity_mut(entity).insert(lantern::scene::Hidden);
+    };
+    let all = export(&mut scene, "all", Container::Glb, DVec3::ZERO).unwrap().summary;
+    hide(&mut scene, "Cube");
+    hide(&mut scene, "Link 5");
+    let out = export(&mut scene, "hidden", Container::Glb, DVec3::ZERO).unwrap();
+    assert_eq!(out.summary.hidden, vec!["Cube".to_owned(), "Link 5".to_owned()]);
+    // The Cube, and Link 5 with the six links under it.
+    assert_eq!(out.summary.nodes, all.nodes - 1 - 7);
+    let gltf = gltf::Gltf::from_slice(&out.main).unwrap();
+    let names: Vec<&str> = gltf.document.nodes().filter_map(|n| n.name()).collect();
+    assert!(!names.contains(&"Cube") && !names.contains(&"Link 7") && names.contains(&"Link 4"), "{names:?}");
+}
