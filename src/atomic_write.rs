@@ -3,21 +3,29 @@
 //! to its target (the link stays), and the target keeps its permissions, as editors do.
 
 use std::fs;
-use std::io::{self, Write as _};
+use std::io;
 use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically: readers see the old file or the new one, never a mix.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with(path, &mut |file| file.write_all(bytes))
+}
+
+/// [`write_atomic`] of what `write` writes, through a buffer, for files too large to hold in
+/// memory first. An error from `write` (or a cancel it reports as one) leaves the previous file.
+pub fn write_atomic_with(path: &Path, write: &mut dyn FnMut(&mut dyn io::Write) -> io::Result<()>) -> io::Result<()> {
     let target = link_target(path)?;
     let path = target.as_path();
     let permissions = fs::metadata(path).ok().map(|m| m.permissions());
     let temp = temp_path_for(path);
     let result = (|| {
-        let mut file = fs::File::create(&temp)?;
+        let file = fs::File::create(&temp)?;
         if let Some(permissions) = permissions {
             file.set_permissions(permissions)?;
         }
-        file.write_all(bytes)?;
+        let mut buffered = io::BufWriter::with_capacity(1 << 20, file);
+        write(&mut buffered)?;
+        let file = buffered.into_inner().map_err(io::IntoInnerError::into_error)?;
         file.sync_all()?;
         drop(file);
         fs::rename(&temp, path)?;

@@ -62,6 +62,18 @@ pub struct TextureData {
     /// Where it came from, for messages and the inspector.
     pub label: String,
     pub levels: Vec<TextureLevel>,
+    /// The PNG or JPEG file it was decoded from, kept so an export writes the very file rather
+    /// than encoding the texels again (slower, and not the same bytes); `None` for textures
+    /// made in memory or decoded from another format.
+    pub encoded: Option<EncodedImage>,
+}
+
+/// An image file's bytes as glTF can hold them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EncodedImage {
+    /// `image/png` or `image/jpeg`.
+    pub mime_type: &'static str,
+    pub bytes: std::sync::Arc<[u8]>,
 }
 
 /// Largest width or height accepted for a texture (a 16k x 16k RGBA8 image is 1 GiB).
@@ -111,6 +123,11 @@ impl TextureData {
         let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| TextureError::Decode(image::ImageError::IoError(e)))?;
+        let mime_type = match reader.format() {
+            Some(image::ImageFormat::Png) => Some("image/png"),
+            Some(image::ImageFormat::Jpeg) => Some("image/jpeg"),
+            _ => None,
+        };
         let (width, height) = reader.into_dimensions()?;
         if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
             return Err(TextureError::TooLarge { width, height });
@@ -124,7 +141,8 @@ impl TextureData {
         let texels = bytemuck::allocation::try_cast_vec(rgba.into_raw())
             .unwrap_or_else(|(_, raw)| raw.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect());
         let level = TextureLevel { width, height, texels };
-        Ok(Self::from_level(level, label))
+        let encoded = mime_type.map(|mime_type| EncodedImage { mime_type, bytes: bytes.into() });
+        Ok(Self { encoded, ..Self::from_level(level, label) })
     }
 
     /// A texture from its top level, with mips made by averaging 2x2 blocks in linear light.
@@ -133,7 +151,7 @@ impl TextureData {
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
             levels.push(downsample(last));
         }
-        Self { label, levels }
+        Self { label, levels, encoded: None }
     }
 
     pub fn width(&self) -> u32 {

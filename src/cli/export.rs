@@ -1,13 +1,13 @@
 //! `lantern export`: a scene (or model) to glTF 2.0, refusing outputs that would replace what
 //! the run reads or a file that exists (unless `--force`), written atomically.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context as _, bail};
 use glam::DVec3;
 
-use crate::export::files::{check_target, inputs, missing_models};
-use crate::export::gltf::{Container, export};
+use crate::export::files::{check_target, inputs, missing_models, targets, write_files};
+use crate::export::gltf::{Container, ExportSnapshot};
 use crate::scene::Scene;
 
 /// The fidelity report through the active camera, light meshes hidden (the file has none), and
@@ -103,27 +103,31 @@ pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
     }
     let inputs = inputs(&mut scene, args.scene_path);
     let missing = missing_models(&mut scene);
+    let snapshot = ExportSnapshot::take(&mut scene);
     let origin = match args.origin {
         Origin::World => DVec3::ZERO,
         Origin::At(at) => at,
-        Origin::Scene => crate::export::gltf::drawn_bounds(&mut scene).map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) / 2.0),
+        Origin::Scene => snapshot.bounds().map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) / 2.0),
         Origin::Camera => crate::scene::view::find_camera(&mut scene, None)
             .map(|camera| camera.position())
             .map_err(|e| anyhow::anyhow!("--origin camera: {e}"))?,
     };
-    let exported = export(&mut scene, &stem, container, origin)?;
-    let mut files: Vec<(PathBuf, &[u8])> = vec![(output.to_path_buf(), exported.main.as_slice())];
-    for (name, bytes) in &exported.beside {
-        files.push((folder.join(name), bytes.as_slice()));
-    }
+    let name = output.file_name().map_or_else(|| output.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let bar = super::progress::bar(1000, &name);
+    let report = |stage: &'static str, fraction: f32| {
+        bar.set_message(format!("{name}: {stage}"));
+        bar.set_position((f64::from(fraction) * 1000.0) as u64);
+        true
+    };
+    let exported = snapshot.build(&stem, container, origin, &report)?;
+    let files = targets(&exported, output);
     // Every target is checked before any is written.
-    for (path, _) in &files {
+    for path in &files {
         check_target(path, &inputs, args.force).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
-    for (path, bytes) in &files {
-        crate::atomic_write::write_atomic(path, bytes)
-            .with_context(|| format!("{}: cannot write it", path.display()))?;
-    }
+    write_files(&exported, output, &report).map_err(|e| anyhow::anyhow!("{e}"))?;
+    bar.finish_and_clear();
+    drop(snapshot);
     let summary = &exported.summary;
     let fidelity = match args.report {
         Some(((width, height), heatmaps)) => Some(fidelity_report(&mut scene, (width, height), heatmaps)?),
@@ -132,7 +136,7 @@ pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
     if args.json {
         let report = serde_json::json!({
             "output": output.display().to_string(),
-            "files": files.iter().map(|(p, b)| serde_json::json!({ "path": p.display().to_string(), "bytes": b.len() })).collect::<Vec<_>>(),
+            "files": files.iter().zip(&exported.files).map(|(p, f)| serde_json::json!({ "path": p.display().to_string(), "bytes": f.len() })).collect::<Vec<_>>(),
             "summary": summary,
             "missing": missing,
             "fidelity": fidelity,
@@ -149,11 +153,7 @@ pub fn run(mut scene: Scene, args: &ExportArgs<'_>) -> anyhow::Result<()> {
             summary.lights,
             summary.cameras,
             summary.triangles,
-            if exported.beside.is_empty() {
-                String::new()
-            } else {
-                format!("; {} files beside it", exported.beside.len())
-            },
+            if files.len() == 1 { String::new() } else { format!("; {} files beside it", files.len() - 1) },
         );
         if !summary.hidden.is_empty() {
             println!("left out, hidden: {}", summary.hidden.join(", "));

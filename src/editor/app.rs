@@ -83,6 +83,8 @@ pub struct EditorState {
     pub status: Option<(Level, String)>,
     /// A model being imported on a worker thread.
     pub import_job: Option<ImportJob>,
+    /// A glTF export being written on a worker thread.
+    pub export_job: Option<super::export_job::ExportJob>,
     /// Frame the selection once the schedule has run (after an import).
     pub(super) focus_after_update: bool,
     /// The outliner's rename in progress: entity id and text.
@@ -165,6 +167,7 @@ impl EditorApp {
             outliner_search_focused: false,
             status: None,
             import_job: None,
+            export_job: None,
             focus_after_update: false,
             renaming: None,
             quit: false,
@@ -229,6 +232,7 @@ impl EditorApp {
         });
         self.state.dialogs(&ctx);
         self.state.import_progress(&ctx);
+        self.state.export_progress(&ctx);
         self.state.render_window(&ctx);
         super::probe_panel::show(&ctx, &mut self.state);
         self.state.finish_live_edit(&ctx);

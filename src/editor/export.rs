@@ -1,67 +1,53 @@
-//! File > Export glTF: the scene as the command line's `lantern export` writes it, with the
-//! result (and what a standard reader sees differently) in the status line and the Log.
+//! File > Export glTF: the scene as the command line's `lantern export` writes it, on a worker
+//! thread with a progress window, the result (and what a standard reader sees differently) in
+//! the status line and the Log.
 
-use std::path::{Path, PathBuf};
-
-use glam::DVec3;
+use std::path::Path;
 
 use super::app::EditorState;
-use crate::export::files::{check_target, inputs, missing_models};
-use crate::export::gltf::{Container, export};
+use super::export_job::{ExportDone, ExportJob, ExportRequest, with_extension};
+use crate::export::files::{inputs, missing_models};
+use crate::export::gltf::{Container, ExportSnapshot};
+use crate::export::report::Readers;
 
 impl EditorState {
-    /// Exports to `path` (the dialog asked before replacing it); a name without `.glb` or
-    /// `.gltf` gets `.glb`. Never onto the scene's own file or a file the scene reads.
+    /// Starts exporting to `path` (the dialog asked before replacing it); a name without `.glb`
+    /// or `.gltf` gets `.glb`. Never onto the scene's own file or a file the scene reads.
     pub fn export_gltf(&mut self, path: &Path) {
-        let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        let (path, chosen_as_typed) = if let Some("glb" | "gltf") = extension.as_deref() {
-            (path.to_path_buf(), true)
-        } else {
-            let mut name = path.as_os_str().to_owned();
-            name.push(".glb");
-            (PathBuf::from(name), false)
-        };
+        self.finish_live_edit_now();
+        if let Some(job) = &self.export_job {
+            let busy = job.path.display().to_string();
+            self.error(format!("{}: not exported; {busy} is still being written", path.display()));
+            return;
+        }
+        let (path, replace_main) = with_extension(path);
         let container = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf")) {
             Container::Gltf { embed: false }
         } else {
             Container::Glb
         };
-        let stem = path.file_stem().map_or_else(|| "scene".to_owned(), |s| s.to_string_lossy().into_owned());
-        let folder = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
         let reads = inputs(&mut self.doc.scene, self.doc.path.as_deref());
         let missing = missing_models(&mut self.doc.scene);
-        let exported = match export(&mut self.doc.scene, &stem, container, DVec3::ZERO) {
-            Ok(exported) => exported,
-            Err(e) => {
-                self.error(format!("{}: not exported: {e}", path.display()));
-                return;
-            }
-        };
-        let mut files = vec![(path.clone(), exported.main.as_slice())];
-        files.extend(exported.beside.iter().map(|(name, bytes)| (folder.join(name), bytes.as_slice())));
-        for (target, _) in &files {
-            // The dialog asked about the main file as typed; a name Lantern completed, and the
-            // files beside, are replaced only where they are the export's own (same stem).
-            let replace = chosen_as_typed || *target != path;
-            if let Err(e) = check_target(target, &reads, replace) {
-                self.error(format!("not exported: {e}"));
-                return;
-            }
+        if !missing.is_empty() {
+            self.warn(format!("export: left out, their models are missing: {}", missing.join(", ")));
         }
-        for (target, bytes) in &files {
-            if let Err(e) = crate::atomic_write::write_atomic(target, bytes) {
-                self.error(format!("{}: not exported: {e}", target.display()));
-                return;
-            }
-        }
+        let snapshot = ExportSnapshot::take(&mut self.doc.scene);
         // How far a reader of the standard values is from what the viewport shows, by the
-        // reference at a small size (a fraction of a second on the default scene).
+        // reference at a small size, traced by the worker after the file is written.
         let options = crate::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
-        let camera = self.camera.view();
-        let fidelity = crate::scene::view::SceneView::extract_through(&mut self.doc.scene, &options, camera)
+        let report = crate::scene::view::SceneView::extract_through(&mut self.doc.scene, &options, self.camera.view())
             .ok()
-            .map(|view| crate::export::report::fidelity(&mut self.doc.scene, &view, 160, 90));
-        let summary = &exported.summary;
+            .map(|view| {
+                let readers = Readers::new(&self.doc.scene, &view, snapshot.bounds());
+                (view, readers)
+            });
+        let request = ExportRequest { path, container, reads, replace_main, report };
+        self.export_job = Some(ExportJob::start(snapshot, request));
+    }
+
+    /// The result of a finished export, in the status line and the Log.
+    pub(super) fn finish_export(&mut self, path: &Path, done: ExportDone) {
+        let ExportDone { summary, fidelity } = done;
         if let Some(report) = &fidelity {
             for light in &report.lights {
                 self.info(format!(
@@ -75,9 +61,6 @@ impl EditorState {
         }
         if !summary.hidden.is_empty() {
             self.info(format!("export: left out, hidden: {}", summary.hidden.join(", ")));
-        }
-        if !missing.is_empty() {
-            self.warn(format!("export: left out, their models are missing: {}", missing.join(", ")));
         }
         let reader = fidelity.map_or_else(String::new, |r| {
             format!(
@@ -93,5 +76,46 @@ impl EditorState {
             summary.meshes,
             summary.approximations.len()
         ));
+    }
+
+    /// The running export: its file, stage and fraction with a Cancel button; when it is done,
+    /// its result.
+    pub(super) fn export_progress(&mut self, ctx: &egui::Context) {
+        let Some(job) = &self.export_job else { return };
+        if let Some(outcome) = job.poll() {
+            let path = job.path.clone();
+            self.export_job = None;
+            match outcome {
+                Ok(done) => self.finish_export(&path, done),
+                Err(message) => self.error(message),
+            }
+            return;
+        }
+        let (stage, fraction) = job.status();
+        let name =
+            job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let seconds = job.started.elapsed().as_secs_f32();
+        let mut cancel = false;
+        egui::Window::new("Exporting")
+            .id(egui::Id::new("lantern_export"))
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -120.0))
+            .show(ctx, |ui| {
+                ui.label(format!("{name}: {stage} ({seconds:.1} s)"));
+                ui.add(egui::ProgressBar::new(fraction).show_percentage().desired_width(320.0));
+                if ui
+                    .button("Cancel")
+                    .on_hover_text("Stop the export; the file being written is left as it was")
+                    .clicked()
+                {
+                    cancel = true;
+                }
+            });
+        if cancel {
+            job.cancel();
+        }
+        // Keep polling while the worker runs.
+        ctx.request_repaint_after(std::time::Duration::from_millis(50));
     }
 }

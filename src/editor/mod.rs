@@ -12,6 +12,7 @@ pub mod dialogs;
 pub mod document;
 pub mod edit;
 mod export;
+pub mod export_job;
 pub mod frame;
 pub mod history;
 pub mod import_job;

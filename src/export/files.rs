@@ -1,10 +1,12 @@
 //! The files an export touches: what the scene reads (never a target), the entities whose
-//! models are missing, and the check every target passes before anything is written.
+//! models are missing, the check every target passes before anything is written, and the
+//! writing itself.
 
 use std::collections::HashSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use super::gltf::{ExportOutput, ExportProgress};
 use crate::assets::mesh::MeshKey;
 use crate::scene::{MeshComponent, Scene};
 
@@ -79,4 +81,43 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
     let _ = (a, b);
     false
+}
+
+/// Where each file of `output` goes: the main one to `main`, the others into its folder.
+pub fn targets(output: &ExportOutput, main: &Path) -> Vec<PathBuf> {
+    let folder = main.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    output.files.iter().map(|file| file.name.as_ref().map_or_else(|| main.to_path_buf(), |n| folder.join(n))).collect()
+}
+
+/// Writes every file of `output` (to [`targets`]), each atomically, the main file last so a
+/// reader never finds it before what it refers to; `progress` gets the fraction of all bytes
+/// written (as 0.1 to 1, after the layout's 0 to 0.1). Stops, leaving the file being written
+/// as it was, when `progress` says so.
+pub fn write_files(output: &ExportOutput, main: &Path, progress: ExportProgress<'_>) -> Result<(), String> {
+    let targets = targets(output, main);
+    let total = output.total_len().max(1) as f64;
+    let mut done = 0u64;
+    let order = (1..output.files.len()).chain([0]);
+    for i in order {
+        let (file, path) = (&output.files[i], &targets[i]);
+        let mut last_report = 0;
+        crate::atomic_write::write_atomic_with(path, &mut |out| {
+            file.write_to(out, &mut |at| {
+                // A report every 4 MiB is plenty for a bar.
+                if at - last_report < 1 << 22 && at != file.len() {
+                    return Ok(());
+                }
+                last_report = at;
+                let fraction = 0.1 + 0.9 * (done + at) as f64 / total;
+                if progress("writing", fraction as f32) {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "cancelled"))
+                }
+            })
+        })
+        .map_err(|e| format!("{}: cannot write it: {e}", path.display()))?;
+        done += file.len();
+    }
+    Ok(())
 }

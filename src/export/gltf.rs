@@ -7,13 +7,15 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
+use std::io::{self, Write};
 use std::sync::Arc;
 
 use base64::Engine as _;
 use bevy_ecs::prelude::*;
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use serde_json::{Value, json};
 
+use super::binary::{Binary, Part};
 use super::mapping::{self, DistanceSpan};
 use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
 use crate::assets::texture::{Filter, Sampler, TextureData, Wrap};
@@ -50,12 +52,106 @@ pub struct ExportSummary {
     pub approximations: Vec<String>,
 }
 
-/// The files of an export: the main one, and those beside it (name, bytes) for a `.gltf`.
+/// The files of an export, laid out but not yet written: the main one first, then those
+/// beside it for a `.gltf` (its buffer and images). Mesh data is written straight from the
+/// scene's meshes when a file is written ([`ExportFile::write_to`]).
 #[derive(Clone, Debug)]
 pub struct ExportOutput {
-    pub main: Vec<u8>,
-    pub beside: Vec<(String, Vec<u8>)>,
+    pub files: Vec<ExportFile>,
     pub summary: ExportSummary,
+}
+
+/// One file of an export.
+#[derive(Clone, Debug)]
+pub struct ExportFile {
+    /// Its name beside the main file; `None` for the main file (named by the caller).
+    pub name: Option<String>,
+    contents: Contents,
+}
+
+#[derive(Clone, Debug)]
+enum Contents {
+    Bytes(Arc<[u8]>),
+    /// A `.glb`: its JSON chunk (padded) and its binary chunk.
+    Glb {
+        json: Vec<u8>,
+        bin: Binary,
+    },
+    /// A `.gltf`'s buffer file.
+    Bin(Binary),
+}
+
+impl ExportFile {
+    /// Its length in bytes.
+    pub fn len(&self) -> u64 {
+        match &self.contents {
+            Contents::Bytes(bytes) => bytes.len() as u64,
+            Contents::Glb { json, bin } => glb_len(json.len() as u64, bin.len()),
+            Contents::Bin(bin) => bin.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Writes the file to `out`, calling `written` with the bytes done so far now and then (an
+    /// error from it stops the write).
+    pub fn write_to(&self, out: &mut dyn Write, written: &mut dyn FnMut(u64) -> io::Result<()>) -> io::Result<()> {
+        match &self.contents {
+            Contents::Bytes(bytes) => {
+                out.write_all(bytes)?;
+                written(bytes.len() as u64)
+            }
+            Contents::Glb { json, bin } => {
+                let total = u32::try_from(self.len()).map_err(|_| io::Error::other("a .glb holds at most 4 GiB"))?;
+                out.write_all(b"glTF")?;
+                out.write_all(&2u32.to_le_bytes())?;
+                out.write_all(&total.to_le_bytes())?;
+                out.write_all(&(json.len() as u32).to_le_bytes())?;
+                out.write_all(b"JSON")?;
+                out.write_all(json)?;
+                let head = 20 + json.len() as u64;
+                written(head)?;
+                if !bin.is_empty() {
+                    out.write_all(&(bin.len() as u32).to_le_bytes())?;
+                    out.write_all(b"BIN\0")?;
+                    bin.write_to(out, &mut |at| written(head + 8 + at))?;
+                }
+                Ok(())
+            }
+            Contents::Bin(bin) => bin.write_to(out, written),
+        }
+    }
+
+    /// The file's bytes in memory (tests, and readers that want them there).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.len() as usize);
+        self.write_to(&mut out, &mut |_| Ok(())).expect("writing to memory does not fail");
+        out
+    }
+}
+
+impl ExportOutput {
+    /// The main file's bytes.
+    pub fn main_bytes(&self) -> Vec<u8> {
+        self.files[0].to_bytes()
+    }
+
+    /// The files beside the main one: their names and bytes.
+    pub fn beside_bytes(&self) -> Vec<(String, Vec<u8>)> {
+        self.files[1..].iter().map(|f| (f.name.clone().unwrap_or_default(), f.to_bytes())).collect()
+    }
+
+    /// The bytes of every file together.
+    pub fn total_len(&self) -> u64 {
+        self.files.iter().map(ExportFile::len).sum()
+    }
+}
+
+/// A `.glb`'s length: header, JSON chunk, binary chunk (none when empty).
+fn glb_len(json: u64, bin: u64) -> u64 {
+    12 + 8 + json + if bin == 0 { 0 } else { 8 + bin }
 }
 
 /// Why a scene could not be exported.
@@ -65,6 +161,25 @@ pub enum ExportError {
     TooLarge { bytes: u64 },
     #[error("texture {label}: cannot encode it as PNG: {message}")]
     Texture { label: String, message: String },
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// Called with the stage and the fraction done (0 to 1); `false` stops the export.
+pub type ExportProgress<'a> = &'a (dyn Fn(&'static str, f32) -> bool + Sync);
+
+/// What an export reads of a scene, taken at once so the file can be built and written on
+/// another thread while the scene goes on changing: the entities, their meshes (shared, not
+/// copied) and the scene's settings.
+pub struct ExportSnapshot {
+    entities: Vec<EntityData>,
+    order: Vec<(usize, Option<usize>)>,
+    hidden: Vec<String>,
+    meshes: Vec<Option<Arc<MeshData>>>,
+    /// The world box over every exported mesh.
+    bounds: Option<(DVec3, DVec3)>,
+    active_camera: Option<String>,
+    settings: Option<Value>,
 }
 
 /// One entity as read from the world.
@@ -86,78 +201,114 @@ struct EntityData {
 /// written beside a `.gltf` (`STEM.bin`, `STEM_N.png`); `origin` is subtracted from the top-level
 /// nodes' translations (and recorded in `asset.extras.lantern`).
 pub fn export(scene: &mut Scene, stem: &str, container: Container, origin: DVec3) -> Result<ExportOutput, ExportError> {
-    scene.update();
-    let entities = read_entities(&mut scene.world);
-    let active_camera = scene.settings().active_camera.clone();
-    let mut writer = Writer::new(container, stem);
-    let (order, hidden) = exported_order(&entities);
-    writer.summary.hidden = hidden;
-    let meshes = meshes_of(&scene.world, &order, &entities);
-    let span_bounds = lit_bounds(&order, &entities, &meshes);
-    let mut nodes: Vec<Value> = Vec::with_capacity(order.len());
-    let mut roots = Vec::new();
-    let mut node_children: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
-    for (node, &(i, parent)) in order.iter().enumerate() {
-        let e = &entities[i];
-        match parent {
-            Some(p) => node_children[p].push(node),
-            None => roots.push(node),
-        }
-        let mut translation = e.transform.translation;
-        if parent.is_none() {
-            translation -= origin;
-        }
-        let mut value = json!({ "name": e.name });
-        let object = value.as_object_mut().expect("an object");
-        if translation != DVec3::ZERO {
-            object.insert("translation".into(), f32s(translation.to_array()));
-        }
-        let q = e.transform.rotation;
-        if q != glam::DQuat::IDENTITY {
-            let q = q.normalize();
-            object.insert("rotation".into(), f32s([q.x, q.y, q.z, q.w]));
-        }
-        if e.transform.scale != DVec3::ONE {
-            object.insert("scale".into(), f32s(e.transform.scale.to_array()));
-        }
-        if let (Some((key, material)), Some(mesh)) = (&e.mesh, &meshes[node]) {
-            let gltf_mesh = writer.mesh(key, mesh, material, &e.name)?;
-            object.insert("mesh".into(), json!(gltf_mesh));
-            writer.summary.triangles += mesh.triangle_count() as u64;
-        }
-        if let Some(camera) = &e.camera {
-            object.insert("camera".into(), json!(writer.camera(camera, &e.name)));
-        }
-        if let Some(light) = &e.light {
-            let span = span_bounds.map(|(lo, hi)| distance_span(e.world_from_local.translation, lo, hi));
-            let index = writer.light(light, &e.name, span);
-            object.insert("extensions".into(), json!({ "KHR_lights_punctual": { "light": index } }));
-        }
-        let extras = NodeExtras { id: e.id, casts_shadows: e.casts_shadows };
-        object.insert("extras".into(), json!({ "lantern": extras }));
-        nodes.push(value);
-    }
-    for (node, list) in node_children.into_iter().enumerate() {
-        if !list.is_empty() {
-            nodes[node].as_object_mut().expect("an object").insert("children".into(), json!(list));
+    ExportSnapshot::take(scene).build(stem, container, origin, &|_, _| true)
+}
+
+impl ExportSnapshot {
+    /// Reads `scene` (its world transforms brought up to date first).
+    pub fn take(scene: &mut Scene) -> Self {
+        scene.update();
+        let entities = read_entities(&mut scene.world);
+        let (order, hidden) = exported_order(&entities);
+        let meshes = meshes_of(&scene.world, &order, &entities);
+        let bounds = lit_bounds(&order, &entities, &meshes);
+        let settings = serde_json::to_value(scene.settings()).ok();
+        Self {
+            entities,
+            order,
+            hidden,
+            meshes,
+            bounds,
+            active_camera: scene.settings().active_camera.clone(),
+            settings,
         }
     }
-    writer.summary.nodes = nodes.len();
-    if let Some(note) = precision_note(&order, &entities, origin, span_bounds) {
-        writer.summary.approximations.push(note);
+
+    /// The world box over every mesh the export writes (hidden ones left out).
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.bounds
     }
-    let settings = serde_json::to_value(scene.settings()).ok();
-    let asset = AssetExtras { format: lantern_extras::FORMAT, active_camera, origin: origin.to_array(), settings };
-    writer.finish(&nodes, &roots, &asset)
+
+    /// Lays out the files (see [`export`]), reporting to `progress` as it goes.
+    pub fn build(
+        &self,
+        stem: &str,
+        container: Container,
+        origin: DVec3,
+        progress: ExportProgress<'_>,
+    ) -> Result<ExportOutput, ExportError> {
+        let Self { entities, order, hidden, meshes, bounds: span_bounds, active_camera, settings } = self;
+        let span_bounds = *span_bounds;
+        let mut writer = Writer::new(container, stem);
+        writer.summary.hidden.clone_from(hidden);
+        let mut nodes: Vec<Value> = Vec::with_capacity(order.len());
+        let mut roots = Vec::new();
+        let mut node_children: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
+        for (node, &(i, parent)) in order.iter().enumerate() {
+            if node % 64 == 0 && !progress("laying out", node as f32 / order.len() as f32 * 0.1) {
+                return Err(ExportError::Cancelled);
+            }
+            let e = &entities[i];
+            match parent {
+                Some(p) => node_children[p].push(node),
+                None => roots.push(node),
+            }
+            let mut translation = e.transform.translation;
+            if parent.is_none() {
+                translation -= origin;
+            }
+            let mut value = json!({ "name": e.name });
+            let object = value.as_object_mut().expect("an object");
+            if translation != DVec3::ZERO {
+                object.insert("translation".into(), f32s(translation.to_array()));
+            }
+            let q = e.transform.rotation;
+            if q != glam::DQuat::IDENTITY {
+                let q = q.normalize();
+                object.insert("rotation".into(), f32s([q.x, q.y, q.z, q.w]));
+            }
+            if e.transform.scale != DVec3::ONE {
+                object.insert("scale".into(), f32s(e.transform.scale.to_array()));
+            }
+            if let (Some((key, material)), Some(mesh)) = (&e.mesh, &meshes[node]) {
+                let gltf_mesh = writer.mesh(key, mesh, material, &e.name)?;
+                object.insert("mesh".into(), json!(gltf_mesh));
+                writer.summary.triangles += mesh.triangle_count() as u64;
+            }
+            if let Some(camera) = &e.camera {
+                object.insert("camera".into(), json!(writer.camera(camera, &e.name)));
+            }
+            if let Some(light) = &e.light {
+                let span = span_bounds.map(|(lo, hi)| distance_span(e.world_from_local.translation, lo, hi));
+                let index = writer.light(light, &e.name, span);
+                object.insert("extensions".into(), json!({ "KHR_lights_punctual": { "light": index } }));
+            }
+            let extras = NodeExtras { id: e.id, casts_shadows: e.casts_shadows };
+            object.insert("extras".into(), json!({ "lantern": extras }));
+            nodes.push(value);
+        }
+        for (node, list) in node_children.into_iter().enumerate() {
+            if !list.is_empty() {
+                nodes[node].as_object_mut().expect("an object").insert("children".into(), json!(list));
+            }
+        }
+        writer.summary.nodes = nodes.len();
+        if let Some(note) = precision_note(order, entities, origin, span_bounds) {
+            writer.summary.approximations.push(note);
+        }
+        let asset = AssetExtras {
+            format: lantern_extras::FORMAT,
+            active_camera: active_camera.clone(),
+            origin: origin.to_array(),
+            settings: settings.clone(),
+        };
+        writer.finish(&nodes, &roots, &asset, progress)
+    }
 }
 
 /// The world box over every mesh an export of `scene` would write (hidden ones left out).
 pub fn drawn_bounds(scene: &mut Scene) -> Option<(DVec3, DVec3)> {
-    scene.update();
-    let entities = read_entities(&mut scene.world);
-    let (order, _) = exported_order(&entities);
-    let meshes = meshes_of(&scene.world, &order, &entities);
-    lit_bounds(&order, &entities, &meshes)
+    ExportSnapshot::take(scene).bounds()
 }
 
 /// The entities an export writes, depth first with parents before children (each with the
@@ -314,7 +465,7 @@ struct Geometry {
 struct Writer {
     container: Container,
     stem: String,
-    bin: Vec<u8>,
+    bin: Binary,
     views: Vec<Value>,
     accessors: Vec<Value>,
     geometry: HashMap<MeshKey, Geometry>,
@@ -323,7 +474,9 @@ struct Writer {
     materials: Vec<Value>,
     material_of: HashMap<String, usize>,
     images: Vec<Value>,
-    beside: Vec<(String, Vec<u8>)>,
+    /// Each image's index by its texture's address (one image for every sampler it is used with).
+    image_of: HashMap<usize, usize>,
+    beside: Vec<ExportFile>,
     samplers: Vec<Value>,
     sampler_of: HashMap<String, usize>,
     textures: Vec<Value>,
@@ -344,7 +497,7 @@ impl Writer {
         Self {
             container,
             stem: stem.to_owned(),
-            bin: Vec::new(),
+            bin: Binary::default(),
             views: Vec::new(),
             accessors: Vec::new(),
             geometry: HashMap::new(),
@@ -353,6 +506,7 @@ impl Writer {
             materials: Vec::new(),
             material_of: HashMap::new(),
             images: Vec::new(),
+            image_of: HashMap::new(),
             beside: Vec::new(),
             samplers: Vec::new(),
             sampler_of: HashMap::new(),
@@ -365,59 +519,55 @@ impl Writer {
         }
     }
 
-    /// Appends `bytes` as a buffer view (4-byte aligned) and returns its index.
-    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let mut view = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+    /// Appends `part` as a buffer view (4-byte aligned) and returns its index.
+    fn view(&mut self, part: Part, target: Option<u32>) -> usize {
+        let (offset, len) = self.bin.push(part);
+        let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": len });
         if let Some(target) = target {
             view["target"] = json!(target);
         }
-        self.bin.extend_from_slice(bytes);
         self.views.push(view);
         self.views.len() - 1
     }
 
-    /// A float accessor of `N` components per element.
-    fn float_accessor<const N: usize>(&mut self, values: &[[f32; N]], with_bounds: bool) -> usize {
-        let view = self.view(bytemuck::cast_slice(values.as_flattened()), Some(ARRAY_BUFFER));
-        let kind = match N {
-            2 => "VEC2",
-            3 => "VEC3",
-            _ => "VEC4",
-        };
-        let mut accessor = json!({ "bufferView": view, "componentType": FLOAT, "count": values.len(), "type": kind });
-        if with_bounds && !values.is_empty() {
-            let mut lo = [f32::INFINITY; N];
-            let mut hi = [f32::NEG_INFINITY; N];
-            for v in values {
-                for k in 0..N {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
-                }
-            }
-            accessor["min"] = json!(lo.iter().map(|v| f64::from(*v)).collect::<Vec<_>>());
-            accessor["max"] = json!(hi.iter().map(|v| f64::from(*v)).collect::<Vec<_>>());
+    /// A float accessor of `count` elements of type `kind` over `part`, with the bounds
+    /// `[min, max]` where given.
+    fn float_accessor(&mut self, part: Part, count: usize, kind: &str, bounds: Option<[[f32; 3]; 2]>) -> usize {
+        let view = self.view(part, Some(ARRAY_BUFFER));
+        let mut accessor = json!({ "bufferView": view, "componentType": FLOAT, "count": count, "type": kind });
+        if let Some([lo, hi]) = bounds {
+            accessor["min"] = json!(lo.map(f64::from));
+            accessor["max"] = json!(hi.map(f64::from));
         }
         self.accessors.push(accessor);
         self.accessors.len() - 1
     }
 
-    fn geometry(&mut self, key: &MeshKey, mesh: &MeshData) {
+    fn geometry(&mut self, key: &MeshKey, mesh: &Arc<MeshData>) {
         if self.geometry.contains_key(key) {
             return;
         }
+        let count = mesh.positions.len();
+        let bounds = mesh.positions.iter().fold(None, |bounds: Option<[[f32; 3]; 2]>, p| {
+            let [lo, hi] = bounds.unwrap_or([*p, *p]);
+            Some([[0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k]))])
+        });
         let mut attributes = serde_json::Map::new();
-        attributes.insert("POSITION".into(), json!(self.float_accessor(&mesh.positions, true)));
-        attributes.insert("NORMAL".into(), json!(self.float_accessor(&unit_normals(mesh), false)));
+        attributes.insert(
+            "POSITION".into(),
+            json!(self.float_accessor(Part::Positions(mesh.clone()), count, "VEC3", bounds)),
+        );
+        attributes
+            .insert("NORMAL".into(), json!(self.float_accessor(Part::UnitNormals(mesh.clone()), count, "VEC3", None)));
         if !mesh.uvs.is_empty() {
-            attributes.insert("TEXCOORD_0".into(), json!(self.float_accessor(&mesh.uvs, false)));
+            let uvs = self.float_accessor(Part::Uvs(mesh.clone()), mesh.uvs.len(), "VEC2", None);
+            attributes.insert("TEXCOORD_0".into(), json!(uvs));
         }
         if !mesh.colors.is_empty() {
-            attributes.insert("COLOR_0".into(), json!(self.float_accessor(&mesh.colors, false)));
+            let colors = self.float_accessor(Part::Colors(mesh.clone()), mesh.colors.len(), "VEC3", None);
+            attributes.insert("COLOR_0".into(), json!(colors));
         }
-        let view = self.view(bytemuck::cast_slice(&mesh.indices), Some(ELEMENT_ARRAY_BUFFER));
+        let view = self.view(Part::Indices(mesh.clone()), Some(ELEMENT_ARRAY_BUFFER));
         self.accessors.push(
             json!({ "bufferView": view, "componentType": UNSIGNED_INT, "count": mesh.indices.len(), "type": "SCALAR" }),
         );
@@ -428,7 +578,7 @@ impl Writer {
     fn mesh(
         &mut self,
         key: &MeshKey,
-        mesh: &MeshData,
+        mesh: &Arc<MeshData>,
         material: &PhongMaterial,
         name: &str,
     ) -> Result<usize, ExportError> {
@@ -553,8 +703,8 @@ impl Writer {
         if let Some(&i) = self.texture_of.get(&image_key) {
             return Ok(i);
         }
-        let image = match self.images.iter().position(|i| i["extras"]["ptr"] == json!(image_key.0)) {
-            Some(i) => i,
+        let image = match self.image_of.get(&image_key.0) {
+            Some(&i) => i,
             None => self.image(texture)?,
         };
         self.textures.push(json!({ "source": image, "sampler": sampler_index }));
@@ -563,35 +713,35 @@ impl Writer {
         Ok(self.textures.len() - 1)
     }
 
-    /// Level 0 of `texture` as a PNG image.
+    /// `texture` as an image: the PNG or JPEG file it was decoded from (see `export::images`),
+    /// else level 0 encoded as PNG.
     fn image(&mut self, texture: &Arc<TextureData>) -> Result<usize, ExportError> {
-        let fail = |message: String| ExportError::Texture { label: texture.label.clone(), message };
-        let level = texture.levels.first().ok_or_else(|| fail("it has no levels".into()))?;
-        let pixels: Vec<u8> = level.texels.iter().flatten().copied().collect();
-        let rgba = image::RgbaImage::from_raw(level.width, level.height, pixels)
-            .ok_or_else(|| fail("its texels do not fill its size".into()))?;
-        let mut png = Vec::new();
-        rgba.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(|e| fail(e.to_string()))?;
+        let file = texture.encoded.as_ref().and_then(|e| Some((e.mime_type, super::images::for_gltf(e)?)));
+        let (mime_type, bytes) = match file {
+            Some(file) => file,
+            None => ("image/png", Arc::from(encode_png(texture)?)),
+        };
         let index = self.images.len();
-        // The pointer finds the image again for another sampler; it is removed before writing.
-        let mut value = json!({ "extras": { "ptr": Arc::as_ptr(texture) as usize } });
+        let mut value = json!({});
         match self.container {
             Container::Glb => {
-                let view = self.view(&png, None);
+                let view = self.view(Part::Bytes(bytes), None);
                 value["bufferView"] = json!(view);
-                value["mimeType"] = json!("image/png");
+                value["mimeType"] = json!(mime_type);
             }
             Container::Gltf { embed: true } => {
-                let data = base64::engine::general_purpose::STANDARD.encode(&png);
-                value["uri"] = json!(format!("data:image/png;base64,{data}"));
+                let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
+                value["uri"] = json!(format!("data:{mime_type};base64,{data}"));
             }
             Container::Gltf { embed: false } => {
-                let file = format!("{}_{index}.png", self.stem);
+                let extension = if mime_type == "image/jpeg" { "jpg" } else { "png" };
+                let file = format!("{}_{index}.{extension}", self.stem);
                 value["uri"] = json!(uri_escape(&file));
-                self.beside.push((file, png));
+                self.beside.push(ExportFile { name: Some(file), contents: Contents::Bytes(bytes) });
             }
         }
         self.images.push(value);
+        self.image_of.insert(Arc::as_ptr(texture) as usize, index);
         Ok(index)
     }
 
@@ -660,9 +810,15 @@ impl Writer {
         self.lights.len() - 1
     }
 
-    fn finish(mut self, nodes: &[Value], roots: &[usize], asset: &AssetExtras) -> Result<ExportOutput, ExportError> {
-        for image in &mut self.images {
-            image.as_object_mut().expect("an object").remove("extras");
+    fn finish(
+        mut self,
+        nodes: &[Value],
+        roots: &[usize],
+        asset: &AssetExtras,
+        progress: ExportProgress<'_>,
+    ) -> Result<ExportOutput, ExportError> {
+        if !progress("laying out", 0.1) {
+            return Err(ExportError::Cancelled);
         }
         let mut root = json!({
             "asset": {
@@ -696,56 +852,54 @@ impl Writer {
         if !self.extensions_used.is_empty() {
             object.insert("extensionsUsed".into(), json!(self.extensions_used));
         }
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
         let mut beside = std::mem::take(&mut self.beside);
-        if !self.bin.is_empty() {
-            let mut buffer = json!({ "byteLength": self.bin.len() });
+        let bin = std::mem::take(&mut self.bin);
+        let mut glb_bin = Binary::default();
+        if !bin.is_empty() {
+            let mut buffer = json!({ "byteLength": bin.len() });
             match self.container {
-                Container::Glb => {}
+                Container::Glb => glb_bin = bin,
                 Container::Gltf { embed: true } => {
-                    let data = base64::engine::general_purpose::STANDARD.encode(&self.bin);
+                    let data = base64::engine::general_purpose::STANDARD.encode(bin.to_vec());
                     buffer["uri"] = json!(format!("data:application/octet-stream;base64,{data}"));
                 }
                 Container::Gltf { embed: false } => {
                     let file = format!("{}.bin", self.stem);
                     buffer["uri"] = json!(uri_escape(&file));
-                    beside.push((file, std::mem::take(&mut self.bin)));
+                    beside.insert(0, ExportFile { name: Some(file), contents: Contents::Bin(bin) });
                 }
             }
             object.insert("buffers".into(), json!([buffer]));
         }
-        let text = serde_json::to_string(&root).expect("JSON values serialise");
+        let mut json = serde_json::to_vec(&root).expect("JSON values serialise");
         let main = match self.container {
-            Container::Glb => glb(text.into_bytes(), &self.bin)?,
-            Container::Gltf { .. } => text.into_bytes(),
+            Container::Glb => {
+                // The JSON chunk is padded with spaces to a multiple of 4.
+                json.resize(json.len().next_multiple_of(4), b' ');
+                let bytes = glb_len(json.len() as u64, glb_bin.len());
+                if u32::try_from(bytes).is_err() {
+                    return Err(ExportError::TooLarge { bytes });
+                }
+                Contents::Glb { json, bin: glb_bin }
+            }
+            Container::Gltf { .. } => Contents::Bytes(json.into()),
         };
-        Ok(ExportOutput { main, beside, summary: self.summary })
+        let mut files = vec![ExportFile { name: None, contents: main }];
+        files.extend(beside);
+        Ok(ExportOutput { files, summary: self.summary })
     }
 }
 
-/// A GLB container: the header, the JSON chunk (padded with spaces), the binary chunk.
-fn glb(mut json: Vec<u8>, bin: &[u8]) -> Result<Vec<u8>, ExportError> {
-    while !json.len().is_multiple_of(4) {
-        json.push(b' ');
-    }
-    let bin_chunk = if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let total = 12 + 8 + json.len() + bin_chunk;
-    let total_u32 = u32::try_from(total).map_err(|_| ExportError::TooLarge { bytes: total as u64 })?;
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&total_u32.to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    if !bin.is_empty() {
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(bin);
-    }
-    Ok(out)
+/// Level 0 of `texture` as a PNG file.
+fn encode_png(texture: &TextureData) -> Result<Vec<u8>, ExportError> {
+    let fail = |message: String| ExportError::Texture { label: texture.label.clone(), message };
+    let level = texture.levels.first().ok_or_else(|| fail("it has no levels".into()))?;
+    let pixels: Vec<u8> = level.texels.iter().flatten().copied().collect();
+    let rgba = image::RgbaImage::from_raw(level.width, level.height, pixels)
+        .ok_or_else(|| fail("its texels do not fill its size".into()))?;
+    let mut png = Vec::new();
+    rgba.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(|e| fail(e.to_string()))?;
+    Ok(png)
 }
 
 fn sampler_json(sampler: Sampler) -> Value {
@@ -767,30 +921,6 @@ fn sampler_json(sampler: Sampler) -> Value {
         (Filter::Linear, Some(Filter::Linear)) => 9987,
     };
     json!({ "magFilter": mag, "minFilter": min, "wrapS": wrap(sampler.wrap_u), "wrapT": wrap(sampler.wrap_v) })
-}
-
-/// Normals of unit length, as glTF requires; a zero normal ("none") becomes the mean of its
-/// triangles' face normals (what Lantern shades such a vertex with), or +Y where it has none.
-fn unit_normals(mesh: &MeshData) -> Vec<[f32; 3]> {
-    let mut normals: Vec<Vec3> = mesh.normals.iter().map(|n| Vec3::from(*n)).collect();
-    normals.resize(mesh.positions.len(), Vec3::ZERO);
-    let missing: Vec<bool> = normals.iter().map(|n| !(n.length_squared() > 0.0 && n.is_finite())).collect();
-    if missing.iter().any(|m| *m) {
-        let mut faces = vec![Vec3::ZERO; normals.len()];
-        for t in mesh.indices.chunks_exact(3) {
-            let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(mesh.positions[t[k] as usize]));
-            let face = (b - a).cross(c - a);
-            for &i in t {
-                faces[i as usize] += face;
-            }
-        }
-        for (i, n) in normals.iter_mut().enumerate() {
-            if missing[i] {
-                *n = faces[i];
-            }
-        }
-    }
-    normals.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y).to_array()).collect()
 }
 
 /// `name` as a relative URI: every byte but the unreserved ones percent-encoded.
@@ -820,7 +950,7 @@ mod tests {
     fn the_default_scene_exports_as_a_glb_that_gltf_reads() {
         let mut scene = crate::scene::SceneFile::from_ron_str(crate::DEFAULT_SCENE_RON, "default").unwrap().to_scene();
         let out = export(&mut scene, "default", Container::Glb, DVec3::ZERO).unwrap();
-        let gltf = gltf::Gltf::from_slice(&out.main).expect("gltf reads it");
+        let gltf = gltf::Gltf::from_slice(&out.main_bytes()).expect("gltf reads it");
         assert_eq!(gltf.document.lights().map(Iterator::count), Some(3));
         assert_eq!(gltf.document.cameras().count(), 1);
         assert!(out.summary.meshes >= 5, "{:?}", out.summary);

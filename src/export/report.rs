@@ -84,17 +84,42 @@ impl Reading {
 /// pixel by pixel, Lantern's lighting with a reader's of the standard values `scene` exports to.
 pub fn fidelity(scene: &mut Scene, view: &SceneView, width: u32, height: u32) -> FidelityReport {
     let bounds = super::gltf::drawn_bounds(scene);
-    let mut names = Vec::with_capacity(view.lights.len());
-    let mut readings = Vec::with_capacity(view.lights.len());
-    for (i, light_view) in view.lights.iter().enumerate() {
-        let entity = view.light_ids.get(i).and_then(|id| scene.entity(*id));
-        let light = entity.and_then(|e| scene.world.get::<Light>(e)).copied();
-        let name =
-            entity.and_then(|e| scene.world.get::<Name>(e)).map_or_else(|| format!("light {i}"), |n| n.0.clone());
-        let span = bounds.map(|(lo, hi)| super::gltf::distance_span(light_view.position, lo, hi));
-        readings.push(light.map_or(Reading { factor: 1.0, cones: None }, |l| Reading::new(&l, span)));
-        names.push(name);
+    Readers::new(scene, view, bounds).trace(view, width, height)
+}
+
+/// How a reader of the file sees each light of a view: what [`fidelity`] reads of the scene,
+/// so the tracing can run on another thread.
+pub struct Readers {
+    names: Vec<String>,
+    readings: Vec<Reading>,
+}
+
+impl Readers {
+    /// For each light of `view`, its name and the standard values an export writes for it, the
+    /// falloff fitted over `bounds` (the exported meshes' world box).
+    pub fn new(scene: &Scene, view: &SceneView, bounds: Option<(DVec3, DVec3)>) -> Self {
+        let mut names = Vec::with_capacity(view.lights.len());
+        let mut readings = Vec::with_capacity(view.lights.len());
+        for (i, light_view) in view.lights.iter().enumerate() {
+            let entity = view.light_ids.get(i).and_then(|id| scene.entity(*id));
+            let light = entity.and_then(|e| scene.world.get::<Light>(e)).copied();
+            let name =
+                entity.and_then(|e| scene.world.get::<Name>(e)).map_or_else(|| format!("light {i}"), |n| n.0.clone());
+            let span = bounds.map(|(lo, hi)| super::gltf::distance_span(light_view.position, lo, hi));
+            readings.push(light.map_or(Reading { factor: 1.0, cones: None }, |l| Reading::new(&l, span)));
+            names.push(name);
+        }
+        Self { names, readings }
     }
+
+    /// The report of [`fidelity`].
+    pub fn trace(self, view: &SceneView, width: u32, height: u32) -> FidelityReport {
+        let Self { names, readings } = self;
+        trace(view, &names, &readings, width, height)
+    }
+}
+
+fn trace(view: &SceneView, names: &[String], readings: &[Reading], width: u32, height: u32) -> FidelityReport {
     let tracer = Tracer::new(view, width, height);
     let count = view.lights.len();
     // Per pixel: the whole image's steps, then each light's.
@@ -144,7 +169,7 @@ pub fn fidelity(scene: &mut Scene, view: &SceneView, width: u32, height: u32) ->
     };
     let (all, all_steps) = summarise("all lights".to_owned(), 0);
     let (lights, light_steps): (Vec<_>, Vec<_>) =
-        names.into_iter().enumerate().map(|(i, n)| summarise(n, i + 1)).unzip();
+        names.iter().enumerate().map(|(i, n)| summarise(n.clone(), i + 1)).unzip();
     FidelityReport { width, height, lights, all, all_steps, light_steps }
 }
 

@@ -748,7 +748,8 @@ pub fn fit_textures(textures: &[Arc<TextureData>], budget: usize) -> (Vec<Arc<Te
         };
         let texture = &fitted[i];
         total -= texture.levels[0].texels.len();
-        fitted[i] = Arc::new(TextureData { label: texture.label.clone(), levels: texture.levels[1..].to_vec() });
+        fitted[i] =
+            Arc::new(TextureData { label: texture.label.clone(), levels: texture.levels[1..].to_vec(), encoded: None });
         shrunk[i] = true;
     }
     let warnings = fitted

@@ -853,6 +853,14 @@ fn file_export_gltf_writes_the_scene_for_other_tools() {
     for _ in 0..10 {
         harness.step();
     }
+    // The export runs on a worker; its progress window asks for frames until it is done.
+    for _ in 0..2000 {
+        harness.step();
+        if harness.state().state.export_job.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let written = dir.join("for-web.glb");
     let bytes = std::fs::read(&written).expect("exported where the name was typed");
     let gltf = gltf::Gltf::from_slice(&bytes).unwrap();

@@ -33,7 +33,7 @@ fn scene_file(path: &str) -> Scene {
 fn write_glb(scene: &mut Scene, dir: &Path, name: &str) -> PathBuf {
     let out = export(scene, name, Container::Glb, DVec3::ZERO).unwrap();
     let path = dir.join(format!("{name}.glb"));
-    std::fs::write(&path, &out.main).unwrap();
+    std::fs::write(&path, out.main_bytes()).unwrap();
     path
 }
 
@@ -245,7 +245,7 @@ fn fixture_scene() -> Scene {
 fn exported_lights_follow_the_documented_mapping() {
     let mut scene = light_scene();
     let out = export(&mut scene, "lights", Container::Glb, DVec3::ZERO).unwrap();
-    let gltf = gltf::Gltf::from_slice(&out.main).unwrap();
+    let gltf = gltf::Gltf::from_slice(&out.main_bytes()).unwrap();
     let lights: Vec<_> = gltf.document.lights().unwrap().collect();
     let named = |name: &str| lights.iter().find(|l| l.name() == Some(name)).unwrap();
     let quadratic = named("Quadratic");
@@ -279,7 +279,7 @@ fn a_changed_standard_value_is_derived_from_and_said() {
     let dir = crate::common::Scratch::new("export-changed");
     let mut scene = light_scene();
     let out = export(&mut scene, "changed", Container::Gltf { embed: true }, DVec3::ZERO).unwrap();
-    let mut json: serde_json::Value = serde_json::from_slice(&out.main).unwrap();
+    let mut json: serde_json::Value = serde_json::from_slice(&out.main_bytes()).unwrap();
     let lights = json["extensions"]["KHR_lights_punctual"]["lights"].as_array_mut().unwrap();
     let quadratic = lights.iter_mut().find(|l| l["name"] == "Quadratic").unwrap();
     quadratic["intensity"] = serde_json::json!(3.0);
@@ -444,8 +444,8 @@ fn readers_that_are_not_lantern_accept_every_fixture() {
         for container in [Container::Glb, Container::Gltf { embed: false }] {
             let out = export(scene, name, container, origin).unwrap();
             let file = dir.join(format!("{name}.{}", if container == Container::Glb { "glb" } else { "gltf" }));
-            std::fs::write(&file, &out.main).unwrap();
-            for (beside, bytes) in &out.beside {
+            std::fs::write(&file, out.main_bytes()).unwrap();
+            for (beside, bytes) in &out.beside_bytes() {
                 std::fs::write(dir.join(beside), bytes).unwrap();
             }
             let run = Command::new("node").arg(&check).arg(&file).output().unwrap();
@@ -560,7 +560,7 @@ fn far_from_the_origin_the_file_is_relative_to_an_origin() {
     let near = export(&mut scene, "far", Container::Glb, FAR).unwrap();
     assert!(!near.summary.approximations.iter().any(|a| a.contains("f32")), "{:?}", near.summary.approximations);
     let path = dir.join("far.glb");
-    std::fs::write(&path, &near.main).unwrap();
+    std::fs::write(&path, near.main_bytes()).unwrap();
     let mut back = lantern::cli::load_scene(Some(&path)).unwrap();
     let (a, b) = (reference(&mut scene, 96, 54), reference(&mut back, 96, 54));
     let (steps, _) = max_interior_steps(&a, &b);
@@ -661,7 +661,76 @@ fn hidden_entities_are_left_out_and_listed() {
     assert_eq!(out.summary.hidden, vec!["Cube".to_owned(), "Link 5".to_owned()]);
     // The Cube, and Link 5 with the six links under it.
     assert_eq!(out.summary.nodes, all.nodes - 1 - 7);
-    let gltf = gltf::Gltf::from_slice(&out.main).unwrap();
+    let gltf = gltf::Gltf::from_slice(&out.main_bytes()).unwrap();
     let names: Vec<&str> = gltf.document.nodes().filter_map(|n| n.name()).collect();
     assert!(!names.contains(&"Cube") && !names.contains(&"Link 7") && names.contains(&"Link 4"), "{names:?}");
+}
+
+#[test]
+fn the_file_streams_as_laid_out_and_a_cancelled_write_keeps_the_previous_file() {
+    let dir = crate::common::Scratch::new("export-stream");
+    let mut scene = scene_file("assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf");
+    let out = export(&mut scene, "helmet", Container::Glb, DVec3::ZERO).unwrap();
+    let path = dir.join("helmet.glb");
+    let reports = std::sync::Mutex::new(Vec::new());
+    let record = |stage: &'static str, fraction: f32| {
+        reports.lock().unwrap().push((stage, fraction));
+        true
+    };
+    lantern::export::files::write_files(&out, &path, &record).unwrap();
+    let written = std::fs::read(&path).unwrap();
+    assert_eq!(written.len() as u64, out.files[0].len(), "the length the header says");
+    assert_eq!(u32::from_le_bytes(written[8..12].try_into().unwrap()) as usize, written.len());
+    assert_eq!(written, out.main_bytes(), "streamed to the file as to memory");
+    let reports = reports.into_inner().unwrap();
+    assert!(reports.windows(2).all(|w| w[0].1 <= w[1].1), "progress only grows: {reports:?}");
+    assert_eq!(reports.last().map(|r| r.1), Some(1.0), "{reports:?}");
+
+    // Cancelled halfway (the first report past the JSON): the previous file stays, no temporary.
+    let previous = b"the previous file".to_vec();
+    std::fs::write(&path, &previous).unwrap();
+    let cancelled = lantern::export::files::write_files(&out, &path, &|_, fraction| fraction < 0.2);
+    assert!(cancelled.is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), previous);
+    let names: Vec<_> = std::fs::read_dir(&*dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}
+
+#[test]
+fn images_are_the_files_they_were_decoded_from_without_colour_profiles() {
+    let dir = crate::common::Scratch::new("export-images");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/gltf/FlightHelmet/glTF");
+    let mut scene = scene_file("assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf");
+    let out = export(&mut scene, "helmet", Container::Gltf { embed: false }, DVec3::ZERO).unwrap();
+    let originals: Vec<Vec<u8>> = std::fs::read_dir(&model)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with("_BaseColor.png"))
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    let images: Vec<(String, Vec<u8>)> = out
+        .beside_bytes()
+        .into_iter()
+        .filter(|(name, _)| Path::new(name).extension().is_some_and(|e| e == "png"))
+        .collect();
+    assert_eq!(images.len(), originals.len(), "one image per base-colour texture");
+    // The first chunk after the header, whole, in a PNG.
+    let idat = |png: &[u8]| {
+        let at = png.windows(4).position(|w| w == b"IDAT").unwrap() - 4;
+        let length = u32::from_be_bytes(png[at..at + 4].try_into().unwrap()) as usize;
+        png[at..at + 12 + length].to_vec()
+    };
+    for (name, bytes) in &images {
+        let original = originals
+            .iter()
+            .find(|o| image::load_from_memory(o).unwrap() == image::load_from_memory(bytes).unwrap())
+            .unwrap_or_else(|| panic!("{name} has the pixels of one of the model's PNG files"));
+        let written = bytes.windows(idat(original).len()).any(|w| w == idat(original).as_slice());
+        assert!(written, "{name}: the compressed data copied, not encoded again");
+        assert!(!bytes.windows(4).any(|w| w == b"iCCP"), "{name}: no colour profile (Lantern ignores it)");
+    }
+    let path = dir.join("helmet.gltf");
+    lantern::export::files::write_files(&out, &path, &|_, _| true).unwrap();
+    let gltf = gltf::Gltf::open(&path).unwrap();
+    assert_eq!(gltf.document.images().count(), images.len());
 }
