@@ -21,7 +21,8 @@ use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
 use crate::assets::texture::{Filter, Sampler, TextureData, Wrap};
 use crate::elements::{Camera, Light, PhongMaterial, Projection, Transform};
 use crate::import::lantern_extras::{
-    self, AssetExtras, LightExtras, MaterialExtras, NodeExtras, StandardLight, StandardMaterial,
+    self, AssetExtras, ExactNode, LightExtras, MaterialExtras, MeshExtras, NodeExtras, StandardLight, StandardMaterial,
+    StandardNode,
 };
 use crate::scene::{CastsNoShadows, EntityId, GlobalTransform, Hidden, MeshComponent, Name, Scene};
 
@@ -46,6 +47,8 @@ pub struct ExportSummary {
     pub cameras: usize,
     /// Triangles drawn, every instance counted.
     pub triangles: u64,
+    /// Bytes of vertex and index data written (each shared mesh once).
+    pub geometry_bytes: u64,
     /// Hidden entities left out (with what is under them), by name.
     pub hidden: Vec<String>,
     /// What a standard reader will see differently, one line each, naming the light or material.
@@ -186,7 +189,10 @@ pub struct ExportSnapshot {
 struct EntityData {
     entity: Entity,
     id: u64,
+    /// Its name, or "Entity ID" for messages where it has none.
     name: String,
+    /// Whether it has a name (a node without one is written without one).
+    named: bool,
     transform: Transform,
     world_from_local: glam::DAffine3,
     parent: Option<Entity>,
@@ -257,7 +263,7 @@ impl ExportSnapshot {
             if parent.is_none() {
                 translation -= origin;
             }
-            let mut value = json!({ "name": e.name });
+            let mut value = if e.named { json!({ "name": e.name }) } else { json!({}) };
             let object = value.as_object_mut().expect("an object");
             if translation != DVec3::ZERO {
                 object.insert("translation".into(), f32s(translation.to_array()));
@@ -283,7 +289,9 @@ impl ExportSnapshot {
                 let index = writer.light(light, &e.name, span);
                 object.insert("extensions".into(), json!({ "KHR_lights_punctual": { "light": index } }));
             }
-            let extras = NodeExtras { id: e.id, casts_shadows: e.casts_shadows };
+            let relative = Transform { translation, ..e.transform };
+            let exact = exact_node(&relative, e.camera.as_ref());
+            let extras = NodeExtras { id: e.id, casts_shadows: e.casts_shadows, exact };
             object.insert("extras".into(), json!({ "lantern": extras }));
             nodes.push(value);
         }
@@ -375,6 +383,7 @@ fn read_entities(world: &mut World) -> Vec<EntityData> {
                 entity,
                 id: id.0,
                 name: name.map_or_else(|| format!("Entity {}", id.0), |n| n.0.clone()),
+                named: name.is_some(),
                 transform: *transform,
                 world_from_local: global.0,
                 parent: parent.map(ChildOf::parent),
@@ -433,6 +442,36 @@ fn precision_note(
             "positions up to {farthest:.4e} from the file's origin: f32 keeps them to {spacing:.3e} units in a scene {size:.3e} across (--origin scene keeps them exact)"
         )
     })
+}
+
+/// The node's transform and camera in f64 with the digest of what the file says of them in f32,
+/// where f32 does not hold them exactly (else `None`: the standard values are exact).
+fn exact_node(transform: &Transform, camera: Option<&Camera>) -> Option<ExactNode> {
+    let q = if transform.rotation == glam::DQuat::IDENTITY {
+        glam::DQuat::IDENTITY
+    } else {
+        transform.rotation.normalize()
+    };
+    let to_f32 = |values: &[f64]| values.iter().map(|v| *v as f32).collect::<Vec<f32>>();
+    let camera_values: Vec<f64> = match camera.map(|c| c.projection) {
+        Some(Projection::Perspective { fov_y_deg, near }) => vec![fov_y_deg.to_radians(), near],
+        Some(Projection::Orthographic { height, near, far }) => vec![height / 2.0, height / 2.0, near, far],
+        None => Vec::new(),
+    };
+    let standard = StandardNode {
+        translation: transform.translation.as_vec3().to_array(),
+        rotation: [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
+        scale: transform.scale.as_vec3().to_array(),
+        camera: to_f32(&camera_values),
+    };
+    let exact_in_f32 = |values: &[f64]| values.iter().all(|v| f64::from(*v as f32) == *v);
+    let raw = transform.rotation;
+    let all_exact = exact_in_f32(&transform.translation.to_array())
+        && exact_in_f32(&[raw.x, raw.y, raw.z, raw.w])
+        && raw == q
+        && exact_in_f32(&transform.scale.to_array())
+        && camera.is_none();
+    (!all_exact).then(|| ExactNode::new(transform, camera, lantern_extras::node_digest(&standard)))
 }
 
 /// From a light at `at` to the nearest and the farthest point of the box.
@@ -521,6 +560,9 @@ impl Writer {
 
     /// Appends `part` as a buffer view (4-byte aligned) and returns its index.
     fn view(&mut self, part: Part, target: Option<u32>) -> usize {
+        if !matches!(part, Part::Bytes(_)) {
+            self.summary.geometry_bytes += part.len();
+        }
         let (offset, len) = self.bin.push(part);
         let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": len });
         if let Some(target) = target {
@@ -588,8 +630,10 @@ impl Writer {
         }
         self.geometry(key, mesh);
         let geometry = &self.geometry[key];
+        let extras = MeshExtras { closed: mesh.closed, vertices: mesh.positions.len(), indices: mesh.indices.len() };
         self.meshes.push(json!({
             "name": name,
+            "extras": { "lantern": extras },
             "primitives": [{
                 "attributes": geometry.attributes,
                 "indices": geometry.indices,

@@ -14,7 +14,8 @@ use glam::{DQuat, DVec2, DVec3, Vec3};
 
 use super::Progress;
 use super::lantern_extras::{
-    self, AssetExtras, LightExtras, MaterialExtras, NodeExtras, StandardLight, StandardMaterial,
+    self, AssetExtras, LightExtras, MaterialExtras, MeshExtras, NodeExtras, StandardLight, StandardMaterial,
+    StandardNode,
 };
 use super::{ImportError, ImportOptions, MAX_DATA_URI_BYTES, Model, ModelNode, resolve_reference};
 use crate::assets::mesh::MeshData;
@@ -363,7 +364,7 @@ impl Loader<'_> {
                 rotation: if rotation.length_squared() > 1e-24 { rotation.normalize() } else { DQuat::IDENTITY },
                 scale: Vec3::from(s).as_dvec3(),
             };
-            let name = node.name().map_or_else(|| format!("Node {}", node.index()), str::to_owned);
+            let name = node_name(&node, from_lantern);
             let key = format!("node{}", node.index());
             let node_extras = if from_lantern {
                 lantern_extras::read::<NodeExtras>(node.extras().as_ref().map(|raw| raw.get())).and_then(Result::ok)
@@ -371,13 +372,14 @@ impl Loader<'_> {
                 None
             };
             let light = node.light().map(|l| self.light(&l, from_lantern));
+            let (transform, camera) = self.exact_node(&node, &name, transform, node_extras.as_ref());
             let mut this = ModelNode {
                 key: key.clone(),
                 name: name.clone(),
                 parent,
                 transform,
                 mesh: None,
-                camera: node.camera().map(|c| camera(&c)),
+                camera,
                 light,
                 casts_shadows: node_extras.is_none_or(|x| x.casts_shadows),
             };
@@ -423,6 +425,39 @@ impl Loader<'_> {
         Ok(model)
     }
 
+    /// A node's transform and camera: the exact ones of `extras.lantern` while the standard
+    /// values are still those Lantern wrote beside them, else the standard ones (`transform`
+    /// as read) and a warning.
+    fn exact_node(
+        &mut self,
+        node: &gltf::Node,
+        name: &str,
+        transform: Transform,
+        extras: Option<&NodeExtras>,
+    ) -> (Transform, Option<Camera>) {
+        let standard_camera = node.camera().map(|c| camera(&c));
+        let Some(exact) = extras.and_then(|x| x.exact.as_ref()) else { return (transform, standard_camera) };
+        if exact.digest != lantern_extras::node_digest(&standard_node(node)) {
+            self.warnings.push(format!(
+                "{}: node {} ({name}): its transform or camera changed since Lantern wrote it; read by its standard values",
+                self.path.display(),
+                node.index()
+            ));
+            return (transform, standard_camera);
+        }
+        match exact.transform().and_then(|t| Ok((t, exact.camera()?))) {
+            Ok((exact_transform, exact_camera)) => (exact_transform, exact_camera.or(standard_camera)),
+            Err(e) => {
+                self.warnings.push(format!(
+                    "{}: node {}: extras.lantern: {e}; read by its standard values",
+                    self.path.display(),
+                    node.index()
+                ));
+                (transform, standard_camera)
+            }
+        }
+    }
+
     /// `asset.extras.lantern`: whether Lantern wrote the file, in a format this build reads.
     fn lantern_asset(&mut self) -> Option<AssetExtras> {
         let asset_extras = self.document.as_json().asset.extras.as_ref().map(|raw| raw.get());
@@ -450,9 +485,17 @@ impl Loader<'_> {
         let mut parts = Vec::new();
         for primitive in mesh.primitives() {
             let place = format!("mesh {} primitive {}", mesh.index(), primitive.index());
-            let Some(data) = self.primitive(&primitive, &place)? else {
+            let Some(mut data) = self.primitive(&primitive, &place)? else {
                 continue;
             };
+            if model.lantern.is_some()
+                && let Some(Ok(extras)) =
+                    lantern_extras::read::<MeshExtras>(mesh.extras().as_ref().map(|raw| raw.get()))
+                && (extras.vertices, extras.indices) == (data.positions.len(), data.indices.len())
+            {
+                // Lantern's own primitives are closed without being closed surfaces by topology.
+                data.closed = extras.closed;
+            }
             // Without a material, Lantern's default (grey, plastic) rather than glTF's default
             // (white metal), which the Phong model would draw nearly black.
             let gltf_material = primitive.material();
@@ -788,6 +831,27 @@ fn camera(camera: &gltf::Camera) -> Camera {
         }
     };
     Camera { projection }
+}
+
+/// A node's name; one without is "Node N", except where Lantern wrote it (an entity without a
+/// name).
+fn node_name(node: &gltf::Node, from_lantern: bool) -> String {
+    match node.name() {
+        Some(name) => name.to_owned(),
+        None if from_lantern => String::new(),
+        None => format!("Node {}", node.index()),
+    }
+}
+
+/// A node's standard values as `lantern_extras` digests them.
+fn standard_node(node: &gltf::Node) -> StandardNode {
+    let (translation, rotation, scale) = node.transform().decomposed();
+    let camera = match node.camera().as_ref().map(gltf::Camera::projection) {
+        Some(gltf::camera::Projection::Perspective(p)) => vec![p.yfov(), p.znear()],
+        Some(gltf::camera::Projection::Orthographic(o)) => vec![o.xmag(), o.ymag(), o.znear(), o.zfar()],
+        None => Vec::new(),
+    };
+    StandardNode { translation, rotation, scale, camera }
 }
 
 /// A material's standard values as `lantern_extras` digests them.

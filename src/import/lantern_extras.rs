@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::elements::{Attenuation, Light, LightKind, PhongMaterial};
+use crate::elements::{Attenuation, Camera, Light, LightKind, PhongMaterial, Projection, Transform};
 
 /// The version of this schema; a file with another is read by its standard values only.
 pub const FORMAT: u32 = 1;
@@ -33,6 +33,79 @@ pub struct NodeExtras {
     pub id: u64,
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub casts_shadows: bool,
+    /// The transform and camera in f64, where f32 (the format's) does not hold them exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exact: Option<ExactNode>,
+}
+
+/// A node's transform (relative to its parent, or to the file's origin at the top) and camera
+/// exactly, with [`node_digest`] of the standard values written beside.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExactNode {
+    pub translation: [f64; 3],
+    /// x, y, z, w.
+    pub rotation: [f64; 4],
+    pub scale: [f64; 3],
+    /// `[fov_y_deg, near]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perspective: Option<[f64; 2]>,
+    /// `[height, near, far]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orthographic: Option<[f64; 3]>,
+    pub digest: String,
+}
+
+impl ExactNode {
+    pub fn new(transform: &Transform, camera: Option<&Camera>, digest: String) -> Self {
+        let q = transform.rotation;
+        let (perspective, orthographic) = match camera.map(|c| c.projection) {
+            Some(Projection::Perspective { fov_y_deg, near }) => (Some([fov_y_deg, near]), None),
+            Some(Projection::Orthographic { height, near, far }) => (None, Some([height, near, far])),
+            None => (None, None),
+        };
+        Self {
+            translation: transform.translation.to_array(),
+            rotation: [q.x, q.y, q.z, q.w],
+            scale: transform.scale.to_array(),
+            perspective,
+            orthographic,
+            digest,
+        }
+    }
+
+    /// The transform, checked as a scene file's is.
+    pub fn transform(&self) -> Result<Transform, String> {
+        let finite = |values: &[f64]| values.iter().all(|v| crate::elements::representable(*v));
+        if !finite(&self.translation) || !finite(&self.rotation) || !finite(&self.scale) {
+            return Err("a transform value is not a finite number within range".into());
+        }
+        let rotation = glam::DQuat::from_array(self.rotation);
+        if rotation.length_squared() < 1e-24 {
+            return Err("the rotation is not a rotation (zero length)".into());
+        }
+        Ok(Transform {
+            translation: glam::DVec3::from_array(self.translation),
+            rotation: rotation.normalize(),
+            scale: glam::DVec3::from_array(self.scale),
+        })
+    }
+
+    /// The camera, where the node has one, with the ranges a scene file accepts.
+    pub fn camera(&self) -> Result<Option<Camera>, String> {
+        let projection = match (self.perspective, self.orthographic) {
+            (Some([fov_y_deg, near]), None) if fov_y_deg > 0.0 && fov_y_deg < 180.0 && near > 0.0 && near < 1e15 => {
+                Projection::Perspective { fov_y_deg, near }
+            }
+            (None, Some([height, near, far]))
+                if height > 0.0 && height < 1e15 && near < far && far < 1e15 && near > -1e15 =>
+            {
+                Projection::Orthographic { height, near, far }
+            }
+            (None, None) => return Ok(None),
+            _ => return Err("the camera's values are out of range".into()),
+        };
+        Ok(Some(Camera { projection }))
+    }
 }
 
 fn yes() -> bool {
@@ -42,6 +115,16 @@ fn yes() -> bool {
 #[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
 fn is_true(value: &bool) -> bool {
     *value
+}
+
+/// A mesh's `extras.lantern`: whether Lantern draws it as a closed surface (back faces never
+/// seen, so skipped), which its topology need not show (a sphere's poles and seams), for the
+/// vertex and index counts written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeshExtras {
+    pub closed: bool,
+    pub vertices: usize,
+    pub indices: usize,
 }
 
 /// A `KHR_lights_punctual` light's `extras.lantern`: the light exactly.
@@ -180,6 +263,24 @@ pub struct StandardMaterial {
     pub specular: f32,
     pub specular_color: [f32; 3],
     pub has_texture: bool,
+}
+
+/// The standard values of a node, as a reader holds them (f32): translation, rotation (x, y,
+/// z, w), scale, and its camera's `[yfov, znear]` or `[xmag, ymag, znear, zfar]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StandardNode {
+    pub translation: [f32; 3],
+    pub rotation: [f32; 4],
+    pub scale: [f32; 3],
+    pub camera: Vec<f32>,
+}
+
+/// A digest of a node's standard values: equal while nobody changed them.
+pub fn node_digest(node: &StandardNode) -> String {
+    let mut bits: Vec<u32> =
+        node.translation.iter().chain(&node.rotation).chain(&node.scale).map(|v| v.to_bits()).collect();
+    bits.extend(node.camera.iter().map(|v| v.to_bits()));
+    digest(b"node", &bits)
 }
 
 /// A digest of a light's standard values: equal while nobody changed them.

@@ -736,7 +736,11 @@ impl SceneFile {
         if let Some(message) = self.settings.shadows.problem() {
             return Err(SceneFileError::Settings { origin: origin.into(), message });
         }
+        // A camera of a model (a glTF file's own) is named by the model: it is looked for
+        // once the models are loaded (a warning there where none has the name).
+        let has_models = self.entities.iter().any(|e| e.model.is_some());
         if let Some(name) = &self.settings.active_camera
+            && !has_models
             && !self.entities.iter().any(|e| e.camera.is_some() && e.name == *name)
         {
             return Err(SceneFileError::Settings {
@@ -813,6 +817,18 @@ impl SceneFile {
         for file in &self.entities {
             if let Some(parent) = file.parent {
                 scene.world.entity_mut(entity_of[&file.id]).insert(ChildOf(entity_of[&parent]));
+            }
+        }
+        if let Some(name) = &self.settings.active_camera {
+            let world = &mut scene.world;
+            let named = world.query::<(&Name, &Camera)>().iter(world).any(|(n, _)| n.0 == *name);
+            if !named {
+                context.warnings.push(format!(
+                    "settings: active_camera {name:?} is not the name of a camera in this file or its models; \
+                     the first camera is used"
+                ));
+                let settings = SceneSettings { active_camera: None, ..scene.world.resource::<SceneSettings>().clone() };
+                scene.world.insert_resource(settings);
             }
         }
         scene.world.resource_mut::<SceneWarnings>().0.append(&mut context.warnings);

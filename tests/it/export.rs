@@ -115,7 +115,87 @@ fn lantern_reads_its_own_exports_back_exactly() {
         lb.sort_by_key(key);
         assert_eq!(la, lb, "{name}: every light exactly as it was");
         assert_eq!(ma, mb, "{name}: every mesh");
+        // Every entity where it was, and every camera as it was, beyond f32.
+        let placed = |scene: &mut Scene| {
+            scene.update();
+            let world = &mut scene.world;
+            let mut out: Vec<(String, [f64; 12])> = world
+                .query::<(&lantern::scene::GlobalTransform, &lantern::elements::Camera)>()
+                .iter(world)
+                .map(|(g, c)| (format!("{c:?}"), g.0.to_cols_array()))
+                .collect();
+            out.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            out
+        };
+        let (pa, pb) = (placed(&mut original), placed(&mut back));
+        assert_eq!(pa.len(), pb.len(), "{name}: cameras");
+        for ((ca, ta), (cb, tb)) in pa.iter().zip(&pb) {
+            assert_eq!(ca, cb, "{name}: the camera exactly");
+            for (a, b) in ta.iter().zip(tb) {
+                assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{name}: {ca} placed at {ta:?}, back at {tb:?}");
+            }
+        }
     }
+}
+
+#[test]
+fn inspect_says_the_same_of_the_scene_and_of_its_export_imported() {
+    let dir = crate::common::Scratch::new("export-inspect");
+    let closed = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/closed-form");
+    let default = dir.join("default.lantern.ron");
+    std::fs::write(&default, lantern::DEFAULT_SCENE_RON).unwrap();
+    let mut scenes = vec![default];
+    scenes.extend(["spot-cone", "point-linear", "shadow-cube"].map(|n| closed.join(format!("{n}.lantern.ron"))));
+    let inspect = |path: &Path| {
+        let out = lantern().args(["inspect", path.to_str().unwrap(), "--json"]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    for scene in scenes {
+        let name = scene.file_stem().unwrap().to_string_lossy().replace(".lantern", "");
+        let glb = dir.join(format!("{name}.glb"));
+        let back = dir.join(format!("{name}-back.lantern.ron"));
+        let export = lantern().args(["export", scene.to_str().unwrap(), "-o", glb.to_str().unwrap()]).output().unwrap();
+        assert!(export.status.success(), "{}", String::from_utf8_lossy(&export.stderr));
+        let import = lantern().args(["import", glb.to_str().unwrap(), "-o", back.to_str().unwrap()]).output().unwrap();
+        assert!(import.status.success(), "{}", String::from_utf8_lossy(&import.stderr));
+        let (a, b) = (inspect(&scene), inspect(&back));
+        for figure in ["triangles", "bounds", "lights", "cameras", "warnings"] {
+            assert_eq!(a[figure], b[figure], "{name}: {figure}");
+        }
+        let (mut ea, mut eb) = (Vec::new(), Vec::new());
+        flat(&a["entities"], &mut ea);
+        flat(&b["entities"], &mut eb);
+        // The imported scene holds the file as one model: its root entity comes first.
+        assert_eq!(eb.remove(0)["name"], json_name(&glb), "{name}");
+        let key = |e: &serde_json::Value| e.to_string();
+        ea.sort_by_key(key);
+        eb.sort_by_key(key);
+        assert_eq!(ea, eb, "{name}: every entity, material, mesh, light and camera");
+    }
+}
+
+// The entities without what names them in one file or the other (ids, model nodes, labels),
+// depth first.
+fn flat(entities: &serde_json::Value, out: &mut Vec<serde_json::Value>) {
+    for e in entities.as_array().into_iter().flatten() {
+        let mut e = e.clone();
+        let children = e.as_object_mut().unwrap().remove("children");
+        for drop in ["id", "model_node", "model"] {
+            e.as_object_mut().unwrap().remove(drop);
+        }
+        if let Some(mesh) = e.get_mut("mesh") {
+            mesh.as_object_mut().unwrap().remove("label");
+        }
+        out.push(e);
+        if let Some(children) = children {
+            flat(&children, out);
+        }
+    }
+}
+
+fn json_name(path: &Path) -> serde_json::Value {
+    serde_json::Value::String(path.file_stem().unwrap().to_string_lossy().into_owned())
 }
 
 fn light_scene() -> Scene {
