@@ -326,7 +326,11 @@ pub fn load_scene_with(path: Option<&Path>, import: ImportOptions) -> anyhow::Re
         Some(path) => {
             let mut context = LoadContext::new(folder_of(path));
             context.import = import;
-            SceneFile::load(path)?.to_scene_with(&mut context)
+            let (listener, bar) = progress::scene_models();
+            context.import_progress = Some(listener);
+            let scene = SceneFile::load(path)?.to_scene_with(&mut context);
+            bar.finish_and_clear();
+            scene
         }
     };
     for warning in scene.warnings() {

@@ -54,6 +54,24 @@ pub fn import(path: &Path) -> (Progress, ProgressBar) {
     (progress, bar)
 }
 
+/// A bar for the models a scene file loads, named after the one being imported, and the bar
+/// (finish it). Nothing is drawn for a scene without models.
+pub fn scene_models() -> (crate::scene::model::ImportListener, ProgressBar) {
+    let bar = if drawn() { bar(1000, "models") } else { ProgressBar::hidden() };
+    bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    let listener = bar.clone();
+    let shown = std::sync::atomic::AtomicBool::new(false);
+    let listener: crate::scene::model::ImportListener = std::sync::Arc::new(move |path, stage, fraction| {
+        if drawn() && !shown.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            listener.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        listener.set_message(format!("{name}: {stage}"));
+        listener.set_position((f64::from(fraction) * 1000.0) as u64);
+    });
+    (listener, bar)
+}
+
 /// Renders `view` with the reference renderer, a bar counting its rows.
 pub fn reference_render(
     view: &crate::scene::view::SceneView,

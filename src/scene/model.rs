@@ -13,7 +13,7 @@ use super::components::{
 };
 use crate::assets::mesh::{MeshKey, MeshLibrary};
 use crate::assets::texture::TextureData;
-use crate::import::{ImportOptions, Model, load_model};
+use crate::import::{ImportOptions, Model, Progress, load_model_with};
 
 /// The root entity of an imported model.
 #[derive(Component, Clone, Debug, PartialEq)]
@@ -74,7 +74,12 @@ pub struct LoadContext {
     /// Folders whose files a scene may name from outside its own folder: the editor's user
     /// imported from or saved to them (canonical paths).
     pub trusted: Vec<PathBuf>,
+    /// Told of each model import's stage and fraction, by file (a command's progress bar).
+    pub import_progress: Option<ImportListener>,
 }
+
+/// Called with a model's path, the import's stage and its fraction done.
+pub type ImportListener = Arc<dyn Fn(&Path, &'static str, f32) + Send + Sync>;
 
 impl LoadContext {
     pub fn new(base_dir: impl Into<PathBuf>) -> Self {
@@ -86,6 +91,7 @@ impl LoadContext {
             textures: HashMap::new(),
             refused: Vec::new(),
             trusted: Vec::new(),
+            import_progress: None,
         }
     }
 
@@ -135,7 +141,14 @@ impl LoadContext {
         if let Some(loaded) = self.models.get(resolved) {
             return loaded.clone();
         }
-        let loaded = load_model(resolved, &self.import).map(Arc::new).map_err(|e| e.to_string());
+        let progress = match &self.import_progress {
+            Some(listener) => {
+                let (listener, path) = (listener.clone(), resolved.to_path_buf());
+                Progress::with_listener(move |stage, fraction| listener(&path, stage, fraction))
+            }
+            None => Progress::default(),
+        };
+        let loaded = load_model_with(resolved, &self.import, &progress).map(Arc::new).map_err(|e| e.to_string());
         if let Ok(model) = &loaded {
             self.warnings.extend(model.warnings.iter().cloned());
         }
