@@ -883,7 +883,11 @@ fn standard_light(light: &gltf::khr_lights_punctual::Light) -> StandardLight {
 
 fn light(light: &gltf::khr_lights_punctual::Light) -> Light {
     use gltf::khr_lights_punctual::Kind;
-    let color = Vec3::from(light.color()).as_dvec3().max(DVec3::ZERO) * f64::from(light.intensity()).max(0.0);
+    // A physically based reader's Lambertian diffuse is `base / pi` times the irradiance, where
+    // Phong's is `k_d` times it: `c_l = colour x intensity / pi` lights a surface as such a
+    // reader does (and is the inverse of the export's `intensity = pi c_l`, docs/export.md).
+    let color = Vec3::from(light.color()).as_dvec3().max(DVec3::ZERO) * f64::from(light.intensity()).max(0.0)
+        / std::f64::consts::PI;
     // Inverse-square falloff as glTF asks, with k_c = 1 keeping the light finite at distance 0.
     let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
     match light.kind() {

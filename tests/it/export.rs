@@ -372,7 +372,11 @@ fn a_changed_standard_value_is_derived_from_and_said() {
     let lights: Vec<(String, Light)> =
         world.query::<(&lantern::scene::Name, &Light)>().iter(world).map(|(n, l)| (n.0.clone(), *l)).collect();
     let get = |name: &str| lights.iter().find(|(n, _)| n == name).unwrap().1;
-    assert_eq!(get("Quadratic").radiance(), DVec3::new(1.5, 3.0, 0.75), "derived: colour x the new intensity");
+    assert_eq!(
+        get("Quadratic").radiance(),
+        DVec3::new(1.5, 3.0, 0.75) / PI,
+        "derived: colour x the new intensity / pi (docs/import.md)"
+    );
     assert_eq!(get("Muted").attenuation.quadratic, 0.5, "untouched: exact");
     assert!(get("Muted").muted);
 }

@@ -384,9 +384,11 @@ fn khr_lights_punctual_become_lantern_lights() {
     let lights: Vec<_> = model.nodes.iter().filter_map(|n| n.light).collect();
     assert_eq!(lights.len(), 3);
     assert_eq!(lights[0].kind, LightKind::Directional);
-    assert_eq!(lights[0].color, DVec3::new(2.0, 1.0, 0.5));
+    // Colour times intensity over pi: Phong's k_d c_l is then a glTF viewer's base / pi times
+    // the intensity.
+    assert_eq!(lights[0].color, DVec3::new(2.0, 1.0, 0.5) / std::f64::consts::PI);
     assert_eq!(lights[1].kind, LightKind::Point);
-    assert_eq!(lights[1].color, DVec3::splat(3.0));
+    assert_eq!(lights[1].color, DVec3::splat(3.0) / std::f64::consts::PI);
     assert_eq!((lights[1].attenuation.constant, lights[1].attenuation.quadratic), (1.0, 1.0));
     let LightKind::Spot { cutoff_deg, exponent } = lights[2].kind else { panic!("{:?}", lights[2]) };
     assert!((cutoff_deg - 0.6f64.to_degrees()).abs() < 1e-4);
