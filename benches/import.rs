@@ -2,7 +2,7 @@
 //! (the overhead is triangulation, normals, vertex welding and checks), and Lantern's glTF import
 //! of `FlightHelmet` (95k triangles; the 5 base-colour PNGs of its 15 decoded, with mip chains)
 //! against `gltf::import` of the same file (which decodes all 15), and the export of the
-//! FlightHelmet scene beside its import. Whole-process figures on a generated million-triangle
+//! `FlightHelmet` scene beside its import. Whole-process figures on a generated million-triangle
 //! OBJ: `tools/import_speed.py` and `tools/export_speed.py`.
 
 use std::hint::black_box;
