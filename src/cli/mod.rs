@@ -256,6 +256,7 @@ fn false_colour_command(
     if !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
         bail!("{}: a false-colour view is written as PNG; name a .png file", output.display());
     }
+    crate::atomic_write::check_output(output).map_err(anyhow::Error::msg)?;
     let view = scene_view(&mut loaded, options)?;
     let (image, legend) = crate::probe::false_colour_image(&mut loaded, &view, size, kind);
     let mut bytes = Vec::new();
@@ -583,6 +584,9 @@ fn bench_command(quick: bool, write: Option<&Path>) -> anyhow::Result<()> {
     let plot = write.map(|path| {
         path.with_file_name(format!("{}-pareto.png", path.file_stem().unwrap_or_default().to_string_lossy()))
     });
+    for path in write.iter().copied().chain(plot.as_deref()) {
+        crate::atomic_write::check_output(path).map_err(anyhow::Error::msg)?;
+    }
     let bar = progress::bar(crate::bench::run_steps(quick) as u64, "bench");
     let report = crate::bench::run(quick, plot.as_deref(), &|step| {
         bar.inc(1);
@@ -673,6 +677,8 @@ fn render_command(
     (options, shadows): (&ViewOptions, ShadowArgs),
     force_reference: bool,
 ) -> anyhow::Result<()> {
+    // Refused before the render, not after it (the write refuses too).
+    crate::atomic_write::check_output(output).map_err(anyhow::Error::msg)?;
     let mut view = scene_view(&mut loaded, options)?;
     view.shadows = shadows.apply(view.shadows)?;
     let start = Instant::now();
@@ -697,6 +703,9 @@ fn accuracy_command(
     (options, shadows): (&ViewOptions, ShadowArgs),
     heatmap: Option<&Path>,
 ) -> anyhow::Result<()> {
+    if let Some(path) = heatmap {
+        crate::atomic_write::check_output(path).map_err(anyhow::Error::msg)?;
+    }
     let mut view = scene_view(&mut loaded, options)?;
     view.shadows = shadows.apply(view.shadows)?;
     let mut gpu = match HeadlessRenderer::new() {

@@ -49,6 +49,8 @@ pub fn missing_models(scene: &mut Scene) -> Vec<String> {
 /// Refuses a target that is a file the run reads (through links and hard links), that is not a
 /// regular file, or that exists without `force`.
 pub fn check_target(path: &Path, inputs: &[PathBuf], force: bool) -> Result<(), String> {
+    // What every write of this run refuses: a file it read, anything but a regular file.
+    crate::atomic_write::check_output(path)?;
     let Ok(metadata) = fs::metadata(path) else { return Ok(()) };
     if !metadata.is_file() {
         return Err(format!("{}: exists and is not a regular file; choose another output", path.display()));

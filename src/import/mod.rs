@@ -227,8 +227,13 @@ pub const MAX_FILE_BYTES: u64 = 4 << 30;
 /// Reads a whole file, refusing what is not a regular file (a device such as `/dev/zero`, a
 /// folder, a pipe) and files over [`MAX_FILE_BYTES`], before anything is allocated for it.
 pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
+    read_limited_as(path, crate::atomic_write::ReadAs::Asset)
+}
+
+/// [`read_limited`] of a file read as `what` (a scene file may later be saved over).
+pub fn read_limited_as(path: &Path, what: crate::atomic_write::ReadAs) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
-    let (file, len) = open_limited(path)?;
+    let (file, len) = open_limited_as(path, what)?;
     let mut bytes = Vec::with_capacity(len as usize);
     file.take(MAX_FILE_BYTES).read_to_end(&mut bytes)?;
     Ok(bytes)
@@ -237,6 +242,11 @@ pub fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
 /// Opens a regular file of at most [`MAX_FILE_BYTES`] (see [`read_limited`]); returns it and its
 /// length.
 pub(crate) fn open_limited(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
+    open_limited_as(path, crate::atomic_write::ReadAs::Asset)
+}
+
+/// [`open_limited`], noting the file as read as `what` (`atomic_write`: never written over).
+fn open_limited_as(path: &Path, what: crate::atomic_write::ReadAs) -> std::io::Result<(std::fs::File, u64)> {
     // Judged before opening: opening a pipe waits for a writer.
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
@@ -248,7 +258,9 @@ pub(crate) fn open_limited(path: &Path) -> std::io::Result<(std::fs::File, u64)>
             format!("{} bytes is more than the {MAX_FILE_BYTES} Lantern reads from a file", meta.len()),
         ));
     }
-    Ok((std::fs::File::open(path)?, meta.len()))
+    let file = std::fs::File::open(path)?;
+    crate::atomic_write::note_read(path, what);
+    Ok((file, meta.len()))
 }
 
 /// Whether `reference`, a path written in a file in folder `dir`, reaches outside `dir`: it is

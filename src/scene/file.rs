@@ -601,7 +601,7 @@ impl SceneFile {
 
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneFileError> {
-        let text = crate::import::read_limited(path)
+        let text = crate::import::read_limited_as(path, crate::atomic_write::ReadAs::Scene)
             .and_then(|bytes| {
                 String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
             })
@@ -617,9 +617,10 @@ impl SceneFile {
         text
     }
 
-    /// Saves atomically: on failure the previous file is left as it was.
+    /// Saves atomically: on failure the previous file is left as it was. It may replace the
+    /// scene file it was read from, never a model or texture the run read (`atomic_write`).
     pub fn save(&self, path: &Path) -> Result<(), SceneFileError> {
-        crate::atomic_write::write_atomic(path, self.to_ron_string().as_bytes())
+        crate::atomic_write::write_scene_atomic(path, self.to_ron_string().as_bytes())
             .map_err(|source| SceneFileError::Write { path: path.into(), source })
     }
 

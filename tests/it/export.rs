@@ -410,7 +410,7 @@ fn the_command_writes_glb_and_gltf_and_refuses_to_replace_what_it_reads() {
     for target in [&as_gltf, &hard] {
         let refused = run(&["export", scene.to_str().unwrap(), "-o", target.to_str().unwrap(), "--force"]);
         assert!(!refused.status.success(), "{}", text(&refused));
-        assert!(text(&refused).contains("is a file this export reads"), "{}", text(&refused));
+        assert!(text(&refused).contains("is a file this run reads"), "{}", text(&refused));
     }
     assert_eq!(std::fs::read(&scene).unwrap(), before, "the scene is untouched");
 

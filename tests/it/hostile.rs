@@ -549,3 +549,101 @@ fn a_truncated_jpeg_is_reported_not_drawn_grey() {
         "{warnings}"
     );
 }
+
+/// No command writes onto a file the run reads (the scene, a model, its material library, a
+/// texture), by name, through a symbolic link or a hard link, nor onto a FIFO or a device; the
+/// refusal comes before any work and leaves everything as it was.
+#[cfg(unix)]
+#[test]
+fn no_output_replaces_an_input_or_a_device() {
+    let dir = crate::common::Scratch::new("output-inputs");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj");
+    for file in ["cornell_box.obj", "cornell_box.mtl"] {
+        std::fs::copy(models.join("CornellBox").join(file), dir.join(file)).unwrap();
+    }
+    std::fs::copy(models.join("Spot/spot_texture.png"), dir.join("texture.png")).unwrap();
+    // A scene named like an image, so `render -o` could take it for one.
+    let scene = dir.join("scene.png");
+    std::fs::write(
+        &scene,
+        "(format_version: 1, entities: [\
+         (id: 1, name: \"Camera\", camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1)), translation: (0.0, 1.0, 6.0)),\
+         (id: 2, model: Some((path: \"cornell_box.obj\", first_id: 10))),\
+         (id: 3, mesh: Some(Primitive(shape: Cube)), material: Some((diffuse_texture: Some(\"texture.png\")))),\
+         (id: 4, light: Some(Point(color: (1.0, 1.0, 1.0))), translation: (0.0, 3.0, 0.0))])",
+    )
+    .unwrap();
+    std::os::unix::fs::symlink(dir.join("texture.png"), dir.join("link.png")).unwrap();
+    std::fs::hard_link(dir.join("cornell_box.obj"), dir.join("hard.png")).unwrap();
+    std::fs::hard_link(dir.join("cornell_box.mtl"), dir.join("mtl-hard.png")).unwrap();
+    std::os::unix::fs::symlink("/dev/null", dir.join("null.png")).unwrap();
+    let fifo = dir.join("fifo.png");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let before: Vec<Vec<u8>> = ["scene.png", "cornell_box.obj", "cornell_box.mtl", "texture.png"]
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .into();
+    let lantern = || {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_lantern"));
+        command.env("XDG_RUNTIME_DIR", std::env::temp_dir()).current_dir(&*dir);
+        command
+    };
+    let targets = ["scene.png", "texture.png", "link.png", "hard.png", "mtl-hard.png", "null.png", "fifo.png"];
+    for target in targets {
+        for args in [
+            vec!["render", "scene.png", "-o", target, "--size", "32x18", "--reference"],
+            vec!["render", "scene.png", "-o", target, "--size", "32x18", "--false-colour", "brightest"],
+            vec!["export", "scene.png", "-o", &format!("{target}.glb")],
+        ] {
+            let out = lantern().args(&args).output().unwrap();
+            let text = String::from_utf8_lossy(&out.stderr);
+            if args[0] == "export" {
+                // An export's name ends in .glb: none of these; it must succeed, and not touch them.
+                assert!(out.status.success(), "{args:?}: {text}");
+                continue;
+            }
+            assert!(!out.status.success(), "{args:?} was allowed");
+            let expected = if target.starts_with("null") || target.starts_with("fifo") {
+                "is not a regular file"
+            } else {
+                "is a file this run reads"
+            };
+            assert!(text.contains(expected) && text.contains(target), "{args:?}: {text}");
+        }
+    }
+    let after: Vec<Vec<u8>> = ["scene.png", "cornell_box.obj", "cornell_box.mtl", "texture.png"]
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .into();
+    assert!(before == after, "every input as it was");
+    assert!(std::fs::symlink_metadata(dir.join("null.png")).unwrap().file_type().is_symlink());
+    // The render's own output is still written, and written again.
+    for _ in 0..2 {
+        let out = lantern()
+            .args(["render", "scene.png", "-o", "out.png", "--size", "32x18", "--reference"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+/// The editor's Save as onto the model its scene draws is refused and the model kept; Save onto
+/// the scene's own file is what Save does.
+#[test]
+fn the_editor_never_saves_a_scene_over_its_model() {
+    let dir = crate::common::Scratch::new("save-over-model");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/Teapot");
+    std::fs::copy(models.join("teapot.obj"), dir.join("teapot.obj")).unwrap();
+    let scene = dir.join("scene.lantern.ron");
+    std::fs::write(
+        &scene,
+        "(format_version: 1, entities: [(id: 1, model: Some((path: \"teapot.obj\", first_id: 10)))])",
+    )
+    .unwrap();
+    let mut doc = lantern::editor::document::Document::open(&scene).unwrap();
+    let model = std::fs::read(dir.join("teapot.obj")).unwrap();
+    let error = doc.save(&dir.join("teapot.obj")).unwrap_err().to_string();
+    assert!(error.contains("is a file this run reads"), "{error}");
+    assert_eq!(std::fs::read(dir.join("teapot.obj")).unwrap(), model);
+    doc.save(&scene).unwrap();
+    doc.save(&scene).unwrap();
+    assert!(std::fs::read_to_string(&scene).unwrap().contains("teapot.obj"));
+}
