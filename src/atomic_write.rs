@@ -25,7 +25,9 @@ pub enum ReadAs {
 
 /// The files this process has read: by (device, inode) where the platform has them, else by
 /// canonical path, each with the path it was read by and what it was read as.
-static READ: Mutex<Option<HashMap<FileKey, Vec<(PathBuf, ReadAs)>>>> = Mutex::new(None);
+static READ: Mutex<Option<ReadFiles>> = Mutex::new(None);
+
+type ReadFiles = HashMap<FileKey, Vec<(PathBuf, ReadAs)>>;
 
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 enum FileKey {
