@@ -23,6 +23,24 @@ pub fn representable(v: f64) -> bool {
     v.is_finite() && v.abs() <= MAX_MAGNITUDE
 }
 
+/// The smallest magnitude a number in a scene has other than 0: a smaller one is read as 0
+/// ([`flush_tiny`]), everywhere a number enters a scene (scene files, imports, the inspector).
+/// With both bounds, a product or quotient of two scene numbers lies within 1e-30 to 1e30, well
+/// inside f32's normal range (1.2e-38 to 3.4e38), so no number means something else on the GPU
+/// than in the f64 reference: a near plane of 1e-46 would be 0 in f32 (docs/robustness.md).
+pub const MIN_MAGNITUDE: f64 = 1e-15;
+
+/// `v`, or 0 where its magnitude is below [`MIN_MAGNITUDE`] (a difference under one part in 1e15
+/// of the largest length a scene holds).
+pub fn flush_tiny(v: f64) -> f64 {
+    if v.abs() < MIN_MAGNITUDE { 0.0 } else { v }
+}
+
+/// [`flush_tiny`] of each component.
+pub fn flush_tiny_vec(v: DVec3) -> DVec3 {
+    DVec3::new(flush_tiny(v.x), flush_tiny(v.y), flush_tiny(v.z))
+}
+
 /// Transform relative to the parent (or the world for roots): scale, then rotate, then translate.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Transform {

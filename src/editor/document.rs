@@ -255,8 +255,8 @@ impl Document {
     /// [`Document::commit_live`] is called (the pointer was released).
     pub fn apply_live(&mut self, edit: Edit) -> Result<(), EditError> {
         let sets = match edit {
-            Edit::Set { id, value } => vec![(id, value)],
-            Edit::SetMany(sets) => sets,
+            Edit::Set { id, value } => vec![(id, value.normalized())],
+            Edit::SetMany(sets) => sets.into_iter().map(|(id, value)| (id, value.normalized())).collect(),
             other => return self.apply(other).map(|_| ()),
         };
         for (_, value) in &sets {
@@ -599,12 +599,14 @@ impl Document {
     fn lower(&mut self, edit: Edit, tx: &mut Tx) -> Result<(String, Vec<u64>), EditError> {
         match edit {
             Edit::Set { id, value } => {
+                let value = value.normalized();
                 value.check().map_err(EditError::Refused)?;
                 self.set_ops(tx, id, value)?;
                 Ok((self.label_for_sets(&tx.forward, &tx.inverse_in_order()), Vec::new()))
             }
             Edit::SetMany(sets) => {
                 for (id, value) in sets {
+                    let value = value.normalized();
                     value.check().map_err(EditError::Refused)?;
                     self.set_ops(tx, id, value)?;
                 }
@@ -621,7 +623,9 @@ impl Document {
                 self.set_settings(tx, |s| s.shadows = shadows)?;
                 Ok((shadow_settings_label(&shadows), Vec::new()))
             }
-            Edit::Create { kind, position, aim_at } => self.create_ops(tx, kind, position, aim_at),
+            Edit::Create { kind, position, aim_at } => {
+                self.create_ops(tx, kind, crate::elements::flush_tiny_vec(position), aim_at)
+            }
             Edit::AddModel { path, model, position } => {
                 let id = self.next_id();
                 let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());

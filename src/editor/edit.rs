@@ -101,6 +101,45 @@ impl Property {
         }
     }
 
+    /// The value under the scene's rule for small numbers (`elements::MIN_MAGNITUDE`: a magnitude
+    /// below 1e-15 is 0), as a scene file reads it, so the live scene and its saved file agree.
+    /// Rotations are left as they are (a quaternion is scaled to unit length, never flushed).
+    #[must_use]
+    pub fn normalized(self) -> Self {
+        use crate::elements::{flush_tiny as f, flush_tiny_vec as v};
+        match self {
+            Property::Transform(t) => {
+                Property::Transform(Transform { translation: v(t.translation), scale: v(t.scale), ..t })
+            }
+            Property::Material(mut m) => {
+                (m.ambient, m.diffuse, m.specular, m.emissive) =
+                    (v(m.ambient), v(m.diffuse), v(m.specular), v(m.emissive));
+                m.shininess = f(m.shininess);
+                Property::Material(m)
+            }
+            Property::Light(mut l) => {
+                (l.color, l.intensity) = (v(l.color), f(l.intensity));
+                let a = &mut l.attenuation;
+                (a.constant, a.linear, a.quadratic) = (f(a.constant), f(a.linear), f(a.quadratic));
+                if let LightKind::Spot { cutoff_deg, exponent } = &mut l.kind {
+                    (*cutoff_deg, *exponent) = (f(*cutoff_deg), f(*exponent));
+                }
+                Property::Light(l)
+            }
+            Property::Camera(Camera { projection }) => Property::Camera(Camera {
+                projection: match projection {
+                    Projection::Perspective { fov_y_deg, near } => {
+                        Projection::Perspective { fov_y_deg: f(fov_y_deg), near: f(near) }
+                    }
+                    Projection::Orthographic { height, near, far } => {
+                        Projection::Orthographic { height: f(height), near: f(near), far: f(far) }
+                    }
+                },
+            }),
+            other => other,
+        }
+    }
+
     /// Checks the value with the scene file's own rules, so no edit makes a file that would not load.
     pub fn check(&self) -> Result<(), String> {
         match self {

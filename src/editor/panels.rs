@@ -373,6 +373,8 @@ fn number(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: f
             .on_hover_text(hint(label))
     });
     field_message(ui, state, id, label, response.response.rect);
+    // The scene's rule for small numbers: below 1e-15 is 0 (`elements::MIN_MAGNITUDE`).
+    let v = crate::elements::flush_tiny(v);
     (response.inner.changed() && v != value).then_some(v)
 }
 
@@ -396,6 +398,7 @@ fn vec3_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value:
         }
     });
     field_message(ui, state, id, label, row.response.rect);
+    let v = crate::elements::flush_tiny_vec(v);
     (changed && v != value).then_some(v)
 }
 
@@ -482,6 +485,7 @@ fn color_row(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value
         }
     });
     field_message(ui, state, id, label, row.response.rect);
+    let v = crate::elements::flush_tiny_vec(v);
     (changed && v != value).then_some(v)
 }
 

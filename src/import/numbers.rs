@@ -10,7 +10,7 @@ use glam::DVec3;
 use super::{ImportError, Model};
 use crate::assets::texture::UvTransform;
 use crate::elements::PhongMaterial;
-use crate::elements::{MAX_MAGNITUDE, representable};
+use crate::elements::{MAX_MAGNITUDE, MIN_MAGNITUDE, flush_tiny, flush_tiny_vec, representable};
 
 /// The first vertex with a component that is not [`representable`], and that component.
 fn first_bad<const N: usize>(values: &[[f32; N]]) -> Option<(usize, f32)> {
@@ -89,22 +89,46 @@ pub(super) fn check(path: &Path, model: &mut Model) -> Result<(), ImportError> {
             lights += 1;
         }
         if let Some(camera) = &node.camera
-            && !camera.projection.numbers().iter().all(|v| representable(*v))
+            && !camera.projection.numbers().iter().all(|v| representable(*v) && (*v == 0.0 || v.abs() >= MIN_MAGNITUDE))
         {
             node.camera = None;
             cameras += 1;
         }
+        flush_node(node);
     }
     let file = path.display();
     for (count, message) in [
         (materials, "material values were NaN or past 1e15 (what the GPU holds); the defaults are used for them"),
         (uv_transforms, "texture transforms held values past 1e15; those textures are drawn untransformed"),
         (lights, "light colours were NaN or past 1e15; they are clamped to 0 to 1e15"),
-        (cameras, "cameras held values past 1e15; they are left out"),
+        (cameras, "cameras held values past 1e15 or below 1e-15; they are left out"),
     ] {
         if count > 0 {
             model.warnings.push(format!("{file}: {count} {message}"));
         }
     }
     Ok(())
+}
+
+/// The one rule for small numbers (`elements::MIN_MAGNITUDE`): below 1e-15 is 0, in the
+/// node's transform, material and light, as in a scene file.
+fn flush_node(node: &mut super::ModelNode) {
+    let t = &mut node.transform;
+    t.translation = flush_tiny_vec(t.translation);
+    t.scale = flush_tiny_vec(t.scale);
+    if let Some((_, material)) = &mut node.mesh {
+        for c in [&mut material.ambient, &mut material.diffuse, &mut material.specular, &mut material.emissive] {
+            *c = flush_tiny_vec(*c);
+        }
+        material.shininess = flush_tiny(material.shininess);
+    }
+    if let Some(light) = &mut node.light {
+        light.color = flush_tiny_vec(light.color);
+        light.intensity = flush_tiny(light.intensity);
+        let a = &mut light.attenuation;
+        (a.constant, a.linear, a.quadratic) = (flush_tiny(a.constant), flush_tiny(a.linear), flush_tiny(a.quadratic));
+        if let crate::elements::LightKind::Spot { exponent, .. } = &mut light.kind {
+            *exponent = flush_tiny(*exponent);
+        }
+    }
 }

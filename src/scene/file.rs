@@ -54,6 +54,9 @@ pub enum SceneFileError {
 
 macro_rules! checked_f64 {
     ($(#[$doc:meta])* $name:ident, |$v:ident| $ok:expr, $expected:literal) => {
+        checked_f64!($(#[$doc])* $name, |$v| $ok, $expected, crate::elements::flush_tiny);
+    };
+    ($(#[$doc:meta])* $name:ident, |$v:ident| $ok:expr, $expected:literal, $read:path) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
         #[serde(try_from = "f64", into = "f64")]
@@ -62,10 +65,13 @@ macro_rules! checked_f64 {
         impl TryFrom<f64> for $name {
             type Error = String;
             fn try_from($v: f64) -> Result<Self, String> {
+                let original = $v;
+                // The one rule for small numbers (`elements::MIN_MAGNITUDE`): below 1e-15 is 0.
+                let $v = $read($v);
                 if $ok {
                     Ok(Self($v))
                 } else {
-                    Err(format!(concat!("expected ", $expected, ", found {}"), number_text($v)))
+                    Err(format!(concat!("expected ", $expected, ", found {}"), number_text(original)))
                 }
             }
         }
@@ -91,19 +97,19 @@ checked_f64!(
 checked_f64!(
     /// Any finite number, however large: a quaternion's components, which are scaled to unit
     /// length on load and reach the GPU only then.
-    AnyFinite, |v| v.is_finite(), "a finite number");
+    AnyFinite, |v| v.is_finite(), "a finite number", std::convert::identity);
 checked_f64!(
     /// A finite number >= 0, at most [`MAX_MAGNITUDE`].
     NonNegative, |v| representable(v) && v >= 0.0, "a finite number >= 0, at most 1e15");
 checked_f64!(
     /// A finite number > 0, at most [`MAX_MAGNITUDE`].
-    Positive, |v| representable(v) && v > 0.0, "a finite number > 0, at most 1e15");
+    Positive, |v| representable(v) && v > 0.0, "a finite number of at least 1e-15, at most 1e15");
 checked_f64!(
     /// A spot light's cutoff half-angle in degrees.
-    CutoffDeg, |v| v > 0.0 && v <= 180.0, "a cutoff angle in degrees in (0, 180]");
+    CutoffDeg, |v| v > 0.0 && v <= 180.0, "a cutoff angle in degrees in [1e-15, 180]");
 checked_f64!(
     /// A perspective camera's vertical field of view in degrees.
-    FovDeg, |v| v > 0.0 && v < 180.0, "a vertical field of view in degrees in (0, 180)");
+    FovDeg, |v| v > 0.0 && v < 180.0, "a vertical field of view in degrees, at least 1e-15 and below 180");
 
 /// `(x, y, z)`.
 pub type Vec3File = (Finite, Finite, Finite);

@@ -647,3 +647,58 @@ fn the_editor_never_saves_a_scene_over_its_model() {
     doc.save(&scene).unwrap();
     assert!(std::fs::read_to_string(&scene).unwrap().contains("teapot.obj"));
 }
+
+/// One rule for small numbers, as for large ones: a magnitude below 1e-15 is 0 (it would vanish
+/// or turn denormal in the GPU's f32 where the reference keeps it), and a field that must be
+/// positive must be at least 1e-15; so a scene draws the same on the GPU and in the reference.
+#[test]
+fn numbers_that_would_vanish_in_f32_are_zero_or_refused() {
+    let scene = |camera: &str, extra: &str| {
+        format!(
+            "(format_version: 1, entities: [(id: 1, camera: Some({camera})),\
+             (id: 2, mesh: Some(Primitive(shape: Cube)){extra})])"
+        )
+    };
+    for camera in [
+        "Perspective(fov_y_deg: 45.0, near: 1e-300)",
+        "Perspective(fov_y_deg: 45.0, near: 1e-46)",
+        "Perspective(fov_y_deg: 1e-300, near: 0.1)",
+        "Orthographic(height: 1e-40, near: 0.0, far: 10.0)",
+    ] {
+        let error = SceneFile::from_ron_str(&scene(camera, ""), "small.lantern.ron").unwrap_err().to_string();
+        assert!(error.contains("at least 1e-15") && error.contains("small.lantern.ron"), "{camera}: {error}");
+    }
+    let text = scene(
+        "Perspective(fov_y_deg: 45.0, near: 0.1)",
+        ", translation: (1e-20, 2.0, -1e-300), scale: (1.0, 1e-300, 1.0), \
+         material: Some((diffuse: (0.5, 1e-40, 0.5), shininess: 1e-30))",
+    );
+    let mut loaded = SceneFile::from_ron_str(&text, "tiny.lantern.ron").unwrap().to_scene();
+    let world = &mut loaded.world;
+    let (t, m) = world
+        .query::<(&lantern::elements::Transform, &lantern::elements::PhongMaterial)>()
+        .iter(world)
+        .map(|(t, m)| (*t, m.clone()))
+        .next()
+        .unwrap();
+    assert_eq!(t.translation, glam::DVec3::new(0.0, 2.0, 0.0));
+    assert_eq!(t.scale, glam::DVec3::new(1.0, 0.0, 1.0));
+    assert_eq!((m.diffuse.y, m.shininess), (0.0, 0.0));
+    // The same rule in a glTF file's nodes and lights.
+    let dir = crate::common::Scratch::new("tiny-gltf");
+    let path = dir.join("tiny.gltf");
+    std::fs::write(
+        &path,
+        r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "color": [1, 1e-40, 1]}]}},
+            "scene": 0, "scenes": [{"nodes": [0]}],
+            "nodes": [{"translation": [1e-30, 0, 0], "scale": [1, 1, 1e-300],
+                       "extensions": {"KHR_lights_punctual": {"light": 0}}}]}"#,
+    )
+    .unwrap();
+    let model = lantern::import::load_model(&path, &ImportOptions::default()).unwrap();
+    let node = &model.nodes[0];
+    assert_eq!(node.transform.translation.x, 0.0);
+    assert_eq!(node.transform.scale.z, 0.0);
+    assert_eq!(node.light.unwrap().color.y, 0.0);
+}

@@ -104,7 +104,7 @@ fn negative_and_all_zero_attenuation_are_refused() {
 fn spot_cutoff_outside_0_to_180_is_refused() {
     for bad in ["0.0", "-10.0", "180.5", "NaN"] {
         let text = format!("(format_version: 1, entities: [(id: 1,\nlight: Some(Spot(cutoff_deg: {bad}))))])");
-        assert_error(&text, &["test.lantern.ron:2:", "expected a cutoff angle in degrees in (0, 180]"]);
+        assert_error(&text, &["test.lantern.ron:2:", "expected a cutoff angle in degrees in [1e-15, 180]"]);
     }
     for good in ["0.001", "90.0", "180.0"] {
         let text = format!("(format_version: 1, entities: [(id: 1, light: Some(Spot(cutoff_deg: {good})))])");

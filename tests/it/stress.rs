@@ -303,7 +303,7 @@ fn all_zero_attenuation_and_a_zero_cutoff_are_refused_in_files() {
     let cutoff = r"(format_version: 1, entities: [(id: 1, light: Some(Spot(color: (1, 1, 1),
         cutoff_deg: 0.0, exponent: 1.0)))])";
     let message = SceneFile::from_ron_str(cutoff, "cutoff.lantern.ron").unwrap_err().to_string();
-    assert!(message.contains("cutoff.lantern.ron") && message.contains("(0, 180]"), "{message}");
+    assert!(message.contains("cutoff.lantern.ron") && message.contains("[1e-15, 180]"), "{message}");
 }
 
 /// An OBJ file under `dir`, imported and framed as `lantern render MODEL` does.
