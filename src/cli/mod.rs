@@ -566,6 +566,10 @@ fn bench_interactive_command(
 }
 
 fn bench_editor_command(entities: usize, repeats: usize, model: &Path, json: bool) -> anyhow::Result<()> {
+    let most = crate::scene::file::MAX_SCENE_ENTITIES;
+    if entities > most {
+        bail!("--entities {entities}: a scene holds at most {most} entities (docs/robustness.md); choose fewer");
+    }
     let figures = crate::editor::bench::run(entities, repeats, Some(model))?;
     if json {
         println!("{}", serde_json::to_string_pretty(&figures)?);

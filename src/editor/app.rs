@@ -140,9 +140,12 @@ pub struct EditorApp {
 impl EditorApp {
     /// The editor on `doc`, with settings from `config_dir` (the last layout comes back).
     pub fn new(doc: Document, config_dir: PathBuf) -> Self {
-        let settings = EditorSettings::load(&config_dir);
+        let (settings, settings_problem) = EditorSettings::load_reporting(&config_dir);
         let wanted = if settings.layout.is_empty() { "default".to_owned() } else { settings.layout.clone() };
         let mut log = Vec::new();
+        if let Some(problem) = &settings_problem {
+            log.push(LogLine { level: Level::Warning, text: problem.clone() });
+        }
         let (dock, layout_name) = match layout::load_layout(&config_dir, &wanted) {
             Ok(dock) => (dock, wanted),
             Err(message) => {
@@ -165,7 +168,7 @@ impl EditorApp {
             outliner_rows: None,
             outliner_filter: String::new(),
             outliner_search_focused: false,
-            status: None,
+            status: settings_problem.map(|p| (Level::Warning, p)),
             import_job: None,
             export_job: None,
             focus_after_update: false,

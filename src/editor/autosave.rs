@@ -44,7 +44,9 @@ pub fn recovery_path(config_dir: &Path, original: Option<&Path>) -> PathBuf {
 impl Recovery {
     /// The recovery file for `original`, if there is a readable one.
     pub fn find(config_dir: &Path, original: Option<&Path>) -> Option<Self> {
-        let text = std::fs::read_to_string(recovery_path(config_dir, original)).ok()?;
+        // A regular file only (a FIFO would block the start), of at most what a scene file may be.
+        let text =
+            super::layout::read_config(&recovery_path(config_dir, original), crate::import::MAX_FILE_BYTES).ok()??;
         ron::from_str(&text).ok()
     }
 

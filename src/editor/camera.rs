@@ -282,7 +282,8 @@ impl SavedView {
     }
 
     pub fn load(config_dir: &std::path::Path, scene: &std::path::Path) -> Option<Self> {
-        let text = std::fs::read_to_string(Self::path(config_dir, scene)).ok()?;
+        // Never blocking on a FIFO, never reading a huge file: a view is a few hundred bytes.
+        let text = super::layout::read_config(&Self::path(config_dir, scene), 1 << 20).ok()??;
         ron::from_str(&text).ok()
     }
 

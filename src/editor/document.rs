@@ -501,17 +501,46 @@ impl Document {
         self.entity(id).map(|e| world_from_local(&self.scene.world, e))
     }
 
-    /// An id no entity, model node or model id range uses.
-    pub fn next_id(&mut self) -> u64 {
+    /// An id no entity, model node or model id range uses (see [`Document::free_ids`]).
+    pub fn next_id(&mut self) -> Result<u64, EditError> {
+        self.free_ids(1)
+    }
+
+    /// The first of `count` consecutive ids that no entity, model node or model id range uses,
+    /// all at most [`MAX_ENTITY_ID`] (2^53, what a scene file holds): after the largest id used
+    /// where they fit, else in the lowest gap that holds them. Refused where the scene has no
+    /// room, or already holds [`MAX_SCENE_ENTITIES`] entities, so every save reopens.
+    pub fn free_ids(&mut self, count: u64) -> Result<u64, EditError> {
+        use crate::scene::file::{MAX_ENTITY_ID, MAX_SCENE_ENTITIES};
         let world = &mut self.scene.world;
-        let mut next = 1;
-        for id in world.query::<&EntityId>().iter(world) {
-            next = next.max(id.0 + 1);
+        let mut used: Vec<(u64, u64)> = world.query::<&EntityId>().iter(world).map(|id| (id.0, id.0)).collect();
+        let entities = used.len() as u64;
+        if entities + count > MAX_SCENE_ENTITIES as u64 {
+            return Err(EditError::Refused(format!(
+                "a scene holds at most {MAX_SCENE_ENTITIES} entities; this one has {entities} and this would add {count}"
+            )));
         }
         for root in world.query::<&ModelRoot>().iter(world) {
-            next = next.max(root.first_id + root.keys.len() as u64);
+            if !root.keys.is_empty() {
+                used.push((root.first_id, root.first_id + root.keys.len() as u64 - 1));
+            }
         }
-        next
+        used.sort_unstable();
+        let last = used.iter().map(|r| r.1).max().unwrap_or(0);
+        if last.checked_add(count).is_some_and(|end| end <= MAX_ENTITY_ID) {
+            return Ok(last + 1);
+        }
+        let mut start = 1;
+        for (lo, hi) in used {
+            if lo > start && lo - start >= count {
+                return Ok(start);
+            }
+            start = start.max(hi.saturating_add(1));
+        }
+        if start.checked_add(count - 1).is_some_and(|end| end <= MAX_ENTITY_ID) {
+            return Ok(start);
+        }
+        Err(EditError::Refused(format!("no {count} consecutive ids are free below {MAX_ENTITY_ID} (2^53)")))
     }
 
     /// A name not used yet: `base`, else the next by [`numbered`] ("Cube 2" taken gives
@@ -585,7 +614,7 @@ impl Document {
         position: DVec3,
         aim_at: Option<DVec3>,
     ) -> Result<(String, Vec<u64>), EditError> {
-        let id = self.next_id();
+        let id = self.next_id()?;
         let name = self.unique_name(kind.base_name());
         let mut record = new_entity_record(kind, id, &name, position);
         if let Some(target) = aim_at.filter(|t| t.is_finite() && *t != position) {
@@ -627,7 +656,7 @@ impl Document {
                 self.create_ops(tx, kind, crate::elements::flush_tiny_vec(position), aim_at)
             }
             Edit::AddModel { path, model, position } => {
-                let id = self.next_id();
+                let id = self.free_ids(1 + model.nodes.len() as u64)?;
                 let name = path.file_stem().map_or_else(|| "Model".to_owned(), |s| s.to_string_lossy().into_owned());
                 let name = self.unique_name(&name);
                 let records = self.model_records(&path, &model, id, &name, position);
@@ -782,7 +811,21 @@ impl Document {
     /// Spawns copies of the clipboard with fresh ids, names and model id ranges; selects the
     /// copies' roots and returns them.
     fn paste_ops(&mut self, tx: &mut Tx, clipboard: &Clipboard, offset: DVec3) -> Result<Vec<u64>, EditError> {
-        let mut next = self.next_id();
+        // One block of ids for everything pasted: each entity one, each model root its range.
+        let span_of = |r: &EntityRecord| {
+            r.model_root.as_ref().map_or(0, |root| {
+                clipboard
+                    .records
+                    .iter()
+                    .filter(|n| n.model_node.as_ref().is_some_and(|m| m.root == r.id))
+                    .map(|n| n.id.saturating_sub(root.first_id) + 1)
+                    .max()
+                    .unwrap_or(0)
+                    .max(root.keys.len() as u64)
+            })
+        };
+        let total: u64 = clipboard.records.iter().filter(|r| r.model_node.is_none()).map(|r| 1 + span_of(r)).sum();
+        let mut next = self.free_ids(total)?;
         let mut new_id: HashMap<u64, u64> = HashMap::new();
         // Each model root keeps its nodes' offsets from its first id.
         let mut first_of: HashMap<u64, (u64, u64)> = HashMap::new();
@@ -793,14 +836,7 @@ impl Document {
             new_id.insert(r.id, next);
             next += 1;
             if let Some(root) = &r.model_root {
-                let span = clipboard
-                    .records
-                    .iter()
-                    .filter(|n| n.model_node.as_ref().is_some_and(|m| m.root == r.id))
-                    .map(|n| n.id.saturating_sub(root.first_id) + 1)
-                    .max()
-                    .unwrap_or(0)
-                    .max(root.keys.len() as u64);
+                let span = span_of(r);
                 first_of.insert(r.id, (root.first_id, next));
                 next += span;
             }

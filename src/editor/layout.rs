@@ -118,8 +118,43 @@ pub struct EditorSettings {
 impl EditorSettings {
     const RECENT: usize = 10;
 
+    /// The settings in `dir`, or as much of them as parses (see [`EditorSettings::load_reporting`]).
     pub fn load(dir: &Path) -> Self {
-        std::fs::read_to_string(dir.join("editor.ron")).ok().and_then(|t| ron::from_str(&t).ok()).unwrap_or_default()
+        match read_config(&dir.join("editor.ron"), MAX_SETTINGS_BYTES) {
+            Ok(Some(text)) => ron::from_str(&text).unwrap_or_else(|_| salvage(&text).0),
+            Ok(None) | Err(_) => Self::default(),
+        }
+    }
+
+    /// [`EditorSettings::load`], and what went wrong, for the status line and the Log: a file
+    /// that does not parse is kept aside (`editor.ron.bad-SECONDS`) and every setting that still
+    /// parses on its own is kept (recent files, trusted folders, layout, keymap...); one that is
+    /// not a regular file of at most 1 MiB is not read (never blocking on a FIFO).
+    pub fn load_reporting(dir: &Path) -> (Self, Option<String>) {
+        let path = dir.join("editor.ron");
+        let text = match read_config(&path, MAX_SETTINGS_BYTES) {
+            Ok(Some(text)) => text,
+            Ok(None) => return (Self::default(), None),
+            Err(e) => {
+                return (Self::default(), Some(format!("{}: {e}; the default settings are used", path.display())));
+            }
+        };
+        let error = match ron::from_str::<Self>(&text) {
+            Ok(settings) => return (settings, None),
+            Err(e) => e,
+        };
+        let (settings, lost) = salvage(&text);
+        let aside = path.with_file_name(format!("editor.ron.bad-{}", super::autosave::now_unix_s()));
+        let kept = match std::fs::rename(&path, &aside) {
+            Ok(()) => format!("kept as {}", aside.display()),
+            Err(e) => format!("could not be kept aside ({e})"),
+        };
+        let what = if lost.is_empty() {
+            "every setting that parses was kept".to_owned()
+        } else {
+            format!("lost: {}; the rest was kept", lost.join(", "))
+        };
+        (settings, Some(format!("{}: does not parse ({error}); {kept}; {what}", path.display())))
     }
 
     pub fn save(&self, dir: &Path) -> std::io::Result<()> {
@@ -134,6 +169,56 @@ impl EditorSettings {
         self.recent.insert(0, path);
         self.recent.truncate(Self::RECENT);
     }
+}
+
+/// The largest settings file read (`editor.ron`, a layout, a view): far past any real one.
+const MAX_SETTINGS_BYTES: u64 = 1 << 20;
+
+/// The text of the settings file at `path`: `None` where there is none; an error where it is not
+/// a regular file (judged before opening it: opening a FIFO blocks), is larger than `max_bytes`,
+/// or is not UTF-8.
+pub fn read_config(path: &Path, max_bytes: u64) -> Result<Option<String>, String> {
+    use std::io::Read as _;
+    let meta = match std::fs::metadata(path) {
+        Ok(meta) => meta,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("cannot read it: {e}")),
+    };
+    if !meta.is_file() {
+        return Err("is not a regular file (a folder, device or pipe), so it is not read".into());
+    }
+    if meta.len() > max_bytes {
+        return Err(format!("is {} bytes, more than the {max_bytes} a settings file may have", meta.len()));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max_bytes).read_to_string(&mut text))
+        .map_err(|e| format!("cannot read it: {e}"))?;
+    Ok(Some(text))
+}
+
+/// The settings a file that does not parse as a whole still holds: each top-level field that
+/// parses on its own, and the names of those that do not (all of them when the text is not
+/// even RON).
+fn salvage(text: &str) -> (EditorSettings, Vec<String>) {
+    let Ok(ron::Value::Map(map)) = ron::from_str::<ron::Value>(text) else {
+        return (EditorSettings::default(), vec!["everything (the text is not RON)".to_owned()]);
+    };
+    let mut kept = ron::Map::new();
+    let mut lost = Vec::new();
+    for (key, value) in map.iter() {
+        let mut one = ron::Map::new();
+        one.insert(key.clone(), value.clone());
+        if ron::Value::Map(one).into_rust::<EditorSettings>().is_ok() {
+            kept.insert(key.clone(), value.clone());
+        } else {
+            lost.push(match key {
+                ron::Value::String(name) => name.clone(),
+                other => format!("{other:?}"),
+            });
+        }
+    }
+    (ron::Value::Map(kept).into_rust().unwrap_or_default(), lost)
 }
 
 /// The names of every layout: shipped ones, then the user's.
@@ -154,8 +239,10 @@ pub fn layout_names(dir: &Path) -> Vec<String> {
 /// The layout called `name`: the user's file if there is one, else the shipped one.
 pub fn load_layout(dir: &Path, name: &str) -> Result<DockState<Tab>, String> {
     let user = dir.join("layouts").join(format!("{name}.ron"));
-    if let Ok(text) = std::fs::read_to_string(&user) {
-        return from_ron(&text, &user.display().to_string());
+    match read_config(&user, MAX_SETTINGS_BYTES) {
+        Ok(Some(text)) => return from_ron(&text, &user.display().to_string()),
+        Ok(None) => {}
+        Err(e) => return Err(format!("{}: {e}", user.display())),
     }
     SHIPPED_LAYOUTS.iter().find(|(n, _)| *n == name).map_or_else(
         || Err(format!("no layout named {name:?}")),
@@ -180,6 +267,51 @@ pub fn save_layout(dir: &Path, name: &str, dock: &DockState<Tab>) -> Result<Path
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_corrupt_settings_file_is_kept_aside_and_what_parses_is_kept() {
+        let dir = std::env::temp_dir().join(format!("lantern-settings-salvage-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("editor.ron");
+        // A keymap that is not one, beside recent files and trusted folders that are fine.
+        std::fs::write(
+            &path,
+            "(layout: \"lighting\", recent: [\"/a.lantern.ron\"], keymap: Wrong, trusted_dirs: [\"/models\"])",
+        )
+        .unwrap();
+        let (settings, problem) = EditorSettings::load_reporting(&dir);
+        let problem = problem.expect("said");
+        assert!(problem.contains("keymap") && problem.contains("kept as"), "{problem}");
+        assert_eq!(settings.layout, "lighting");
+        assert_eq!(settings.recent, [PathBuf::from("/a.lantern.ron")]);
+        assert_eq!(settings.trusted_dirs, [PathBuf::from("/models")]);
+        assert!(!path.exists(), "moved aside");
+        let aside: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(aside.len(), 1);
+        assert!(aside[0].to_string_lossy().starts_with("editor.ron.bad-"));
+        // Not RON at all: defaults, said, kept aside too.
+        std::fs::write(&path, "\u{0}garbage((").unwrap();
+        let (settings, problem) = EditorSettings::load_reporting(&dir);
+        assert_eq!(settings, EditorSettings::default());
+        assert!(problem.unwrap().contains("not RON"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn settings_that_are_fifos_are_not_read() {
+        let dir = std::env::temp_dir().join(format!("lantern-settings-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("layouts")).unwrap();
+        for fifo in [dir.join("editor.ron"), dir.join("layouts/mine.ron")] {
+            assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+        }
+        let (settings, problem) = EditorSettings::load_reporting(&dir);
+        assert_eq!(settings, EditorSettings::default());
+        assert!(problem.unwrap().contains("not a regular file"));
+        let error = load_layout(&dir, "mine").unwrap_err();
+        assert!(error.contains("mine.ron") && error.contains("not a regular file"), "{error}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn shipped_layouts_are_the_code_layouts_and_hold_every_tab() {

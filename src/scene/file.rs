@@ -157,8 +157,38 @@ pub struct SceneFile {
     pub format_version: u32,
     #[serde(default, skip_serializing_if = "is_default")]
     pub settings: SceneSettings,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_entities")]
     pub entities: Vec<EntityFile>,
+}
+
+/// The most entities a scene file may hold, as a glTF file's nodes
+/// (`import::gltf::MAX_MODEL_NODES`): the editor and the renderers hold each in memory (about
+/// 2.5 KB an entity in the world and its file), so a scene past this is refused while it is
+/// read, before it takes memory (docs/robustness.md).
+pub const MAX_SCENE_ENTITIES: usize = 1_000_000;
+
+/// The entity list, refused at the first entity past [`MAX_SCENE_ENTITIES`].
+fn bounded_entities<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec<EntityFile>, D::Error> {
+    struct Bounded;
+    impl<'de> serde::de::Visitor<'de> for Bounded {
+        type Value = Vec<EntityFile>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            write!(f, "a list of at most {MAX_SCENE_ENTITIES} entities")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+            let mut out = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(4096));
+            while let Some(entity) = seq.next_element()? {
+                if out.len() == MAX_SCENE_ENTITIES {
+                    return Err(serde::de::Error::custom(format!(
+                        "more than {MAX_SCENE_ENTITIES} entities; a scene holds at most that many"
+                    )));
+                }
+                out.push(entity);
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_seq(Bounded)
 }
 
 /// Scene-wide settings; also an ECS resource.
@@ -867,7 +897,22 @@ impl SceneFile {
             })
             .collect();
         let world = &mut scene.world;
-        let (by_key, keys, missing) = match context.model_at(&model.path, &resolved) {
+        // Its nodes take the ids from `first_id` on: all must stay within what a file holds.
+        let loaded = context.model_at(&model.path, &resolved).and_then(|imported| {
+            let last = model.first_id.checked_add(imported.nodes.len().saturating_sub(1) as u64);
+            if last.is_some_and(|last| last <= MAX_ENTITY_ID) {
+                Ok(imported)
+            } else {
+                Err(format!(
+                    "its {} nodes would take ids from first_id {} past the largest id, {MAX_ENTITY_ID} (2^53); \
+                     expected a first_id of at most {}",
+                    imported.nodes.len(),
+                    model.first_id,
+                    MAX_ENTITY_ID.saturating_sub(imported.nodes.len().saturating_sub(1) as u64)
+                ))
+            }
+        });
+        let (by_key, keys, missing) = match loaded {
             Ok(imported) => {
                 let mut id_of = |index: usize| ids.take(model.first_id.saturating_add(index as u64));
                 let by_key =

@@ -433,3 +433,63 @@ fn muting_is_a_saved_step_and_solo_is_view_state() {
     doc.scene.update();
     assert_eq!(doc.scene.world.resource::<DrawSlots>().lights.len(), lights_before);
 }
+
+/// What an edit may do near the largest id a scene file holds (2^53).
+#[derive(Clone, Debug)]
+enum NearLimit {
+    Create,
+    Duplicate(usize),
+    Delete(usize),
+    AddModel,
+}
+
+fn near_limit_action() -> impl Strategy<Value = NearLimit> {
+    prop_oneof![
+        Just(NearLimit::Create),
+        (0usize..8).prop_map(NearLimit::Duplicate),
+        (0usize..8).prop_map(NearLimit::Delete),
+        Just(NearLimit::AddModel),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// Random edits on a scene whose ids reach the limit: every edit is refused or keeps every
+    /// id within it, so every save reopens.
+    #[test]
+    fn every_save_reopens_after_edits_near_the_id_limit(actions in proptest::collection::vec(near_limit_action(), 1..12)) {
+        let max = lantern::scene::file::MAX_ENTITY_ID;
+        let text = format!(
+            "(format_version: 1, entities: [(id: 1, name: \"Low\", mesh: Some(Primitive(shape: Cube))),\
+             (id: {}, name: \"High\", mesh: Some(Primitive(shape: Cube))),\
+             (id: {max}, name: \"Top\", mesh: Some(Primitive(shape: Cube)))])",
+            max - 3
+        );
+        let file = SceneFile::from_ron_str(&text, "near-limit").unwrap();
+        let mut doc = Document::from_file(&file, None, LoadContext::new("."));
+        let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/Teapot/teapot.obj");
+        let model = std::sync::Arc::new(
+            lantern::import::load_model(&teapot, &lantern::import::ImportOptions::default()).unwrap(),
+        );
+        for action in actions {
+            let world = &mut doc.scene.world;
+            let mut ids: Vec<u64> = world.query::<&EntityId>().iter(world).map(|i| i.0).collect();
+            ids.sort_unstable();
+            // Everything deleted: pick nothing (the edit is refused).
+            let pick = |i: usize| ids.get(i % ids.len().max(1)).copied().into_iter().collect::<Vec<_>>();
+            let edit = match action {
+                NearLimit::Create => Edit::Create { kind: NewEntity::Empty, position: DVec3::ZERO, aim_at: None },
+                NearLimit::Duplicate(i) => Edit::Duplicate { ids: pick(i), offset: DVec3::X },
+                NearLimit::Delete(i) => Edit::Delete(pick(i)),
+                NearLimit::AddModel => Edit::AddModel { path: teapot.clone(), model: model.clone(), position: DVec3::ZERO },
+            };
+            let _ = doc.apply(edit);
+            let saved = doc.to_file().to_ron_string();
+            let reopened = SceneFile::from_ron_str(&saved, "saved");
+            prop_assert!(reopened.is_ok(), "the save does not reopen: {:?}", reopened.err());
+            let world = &mut doc.scene.world;
+            prop_assert!(world.query::<&EntityId>().iter(world).all(|i| i.0 <= max));
+        }
+    }
+}

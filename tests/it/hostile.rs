@@ -702,3 +702,50 @@ fn numbers_that_would_vanish_in_f32_are_zero_or_refused() {
     assert_eq!(node.transform.scale.z, 0.0);
     assert_eq!(node.light.unwrap().color.y, 0.0);
 }
+
+/// A model whose nodes would take ids past 2^53 is refused on load (a placeholder, with a
+/// warning naming the first id that fits), and the scene still saves and reopens.
+#[test]
+fn a_model_whose_nodes_pass_the_id_limit_is_refused_on_load() {
+    let dir = crate::common::Scratch::new("model-id-limit");
+    // Two objects: two nodes, ids first_id and first_id + 1.
+    let two = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/TwoObjects/two_objects.obj");
+    std::fs::copy(&two, dir.join("teapot.obj")).unwrap();
+    let max = lantern::scene::file::MAX_ENTITY_ID;
+    let text =
+        format!("(format_version: 1, entities: [(id: 1, model: Some((path: \"teapot.obj\", first_id: {max})))])");
+    let file = SceneFile::from_ron_str(&text, "limit.lantern.ron").unwrap();
+    let mut context = lantern::scene::model::LoadContext::new(&*dir);
+    let mut scene = file.to_scene_with(&mut context);
+    let warnings = scene.warnings().join("\n");
+    assert!(
+        warnings.contains("past the largest id") && warnings.contains("expected a first_id of at most"),
+        "{warnings}"
+    );
+    let world = &mut scene.world;
+    assert!(world.query::<&lantern::scene::EntityId>().iter(world).all(|i| i.0 <= max));
+    let saved = SceneFile::from_scene(&mut scene).to_ron_string();
+    SceneFile::from_ron_str(&saved, "saved").unwrap();
+}
+
+/// A scene file of more entities than a scene holds is refused while it is read (before the
+/// entities take memory), and `bench editor` refuses to make one.
+#[test]
+fn scenes_past_the_entity_limit_are_refused_while_read() {
+    use std::fmt::Write as _;
+    let most = lantern::scene::file::MAX_SCENE_ENTITIES;
+    let mut text = String::from("(format_version: 1, entities: [");
+    for id in 1..=most + 1 {
+        let _ = write!(text, "(id: {id}),");
+    }
+    text.push_str("])");
+    let error = SceneFile::from_ron_str(&text, "many.lantern.ron").unwrap_err().to_string();
+    assert!(error.contains("many.lantern.ron") && error.contains(&format!("more than {most} entities")), "{error}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lantern"))
+        .args(["bench", "editor", "--entities", "2000000000"])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains(&format!("at most {most} entities")), "{stderr}");
+}
