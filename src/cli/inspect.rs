@@ -149,12 +149,15 @@ pub fn report(path: &Path, scene: &mut Scene) -> Value {
     })
 }
 
-/// `text` with control characters (terminal escape sequences among them) written as `\u{1b}`,
-/// so a name in a file cannot drive the terminal it is printed on.
+/// `text` with control characters (terminal escape sequences among them) and bidirectional
+/// formatting characters (which reorder what a terminal shows, "Trojan Source") written as
+/// `\u{1b}`, so a name in a file cannot drive or disguise the terminal it is printed on.
 pub fn printable(text: &str) -> String {
+    let bidi =
+        |c: char| matches!(c, '\u{061C}' | '\u{200E}' | '\u{200F}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}');
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
-        if c.is_control() {
+        if c.is_control() || bidi(c) {
             out.extend(c.escape_unicode());
         } else {
             out.push(c);
@@ -292,5 +295,6 @@ mod tests {
     #[test]
     fn control_characters_are_escaped_and_the_rest_kept() {
         assert_eq!(super::printable("Lamp \u{1b}[31mred\u{7} é"), "Lamp \\u{1b}[31mred\\u{7} é");
+        assert_eq!(super::printable("Key\u{202E}thgil\u{2066}"), "Key\\u{202e}thgil\\u{2066}");
     }
 }

@@ -357,13 +357,7 @@ impl Loader<'_> {
                 ));
             }
             let index = model.nodes.len();
-            let (t, r, s) = node.transform().decomposed();
-            let rotation = DQuat::from_xyzw(r[0].into(), r[1].into(), r[2].into(), r[3].into());
-            let transform = Transform {
-                translation: Vec3::from(t).as_dvec3(),
-                rotation: if rotation.length_squared() > 1e-24 { rotation.normalize() } else { DQuat::IDENTITY },
-                scale: Vec3::from(s).as_dvec3(),
-            };
+            let transform = self.node_transform(&node);
             let name = node_name(&node, from_lantern);
             let key = format!("node{}", node.index());
             let node_extras = if from_lantern {
@@ -423,6 +417,40 @@ impl Loader<'_> {
         }
         model.warnings = self.warnings;
         Ok(model)
+    }
+
+    /// A node's transform as translation, rotation and scale; where its matrix is not one (it
+    /// shears, or is singular), the decomposition the gltf crate gives, with a warning.
+    fn node_transform(&mut self, node: &gltf::Node) -> Transform {
+        let (t, r, s) = node.transform().decomposed();
+        self.warn_if_not_trs(node, (t, r, s));
+        let rotation = DQuat::from_xyzw(r[0].into(), r[1].into(), r[2].into(), r[3].into());
+        Transform {
+            translation: Vec3::from(t).as_dvec3(),
+            rotation: if rotation.length_squared() > 1e-24 { rotation.normalize() } else { DQuat::IDENTITY },
+            scale: Vec3::from(s).as_dvec3(),
+        }
+    }
+
+    fn warn_if_not_trs(&mut self, node: &gltf::Node, (t, r, s): ([f32; 3], [f32; 4], [f32; 3])) {
+        let gltf::scene::Transform::Matrix { matrix } = node.transform() else { return };
+        let given = glam::Mat4::from_cols_array_2d(&matrix);
+        let rebuilt = glam::Mat4::from_scale_rotation_translation(
+            Vec3::from(s),
+            glam::Quat::from_array(r).normalize(),
+            Vec3::from(t),
+        );
+        let size = given.to_cols_array().iter().fold(0.0f32, |m, v| m.max(v.abs())).max(1e-30);
+        let off = (given - rebuilt).to_cols_array().iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        // NaN (a singular matrix's decomposition) counts as off.
+        if off.is_nan() || off > 1e-4 * size {
+            self.warnings.push(format!(
+                "{}: node {}: its matrix is not a translation, rotation and scale (it shears, or is singular); \
+                 drawn by its nearest decomposition, off by up to {off:.3e} in a matrix entry",
+                self.path.display(),
+                node.index()
+            ));
+        }
     }
 
     /// A node's transform and camera: the exact ones of `extras.lantern` while the standard

@@ -163,6 +163,8 @@ pub enum ViewError {
     NoCamera,
     #[error("the scene has no light named {0:?}")]
     NoSuchLight(String),
+    #[error("{count} lights are named {name:?} (ids {ids}); rename them so each name picks one light")]
+    SharedLightName { name: String, count: usize, ids: String },
 }
 
 /// The normal matrix of `m`: the cofactor matrix, which equals `det(m) * inverse(m)^T`, times
@@ -227,8 +229,15 @@ impl SceneView {
                 .map(|(id, name, _)| (id.0, name.0.clone()))
                 .collect();
             for wanted in &options.only_lights {
-                if !named.iter().any(|(_, name)| name == wanted) {
-                    return Err(ViewError::NoSuchLight(wanted.clone()));
+                let mut ids: Vec<u64> = named.iter().filter(|(_, name)| name == wanted).map(|(id, _)| *id).collect();
+                ids.sort_unstable();
+                match ids.len() {
+                    0 => return Err(ViewError::NoSuchLight(wanted.clone())),
+                    1 => {}
+                    count => {
+                        let ids = ids.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+                        return Err(ViewError::SharedLightName { name: wanted.clone(), count, ids });
+                    }
                 }
             }
             let kept: Vec<u64> =

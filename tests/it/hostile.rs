@@ -749,3 +749,42 @@ fn scenes_past_the_entity_limit_are_refused_while_read() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains(&format!("at most {most} entities")), "{stderr}");
 }
+
+/// `--only-light` with a name two lights share is refused, naming both, instead of lighting both.
+#[test]
+fn only_light_refuses_a_name_two_lights_share() {
+    let text = "(format_version: 1, entities: [(id: 1, camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1))),\
+        (id: 2, name: \"Lamp\", light: Some(Point(color: (1.0, 1.0, 1.0)))),\
+        (id: 3, name: \"Lamp\", light: Some(Point(color: (1.0, 0.0, 0.0)))),\
+        (id: 4, name: \"Key\", light: Some(Point(color: (0.0, 1.0, 0.0))))])";
+    let mut scene = SceneFile::from_ron_str(text, "shared").unwrap().to_scene();
+    let options =
+        |name: &str| lantern::scene::view::ViewOptions { only_lights: vec![name.into()], ..Default::default() };
+    let error = lantern::scene::view::SceneView::extract(&mut scene, &options("Lamp")).unwrap_err().to_string();
+    assert!(error.contains("2 lights are named \"Lamp\" (ids 2, 3)"), "{error}");
+    let view = lantern::scene::view::SceneView::extract(&mut scene, &options("Key")).unwrap();
+    assert_eq!(view.lights.iter().filter(|l| l.color != glam::DVec3::ZERO).count(), 1);
+}
+
+/// A glTF node matrix that shears is drawn by its decomposition with a warning; a matrix that is
+/// translation, rotation and scale gets none.
+#[test]
+fn a_sheared_gltf_matrix_is_said() {
+    let dir = crate::common::Scratch::new("shear");
+    let file = |matrix: &str| {
+        let path = dir.join("m.gltf");
+        std::fs::write(
+            &path,
+            format!(
+                r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+                    "nodes": [{{"name": "n", "matrix": {matrix}}}]}}"#
+            ),
+        )
+        .unwrap();
+        lantern::import::load_model(&path, &ImportOptions::default()).unwrap().warnings.join("\n")
+    };
+    let sheared = file("[1, 0, 0, 0,  0.5, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]");
+    assert!(sheared.contains("node 0") && sheared.contains("shears"), "{sheared}");
+    let trs = file("[0, 2, 0, 0,  -2, 0, 0, 0,  0, 0, 2, 0,  1, 2, 3, 1]");
+    assert!(!trs.contains("shears"), "{trs}");
+}
