@@ -40,7 +40,10 @@ struct Loader<'a> {
     progress: &'a Progress,
     options: ImportOptions,
     document: gltf::Document,
-    buffers: Vec<Vec<u8>>,
+    buffers: Vec<Arc<[u8]>>,
+    /// Each file (or data URI) read, by what it is: read once however many buffers or images
+    /// name it.
+    read: std::cell::RefCell<HashMap<String, Arc<[u8]>>>,
     /// Decoded images by index, or why one could not be.
     textures: HashMap<usize, Result<Arc<TextureData>, String>>,
     failed_textures_warned: HashSet<usize>,
@@ -97,6 +100,7 @@ pub(super) fn load(
         options,
         document,
         buffers: Vec::new(),
+        read: std::cell::RefCell::new(HashMap::new()),
         textures: HashMap::new(),
         failed_textures_warned: HashSet::new(),
         warnings: Vec::new(),
@@ -134,22 +138,43 @@ impl Loader<'_> {
         ImportError::invalid(self.path, format!(": {place}"), message)
     }
 
-    fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
-        if uri.starts_with("data:") {
-            return decode_data_uri(uri);
+    /// The bytes `uri` names, read (or decoded) once: a second buffer or image naming the same
+    /// file or data shares them.
+    fn read_uri(&self, uri: &str) -> Result<Arc<[u8]>, String> {
+        let key = uri_key(self.path, uri, self.options)?;
+        if let Some(bytes) = self.read.borrow().get(&key) {
+            return Ok(bytes.clone());
         }
-        let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
-        let file = resolve_reference(self.path, &decoded, self.options)?;
-        super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+        let bytes: Arc<[u8]> = if uri.starts_with("data:") {
+            decode_data_uri(uri)?.into()
+        } else {
+            let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
+            let file = resolve_reference(self.path, &decoded, self.options)?;
+            super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?.into()
+        };
+        self.read.borrow_mut().insert(key, bytes.clone());
+        Ok(bytes)
+    }
+
+    /// What image `index` is decoded from, so images of one source decode once: its file (or
+    /// data URI), or its buffer view.
+    fn image_key(&self, index: usize) -> Option<String> {
+        let json = self.document.as_json().images.get(index)?;
+        match (&json.buffer_view, &json.uri) {
+            (Some(view), _) => Some(format!("view {}", view.value())),
+            (None, Some(uri)) => uri_key(self.path, uri, self.options).ok(),
+            (None, None) => None,
+        }
     }
 
     fn load_buffers(&mut self, mut blob: Option<Vec<u8>>) -> Result<(), ImportError> {
         for buffer in self.document.buffers() {
             let place = format!("buffer {}", buffer.index());
-            let data = match buffer.source() {
-                gltf::buffer::Source::Bin => {
-                    blob.take().ok_or_else(|| self.fail(&place, "refers to the GLB binary chunk, which is missing"))?
-                }
+            let data: Arc<[u8]> = match buffer.source() {
+                gltf::buffer::Source::Bin => blob
+                    .take()
+                    .ok_or_else(|| self.fail(&place, "refers to the GLB binary chunk, which is missing"))?
+                    .into(),
                 gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|m| self.fail(&place, m))?,
             };
             if data.len() < buffer.length() {
@@ -223,7 +248,7 @@ impl Loader<'_> {
         // allocates from the declared count: bounded by what the file's buffers hold, so a file
         // of a few bytes cannot ask for gigabytes.
         if accessor.view().is_none() {
-            let backed = self.buffers.iter().map(Vec::len).sum::<usize>().max(VIEWLESS_ACCESSOR_MIN_BYTES);
+            let backed = self.buffers.iter().map(|b| b.len()).sum::<usize>().max(VIEWLESS_ACCESSOR_MIN_BYTES);
             if accessor.count().checked_mul(element).is_none_or(|bytes| bytes > backed) {
                 return Err(self.fail(
                     place,
@@ -563,7 +588,7 @@ impl Loader<'_> {
             ));
         }
         let buffers = &self.buffers;
-        let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(|b| &b[..]));
         let position_accessor =
             primitive.get(&gltf::Semantic::Positions).ok_or_else(|| self.fail(place, "has no POSITION attribute"))?;
         let positions: Vec<[f32; 3]> = reader
@@ -727,8 +752,23 @@ impl Loader<'_> {
             .collect();
         used.sort_unstable();
         used.dedup();
-        let sources: Vec<(usize, Result<Vec<u8>, String>, String)> =
-            used.into_iter().map(|index| (index, self.image_bytes(index), self.image_label(index))).collect();
+        // One decode per source: images naming the same file, data or buffer view share it.
+        let mut first_of: HashMap<String, usize> = HashMap::new();
+        let mut same_as: Vec<(usize, usize)> = Vec::new();
+        let mut distinct = Vec::new();
+        for index in used {
+            let key = self.image_key(index);
+            if let Some(&first) = key.as_ref().and_then(|k| first_of.get(k)) {
+                same_as.push((index, first));
+                continue;
+            }
+            if let Some(key) = key {
+                first_of.insert(key, index);
+            }
+            distinct.push(index);
+        }
+        let sources: Vec<ImageSource> =
+            distinct.into_iter().map(|index| (index, self.image_bytes(index), self.image_label(index))).collect();
         let decoded: Vec<(usize, Result<Arc<TextureData>, String>)> = sources
             .into_par_iter()
             .map(|(index, bytes, label)| {
@@ -737,6 +777,10 @@ impl Loader<'_> {
             })
             .collect();
         self.textures.extend(decoded);
+        for (index, first) in same_as {
+            let shared = self.textures[&first].clone();
+            self.textures.insert(index, shared);
+        }
     }
 
     fn image_label(&self, index: usize) -> String {
@@ -745,7 +789,7 @@ impl Loader<'_> {
     }
 
     /// The encoded bytes of image `index`, from its buffer view or its URI.
-    fn image_bytes(&self, index: usize) -> Result<Vec<u8>, String> {
+    fn image_bytes(&self, index: usize) -> Result<Arc<[u8]>, String> {
         let Some(image) = self.document.images().nth(index) else {
             return Err(format!("image {index} does not exist"));
         };
@@ -762,7 +806,7 @@ impl Loader<'_> {
         match image.source() {
             gltf::image::Source::View { view, .. } => {
                 let start = view.offset();
-                Ok(self.buffers[view.buffer().index()][start..start + view.length()].to_vec())
+                Ok(self.buffers[view.buffer().index()][start..start + view.length()].into())
             }
             gltf::image::Source::Uri { uri, .. } => self.read_uri(uri),
         }
@@ -953,4 +997,18 @@ pub fn spot_from_cones(inner_rad: f64, outer_rad: f64) -> (f64, f64) {
     let mid_cos = f64::midpoint(inner, outer).cos();
     let exponent = if mid_cos < 1.0 { SPOT_FACTOR_AT_MID_EDGE.ln() / mid_cos.ln() } else { 0.0 };
     (outer.to_degrees(), exponent.clamp(0.0, 1e4))
+}
+
+/// An image to decode: its index, its bytes (or why there are none) and its label.
+type ImageSource = (usize, Result<Arc<[u8]>, String>, String);
+
+/// What a URI names, as a key: a file by its canonical path (so two spellings of one file are
+/// one), a data URI by its text.
+fn uri_key(model: &Path, uri: &str, options: ImportOptions) -> Result<String, String> {
+    if uri.starts_with("data:") {
+        return Ok(uri.to_owned());
+    }
+    let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
+    let file = resolve_reference(model, &decoded, options)?;
+    Ok(format!("file {}", std::fs::canonicalize(&file).unwrap_or(file).display()))
 }

@@ -300,8 +300,13 @@ fn material(
     let diffuse_texture = m.diffuse_texture.as_ref().and_then(|name| {
         // Options such as `-s 1 1 1` may precede the file name; the name is the last word.
         let file_name = name.split_whitespace().last().unwrap_or(name).replace('\\', "/");
+        // One decode per file, however it is spelled (`a.png`, `./a.png`).
+        let key = resolve_reference(obj, &file_name, options)
+            .ok()
+            .and_then(|file| std::fs::canonicalize(file).ok())
+            .map_or_else(|| file_name.clone(), |file| file.display().to_string());
         let texture = textures
-            .entry(file_name.clone())
+            .entry(key)
             .or_insert_with(|| {
                 let loaded = resolve_reference(obj, &file_name, options).and_then(|file| {
                     let bytes =

@@ -788,3 +788,45 @@ fn a_sheared_gltf_matrix_is_said() {
     let trs = file("[0, 2, 0, 0,  -2, 0, 0, 0,  0, 0, 2, 0,  1, 2, 3, 1]");
     assert!(!trs.contains("shears"), "{trs}");
 }
+
+/// Images (and buffers) that name one file are read and decoded once, however many there are:
+/// every material gets the same decoded texture.
+#[test]
+fn one_file_named_many_times_is_decoded_once() {
+    use base64::Engine as _;
+    let dir = crate::common::Scratch::new("decoded-once");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj/Spot/spot_texture.png"),
+        dir.join("t.png"),
+    )
+    .unwrap();
+    let floats: [f32; 15] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0];
+    let data = base64::engine::general_purpose::STANDARD.encode(bytemuck::cast_slice::<f32, u8>(&floats));
+    let count = 64;
+    let list = |f: &dyn Fn(usize) -> String| (0..count).map(f).collect::<Vec<_>>().join(",");
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+            "buffers": [{buffers}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}, {{"buffer": {last}, "byteOffset": 36, "byteLength": 24}}],
+            "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}},
+                          {{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}}],
+            "images": [{images}], "textures": [{textures}], "materials": [{materials}],
+            "meshes": [{{"primitives": [{primitives}]}}]}}"#,
+        buffers = list(&|_| format!(r#"{{"byteLength": 60, "uri": "data:application/octet-stream;base64,{data}"}}"#)),
+        last = count - 1,
+        images = list(&|i| format!(r#"{{"uri": "{}t.png"}}"#, if i % 2 == 0 { "" } else { "./" })),
+        textures = list(&|i| format!(r#"{{"source": {i}}}"#)),
+        materials = list(&|i| format!(r#"{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": {i}}}}}}}"#)),
+        primitives = list(&|i| format!(r#"{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "material": {i}}}"#)),
+    );
+    let path = dir.join("many.gltf");
+    std::fs::write(&path, gltf).unwrap();
+    let model = lantern::import::load_model(&path, &ImportOptions::default()).unwrap();
+    let textures: Vec<_> = model
+        .nodes
+        .iter()
+        .filter_map(|n| n.mesh.as_ref()?.1.diffuse_texture.as_ref().map(|t| t.texture.clone()))
+        .collect();
+    assert_eq!(textures.len(), count, "{:?}", model.warnings);
+    assert!(textures.iter().all(|t| std::sync::Arc::ptr_eq(t, &textures[0])), "one decode shared by all");
+}
