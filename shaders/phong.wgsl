@@ -76,6 +76,10 @@ const LIGHT_DIRECTIONAL: f32 = 0.0;
 const LIGHT_POINT: f32 = 1.0;
 // Smallest attenuation denominator: keeps a light at distance 0 finite.
 const ATTENUATION_DENOMINATOR_MIN: f32 = 1e-6;
+/// Where a pixel's sums of light terms stop growing (`shading::LIGHT_SUM_MAX`): each term is
+/// finite in f32 (at most 1e15 / 1e-6 x 1e15), but a sum over many lights is not; times a
+/// surface colour of at most 1e15 the colour stays finite (docs/robustness.md).
+const LIGHT_SUM_MAX: f32 = 1e22;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> objects: array<Object>;
@@ -545,6 +549,12 @@ fn srgb_step_width(v: f32) -> f32 {
 
 /// The light model of docs/lighting.md at one point: the lights in the object's mask, then any
 /// past the first 256.
+/// The sums kept within [`LIGHT_SUM_MAX`] after each light, so they never become infinite.
+fn bound_sums(lit: ptr<function, Lit>) {
+    (*lit).diffuse_ambient = min((*lit).diffuse_ambient, vec3<f32>(LIGHT_SUM_MAX));
+    (*lit).specular = min((*lit).specular, vec3<f32>(LIGHT_SUM_MAX));
+}
+
 fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3<f32>) -> Lit {
     var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
     var skipped = 0.0;
@@ -562,11 +572,13 @@ fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3
             bits &= bits - 1u;
             if i < masked {
                 add_light(&lit, o, i, p, n, e, surface, &skipped);
+                bound_sums(&lit);
             }
         }
     }
     for (var i = 256u; i < count; i++) {
         add_light(&lit, o, i, p, n, e, surface, &skipped);
+        bound_sums(&lit);
     }
     return lit;
 }

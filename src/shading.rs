@@ -11,6 +11,18 @@ use crate::scene::view::LightView;
 /// Smallest attenuation denominator: keeps a light at distance 0 finite (see `docs/lighting.md`).
 pub const ATTENUATION_DENOMINATOR_MIN: f64 = 1e-6;
 
+/// Where the GPU's per-pixel sums of light terms (diffuse with ambient, and specular) stop
+/// growing: every term is finite in f32 (a radiance of at most 1e15 over the denominator's floor
+/// 1e-6, times a material value of at most 1e15), but a sum over hundreds of lights is not.
+/// Kept so, the colour `emissive + surface x sum + specular` stays below [`RADIANCE_MAX`].
+pub const LIGHT_SUM_MAX: f64 = 1e22;
+
+/// The largest colour either renderer writes, per channel (`1e15 + 1e15 x LIGHT_SUM_MAX + LIGHT_SUM_MAX`
+/// rounded up): the reference clamps its colour here so every output, f32 EXR included, is
+/// finite. Any colour near either bound is thousands of times past white: an 8-bit pixel is 255
+/// in both renderers (docs/robustness.md).
+pub const RADIANCE_MAX: f64 = 2e37;
+
 /// Phong material as the model sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {

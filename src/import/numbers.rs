@@ -44,6 +44,17 @@ pub(super) fn check(path: &Path, model: &mut Model) -> Result<(), ImportError> {
             }
         }
     }
+    // Vertex colours multiply k_a and k_d: the one rule for small numbers holds for them too.
+    for mesh in &mut model.meshes {
+        let tiny = |c: &f32| *c != 0.0 && f64::from(c.abs()) < MIN_MAGNITUDE;
+        if mesh.colors.iter().flatten().any(tiny) {
+            for c in std::sync::Arc::make_mut(mesh).colors.iter_mut().flatten() {
+                if tiny(c) {
+                    *c = 0.0;
+                }
+            }
+        }
+    }
     let (mut materials, mut uv_transforms, mut lights, mut cameras) = (0usize, 0usize, 0usize, 0usize);
     let default = PhongMaterial::default();
     for node in &mut model.nodes {

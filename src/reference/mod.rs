@@ -235,7 +235,7 @@ impl<'a> Tracer<'a> {
                 for terms in lights.iter().filter(|t| t.reaches) {
                     sum += terms.total();
                 }
-                total += sum;
+                total = (total + sum).min(DVec3::splat(crate::shading::RADIANCE_MAX));
                 Probe::Surface(Box::new(SurfaceProbe {
                     draw,
                     position: p,
@@ -309,6 +309,7 @@ impl<'a> Tracer<'a> {
                 }
                 blocked
             });
+        let color = color.min(DVec3::splat(crate::shading::RADIANCE_MAX));
         let mut spot_mask = 0;
         for (bit, &i) in self.spots.iter().enumerate() {
             let light = &view.lights[i];

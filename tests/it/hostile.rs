@@ -830,3 +830,46 @@ fn one_file_named_many_times_is_decoded_once() {
     assert_eq!(textures.len(), count, "{:?}", model.warnings);
     assert!(textures.iter().all(|t| std::sync::Arc::ptr_eq(t, &textures[0])), "one decode shared by all");
 }
+
+/// The worst sum the limits allow: 400 point lights of the largest colour at the attenuation
+/// floor on a material of the largest reflectance. Every term is finite in f32, their sum is
+/// not; both renderers bound it (`shading::LIGHT_SUM_MAX`, `RADIANCE_MAX`), so every output is
+/// finite and the 8-bit pictures agree.
+#[test]
+fn sums_over_many_bright_lights_stay_finite_everywhere() {
+    use std::fmt::Write as _;
+    let mut text = String::from(
+        "(format_version: 1, entities: [(id: 1, name: \"Camera\", camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1)), \
+         translation: (0.0, 0.0, 4.0)),\
+         (id: 2, mesh: Some(Primitive(shape: Sphere(segments: 24))), \
+         material: Some((ambient: (1e15, 1e15, 1e15), diffuse: (1e15, 1e15, 1e15), specular: (1e15, 1e15, 1e15), shininess: 1.0)))",
+    );
+    for i in 0..400 {
+        let _ = write!(
+            text,
+            ",(id: {}, light: Some(Point(color: (1e15, 1e15, 1e15), attenuation: (constant: 1e-15, linear: 0.0, quadratic: 0.0))), \
+             translation: (0.0, 0.0, 2.0))",
+            i + 3
+        );
+    }
+    text.push_str("])");
+    let mut scene = SceneFile::from_ron_str(&text, "bright.lantern.ron").unwrap().to_scene();
+    let options = lantern::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
+    let view = lantern::cli::scene_view(&mut scene, &options).unwrap();
+    let (width, height) = (48, 32);
+    let reference = lantern::reference::Tracer::new(&view, width, height).render().to_linear_image();
+    assert!(reference.pixels.iter().flatten().all(|c| c.is_finite()), "reference: an Inf or NaN");
+    let probe = lantern::reference::Tracer::new(&view, width, height).probe(24.5, 16.5);
+    if let lantern::reference::Probe::Surface(surface) = probe {
+        assert!(surface.total.is_finite() && surface.total.max_element() as f32 <= f32::MAX);
+    } else {
+        panic!("the probe misses the sphere");
+    }
+    if let Some(mut gpu) = crate::common::gpu() {
+        let image = gpu.render(&view, width, height).unwrap();
+        assert!(image.pixels.iter().flatten().all(|c| c.is_finite()), "GPU: an Inf or NaN");
+        let (a, b) = (image.to_srgb8(), reference.to_srgb8());
+        let worst = a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap()).max();
+        assert!(worst.unwrap() <= 1, "GPU {worst:?} steps from the reference");
+    }
+}
