@@ -363,7 +363,7 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
             Ok(image) => Ok((image, Renderer::Gpu(gpu.context.describe()))),
             // An image larger than the adapter draws or reads back: the reference renderer has no
             // such limit.
-            Err(e @ (RenderError::BadSize { .. } | RenderError::TooManyPixels { .. })) => {
+            Err(e @ (RenderError::BadSize { .. } | RenderError::TooManyPixels { .. } | RenderError::Gpu(_))) => {
                 eprintln!("warning: {e}; rendering with the f64 reference renderer instead (slower, same image)");
                 Ok((
                     progress::reference_render(view, width, height).to_linear_image(),

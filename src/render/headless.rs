@@ -86,9 +86,13 @@ impl HeadlessRenderer {
     /// Renders `view` at `width` x `height` and returns the linear image.
     pub fn render(&mut self, view: &SceneView, width: u32, height: u32) -> Result<LinearImage, RenderError> {
         self.check_size(width, height)?;
-        let GpuContext { device, queue, .. } = &self.context;
-        self.pass.prepare(device, queue, view, f64::from(width) / f64::from(height));
-        self.draw_prepared(width, height, view.background, true).map(|image| image.expect("read back"))
+        let device = self.context.device.clone();
+        super::scoped(&device, || {
+            let GpuContext { device, queue, .. } = &self.context;
+            self.pass.prepare(device, queue, view, f64::from(width) / f64::from(height));
+            self.draw_prepared(width, height, view.background, true)
+                .and_then(|image| image.ok_or_else(|| RenderError::Readback("no image came back".into())))
+        })
     }
 
     /// Refuses sizes the adapter cannot draw or read back: a side past its largest texture,

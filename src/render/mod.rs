@@ -44,6 +44,52 @@ pub enum RenderError {
     /// Reading the rendered image back failed.
     #[error("reading the rendered image back from the GPU failed: {0}")]
     Readback(String),
+    /// The GPU refused the work (a buffer past its limits, out of memory, a lost device).
+    #[error("the GPU could not draw it: {0}")]
+    Gpu(String),
+}
+
+/// Makes a device's errors outside any error scope a logged message instead of wgpu's default
+/// panic: whatever a scene asks of the GPU, Lantern reports and goes on (the headless renderer
+/// also scopes each render and returns [`RenderError::Gpu`]).
+pub fn log_uncaptured_errors(device: &wgpu::Device) {
+    device.on_uncaptured_error(std::sync::Arc::new(|error: wgpu::Error| {
+        tracing::error!("the GPU refused work: {}", describe_error(&error));
+    }));
+}
+
+/// A wgpu error on one line: its kind and what wgpu says of it (the limit passed, say).
+fn describe_error(error: &wgpu::Error) -> String {
+    let one_line = |text: &str| text.split_whitespace().collect::<Vec<_>>().join(" ");
+    match error {
+        wgpu::Error::OutOfMemory { source } => format!("out of memory ({})", one_line(&source.to_string())),
+        wgpu::Error::Validation { description, .. } => one_line(description),
+        wgpu::Error::Internal { description, .. } => format!("internal error: {}", one_line(description)),
+    }
+}
+
+/// Runs `work` in out-of-memory and validation error scopes on `device`: its result, or the
+/// first error the GPU reported for it.
+pub fn scoped<T>(device: &wgpu::Device, work: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
+    let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+    let invalid = pollster::block_on(validation.pop());
+    let out_of_memory = pollster::block_on(memory.pop());
+    if let Some(error) = invalid.or(out_of_memory) {
+        return Err(RenderError::Gpu(describe_error(&error)));
+    }
+    match result {
+        Ok(result) => result,
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_else(|| "an internal error".to_owned());
+            Err(RenderError::Gpu(message))
+        }
+    }
 }
 
 /// The limits Lantern asks of a device: the downlevel defaults, with the adapter's texture size,
@@ -80,6 +126,7 @@ impl GpuContext {
             required_features: adapter.features() & gpu_timer::TIMER_FEATURES,
             ..Default::default()
         }))?;
+        log_uncaptured_errors(&device);
         Ok(Self { adapter, device, queue })
     }
 

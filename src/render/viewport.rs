@@ -59,6 +59,8 @@ pub struct ViewportFrame<'a> {
 
 impl ViewportRenderer {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        // A scene the GPU cannot draw is logged, never a panic of the editor.
+        super::log_uncaptured_errors(device);
         Self {
             pass: PhongPass::new(device, VIEWPORT_FORMAT).with_coarse_meshes(),
             overlay: OverlayPass::new(device, VIEWPORT_FORMAT, 1),

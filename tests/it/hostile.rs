@@ -873,3 +873,41 @@ fn sums_over_many_bright_lights_stay_finite_everywhere() {
         assert!(worst.unwrap() <= 1, "GPU {worst:?} steps from the reference");
     }
 }
+
+/// A scene with more objects than the GPU's largest storage buffer binding holds (lavapipe:
+/// 128 MiB, 262,144 objects) renders: the GPU's error is caught and reported, and `render`
+/// draws it with the reference instead of panicking inside wgpu.
+#[test]
+fn more_objects_than_a_gpu_buffer_holds_never_panic() {
+    use std::fmt::Write as _;
+    let dir = crate::common::Scratch::new("many-objects");
+    let mut text = String::from(
+        "(format_version: 1, entities: [(id: 1, name: \"Camera\", camera: Some(Perspective(fov_y_deg: 45.0, near: 0.1)), \
+         translation: (0.0, 0.0, 800.0)), (id: 2, light: Some(Directional(color: (1.0, 1.0, 1.0))))",
+    );
+    let side = 548;
+    for i in 0..300_000 {
+        let (x, y) = (i % side - side / 2, i / side - side / 2);
+        let _ = write!(
+            text,
+            ",(id: {}, mesh: Some(Primitive(shape: Plane)), translation: ({x}.0, {y}.0, 0.0), rotation: (0.7071068, 0.0, 0.0, 0.7071068))",
+            i + 3
+        );
+    }
+    text.push_str("])");
+    let scene = dir.join("many.lantern.ron");
+    std::fs::write(&scene, text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lantern"))
+        .args(["render", scene.to_str().unwrap(), "-o", dir.join("many.png").to_str().unwrap(), "--size", "32x32"])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let image = image::open(dir.join("many.png")).unwrap().into_rgb8();
+    assert!(image.pixels().any(|p| p.0 != [0, 0, 0]), "the planes are drawn");
+    if stderr.contains("the GPU could not draw it") {
+        assert!(stderr.contains("rendering with the f64 reference renderer instead"), "{stderr}");
+    }
+}
