@@ -378,7 +378,9 @@ impl ShadowMaps {
         };
         for &slot in work {
             let Some(item) = input.items.get(slot as usize) else { continue };
-            let new = item.as_ref().filter(|d| d.casts_shadows).map(|d| {
+            // As in the exact technique and the reference: a caster whose transform cannot be
+            // inverted in f32 (scaled to 0 on an axis) is left out (docs/lighting.md).
+            let new = item.as_ref().filter(|d| d.blocks_shadow_rays()).map(|d| {
                 let (lo, hi) = (input.mesh_bounds)(&d.mesh);
                 let (min, max) = world_bounds(&d.world_from_local, lo, hi);
                 (min, max, d.mesh.clone())

@@ -911,3 +911,27 @@ fn more_objects_than_a_gpu_buffer_holds_never_panic() {
         assert!(stderr.contains("rendering with the f64 reference renderer instead"), "{stderr}");
     }
 }
+
+/// A caster scaled to 0 on an axis casts no shadow with shadow maps either, as with exact shadows
+/// and in the reference (docs/lighting.md): the maps' picture is the reference's.
+#[test]
+fn a_caster_scaled_flat_casts_no_shadow_map_shadow() {
+    let Some(mut gpu) = crate::common::gpu() else { return };
+    let closed = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/closed-form/shadow-cube.lantern.ron");
+    let text = std::fs::read_to_string(closed)
+        .unwrap()
+        .replace(
+            "show_light_meshes: false,",
+            "show_light_meshes: false, shadows: (technique: Maps, map_size: 1024, pcf: 1),",
+        )
+        .replace("translation: (0.0, 0.5, 0.0),", "translation: (0.0, 0.5, 0.0), scale: (1.0, 0.0, 1.0),");
+    assert!(text.contains("scale: (1.0, 0.0, 1.0)") && text.contains("technique: Maps"));
+    let mut scene = SceneFile::from_ron_str(&text, "flat-caster").unwrap().to_scene();
+    let view = lantern::cli::scene_view(&mut scene, &lantern::scene::view::ViewOptions::default()).unwrap();
+    let (width, height) = (64, 64);
+    let reference = lantern::reference::Tracer::new(&view, width, height).render().to_linear_image().to_srgb8();
+    let maps = gpu.render(&view, width, height).unwrap().to_srgb8();
+    let worst =
+        maps.pixels().zip(reference.pixels()).map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap()).max();
+    assert!(worst.unwrap() <= 1, "shadow maps {worst:?} steps from the reference: the flat cube casts");
+}
