@@ -935,3 +935,18 @@ fn a_caster_scaled_flat_casts_no_shadow_map_shadow() {
         maps.pixels().zip(reference.pixels()).map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap()).max();
     assert!(worst.unwrap() <= 1, "shadow maps {worst:?} steps from the reference: the flat cube casts");
 }
+
+/// OBJ normal indices as `docs/import.md` says: past the file's normals an error naming the
+/// line; in a file without normals, ignored (the normals generated).
+#[test]
+fn obj_normal_indices_behave_as_documented() {
+    let past = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//5\n";
+    let error = load_model_bytes(Path::new("past.obj"), past.as_bytes(), &ImportOptions::default()).unwrap_err();
+    let error = error.to_string();
+    assert!(error.contains("past.obj:5") && error.contains("refers to normal 5, but the file has 1"), "{error}");
+    let none = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n";
+    let model = load_model_bytes(Path::new("none.obj"), none.as_bytes(), &ImportOptions::default()).unwrap();
+    assert_eq!(model.triangle_count(), 1);
+    let normal = model.meshes[0].normals[0];
+    assert!((normal[2].abs() - 1.0).abs() < 1e-6, "generated: {normal:?}");
+}
