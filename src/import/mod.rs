@@ -11,6 +11,7 @@ pub mod lantern_extras;
 pub mod mesh_build;
 mod numbers;
 mod obj;
+pub use obj::MAX_MTL_MATERIALS;
 mod obj_mesh;
 mod obj_stream;
 

@@ -241,6 +241,10 @@ fn line_at(bytes: &[u8], offset: usize) -> usize {
     bytes[..offset].split(|&b| b == b'\n').count()
 }
 
+/// The most materials one MTL file may hold (docs/robustness.md): far past what real files
+/// have (thousands), and with it an MTL's materials take at most about 56 MB whatever its size.
+pub const MAX_MTL_MATERIALS: usize = 65_536;
+
 /// Loads every file an `mtllib` statement names. tobj passes the whole rest of the line, so
 /// `mtllib a.mtl b.mtl` arrives as one name: try it whole (names may hold spaces), then split.
 #[expect(clippy::unnecessary_wraps, reason = "the signature of tobj's material loader")]
@@ -260,6 +264,15 @@ fn load_mtl_files(
     for name in candidates {
         let loaded = resolve_reference(obj, &name, options).and_then(|file| {
             let text = super::read_limited(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+            // tobj holds about 850 bytes a material (a 51-byte `newmtl` block): counted before
+            // it parses, so memory stays near the file's size.
+            let count =
+                text.split(|&b| b == b'\n').filter(|line| line.trim_ascii_start().starts_with(b"newmtl")).count();
+            if count > MAX_MTL_MATERIALS {
+                return Err(format!(
+                    "holds {count} materials, more than the {MAX_MTL_MATERIALS} a material library may have"
+                ));
+            }
             tobj::load_mtl_buf(&mut std::io::Cursor::new(text)).map_err(|e| format!("cannot parse {name}: {e}"))
         });
         match loaded {

@@ -950,3 +950,25 @@ fn obj_normal_indices_behave_as_documented() {
     let normal = model.meshes[0].normals[0];
     assert!((normal[2].abs() - 1.0).abs() < 1e-6, "generated: {normal:?}");
 }
+
+/// An MTL of more materials than a library may have is refused before tobj parses it (its
+/// materials drawn with the default, with a warning), so memory stays near the file's size.
+#[test]
+fn a_material_library_past_the_limit_is_refused_before_it_is_parsed() {
+    use std::fmt::Write as _;
+    let dir = crate::common::Scratch::new("big-mtl");
+    let most = lantern::import::MAX_MTL_MATERIALS;
+    let mut mtl = String::new();
+    for i in 0..=most {
+        let _ = writeln!(mtl, "newmtl m{i}\nKd 0.5 0.25 0.125");
+    }
+    std::fs::write(dir.join("big.mtl"), mtl).unwrap();
+    std::fs::write(dir.join("big.obj"), "mtllib big.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m1\nf 1 2 3\n").unwrap();
+    let model = lantern::import::load_model(&dir.join("big.obj"), &ImportOptions::default()).unwrap();
+    let warnings = model.warnings.join("\n");
+    assert!(warnings.contains(&format!("holds {} materials, more than the {most}", most + 1)), "{warnings}");
+    assert_eq!(
+        model.nodes.iter().find_map(|n| n.mesh.as_ref()).unwrap().1.diffuse,
+        lantern::elements::PhongMaterial::default().diffuse
+    );
+}
