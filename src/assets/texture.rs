@@ -76,6 +76,52 @@ pub struct EncodedImage {
     pub bytes: std::sync::Arc<[u8]>,
 }
 
+/// `textures` within `budget` texels in all: while they exceed it, the texture with the most
+/// texels loses its largest mip level (it is then sampled as the next level down, as a texture
+/// half the size); a texture already at 1x1 is kept. Returns them and a warning per texture
+/// made smaller, saying `why` ("does not fit this GPU's buffers ...").
+pub fn fit_to_texels(
+    textures: &[std::sync::Arc<TextureData>],
+    budget: usize,
+    why: &str,
+) -> (Vec<std::sync::Arc<TextureData>>, Vec<String>) {
+    let mut fitted = textures.to_vec();
+    let mut total: usize = fitted.iter().map(|t| t.texel_count()).sum();
+    let mut shrunk = vec![false; fitted.len()];
+    while total > budget {
+        let Some(i) =
+            (0..fitted.len()).filter(|&i| fitted[i].levels.len() > 1).max_by_key(|&i| fitted[i].texel_count())
+        else {
+            break;
+        };
+        let texture = &fitted[i];
+        total -= texture.levels[0].texels.len();
+        fitted[i] = std::sync::Arc::new(TextureData {
+            label: texture.label.clone(),
+            levels: texture.levels[1..].to_vec(),
+            encoded: None,
+        });
+        shrunk[i] = true;
+    }
+    let warnings = fitted
+        .iter()
+        .zip(textures)
+        .zip(shrunk)
+        .filter(|(_, shrunk)| *shrunk)
+        .map(|((used, original), _)| {
+            format!(
+                "texture {}: {}x{} {why}; drawn at {}x{}",
+                original.label,
+                original.width(),
+                original.height(),
+                used.width(),
+                used.height()
+            )
+        })
+        .collect();
+    (fitted, warnings)
+}
+
 /// Largest width or height accepted for a texture (a 16k x 16k RGBA8 image is 1 GiB).
 pub const MAX_TEXTURE_SIZE: u32 = 16384;
 
@@ -351,6 +397,25 @@ impl UvTransform {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fitting_to_a_budget_drops_the_largest_levels_first_and_says_so() {
+        let square = |size: u32, label: &str| {
+            std::sync::Arc::new(TextureData::from_level(
+                TextureLevel { width: size, height: size, texels: vec![[9, 9, 9, 255]; (size * size) as usize] },
+                label.into(),
+            ))
+        };
+        let textures = [square(16, "big"), square(8, "mid"), square(2, "small")];
+        let total: usize = textures.iter().map(|t| t.texel_count()).sum();
+        let (fitted, warnings) = fit_to_texels(&textures, total - 200, "is past the budget");
+        assert_eq!(fitted[0].width(), 8, "the largest lost its top level");
+        assert_eq!((fitted[1].width(), fitted[2].width()), (8, 2), "the others kept");
+        assert!(fitted.iter().map(|t| t.texel_count()).sum::<usize>() <= total - 200);
+        assert_eq!(warnings, ["texture big: 16x16 is past the budget; drawn at 8x8"]);
+        let (same, none) = fit_to_texels(&textures, total, "is past the budget");
+        assert!(none.is_empty() && same.iter().zip(&textures).all(|(a, b)| std::sync::Arc::ptr_eq(a, b)));
+    }
 
     fn checker() -> TextureData {
         let texels = (0..16).map(|i| if (i % 4 + i / 4) % 2 == 0 { [255, 255, 255, 255] } else { [0, 0, 0, 255] });

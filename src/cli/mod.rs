@@ -372,6 +372,15 @@ pub fn render_with_fallback(view: &SceneView, width: u32, height: u32) -> anyhow
             }
             Err(e) => Err(e.into()),
         },
+        Err(e @ RenderError::NoDevice(_)) => {
+            // An adapter that cannot make a device (for want of memory, say): the reference
+            // renderer needs none.
+            eprintln!("warning: {e}; rendering with the f64 reference renderer instead (slower, same image)");
+            Ok((
+                progress::reference_render(view, width, height).to_linear_image(),
+                Renderer::Reference { fallback: true },
+            ))
+        }
         Err(RenderError::NoAdapter(e)) => {
             eprintln!(
                 "warning: no GPU adapter can render Lantern's images ({e}); rendering with the f64 reference renderer instead \

@@ -192,6 +192,7 @@ pub fn load_model_with(path: &Path, options: &ImportOptions, progress: &Progress
         // is kept.
         let mut model = obj::load(path, obj_stream::Source::File(path), *options, progress)?;
         numbers::check(path, &mut model)?;
+        fit_texture_budget(path, &mut model);
         progress.set(path, "done", 1.0)?;
         return Ok(model);
     }
@@ -219,7 +220,41 @@ fn load_model_bytes_with(
         _ => Err(ImportError::UnknownFormat { path: path.into() }),
     }?;
     numbers::check(path, &mut model)?;
+    fit_texture_budget(path, &mut model);
     Ok(model)
+}
+
+/// The most decoded texels (RGBA8, mip levels included) one import keeps: 1 GiB, 48 textures of
+/// 4096 x 4096 with their mips. Past it, the largest textures lose their largest mip levels,
+/// with a warning, so a file of many large textures cannot take memory without bound
+/// (docs/robustness.md).
+pub const TEXEL_BUDGET: usize = (1 << 30) / 4;
+
+/// Brings the model's textures within [`TEXEL_BUDGET`] (each distinct texture counted once).
+fn fit_texture_budget(path: &Path, model: &mut Model) {
+    let mut distinct: Vec<Arc<crate::assets::texture::TextureData>> = Vec::new();
+    for (_, material) in model.nodes.iter().filter_map(|n| n.mesh.as_ref()) {
+        if let Some(binding) = &material.diffuse_texture
+            && !distinct.iter().any(|t| Arc::ptr_eq(t, &binding.texture))
+        {
+            distinct.push(binding.texture.clone());
+        }
+    }
+    let total: usize = distinct.iter().map(|t| t.texel_count()).sum();
+    if total <= TEXEL_BUDGET {
+        return;
+    }
+    let why = format!("takes the import past its budget of {} decoded MiB for textures", (TEXEL_BUDGET * 4) >> 20);
+    let (fitted, warnings) = crate::assets::texture::fit_to_texels(&distinct, TEXEL_BUDGET, &why);
+    for node in &mut model.nodes {
+        if let Some((_, material)) = &mut node.mesh
+            && let Some(binding) = &mut material.diffuse_texture
+            && let Some(i) = distinct.iter().position(|t| Arc::ptr_eq(t, &binding.texture))
+        {
+            binding.texture = fitted[i].clone();
+        }
+    }
+    model.warnings.extend(warnings.into_iter().map(|w| format!("{}: {w}", path.display())));
 }
 
 /// The most bytes Lantern reads from one file (a model, a buffer, an image, a scene).

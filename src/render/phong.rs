@@ -732,43 +732,14 @@ impl PhongPass {
     }
 }
 
-/// `textures` within `budget` texels in all: while they exceed it, the texture with the most
-/// texels loses its largest mip level (it is then sampled as the next level down, as a texture
-/// half the size); a texture already at 1x1 is kept. Returns them and a warning per texture
-/// made smaller.
+/// `textures` within `budget` texels in all (see [`crate::assets::texture::fit_to_texels`]),
+/// with a warning per texture made smaller: it does not fit this GPU's buffers.
 pub fn fit_textures(textures: &[Arc<TextureData>], budget: usize) -> (Vec<Arc<TextureData>>, Vec<String>) {
-    let mut fitted = textures.to_vec();
-    let mut total: usize = fitted.iter().map(|t| t.texel_count()).sum();
-    let mut shrunk = vec![false; fitted.len()];
-    while total > budget {
-        let Some(i) =
-            (0..fitted.len()).filter(|&i| fitted[i].levels.len() > 1).max_by_key(|&i| fitted[i].texel_count())
-        else {
-            break;
-        };
-        let texture = &fitted[i];
-        total -= texture.levels[0].texels.len();
-        fitted[i] =
-            Arc::new(TextureData { label: texture.label.clone(), levels: texture.levels[1..].to_vec(), encoded: None });
-        shrunk[i] = true;
-    }
-    let warnings = fitted
-        .iter()
-        .zip(textures)
-        .zip(shrunk)
-        .filter(|(_, shrunk)| *shrunk)
-        .map(|((used, original), _)| {
-            format!(
-                "texture {}: {}x{} does not fit this GPU's buffers ({budget} texels for all textures); drawn at {}x{}",
-                original.label,
-                original.width(),
-                original.height(),
-                used.width(),
-                used.height()
-            )
-        })
-        .collect();
-    (fitted, warnings)
+    crate::assets::texture::fit_to_texels(
+        textures,
+        budget,
+        &format!("does not fit this GPU's buffers ({budget} texels for all textures)"),
+    )
 }
 
 pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
