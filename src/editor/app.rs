@@ -265,7 +265,16 @@ impl EditorApp {
         egui_renderer: &mut egui_wgpu::Renderer,
     ) -> bool {
         let gpu = self.gpu.get_or_insert_with(|| ViewportGpu::new(device, queue));
-        gpu.render(device, queue, egui_renderer, &self.state)
+        let drew = gpu.render(device, queue, egui_renderer, &self.state);
+        // Said once per new reason: the GPU repeats it every frame it is asked to draw.
+        if let Some(error) = gpu.take_gpu_error()
+            && self.state.status.as_ref().is_none_or(|(_, text)| !text.contains(&error))
+        {
+            self.state.error(format!(
+                "the viewport cannot draw this scene on this GPU: {error}; `lantern render` draws it with the reference"
+            ));
+        }
+        drew
     }
 
     fn menu_bar(&mut self, ui: &mut egui::Ui) {

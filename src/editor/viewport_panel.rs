@@ -168,6 +168,13 @@ impl Default for ViewportUi {
     }
 }
 
+impl ViewportGpu {
+    /// The GPU's first error since this was last asked (the viewport could not draw the scene).
+    pub fn take_gpu_error(&self) -> Option<String> {
+        self.renderer.take_gpu_error()
+    }
+}
+
 /// The viewport's GPU side: the renderer and the texture egui shows.
 pub struct ViewportGpu {
     renderer: ViewportRenderer,

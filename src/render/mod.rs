@@ -53,8 +53,20 @@ pub enum RenderError {
 /// panic: whatever a scene asks of the GPU, Lantern reports and goes on (the headless renderer
 /// also scopes each render and returns [`RenderError::Gpu`]).
 pub fn log_uncaptured_errors(device: &wgpu::Device) {
-    device.on_uncaptured_error(std::sync::Arc::new(|error: wgpu::Error| {
-        tracing::error!("the GPU refused work: {}", describe_error(&error));
+    keep_uncaptured_errors(device, std::sync::Arc::default());
+}
+
+/// [`log_uncaptured_errors`], also keeping the first error since the caller last took it in
+/// `last` (the cause: what fails after it only follows from it).
+pub fn keep_uncaptured_errors(device: &wgpu::Device, last: std::sync::Arc<std::sync::Mutex<Option<String>>>) {
+    device.on_uncaptured_error(std::sync::Arc::new(move |error: wgpu::Error| {
+        let message = describe_error(&error);
+        tracing::error!("the GPU refused work: {message}");
+        if let Ok(mut last) = last.lock()
+            && last.is_none()
+        {
+            *last = Some(message);
+        }
     }));
 }
 

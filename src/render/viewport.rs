@@ -37,6 +37,9 @@ pub struct ViewportRenderer {
     pub last_frame_ms: f64,
     /// The GPU's own time for the last frame's passes, from timestamps (`None`: not available).
     pub last_gpu_ms: Option<f64>,
+    /// The first error the GPU reported outside a scope since it was last taken (a scene past
+    /// its buffers, say).
+    gpu_error: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 /// Sizes of targets kept: the full size and one preview size.
@@ -58,10 +61,17 @@ pub struct ViewportFrame<'a> {
 }
 
 impl ViewportRenderer {
+    /// The GPU's first error since this was last asked, if any.
+    pub fn take_gpu_error(&self) -> Option<String> {
+        self.gpu_error.lock().ok().and_then(|mut e| e.take())
+    }
+
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
-        // A scene the GPU cannot draw is logged, never a panic of the editor.
-        super::log_uncaptured_errors(device);
+        // A scene the GPU cannot draw is reported, never a panic of the editor.
+        let gpu_error = std::sync::Arc::default();
+        super::keep_uncaptured_errors(device, std::sync::Arc::clone(&gpu_error));
         Self {
+            gpu_error,
             pass: PhongPass::new(device, VIEWPORT_FORMAT).with_coarse_meshes(),
             overlay: OverlayPass::new(device, VIEWPORT_FORMAT, 1),
             targets: Vec::new(),
