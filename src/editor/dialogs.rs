@@ -361,23 +361,13 @@ impl EditorState {
             return;
         }
         let (stage, fraction) = job.status();
-        let name =
-            job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
-        let seconds = job.started.elapsed().as_secs_f32();
-        let mut cancel = false;
-        egui::Window::new("Importing")
-            .id(egui::Id::new("lantern_import"))
-            .collapsible(false)
-            .resizable(false)
-            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -40.0))
-            .show(ctx, |ui| {
-                ui.label(format!("{name}: {stage} ({seconds:.1} s)"));
-                ui.add(egui::ProgressBar::new(fraction).show_percentage().desired_width(320.0));
-                if ui.button("Cancel").on_hover_text("Stop the import; the scene is not changed").clicked() {
-                    cancel = true;
-                }
-            });
-        if cancel {
+        let window = JobWindow {
+            title: "Importing",
+            id: "lantern_import",
+            offset: 40.0,
+            cancel_hint: "Stop the import; the scene is not changed",
+        };
+        if window.show(ctx, &job.path, stage, fraction, job.started) {
             job.cancel();
         }
         // Keep polling while the worker runs.
@@ -585,6 +575,45 @@ fn copy_folder(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<
         std::fs::copy(&file, &dest)?;
     }
     Ok(())
+}
+
+/// The window of a job running on a worker (an import, an export): its file, stage, time and
+/// fraction, with a Cancel button, over the viewport.
+pub(super) struct JobWindow {
+    pub title: &'static str,
+    pub id: &'static str,
+    /// Above the window's bottom edge, in points (two jobs may run at once).
+    pub offset: f32,
+    pub cancel_hint: &'static str,
+}
+
+impl JobWindow {
+    /// Shows the window; returns whether Cancel was clicked.
+    pub fn show(
+        &self,
+        ctx: &egui::Context,
+        path: &Path,
+        stage: &str,
+        fraction: f32,
+        started: std::time::Instant,
+    ) -> bool {
+        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let seconds = started.elapsed().as_secs_f32();
+        let mut cancel = false;
+        egui::Window::new(self.title)
+            .id(egui::Id::new(self.id))
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -self.offset))
+            .show(ctx, |ui| {
+                ui.label(format!("{name}: {stage} ({seconds:.1} s)"));
+                ui.add(egui::ProgressBar::new(fraction).show_percentage().desired_width(320.0));
+                if ui.button("Cancel").on_hover_text(self.cancel_hint).clicked() {
+                    cancel = true;
+                }
+            });
+        cancel
+    }
 }
 
 #[cfg(test)]

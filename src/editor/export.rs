@@ -92,27 +92,13 @@ impl EditorState {
             return;
         }
         let (stage, fraction) = job.status();
-        let name =
-            job.path.file_name().map_or_else(|| job.path.display().to_string(), |n| n.to_string_lossy().into_owned());
-        let seconds = job.started.elapsed().as_secs_f32();
-        let mut cancel = false;
-        egui::Window::new("Exporting")
-            .id(egui::Id::new("lantern_export"))
-            .collapsible(false)
-            .resizable(false)
-            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -120.0))
-            .show(ctx, |ui| {
-                ui.label(format!("{name}: {stage} ({seconds:.1} s)"));
-                ui.add(egui::ProgressBar::new(fraction).show_percentage().desired_width(320.0));
-                if ui
-                    .button("Cancel")
-                    .on_hover_text("Stop the export; the file being written is left as it was")
-                    .clicked()
-                {
-                    cancel = true;
-                }
-            });
-        if cancel {
+        let window = super::dialogs::JobWindow {
+            title: "Exporting",
+            id: "lantern_export",
+            offset: 120.0,
+            cancel_hint: "Stop the export; the file being written is left as it was",
+        };
+        if window.show(ctx, &job.path, stage, fraction, job.started) {
             job.cancel();
         }
         // Keep polling while the worker runs.
