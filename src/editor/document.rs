@@ -1050,6 +1050,7 @@ struct Tx {
 
 impl Tx {
     fn run(&mut self, world: &mut bevy_ecs::world::World, op: Op) -> Result<(), EditError> {
+        let op = op.normalized();
         let inverse = op.clone().apply(world).map_err(EditError::Refused)?;
         self.forward.push(op);
         self.inverse.push(inverse);

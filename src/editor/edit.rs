@@ -108,9 +108,7 @@ impl Property {
     pub fn normalized(self) -> Self {
         use crate::elements::{flush_tiny as f, flush_tiny_vec as v};
         match self {
-            Property::Transform(t) => {
-                Property::Transform(Transform { translation: v(t.translation), scale: v(t.scale), ..t })
-            }
+            Property::Transform(t) => Property::Transform(normalized_transform(t)),
             Property::Material(mut m) => {
                 (m.ambient, m.diffuse, m.specular, m.emissive) =
                     (v(m.ambient), v(m.diffuse), v(m.specular), v(m.emissive));
@@ -279,6 +277,28 @@ pub struct EntityRecord {
 }
 
 impl EntityRecord {
+    /// The record under the scene's rule for small numbers (see [`Property::normalized`]).
+    #[must_use]
+    pub fn normalized(mut self) -> Self {
+        self.transform = normalized_transform(self.transform);
+        if let Some(m) = self.material.take()
+            && let Property::Material(m) = Property::Material(Box::new(m)).normalized()
+        {
+            self.material = Some(*m);
+        }
+        if let Some(l) = self.light.take()
+            && let Property::Light(l) = Property::Light(l).normalized()
+        {
+            self.light = Some(l);
+        }
+        if let Some(c) = self.camera.take()
+            && let Property::Camera(c) = Property::Camera(c).normalized()
+        {
+            self.camera = Some(c);
+        }
+        self
+    }
+
     /// A record with only an id, a name and a transform.
     pub fn new(id: u64, name: &str, transform: Transform) -> Self {
         Self {
@@ -413,6 +433,21 @@ pub enum Op {
 }
 
 impl Op {
+    /// The op under the scene's rule for small numbers (see [`Property::normalized`]), whatever
+    /// made its values: a set, a reparent's new local transform, a spawned record's components.
+    /// The document runs every op through it, so no step writes what a saved file would not read back.
+    #[must_use]
+    pub fn normalized(self) -> Self {
+        match self {
+            Op::Set { id, value } => Op::Set { id, value: value.normalized() },
+            Op::Parent { id, parent, transform } => {
+                Op::Parent { id, parent, transform: normalized_transform(transform) }
+            }
+            Op::Spawn(records) => Op::Spawn(records.into_iter().map(EntityRecord::normalized).collect()),
+            other @ (Op::Despawn(_) | Op::Settings(_)) => other,
+        }
+    }
+
     /// The entity and component a `Set` writes, so a live drag keeps one op per value.
     pub fn set_key(&self) -> Option<(u64, u8)> {
         match self {
@@ -574,6 +609,13 @@ fn set(world: &mut World, entity: Entity, id: u64, value: Property) -> Result<Pr
         }
     };
     Ok(old)
+}
+
+/// The transform under the scene's rule for small numbers: translation and scale flushed, the
+/// rotation left as it is.
+fn normalized_transform(t: Transform) -> Transform {
+    use crate::elements::flush_tiny_vec as v;
+    Transform { translation: v(t.translation), scale: v(t.scale), ..t }
 }
 
 /// Applies `ops` in order; returns their inverses in the order that undoes them. When one is

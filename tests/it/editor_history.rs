@@ -199,55 +199,70 @@ proptest! {
 
     #[test]
     fn undoing_every_edit_restores_the_scene_byte_for_byte(actions in proptest::collection::vec(action(), 1..14)) {
-        let mut doc = Document::default_scene();
-        doc.import_model(Path::new(MODEL), DVec3::new(0.0, 0.0, -3.0)).unwrap();
-        let start_step = doc.history.current_index();
-        let mut context = LoadContext::new(doc.base_dir());
-        // The file after each state, by history index.
-        let mut files: HashMap<usize, String> = HashMap::from([(start_step, text(&mut doc))]);
-        for action in &actions {
-            match action {
-                Action::Undo => {
-                    // Undo within the sequence, never past its start.
-                    if doc.history.current_index() > start_step {
-                        prop_assert!(doc.undo());
-                        let expected = files[&doc.history.current_index()].clone();
-                        assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
-                    }
-                    continue;
+        undo_and_redo_all_of(&actions)?;
+    }
+}
+
+/// Applies `actions`, undoes them one by one, then redoes them, checking every state's file.
+fn undo_and_redo_all_of(actions: &[Action]) -> Result<(), TestCaseError> {
+    let mut doc = Document::default_scene();
+    doc.import_model(Path::new(MODEL), DVec3::new(0.0, 0.0, -3.0)).unwrap();
+    let start_step = doc.history.current_index();
+    let mut context = LoadContext::new(doc.base_dir());
+    // The file after each state, by history index.
+    let mut files: HashMap<usize, String> = HashMap::from([(start_step, text(&mut doc))]);
+    for action in actions {
+        match action {
+            Action::Undo => {
+                // Undo within the sequence, never past its start.
+                if doc.history.current_index() > start_step {
+                    prop_assert!(doc.undo());
+                    let expected = files[&doc.history.current_index()].clone();
+                    assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
                 }
-                Action::Import => {
-                    doc.import_model(Path::new(MODEL), DVec3::X).unwrap();
-                }
-                other => {
-                    let before = doc.history.current_index();
-                    if let Some(edit) = edit_for(&mut doc, other) {
-                        // Refused edits (a model node cannot be reparented) change nothing.
-                        let stepped = doc.apply(edit).is_ok_and(|s| s.step.is_some());
-                        prop_assert_eq!(doc.history.current_index(), before + usize::from(stepped), "one step per action");
-                    }
+                continue;
+            }
+            Action::Import => {
+                doc.import_model(Path::new(MODEL), DVec3::X).unwrap();
+            }
+            other => {
+                let before = doc.history.current_index();
+                if let Some(edit) = edit_for(&mut doc, other) {
+                    // Refused edits (a model node cannot be reparented) change nothing.
+                    let stepped = doc.apply(edit).is_ok_and(|s| s.step.is_some());
+                    prop_assert_eq!(doc.history.current_index(), before + usize::from(stepped), "one step per action");
                 }
             }
-            files.retain(|index, _| *index < doc.history.current_index());
-            files.insert(doc.history.current_index(), text(&mut doc));
         }
-        let end_step = doc.history.current_index();
-        let end = text(&mut doc);
-        while doc.history.current_index() > start_step {
-            prop_assert!(doc.undo());
-            let expected = files[&doc.history.current_index()].clone();
-            assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
-        }
-        while doc.history.current_index() < end_step {
-            prop_assert!(doc.redo());
-            let expected = files[&doc.history.current_index()].clone();
-            assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
-        }
-        prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", actions);
-        // The history panel's jump goes straight back too.
-        doc.jump(start_step);
-        prop_assert_eq!(text(&mut doc), files[&start_step].clone());
+        files.retain(|index, _| *index < doc.history.current_index());
+        files.insert(doc.history.current_index(), text(&mut doc));
     }
+    let end_step = doc.history.current_index();
+    let end = text(&mut doc);
+    while doc.history.current_index() > start_step {
+        prop_assert!(doc.undo());
+        let expected = files[&doc.history.current_index()].clone();
+        assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
+    }
+    while doc.history.current_index() < end_step {
+        prop_assert!(doc.redo());
+        let expected = files[&doc.history.current_index()].clone();
+        assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
+    }
+    prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", actions);
+    // The history panel's jump goes straight back too.
+    doc.jump(start_step);
+    prop_assert_eq!(text(&mut doc), files[&start_step].clone());
+    Ok(())
+}
+
+/// A case the property found on CI (proptest draws new cases on every machine), kept as a plain
+/// test: the Spot moved under the truck and the Cube under the Spot got a local x of -8.9e-16,
+/// which the saved file reads back as 0.
+#[test]
+fn a_reparent_whose_new_local_translation_is_tiny_reads_back_as_saved() {
+    let found = [Action::Reparent(44, Some(45)), Action::Reparent(0, None), Action::Reparent(56, Some(62))];
+    undo_and_redo_all_of(&found).unwrap();
 }
 
 #[test]
