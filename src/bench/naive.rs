@@ -46,7 +46,9 @@ impl NaivePass {
         if moved {
             pass.rebind(device);
         }
-        let identity: Vec<u32> = (0..view.draws.len() as u32).collect();
+        // Each instance is its object's index in the object's page.
+        let per_page = pass.objects.per_page() as u32;
+        let identity: Vec<u32> = (0..view.draws.len() as u32).map(|i| i % per_page).collect();
         if pass.instances.contents != identity {
             bytes += pass.instances.write(queue, 0, &identity);
         }
@@ -55,7 +57,7 @@ impl NaivePass {
         let generic = MaterialVariant { specular: true, texture: true };
         for (i, draw) in view.draws.iter().enumerate() {
             let object = gpu_object(draw, &pass.texel_textures, &pass.texel_offsets, [u32::MAX; 8]);
-            bytes += pass.objects.write(queue, i, &[object]);
+            bytes += pass.objects.write(queue, i, object);
             let mesh = &pass.meshes[&draw.mesh];
             let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;
             let pipeline = PipelineKey {
@@ -86,9 +88,12 @@ impl NaivePass {
     /// Records one draw per object.
     pub fn draw(&self, render_pass: &mut wgpu::RenderPass<'_>) {
         let pass = &self.pass;
-        render_pass.set_bind_group(0, &pass.bind_group, &[]);
         render_pass.set_bind_group(1, &pass.shadow_bind_group, &[]);
+        let per_page = pass.objects.per_page();
         for (i, (mesh, pipeline)) in self.calls.iter().enumerate() {
+            if i % per_page == 0 {
+                render_pass.set_bind_group(0, &pass.bind_groups[i / per_page], &[]);
+            }
             render_pass.set_pipeline(pass.pipelines.get(pipeline));
             let mesh = &pass.meshes[mesh];
             render_pass.set_vertex_buffer(0, mesh.vertices.slice(..));

@@ -13,10 +13,12 @@ use super::pipelines::{Faces, MaterialVariant, PipelineKey};
 use crate::assets::mesh::MeshKey;
 use crate::scene::view::{DrawItem, DrawShading, LightView, SceneView};
 
-/// Objects drawn with one instanced draw: same mesh, same pipeline.
+/// Objects drawn with one instanced draw: same mesh, same pipeline, same page of the object
+/// buffer (`gpu_buffer::PagedBuffer`).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct BatchKey {
     pub(crate) mesh: MeshKey,
+    pub(crate) page: u32,
     pub(crate) faces: Faces,
     pub(crate) material: MaterialVariant,
 }
@@ -45,11 +47,13 @@ struct SlotState {
 /// One instanced draw of the last frame.
 pub(crate) struct DrawCall {
     pub(crate) mesh: MeshKey,
+    /// The page of the object buffer its instances are in (their indices are into that page).
+    pub(crate) page: u32,
     pub(crate) instances: Range<u32>,
     pub(crate) pipeline: PipelineKey,
 }
 
-/// The visible instances, batch by batch, and what they add up to.
+/// The visible instances (indices into their batch's page), batch by batch, and what they add up to.
 pub(crate) struct Listed {
     pub(crate) instances: Vec<u32>,
     pub(crate) triangles: u64,
@@ -68,13 +72,17 @@ pub(crate) struct DrawList {
     brightest: f64,
     frustum: Option<Frustum>,
     camera_position: DVec3,
+    /// Objects one page of the object buffer holds.
+    objects_per_page: u32,
     /// Something the calls depend on changed (a slot's batch, visibility or lights).
     pub(crate) calls_dirty: bool,
 }
 
 impl DrawList {
-    pub(crate) fn new() -> Self {
-        Self { calls_dirty: true, ..Self::default() }
+    /// A list for an object buffer of pages of `objects_per_page` objects.
+    pub(crate) fn new(objects_per_page: usize) -> Self {
+        let objects_per_page = u32::try_from(objects_per_page).unwrap_or(u32::MAX);
+        Self { calls_dirty: true, objects_per_page, ..Self::default() }
     }
 
     /// Makes room for `count` slots.
@@ -146,7 +154,8 @@ impl DrawList {
             }
             DrawShading::Unlit { .. } => MaterialVariant { specular: false, texture: false },
         };
-        let key = BatchKey { mesh: item.mesh.clone(), faces: Faces::for_draw(mesh.closed, mirrored), material };
+        let page = slot / self.objects_per_page;
+        let key = BatchKey { mesh: item.mesh.clone(), page, faces: Faces::for_draw(mesh.closed, mirrored), material };
         let unlit = matches!(item.shading, DrawShading::Unlit { .. });
         let mask = if unlit {
             [0; 8]
@@ -241,22 +250,26 @@ impl DrawList {
         let mut instances: Vec<u32> = Vec::with_capacity(capacity);
         self.calls.clear();
         let mut triangles = 0u64;
+        let mut light_evaluations = 0u64;
         for batch in &self.batches {
             let start = instances.len() as u32;
-            instances
-                .extend(batch.slots.iter().copied().filter(|&s| self.slots[s as usize].is_some_and(|s| s.visible)));
+            for &slot in &batch.slots {
+                if let Some(state) = self.slots[slot as usize].filter(|s| s.visible) {
+                    instances.push(slot % self.objects_per_page);
+                    light_evaluations += u64::from(state.lights);
+                }
+            }
             let end = instances.len() as u32;
             if end > start {
                 triangles += u64::from(end - start) * u64::from(meshes[&batch.key.mesh].index_count / 3);
                 self.calls.push(DrawCall {
                     mesh: batch.key.mesh.clone(),
+                    page: batch.key.page,
                     instances: start..end,
                     pipeline: pipeline(&batch.key),
                 });
             }
         }
-        let light_evaluations =
-            instances.iter().filter_map(|&s| self.slots[s as usize]).map(|s| u64::from(s.lights)).sum();
         Listed {
             visible: instances.len() as u32,
             total: self.slots.iter().flatten().count() as u32,

@@ -109,3 +109,109 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
         bytes
     }
 }
+
+/// Elements spread over storage buffers ("pages") of at most `per_page` elements each, so a list
+/// longer than one binding may hold (128 MiB on lavapipe: 262,144 objects) is still drawn: each
+/// draw binds the one page its elements are in. `per_page` is a power of two, so a page's
+/// buffer, which grows by powers of two, never outgrows the binding.
+pub(crate) struct PagedBuffer<T> {
+    label: &'static str,
+    per_page: usize,
+    pub(crate) pages: Vec<MirroredBuffer<T>>,
+}
+
+impl<T: bytemuck::Pod + PartialEq + Default> PagedBuffer<T> {
+    /// A buffer with one small page; `max_bytes` is what one binding may hold on the device.
+    pub(crate) fn new(device: &wgpu::Device, label: &'static str, max_bytes: u64) -> Self {
+        let per_page = elements_per_binding::<T>(max_bytes);
+        Self { label, per_page, pages: vec![MirroredBuffer::new(device, label, 64.min(per_page))] }
+    }
+
+    /// Elements one page holds.
+    pub(crate) fn per_page(&self) -> usize {
+        self.per_page
+    }
+
+    /// Makes pages hold at most `per_page` elements from now on (rounded down to a power of
+    /// two; tests use it to page small scenes as a device's limit pages big ones). Every page
+    /// is made again.
+    pub(crate) fn set_per_page(&mut self, device: &wgpu::Device, per_page: usize) {
+        self.per_page = prev_power_of_two(per_page.max(1));
+        self.pages = vec![MirroredBuffer::new(device, self.label, 64.min(self.per_page))];
+    }
+
+    /// The page of element `index` and its index in that page.
+    pub(crate) fn locate(&self, index: usize) -> (usize, usize) {
+        (index / self.per_page, index % self.per_page)
+    }
+
+    /// Grows the pages to hold `len` elements; returns whether a page was made or reallocated
+    /// (bind groups must then be rebuilt, and everything written again). Pages past what `len`
+    /// needs are kept, as one buffer keeps its size when the list shrinks.
+    pub(crate) fn reserve(&mut self, device: &wgpu::Device, len: usize) -> bool {
+        let mut moved = false;
+        while self.pages.len() < len.div_ceil(self.per_page) {
+            self.pages.push(MirroredBuffer::new(device, self.label, 64.min(self.per_page)));
+            moved = true;
+        }
+        for (i, page) in self.pages.iter_mut().enumerate() {
+            let wanted = len.saturating_sub(i * self.per_page).min(self.per_page);
+            moved |= page.reserve(device, wanted);
+        }
+        moved
+    }
+
+    /// Sets element `index` without writing it yet; returns whether it changed.
+    pub(crate) fn set(&mut self, index: usize, value: T) -> bool {
+        let (page, at) = self.locate(index);
+        self.pages[page].set(at, value)
+    }
+
+    /// Writes element `index` now; returns the bytes written.
+    pub(crate) fn write(&mut self, queue: &wgpu::Queue, index: usize, value: T) -> u64 {
+        let (page, at) = self.locate(index);
+        self.pages[page].write(queue, at, &[value])
+    }
+
+    /// Writes the elements at `indices` (sorted) from the CPU copies; returns the bytes written.
+    pub(crate) fn flush(&self, queue: &wgpu::Queue, indices: &[u32]) -> u64 {
+        let mut bytes = 0;
+        let mut rest = indices;
+        while let Some(&first) = rest.first() {
+            let page = first as usize / self.per_page;
+            let end = rest.partition_point(|&i| (i as usize) / self.per_page == page);
+            let local: Vec<u32> = rest[..end].iter().map(|&i| (i as usize % self.per_page) as u32).collect();
+            bytes += self.pages[page].flush(queue, &local);
+            rest = &rest[end..];
+        }
+        bytes
+    }
+
+    /// Makes the pages hold `new`, writing only runs that differ. Returns the bytes written and
+    /// whether a page was made or reallocated.
+    pub(crate) fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, new: &[T]) -> (u64, bool) {
+        let mut moved = false;
+        while self.pages.len() < new.len().div_ceil(self.per_page) {
+            self.pages.push(MirroredBuffer::new(device, self.label, 64.min(self.per_page)));
+            moved = true;
+        }
+        let mut bytes = 0;
+        for (i, page) in self.pages.iter_mut().enumerate() {
+            let start = (i * self.per_page).min(new.len());
+            let end = (start + self.per_page).min(new.len());
+            let (written, reallocated) = page.update(device, queue, &new[start..end]);
+            bytes += written;
+            moved |= reallocated;
+        }
+        (bytes, moved)
+    }
+}
+
+/// Elements of `T` one binding of `max_bytes` holds, rounded down to a power of two.
+pub(crate) fn elements_per_binding<T>(max_bytes: u64) -> usize {
+    prev_power_of_two((max_bytes / size_of::<T>() as u64).max(1) as usize)
+}
+
+fn prev_power_of_two(n: usize) -> usize {
+    if n.is_power_of_two() { n } else { n.next_power_of_two() / 2 }
+}

@@ -1,7 +1,8 @@
 //! The Phong pass: lit objects and unlit light meshes into a colour and a reverse-Z depth target.
 //!
 //! Work follows what changed and what is visible:
-//! - Objects live in one storage buffer, one slot each; only slots whose draw changed are
+//! - Objects live in storage buffers, one slot each, in pages of what one binding may hold
+//!   (a draw binds the page of its instances; `gpu_buffer::PagedBuffer`); only slots whose draw changed are
 //!   written (from `bevy_ecs` change detection through [`DrawSlots`], or by comparison for a
 //!   one-shot [`SceneView`]). A static scene uploads 0 bytes.
 //! - Draws are grouped by (mesh, pipeline) into instanced batches; an instance buffer lists the
@@ -19,7 +20,7 @@ use wgpu::util::DeviceExt as _;
 
 use super::culling::Frustum;
 use super::draw_list::DrawList;
-use super::gpu_buffer::MirroredBuffer;
+use super::gpu_buffer::{MirroredBuffer, PagedBuffer};
 use super::gpu_data::{
     GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
 };
@@ -140,7 +141,7 @@ pub struct PhongPass {
     pub(crate) pipelines: Pipelines,
     pub(crate) frame_buffer: wgpu::Buffer,
     frame_contents: Option<GpuFrame>,
-    pub(crate) objects: MirroredBuffer<GpuObject>,
+    pub(crate) objects: PagedBuffer<GpuObject>,
     pub(crate) lights: MirroredBuffer<GpuLight>,
     pub(crate) instances: MirroredBuffer<u32>,
     /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
@@ -150,7 +151,8 @@ pub struct PhongPass {
     texel_sources: Vec<Arc<TextureData>>,
     pub(crate) texel_textures: Vec<Arc<TextureData>>,
     pub(crate) texel_offsets: Vec<u32>,
-    pub(crate) bind_group: wgpu::BindGroup,
+    /// Group 0, one per page of `objects`.
+    pub(crate) bind_groups: Vec<wgpu::BindGroup>,
     pub(crate) meshes: HashMap<MeshKey, GpuMesh>,
     /// Each slot's bounds, batch and light mask, and the frame's draw calls.
     draw_list: DrawList,
@@ -205,15 +207,27 @@ impl PhongPass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let objects = MirroredBuffer::new(device, "phong::objects", 64);
+        let limits = device.limits();
+        let objects = PagedBuffer::new(
+            device,
+            "phong::objects",
+            limits.max_storage_buffer_binding_size.min(limits.max_buffer_size),
+        );
         let lights = MirroredBuffer::new(device, "phong::lights", 8);
         let instances = MirroredBuffer::new(device, "phong::instances", 64);
         let texels = Self::texel_buffer(device, &[0]);
-        let bind_group = Self::bind_group(
-            device,
-            &pipelines.bind_group_layout,
-            [&frame_buffer, &objects.buffer, &lights.buffer, &texels, &instances.buffer],
-        );
+        let bind_groups = objects
+            .pages
+            .iter()
+            .map(|page| {
+                Self::bind_group(
+                    device,
+                    &pipelines.bind_group_layout,
+                    [&frame_buffer, &page.buffer, &lights.buffer, &texels, &instances.buffer],
+                )
+            })
+            .collect();
+        let objects_per_page = objects.per_page();
         let shadow = ShadowScene::new(device);
         let shadow_maps = ShadowMaps::new(device);
         let shadow_bind_group =
@@ -229,9 +243,9 @@ impl PhongPass {
             texel_sources: Vec::new(),
             texel_textures: Vec::new(),
             texel_offsets: Vec::new(),
-            bind_group,
+            bind_groups,
             meshes: HashMap::new(),
-            draw_list: DrawList::new(),
+            draw_list: DrawList::new(objects_per_page),
             light_variant: LightVariant::default(),
             shadow,
             shadow_bind_group,
@@ -293,6 +307,16 @@ impl PhongPass {
         })
     }
 
+    /// Pages the object buffer at most `objects` objects a page (and the shadow maps' caster
+    /// lists as many), as a device whose bindings hold no more would: tests draw small scenes
+    /// over many pages this way. Call before the first frame.
+    pub fn set_objects_per_page(&mut self, device: &wgpu::Device, objects: usize) {
+        self.objects.set_per_page(device, objects);
+        self.shadow_maps.set_instances_per_page(device, objects);
+        self.draw_list = DrawList::new(self.objects.per_page());
+        self.rebind(device);
+    }
+
     fn rebind_shadows(&mut self, device: &wgpu::Device) {
         self.shadow_bind_group =
             Self::shadow_bind_group(device, &self.pipelines.shadow_bind_group_layout, &self.shadow, &self.shadow_maps);
@@ -302,7 +326,8 @@ impl PhongPass {
     /// call before the pass that [`PhongPass::draw`] records into.
     pub fn encode_shadow_maps(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
         let meshes = &self.meshes;
-        self.shadow_maps.encode(device, encoder, &self.objects.buffer, |key| {
+        let pages: Vec<&wgpu::Buffer> = self.objects.pages.iter().map(|page| &page.buffer).collect();
+        self.shadow_maps.encode(device, encoder, &pages, |key| {
             meshes.get(key).map(|m| (m.vertices.slice(..), m.indices.slice(..), m.index_count))
         });
     }
@@ -623,6 +648,7 @@ impl PhongPass {
                 map_size: shadow_settings.map_size,
                 pcf: shadow_settings.pcf,
                 mesh_bounds: &mesh_bounds,
+                objects_per_page: self.objects.per_page(),
             };
             if self.shadow_maps.update(device, queue, &map_input) {
                 self.rebind_shadows(device);
@@ -647,11 +673,18 @@ impl PhongPass {
     }
 
     pub(crate) fn rebind(&mut self, device: &wgpu::Device) {
-        self.bind_group = Self::bind_group(
-            device,
-            &self.pipelines.bind_group_layout,
-            [&self.frame_buffer, &self.objects.buffer, &self.lights.buffer, &self.texels, &self.instances.buffer],
-        );
+        self.bind_groups = self
+            .objects
+            .pages
+            .iter()
+            .map(|page| {
+                Self::bind_group(
+                    device,
+                    &self.pipelines.bind_group_layout,
+                    [&self.frame_buffer, &page.buffer, &self.lights.buffer, &self.texels, &self.instances.buffer],
+                )
+            })
+            .collect();
     }
 
     /// Lists the visible slots batch by batch into the instance buffer and builds the pipelines
@@ -697,7 +730,6 @@ impl PhongPass {
     /// Records the draws of the last `prepare`.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.push_debug_group("phong");
-        pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_bind_group(1, &self.shadow_bind_group, &[]);
         if self.draw_list.calls.iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
             pass.push_debug_group("depth prepass");
@@ -710,7 +742,12 @@ impl PhongPass {
 
     /// Records every draw call with the pipeline `pipeline` picks for its key.
     fn record_calls(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: impl Fn(PipelineKey) -> PipelineKey) {
+        let mut bound_page = None;
         for call in &self.draw_list.calls {
+            if bound_page != Some(call.page) {
+                pass.set_bind_group(0, &self.bind_groups[call.page as usize], &[]);
+                bound_page = Some(call.page);
+            }
             pass.set_pipeline(self.pipelines.get(&pipeline(call.pipeline)));
             let mesh = &self.meshes[&call.mesh];
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));

@@ -17,7 +17,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3, Vec4};
 
 use super::culling::{Frustum, world_bounds};
-use super::gpu_buffer::MirroredBuffer;
+use super::gpu_buffer::PagedBuffer;
 use super::gpu_data::split_f64;
 use super::phong::DEPTH_FORMAT;
 use crate::assets::mesh::MeshKey;
@@ -30,6 +30,22 @@ pub const SHADER_SOURCE: &str = include_str!("../../shaders/shadow_depth.wgsl");
 /// Most light views (layers) at once: `shadow_views` in `shaders/phong.wgsl` has this many.
 /// Lights past the budget cast no shadow in this technique (with a warning).
 pub const MAX_VIEWS: usize = 128;
+
+/// Most bytes the depth texture array may take: past it every map is made smaller (halved
+/// until the views fit, with a warning), so many shadowed lights with large maps never run the
+/// device out of memory. 1 GiB holds the 128 views at 1024 texels, 64 at 2048, 16 at 4096.
+pub const MAP_BYTES_BUDGET: u64 = 1 << 30;
+
+/// The map size the views get: `requested`, halved while `layers` maps of it exceed
+/// [`MAP_BYTES_BUDGET`] or the device's largest texture, never below 256 texels.
+pub fn fitted_map_size(requested: u32, layers: u32, max_texture_side: u32) -> u32 {
+    let bytes = |size: u32| u64::from(size) * u64::from(size) * 4 * u64::from(layers.max(1));
+    let mut size = requested.min(max_texture_side.max(256));
+    while size > 256 && bytes(size) > MAP_BYTES_BUDGET {
+        size /= 2;
+    }
+    size
+}
 
 /// Spot cones wider than this half-angle are mapped with a cube, as point lights are: one
 /// perspective view that wide would spread its texels too thin at the rim.
@@ -139,12 +155,24 @@ pub struct MapInput<'a> {
     pub pcf: u32,
     /// Local bounds of a mesh.
     pub mesh_bounds: &'a dyn Fn(&MeshKey) -> (DVec3, DVec3),
+    /// Objects one page of the object buffer holds.
+    pub objects_per_page: usize,
 }
 
-/// A view to render this frame: its layer and its casters, batched by mesh.
+/// A view to render this frame: its layer and its casters, batched by mesh and by page.
 pub struct PendingView {
     pub layer: u32,
-    pub batches: Vec<(MeshKey, Range<u32>)>,
+    pub batches: Vec<CasterBatch>,
+}
+
+/// Casters of one mesh in one page of the object buffer, listed in one page of the instance
+/// buffer (their indices are into the object page).
+#[derive(Clone, Debug)]
+pub struct CasterBatch {
+    pub mesh: MeshKey,
+    pub object_page: u32,
+    pub instance_page: u32,
+    pub instances: Range<u32>,
 }
 
 /// What the maps did, for the benchmarks and the Stats panel.
@@ -174,7 +202,7 @@ pub struct ShadowMaps {
     /// Per view, for the depth pass, one uniform slot each (dynamic offsets).
     depth_views: wgpu::Buffer,
     depth_stride: u64,
-    instances: MirroredBuffer<u32>,
+    instances: PagedBuffer<u32>,
     pipeline: wgpu::RenderPipeline,
     bind_group_layout: wgpu::BindGroupLayout,
     /// What each layer holds (its view), `None` until rendered.
@@ -279,7 +307,11 @@ impl ShadowMaps {
                 mapped_at_creation: false,
             }),
             depth_stride,
-            instances: MirroredBuffer::new(device, "shadow_maps::instances", 64),
+            instances: PagedBuffer::new(
+                device,
+                "shadow_maps::instances",
+                device.limits().max_storage_buffer_binding_size.min(device.limits().max_buffer_size),
+            ),
             pipeline,
             bind_group_layout,
             rendered: Vec::new(),
@@ -336,6 +368,11 @@ impl ShadowMaps {
             compare: Some(wgpu::CompareFunction::GreaterEqual),
             ..Default::default()
         })
+    }
+
+    /// Pages the caster lists at most `instances` a page (see `PhongPass::set_objects_per_page`).
+    pub(crate) fn set_instances_per_page(&mut self, device: &wgpu::Device, instances: usize) {
+        self.instances.set_per_page(device, instances);
     }
 
     /// Forgets everything (the technique was switched off).
@@ -416,10 +453,20 @@ impl ShadowMaps {
     ) -> bool {
         let mut rebind = false;
         let layers: u32 = input.maps.iter().map(|m| m.views()).sum();
-        if layers.max(1) as usize != self.layer_views.len() || input.map_size != self.size {
-            let (texture, array_view, layer_views) = Self::create_texture(device, input.map_size, layers.max(1));
+        let size = fitted_map_size(input.map_size, layers, device.limits().max_texture_dimension_2d);
+        if layers.max(1) as usize != self.layer_views.len() || size != self.size {
+            if size < input.map_size {
+                tracing::warn!(
+                    "shadow maps: {layers} views of {0}x{0} texels would take {1} MiB, past the budget of {2} MiB; \
+                     drawn at {size}x{size}",
+                    input.map_size,
+                    u64::from(input.map_size).pow(2) * 4 * u64::from(layers) >> 20,
+                    MAP_BYTES_BUDGET >> 20,
+                );
+            }
+            let (texture, array_view, layer_views) = Self::create_texture(device, size, layers.max(1));
             (self.texture, self.array_view, self.layer_views) = (texture, array_view, layer_views);
-            self.size = input.map_size;
+            self.size = size;
             self.rendered.clear();
             rebind = true;
         }
@@ -447,22 +494,36 @@ impl ShadowMaps {
             if !stale {
                 continue;
             }
-            // The casters inside the view's volume, batched by mesh.
+            // The casters inside the view's volume, batched by mesh and object page; a batch
+            // never straddles two instance pages.
             let frustum = view.frustum();
-            let mut by_mesh: HashMap<&MeshKey, Vec<u32>> = HashMap::new();
+            let mut by_mesh: HashMap<(&MeshKey, usize), Vec<u32>> = HashMap::new();
             for (slot, c) in self.casters.iter().enumerate() {
                 if let Some((min, max, mesh)) = c
                     && frustum.intersects(*min - view.origin, *max - view.origin)
                 {
-                    by_mesh.entry(mesh).or_default().push(slot as u32);
+                    let (page, local) = (slot / input.objects_per_page, slot % input.objects_per_page);
+                    by_mesh.entry((mesh, page)).or_default().push(local as u32);
                 }
             }
-            let mut batches: Vec<(MeshKey, Range<u32>)> = Vec::new();
-            for (mesh, slots) in by_mesh {
-                let at = instances.len() as u32;
+            let per_instance_page = self.instances.per_page();
+            let mut batches = Vec::new();
+            for ((mesh, object_page), slots) in by_mesh {
                 casters_drawn += slots.len() as u32;
-                instances.extend(slots);
-                batches.push((mesh.clone(), at..instances.len() as u32));
+                let mut rest = slots.as_slice();
+                while !rest.is_empty() {
+                    let (instance_page, at) =
+                        (instances.len() / per_instance_page, instances.len() % per_instance_page);
+                    let take = rest.len().min(per_instance_page - at);
+                    instances.extend_from_slice(&rest[..take]);
+                    rest = &rest[take..];
+                    batches.push(CasterBatch {
+                        mesh: mesh.clone(),
+                        object_page: object_page as u32,
+                        instance_page: instance_page as u32,
+                        instances: at as u32..(at + take) as u32,
+                    });
+                }
             }
             let (origin_hi, origin_lo) = split_f64(view.origin);
             let depth = GpuDepthView {
@@ -523,28 +584,40 @@ impl ShadowMaps {
         &mut self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
-        objects: &wgpu::Buffer,
+        objects: &[&wgpu::Buffer],
         mut mesh_buffers: impl FnMut(&MeshKey) -> Option<(wgpu::BufferSlice<'m>, wgpu::BufferSlice<'m>, u32)>,
     ) {
         if self.pending.is_empty() {
             return;
         }
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow_maps::bind_group"),
-            layout: &self.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &self.depth_views,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(size_of::<GpuDepthView>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry { binding: 1, resource: objects.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: self.instances.buffer.as_entire_binding() },
-            ],
-        });
+        // One bind group per pair of pages the batches use.
+        let mut bind_groups: HashMap<(u32, u32), wgpu::BindGroup> = HashMap::new();
+        for batch in self.pending.iter().flat_map(|view| &view.batches) {
+            bind_groups.entry((batch.object_page, batch.instance_page)).or_insert_with(|| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("shadow_maps::bind_group"),
+                    layout: &self.bind_group_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &self.depth_views,
+                                offset: 0,
+                                size: wgpu::BufferSize::new(size_of::<GpuDepthView>() as u64),
+                            }),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: objects[batch.object_page as usize].as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: self.instances.pages[batch.instance_page as usize].buffer.as_entire_binding(),
+                        },
+                    ],
+                })
+            });
+        }
         for view in std::mem::take(&mut self.pending) {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow_maps::pass"),
@@ -557,8 +630,9 @@ impl ShadowMaps {
                 ..Default::default()
             });
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bind_group, &[(u64::from(view.layer) * self.depth_stride) as u32]);
-            for (mesh, instances) in view.batches {
+            let offset = (u64::from(view.layer) * self.depth_stride) as u32;
+            for CasterBatch { mesh, object_page, instance_page, instances } in view.batches {
+                pass.set_bind_group(0, &bind_groups[&(object_page, instance_page)], &[offset]);
                 if let Some((vertices, indices, count)) = mesh_buffers(&mesh) {
                     pass.set_vertex_buffer(0, vertices);
                     pass.set_index_buffer(indices, wgpu::IndexFormat::Uint32);
@@ -713,5 +787,23 @@ mod tests {
         assert!(depth > 0.0 && depth < 1.0, "{depth}");
         let nearer = view.clip_from_origin * DVec3::new(0.0, -2.0, 0.0).extend(1.0);
         assert!(nearer.z / nearer.w > depth, "reverse-Z: nearer is greater");
+    }
+
+    #[test]
+    fn maps_past_the_budget_are_halved_until_they_fit() {
+        // Within the budget: as asked.
+        assert_eq!(fitted_map_size(2048, 6, 16384), 2048);
+        assert_eq!(fitted_map_size(1024, MAX_VIEWS as u32, 16384), 1024);
+        // 128 views of 4096: 8 GiB asked, 1024 drawn (512 MiB).
+        assert_eq!(fitted_map_size(4096, MAX_VIEWS as u32, 16384), 1024);
+        // 17 views of 4096 (1.06 GiB) are halved once.
+        assert_eq!(fitted_map_size(4096, 17, 16384), 2048);
+        // Never past the device's largest texture, never below 256.
+        assert_eq!(fitted_map_size(4096, 1, 2048), 2048);
+        assert_eq!(fitted_map_size(256, u32::MAX, 16384), 256);
+        for layers in 1..=MAX_VIEWS as u32 {
+            let size = u64::from(fitted_map_size(4096, layers, 16384));
+            assert!(size * size * 4 * u64::from(layers) <= MAP_BYTES_BUDGET, "{layers} views");
+        }
     }
 }

@@ -459,6 +459,52 @@ fn textures_and_images_past_the_gpus_buffers_render_instead_of_panicking() {
     }
 }
 
+/// More objects than one storage binding holds are drawn over pages of the object buffer, each
+/// draw binding its page (lavapipe's bindings hold 262,144 objects; the pass here pages at 64,
+/// as such a device pages at its limit). A grid of 600 cubes, each its own colour, on a ground:
+/// with pages, every object keeps its own data (the image is the one-page image, bit for bit)
+/// under exact shadows and under shadow maps (whose caster lists are paged at 64 too), draw
+/// calls split by page, and the paged image matches the reference.
+#[test]
+fn objects_past_one_binding_are_drawn_over_pages() {
+    use glam::DVec3;
+    use lantern::scene::mesh_ref::Shape;
+    use lantern::scene::{Attenuation, LightKind, ShadowSettings, ShadowTechnique, Transform};
+
+    let Some(mut one_page) = crate::common::gpu() else { return };
+    let Some(mut paged) = crate::common::gpu() else { return };
+    let device = paged.context.device.clone();
+    paged.pass_mut().set_objects_per_page(&device, 64);
+    let mut b = crate::common::Builder::new();
+    b.mesh(Shape::Plane, Transform { scale: DVec3::splat(30.0), ..Transform::default() }, crate::common::diffuse(0.5));
+    for i in 0..600 {
+        let (x, z) = (f64::from(i % 25), f64::from(i / 25));
+        let mut material = crate::common::diffuse(0.0);
+        material.diffuse =
+            DVec3::new(f64::from(i % 7) / 7.0, f64::from(i % 5) / 5.0, f64::from(i % 3) / 3.0) * 0.8 + 0.1;
+        let translation = DVec3::new(x - 12.0, 0.3, z - 12.0);
+        b.mesh(Shape::Cube, Transform { translation, scale: DVec3::splat(0.5), ..Transform::default() }, material);
+    }
+    let sun = b.light(
+        LightKind::Directional,
+        DVec3::splat(0.9),
+        Attenuation::NONE,
+        Transform { rotation: crate::common::facing(DVec3::new(0.4, -1.0, 0.3)), ..Transform::default() },
+    );
+    b.shadows_on(sun);
+    b.top_down_camera(10.0, 26.0);
+    let mut view = b.view(true);
+    for technique in [ShadowTechnique::Maps, ShadowTechnique::Exact] {
+        view.shadows = ShadowSettings { technique, ..view.shadows };
+        let whole = one_page.render(&view, 100, 100).unwrap();
+        let pages = paged.render(&view, 100, 100).unwrap();
+        assert!(whole.pixels == pages.pixels, "{technique:?}: the paged image differs from the one-page image");
+        let (calls_whole, calls_paged) = (one_page.pass_mut().stats.draw_calls, paged.pass_mut().stats.draw_calls);
+        assert!(calls_paged >= 10 && calls_paged > calls_whole, "{calls_paged} paged calls, {calls_whole} whole");
+    }
+    crate::common::assert_gpu_matches_reference(&mut paged, "paged-objects", &view, 100, 100);
+}
+
 /// Nodes sharing one mesh are counted without being built: past the documented total the file
 /// is refused at once, naming the totals (100,001 nodes of a 1000-triangle mesh: 1.00001e8).
 #[test]
