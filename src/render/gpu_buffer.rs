@@ -5,6 +5,9 @@ pub(crate) struct MirroredBuffer<T> {
     label: &'static str,
     pub(crate) buffer: wgpu::Buffer,
     capacity: usize,
+    /// Most elements one binding holds on the device: the buffer grows by powers of two up to
+    /// it, never past it unless the contents themselves are longer.
+    max_len: usize,
     pub(crate) contents: Vec<T>,
 }
 
@@ -16,7 +19,7 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
         if start + values.len() <= self.capacity {
             return (self.write(queue, start, values), false);
         }
-        self.capacity = (start + values.len()).next_power_of_two();
+        self.capacity = self.grown_capacity(start + values.len());
         self.buffer = Self::allocate(device, self.label, self.capacity);
         self.contents.extend_from_slice(values);
         let bytes: &[u8] = bytemuck::cast_slice(&self.contents);
@@ -25,7 +28,16 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
     }
 
     pub(crate) fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
-        Self { label, buffer: Self::allocate(device, label, capacity), capacity, contents: Vec::new() }
+        let limits = device.limits();
+        let max_bytes = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let max_len = (max_bytes / size_of::<T>() as u64).max(1) as usize;
+        Self { label, buffer: Self::allocate(device, label, capacity), capacity, max_len, contents: Vec::new() }
+    }
+
+    /// The capacity to grow to for `len` elements: the next power of two, but no more than one
+    /// binding holds (a list of 300,000 objects must not ask for a 524,288-object binding).
+    fn grown_capacity(&self, len: usize) -> usize {
+        if len <= self.max_len { len.next_power_of_two().min(self.max_len) } else { len }
     }
 
     fn allocate(device: &wgpu::Device, label: &str, capacity: usize) -> wgpu::Buffer {
@@ -43,7 +55,7 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
         if len <= self.capacity {
             return false;
         }
-        self.capacity = len.next_power_of_two();
+        self.capacity = self.grown_capacity(len);
         self.buffer = Self::allocate(device, self.label, self.capacity);
         self.contents.clear();
         true
@@ -132,9 +144,9 @@ impl<T: bytemuck::Pod + PartialEq + Default> PagedBuffer<T> {
         self.per_page
     }
 
-    /// Makes pages hold at most `per_page` elements from now on (rounded down to a power of
-    /// two; tests use it to page small scenes as a device's limit pages big ones). Every page
-    /// is made again.
+    /// Makes pages hold at most `per_page` elements from now on (a power of two: see
+    /// [`elements_per_binding`]; tests page small scenes as a device's limit pages big ones).
+    /// Every page is made again.
     pub(crate) fn set_per_page(&mut self, device: &wgpu::Device, per_page: usize) {
         self.per_page = prev_power_of_two(per_page.max(1));
         self.pages = vec![MirroredBuffer::new(device, self.label, 64.min(self.per_page))];

@@ -307,12 +307,14 @@ impl PhongPass {
         })
     }
 
-    /// Pages the object buffer at most `objects` objects a page (and the shadow maps' caster
-    /// lists as many), as a device whose bindings hold no more would: tests draw small scenes
-    /// over many pages this way. Call before the first frame.
-    pub fn set_objects_per_page(&mut self, device: &wgpu::Device, objects: usize) {
-        self.objects.set_per_page(device, objects);
-        self.shadow_maps.set_instances_per_page(device, objects);
+    /// Draws from now on as a device whose storage bindings hold at most `max_bytes` would:
+    /// objects and shadow-map caster lists in pages of that size, and the exact technique's
+    /// structure within it (past it, shadow maps). Tests draw small scenes over many pages and
+    /// past the limits this way. Call before the first frame.
+    pub fn limit_bindings(&mut self, device: &wgpu::Device, max_bytes: u64) {
+        self.objects.set_per_page(device, super::gpu_buffer::elements_per_binding::<GpuObject>(max_bytes));
+        self.shadow_maps.set_instances_per_page(device, super::gpu_buffer::elements_per_binding::<u32>(max_bytes));
+        self.shadow.limit_binding(max_bytes);
         self.draw_list = DrawList::new(self.objects.per_page());
         self.rebind(device);
     }
@@ -527,13 +529,18 @@ impl PhongPass {
             self.lights_shadowed = input.lights.iter().any(|l| l.shadows);
         }
         let shadow_settings = self.shadow_settings();
-        let technique = self.lights_shadowed.then_some(shadow_settings.technique);
+        let mut technique = self.lights_shadowed.then_some(shadow_settings.technique);
         let exact = technique == Some(ShadowTechnique::Exact);
-        let maps = technique == Some(ShadowTechnique::Maps);
-        let technique_changed = self.lights_technique != technique;
         if self.shadow.update(device, queue, input.items, input.dirty, input.meshes, exact) {
             self.rebind_shadows(device);
         }
+        if exact && self.shadow.too_many_casters.is_some() {
+            // More casters than the exact technique's structure can bind (see its warning).
+            technique = Some(ShadowTechnique::Maps);
+        }
+        let exact = technique == Some(ShadowTechnique::Exact);
+        let maps = technique == Some(ShadowTechnique::Maps);
+        let technique_changed = self.lights_technique != technique;
         self.stats.shadow_bytes_uploaded = self.shadow.stats.bytes_uploaded;
         bytes += self.shadow.stats.bytes_uploaded;
         if input.lights_changed || technique_changed {

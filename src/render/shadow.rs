@@ -197,6 +197,9 @@ pub struct ShadowScene {
     pub tlas_nodes: u32,
     /// Meshes too large for one storage binding: they cast no shadow on the GPU.
     pub skipped_meshes: Vec<MeshKey>,
+    /// The top-level structure of the last build did not fit one storage binding (the quads it
+    /// needed): the pass draws this scene's shadows with maps instead.
+    pub too_many_casters: Option<usize>,
     max_quads: usize,
     pub stats: ShadowStats,
 }
@@ -213,9 +216,15 @@ impl ShadowScene {
             tlas_base: 0,
             tlas_nodes: 0,
             skipped_meshes: Vec::new(),
+            too_many_casters: None,
             max_quads: max_bytes as usize / size_of::<Quad>(),
             stats: ShadowStats::default(),
         }
+    }
+
+    /// Keeps the structure within `max_bytes` a binding (see `PhongPass::limit_bindings`).
+    pub(crate) fn limit_binding(&mut self, max_bytes: u64) {
+        self.max_quads = self.max_quads.min(max_bytes as usize / size_of::<Quad>());
     }
 
     /// The buffers the shader binds: bottom level, top level.
@@ -340,10 +349,25 @@ impl ShadowScene {
         if quads.is_empty() {
             quads.push([0; 4]);
         }
-        let (bytes, reallocated) = self.tlas.update(device, queue, &quads);
-        self.stats.bytes_uploaded += bytes;
         self.stats.tlas_builds += 1;
         self.stats.casters = casters.len() as u32;
+        if quads.len() > self.max_quads {
+            if self.too_many_casters.is_none() {
+                tracing::warn!(
+                    "exact shadows: {} casters need {} MiB of top-level structure, past the GPU's {} MiB binding; \
+                     drawing the shadows with shadow maps instead",
+                    casters.len(),
+                    (quads.len() * size_of::<Quad>()) >> 20,
+                    (self.max_quads * size_of::<Quad>()) >> 20
+                );
+            }
+            self.too_many_casters = Some(quads.len());
+            self.tlas_nodes = 0;
+            return false;
+        }
+        self.too_many_casters = None;
+        let (bytes, reallocated) = self.tlas.update(device, queue, &quads);
+        self.stats.bytes_uploaded += bytes;
         reallocated
     }
 }

@@ -460,7 +460,7 @@ impl ShadowMaps {
                     "shadow maps: {layers} views of {0}x{0} texels would take {1} MiB, past the budget of {2} MiB; \
                      drawn at {size}x{size}",
                     input.map_size,
-                    u64::from(input.map_size).pow(2) * 4 * u64::from(layers) >> 20,
+                    (u64::from(input.map_size).pow(2) * 4 * u64::from(layers)) >> 20,
                     MAP_BYTES_BUDGET >> 20,
                 );
             }

@@ -460,11 +460,13 @@ fn textures_and_images_past_the_gpus_buffers_render_instead_of_panicking() {
 }
 
 /// More objects than one storage binding holds are drawn over pages of the object buffer, each
-/// draw binding its page (lavapipe's bindings hold 262,144 objects; the pass here pages at 64,
-/// as such a device pages at its limit). A grid of 600 cubes, each its own colour, on a ground:
-/// with pages, every object keeps its own data (the image is the one-page image, bit for bit)
-/// under exact shadows and under shadow maps (whose caster lists are paged at 64 too), draw
-/// calls split by page, and the paged image matches the reference.
+/// draw binding its page (lavapipe's bindings hold 128 MiB: 262,144 objects a page). The pass
+/// here draws as a device whose bindings hold 2 KiB would: 4 objects a page, 512 shadow-map
+/// casters a page, and no room for the exact technique's structure. A grid of 600 cubes, each
+/// its own colour, on a ground: with pages every object keeps its own data (the paged image is
+/// the one-page image, bit for bit, with shadow maps), draw calls split by page, exact shadows
+/// past the structure's binding are drawn with maps (the image of maps), and the paged image
+/// matches the reference.
 #[test]
 fn objects_past_one_binding_are_drawn_over_pages() {
     use glam::DVec3;
@@ -474,7 +476,7 @@ fn objects_past_one_binding_are_drawn_over_pages() {
     let Some(mut one_page) = crate::common::gpu() else { return };
     let Some(mut paged) = crate::common::gpu() else { return };
     let device = paged.context.device.clone();
-    paged.pass_mut().set_objects_per_page(&device, 64);
+    paged.pass_mut().limit_bindings(&device, 2048);
     let mut b = crate::common::Builder::new();
     b.mesh(Shape::Plane, Transform { scale: DVec3::splat(30.0), ..Transform::default() }, crate::common::diffuse(0.5));
     for i in 0..600 {
@@ -494,15 +496,24 @@ fn objects_past_one_binding_are_drawn_over_pages() {
     b.shadows_on(sun);
     b.top_down_camera(10.0, 26.0);
     let mut view = b.view(true);
-    for technique in [ShadowTechnique::Maps, ShadowTechnique::Exact] {
-        view.shadows = ShadowSettings { technique, ..view.shadows };
-        let whole = one_page.render(&view, 100, 100).unwrap();
-        let pages = paged.render(&view, 100, 100).unwrap();
-        assert!(whole.pixels == pages.pixels, "{technique:?}: the paged image differs from the one-page image");
-        let (calls_whole, calls_paged) = (one_page.pass_mut().stats.draw_calls, paged.pass_mut().stats.draw_calls);
-        assert!(calls_paged >= 10 && calls_paged > calls_whole, "{calls_paged} paged calls, {calls_whole} whole");
+    let (width, height) = (100, 100);
+    view.shadows = ShadowSettings { technique: ShadowTechnique::Maps, ..view.shadows };
+    let maps = one_page.render(&view, width, height).unwrap();
+    let pages = paged.render(&view, width, height).unwrap();
+    assert!(maps.pixels == pages.pixels, "the paged image differs from the one-page image");
+    let (calls_whole, calls_paged) = (one_page.pass_mut().stats.draw_calls, paged.pass_mut().stats.draw_calls);
+    assert!(calls_paged >= 150 && calls_whole < 10, "{calls_paged} paged calls, {calls_whole} on one page");
+
+    view.shadows.technique = ShadowTechnique::Exact;
+    let exact = one_page.render(&view, width, height).unwrap();
+    assert!(exact.pixels != maps.pixels, "the two techniques differ somewhere");
+    let fallback = paged.render(&view, width, height).unwrap();
+    assert!(fallback.pixels == maps.pixels, "exact shadows past the binding are drawn with maps");
+
+    for light in &mut view.lights {
+        light.shadows = false;
     }
-    crate::common::assert_gpu_matches_reference(&mut paged, "paged-objects", &view, 100, 100);
+    crate::common::assert_gpu_matches_reference(&mut paged, "paged-objects", &view, width, height);
 }
 
 /// Nodes sharing one mesh are counted without being built: past the documented total the file
