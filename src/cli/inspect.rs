@@ -6,7 +6,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
-use serde_json::{Value, json};
+use serde::Serialize;
 
 use crate::assets::mesh::{MeshKey, MeshLibrary};
 use crate::import::is_model_path;
@@ -14,79 +14,170 @@ use crate::scene::components::{Camera, EntityId, Light, LightKind, MeshComponent
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 use crate::scene::{Scene, SceneFile};
 
-fn rgb(c: glam::DVec3) -> Value {
-    json!([c.x, c.y, c.z])
+/// One entity as the report shows it: typed, its optional parts boxed, so a report of a million
+/// entities takes what their fields take (a tree of `serde_json::Value` maps took 4 KB an entity).
+#[derive(Serialize)]
+struct EntityReport {
+    id: Option<u64>,
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model_node: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    missing: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model: Option<Box<ModelReport>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mesh: Option<Box<MeshReport>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    material: Option<Box<MaterialReport>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    light: Option<Box<LightReport>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    camera: Option<Box<CameraReport>>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    children: Vec<EntityReport>,
 }
 
-/// One entity as the report shows it.
-fn entity_json(world: &World, entity: Entity, library: &mut MeshLibrary) -> Value {
+#[derive(Serialize)]
+struct ModelReport {
+    path: String,
+    resolved: String,
+    missing: Option<String>,
+}
+
+#[derive(Serialize)]
+struct MeshReport {
+    label: String,
+    triangles: usize,
+    vertices: usize,
+    closed: bool,
+}
+
+#[derive(Serialize)]
+struct MaterialReport {
+    ambient: [f64; 3],
+    diffuse: [f64; 3],
+    specular: [f64; 3],
+    shininess: f64,
+    emissive: [f64; 3],
+    diffuse_texture: Option<TextureReport>,
+}
+
+#[derive(Serialize)]
+struct TextureReport {
+    label: String,
+    width: u32,
+    height: u32,
+    levels: usize,
+}
+
+#[derive(Serialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+enum LightKindReport {
+    Directional,
+    Point,
+    Spot { cutoff_deg: f64, exponent: f64 },
+}
+
+#[derive(Serialize)]
+struct LightReport {
+    kind: LightKindReport,
+    color: [f64; 3],
+    attenuation: [f64; 3],
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "lowercase")]
+enum CameraReport {
+    Perspective { fov_y_deg: f64, near: f64 },
+    Orthographic { height: f64, near: f64, far: f64 },
+}
+
+/// The whole report.
+#[derive(Serialize)]
+pub struct Report {
+    file: String,
+    kind: &'static str,
+    triangles: usize,
+    bounds: Option<BoundsReport>,
+    entity_count: usize,
+    lights: usize,
+    cameras: usize,
+    entities: Vec<EntityReport>,
+    warnings: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct BoundsReport {
+    min: [f64; 3],
+    max: [f64; 3],
+}
+
+/// One entity, without its children.
+fn entity_report(world: &World, entity: Entity, library: &mut MeshLibrary) -> EntityReport {
     let e = world.entity(entity);
-    let mut out = serde_json::Map::new();
-    out.insert("id".into(), json!(e.get::<EntityId>().map(|i| i.0)));
-    out.insert("name".into(), json!(e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default()));
-    if let Some(node) = e.get::<ModelNodeOf>() {
-        out.insert("model_node".into(), json!(node.key));
-        if node.base.is_none() {
-            out.insert("missing".into(), json!(true));
-        }
+    let node = e.get::<ModelNodeOf>();
+    EntityReport {
+        id: e.get::<EntityId>().map(|i| i.0),
+        name: e.get::<Name>().map(|n| n.0.clone()).unwrap_or_default(),
+        model_node: node.map(|n| n.key.clone()),
+        missing: node.filter(|n| n.base.is_none()).map(|_| true),
+        model: e.get::<ModelRoot>().map(|root| {
+            Box::new(ModelReport {
+                path: root.path.clone(),
+                resolved: root.resolved.display().to_string(),
+                missing: root.missing.clone(),
+            })
+        }),
+        mesh: e.get::<MeshComponent>().map(|mesh| {
+            let data = library.get_or_build(&mesh.0);
+            let label = match &mesh.0 {
+                MeshKey::Ref(r) => format!("{r:?}"),
+                MeshKey::Model { index, .. } => format!("model mesh {index}"),
+                other => format!("{other:?}"),
+            };
+            Box::new(MeshReport {
+                label,
+                triangles: data.triangle_count(),
+                vertices: data.positions.len(),
+                closed: data.closed,
+            })
+        }),
+        material: e.get::<PhongMaterial>().map(|m| {
+            Box::new(MaterialReport {
+                ambient: m.ambient.to_array(),
+                diffuse: m.diffuse.to_array(),
+                specular: m.specular.to_array(),
+                shininess: m.shininess,
+                emissive: m.emissive.to_array(),
+                diffuse_texture: m.diffuse_texture.as_ref().map(|t| TextureReport {
+                    label: t.texture.label.clone(),
+                    width: t.texture.width(),
+                    height: t.texture.height(),
+                    levels: t.texture.levels.len(),
+                }),
+            })
+        }),
+        light: e.get::<Light>().map(|light| {
+            let a = light.attenuation;
+            Box::new(LightReport {
+                kind: match light.kind {
+                    LightKind::Directional => LightKindReport::Directional,
+                    LightKind::Point => LightKindReport::Point,
+                    LightKind::Spot { cutoff_deg, exponent } => LightKindReport::Spot { cutoff_deg, exponent },
+                },
+                color: light.color.to_array(),
+                attenuation: [a.constant, a.linear, a.quadratic],
+            })
+        }),
+        camera: e.get::<Camera>().map(|camera| {
+            Box::new(match camera.projection {
+                Projection::Perspective { fov_y_deg, near } => CameraReport::Perspective { fov_y_deg, near },
+                Projection::Orthographic { height, near, far } => CameraReport::Orthographic { height, near, far },
+            })
+        }),
+        children: Vec::new(),
     }
-    if let Some(root) = e.get::<ModelRoot>() {
-        out.insert(
-            "model".into(),
-            json!({ "path": root.path, "resolved": root.resolved.display().to_string(), "missing": root.missing }),
-        );
-    }
-    if let Some(mesh) = e.get::<MeshComponent>() {
-        let data = library.get_or_build(&mesh.0);
-        let label = match &mesh.0 {
-            MeshKey::Ref(r) => format!("{r:?}"),
-            MeshKey::Model { index, .. } => format!("model mesh {index}"),
-            other => format!("{other:?}"),
-        };
-        out.insert(
-            "mesh".into(),
-            json!({ "label": label, "triangles": data.triangle_count(), "vertices": data.positions.len(), "closed": data.closed }),
-        );
-    }
-    if let Some(m) = e.get::<PhongMaterial>() {
-        out.insert(
-            "material".into(),
-            json!({
-                "ambient": rgb(m.ambient), "diffuse": rgb(m.diffuse), "specular": rgb(m.specular),
-                "shininess": m.shininess, "emissive": rgb(m.emissive),
-                "diffuse_texture": m.diffuse_texture.as_ref().map(|t| json!({
-                    "label": t.texture.label, "width": t.texture.width(), "height": t.texture.height(),
-                    "levels": t.texture.levels.len(),
-                })),
-            }),
-        );
-    }
-    if let Some(light) = e.get::<Light>() {
-        let kind = match light.kind {
-            LightKind::Directional => json!({ "type": "directional" }),
-            LightKind::Point => json!({ "type": "point" }),
-            LightKind::Spot { cutoff_deg, exponent } => {
-                json!({ "type": "spot", "cutoff_deg": cutoff_deg, "exponent": exponent })
-            }
-        };
-        let a = light.attenuation;
-        out.insert(
-            "light".into(),
-            json!({ "kind": kind, "color": rgb(light.color), "attenuation": [a.constant, a.linear, a.quadratic] }),
-        );
-    }
-    if let Some(camera) = e.get::<Camera>() {
-        let c = match camera.projection {
-            Projection::Perspective { fov_y_deg, near } => {
-                json!({ "perspective": { "fov_y_deg": fov_y_deg, "near": near } })
-            }
-            Projection::Orthographic { height, near, far } => {
-                json!({ "orthographic": { "height": height, "near": near, "far": far } })
-            }
-        };
-        out.insert("camera".into(), c);
-    }
-    Value::Object(out)
 }
 
 /// The entities in depth-first order, each with its depth, walked with an explicit stack.
@@ -105,12 +196,16 @@ fn depth_first(children: &HashMap<Option<Entity>, Vec<Entity>>) -> Vec<(Entity, 
 
 /// The root entities, each with its children, built bottom up (no recursion, so a chain of any
 /// depth is fine here).
-fn tree(world: &World, children: &HashMap<Option<Entity>, Vec<Entity>>, library: &mut MeshLibrary) -> Vec<Value> {
-    let mut built: HashMap<Entity, Value> = HashMap::new();
+fn tree(
+    world: &World,
+    children: &HashMap<Option<Entity>, Vec<Entity>>,
+    library: &mut MeshLibrary,
+) -> Vec<EntityReport> {
+    let mut built: HashMap<Entity, EntityReport> = HashMap::new();
     for &(entity, _) in depth_first(children).iter().rev() {
-        let mut v = entity_json(world, entity, library);
+        let mut v = entity_report(world, entity, library);
         if let Some(kids) = children.get(&Some(entity)) {
-            v["children"] = Value::Array(kids.iter().filter_map(|k| built.remove(k)).collect());
+            v.children = kids.iter().filter_map(|k| built.remove(k)).collect();
         }
         built.insert(entity, v);
     }
@@ -118,7 +213,7 @@ fn tree(world: &World, children: &HashMap<Option<Entity>, Vec<Entity>>, library:
 }
 
 /// The whole report.
-pub fn report(path: &Path, scene: &mut Scene) -> Value {
+pub fn report(path: &Path, scene: &mut Scene) -> Report {
     let (triangles, bounds) = scene.mesh_stats();
     let world = &mut scene.world;
     let mut rows: Vec<(u64, Entity, Option<Entity>)> = world
@@ -136,17 +231,17 @@ pub fn report(path: &Path, scene: &mut Scene) -> Value {
     *world.resource_mut::<MeshLibrary>() = library;
     let lights = world.query::<&Light>().iter(world).count();
     let cameras = world.query::<&Camera>().iter(world).count();
-    json!({
-        "file": path.display().to_string(),
-        "kind": if is_model_path(path) { "model" } else { "scene" },
-        "triangles": triangles,
-        "bounds": bounds.map(|(lo, hi)| json!({ "min": [lo.x, lo.y, lo.z], "max": [hi.x, hi.y, hi.z] })),
-        "entity_count": rows.len(),
-        "lights": lights,
-        "cameras": cameras,
-        "entities": entities,
-        "warnings": scene.warnings(),
-    })
+    Report {
+        file: path.display().to_string(),
+        kind: if is_model_path(path) { "model" } else { "scene" },
+        triangles,
+        bounds: bounds.map(|(lo, hi)| BoundsReport { min: lo.to_array(), max: hi.to_array() }),
+        entity_count: rows.len(),
+        lights,
+        cameras,
+        entities,
+        warnings: scene.warnings().to_vec(),
+    }
 }
 
 /// `text` with control characters (terminal escape sequences among them) and bidirectional
@@ -166,45 +261,54 @@ pub fn printable(text: &str) -> String {
     out
 }
 
-fn print_tree(roots: &[Value]) {
-    let mut stack: Vec<(&Value, usize)> = roots.iter().rev().map(|e| (e, 0)).collect();
+/// A value as JSON text, as the text report quotes it.
+fn json_text(value: &impl Serialize) -> String {
+    serde_json::to_string(value).unwrap_or_default()
+}
+
+fn print_tree(roots: &[EntityReport]) {
+    let mut stack: Vec<(&EntityReport, usize)> = roots.iter().rev().map(|e| (e, 0)).collect();
     while let Some((e, depth)) = stack.pop() {
         let mut line = format!("{:indent$}- ", "", indent = depth.min(INDENTED_DEPTH) * 2);
         if depth > INDENTED_DEPTH {
             let _ = write!(line, "[depth {depth}] ");
         }
-        let _ = write!(line, "{} (id {})", e["name"].as_str().unwrap_or(""), e["id"]);
-        if let Some(key) = e["model_node"].as_str() {
+        let _ = write!(line, "{} (id {})", e.name, json_text(&e.id));
+        if let Some(key) = &e.model_node {
             let _ = write!(line, " [node {key}]");
         }
-        if e["missing"].as_bool() == Some(true) {
+        if e.missing == Some(true) {
             line.push_str(" MISSING");
         }
-        if let Some(model) = e.get("model") {
-            let _ = write!(line, " model {}", model["path"]);
-            if !model["missing"].is_null() {
+        if let Some(model) = &e.model {
+            let _ = write!(line, " model {}", json_text(&model.path));
+            if model.missing.is_some() {
                 line.push_str(" (could not be loaded)");
             }
         }
-        if let Some(mesh) = e.get("mesh") {
-            let _ = write!(line, " mesh: {} ({} triangles)", mesh["label"].as_str().unwrap_or(""), mesh["triangles"]);
+        if let Some(mesh) = &e.mesh {
+            let _ = write!(line, " mesh: {} ({} triangles)", mesh.label, mesh.triangles);
         }
-        if let Some(m) = e.get("material") {
-            let _ = write!(line, " k_d {} k_s {} p {}", m["diffuse"], m["specular"], m["shininess"]);
-            if let Some(t) = m["diffuse_texture"].as_object() {
-                let _ = write!(line, " texture {} {}x{}", t["label"], t["width"], t["height"]);
+        if let Some(m) = &e.material {
+            let _ = write!(
+                line,
+                " k_d {} k_s {} p {}",
+                json_text(&m.diffuse),
+                json_text(&m.specular),
+                json_text(&m.shininess)
+            );
+            if let Some(t) = &m.diffuse_texture {
+                let _ = write!(line, " texture {} {}x{}", json_text(&t.label), t.width, t.height);
             }
         }
-        if let Some(l) = e.get("light") {
-            let _ = write!(line, " light {} colour {}", l["kind"], l["color"]);
+        if let Some(l) = &e.light {
+            let _ = write!(line, " light {} colour {}", json_text(&l.kind), json_text(&l.color));
         }
-        if let Some(c) = e.get("camera") {
-            let _ = write!(line, " camera {c}");
+        if let Some(c) = &e.camera {
+            let _ = write!(line, " camera {}", json_text(c.as_ref()));
         }
         println!("{}", printable(&line));
-        if let Some(kids) = e["children"].as_array() {
-            stack.extend(kids.iter().rev().map(|k| (k, depth + 1)));
-        }
+        stack.extend(e.children.iter().rev().map(|k| (k, depth + 1)));
     }
 }
 
@@ -276,16 +380,16 @@ fn print_report(path: &Path, scene: &mut Scene, json_output: bool) -> anyhow::Re
         out.flush()?;
         return Ok(());
     }
-    println!("{} ({})", printable(&path.display().to_string()), report["kind"].as_str().unwrap_or(""));
-    print_tree(report["entities"].as_array().map_or(&[], Vec::as_slice));
-    println!("triangles: {}", report["triangles"]);
-    match report["bounds"].as_object() {
-        Some(b) => println!("bounds: min {} max {}", b["min"], b["max"]),
+    println!("{} ({})", printable(&path.display().to_string()), report.kind);
+    print_tree(&report.entities);
+    println!("triangles: {}", report.triangles);
+    match &report.bounds {
+        Some(b) => println!("bounds: min {} max {}", json_text(&b.min), json_text(&b.max)),
         None => println!("bounds: none (nothing drawn)"),
     }
-    println!("lights: {}, cameras: {}", report["lights"], report["cameras"]);
-    for warning in report["warnings"].as_array().into_iter().flatten() {
-        println!("warning: {}", printable(warning.as_str().unwrap_or("")));
+    println!("lights: {}, cameras: {}", report.lights, report.cameras);
+    for warning in &report.warnings {
+        println!("warning: {}", printable(warning));
     }
     Ok(())
 }
