@@ -54,6 +54,7 @@ fn continuous(a: &PixelHit, b: &PixelHit) -> bool {
         && b.texel_step > 0.0
         && a.texel.distance(b.texel) > SEAM_STEPS * a.texel_step.max(b.texel_step).max(1.0);
     a.draw == b.draw
+        && a.patch == b.patch
         && a.spot_mask == b.spot_mask
         && a.shadow_mask == b.shadow_mask
         && !seam

@@ -17,6 +17,10 @@ pub struct Triangle {
     pub cull_back: bool,
     /// The mesh vertices of its corners, for texture coordinates and colours.
     pub vertices: [u32; 3],
+    /// Its smooth patch in the mesh: triangles joined through shared edges (both corners the
+    /// same vertices, so the same normals) form one; the normal field is continuous inside a
+    /// patch and may jump between two (see [`crate::reference::smooth_patches`]).
+    pub patch: u32,
 }
 
 impl Triangle {
@@ -259,6 +263,7 @@ mod tests {
             det_sign: 1.0,
             cull_back: false,
             vertices: [0, 1, 2],
+            patch: 0,
         }
     }
 

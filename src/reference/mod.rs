@@ -23,6 +23,9 @@ pub struct PixelHit {
     pub draw: u32,
     /// Shading normal used (after facing the viewer), zero for background and unlit draws.
     pub normal: Vec3,
+    /// The smooth patch of the draw's mesh it hit (see [`smooth_patches`]): two hits on
+    /// different patches may straddle a jump of the normal field however small the angle.
+    pub patch: u32,
     /// Bit `k` set where the k-th spot light (of the first 32) reaches the point.
     pub spot_mask: u32,
     /// Texture position in texels of level 0 (zero when untextured): a jump between
@@ -39,6 +42,7 @@ impl PixelHit {
     const NOTHING: Self = Self {
         draw: BACKGROUND,
         normal: Vec3::ZERO,
+        patch: 0,
         spot_mask: 0,
         texel: glam::Vec2::ZERO,
         texel_step: 0.0,
@@ -73,15 +77,18 @@ impl ReferenceImage {
 /// Flattens every draw `keep` accepts into world-space triangles with world-space vertex normals.
 fn world_triangles(view: &SceneView, keep: impl Fn(&crate::scene::view::DrawItem) -> bool) -> Vec<Triangle> {
     let mut triangles = Vec::new();
+    let mut patches: std::collections::HashMap<&crate::assets::mesh::MeshKey, Vec<u32>> =
+        std::collections::HashMap::new();
     for (draw_index, draw) in view.draws.iter().enumerate().filter(|(_, d)| keep(d)) {
         let mesh = &view.meshes[&draw.mesh];
+        let patch = patches.entry(&draw.mesh).or_insert_with(|| smooth_patches(&mesh.indices));
         let m = draw.world_from_local;
         // The GPU receives the normal matrix in f32; use the same values.
         let n = normal_matrix(m.matrix3).as_mat3().as_dmat3();
         let position = |i: u32| m.transform_point3(Vec3::from(mesh.positions[i as usize]).as_dvec3());
         let normal = |i: u32| (n * Vec3::from(mesh.normals[i as usize]).as_dvec3()).normalize_or_zero();
         let det_sign = if m.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 };
-        for tri in mesh.indices.chunks_exact(3) {
+        for (k, tri) in mesh.indices.chunks_exact(3).enumerate() {
             let p0 = position(tri[0]);
             triangles.push(Triangle {
                 p0,
@@ -92,10 +99,43 @@ fn world_triangles(view: &SceneView, keep: impl Fn(&crate::scene::view::DrawItem
                 det_sign,
                 cull_back: mesh.closed,
                 vertices: [tri[0], tri[1], tri[2]],
+                patch: patch[k],
             });
         }
     }
     triangles
+}
+
+/// Each triangle's smooth patch: triangles sharing an edge by vertex index (its two corners the
+/// same two vertices, so the same positions and normals) are in one patch, and the interpolated
+/// normal is continuous across that edge. Between patches it may jump: a cone's side triangles
+/// each have their own apex vertex (its normal the side's at that segment), so along the edge two
+/// of them share only below the apex the normals differ, by a few degrees, and a pixel centre on
+/// that line is lit one way by the rasteriser and the other by a ray. The comparison treats such
+/// a line as an edge (`accuracy::Comparison`).
+pub fn smooth_patches(indices: &[u32]) -> Vec<u32> {
+    let count = indices.len() / 3;
+    let mut parent: Vec<u32> = (0..count as u32).collect();
+    fn root(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    let mut first_by_edge: std::collections::HashMap<(u32, u32), u32> =
+        std::collections::HashMap::with_capacity(indices.len());
+    for (k, tri) in indices.chunks_exact(3).enumerate() {
+        for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+            let edge = (a.min(b), a.max(b));
+            let other = *first_by_edge.entry(edge).or_insert(k as u32);
+            let (ra, rb) = (root(&mut parent, k as u32), root(&mut parent, other));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+    }
+    (0..count as u32).map(|k| root(&mut parent, k)).collect()
 }
 
 /// Traces rays through a view: the reference renderer's core, also used to probe sub-pixel
@@ -326,6 +366,7 @@ impl<'a> Tracer<'a> {
             PixelHit {
                 draw: tri.draw,
                 normal: n.as_vec3(),
+                patch: tri.patch,
                 spot_mask,
                 texel,
                 texel_step: texel_step as f32,
@@ -513,4 +554,21 @@ pub struct SurfaceProbe {
 /// Renders `view` at `width` x `height`.
 pub fn render(view: &SceneView, width: u32, height: u32) -> ReferenceImage {
     Tracer::new(view, width, height).render()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn triangles_sharing_an_edge_are_one_patch_and_a_shared_corner_is_not_enough() {
+        // 0-1-2 and 2-1-3 share the edge 1-2; 4-2-5 shares only the corner 2; 6-7-8 nothing.
+        let indices = [0, 1, 2, 2, 1, 3, 4, 2, 5, 6, 7, 8];
+        let patches = super::smooth_patches(&indices);
+        assert_eq!(patches[0], patches[1]);
+        assert_ne!(patches[0], patches[2]);
+        assert_ne!(patches[2], patches[3]);
+        assert_ne!(patches[0], patches[3]);
+        // The cone's side: each triangle its own apex vertex, one base vertex shared.
+        let cone = super::smooth_patches(&[0, 10, 11, 1, 11, 12, 2, 12, 13]);
+        assert!(cone[0] != cone[1] && cone[1] != cone[2]);
+    }
 }

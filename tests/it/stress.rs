@@ -598,3 +598,37 @@ fn shadow_maps_stay_finite_at_the_edges_and_their_error_is_reported() {
         }
     }
 }
+
+/// A case the random scenes found: a cone flattened by a scale of (2.08, -0.67, -1.31), lit from
+/// the side. Its side triangles each have their own apex vertex, so along the edge two of them
+/// share the normal jumps by about 7 degrees; pixel (12, 12)'s centre lies on that line, and the
+/// rasteriser lit it from one triangle and the ray from the other: 7 steps apart, on a pixel the
+/// comparison took for interior (the crease was under 20 degrees). The comparison now treats a
+/// line between smooth patches as an edge (`reference::smooth_patches`).
+#[test]
+fn a_pixel_on_a_jump_of_the_normal_field_is_an_edge() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut b = Builder::new();
+    let floor = PhongMaterial { emissive: DVec3::splat(0.08), ..shiny() };
+    let ground =
+        Transform { translation: DVec3::new(0.0, -2.0, 0.0), rotation: DQuat::IDENTITY, scale: DVec3::splat(30.0) };
+    b.mesh(Shape::Plane, ground, floor);
+    let cone = Transform {
+        translation: DVec3::new(0.06021292872179958, 1.9845420587372915, 1.7798497603066037),
+        rotation: DQuat::from_xyzw(0.9574594422926361, 0.13219741899680176, 0.05856924143110599, -0.24972965929869662),
+        scale: DVec3::new(2.077538502844665, -0.6694193562395961, -1.3146002401807548),
+    };
+    let green = PhongMaterial { diffuse: DVec3::new(0.0, 0.468782941286668, 0.0), ..PhongMaterial::default() };
+    b.mesh(Shape::Cone { segments: 16 }, cone, green);
+    let at = DVec3::new(3.63393580492064, 0.0, 3.874171706482216);
+    let light = Transform { translation: at, rotation: facing(-at + DVec3::new(0.1, 0.0, 0.0)), scale: DVec3::ONE };
+    let attenuation = Attenuation { constant: 0.2, linear: 0.0, quadratic: 0.0 };
+    b.light(LightKind::Directional, DVec3::new(0.0, 1.0971663594264616, 0.0), attenuation, light);
+    let eye = DVec3::new(3.0, 4.0, 7.0);
+    let camera = Transform { translation: eye, rotation: facing(-eye), scale: DVec3::ONE };
+    b.camera(Projection::Perspective { fov_y_deg: 55.0, near: 0.1 }, camera);
+    let comparison = check_drawing(&mut gpu, "normal-jump", &b.view(true), (32, 32), 0.05);
+    assert!(comparison.edge[12 * 32 + 12], "the pixel on the jump is an edge pixel");
+    let edges = comparison.edge.iter().filter(|&&e| e).count();
+    assert!(edges < 32 * 32 * 15 / 100, "{edges} of 1024 pixels are edges: the rule marks only the lines");
+}
