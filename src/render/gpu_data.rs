@@ -98,3 +98,109 @@ pub struct GpuVertex {
     pub uv: [f32; 2],
     pub color: [f32; 3],
 }
+
+#[cfg(test)]
+mod tests {
+    //! Every GPU struct against its WGSL copy, parsed with naga: the size, and each field's
+    //! offset and size (fields `x_0`, `x_1`... on either side are one `x` covering their bytes,
+    //! so a Rust `x: [Vec4; 3]` matches WGSL's `x_0`, `x_1`, `x_2`). A field added or moved on
+    //! one side alone fails here.
+
+    use std::mem::offset_of;
+
+    use super::*;
+    use crate::render::shadow_maps::{GpuDepthView, GpuShadowView};
+
+    /// (name, offset, size) of each field, in order.
+    type Layout = Vec<(String, usize, usize)>;
+
+    macro_rules! rust_layout {
+        ($t:ty { $($field:ident),* $(,)? }) => {{
+            let value = <$t as Zeroable>::zeroed();
+            let layout: Layout =
+                vec![$((stringify!($field).to_owned(), offset_of!($t, $field), size_of_val(&value.$field))),*];
+            (layout, size_of::<$t>())
+        }};
+    }
+
+    /// The struct `name` of `source` as naga lays it out, and its size.
+    fn wgsl_layout(source: &str, name: &str) -> (Layout, usize) {
+        let module = naga::front::wgsl::parse_str(source).expect("the shader parses");
+        let ty = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).map(|(_, t)| t);
+        let Some(naga::TypeInner::Struct { members, span }) = ty.map(|t| &t.inner) else {
+            panic!("no struct {name} in the shader");
+        };
+        let layout = members
+            .iter()
+            .map(|m| {
+                let size = module.types[m.ty].inner.size(module.to_ctx()) as usize;
+                (m.name.clone().unwrap_or_default(), m.offset as usize, size)
+            })
+            .collect();
+        (layout, *span as usize)
+    }
+
+    /// Fields `x_0`, `x_1`... that follow each other merged into one `x` covering their bytes.
+    fn merge_numbered(layout: Layout) -> Layout {
+        let mut merged: Layout = Vec::new();
+        for (field, offset, size) in layout {
+            let base = match field.rsplit_once('_') {
+                Some((base, index)) if index.parse::<u32>().is_ok() => base.to_owned(),
+                _ => field,
+            };
+            match merged.last_mut() {
+                Some((last, at, total)) if *last == base && *at + *total == offset => *total += size,
+                _ => merged.push((base, offset, size)),
+            }
+        }
+        merged
+    }
+
+    const PHONG: &str = include_str!("../../shaders/phong.wgsl");
+    const DEPTH: &str = include_str!("../../shaders/shadow_depth.wgsl");
+
+    #[test]
+    fn every_gpu_struct_has_the_layout_of_its_wgsl_struct() {
+        let object = rust_layout!(GpuObject {
+            world_from_local,
+            translation_hi,
+            translation_lo,
+            normal_from_local,
+            ambient,
+            diffuse,
+            specular,
+            emissive,
+            texture,
+            uv_row_0,
+            uv_row_1,
+            light_mask,
+        });
+        let cases = [
+            (
+                "Frame",
+                PHONG,
+                rust_layout!(GpuFrame {
+                    clip_from_camera_relative,
+                    camera_position_hi,
+                    camera_position_lo,
+                    camera_back,
+                    counts,
+                }),
+            ),
+            ("Object", PHONG, object.clone()),
+            ("Object", DEPTH, object),
+            ("Light", PHONG, rust_layout!(GpuLight { color, position_hi, position_lo, direction, spot })),
+            ("ShadowView", PHONG, rust_layout!(GpuShadowView { clip_from_origin, camera_from_origin, params })),
+            ("DepthView", DEPTH, rust_layout!(GpuDepthView { clip_from_origin, origin_hi, origin_lo })),
+        ];
+        for (name, source, (rust, rust_size)) in cases {
+            let (wgsl, wgsl_size) = wgsl_layout(source, name);
+            assert_eq!(
+                merge_numbered(rust),
+                merge_numbered(wgsl),
+                "{name}: fields (name, offset, size) differ from the shader's"
+            );
+            assert_eq!(rust_size, wgsl_size, "{name}: size differs from the shader's");
+        }
+    }
+}

@@ -117,10 +117,10 @@ pub struct GpuShadowView {
 /// One view as the depth pass draws it (`DepthView` in `shaders/shadow_depth.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-struct GpuDepthView {
-    clip_from_origin: [[f32; 4]; 4],
-    origin_hi: Vec4,
-    origin_lo: Vec4,
+pub(crate) struct GpuDepthView {
+    pub(crate) clip_from_origin: [[f32; 4]; 4],
+    pub(crate) origin_hi: Vec4,
+    pub(crate) origin_lo: Vec4,
 }
 
 /// A light's view: where it looks from, its projection (relative to `origin`) and its volume.
