@@ -165,7 +165,7 @@ pub fn radiance_problem(radiance: DVec3) -> Option<String> {
     })
 }
 
-/// A light source. Its position and direction come from the entity's [`GlobalTransform`]:
+/// A light source. Its position and direction come from the entity's `GlobalTransform` (in `scene::components`):
 /// direction is the rotation applied to [`Light::FORWARD_LOCAL`].
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Light {

@@ -11,8 +11,8 @@
 //! - [`shading`]: the light model in f64, and sRGB encoding.
 //! - [`export`]: a scene as glTF 2.0 for other tools (scene data only).
 //! - [`render`]: the wgpu renderer (no egui).
-//! - [`reference`]: the f64 ray-traced reference renderer.
-//! - [`accuracy`], [`bench`], [`cli`] and [`editor`]: comparisons, measurements, the command line
+//! - [`reference`](mod@reference): the f64 ray-traced reference renderer.
+//! - [`accuracy`], [`bench`](mod@bench), [`cli`] and [`editor`]: comparisons, measurements, the command line
 //!   and the editor, driving the others.
 //!
 //! The renderer and the drivers need the `app` feature (on by default); without it the crate is the

@@ -507,9 +507,9 @@ impl Document {
     }
 
     /// The first of `count` consecutive ids that no entity, model node or model id range uses,
-    /// all at most [`MAX_ENTITY_ID`] (2^53, what a scene file holds): after the largest id used
+    /// all at most [`MAX_ENTITY_ID`](crate::scene::file::MAX_ENTITY_ID) (2^53, what a scene file holds): after the largest id used
     /// where they fit, else in the lowest gap that holds them. Refused where the scene has no
-    /// room, or already holds [`MAX_SCENE_ENTITIES`] entities, so every save reopens.
+    /// room, or already holds [`MAX_SCENE_ENTITIES`](crate::scene::file::MAX_SCENE_ENTITIES) entities, so every save reopens.
     pub fn free_ids(&mut self, count: u64) -> Result<u64, EditError> {
         use crate::scene::file::{MAX_ENTITY_ID, MAX_SCENE_ENTITIES};
         let world = &mut self.scene.world;
@@ -543,7 +543,7 @@ impl Document {
         Err(EditError::Refused(format!("no {count} consecutive ids are free below {MAX_ENTITY_ID} (2^53)")))
     }
 
-    /// A name not used yet: `base`, else the next by [`numbered`] ("Cube 2" taken gives
+    /// A name not used yet: `base`, else the next by `numbered` ("Cube 2" taken gives
     /// "Cube 3", not "Cube 2 2").
     pub fn unique_name(&mut self, base: &str) -> String {
         let (stem, _) = name_stem(base);

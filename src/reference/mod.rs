@@ -114,8 +114,6 @@ fn world_triangles(view: &SceneView, keep: impl Fn(&crate::scene::view::DrawItem
 /// that line is lit one way by the rasteriser and the other by a ray. The comparison treats such
 /// a line as an edge (`accuracy::Comparison`).
 pub fn smooth_patches(indices: &[u32]) -> Vec<u32> {
-    let count = indices.len() / 3;
-    let mut parent: Vec<u32> = (0..count as u32).collect();
     fn root(parent: &mut [u32], mut i: u32) -> u32 {
         while parent[i as usize] != i {
             parent[i as usize] = parent[parent[i as usize] as usize];
@@ -123,6 +121,8 @@ pub fn smooth_patches(indices: &[u32]) -> Vec<u32> {
         }
         i
     }
+    let count = indices.len() / 3;
+    let mut parent: Vec<u32> = (0..count as u32).collect();
     let mut first_by_edge: std::collections::HashMap<(u32, u32), u32> =
         std::collections::HashMap::with_capacity(indices.len());
     for (k, tri) in indices.chunks_exact(3).enumerate() {

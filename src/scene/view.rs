@@ -181,7 +181,7 @@ pub fn normal_matrix(m: DMat3) -> DMat3 {
 }
 
 impl SceneView {
-    /// Extracts the view of `scene`, building the meshes it uses in its [`MeshLibrary`].
+    /// Extracts the view of `scene`, building the meshes it uses in its [`MeshLibrary`](crate::assets::mesh::MeshLibrary).
     pub fn extract(scene: &mut Scene, options: &ViewOptions) -> Result<Self, ViewError> {
         scene.update();
         let settings = scene.world.resource::<SceneSettings>().clone();

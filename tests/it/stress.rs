@@ -606,6 +606,7 @@ fn shadow_maps_stay_finite_at_the_edges_and_their_error_is_reported() {
 /// comparison took for interior (the crease was under 20 degrees). The comparison now treats a
 /// line between smooth patches as an edge (`reference::smooth_patches`).
 #[test]
+#[expect(clippy::unreadable_literal, reason = "the values proptest printed, to the last digit")]
 fn a_pixel_on_a_jump_of_the_normal_field_is_an_edge() {
     let Some(mut gpu) = gpu() else { return };
     let mut b = Builder::new();
