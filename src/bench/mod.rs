@@ -13,7 +13,8 @@ use crate::accuracy::Comparison;
 use crate::assets::mesh::MeshKey;
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
-use crate::render::phong::{PrepareStats, RenderSettings, ShadingModel};
+use crate::render::phong::PrepareStats;
+use crate::render::settings::{RenderSettings, ShadingModel};
 use crate::scene::components::{
     Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,
     Transform,

@@ -5,9 +5,11 @@
 
 use crate::assets::mesh::MeshKey;
 use crate::render::gpu_data::{GpuFrame, GpuLight};
-use crate::render::phong::{PhongPass, PrepareStats, ShadingModel, gpu_frame, gpu_light, gpu_object, upload_mesh};
+use crate::render::gpu_data::{LightMap, gpu_frame, gpu_light, gpu_object};
+use crate::render::gpu_mesh::upload_mesh;
+use crate::render::phong::{PhongPass, PrepareStats};
 use crate::render::pipelines::{DepthPass, Faces, LightVariant, MaterialVariant, PipelineKey, ShadowMode};
-use crate::render::shadow_maps::LightMap;
+use crate::render::settings::ShadingModel;
 use crate::scene::view::SceneView;
 
 /// The naive renderer: a pass for its GPU resources, and one draw per object.
@@ -33,7 +35,7 @@ impl NaivePass {
                 pass.meshes.insert(draw.mesh.clone(), gpu);
             }
         }
-        let (texel_bytes, texels_rebound, _) = pass.update_texels(device, &view.textures);
+        let (texel_bytes, texels_rebound, _) = pass.texels.update(device, &view.textures);
         bytes += texel_bytes;
         let frame = gpu_frame(&view.camera, view.lights.len(), aspect, [0, 0]);
         queue.write_buffer(&pass.frame_buffer, 0, bytemuck::bytes_of(&frame));
@@ -56,7 +58,7 @@ impl NaivePass {
         let everything = LightVariant { directional: true, point: true, spot: true };
         let generic = MaterialVariant { specular: true, texture: true };
         for (i, draw) in view.draws.iter().enumerate() {
-            let object = gpu_object(draw, &pass.texel_textures, &pass.texel_offsets, [u32::MAX; 8]);
+            let object = gpu_object(draw, &pass.texels.textures, &pass.texels.offsets, [u32::MAX; 8]);
             bytes += pass.objects.write(queue, i, object);
             let mesh = &pass.meshes[&draw.mesh];
             let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;

@@ -1,6 +1,6 @@
 //! The per-scene draw list: each object slot's world bounds, batch, light mask and visibility,
 //! the instanced batches they form, and the draw calls of the last frame. It knows meshes only
-//! by their bounds and faces; the GPU buffers stay with [`super::phong::PhongPass`].
+//! by their bounds and faces; the GPU buffers stay with the Phong pass.
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -8,7 +8,7 @@ use std::ops::Range;
 use glam::DVec3;
 
 use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_reaches, world_bounds};
-use super::phong::GpuMesh;
+use super::gpu_mesh::GpuMesh;
 use super::pipelines::{Faces, MaterialVariant, PipelineKey};
 use crate::assets::mesh::MeshKey;
 use crate::scene::view::{DrawItem, DrawShading, LightView, SceneView};
@@ -292,7 +292,7 @@ pub fn light_mask_of_draw(view: &SceneView, draw: usize) -> Option<[u32; 8]> {
     let (lo, hi) = view.meshes[&item.mesh].bounds()?;
     let (min, max) = world_bounds(&item.world_from_local, lo.as_dvec3(), hi.as_dvec3());
     let brightest = view.draws.iter().map(brightness).fold(0.0, f64::max);
-    let scale = super::phong::RenderSettings::default().light_range_scale;
+    let scale = super::settings::RenderSettings::default().light_range_scale;
     Some(light_mask(&light_reaches(&view.lights), brightest, HALF_STEP_LINEAR * scale, min, max))
 }
 

@@ -1,7 +1,14 @@
 //! GPU-side structs. Keep in sync with `shaders/phong.wgsl`.
 
+use std::sync::Arc;
+
 use bytemuck::{Pod, Zeroable};
-use glam::{DVec3, Vec4};
+use glam::{DMat4, DVec3, Vec4};
+
+use crate::assets::texture::TextureData;
+use crate::scene::components::{LightKind, Projection};
+use crate::scene::view::{CameraView, DrawItem, DrawShading, LightView, normal_matrix};
+use crate::shading::cos_cutoff;
 
 /// An f64 split into a high f32 and the f32 remainder, so `hi + lo` carries ~48 bits.
 pub fn split_f64(v: DVec3) -> (glam::Vec3, glam::Vec3) {
@@ -72,6 +79,26 @@ pub fn texture_flags(levels: u32, sampler: &crate::assets::texture::Sampler) -> 
         | TEXTURE_ENABLED
 }
 
+/// One view as the Phong shader samples it (`ShadowView` in `shaders/phong.wgsl`; `render::shadow_maps`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowView {
+    pub clip_from_origin: [[f32; 4]; 4],
+    /// xyz: the camera's position minus the view's origin; w: 1 orthographic, 0 perspective.
+    pub camera_from_origin: Vec4,
+    /// x: the normal offset, in world units (orthographic) or per unit of distance (perspective).
+    pub params: Vec4,
+}
+
+/// One view as the depth pass draws it (`DepthView` in `shaders/shadow_depth.wgsl`; `render::shadow_maps`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuDepthView {
+    pub clip_from_origin: [[f32; 4]; 4],
+    pub origin_hi: Vec4,
+    pub origin_lo: Vec4,
+}
+
 /// Light kinds as the shader numbers them.
 pub const LIGHT_DIRECTIONAL: f32 = 0.0;
 pub const LIGHT_POINT: f32 = 1.0;
@@ -99,6 +126,112 @@ pub struct GpuVertex {
     pub color: [f32; 3],
 }
 
+/// How a light is mapped, as the shader reads `spot.z` and `spot.w` of its `Light`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightMap {
+    /// No map (shadows off, or past the budget).
+    None,
+    /// One view, the layer given.
+    Single(u32),
+    /// Six cube faces from the layer given: +X, -X, +Y, -Y, +Z, -Z.
+    Cube(u32),
+}
+
+impl LightMap {
+    pub(crate) fn views(self) -> u32 {
+        match self {
+            LightMap::None => 0,
+            LightMap::Single(_) => 1,
+            LightMap::Cube(_) => 6,
+        }
+    }
+}
+
+/// The frame uniform; `tlas` is the top-level shadow BVH's first quad and node count.
+pub(crate) fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64, tlas: [u32; 2]) -> GpuFrame {
+    let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
+    let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
+    let (hi, lo) = split_f64(camera.position());
+    let orthographic = matches!(camera.projection, Projection::Orthographic { .. });
+    let back = camera.world_from_view_rotation().z_axis.as_vec3();
+    GpuFrame {
+        clip_from_camera_relative: clip_from_camera_relative.to_cols_array_2d(),
+        camera_position_hi: hi.extend(0.0),
+        camera_position_lo: lo.extend(0.0),
+        camera_back: back.extend(if orthographic { 1.0 } else { 0.0 }),
+        counts: [light_count as u32, tlas[0], tlas[1], 0],
+    }
+}
+
+/// One draw's GPU data: transform, normal matrix, material, texture and light mask.
+pub fn gpu_object(
+    draw: &DrawItem,
+    textures: &[Arc<TextureData>],
+    texel_offsets: &[u32],
+    light_mask: [u32; 8],
+) -> GpuObject {
+    let linear = draw.world_from_local.matrix3;
+    let normal = normal_matrix(linear);
+    let (hi, lo) = split_f64(draw.world_from_local.translation);
+    let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+    let column = |c: DVec3| c.as_vec3().extend(0.0);
+    let mut texture = [0; 4];
+    let mut uv_rows = [Vec4::X, Vec4::Y];
+    let (unlit, ambient, diffuse, specular, emissive) = match draw.shading {
+        DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture: sampled } => {
+            if let Some(t) = sampled
+                && let Some(data) = textures.get(t.index as usize)
+            {
+                texture = [
+                    texel_offsets[t.index as usize],
+                    data.width(),
+                    data.height(),
+                    texture_flags(data.levels.len() as u32, &t.sampler),
+                ];
+                uv_rows = t.uv_transform.rows.map(|r| DVec3::from(r).as_vec3().extend(0.0));
+            }
+            (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32), column(emissive))
+        }
+        DrawShading::Unlit { color } => (1.0, Vec4::ZERO, column(color), Vec4::ZERO, Vec4::ZERO),
+    };
+    GpuObject {
+        world_from_local: [column(linear.x_axis), column(linear.y_axis), column(linear.z_axis)],
+        translation_hi: hi.extend(det_sign),
+        translation_lo: lo.extend(unlit),
+        normal_from_local: [column(normal.x_axis), column(normal.y_axis), column(normal.z_axis)],
+        ambient,
+        diffuse,
+        specular,
+        emissive,
+        texture,
+        uv_row_0: uv_rows[0],
+        uv_row_1: uv_rows[1],
+        light_mask,
+    }
+}
+
+/// One light's GPU data, with the shadow map views it starts at (when the technique is maps).
+pub fn gpu_light(light: &LightView, map: LightMap) -> GpuLight {
+    let (kind, cos, exponent) = match light.kind {
+        LightKind::Directional => (LIGHT_DIRECTIONAL, 0.0, 0.0),
+        LightKind::Point => (LIGHT_POINT, 0.0, 0.0),
+        LightKind::Spot { cutoff_deg, exponent } => (LIGHT_SPOT, cos_cutoff(cutoff_deg), exponent),
+    };
+    let (hi, lo) = split_f64(light.position);
+    GpuLight {
+        color: light.color.as_vec3().extend(kind),
+        position_hi: hi.extend(light.constant as f32),
+        position_lo: lo.extend(light.linear as f32),
+        direction: light.direction.as_vec3().extend(light.quadratic as f32),
+        spot: match (light.shadows, map) {
+            (false, _) => Vec4::new(cos as f32, exponent as f32, 0.0, -1.0),
+            (true, LightMap::None) => Vec4::new(cos as f32, exponent as f32, 1.0, -1.0),
+            (true, LightMap::Single(first)) => Vec4::new(cos as f32, exponent as f32, 1.0, first as f32),
+            (true, LightMap::Cube(first)) => Vec4::new(cos as f32, exponent as f32, 2.0, first as f32),
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Every GPU struct against its WGSL copy, parsed with naga: the size, and each field's
@@ -109,7 +242,6 @@ mod tests {
     use std::mem::offset_of;
 
     use super::*;
-    use crate::render::shadow_maps::{GpuDepthView, GpuShadowView};
 
     /// (name, offset, size) of each field, in order.
     type Layout = Vec<(String, usize, usize)>;

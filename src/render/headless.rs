@@ -2,8 +2,9 @@
 
 use std::time::Duration;
 
+use super::DEPTH_FORMAT;
 use super::gpu_timer::GpuTimer;
-use super::phong::{DEPTH_FORMAT, PhongPass, PrepareStats};
+use super::phong::{PhongPass, PrepareStats};
 use super::{GpuContext, RenderError};
 use crate::image_io::LinearImage;
 use crate::scene::view::SceneView;
@@ -54,7 +55,7 @@ impl HeadlessRenderer {
     }
 
     /// A renderer whose pass has these quality settings.
-    pub fn with_settings(settings: super::phong::RenderSettings) -> Result<Self, RenderError> {
+    pub fn with_settings(settings: super::settings::RenderSettings) -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
         let samples = settings.samples.max(1);
         let format = if samples > 1 { MSAA_COLOR_FORMAT } else { COLOR_FORMAT };

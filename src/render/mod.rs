@@ -9,14 +9,20 @@ pub mod culling;
 pub(crate) mod draw_list;
 pub mod gpu_buffer;
 pub mod gpu_data;
+pub mod gpu_mesh;
 pub mod gpu_timer;
 pub mod headless;
 pub mod overlay;
 pub mod phong;
 pub mod pipelines;
+pub mod settings;
 pub mod shadow;
 pub mod shadow_maps;
+pub mod texels;
 pub mod viewport;
+
+/// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Why the GPU renderer could not run.
 #[derive(Debug, thiserror::Error)]
@@ -160,7 +166,7 @@ pub fn headless_shortfall(adapter: &wgpu::Adapter) -> Option<String> {
     if adapter.limits().max_storage_buffers_per_shader_stage < 6 {
         return Some("has fewer than 6 storage buffers per shader stage".into());
     }
-    [headless::COLOR_FORMAT, headless::MSAA_COLOR_FORMAT, phong::DEPTH_FORMAT].into_iter().find_map(|format| {
+    [headless::COLOR_FORMAT, headless::MSAA_COLOR_FORMAT, DEPTH_FORMAT].into_iter().find_map(|format| {
         let features = adapter.get_texture_format_features(format);
         (!features.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
             .then(|| format!("cannot render to {format:?}"))

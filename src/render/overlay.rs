@@ -4,7 +4,7 @@
 use glam::{DAffine3, DMat4, DVec3, Vec4};
 use wgpu::util::DeviceExt as _;
 
-use super::phong::DEPTH_FORMAT;
+use super::DEPTH_FORMAT;
 use crate::scene::view::CameraView;
 
 /// The overlay's WGSL source, validated by `tests/it/shader_validation.rs`.

@@ -15,68 +15,25 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use glam::{DMat4, DVec3, Vec4};
+use glam::{DMat4, DVec3};
 use wgpu::util::DeviceExt as _;
 
 use super::culling::Frustum;
 use super::draw_list::DrawList;
 use super::gpu_buffer::{MirroredBuffer, PagedBuffer};
-use super::gpu_data::{
-    GpuFrame, GpuLight, GpuObject, GpuVertex, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, split_f64, texture_flags,
-};
+use super::gpu_data::{GpuFrame, GpuLight, GpuObject, LightMap, gpu_frame, gpu_light, gpu_object};
+use super::gpu_mesh::{GpuMesh, upload_mesh};
 use super::pipelines::{DepthPass, LightVariant, PipelineKey, Pipelines, ShadowMode};
+use super::settings::RenderSettings;
 use super::shadow::ShadowScene;
-use super::shadow_maps::{LightMap, MapInput, ShadowMaps, assign_maps};
+use super::shadow_maps::{MapInput, ShadowMaps, assign_maps};
+use super::texels::TexelBuffer;
 use crate::assets::mesh::{MeshData, MeshKey};
 use crate::assets::texture::TextureData;
-use crate::scene::components::{LightKind, Projection};
+use crate::scene::components::LightKind;
 use crate::scene::render_sync::{DrawSlots, SlotChanges, SlotCursor};
-use crate::scene::view::{CameraView, DrawItem, DrawShading, LightView, SceneView, normal_matrix};
+use crate::scene::view::{CameraView, DrawItem, LightView, SceneView};
 use crate::scene::{ShadowSettings, ShadowTechnique};
-use crate::shading::cos_cutoff;
-
-/// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// The WGSL source, validated by `tests/it/shader_validation.rs`.
-pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
-
-/// Where the light model is evaluated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ShadingModel {
-    /// Per fragment (Phong shading): the reference's model.
-    #[default]
-    PerFragment,
-    /// Per vertex, colours interpolated (Gouraud shading): cheaper, less accurate.
-    PerVertex,
-}
-
-/// Quality settings; `docs/performance.md` measures each for time and error.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderSettings {
-    pub shading: ShadingModel,
-    /// Skip, per object, the weakest lights while the most they can add up to stays under this
-    /// many half 8-bit steps (1 keeps the 1-step bound; 0 skips only lights that add nothing).
-    pub light_range_scale: f64,
-    /// Skip objects outside the view frustum.
-    pub frustum_culling: bool,
-    /// Samples per pixel (1, or 4 for MSAA); used by the renderer that owns the targets.
-    pub samples: u32,
-    /// Shadow technique and quality instead of the scene's own (`lantern render --shadows`).
-    pub shadows: Option<ShadowSettings>,
-}
-
-impl Default for RenderSettings {
-    fn default() -> Self {
-        Self {
-            shading: ShadingModel::PerFragment,
-            light_range_scale: 1.0,
-            frustum_culling: true,
-            samples: 1,
-            shadows: None,
-        }
-    }
-}
 
 /// What a consumer of [`DrawSlots`] has seen of them: its cursor into the slot writes, and the
 /// light list's generation.
@@ -107,17 +64,6 @@ pub struct PrepareStats {
     pub shadow_passes: u32,
 }
 
-pub(crate) struct GpuMesh {
-    pub(crate) vertices: wgpu::Buffer,
-    pub(crate) indices: wgpu::Buffer,
-    pub(crate) index_count: u32,
-    /// The coarse version's indices (into the same vertices) and their count, where the pass
-    /// makes them and the mesh is big (`render::coarse`).
-    pub(crate) coarse: Option<(wgpu::Buffer, u32)>,
-    pub(crate) bounds: (DVec3, DVec3),
-    pub(crate) closed: bool,
-}
-
 /// Everything `prepare` reads for one frame.
 struct FrameInput<'a> {
     items: &'a [Option<DrawItem>],
@@ -145,12 +91,7 @@ pub struct PhongPass {
     pub(crate) lights: MirroredBuffer<GpuLight>,
     pub(crate) instances: MirroredBuffer<u32>,
     /// Every texture's mip chain, packed RGBA8 (sRGB colour), and the textures it holds.
-    texels: wgpu::Buffer,
-    /// The scene's textures the buffer was made from, and those it holds (the same, or with
-    /// their largest levels left out where the device's buffers are too small for them).
-    texel_sources: Vec<Arc<TextureData>>,
-    pub(crate) texel_textures: Vec<Arc<TextureData>>,
-    pub(crate) texel_offsets: Vec<u32>,
+    pub(crate) texels: TexelBuffer,
     /// Group 0, one per page of `objects`.
     pub(crate) bind_groups: Vec<wgpu::BindGroup>,
     pub(crate) meshes: HashMap<MeshKey, GpuMesh>,
@@ -215,7 +156,7 @@ impl PhongPass {
         );
         let lights = MirroredBuffer::new(device, "phong::lights", 8);
         let instances = MirroredBuffer::new(device, "phong::instances", 64);
-        let texels = Self::texel_buffer(device, &[0]);
+        let texels = TexelBuffer::new(device);
         let bind_groups = objects
             .pages
             .iter()
@@ -223,7 +164,7 @@ impl PhongPass {
                 Self::bind_group(
                     device,
                     &pipelines.bind_group_layout,
-                    [&frame_buffer, &page.buffer, &lights.buffer, &texels, &instances.buffer],
+                    [&frame_buffer, &page.buffer, &lights.buffer, &texels.buffer, &instances.buffer],
                 )
             })
             .collect();
@@ -240,9 +181,6 @@ impl PhongPass {
             lights,
             instances,
             texels,
-            texel_sources: Vec::new(),
-            texel_textures: Vec::new(),
-            texel_offsets: Vec::new(),
             bind_groups,
             meshes: HashMap::new(),
             draw_list: DrawList::new(objects_per_page),
@@ -383,49 +321,6 @@ impl PhongPass {
         self.shadow.stats
     }
 
-    fn texel_buffer(device: &wgpu::Device, texels: &[u32]) -> wgpu::Buffer {
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("phong::texels"),
-            contents: bytemuck::cast_slice(texels),
-            usage: wgpu::BufferUsages::STORAGE,
-        })
-    }
-
-    /// Uploads the texels of every texture when the list changed. Returns the bytes written and
-    /// whether a texture the objects already use moved in the buffer (then every object's
-    /// texture offset is written again; textures only added at the end move nothing). Textures
-    /// that together exceed what one storage buffer may hold on this device lose their largest
-    /// mip levels until they fit (see [`fit_textures`]).
-    pub(crate) fn update_texels(&mut self, device: &wgpu::Device, textures: &[Arc<TextureData>]) -> (u64, bool, bool) {
-        let kept = self.texel_sources.len() <= textures.len()
-            && textures.iter().zip(&self.texel_sources).all(|(a, b)| Arc::ptr_eq(a, b));
-        if kept && textures.len() == self.texel_sources.len() {
-            return (0, false, false);
-        }
-        let limits = device.limits();
-        let budget_bytes = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-        let (fitted, warnings) = fit_textures(textures, (budget_bytes / 4) as usize);
-        for warning in warnings {
-            tracing::warn!("{warning}");
-        }
-        let moved = !kept || fitted.iter().zip(&self.texel_textures).any(|(a, b)| !Arc::ptr_eq(a, b));
-        let mut texels: Vec<u32> = Vec::with_capacity(fitted.iter().map(|t| t.texel_count()).sum::<usize>().max(1));
-        self.texel_offsets.clear();
-        for texture in &fitted {
-            self.texel_offsets.push(texels.len() as u32);
-            for level in &texture.levels {
-                texels.extend(level.texels.iter().map(|t| u32::from_le_bytes(*t)));
-            }
-        }
-        if texels.is_empty() {
-            texels.push(0);
-        }
-        self.texels = Self::texel_buffer(device, &texels);
-        self.texel_sources = textures.to_vec();
-        self.texel_textures = fitted;
-        ((texels.len() * 4) as u64, true, moved)
-    }
-
     /// Prepares a one-shot view (tests, `lantern render`): the draws are compared with the last
     /// view's, so only what changed is uploaded.
     pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, view: &SceneView, aspect: f64) {
@@ -522,7 +417,7 @@ impl PhongPass {
 
     fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
         let mut bytes = self.upload_new_meshes(device, input);
-        let (texel_bytes, texels_rebound, texels_moved) = self.update_texels(device, input.textures);
+        let (texel_bytes, texels_rebound, texels_moved) = self.texels.update(device, input.textures);
         bytes += texel_bytes;
 
         if input.lights_changed {
@@ -602,7 +497,7 @@ impl PhongPass {
             let mask = self.draw_list.update_slot(slot, item, &self.meshes, self.settings.light_range_scale);
             let changed = match (item, mask) {
                 (Some(item), Some(mask)) => {
-                    let gpu = gpu_object(item, &self.texel_textures, &self.texel_offsets, mask);
+                    let gpu = gpu_object(item, &self.texels.textures, &self.texels.offsets, mask);
                     self.objects.set(slot as usize, gpu)
                 }
                 _ => false,
@@ -688,7 +583,13 @@ impl PhongPass {
                 Self::bind_group(
                     device,
                     &self.pipelines.bind_group_layout,
-                    [&self.frame_buffer, &page.buffer, &self.lights.buffer, &self.texels, &self.instances.buffer],
+                    [
+                        &self.frame_buffer,
+                        &page.buffer,
+                        &self.lights.buffer,
+                        &self.texels.buffer,
+                        &self.instances.buffer,
+                    ],
                 )
             })
             .collect();
@@ -773,132 +674,5 @@ impl PhongPass {
             Some((_, count)) if self.frame_coarse => *count,
             _ => mesh.index_count,
         }
-    }
-}
-
-/// `textures` within `budget` texels in all (see [`crate::assets::texture::fit_to_texels`]),
-/// with a warning per texture made smaller: it does not fit this GPU's buffers.
-pub fn fit_textures(textures: &[Arc<TextureData>], budget: usize) -> (Vec<Arc<TextureData>>, Vec<String>) {
-    crate::assets::texture::fit_to_texels(
-        textures,
-        budget,
-        &format!("does not fit this GPU's buffers ({budget} texels for all textures)"),
-    )
-}
-
-pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
-    let vertices: Vec<GpuVertex> = (0..mesh.positions.len() as u32)
-        .map(|i| GpuVertex {
-            position: mesh.positions[i as usize],
-            normal: mesh.normals[i as usize],
-            uv: mesh.uv(i),
-            color: mesh.color(i),
-        })
-        .collect();
-    // wgpu refuses zero-sized vertex buffers; an empty mesh draws nothing either way.
-    let vertex_bytes: &[u8] =
-        if vertices.is_empty() { &[0; size_of::<GpuVertex>()] } else { bytemuck::cast_slice(&vertices) };
-    let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
-    let bounds = mesh.bounds().map_or((DVec3::ZERO, DVec3::ZERO), |(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
-    GpuMesh {
-        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("phong::mesh_vertices"),
-            contents: vertex_bytes,
-            usage: wgpu::BufferUsages::VERTEX,
-        }),
-        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("phong::mesh_indices"),
-            contents: index_bytes,
-            usage: wgpu::BufferUsages::INDEX,
-        }),
-        index_count: mesh.indices.len() as u32,
-        coarse: None,
-        bounds,
-        closed: mesh.closed,
-    }
-}
-
-/// The frame uniform; `tlas` is the top-level shadow BVH's first quad and node count.
-pub(crate) fn gpu_frame(camera: &CameraView, light_count: usize, aspect: f64, tlas: [u32; 2]) -> GpuFrame {
-    let view_from_world_rotation = DMat4::from_mat3(camera.world_from_view_rotation().transpose());
-    let clip_from_camera_relative = (camera.clip_from_view(aspect) * view_from_world_rotation).as_mat4();
-    let (hi, lo) = split_f64(camera.position());
-    let orthographic = matches!(camera.projection, Projection::Orthographic { .. });
-    let back = camera.world_from_view_rotation().z_axis.as_vec3();
-    GpuFrame {
-        clip_from_camera_relative: clip_from_camera_relative.to_cols_array_2d(),
-        camera_position_hi: hi.extend(0.0),
-        camera_position_lo: lo.extend(0.0),
-        camera_back: back.extend(if orthographic { 1.0 } else { 0.0 }),
-        counts: [light_count as u32, tlas[0], tlas[1], 0],
-    }
-}
-
-/// One draw's GPU data: transform, normal matrix, material, texture and light mask.
-pub fn gpu_object(
-    draw: &DrawItem,
-    textures: &[Arc<TextureData>],
-    texel_offsets: &[u32],
-    light_mask: [u32; 8],
-) -> GpuObject {
-    let linear = draw.world_from_local.matrix3;
-    let normal = normal_matrix(linear);
-    let (hi, lo) = split_f64(draw.world_from_local.translation);
-    let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
-    let column = |c: DVec3| c.as_vec3().extend(0.0);
-    let mut texture = [0; 4];
-    let mut uv_rows = [Vec4::X, Vec4::Y];
-    let (unlit, ambient, diffuse, specular, emissive) = match draw.shading {
-        DrawShading::Phong { ambient, diffuse, specular, shininess, emissive, texture: sampled } => {
-            if let Some(t) = sampled
-                && let Some(data) = textures.get(t.index as usize)
-            {
-                texture = [
-                    texel_offsets[t.index as usize],
-                    data.width(),
-                    data.height(),
-                    texture_flags(data.levels.len() as u32, &t.sampler),
-                ];
-                uv_rows = t.uv_transform.rows.map(|r| DVec3::from(r).as_vec3().extend(0.0));
-            }
-            (0.0, column(ambient), column(diffuse), specular.as_vec3().extend(shininess as f32), column(emissive))
-        }
-        DrawShading::Unlit { color } => (1.0, Vec4::ZERO, column(color), Vec4::ZERO, Vec4::ZERO),
-    };
-    GpuObject {
-        world_from_local: [column(linear.x_axis), column(linear.y_axis), column(linear.z_axis)],
-        translation_hi: hi.extend(det_sign),
-        translation_lo: lo.extend(unlit),
-        normal_from_local: [column(normal.x_axis), column(normal.y_axis), column(normal.z_axis)],
-        ambient,
-        diffuse,
-        specular,
-        emissive,
-        texture,
-        uv_row_0: uv_rows[0],
-        uv_row_1: uv_rows[1],
-        light_mask,
-    }
-}
-
-/// One light's GPU data, with the shadow map views it starts at (when the technique is maps).
-pub fn gpu_light(light: &LightView, map: LightMap) -> GpuLight {
-    let (kind, cos, exponent) = match light.kind {
-        LightKind::Directional => (LIGHT_DIRECTIONAL, 0.0, 0.0),
-        LightKind::Point => (LIGHT_POINT, 0.0, 0.0),
-        LightKind::Spot { cutoff_deg, exponent } => (LIGHT_SPOT, cos_cutoff(cutoff_deg), exponent),
-    };
-    let (hi, lo) = split_f64(light.position);
-    GpuLight {
-        color: light.color.as_vec3().extend(kind),
-        position_hi: hi.extend(light.constant as f32),
-        position_lo: lo.extend(light.linear as f32),
-        direction: light.direction.as_vec3().extend(light.quadratic as f32),
-        spot: match (light.shadows, map) {
-            (false, _) => Vec4::new(cos as f32, exponent as f32, 0.0, -1.0),
-            (true, LightMap::None) => Vec4::new(cos as f32, exponent as f32, 1.0, -1.0),
-            (true, LightMap::Single(first)) => Vec4::new(cos as f32, exponent as f32, 1.0, first as f32),
-            (true, LightMap::Cube(first)) => Vec4::new(cos as f32, exponent as f32, 2.0, first as f32),
-        },
     }
 }

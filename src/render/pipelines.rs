@@ -4,8 +4,12 @@
 
 use std::collections::HashMap;
 
+use super::DEPTH_FORMAT;
 use super::gpu_data::GpuVertex;
-use super::phong::{DEPTH_FORMAT, SHADER_SOURCE, ShadingModel};
+use super::settings::ShadingModel;
+
+/// The WGSL source, validated by `tests/it/shader_validation.rs`.
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
 
 /// Which faces a pipeline draws. Closed meshes skip their back faces (see
 /// [`MeshData::closed`]); open meshes are drawn two-sided.

@@ -13,13 +13,12 @@
 use std::collections::HashMap;
 use std::ops::Range;
 
-use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3, Vec4};
 
+use super::DEPTH_FORMAT;
 use super::culling::{Frustum, world_bounds};
 use super::gpu_buffer::PagedBuffer;
-use super::gpu_data::split_f64;
-use super::phong::DEPTH_FORMAT;
+use super::gpu_data::{GpuDepthView, GpuShadowView, LightMap, split_f64};
 use crate::assets::mesh::MeshKey;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{CameraView, DrawItem, LightView};
@@ -58,27 +57,6 @@ const CUBE_FACE_FOV_DEG: f64 = 92.0;
 /// Normal offset of the lookup, in texels.
 const NORMAL_OFFSET_TEXELS: f64 = 1.5;
 
-/// How a light is mapped, as the shader reads `spot.z` and `spot.w` of its `Light`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LightMap {
-    /// No map (shadows off, or past the budget).
-    None,
-    /// One view, the layer given.
-    Single(u32),
-    /// Six cube faces from the layer given: +X, -X, +Y, -Y, +Z, -Z.
-    Cube(u32),
-}
-
-impl LightMap {
-    fn views(self) -> u32 {
-        match self {
-            LightMap::None => 0,
-            LightMap::Single(_) => 1,
-            LightMap::Cube(_) => 6,
-        }
-    }
-}
-
 /// Assigns layers to the lights with shadows on, in light order, while they fit.
 pub fn assign_maps(lights: &[LightView]) -> Vec<LightMap> {
     let mut next = 0u32;
@@ -101,26 +79,6 @@ pub fn assign_maps(lights: &[LightView]) -> Vec<LightMap> {
             map
         })
         .collect()
-}
-
-/// One view as the Phong shader samples it (`ShadowView` in `shaders/phong.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuShadowView {
-    pub clip_from_origin: [[f32; 4]; 4],
-    /// xyz: the camera's position minus the view's origin; w: 1 orthographic, 0 perspective.
-    pub camera_from_origin: Vec4,
-    /// x: the normal offset, in world units (orthographic) or per unit of distance (perspective).
-    pub params: Vec4,
-}
-
-/// One view as the depth pass draws it (`DepthView` in `shaders/shadow_depth.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub(crate) struct GpuDepthView {
-    pub(crate) clip_from_origin: [[f32; 4]; 4],
-    pub(crate) origin_hi: Vec4,
-    pub(crate) origin_lo: Vec4,
 }
 
 /// A light's view: where it looks from, its projection (relative to `origin`) and its volume.

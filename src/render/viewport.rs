@@ -2,8 +2,9 @@
 //! that a UI shows (the editor hands it to egui), redrawn from the scene's [`DrawSlots`] so only
 //! what changed is uploaded.
 
+use super::DEPTH_FORMAT;
 use super::overlay::{Lines, OverlayPass};
-use super::phong::{DEPTH_FORMAT, PhongPass, PrepareStats, SlotsSeen};
+use super::phong::{PhongPass, PrepareStats, SlotsSeen};
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::CameraView;
 

@@ -1,12 +1,7 @@
 //! The `lantern` binary end to end: render outputs, the no-adapter fallback, clear errors.
 
+use crate::common::lantern;
 use std::process::Command;
-
-fn lantern() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_lantern"));
-    command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    command
-}
 
 fn temp_dir(name: &str) -> crate::common::Scratch {
     crate::common::Scratch::new(&format!("cli-{name}"))

@@ -376,16 +376,7 @@ fn typing_a_new_name_for_the_active_camera_keeps_it_active() {
 fn shadow_switches_are_one_named_step_each_and_saved() {
     let mut doc = Document::default_scene();
     let world = &mut doc.scene.world;
-    let find = |world: &mut bevy_ecs::world::World, name: &str| {
-        world
-            .query::<(&EntityId, &lantern::scene::components::Name)>()
-            .iter(world)
-            .find(|(_, n)| n.0 == name)
-            .unwrap()
-            .0
-            .0
-    };
-    let (cube, lamp) = (find(world, "Cube"), find(world, "Lamp"));
+    let (cube, lamp) = (crate::common::id_named(world, "Cube"), crate::common::id_named(world, "Lamp"));
     let start = text(&mut doc);
     let summary = doc.apply(Edit::Set { id: cube, value: Property::CastsShadows(false) }).unwrap();
     assert_eq!(summary.step.as_deref(), Some("Cast no shadows from Cube"));
@@ -411,10 +402,10 @@ fn shadow_switches_are_one_named_step_each_and_saved() {
 /// stays); solo is view state (no step, never saved).
 #[test]
 fn muting_is_a_saved_step_and_solo_is_view_state() {
-    use lantern::scene::components::{Name, SoloLight};
+    use lantern::scene::components::SoloLight;
     let mut doc = Document::default_scene();
     let world = &mut doc.scene.world;
-    let lamp = world.query::<(&EntityId, &Name)>().iter(world).find(|(_, n)| n.0 == "Lamp").unwrap().0.0;
+    let lamp = crate::common::id_named(world, "Lamp");
     let start = text(&mut doc);
     doc.scene.update();
     let lights_before = doc.scene.world.resource::<DrawSlots>().lights.len();

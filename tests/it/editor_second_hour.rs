@@ -12,14 +12,13 @@ use glam::DVec3;
 use lantern::editor::EditorApp;
 use lantern::editor::document::Document;
 use lantern::editor::viewport_panel::Keymap;
-use lantern::scene::components::{EntityId, GlobalTransform, Light, Name, Transform};
+use lantern::scene::components::{EntityId, GlobalTransform, Light, Transform};
 
 use super::editor_ui::{editor, render_state, temp_dir};
 
 /// The id of the entity named `name`.
 fn id_of(app: &mut EditorApp, name: &str) -> u64 {
-    let world = &mut app.state.doc.scene.world;
-    world.query::<(&EntityId, &Name)>().iter(world).find(|(_, n)| n.0 == name).map(|(id, _)| id.0).unwrap()
+    crate::common::id_named(&mut app.state.doc.scene.world, name)
 }
 
 fn transform_of(app: &mut EditorApp, id: u64) -> Transform {

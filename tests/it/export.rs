@@ -7,18 +7,13 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::common::lantern;
 use glam::DVec3;
 use lantern::assets::mesh::MeshKey;
 use lantern::elements::{Attenuation, Light, LightKind, Transform};
 use lantern::export::gltf::{Container, export};
 use lantern::scene::view::ViewOptions;
 use lantern::scene::{Scene, SceneFile};
-
-fn lantern() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_lantern"));
-    command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    command
-}
 
 fn default_scene() -> Scene {
     SceneFile::from_ron_str(lantern::DEFAULT_SCENE_RON, "default").unwrap().to_scene()
@@ -729,14 +724,8 @@ fn the_command_reports_fidelity_and_writes_heatmaps() {
 fn hidden_entities_are_left_out_and_listed() {
     let mut scene = fixture_scene();
     let hide = |scene: &mut Scene, name: &str| {
-        let world = &mut scene.world;
-        let entity = world
-            .query::<(bevy_ecs::entity::Entity, &lantern::scene::Name)>()
-            .iter(world)
-            .find(|(_, n)| n.0 == name)
-            .map(|(e, _)| e)
-            .unwrap();
-        world.entity_mut(entity).insert(lantern::scene::Hidden);
+        let entity = crate::common::entity_named(&mut scene.world, name);
+        scene.world.entity_mut(entity).insert(lantern::scene::Hidden);
     };
     let all = export(&mut scene, "all", Container::Glb, DVec3::ZERO).unwrap().summary;
     hide(&mut scene, "Cube");

@@ -66,9 +66,24 @@ fn obj_nonsense_is_an_error_with_a_line_or_a_warning_never_a_panic() {
         b"mtllib ../../../../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",
     ];
     for bytes in cases {
+        let case = String::from_utf8_lossy(bytes);
         match load_model_bytes(path, bytes, &ImportOptions::default()) {
-            Ok(model) => assert!(model.triangle_count() <= 1),
-            Err(e) => assert!(e.to_string().starts_with("nonsense.obj"), "{e}"),
+            // Loaded: what could not be read is said (and at most the one good face is drawn).
+            Ok(model) => {
+                assert!(model.triangle_count() <= 1, "{case:?}: {} triangles", model.triangle_count());
+                assert!(!model.warnings.is_empty(), "{case:?} loaded without a warning");
+                assert!(model.warnings.iter().all(|w| w.contains("nonsense.obj")), "{case:?}: {:?}", model.warnings);
+            }
+            // Refused: the message names the file and the place.
+            Err(e) => {
+                let message = e.to_string();
+                let line = message
+                    .strip_prefix("nonsense.obj:")
+                    .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()));
+                // The place: the line, or (for numbers checked after the parse) the vertex.
+                let place = message.contains("line") || message.contains("vertex");
+                assert!(line || message.starts_with("nonsense.obj") && place, "{case:?}: {message}");
+            }
         }
     }
 }

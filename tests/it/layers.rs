@@ -102,3 +102,191 @@ fn the_layer_check_sees_a_use_that_reaches_upwards() {
     // The check itself: a line as a scene file would write it is found.
     assert_eq!(uses("use crate::render::gpu_data::X;\nlet y = crate::scene::Scene::new();"), ["render", "scene"]);
 }
+
+/// The sibling modules `text` (a file of folder `folder` under `src/`) names: `super::NAME`,
+/// `crate::FOLDER::NAME`, and each first segment inside `super::{...}` and
+/// `crate::FOLDER::{...}`; only the names in `siblings` count.
+fn sibling_uses(text: &str, folder: &str, siblings: &[String]) -> Vec<String> {
+    let mut found = Vec::new();
+    let ident = |s: &str| s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect::<String>();
+    let crate_prefix = format!("crate::{folder}::");
+    for prefix in ["super::", crate_prefix.as_str()] {
+        for (at, _) in text.match_indices(prefix) {
+            // `crate::render::` also ends in `render::`; `super::super::` is not a sibling.
+            let rest = &text[at + prefix.len()..];
+            if let Some(group) = rest.strip_prefix('{') {
+                let mut depth = 1;
+                let mut segment_start = true;
+                let mut i = 0;
+                let bytes = group.as_bytes();
+                while i < bytes.len() && depth > 0 {
+                    match bytes[i] {
+                        b'{' => depth += 1,
+                        b'}' => depth -= 1,
+                        b',' if depth == 1 => segment_start = true,
+                        c if depth == 1 && segment_start && (c.is_ascii_alphabetic() || c == b'_') => {
+                            found.push(ident(&group[i..]));
+                            segment_start = false;
+                        }
+                        _ => {}
+                    }
+                    i += 1;
+                }
+            } else {
+                found.push(ident(rest));
+            }
+        }
+    }
+    found.retain(|name| siblings.contains(name));
+    found.sort();
+    found.dedup();
+    found
+}
+
+/// The cycles among the files of each folder under `src/` (its `mod.rs` aside: the parent may
+/// name its children): each a sorted list of `folder/file` with at least two, found as the
+/// strongly connected components of "file names sibling".
+fn file_cycles() -> Vec<Vec<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut cycles = Vec::new();
+    for entry in std::fs::read_dir(&src).unwrap() {
+        let folder_path = entry.unwrap().path();
+        if !folder_path.is_dir() {
+            continue;
+        }
+        let folder = folder_path.file_name().unwrap().to_string_lossy().into_owned();
+        let mut files: Vec<(String, String)> = std::fs::read_dir(&folder_path)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "rs") && p.file_stem().is_some_and(|s| s != "mod"))
+            .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()))
+            .collect();
+        files.sort();
+        let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
+        let edges: Vec<Vec<usize>> = files
+            .iter()
+            .map(|(own, text)| {
+                sibling_uses(text, &folder, &names)
+                    .iter()
+                    .filter(|n| *n != own)
+                    .map(|n| names.iter().position(|m| m == n).unwrap())
+                    .collect()
+            })
+            .collect();
+        for component in strongly_connected(&edges) {
+            if component.len() > 1 {
+                let mut cycle: Vec<String> = component.iter().map(|&i| format!("{folder}/{}", names[i])).collect();
+                cycle.sort();
+                cycles.push(cycle);
+            }
+        }
+    }
+    cycles.sort();
+    cycles
+}
+
+/// Tarjan's strongly connected components of the graph `edges` (node -> nodes it points at).
+fn strongly_connected(edges: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    struct State<'a> {
+        edges: &'a [Vec<usize>],
+        index: Vec<Option<usize>>,
+        low: Vec<usize>,
+        on_stack: Vec<bool>,
+        stack: Vec<usize>,
+        next: usize,
+        out: Vec<Vec<usize>>,
+    }
+    fn visit(s: &mut State<'_>, v: usize) {
+        s.index[v] = Some(s.next);
+        s.low[v] = s.next;
+        s.next += 1;
+        s.stack.push(v);
+        s.on_stack[v] = true;
+        for &w in &s.edges[v] {
+            match s.index[w] {
+                None => {
+                    visit(s, w);
+                    s.low[v] = s.low[v].min(s.low[w]);
+                }
+                Some(iw) if s.on_stack[w] => s.low[v] = s.low[v].min(iw),
+                Some(_) => {}
+            }
+        }
+        if Some(s.low[v]) == s.index[v] {
+            let mut component = Vec::new();
+            while let Some(w) = s.stack.pop() {
+                s.on_stack[w] = false;
+                component.push(w);
+                if w == v {
+                    break;
+                }
+            }
+            s.out.push(component);
+        }
+    }
+    let n = edges.len();
+    let mut s = State {
+        edges,
+        index: vec![None; n],
+        low: vec![0; n],
+        on_stack: vec![false; n],
+        stack: Vec::new(),
+        next: 0,
+        out: Vec::new(),
+    };
+    for v in 0..n {
+        if s.index[v].is_none() {
+            visit(&mut s, v);
+        }
+    }
+    s.out
+}
+
+/// Import cycles among the files of a folder that exist today, each to be taken apart (issue
+/// 30; `src/render`'s went when the shared items moved out of `phong.rs`); a cycle not listed
+/// here fails, so no new one lands, and one taken apart must leave the list.
+const KNOWN_CYCLES: &[&[&str]] = &[
+    &["assets/mesh", "assets/primitives", "assets/topology"],
+    &[
+        "editor/app",
+        "editor/autosave",
+        "editor/camera",
+        "editor/dialogs",
+        "editor/document",
+        "editor/edit",
+        "editor/frame",
+        "editor/history",
+        "editor/layout",
+        "editor/light_handles",
+        "editor/modal",
+        "editor/panels",
+        "editor/placement",
+        "editor/probe_panel",
+        "editor/render_window",
+        "editor/viewport_panel",
+        "editor/window",
+    ],
+    &["scene/components", "scene/propagate"],
+    &["scene/file", "scene/model"],
+    &["scene/render_sync", "scene/view"],
+];
+
+#[test]
+fn no_new_import_cycle_between_the_files_of_a_folder() {
+    let known: Vec<Vec<String>> = KNOWN_CYCLES.iter().map(|c| c.iter().map(|s| (*s).to_owned()).collect()).collect();
+    let found = file_cycles();
+    let new: Vec<&Vec<String>> = found.iter().filter(|c| !known.contains(c)).collect();
+    assert!(new.is_empty(), "import cycles between files (take them apart):\n{new:#?}");
+    let gone: Vec<&Vec<String>> = known.iter().filter(|c| !found.contains(c)).collect();
+    assert!(gone.is_empty(), "cycles taken apart: remove them from KNOWN_CYCLES:\n{gone:#?}");
+}
+
+#[test]
+fn the_cycle_check_sees_uses_through_super_and_groups() {
+    let siblings: Vec<String> = ["phong", "pipelines", "draw_list"].iter().map(|s| (*s).to_owned()).collect();
+    let text = "use super::{draw_list::X, pipelines::{A, B}};\nlet y = crate::render::phong::P;\nuse super::super::x;";
+    assert_eq!(sibling_uses(text, "render", &siblings), ["draw_list", "phong", "pipelines"]);
+    let components = strongly_connected(&[vec![1], vec![2], vec![0], vec![]]);
+    assert!(components.iter().any(|c| c.len() == 3), "{components:?}");
+    assert!(components.iter().any(|c| c == &[3]), "{components:?}");
+}

@@ -2,19 +2,12 @@
 //! each term is the light model's formula; renders lit by one light each add up to the full
 //! render.
 
-use std::process::Command;
-
+use crate::common::lantern;
 use glam::DVec3;
 use lantern::reference::{Probe, Tracer};
 use lantern::scene::SceneFile;
 use lantern::scene::view::{SceneView, ViewOptions};
 use lantern::shading::linear_to_srgb8;
-
-fn lantern() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_lantern"));
-    command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    command
-}
 
 fn temp_dir(name: &str) -> crate::common::Scratch {
     crate::common::Scratch::new(&format!("probe-{name}"))

@@ -37,9 +37,7 @@ fn save(scene: &mut Scene, path: &Path) -> String {
 }
 
 fn entity_named(scene: &mut Scene, name: &str) -> Entity {
-    let world = &mut scene.world;
-    let mut query = world.query::<(Entity, &Name)>();
-    query.iter(world).find(|(_, n)| n.0 == name).unwrap_or_else(|| panic!("no entity {name:?}")).0
+    crate::common::entity_named(&mut scene.world, name)
 }
 
 /// Name, id, translation and diffuse colour (both in millionths) of one entity.

@@ -580,7 +580,7 @@ fn shadow_maps_stay_finite_at_the_edges_and_their_error_is_reported() {
     for (name, view) in cases {
         for pcf in [1, 3, 5] {
             let settings = lantern::scene::ShadowSettings { pcf, ..maps };
-            let mut gpu = HeadlessRenderer::with_settings(lantern::render::phong::RenderSettings {
+            let mut gpu = HeadlessRenderer::with_settings(lantern::render::settings::RenderSettings {
                 shadows: Some(settings),
                 ..Default::default()
             })

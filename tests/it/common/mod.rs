@@ -22,12 +22,37 @@ pub fn gpu() -> Option<HeadlessRenderer> {
     match HeadlessRenderer::new() {
         Ok(renderer) => Some(renderer),
         Err(RenderError::NoAdapter(e)) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n!!! SKIPPING GPU TEST: no GPU adapter on this machine ({e}).");
-            eprintln!("!!! Install mesa-vulkan-drivers (lavapipe) to run it; under CI this is a failure.\n");
+            // Straight to the process's stderr: the harness captures `eprintln!` and shows it
+            // only for a failing test, so a run without a GPU would look like one with.
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "\n!!! SKIPPING GPU TEST: no GPU adapter on this machine ({e}).\n\
+                 !!! Install mesa-vulkan-drivers (lavapipe) to run it; under CI this is a failure.\n"
+            );
             None
         }
         Err(e) => panic!("no usable GPU adapter (required under CI): {e}"),
     }
+}
+
+/// The `lantern` binary of this build, as a command (with a runtime folder, which Mesa wants).
+pub fn lantern() -> std::process::Command {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_lantern"));
+    command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    command
+}
+
+/// The entity named `name` in `world` (the first, if several are).
+pub fn entity_named(world: &mut bevy_ecs::world::World, name: &str) -> bevy_ecs::entity::Entity {
+    let mut query = world.query::<(bevy_ecs::entity::Entity, &lantern::scene::components::Name)>();
+    query.iter(world).find(|(_, n)| n.0 == name).unwrap_or_else(|| panic!("no entity named {name:?}")).0
+}
+
+/// The id of the entity named `name` in `world`.
+pub fn id_named(world: &mut bevy_ecs::world::World, name: &str) -> u64 {
+    let entity = entity_named(world, name);
+    world.get::<lantern::scene::components::EntityId>(entity).expect("an id").0
 }
 
 /// Rotation that turns local -Z (where cameras look and lights shine) onto `direction`.
