@@ -488,6 +488,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     let app = EditorApp::new(Document::default_scene(), config.clone());
     let mut harness = editor(app, &gpu);
     harness.run();
+    let before = harness.render().unwrap();
     harness.state_mut().state.import(&teapot);
     for _ in 0..2000 {
         // The progress window asks for frames while the worker runs.
@@ -512,6 +513,20 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     let artifacts = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/artifacts");
     std::fs::create_dir_all(&artifacts).unwrap();
     shot.save(artifacts.join("editor-ui-teapot-framed.png")).unwrap();
+    // The picture shows the teapot, framed: much of the viewport changed, its centre most of all.
+    let picture = harness.state().state.viewport.rect;
+    let (x0, y0, x1, y1) = (picture.min.x as u32, picture.min.y as u32, picture.max.x as u32, picture.max.y as u32);
+    let changed = |x: u32, y: u32| {
+        let (a, b) = (before.get_pixel(x, y).0, shot.get_pixel(x, y).0);
+        (0..3).any(|c| a[c].abs_diff(b[c]) > 8)
+    };
+    let all = (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y)));
+    let fraction = all.clone().filter(|&(x, y)| changed(x, y)).count() as f64 / all.count() as f64;
+    assert!(fraction > 0.1, "only {:.1}% of the viewport changed when the teapot came in", fraction * 100.0);
+    let (cx, cy) = (x0.midpoint(x1), y0.midpoint(y1));
+    let near_centre = (cy - 20..cy + 20).flat_map(|y| (cx - 20..cx + 20).map(move |x| (x, y)));
+    let centre = near_centre.clone().filter(|&(x, y)| changed(x, y)).count() as f64 / near_centre.count() as f64;
+    assert!(centre > 0.5, "the teapot is not at the centre of the view: {:.0}% changed there", centre * 100.0);
     assert!(harness.state_mut().state.save_to(&scene_path));
     let saved = std::fs::read_to_string(&scene_path).unwrap();
     assert!(saved.contains("../"), "the model is outside the scene's folder: {saved}");
