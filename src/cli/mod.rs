@@ -19,7 +19,8 @@ use crate::image_io::LinearImage;
 use crate::import::{ImportOptions, is_model_path, load_model_with};
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
-use crate::scene::model::{LoadContext, scene_for_model};
+use crate::scene::file::scene_for_model;
+use crate::scene::model::LoadContext;
 use crate::scene::view::{SceneView, ViewOptions};
 use crate::scene::{Scene, SceneFile};
 

@@ -17,8 +17,9 @@ use crate::assets::mesh::MeshKey;
 use crate::import::{ImportOptions, Model, is_model_path, load_model};
 use crate::scene::components::{Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform};
 use crate::scene::file::EntityFile;
+use crate::scene::file::scene_for_model;
 use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
-use crate::scene::model::{LoadContext, ModelNodeOf, ModelRoot, scene_for_model};
+use crate::scene::model::{LoadContext, ModelNodeOf, ModelRoot};
 use crate::scene::{Scene, SceneFile, SceneSettings};
 
 /// Why an edit or a file operation was refused; shown to the user as it reads.

@@ -64,7 +64,7 @@ fn unindex_entity_id(mut world: DeferredWorld<'_>, context: HookContext) {
 #[derive(Component, Clone, Debug, PartialEq, Eq)]
 pub struct Name(pub String);
 
-/// `world_from_local`, written by [`super::propagate::propagate_transforms`] only when it changes.
+/// `world_from_local`, written by the propagate system only when it changes.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct GlobalTransform(pub DAffine3);
 

@@ -3,6 +3,7 @@
 //! Nothing here knows about wgpu or egui.
 
 pub mod components;
+pub mod draw;
 pub mod file;
 pub mod file_cache;
 pub mod model;
@@ -10,7 +11,9 @@ pub mod pick;
 pub mod propagate;
 pub mod redraw;
 pub mod render_sync;
+pub mod settings;
 pub mod trackball;
+pub mod values;
 pub mod view;
 
 use bevy_ecs::prelude::{IntoScheduleConfigs, Schedule, SystemSet, World};
@@ -18,7 +21,8 @@ use bevy_ecs::schedule::ScheduleLabel;
 
 pub use crate::assets::mesh_ref;
 pub use components::*;
-pub use file::{SceneFile, SceneFileError, SceneSettings, ShadowSettings, ShadowTechnique};
+pub use file::{SceneFile, SceneFileError};
+pub use settings::{SceneSettings, ShadowSettings, ShadowTechnique};
 
 /// The order systems run in each update, set once in [`Scene::new`].
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]

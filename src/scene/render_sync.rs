@@ -6,7 +6,7 @@
 //! check) keeps its own [`SlotCursor`] into it and reads what changed since, so any number of
 //! them can follow the same slots. The GPU renderer uploads exactly the slots written since its
 //! cursor, so a static scene costs nothing.
-//! [`super::view::SceneView::extract`] builds its one-shot view from the same slots, so both
+//! The one-shot view (`SceneView::extract`, in `view.rs`) is built from the same slots, so both
 //! paths agree on what is drawn.
 
 use std::collections::HashMap;
@@ -18,7 +18,7 @@ use glam::DVec3;
 use super::components::{
     CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial,
 };
-use super::view::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
+use super::draw::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
 use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
 use crate::assets::texture::TextureData;
 

@@ -107,10 +107,17 @@ fn the_layer_check_sees_a_use_that_reaches_upwards() {
 /// `crate::FOLDER::NAME`, and each first segment inside `super::{...}` and
 /// `crate::FOLDER::{...}`; only the names in `siblings` count.
 fn sibling_uses(text: &str, folder: &str, siblings: &[String]) -> Vec<String> {
+    sibling_uses_through(text, "super::", folder, siblings)
+}
+
+/// [`sibling_uses`] for a file that names its siblings as `parent` (`super::` from a file of the
+/// folder, `super::super::` from a file inside a sibling folder); `folder` is a path under
+/// `src/` such as `scene/file`.
+fn sibling_uses_through(text: &str, parent: &str, folder: &str, siblings: &[String]) -> Vec<String> {
     let mut found = Vec::new();
     let ident = |s: &str| s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect::<String>();
-    let crate_prefix = format!("crate::{folder}::");
-    for prefix in ["super::", crate_prefix.as_str()] {
+    let crate_prefix = format!("crate::{}::", folder.replace('/', "::"));
+    for prefix in [parent, crate_prefix.as_str()] {
         for (at, _) in text.match_indices(prefix) {
             // `crate::render::` also ends in `render::`; `super::super::` is not a sibling.
             let rest = &text[at + prefix.len()..];
@@ -144,45 +151,79 @@ fn sibling_uses(text: &str, folder: &str, siblings: &[String]) -> Vec<String> {
 }
 
 /// The cycles among the files of each folder under `src/` (its `mod.rs` aside: the parent may
-/// name its children): each a sorted list of `folder/file` with at least two, found as the
-/// strongly connected components of "file names sibling".
+/// name its children), at every depth: each a sorted list of `folder/file` with at least two,
+/// found as the strongly connected components of "file names sibling". A folder inside a folder
+/// is one node there, naming what any of its files name.
 fn file_cycles() -> Vec<Vec<String>> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut cycles = Vec::new();
     for entry in std::fs::read_dir(&src).unwrap() {
-        let folder_path = entry.unwrap().path();
-        if !folder_path.is_dir() {
-            continue;
-        }
-        let folder = folder_path.file_name().unwrap().to_string_lossy().into_owned();
-        let mut files: Vec<(String, String)> = std::fs::read_dir(&folder_path)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "rs") && p.file_stem().is_some_and(|s| s != "mod"))
-            .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()))
-            .collect();
-        files.sort();
-        let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
-        let edges: Vec<Vec<usize>> = files
-            .iter()
-            .map(|(own, text)| {
-                sibling_uses(text, &folder, &names)
-                    .iter()
-                    .filter(|n| *n != own)
-                    .map(|n| names.iter().position(|m| m == n).unwrap())
-                    .collect()
-            })
-            .collect();
-        for component in strongly_connected(&edges) {
-            if component.len() > 1 {
-                let mut cycle: Vec<String> = component.iter().map(|&i| format!("{folder}/{}", names[i])).collect();
-                cycle.sort();
-                cycles.push(cycle);
-            }
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            folder_cycles(&path, &path.file_name().unwrap().to_string_lossy(), &mut cycles);
         }
     }
     cycles.sort();
     cycles
+}
+
+/// The cycles among the files and folders of `dir` (`folder` under `src/`), then of each folder
+/// in it.
+fn folder_cycles(dir: &Path, folder: &str, cycles: &mut Vec<Vec<String>>) {
+    let rust_files = |dir: &Path| -> Vec<std::path::PathBuf> {
+        let mut files: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "rs"))
+            .collect();
+        files.sort();
+        files
+    };
+    // Each node: its name and its files' texts, each with how it names the node's siblings.
+    let mut nodes: Vec<(String, Vec<(String, &str)>)> = Vec::new();
+    let mut subfolders = Vec::new();
+    for path in std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()) {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        if path.is_dir() {
+            let texts = rust_files(&path)
+                .iter()
+                .map(|p| {
+                    let parent = if p.file_stem().is_some_and(|s| s == "mod") { "super::" } else { "super::super::" };
+                    (std::fs::read_to_string(p).unwrap(), parent)
+                })
+                .collect();
+            nodes.push((name.clone(), texts));
+            subfolders.push((path, format!("{folder}/{name}")));
+        } else if path.extension().is_some_and(|e| e == "rs") && name != "mod" {
+            nodes.push((name, vec![(std::fs::read_to_string(&path).unwrap(), "super::")]));
+        }
+    }
+    nodes.sort();
+    let names: Vec<String> = nodes.iter().map(|(n, _)| n.clone()).collect();
+    let edges: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|(own, texts)| {
+            let mut named: Vec<usize> = texts
+                .iter()
+                .flat_map(|(text, parent)| sibling_uses_through(text, parent, folder, &names))
+                .filter(|n| n != own)
+                .map(|n| names.iter().position(|m| *m == n).unwrap())
+                .collect();
+            named.sort_unstable();
+            named.dedup();
+            named
+        })
+        .collect();
+    for component in strongly_connected(&edges) {
+        if component.len() > 1 {
+            let mut cycle: Vec<String> = component.iter().map(|&i| format!("{folder}/{}", names[i])).collect();
+            cycle.sort();
+            cycles.push(cycle);
+        }
+    }
+    for (path, name) in subfolders {
+        folder_cycles(&path, &name, cycles);
+    }
 }
 
 /// Tarjan's strongly connected components of the graph `edges` (node -> nodes it points at).
@@ -266,9 +307,6 @@ const KNOWN_CYCLES: &[&[&str]] = &[
         "editor/viewport_panel",
         "editor/window",
     ],
-    &["scene/components", "scene/propagate"],
-    &["scene/file", "scene/model"],
-    &["scene/render_sync", "scene/view"],
 ];
 
 #[test]

@@ -46,6 +46,42 @@ fn save_load_save_gives_identical_bytes() {
     assert_eq!(SceneFile::load(&path).unwrap(), SceneFile::from_scene(&mut scene));
 }
 
+/// Every scene file under `dir` (at any depth).
+fn scene_files_under(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            scene_files_under(&path, out);
+        } else if path.to_string_lossy().ends_with(".lantern.ron") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn every_scene_in_the_repository_saves_loads_and_saves_the_same_bytes() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut paths = Vec::new();
+    for folder in ["assets", "tests", "docs", "examples"] {
+        scene_files_under(&root.join(folder), &mut paths);
+    }
+    let dir = crate::common::Scratch::new("every-scene");
+    let mut checked = 0;
+    for path in &paths {
+        // Some files are there to be refused (tests/fuzz-regressions): their errors are tested
+        // where they are used.
+        let Ok(file) = SceneFile::load(path) else { continue };
+        let folder = path.parent().unwrap();
+        let first = SceneFile::from_scene(&mut file.to_scene_at(folder)).to_ron_string();
+        let saved = dir.join("saved.lantern.ron");
+        std::fs::write(&saved, &first).unwrap();
+        let again = SceneFile::from_scene(&mut SceneFile::load(&saved).unwrap().to_scene_at(folder)).to_ron_string();
+        assert_eq!(again, first, "{}: save, load, save changed the bytes", path.display());
+        checked += 1;
+    }
+    assert!(checked >= 10, "only {checked} of {} scene files loaded", paths.len());
+}
+
 #[test]
 fn defaults_are_left_out_and_order_is_by_id() {
     let text = "(format_version: 1, entities: [(id: 9, name: \"b\"), (id: 2, name: \"a\", mesh: Some(Primitive(shape: Cube)))])";

@@ -7,7 +7,8 @@ use bevy_ecs::prelude::{ChildOf, Entity};
 use glam::DVec3;
 use lantern::assets::mesh::MeshKey;
 use lantern::import::{ImportOptions, load_model};
-use lantern::scene::model::{ModelNodeOf, ModelRoot, scene_for_model};
+use lantern::scene::file::scene_for_model;
+use lantern::scene::model::{ModelNodeOf, ModelRoot};
 use lantern::scene::{EntityId, MeshComponent, Name, PhongMaterial, Scene, SceneFile, Transform};
 
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models");
