@@ -1,5 +1,5 @@
 //! Welding positions by exact value, and the closed-surface test on welded triangles: shared by
-//! the importers and [`super::mesh::MeshData::is_closed_surface`].
+//! the importers and `MeshData::is_closed_surface` (mesh.rs).
 
 use rustc_hash::FxHashMap;
 

@@ -10,7 +10,7 @@ use bevy_ecs::prelude::*;
 use glam::{DQuat, DVec3};
 
 use crate::accuracy::Comparison;
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
 use crate::render::phong::PrepareStats;

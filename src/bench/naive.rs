@@ -3,7 +3,7 @@
 //! no culling of objects or lights, one unspecialised pipeline per face mode. It borrows a
 //! `PhongPass` for its buffers and pipelines and shares none of its bookkeeping.
 
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::render::gpu_data::{GpuFrame, GpuLight};
 use crate::render::gpu_data::{LightMap, gpu_frame, gpu_light, gpu_object};
 use crate::render::gpu_mesh::upload_mesh;

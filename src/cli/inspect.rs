@@ -8,7 +8,7 @@ use std::path::Path;
 use bevy_ecs::prelude::*;
 use serde::Serialize;
 
-use crate::assets::mesh::{MeshKey, MeshLibrary};
+use crate::assets::library::{MeshKey, MeshLibrary};
 use crate::import::is_model_path;
 use crate::scene::components::{Camera, EntityId, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection};
 use crate::scene::model::{ModelNodeOf, ModelRoot};

@@ -13,7 +13,7 @@ use glam::{DQuat, DVec3};
 pub use super::edit::{Clipboard, Edit, EntityRecord, NewEntity, Property};
 use super::edit::{Op, world_from_local};
 use super::history::History;
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::import::{ImportOptions, Model, is_model_path, load_model};
 use crate::scene::components::{Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform};
 use crate::scene::file::EntityFile;
@@ -711,9 +711,9 @@ impl Document {
                     records
                 };
                 let warnings = std::mem::take(&mut scene.world.resource_mut::<crate::scene::SceneWarnings>().0);
-                let library = std::mem::take(&mut *scene.world.resource_mut::<crate::assets::mesh::MeshLibrary>());
+                let library = std::mem::take(&mut *scene.world.resource_mut::<crate::assets::library::MeshLibrary>());
                 let world = &mut self.scene.world;
-                world.resource_mut::<crate::assets::mesh::MeshLibrary>().merge_models(library);
+                world.resource_mut::<crate::assets::library::MeshLibrary>().merge_models(library);
                 world.resource_mut::<crate::scene::SceneWarnings>().0.extend(warnings);
                 if !roots.is_empty() {
                     tx.run(world, Op::Despawn(roots))?;

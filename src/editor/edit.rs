@@ -11,7 +11,7 @@ use std::sync::Arc;
 use bevy_ecs::prelude::{ChildOf, Children, Entity, World};
 use glam::{DAffine3, DVec3};
 
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::import::Model;
 use crate::scene::SceneSettings;
 use crate::scene::components::{

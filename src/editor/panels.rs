@@ -692,8 +692,8 @@ fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id
 }
 
 /// A mesh as the inspector names it.
-fn describe_mesh(mesh: &crate::assets::mesh::MeshKey) -> String {
-    use crate::assets::mesh::MeshKey;
+fn describe_mesh(mesh: &crate::assets::library::MeshKey) -> String {
+    use crate::assets::library::MeshKey;
     use crate::scene::mesh_ref::{MeshRef, Shading, Shape};
     match mesh {
         MeshKey::Ref(MeshRef::Primitive { shape, shading }) => {

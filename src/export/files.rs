@@ -7,7 +7,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use super::gltf::{ExportOutput, ExportProgress};
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::scene::{MeshComponent, Scene};
 
 /// Every file the run read that exists: the scene, its models and their textures (canonical

@@ -17,7 +17,8 @@ use serde_json::{Value, json};
 
 use super::binary::{Binary, Part};
 use super::mapping::{self, DistanceSpan};
-use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::library::{MeshKey, MeshLibrary};
+use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Filter, Sampler, TextureData, Wrap};
 use crate::elements::{Camera, Light, PhongMaterial, Projection, Transform};
 use crate::import::lantern_extras::{

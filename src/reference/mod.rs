@@ -77,7 +77,7 @@ impl ReferenceImage {
 /// Flattens every draw `keep` accepts into world-space triangles with world-space vertex normals.
 fn world_triangles(view: &SceneView, keep: impl Fn(&crate::scene::view::DrawItem) -> bool) -> Vec<Triangle> {
     let mut triangles = Vec::new();
-    let mut patches: std::collections::HashMap<&crate::assets::mesh::MeshKey, Vec<u32>> =
+    let mut patches: std::collections::HashMap<&crate::assets::library::MeshKey, Vec<u32>> =
         std::collections::HashMap::new();
     for (draw_index, draw) in view.draws.iter().enumerate().filter(|(_, d)| keep(d)) {
         let mesh = &view.meshes[&draw.mesh];

@@ -10,7 +10,7 @@ use glam::DVec3;
 use super::culling::{Frustum, HALF_STEP_LINEAR, LightReach, light_mask, light_reaches, world_bounds};
 use super::gpu_mesh::GpuMesh;
 use super::pipelines::{Faces, MaterialVariant, PipelineKey};
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::scene::view::{DrawItem, DrawShading, LightView, SceneView};
 
 /// Objects drawn with one instanced draw: same mesh, same pipeline, same page of the object

@@ -18,7 +18,8 @@ use glam::{DMat3, DVec3, Vec3};
 use super::culling::world_bounds;
 use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::split_f64;
-use crate::assets::mesh::{MeshData, MeshKey};
+use crate::assets::library::MeshKey;
+use crate::assets::mesh::MeshData;
 use crate::scene::view::DrawItem;
 
 /// Four 32-bit words: the unit of both shadow buffers.

@@ -19,7 +19,7 @@ use super::DEPTH_FORMAT;
 use super::culling::{Frustum, world_bounds};
 use super::gpu_buffer::PagedBuffer;
 use super::gpu_data::{GpuDepthView, GpuShadowView, LightMap, split_f64};
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{CameraView, DrawItem, LightView};
 

@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::world::DeferredWorld;
 use glam::DAffine3;
 
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 /// The plain data a model's nodes carry, below both the importer and the scene: here they are
 /// components.
 pub use crate::elements::{

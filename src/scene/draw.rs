@@ -4,7 +4,7 @@
 use glam::{DAffine3, DMat3, DMat4, DVec3};
 
 use super::components::{LightKind, Projection};
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::assets::texture::{Sampler, UvTransform};
 
 /// A camera placed in the world.

@@ -58,7 +58,7 @@ impl Scene {
     pub fn new() -> Self {
         let mut world = World::new();
         world.insert_resource(SceneSettings::default());
-        world.insert_resource(crate::assets::mesh::MeshLibrary::default());
+        world.insert_resource(crate::assets::library::MeshLibrary::default());
         world.insert_resource(SceneWarnings::default());
         world.insert_resource(components::SoloLight::default());
         world.insert_resource(render_sync::DrawSlots::default());
@@ -97,14 +97,14 @@ impl Scene {
     pub fn mesh_stats(&mut self) -> (usize, Option<(glam::DVec3, glam::DVec3)>) {
         self.update();
         let world = &mut self.world;
-        let draws: Vec<(glam::DAffine3, crate::assets::mesh::MeshKey)> =
+        let draws: Vec<(glam::DAffine3, crate::assets::library::MeshKey)> =
             world.query::<(&GlobalTransform, &MeshComponent)>().iter(world).map(|(g, m)| (g.0, m.0.clone())).collect();
-        let mut library = world.resource_mut::<crate::assets::mesh::MeshLibrary>();
+        let mut library = world.resource_mut::<crate::assets::library::MeshLibrary>();
         let mut triangles = 0;
         // The vertices each mesh's triangles use (instances share the mask), each taken once:
         // a mask, not a list of indices, and no `Option` per vertex (a million triangles' list
         // was 2 MB of fresh pages).
-        let mut used: std::collections::HashMap<crate::assets::mesh::MeshKey, Vec<bool>> =
+        let mut used: std::collections::HashMap<crate::assets::library::MeshKey, Vec<bool>> =
             std::collections::HashMap::new();
         let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
         let mut any = false;

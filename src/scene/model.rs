@@ -11,7 +11,7 @@ use bevy_ecs::prelude::*;
 use super::components::{
     EntityId, GlobalTransform, MeshComponent, Name, PhongMaterial, SceneWarnings, TextureBinding, Transform,
 };
-use crate::assets::mesh::{MeshKey, MeshLibrary};
+use crate::assets::library::{MeshKey, MeshLibrary};
 use crate::assets::texture::TextureData;
 use crate::import::{ImportOptions, Model, Progress, load_model_with};
 

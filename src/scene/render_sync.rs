@@ -19,7 +19,8 @@ use super::components::{
     CastsNoShadows, EntityId, GlobalTransform, Hidden, Light, LightKind, MeshComponent, PhongMaterial,
 };
 use super::draw::{DrawItem, DrawShading, DrawTexture, LightView, PLACEHOLDER_COLOR};
-use crate::assets::mesh::{MeshData, MeshKey, MeshLibrary};
+use crate::assets::library::{MeshKey, MeshLibrary};
+use crate::assets::mesh::MeshData;
 use crate::assets::texture::TextureData;
 
 /// Which draw of an entity a slot holds: its mesh, or the mesh that shows its light.

@@ -14,7 +14,8 @@ use super::components::{Camera, GlobalTransform, Name};
 pub use super::draw::*;
 use super::render_sync::DrawSlots;
 use super::{EntityId, Scene, SceneSettings, ShadowSettings};
-use crate::assets::mesh::{MeshData, MeshKey};
+use crate::assets::library::MeshKey;
+use crate::assets::mesh::MeshData;
 use crate::assets::texture::TextureData;
 
 /// Everything a renderer draws for one frame.
@@ -67,7 +68,7 @@ pub enum ViewError {
 }
 
 impl SceneView {
-    /// Extracts the view of `scene`, building the meshes it uses in its [`MeshLibrary`](crate::assets::mesh::MeshLibrary).
+    /// Extracts the view of `scene`, building the meshes it uses in its [`MeshLibrary`](crate::assets::library::MeshLibrary).
     pub fn extract(scene: &mut Scene, options: &ViewOptions) -> Result<Self, ViewError> {
         scene.update();
         let settings = scene.world.resource::<SceneSettings>().clone();

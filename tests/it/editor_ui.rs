@@ -249,7 +249,7 @@ fn a_scene_with_files_outside_its_folder_asks_before_reading_them() {
     assert!(harness.query_by_label("Read them").is_none());
     let world = &mut harness.state_mut().state.doc.scene.world;
     let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
-    assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "{meshes:?}");
+    assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::library::MeshKey::Placeholder), "{meshes:?}");
 }
 
 #[test]
@@ -545,7 +545,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     let mut app = app;
     let world = &mut app.state.doc.scene.world;
     let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
-    assert!(!meshes.contains(&lantern::assets::mesh::MeshKey::Placeholder), "no placeholder");
+    assert!(!meshes.contains(&lantern::assets::library::MeshKey::Placeholder), "no placeholder");
     let mut harness = editor(app, &gpu);
     harness.run();
     assert!(harness.query_by_label("Files outside the scene's folder").is_none());

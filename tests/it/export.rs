@@ -9,7 +9,7 @@ use std::process::Command;
 
 use crate::common::lantern;
 use glam::DVec3;
-use lantern::assets::mesh::MeshKey;
+use lantern::assets::library::MeshKey;
 use lantern::elements::{Attenuation, Light, LightKind, Transform};
 use lantern::export::gltf::{Container, export};
 use lantern::scene::view::ViewOptions;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use bevy_ecs::prelude::{ChildOf, Entity};
 use glam::DVec3;
-use lantern::assets::mesh::MeshKey;
+use lantern::assets::library::MeshKey;
 use lantern::import::{ImportOptions, load_model};
 use lantern::scene::file::scene_for_model;
 use lantern::scene::model::{ModelNodeOf, ModelRoot};

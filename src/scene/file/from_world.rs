@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use bevy_ecs::prelude::*;
 
 use super::*;
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::scene::Scene;
 use crate::scene::components::{
     Attenuation, Camera, CastsNoShadows, EntityId, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial,

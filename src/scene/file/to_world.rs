@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use glam::DQuat;
 
 use super::*;
-use crate::assets::mesh::MeshKey;
+use crate::assets::library::MeshKey;
 use crate::assets::texture::{Sampler, UvTransform};
 use crate::scene::Scene;
 use crate::scene::components::{

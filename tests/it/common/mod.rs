@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
 use lantern::accuracy::Comparison;
-use lantern::assets::mesh::MeshKey;
+use lantern::assets::library::MeshKey;
 use lantern::image_io::LinearImage;
 use lantern::reference::ReferenceImage;
 use lantern::render::RenderError;
