@@ -590,3 +590,33 @@ pub fn run(quick: bool, plot: Option<&std::path::Path>, step: &dyn Fn(&str)) -> 
     }
     Ok(report)
 }
+
+/// A scene of `entities` entities for the editor figures: the benchmark grid (cubes and
+/// spheres, 64 lights, a camera and a ground), with a tenth of the objects, at least one,
+/// under one group, so there is a large subtree to delete.
+pub fn editor_scene(entities: usize) -> (SceneFile, u64, usize) {
+    let lights = 64;
+    let objects = entities.saturating_sub(lights + 3).max(2);
+    let mut scene = grid_scene(objects, lights, 12);
+    let group_id = scene.world.query::<&EntityId>().iter(&scene.world).map(|id| id.0).max().unwrap_or(0) + 1;
+    let group = scene
+        .world
+        .spawn((
+            EntityId(group_id),
+            crate::scene::components::Name("Group".into()),
+            Transform::IDENTITY,
+            crate::scene::components::GlobalTransform::default(),
+        ))
+        .id();
+    let members: Vec<Entity> = {
+        let world = &mut scene.world;
+        let mut q = world.query_filtered::<Entity, With<MeshComponent>>();
+        q.iter(world).take((objects / 10).max(1)).collect()
+    };
+    for &member in &members {
+        scene.world.entity_mut(member).insert(bevy_ecs::prelude::ChildOf(group));
+    }
+    scene.update();
+    let file = SceneFile::from_scene(&mut scene);
+    (file, group_id, members.len() + 1)
+}

@@ -121,9 +121,9 @@ pub(super) struct ShownState {
 impl EditorState {
     pub(super) fn shown_state(&self) -> ShownState {
         ShownState {
-            document: (self.doc.instance(), self.doc.history.serial()),
-            selection: self.doc.selection.clone(),
-            solo: self.doc.scene.world.get_resource::<crate::scene::components::SoloLight>().and_then(|s| s.0),
+            document: (self.doc.instance(), self.doc.history().serial()),
+            selection: self.doc.selection().to_vec(),
+            solo: self.doc.world().get_resource::<crate::scene::components::SoloLight>().and_then(|s| s.0),
             layout: self.layout_name.clone(),
             status: self.status.as_ref().map(|(_, text)| text.clone()),
         }

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use bevy_ecs::prelude::{Entity, With};
+use bevy_ecs::prelude::With;
 use glam::DVec3;
 use serde::Serialize;
 
@@ -72,36 +72,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(0.0)
 }
 
-/// A scene of `entities` entities for the editor figures: the benchmark grid (cubes and
-/// spheres, 64 lights, a camera and a ground), with a tenth of the objects, at least one,
-/// under one group, so there is a large subtree to delete.
-pub fn editor_scene(entities: usize) -> (SceneFile, u64, usize) {
-    let lights = 64;
-    let objects = entities.saturating_sub(lights + 3).max(2);
-    let mut scene = crate::bench::grid_scene(objects, lights, 12);
-    let group_id = scene.world.query::<&EntityId>().iter(&scene.world).map(|id| id.0).max().unwrap_or(0) + 1;
-    let group = scene
-        .world
-        .spawn((
-            EntityId(group_id),
-            crate::scene::components::Name("Group".into()),
-            Transform::IDENTITY,
-            crate::scene::components::GlobalTransform::default(),
-        ))
-        .id();
-    let members: Vec<Entity> = {
-        let world = &mut scene.world;
-        let mut q = world.query_filtered::<Entity, With<MeshComponent>>();
-        q.iter(world).take((objects / 10).max(1)).collect()
-    };
-    for &member in &members {
-        scene.world.entity_mut(member).insert(bevy_ecs::prelude::ChildOf(group));
-    }
-    scene.update();
-    let file = SceneFile::from_scene(&mut scene);
-    (file, group_id, members.len() + 1)
-}
-
 /// The renderer side of a frame: the phong pass's prepare from the draw slots, when there is
 /// a GPU adapter; else the slots the renderer would have written.
 struct Frames {
@@ -146,19 +116,19 @@ impl Frames {
 /// Measures the editor's edit path on a generated scene of `entities` entities; `model` is
 /// imported while frames are timed (`FlightHelmet` by default), when it exists.
 pub fn run(entities: usize, repeats: usize, model: Option<&Path>) -> anyhow::Result<EditorFigures> {
-    let (file, group_id, subtree) = editor_scene(entities);
+    let (file, group_id, subtree) = crate::bench::editor_scene(entities);
     let mut doc = Document::from_file(&file, None, LoadContext::new("."));
     let mut frames = Frames::new();
     let mut figures = EditorFigures {
-        entities: doc.scene.world.query::<&EntityId>().iter(&doc.scene.world).count(),
-        lights: doc.scene.world.resource::<DrawSlots>().lights.len(),
+        entities: doc.scene_for_queries().world.query::<&EntityId>().iter(doc.world()).count(),
+        lights: doc.world().resource::<DrawSlots>().lights.len(),
         repeats,
         subtree_entities: subtree,
         adapter: frames.gpu.as_ref().map(|g| g.context.describe()),
         ..EditorFigures::default()
     };
     doc.update();
-    frames.frame(&mut doc.scene);
+    frames.frame(doc.scene_for_queries());
     measure_undo(&mut doc, &mut frames, repeats, &mut figures)?;
     measure_history_and_delete(&mut doc, &mut frames, repeats, group_id, &mut figures)?;
     measure_autosave(&mut doc, repeats, &mut figures)?;
@@ -177,33 +147,33 @@ fn measure_undo(
 ) -> anyhow::Result<()> {
     // A one-entity move, undone and redone.
     let target = doc
-        .scene
+        .scene_for_queries()
         .world
         .query_filtered::<&EntityId, With<MeshComponent>>()
-        .iter(&doc.scene.world)
+        .iter(doc.world())
         .last()
         .map_or(1, |id| id.0);
     let moved = |doc: &Document, dy: f64| {
-        let mut t = *doc.scene.world.get::<Transform>(doc.entity(target).expect("the target")).expect("a transform");
+        let mut t = *doc.world().get::<Transform>(doc.entity(target).expect("the target")).expect("a transform");
         t.translation.y += dy;
         Edit::Set { id: target, value: Property::Transform(t) }
     };
-    let (_, pipelines_before) = frames.frame(&mut doc.scene);
+    let (_, pipelines_before) = frames.frame(doc.scene_for_queries());
     let (mut undo, mut redo, mut slots) = (Vec::new(), Vec::new(), 0);
     for i in 0..repeats.max(1) {
         doc.apply(moved(doc, 0.01 * (i as f64 + 1.0)))?;
         doc.update();
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
         let t = Instant::now();
         doc.undo();
         doc.update();
-        let (written, _) = frames.frame(&mut doc.scene);
+        let (written, _) = frames.frame(doc.scene_for_queries());
         undo.push(ms(t.elapsed()));
         slots = slots.max(written);
         let t = Instant::now();
         doc.redo();
         doc.update();
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
         redo.push(ms(t.elapsed()));
     }
     figures.undo_move_ms = median(undo);
@@ -215,9 +185,9 @@ fn measure_undo(
         doc.undo();
         doc.redo();
         doc.update();
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
     }
-    let (_, pipelines_after) = frames.frame(&mut doc.scene);
+    let (_, pipelines_after) = frames.frame(doc.scene_for_queries());
     figures.pipelines_built_by_undo = pipelines_after.zip(pipelines_before).map(|(a, b)| a - b);
 
     // The old undo: the step's file parsed, the world rebuilt, a new renderer.
@@ -237,7 +207,7 @@ fn measure_undo(
     figures.undo_move_ms_rebuild_before = median(rebuild);
     figures.undo_uploaded_slots_rebuild_before = rebuilt_slots;
     figures.pipelines_built_by_undo_rebuild_before = rebuilt_pipelines;
-    frames.fresh_frame(&mut doc.scene);
+    frames.fresh_frame(doc.scene_for_queries());
     Ok(())
 }
 
@@ -252,27 +222,27 @@ fn measure_history_and_delete(
     let snapshot_len = doc.to_file().to_ron_string().len();
 
     // History memory of 1000 moves.
-    let bytes_before = doc.history.heap_bytes();
+    let bytes_before = doc.history().heap_bytes();
     let ids: Vec<u64> = doc
-        .scene
+        .scene_for_queries()
         .world
         .query_filtered::<&EntityId, With<MeshComponent>>()
-        .iter(&doc.scene.world)
+        .iter(doc.world())
         .map(|id| id.0)
         .collect();
-    let old_limit = doc.history.limit_steps;
-    doc.history.limit_steps = old_limit.max(2000);
+    let old_limit = doc.history().limit_steps;
+    doc.limit_history_steps(old_limit.max(2000));
     for i in 0..1000 {
         let id = ids[(i * 7919) % ids.len()];
-        let mut t = *doc.scene.world.get::<Transform>(doc.entity(id).expect("listed")).expect("a transform");
+        let mut t = *doc.world().get::<Transform>(doc.entity(id).expect("listed")).expect("a transform");
         t.translation.x += 0.125;
         doc.apply(Edit::Set { id, value: Property::Transform(t) })?;
     }
-    figures.history_bytes_1000_moves = doc.history.heap_bytes() - bytes_before;
+    figures.history_bytes_1000_moves = doc.history().heap_bytes() - bytes_before;
     // It kept at most 500 steps, each a copy of the scene file.
     figures.history_bytes_1000_moves_before = 500 * snapshot_len;
     doc.update();
-    frames.frame(&mut doc.scene);
+    frames.frame(doc.scene_for_queries());
 
     // Delete a 10%-of-the-scene subtree, and undo.
     let (mut delete, mut undelete) = (Vec::new(), Vec::new());
@@ -281,12 +251,12 @@ fn measure_history_and_delete(
         doc.apply(Edit::Delete(vec![group_id]))?;
         doc.update();
         delete.push(ms(t.elapsed()));
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
         let t = Instant::now();
         doc.undo();
         doc.update();
         undelete.push(ms(t.elapsed()));
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
     }
     figures.delete_subtree_ms = median(delete);
     figures.undo_delete_subtree_ms = median(undelete);
@@ -296,10 +266,10 @@ fn measure_history_and_delete(
 /// UI-thread frames while a recovery file is written, now (the writer thread) and as it was.
 fn measure_autosave(doc: &mut Document, repeats: usize, figures: &mut EditorFigures) -> anyhow::Result<()> {
     let target = doc
-        .scene
+        .scene_for_queries()
         .world
         .query_filtered::<&EntityId, With<MeshComponent>>()
-        .iter(&doc.scene.world)
+        .iter(doc.world())
         .last()
         .map_or(1, |id| id.0);
 
@@ -323,7 +293,7 @@ fn measure_autosave(doc: &mut Document, repeats: usize, figures: &mut EditorFigu
     // Twice: after everything above (10,000-entity deletes among it), then after one move.
     for round in 0..2 {
         if round == 1 {
-            let mut t = *doc.scene.world.get::<Transform>(doc.entity(target).expect("listed")).expect("a transform");
+            let mut t = *doc.world().get::<Transform>(doc.entity(target).expect("listed")).expect("a transform");
             t.translation.y += 0.5;
             doc.apply(Edit::Set { id: target, value: Property::Transform(t) })?;
             doc.update();
@@ -369,7 +339,7 @@ fn measure_import(
                 doc.apply(Edit::AddModel { path: job.path.clone(), model: model.clone(), position: DVec3::ZERO })?;
             }
             doc.update();
-            frames.frame(&mut doc.scene);
+            frames.frame(doc.scene_for_queries());
             longest = longest.max(ms(t.elapsed()));
             if outcome.is_some() {
                 break;
@@ -380,7 +350,7 @@ fn measure_import(
         let t = Instant::now();
         doc.import_model(model, DVec3::X)?;
         doc.update();
-        frames.frame(&mut doc.scene);
+        frames.frame(doc.scene_for_queries());
         figures.import_frame_ms_before = Some(ms(t.elapsed()));
     }
     Ok(())

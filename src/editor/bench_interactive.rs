@@ -204,7 +204,7 @@ impl Bench {
     }
 
     fn select(&mut self, name: &str) -> Option<u64> {
-        let world = &mut self.app.state.doc.scene.world;
+        let world = &mut self.app.state.doc.scene_for_queries().world;
         let id = world
             .query::<(&crate::scene::components::EntityId, &crate::scene::components::Name)>()
             .iter(world)
@@ -257,7 +257,7 @@ fn play(bench: &mut Bench, script: Vec<Vec<Event>>) -> Gesture {
         if std::env::var_os("LANTERN_BENCH_FRAMES").is_some() {
             eprintln!(
                 "frame {i}: {ms:.1} ms, viewport {} ({:.1} ms)",
-                if gpu.frames > drawn { gpu.mark(bench.app.state.doc.scene.settings().shadows) } else { "-".into() },
+                if gpu.frames > drawn { gpu.mark(bench.app.state.doc.scene().settings().shadows) } else { "-".into() },
                 gpu.render_ms
             );
         }
@@ -427,7 +427,7 @@ fn settled_error(bench: &mut Bench) -> anyhow::Result<(u8, usize)> {
         .map_err(|e| anyhow::anyhow!("reading the viewport back: {e}"))?;
     let camera = bench.app.state.camera.view();
     let view = crate::scene::view::SceneView::extract_through(
-        &mut bench.app.state.doc.scene,
+        bench.app.state.doc.scene_for_queries(),
         &crate::scene::view::ViewOptions::default(),
         camera,
     )?;
@@ -460,7 +460,7 @@ fn run_in(options: &InteractiveOptions, scenes: &[usize], scratch: &Path) -> any
         let mut doc = doc;
         doc.update();
         let triangles = {
-            let slots = doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+            let slots = doc.world().resource::<crate::scene::render_sync::DrawSlots>();
             slots
                 .items
                 .iter()

@@ -57,12 +57,12 @@ impl EditorState {
 
     /// After a document was opened or replaced: log its warnings, frame its camera.
     pub(super) fn document_opened(&mut self) {
-        let warnings: Vec<String> = self.doc.scene.warnings().to_vec();
+        let warnings: Vec<String> = self.doc.scene().warnings().to_vec();
         for warning in warnings {
             self.warn(warning);
         }
-        if let Ok(view) = crate::scene::view::find_camera(&mut self.doc.scene, None) {
-            let (_, bounds) = self.doc.scene.mesh_stats();
+        if let Ok(view) = crate::scene::view::find_camera(self.doc.scene_for_queries(), None) {
+            let (_, bounds) = self.doc.scene_for_queries().mesh_stats();
             let distance = bounds.map_or(5.0, |(lo, hi)| {
                 let center = (lo + hi) / 2.0;
                 (center - view.position()).length().max(1e-3)
@@ -240,7 +240,7 @@ impl EditorState {
     pub fn create(&mut self, kind: NewEntity) {
         use super::placement;
         let view = self.place_view();
-        let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+        let slots = self.doc.world().resource::<crate::scene::render_sync::DrawSlots>();
         let (position, aim_at) = match kind {
             NewEntity::Primitive(shape) => {
                 let (lo, hi) = placement::primitive_bounds(shape);
@@ -281,7 +281,7 @@ impl EditorState {
                 // Beside what is already there, so the new model is not hidden inside it.
                 // Resting on the surface under the pivot, beside what is already there.
                 let view = super::placement::PlaceView { pivot: job.position, ..self.place_view() };
-                let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+                let slots = self.doc.world().resource::<crate::scene::render_sync::DrawSlots>();
                 let position = model
                     .bounds()
                     .map_or(job.position, |(lo, hi)| super::placement::place_object(slots, &view, lo, hi));
@@ -304,7 +304,7 @@ impl EditorState {
     }
 
     pub fn delete_selection(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         if ids.is_empty() {
             return;
         }
@@ -314,7 +314,7 @@ impl EditorState {
     /// Ctrl+D: the copy lands beside the original (offset by the selection's width along X), or
     /// in the Blender keymap follows the mouse until a click places it, as in Blender.
     pub fn duplicate_selection(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         if ids.is_empty() {
             return;
         }
@@ -328,7 +328,7 @@ impl EditorState {
     }
 
     pub fn copy_selection(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         match self.doc.copy(&ids) {
             Ok(clipboard) => self.clipboard = clipboard,
             Err(e) => self.error(e.to_string()),
@@ -358,14 +358,14 @@ impl EditorState {
 
     /// Parent to active: every other selected entity goes under the active one, as one step.
     pub fn parent_to_active(&mut self) {
-        let Some(&active) = self.doc.selection.last() else { return };
-        let ids: Vec<u64> = self.doc.selection.iter().copied().filter(|id| *id != active).collect();
+        let Some(&active) = self.doc.selection().last() else { return };
+        let ids: Vec<u64> = self.doc.selection().iter().copied().filter(|id| *id != active).collect();
         self.apply(Edit::Reparent { ids, parent: Some(active) });
     }
 
     /// Clear parent: every selected entity to the top level, as one step.
     pub fn clear_parent(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         self.apply(Edit::Reparent { ids, parent: None });
     }
 
@@ -494,7 +494,7 @@ impl EditorState {
             self.drop_to_floor();
         }
         if pressed(Key::F2)
-            && let Some(&id) = self.doc.selection.last()
+            && let Some(&id) = self.doc.selection().last()
         {
             self.renaming = Some((id, self.doc.display_name(id)));
         }
@@ -530,15 +530,15 @@ impl EditorState {
 
     /// H: hides the selection, or shows it when the active entity is hidden; one step.
     pub fn toggle_hidden(&mut self) {
-        let Some(&active) = self.doc.selection.last() else { return };
-        let hidden = self.doc.entity(active).is_some_and(|e| self.doc.scene.world.get::<Hidden>(e).is_some());
-        let sets = self.doc.selection.iter().map(|&id| (id, Property::Hidden(!hidden))).collect();
+        let Some(&active) = self.doc.selection().last() else { return };
+        let hidden = self.doc.entity(active).is_some_and(|e| self.doc.world().get::<Hidden>(e).is_some());
+        let sets = self.doc.selection().iter().map(|&id| (id, Property::Hidden(!hidden))).collect();
         self.apply(Edit::SetMany(sets));
     }
 
     /// Numpad 0: the viewport looks from the scene's active camera (the first when none is named).
     pub fn look_through_scene_camera(&mut self) {
-        if let Ok(view) = crate::scene::view::find_camera(&mut self.doc.scene, None) {
+        if let Ok(view) = crate::scene::view::find_camera(self.doc.scene_for_queries(), None) {
             let distance = self.camera.trackball.distance;
             self.camera = ViewportCamera {
                 rotate_mode: self.camera.rotate_mode,
@@ -555,7 +555,7 @@ impl EditorState {
     /// View > Look through the selected light (or camera): the viewport looks from its place
     /// along its direction.
     pub fn look_through_selected(&mut self) {
-        let Some(&id) = self.doc.selection.last() else {
+        let Some(&id) = self.doc.selection().last() else {
             self.info("select a light or camera to look through");
             return;
         };
@@ -567,7 +567,7 @@ impl EditorState {
     /// View > Align the selected to the view: the active entity (a light, say) moves and turns
     /// to where the viewport looks from, keeping its scale, as one step.
     pub fn align_selected_to_view(&mut self) {
-        let Some(&id) = self.doc.selection.last() else {
+        let Some(&id) = self.doc.selection().last() else {
             self.info("select a light or camera to align to the view");
             return;
         };
@@ -577,7 +577,7 @@ impl EditorState {
     /// `id` moves and turns to the viewport's eye, as one step.
     fn align_to_view(&mut self, id: u64) {
         let Some(entity) = self.doc.entity(id) else { return };
-        let world = &self.doc.scene.world;
+        let world = self.doc.world();
         let old = world.get::<Transform>(entity).copied().unwrap_or_default();
         let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
         let world_from_parent = parent.map_or(glam::DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
@@ -590,8 +590,8 @@ impl EditorState {
     /// View > Align the scene camera to the view: the active camera moves to where the
     /// viewport looks from, as one step.
     pub fn align_scene_camera_to_view(&mut self) {
-        let name = self.doc.scene.settings().active_camera.clone();
-        let world = &mut self.doc.scene.world;
+        let name = self.doc.scene().settings().active_camera.clone();
+        let world = &mut self.doc.scene_for_queries().world;
         let camera = world
             .query_filtered::<(&crate::scene::components::EntityId, Option<&crate::scene::components::Name>), bevy_ecs::query::With<crate::scene::components::Camera>>()
             .iter(world)
@@ -608,19 +608,19 @@ impl EditorState {
     /// Edit > Drop to floor: each selected entity moves straight down (or up) until its bounds
     /// rest on the first surface below it (else the ground at y = 0), as one step.
     pub fn drop_to_floor(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         let mut sets = Vec::new();
         for &id in &ids {
             let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[id]) else { continue };
             let own = super::viewport_panel::with_descendants(&self.doc, &[id]);
-            let slots = self.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>();
+            let slots = self.doc.world().resource::<crate::scene::render_sync::DrawSlots>();
             let centre = (lo + hi) / 2.0;
             let lift = 1e-9 * (hi - lo).abs().max_element().max(1.0);
             let floor =
                 super::placement::floor_below(slots, DVec3::new(centre.x, lo.y + lift, centre.z), |e| own.contains(&e))
                     .unwrap_or(0.0);
             let Some(entity) = self.doc.entity(id) else { continue };
-            let world = &self.doc.scene.world;
+            let world = self.doc.world();
             let old = world.get::<Transform>(entity).copied().unwrap_or_default();
             let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
             let world_from_parent =
@@ -646,12 +646,12 @@ impl EditorState {
     /// towards it), keeping their place and scale, as one step: Blender's Track To, once.
     pub fn aim_selection_at(&mut self, target: DVec3, exclude: Option<u64>) {
         let mut sets = Vec::new();
-        for &id in &self.doc.selection {
+        for &id in self.doc.selection() {
             if Some(id) == exclude {
                 continue;
             }
             let Some(entity) = self.doc.entity(id) else { continue };
-            let world = &self.doc.scene.world;
+            let world = self.doc.world();
             let aims = world.get::<crate::scene::components::Light>(entity).is_some()
                 || world.get::<crate::scene::components::Camera>(entity).is_some();
             if !aims {
@@ -676,14 +676,14 @@ impl EditorState {
 
     /// Ctrl+T: the selected lights and cameras aim at the active entity's centre.
     pub fn aim_at_active(&mut self) {
-        let Some(&active) = self.doc.selection.last() else { return };
+        let Some(&active) = self.doc.selection().last() else { return };
         let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[active]) else { return };
         self.aim_selection_at((lo + hi) / 2.0, Some(active));
     }
 
     /// F: frames the selection (or everything when nothing is selected).
     pub fn focus_selection(&mut self) {
-        let ids = self.doc.selection.clone();
+        let ids = self.doc.selection().to_vec();
         if let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &ids) {
             self.camera.focus(lo, hi);
         }

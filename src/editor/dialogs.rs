@@ -226,7 +226,7 @@ impl EditorState {
                 self.remove_recovery();
                 // These changes are thrown away: no autosave may write them again before the
                 // action runs (a quit ends this frame, after the autosave's tick).
-                self.autosave.written(self.doc.history.serial());
+                self.autosave.written(self.doc.history().serial());
                 self.run_pending(pending);
             }
             Some("cancel") => self.dialogs.pending = None,
@@ -293,7 +293,7 @@ impl EditorState {
             // frame, so no frame is asked for here.
             return;
         }
-        let state = self.doc.history.serial();
+        let state = self.doc.history().serial();
         let dirty = self.doc.is_dirty();
         if self.autosave.stale(dirty) {
             // Back at the saved state: the recovery file would offer edits that are not unsaved.

@@ -26,21 +26,23 @@ impl EditorState {
         } else {
             Container::Glb
         };
-        let reads = inputs(&mut self.doc.scene, self.doc.path.as_deref());
-        let missing = missing_models(&mut self.doc.scene);
+        let scene_path = self.doc.path.clone();
+        let reads = inputs(self.doc.scene_for_queries(), scene_path.as_deref());
+        let missing = missing_models(self.doc.scene_for_queries());
         if !missing.is_empty() {
             self.warn(format!("export: left out, their models are missing: {}", missing.join(", ")));
         }
-        let snapshot = ExportSnapshot::take(&mut self.doc.scene);
+        let snapshot = ExportSnapshot::take(self.doc.scene_for_queries());
         // How far a reader of the standard values is from what the viewport shows, by the
         // reference at a small size, traced by the worker after the file is written.
         let options = crate::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
-        let report = crate::scene::view::SceneView::extract_through(&mut self.doc.scene, &options, self.camera.view())
-            .ok()
-            .map(|view| {
-                let readers = Readers::new(&self.doc.scene, &view, snapshot.bounds());
-                (view, readers)
-            });
+        let report =
+            crate::scene::view::SceneView::extract_through(self.doc.scene_for_queries(), &options, self.camera.view())
+                .ok()
+                .map(|view| {
+                    let readers = Readers::new(self.doc.scene(), &view, snapshot.bounds());
+                    (view, readers)
+                });
         let request = ExportRequest { path, container, reads, replace_main, report };
         self.export_job = Some(ExportJob::start(snapshot, request));
     }

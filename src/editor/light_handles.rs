@@ -43,12 +43,12 @@ struct Handles {
 }
 
 fn handles(state: &EditorState) -> Option<Handles> {
-    let &id = state.doc.selection.last()?;
-    if state.doc.selection.len() != 1 {
+    let &id = state.doc.selection().last()?;
+    if state.doc.selection().len() != 1 {
         return None;
     }
     let entity = state.doc.entity(id)?;
-    let world = &state.doc.scene.world;
+    let world = state.doc.world();
     let light = *world.get::<Light>(entity)?;
     let global = world.get::<GlobalTransform>(entity)?;
     let view = crate::scene::render_sync::light_view(global, &light);

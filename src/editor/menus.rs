@@ -55,8 +55,8 @@ impl EditorState {
     }
 
     pub(super) fn edit_menu(&mut self, ui: &mut egui::Ui) {
-        let undo = self.doc.history.undo_label().map(|l| format!("Undo {l}"));
-        let redo = self.doc.history.redo_label().map(|l| format!("Redo {l}"));
+        let undo = self.doc.history().undo_label().map(|l| format!("Undo {l}"));
+        let redo = self.doc.history().redo_label().map(|l| format!("Redo {l}"));
         let item = |ui: &mut egui::Ui, enabled: bool, label: String, shortcut: &str| {
             ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
         };
@@ -89,7 +89,7 @@ impl EditorState {
     /// The scene's shadow technique and quality (saved in the scene, one undo step each).
     fn shadow_menu(&mut self, ui: &mut egui::Ui) {
         use crate::scene::{ShadowSettings, ShadowTechnique};
-        let current = self.doc.scene.settings().shadows;
+        let current = self.doc.scene().settings().shadows;
         let mut chosen = current;
         ui.label("For lights with Shadows on (inspector)");
         ui.radio_value(&mut chosen.technique, ShadowTechnique::Exact, "Exact (ray traced, as the reference)")
@@ -199,7 +199,7 @@ impl EditorState {
 
     /// View > Look through the selected, Align the selected to the view.
     fn selected_view_items(&mut self, ui: &mut egui::Ui) {
-        let one = self.doc.selection.last().is_some();
+        let one = self.doc.selection().last().is_some();
         if ui
             .add_enabled(one, egui::Button::new("Look through the selected"))
             .on_hover_text("The viewport looks from the active light or camera, along its direction")

@@ -37,9 +37,9 @@ impl ModalTransform {
     /// Starts a transform of the selection with the pointer at `mouse`; `None` when nothing is selected.
     pub fn start(state: &EditorState, kind: GizmoKind, mouse: Pos2) -> Option<Self> {
         let mut starts = Vec::new();
-        for &id in &state.doc.selection {
+        for &id in state.doc.selection() {
             let Some(entity) = state.doc.entity(id) else { continue };
-            let world = &state.doc.scene.world;
+            let world = state.doc.world();
             let local = world.get::<Transform>(entity).copied().unwrap_or_default();
             let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
             let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));

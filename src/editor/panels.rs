@@ -17,7 +17,7 @@ use crate::scene::model::{ModelNodeOf, ModelRoot};
 
 /// An icon per kind of entity.
 fn icon(state: &EditorState, entity: Entity) -> &'static str {
-    let world = &state.doc.scene.world;
+    let world = state.doc.world();
     if let Some(light) = world.get::<Light>(entity) {
         return match light.kind {
             LightKind::Directional => "☀",
@@ -118,7 +118,7 @@ impl EditorState {
     pub fn outliner_rows_shown(&self) -> Vec<String> {
         let Some((_, rows)) = &self.outliner_rows else { return Vec::new() };
         rows.iter()
-            .map(|(entity, _)| self.doc.scene.world.get::<Name>(*entity).map_or_else(String::new, |n| n.0.clone()))
+            .map(|(entity, _)| self.doc.world().get::<Name>(*entity).map_or_else(String::new, |n| n.0.clone()))
             .collect()
     }
 }
@@ -130,7 +130,7 @@ fn filtered_rows(state: &EditorState, rows: Vec<(Entity, usize)>, filter: &str) 
     if filter.is_empty() {
         return rows;
     }
-    let world = &state.doc.scene.world;
+    let world = state.doc.world();
     let mut keep = vec![false; rows.len()];
     // The rows above the current one, by depth.
     let mut path: Vec<usize> = Vec::new();
@@ -155,7 +155,7 @@ fn light_toggles(ui: &mut egui::Ui, state: &mut EditorState, id: u64, light: Lig
     if ui.add(mute).on_hover_text(hint).clicked() {
         state.apply(Edit::Set { id, value: Property::Light(Light { muted: !light.muted, ..light }) });
     }
-    let solo = state.doc.scene.world.resource::<crate::scene::components::SoloLight>().0;
+    let solo = state.doc.world().resource::<crate::scene::components::SoloLight>().0;
     let soloed = solo == Some(id);
     let hint = if soloed {
         "End solo: every light lights the view"
@@ -163,8 +163,7 @@ fn light_toggles(ui: &mut egui::Ui, state: &mut EditorState, id: u64, light: Lig
         "Solo: only this light lights the view (not saved)"
     };
     if ui.add(egui::Button::new(RichText::new("S").small()).selected(soloed)).on_hover_text(hint).clicked() {
-        state.doc.scene.world.resource_mut::<crate::scene::components::SoloLight>().0 =
-            if soloed { None } else { Some(id) };
+        state.doc.set_solo(if soloed { None } else { Some(id) });
     }
 }
 
@@ -175,9 +174,9 @@ fn outliner_row(
     depth: usize,
 ) -> Option<(u64, Option<u64>)> {
     let id = state.doc.id_of(entity)?;
-    let name = state.doc.scene.world.get::<Name>(entity).map_or_else(|| format!("Entity {id}"), |n| n.0.clone());
-    let hidden = state.doc.scene.world.get::<Hidden>(entity).is_some();
-    let selected = state.doc.selection.contains(&id);
+    let name = state.doc.world().get::<Name>(entity).map_or_else(|| format!("Entity {id}"), |n| n.0.clone());
+    let hidden = state.doc.world().get::<Hidden>(entity).is_some();
+    let selected = state.doc.selection().contains(&id);
     let icon = icon(state, entity);
     let mut dropped = None;
     ui.horizontal(|ui| {
@@ -186,7 +185,7 @@ fn outliner_row(
         if ui.small_button(eye).on_hover_text(if hidden { "Show" } else { "Hide" }).clicked() {
             state.apply(Edit::Set { id, value: Property::Hidden(!hidden) });
         }
-        if let Some(&light) = state.doc.scene.world.get::<Light>(entity) {
+        if let Some(&light) = state.doc.world().get::<Light>(entity) {
             light_toggles(ui, state, id, light);
         }
         ui.label(icon);
@@ -209,7 +208,7 @@ fn outliner_row(
         if response.drag_started() {
             response.dnd_set_drag_payload(id);
         }
-        if response.secondary_clicked() && !state.doc.selection.contains(&id) {
+        if response.secondary_clicked() && !state.doc.selection().contains(&id) {
             state.doc.select(vec![id]);
         }
         response.context_menu(|ui| super::viewport_panel::entity_menu(ui, state));
@@ -217,7 +216,7 @@ fn outliner_row(
             state.renaming = Some((id, name.clone()));
         } else if response.clicked() {
             let modifiers = ui.input(|i| i.modifiers);
-            let selection = select(&state.doc.selection, Some(id), modifiers.shift || modifiers.command);
+            let selection = select(state.doc.selection(), Some(id), modifiers.shift || modifiers.command);
             state.doc.select(selection);
         }
         if let Some(child) = response.dnd_release_payload::<u64>()
@@ -231,7 +230,7 @@ fn outliner_row(
 
 /// Every field of every component of the active entity.
 pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
-    let Some(&id) = state.doc.selection.last() else {
+    let Some(&id) = state.doc.selection().last() else {
         ui.label("Nothing selected. Click an object or light in the viewport or the outliner.");
         return;
     };
@@ -242,35 +241,35 @@ pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
         state.inspected = Some(id);
     }
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
-        if state.doc.selection.len() > 1 {
-            ui.label(format!("{} selected; showing the active one", state.doc.selection.len()));
+        if state.doc.selection().len() > 1 {
+            ui.label(format!("{} selected; showing the active one", state.doc.selection().len()));
         }
         name_field(ui, state, entity, id);
         transform_section(ui, state, entity, id);
-        if state.doc.scene.world.get::<PhongMaterial>(entity).is_some() {
+        if state.doc.world().get::<PhongMaterial>(entity).is_some() {
             material_section(ui, state, entity, id);
         }
-        if state.doc.scene.world.get::<Light>(entity).is_some() {
+        if state.doc.world().get::<Light>(entity).is_some() {
             light_section(ui, state, entity, id);
         }
-        if state.doc.scene.world.get::<Camera>(entity).is_some() {
+        if state.doc.world().get::<Camera>(entity).is_some() {
             camera_section(ui, state, entity, id);
         }
-        if let Some(mesh) = state.doc.scene.world.get::<MeshComponent>(entity) {
+        if let Some(mesh) = state.doc.world().get::<MeshComponent>(entity) {
             ui.separator();
             ui.label(format!("Mesh: {}", describe_mesh(&mesh.0)));
         }
-        if let Some(root) = state.doc.scene.world.get::<ModelRoot>(entity) {
+        if let Some(root) = state.doc.world().get::<ModelRoot>(entity) {
             ui.label(format!("Model: {}", root.path));
         }
-        if let Some(node) = state.doc.scene.world.get::<ModelNodeOf>(entity) {
+        if let Some(node) = state.doc.world().get::<ModelNodeOf>(entity) {
             ui.label(format!("Model node: {}", node.key));
         }
     });
 }
 
 fn name_field(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
-    let mut name = state.doc.scene.world.get::<Name>(entity).map(|n| n.0.clone()).unwrap_or_default();
+    let mut name = state.doc.world().get::<Name>(entity).map(|n| n.0.clone()).unwrap_or_default();
     ui.horizontal(|ui| {
         ui.label(format!("Id {id}"));
         ui.label("Name");
@@ -428,7 +427,7 @@ pub fn euler_near(q: DQuat, previous: Option<DVec3>) -> DVec3 {
 }
 
 fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
-    let Some(t) = state.doc.scene.world.get::<Transform>(entity).copied() else { return };
+    let Some(t) = state.doc.world().get::<Transform>(entity).copied() else { return };
     ui.separator();
     ui.strong("Transform");
     if let Some(v) = vec3_row(ui, state, id, "Position", t.translation, 0.01) {
@@ -504,10 +503,10 @@ pub fn picked_colour(value: DVec3, shown: [f32; 3], picked: [f32; 3]) -> DVec3 {
 }
 
 fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
-    let Some(m) = state.doc.scene.world.get::<PhongMaterial>(entity).cloned() else { return };
+    let Some(m) = state.doc.world().get::<PhongMaterial>(entity).cloned() else { return };
     ui.separator();
-    if state.doc.scene.world.get::<MeshComponent>(entity).is_some() {
-        let mut casts = state.doc.scene.world.get::<CastsNoShadows>(entity).is_none();
+    if state.doc.world().get::<MeshComponent>(entity).is_some() {
+        let mut casts = state.doc.world().get::<CastsNoShadows>(entity).is_none();
         let toggle = ui.checkbox(&mut casts, "Casts shadows").on_hover_text(
             "The mesh blocks the light of lights with Shadows on; untick for glass, helpers or a ground that \
              should not darken what is below it",
@@ -540,7 +539,7 @@ fn material_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, 
 }
 
 fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
-    let Some(light) = state.doc.scene.world.get::<Light>(entity).copied() else { return };
+    let Some(light) = state.doc.world().get::<Light>(entity).copied() else { return };
     ui.separator();
     ui.strong("Light");
     let mut kind = light.kind;
@@ -598,13 +597,13 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
     if toggle.changed() {
         state.apply(Edit::Set { id, value: Property::Light(Light { muted, ..light }) });
     }
-    let solo = state.doc.scene.world.resource::<crate::scene::components::SoloLight>().0;
+    let solo = state.doc.world().resource::<crate::scene::components::SoloLight>().0;
     let mut soloed = solo == Some(id);
     let toggle = ui
         .checkbox(&mut soloed, "Solo")
         .on_hover_text("Only this light lights the view; not saved and no undo step (the outliner's S)");
     if toggle.changed() {
-        state.doc.scene.world.resource_mut::<crate::scene::components::SoloLight>().0 = soloed.then_some(id);
+        state.doc.set_solo(soloed.then_some(id));
     }
     if light.kind != LightKind::Directional {
         let a = light.attenuation;
@@ -634,7 +633,7 @@ fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id:
 }
 
 fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id: u64) {
-    let Some(camera) = state.doc.scene.world.get::<Camera>(entity).copied() else { return };
+    let Some(camera) = state.doc.world().get::<Camera>(entity).copied() else { return };
     ui.separator();
     ui.strong("Camera");
     let mut ortho = matches!(camera.projection, Projection::Orthographic { .. });
@@ -671,14 +670,14 @@ fn camera_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity, id
             }
         }
     }
-    let name = state.doc.scene.world.get::<Name>(entity).map(|n| n.0.clone());
+    let name = state.doc.world().get::<Name>(entity).map(|n| n.0.clone());
     ui.horizontal(|ui| {
-        let active = state.doc.scene.settings().active_camera == name;
+        let active = state.doc.scene().settings().active_camera == name;
         if ui.add_enabled(!active && name.is_some(), egui::Button::new("Make active camera")).clicked() {
             state.apply(Edit::SetActiveCamera(name.clone()));
         }
         if ui.button("View through").clicked() {
-            let world = &state.doc.scene.world;
+            let world = state.doc.world();
             if let Some(g) = world.get::<crate::scene::components::GlobalTransform>(entity) {
                 let (_, rotation, translation) = g.0.to_scale_rotation_translation();
                 let view = crate::scene::view::CameraView {
@@ -793,7 +792,7 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
         // the drag's.
         ui.ctx().request_repaint_after(std::time::Duration::from_millis(1100));
     }
-    let lights = state.doc.scene.world.resource::<crate::scene::render_sync::DrawSlots>().lights.len();
+    let lights = state.doc.world().resource::<crate::scene::render_sync::DrawSlots>().lights.len();
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         egui::Grid::new("stats").num_columns(2).striped(true).show(ui, |ui| {
             let mut row = |label: &str, value: String, what: &str| {
@@ -833,7 +832,7 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
                 );
                 row(
                     "Picture",
-                    gpu.mark(state.doc.scene.settings().shadows),
+                    gpu.mark(state.doc.scene().settings().shadows),
                     "What the viewport shows: the full picture with the scene's own settings, or a preview at a lower \
                      render scale (or without shadows) while you drag, orbit or fly, so frames keep to the budget",
                 );
@@ -886,8 +885,8 @@ pub fn stats(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGp
 
 /// The undo history: click an entry to go back (or forward) to it.
 pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
-    let current = state.doc.history.current_index();
-    let labels: Vec<String> = state.doc.history.labels().map(str::to_owned).collect();
+    let current = state.doc.history().current_index();
+    let labels: Vec<String> = state.doc.history().labels().map(str::to_owned).collect();
     let mut jump = None;
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         for (i, label) in labels.iter().enumerate() {

@@ -26,10 +26,10 @@ type ProbeKey = (u64, crate::scene::render_sync::SlotCursor, u64, [u64; 16], (u3
 
 /// What the report depends on, to know when to trace again.
 fn state_key(state: &EditorState) -> ProbeKey {
-    let slots = state.doc.scene.world.resource::<DrawSlots>();
+    let slots = state.doc.world().resource::<DrawSlots>();
     let camera = state.camera.view().world_from_view;
     let matrix = glam::DMat4::from(camera).to_cols_array().map(f64::to_bits);
-    (state.doc.history.serial(), slots.cursor(), slots.lights_generation, matrix, state.viewport.size_px)
+    (state.doc.history().serial(), slots.cursor(), slots.lights_generation, matrix, state.viewport.size_px)
 }
 
 /// Traces `pixel` of the viewport as it is now.
@@ -39,8 +39,8 @@ fn trace(state: &mut EditorState, pixel: (u32, u32)) -> Option<Report> {
         return None;
     }
     let camera = state.camera.view();
-    let view = SceneView::extract_through(&mut state.doc.scene, &ViewOptions::default(), camera).ok()?;
-    Some(crate::probe::probe(&mut state.doc.scene, &view, pixel, size))
+    let view = SceneView::extract_through(state.doc.scene_for_queries(), &ViewOptions::default(), camera).ok()?;
+    Some(crate::probe::probe(state.doc.scene_for_queries(), &view, pixel, size))
 }
 
 /// Where the Probe window goes for a probe of `pixel` (physical pixels of a picture of
@@ -161,10 +161,11 @@ pub fn false_colour_overlay(ui: &egui::Ui, state: &mut EditorState, rect: egui::
     let traced = state.viewport.false_colour_image.is_some();
     if stale && !(traced && state.viewport.interacting) {
         let camera = state.camera.view();
-        let Ok(view) = SceneView::extract_through(&mut state.doc.scene, &ViewOptions::default(), camera) else {
+        let Ok(view) = SceneView::extract_through(state.doc.scene_for_queries(), &ViewOptions::default(), camera)
+        else {
             return;
         };
-        let (image, legend) = crate::probe::false_colour_image(&mut state.doc.scene, &view, size, kind);
+        let (image, legend) = crate::probe::false_colour_image(state.doc.scene_for_queries(), &view, size, kind);
         let pixels = egui::ColorImage::from_rgb([size.0 as usize, size.1 as usize], image.as_raw());
         let texture = ui.ctx().load_texture("lantern_false_colour", pixels, egui::TextureOptions::NEAREST);
         state.viewport.false_colour_image = Some(FalseColourView { kind, made_for: key, size, texture, legend });

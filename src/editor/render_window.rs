@@ -58,10 +58,10 @@ impl EditorState {
             hide_light_meshes: !self.render.light_meshes,
             ..ViewOptions::default()
         };
-        match SceneView::extract(&mut self.doc.scene, &options) {
+        match SceneView::extract(self.doc.scene_for_queries(), &options) {
             Ok(view) => {
                 let camera = self.render.camera.clone().unwrap_or_else(|| {
-                    self.doc.scene.settings().active_camera.clone().unwrap_or_else(|| "the first camera".to_owned())
+                    self.doc.scene().settings().active_camera.clone().unwrap_or_else(|| "the first camera".to_owned())
                 });
                 let (w, h) = self.render.size;
                 let size = (w.clamp(1, MAX_SIDE), h.clamp(1, MAX_SIDE));
@@ -182,7 +182,7 @@ impl EditorState {
 
     /// The names of the scene's cameras, sorted.
     fn camera_names(&mut self) -> Vec<String> {
-        let world = &mut self.doc.scene.world;
+        let world = &mut self.doc.scene_for_queries().world;
         let mut names: Vec<String> = world
             .query_filtered::<&crate::scene::components::Name, bevy_ecs::query::With<crate::scene::components::Camera>>(
             )

@@ -261,8 +261,8 @@ impl ViewportGpu {
         }
         let view = state.camera.view();
         let lines = overlay_lines(state);
-        let background = state.doc.scene.settings().background_rgb();
-        let shadows = state.doc.scene.settings().shadows;
+        let background = state.doc.scene().settings().background_rgb();
+        let shadows = state.doc.scene().settings().shadows;
         let requests = RedrawRequests {
             camera_moved: self.last_view != Some(view),
             resized: self.last_size != size,
@@ -272,7 +272,7 @@ impl ViewportGpu {
         let interacting = state.viewport.interacting;
         self.budget.budget_ms = state.viewport.frame_budget_ms;
         self.budget.enabled = state.viewport.frame_budget_ms > 0.0;
-        let changed = self.redraw.needed(&state.doc.scene, requests);
+        let changed = self.redraw.needed(state.doc.scene(), requests);
         let settle = !changed
             && !self.shown.is_full()
             && (!interacting || self.preview_at.is_some_and(|at| at.elapsed() >= SETTLE_AFTER));
@@ -286,7 +286,7 @@ impl ViewportGpu {
             ((size.0 as f32 * quality.scale).round() as u32).max(1),
             ((size.1 as f32 * quality.scale).round() as u32).max(1),
         );
-        let slots = state.doc.scene.world.resource::<DrawSlots>();
+        let slots = state.doc.world().resource::<DrawSlots>();
         let frame = ViewportFrame {
             camera: &view,
             size: drawn,
@@ -401,7 +401,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
     if let Some(kind) = state.viewport.modal_pending.take() {
         // The duplicate just made follows the mouse; it and its move are one step.
         let mouse = ui.input(|i| i.pointer.hover_pos()).unwrap_or(rect.center());
-        let step = state.doc.history.serial();
+        let step = state.doc.history().serial();
         state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse).map(|mut m| {
             m.duplicate_step = Some(step);
             m
@@ -444,8 +444,8 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         && let Some(at) = response.interact_pointer_pos()
     {
         let ray = state.camera.ray(to_ndc(at), aspect);
-        let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
-        let selection = select(&state.doc.selection, hit, modifiers.shift || modifiers.command);
+        let hit = pick(state.doc.world().resource::<DrawSlots>(), ray).map(|h| h.entity_id);
+        let selection = select(state.doc.selection(), hit, modifiers.shift || modifiers.command);
         state.doc.select(selection);
     }
     box_select(ui, state, &response, rect, aspect, gizmo_took_it);
@@ -476,7 +476,7 @@ fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Re
             painter.rect_filled(outside, 0.0, dim);
         }
         painter.rect_stroke(frame, 0.0, egui::Stroke::new(1.5, Color32::from_gray(230)), egui::StrokeKind::Inside);
-        let name = state.doc.scene.settings().active_camera.clone().unwrap_or_else(|| "Camera".to_owned());
+        let name = state.doc.scene().settings().active_camera.clone().unwrap_or_else(|| "Camera".to_owned());
         painter.text(
             frame.left_top() + egui::vec2(6.0, 4.0),
             egui::Align2::LEFT_TOP,
@@ -500,7 +500,7 @@ fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Re
     }
     if let Some(gpu) = gpu {
         // What the picture is: the full one with the scene's settings, or a preview while dragging.
-        let mark = gpu.mark(state.doc.scene.settings().shadows);
+        let mark = gpu.mark(state.doc.scene().settings().shadows);
         state.viewport.mark_shown.set(Some(gpu.shown));
         let color =
             if gpu.shown.is_full() { Color32::from_rgb(150, 210, 150) } else { Color32::from_rgb(240, 190, 90) };
@@ -528,7 +528,7 @@ fn held_keys(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response, 
         && let Some(at) = response.hover_pos()
     {
         let ray = state.camera.ray(to_ndc(at), aspect);
-        let slots = state.doc.scene.world.resource::<DrawSlots>();
+        let slots = state.doc.world().resource::<DrawSlots>();
         match crate::scene::pick::pick_where(slots, ray, |item| !item.mesh.is_light_mesh()) {
             Some(hit) => state.aim_selection_at(hit.point, None),
             None => state.info("nothing under the pointer to aim at"),
@@ -593,7 +593,7 @@ fn box_select(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response,
     }
     state.viewport.box_start = None;
     let inside = in_box(state, rect, area, aspect);
-    let mut selection = if modifiers.shift || modifiers.command { state.doc.selection.clone() } else { Vec::new() };
+    let mut selection = if modifiers.shift || modifiers.command { state.doc.selection().to_vec() } else { Vec::new() };
     for id in inside {
         if modifiers.command {
             selection.retain(|s| *s != id);
@@ -608,7 +608,7 @@ fn box_select(ui: &egui::Ui, state: &mut EditorState, response: &egui::Response,
 /// corner of its box projected inside), by id: as in Godot, a box drawn around two objects on
 /// the ground takes the objects and not the ground it merely overlaps.
 pub fn in_box(state: &EditorState, rect: Rect, area: Rect, aspect: f64) -> Vec<u64> {
-    let slots = state.doc.scene.world.resource::<DrawSlots>();
+    let slots = state.doc.world().resource::<DrawSlots>();
     let mut ids = Vec::new();
     for item in slots.items.iter().flatten() {
         let (lo, hi) = slots.local_bounds(&item.mesh).unwrap_or((DVec3::ZERO, DVec3::ZERO));
@@ -641,9 +641,9 @@ fn context_menu(state: &mut EditorState, response: &egui::Response, aspect: f64,
         && let Some(at) = response.interact_pointer_pos()
     {
         let ray = state.camera.ray(to_ndc(at), aspect);
-        let hit = pick(state.doc.scene.world.resource::<DrawSlots>(), ray).map(|h| h.entity_id);
+        let hit = pick(state.doc.world().resource::<DrawSlots>(), ray).map(|h| h.entity_id);
         if let Some(id) = hit
-            && !state.doc.selection.contains(&id)
+            && !state.doc.selection().contains(&id)
         {
             state.doc.select(vec![id]);
         }
@@ -653,13 +653,13 @@ fn context_menu(state: &mut EditorState, response: &egui::Response, aspect: f64,
 
 /// The actions of the right-click menus (viewport and outliner) on the selection.
 pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
-    let any = !state.doc.selection.is_empty();
+    let any = !state.doc.selection().is_empty();
     let hidden = state
         .doc
-        .selection
+        .selection()
         .last()
         .and_then(|id| state.doc.entity(*id))
-        .is_some_and(|e| state.doc.scene.world.get::<crate::scene::components::Hidden>(e).is_some());
+        .is_some_and(|e| state.doc.world().get::<crate::scene::components::Hidden>(e).is_some());
     let button = |ui: &mut egui::Ui, enabled: bool, label: &str, shortcut: &str| {
         ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
     };
@@ -667,8 +667,8 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
         state.focus_selection();
         ui.close();
     }
-    if button(ui, state.doc.selection.len() == 1, "Rename", "F2") {
-        if let Some(&id) = state.doc.selection.last() {
+    if button(ui, state.doc.selection().len() == 1, "Rename", "F2") {
+        if let Some(&id) = state.doc.selection().last() {
             state.renaming = Some((id, state.doc.display_name(id)));
         }
         ui.close();
@@ -695,7 +695,7 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
         state.toggle_hidden();
         ui.close();
     }
-    if button(ui, state.doc.selection.len() >= 2, "Parent to active", "Ctrl+P") {
+    if button(ui, state.doc.selection().len() >= 2, "Parent to active", "Ctrl+P") {
         state.parent_to_active();
         ui.close();
     }
@@ -708,7 +708,7 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
         state.drop_to_floor();
         ui.close();
     }
-    let aims = state.doc.selection.len() >= 2;
+    let aims = state.doc.selection().len() >= 2;
     if button(ui, aims, "Aim lights at active", "Ctrl+T") {
         state.aim_at_active();
         ui.close();
@@ -791,7 +791,7 @@ fn camera_input(
 
 /// Runs the gizmo on the selection; returns whether it has the pointer (so a click is not a pick).
 fn gizmo(ui: &egui::Ui, state: &mut EditorState, rect: Rect, aspect: f64) -> bool {
-    let ids = state.doc.selection.clone();
+    let ids = state.doc.selection().to_vec();
     let mut targets = Vec::new();
     for &id in &ids {
         if let Some(world) = state.doc.world_from_local(id) {
@@ -904,7 +904,7 @@ fn gizmo_sets(
             translation,
         );
         let Some(entity) = state.doc.entity(*id) else { continue };
-        let world = &state.doc.scene.world;
+        let world = state.doc.world();
         let old = world.get::<Transform>(entity).copied().unwrap_or_default();
         let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
         let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
@@ -1007,7 +1007,7 @@ pub fn with_descendants(doc: &Document, ids: &[u64]) -> HashSet<u64> {
     while let Some(e) = stack.pop() {
         if let Some(id) = doc.id_of(e)
             && out.insert(id)
-            && let Some(children) = doc.scene.world.get::<Children>(e)
+            && let Some(children) = doc.world().get::<Children>(e)
         {
             stack.extend(children.iter());
         }
@@ -1023,7 +1023,7 @@ pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
     let add = |bounds: &mut Option<(DVec3, DVec3)>, p: DVec3| {
         *bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
     };
-    let slots = doc.scene.world.resource::<DrawSlots>();
+    let slots = doc.world().resource::<DrawSlots>();
     for item in slots.items.iter().flatten() {
         if !ids.is_empty() && !wanted.contains(&item.entity_id) {
             continue;
@@ -1042,7 +1042,7 @@ pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
     if bounds.is_none() {
         for id in wanted {
             if let Some(e) = doc.entity(id)
-                && let Some(g) = doc.scene.world.get::<GlobalTransform>(e)
+                && let Some(g) = doc.world().get::<GlobalTransform>(e)
             {
                 let p = g.0.translation;
                 add(&mut bounds, p - DVec3::ONE);
@@ -1095,14 +1095,14 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
     let doc = &state.doc;
     // Found over every slot only in frames that draw a light gizmo.
     let mut scene: Option<SceneExtent> = None;
-    let selection: Vec<u64> = doc.selection.clone();
+    let selection: Vec<u64> = doc.selection().to_vec();
     let active = selection.last().copied();
     let color_of = |id: u64| if Some(id) == active { ACTIVE } else { SELECTED };
     let selected: HashSet<u64> = selection.iter().copied().collect();
     // A selected model root or group shows the boxes of what it draws below it.
     let boxed = with_descendants(doc, &selection);
     {
-        let slots = doc.scene.world.resource::<DrawSlots>();
+        let slots = doc.world().resource::<DrawSlots>();
         for item in slots.items.iter().flatten() {
             if !boxed.contains(&item.entity_id) {
                 continue;
@@ -1113,7 +1113,7 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
         }
     }
     // Cameras show their frustum; selected lights show their beam.
-    let world = &doc.scene.world;
+    let world = doc.world();
     // Only cameras and lights: the filter matches their archetypes, so meshes cost nothing here.
     let Some(mut query) = world.try_query_filtered::<
         (&crate::scene::components::EntityId, &GlobalTransform, Option<&Camera>, Option<&Light>),
@@ -1146,7 +1146,7 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
         {
             let color = if is_selected { color_of(id.0) } else { Vec4::new(0.95, 0.85, 0.35, 0.6) };
             let view = crate::scene::render_sync::light_view(global, light);
-            let scene = scene.get_or_insert_with(|| SceneExtent::of(doc.scene.world.resource::<DrawSlots>()));
+            let scene = scene.get_or_insert_with(|| SceneExtent::of(doc.world().resource::<DrawSlots>()));
             light_gizmo(&mut lines, &view, scene, color);
         }
     }
@@ -1156,7 +1156,7 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
 /// The brightest channel of `k_a + k_d + k_s` over the drawn materials: what a light's range is
 /// measured against.
 pub fn brightest_material(doc: &Document) -> f64 {
-    SceneExtent::of(doc.scene.world.resource::<DrawSlots>()).brightest
+    SceneExtent::of(doc.world().resource::<DrawSlots>()).brightest
 }
 
 /// What the light gizmos need of the scene: its box and its brightest material.

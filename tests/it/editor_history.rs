@@ -63,7 +63,7 @@ fn action() -> impl Strategy<Value = Action> {
 
 /// The ids of the scene's entities, sorted, for picking by index.
 fn ids(doc: &mut Document) -> Vec<u64> {
-    let world = &mut doc.scene.world;
+    let world = &mut doc.scene_for_queries().world;
     let mut ids: Vec<u64> = world.query::<&EntityId>().iter(world).map(|id| id.0).collect();
     ids.sort_unstable();
     ids
@@ -75,7 +75,7 @@ const MODEL: &str = "assets/models/gltf/CesiumMilkTruck/glTF-Binary/CesiumMilkTr
 fn edit_for(doc: &mut Document, action: &Action) -> Option<Edit> {
     let all = ids(doc);
     let pick = |i: usize| all[i % all.len()];
-    let world = &doc.scene.world;
+    let world = doc.world();
     let get = |id: u64| doc.entity(id).unwrap();
     let transform = |id: u64| *world.get::<Transform>(get(id)).unwrap();
     Some(match *action {
@@ -190,7 +190,7 @@ fn assert_live_equals_loaded(
     prop_assert_eq!(SceneFile::from_scene(&mut loaded).to_ron_string(), live);
     doc.update();
     loaded.update();
-    prop_assert_eq!(drawn(doc.scene.world.resource::<DrawSlots>()), drawn(loaded.world.resource::<DrawSlots>()));
+    prop_assert_eq!(drawn(doc.world().resource::<DrawSlots>()), drawn(loaded.world.resource::<DrawSlots>()));
     Ok(())
 }
 
@@ -207,7 +207,7 @@ proptest! {
 fn undo_and_redo_all_of(actions: &[Action]) -> Result<(), TestCaseError> {
     let mut doc = Document::default_scene();
     doc.import_model(Path::new(MODEL), DVec3::new(0.0, 0.0, -3.0)).unwrap();
-    let start_step = doc.history.current_index();
+    let start_step = doc.history().current_index();
     let mut context = LoadContext::new(doc.base_dir());
     // The file after each state, by history index.
     let mut files: HashMap<usize, String> = HashMap::from([(start_step, text(&mut doc))]);
@@ -215,9 +215,9 @@ fn undo_and_redo_all_of(actions: &[Action]) -> Result<(), TestCaseError> {
         match action {
             Action::Undo => {
                 // Undo within the sequence, never past its start.
-                if doc.history.current_index() > start_step {
+                if doc.history().current_index() > start_step {
                     prop_assert!(doc.undo());
-                    let expected = files[&doc.history.current_index()].clone();
+                    let expected = files[&doc.history().current_index()].clone();
                     assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
                 }
                 continue;
@@ -226,27 +226,31 @@ fn undo_and_redo_all_of(actions: &[Action]) -> Result<(), TestCaseError> {
                 doc.import_model(Path::new(MODEL), DVec3::X).unwrap();
             }
             other => {
-                let before = doc.history.current_index();
+                let before = doc.history().current_index();
                 if let Some(edit) = edit_for(&mut doc, other) {
                     // Refused edits (a model node cannot be reparented) change nothing.
                     let stepped = doc.apply(edit).is_ok_and(|s| s.step.is_some());
-                    prop_assert_eq!(doc.history.current_index(), before + usize::from(stepped), "one step per action");
+                    prop_assert_eq!(
+                        doc.history().current_index(),
+                        before + usize::from(stepped),
+                        "one step per action"
+                    );
                 }
             }
         }
-        files.retain(|index, _| *index < doc.history.current_index());
-        files.insert(doc.history.current_index(), text(&mut doc));
+        files.retain(|index, _| *index < doc.history().current_index());
+        files.insert(doc.history().current_index(), text(&mut doc));
     }
-    let end_step = doc.history.current_index();
+    let end_step = doc.history().current_index();
     let end = text(&mut doc);
-    while doc.history.current_index() > start_step {
+    while doc.history().current_index() > start_step {
         prop_assert!(doc.undo());
-        let expected = files[&doc.history.current_index()].clone();
+        let expected = files[&doc.history().current_index()].clone();
         assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
     }
-    while doc.history.current_index() < end_step {
+    while doc.history().current_index() < end_step {
         prop_assert!(doc.redo());
-        let expected = files[&doc.history.current_index()].clone();
+        let expected = files[&doc.history().current_index()].clone();
         assert_live_equals_loaded(&mut doc, &expected, &mut context)?;
     }
     prop_assert_eq!(text(&mut doc), end, "redo all of {:?}", actions);
@@ -289,14 +293,14 @@ fn a_saved_document_is_clean_and_an_edit_makes_it_dirty() {
 fn renaming_or_deleting_the_active_camera_keeps_the_file_valid() {
     let mut doc = Document::default_scene();
     doc.apply(Edit::Set { id: 1, value: Property::Name("Main camera".into()) }).unwrap();
-    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Main camera"));
+    assert_eq!(doc.scene().settings().active_camera.as_deref(), Some("Main camera"));
     SceneFile::from_ron_str(&text(&mut doc), "renamed").unwrap();
     doc.apply(Edit::Delete(vec![1])).unwrap();
-    assert_eq!(doc.scene.settings().active_camera, None);
+    assert_eq!(doc.scene().settings().active_camera, None);
     SceneFile::from_ron_str(&text(&mut doc), "deleted").unwrap();
     doc.undo();
     doc.undo();
-    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Camera"));
+    assert_eq!(doc.scene().settings().active_camera.as_deref(), Some("Camera"));
 }
 
 #[test]
@@ -311,25 +315,25 @@ fn one_action_on_many_entities_is_one_step_named_for_them() {
         .apply(Edit::Create { kind: NewEntity::Light(LightKind::Point), position: DVec3::Y, aim_at: None })
         .unwrap()
         .created[0];
-    let before = doc.history.current_index();
+    let before = doc.history().current_index();
     let summary = doc.apply(Edit::Reparent { ids: made.clone(), parent: Some(lamp) }).unwrap();
-    assert_eq!(doc.history.current_index(), before + 1, "ten reparents are one step");
+    assert_eq!(doc.history().current_index(), before + 1, "ten reparents are one step");
     assert_eq!(summary.step.as_deref(), Some("Parent 10 entities to Point light"));
     let moved_by_x = |doc: &Document, id: u64| {
-        let mut t = *doc.scene.world.get::<Transform>(doc.entity(id).unwrap()).unwrap();
+        let mut t = *doc.world().get::<Transform>(doc.entity(id).unwrap()).unwrap();
         t.translation += DVec3::X;
         (id, Property::Transform(t))
     };
     let moved = doc.apply(Edit::SetMany(made.iter().map(|&id| moved_by_x(&doc, id)).collect()));
     assert_eq!(moved.unwrap().step.as_deref(), Some("Move 10 entities"));
-    assert_eq!(doc.history.current_index(), before + 2);
+    assert_eq!(doc.history().current_index(), before + 2);
     let (id, value) = moved_by_x(&doc, made[0]);
     let single = doc.apply(Edit::Set { id, value: value.clone() });
     assert_eq!(single.unwrap().step.as_deref(), Some("Move Cube 2"), "the default scene has a Cube");
     // Setting a value to what it is makes no step.
     let same = doc.apply(Edit::Set { id, value });
     assert_eq!(same.unwrap().step, None);
-    assert_eq!(doc.history.current_index(), before + 3);
+    assert_eq!(doc.history().current_index(), before + 3);
 }
 
 #[test]
@@ -337,24 +341,24 @@ fn a_drag_is_one_step_and_a_refused_value_changes_nothing() {
     let mut doc = Document::default_scene();
     let spot =
         doc.apply(Edit::Create { kind: NewEntity::ALL[8].1, position: DVec3::ZERO, aim_at: None }).unwrap().created[0];
-    let light = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
-    let before = doc.history.current_index();
+    let light = *doc.world().get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    let before = doc.history().current_index();
     for cutoff in [31.0, 35.0, 40.0] {
         let kind = LightKind::Spot { cutoff_deg: cutoff, exponent: 2.0 };
         doc.apply_live(Edit::Set { id: spot, value: Property::Light(Light { kind, ..light }) }).unwrap();
     }
-    assert_eq!(doc.history.current_index(), before, "nothing recorded while dragging");
+    assert_eq!(doc.history().current_index(), before, "nothing recorded while dragging");
     assert!(doc.is_dirty());
     assert_eq!(doc.commit_live().as_deref(), Some("Cutoff of Spot light 30° -> 40°"), "the field, from and to");
-    assert_eq!(doc.history.current_index(), before + 1);
+    assert_eq!(doc.history().current_index(), before + 1);
     let bad = LightKind::Spot { cutoff_deg: 200.0, exponent: 2.0 };
     let refused = doc.apply(Edit::Set { id: spot, value: Property::Light(Light { kind: bad, ..light }) });
     assert!(refused.unwrap_err().to_string().contains("found 200"));
-    let now = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    let now = *doc.world().get::<Light>(doc.entity(spot).unwrap()).unwrap();
     assert_eq!(now.kind, LightKind::Spot { cutoff_deg: 40.0, exponent: 2.0 });
-    assert_eq!(doc.history.current_index(), before + 1);
+    assert_eq!(doc.history().current_index(), before + 1);
     doc.undo();
-    let undone = *doc.scene.world.get::<Light>(doc.entity(spot).unwrap()).unwrap();
+    let undone = *doc.world().get::<Light>(doc.entity(spot).unwrap()).unwrap();
     assert_eq!(undone, light, "one undo takes back the whole drag");
 }
 
@@ -366,21 +370,21 @@ fn typing_a_new_name_for_the_active_camera_keeps_it_active() {
         doc.apply_live(Edit::Set { id: 1, value: Property::Name(name.into()) }).unwrap();
     }
     assert_eq!(doc.commit_live().as_deref(), Some("Rename Camera to Main"));
-    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Main"));
+    assert_eq!(doc.scene().settings().active_camera.as_deref(), Some("Main"));
     SceneFile::from_ron_str(&text(&mut doc), "renamed live").unwrap();
     doc.undo();
-    assert_eq!(doc.scene.settings().active_camera.as_deref(), Some("Camera"));
+    assert_eq!(doc.scene().settings().active_camera.as_deref(), Some("Camera"));
 }
 
 #[test]
 fn shadow_switches_are_one_named_step_each_and_saved() {
     let mut doc = Document::default_scene();
-    let world = &mut doc.scene.world;
+    let world = &mut doc.scene_for_queries().world;
     let (cube, lamp) = (crate::common::id_named(world, "Cube"), crate::common::id_named(world, "Lamp"));
     let start = text(&mut doc);
     let summary = doc.apply(Edit::Set { id: cube, value: Property::CastsShadows(false) }).unwrap();
     assert_eq!(summary.step.as_deref(), Some("Cast no shadows from Cube"));
-    let light = *doc.scene.world.get::<Light>(doc.entity(lamp).unwrap()).unwrap();
+    let light = *doc.world().get::<Light>(doc.entity(lamp).unwrap()).unwrap();
     let summary = doc.apply(Edit::Set { id: lamp, value: Property::Light(Light { shadows: false, ..light }) }).unwrap();
     assert_eq!(summary.step.as_deref(), Some("Turn shadows off for Lamp"));
     let saved = text(&mut doc);
@@ -402,20 +406,19 @@ fn shadow_switches_are_one_named_step_each_and_saved() {
 /// stays); solo is view state (no step, never saved).
 #[test]
 fn muting_is_a_saved_step_and_solo_is_view_state() {
-    use lantern::scene::components::SoloLight;
     let mut doc = Document::default_scene();
-    let world = &mut doc.scene.world;
+    let world = &mut doc.scene_for_queries().world;
     let lamp = crate::common::id_named(world, "Lamp");
     let start = text(&mut doc);
-    doc.scene.update();
-    let lights_before = doc.scene.world.resource::<DrawSlots>().lights.len();
-    let drawn_before = drawn(doc.scene.world.resource::<DrawSlots>());
+    doc.update();
+    let lights_before = doc.world().resource::<DrawSlots>().lights.len();
+    let drawn_before = drawn(doc.world().resource::<DrawSlots>());
 
-    let light = *doc.scene.world.get::<Light>(doc.entity(lamp).unwrap()).unwrap();
+    let light = *doc.world().get::<Light>(doc.entity(lamp).unwrap()).unwrap();
     let summary = doc.apply(Edit::Set { id: lamp, value: Property::Light(Light { muted: true, ..light }) }).unwrap();
     assert_eq!(summary.step.as_deref(), Some("Mute Lamp"));
-    doc.scene.update();
-    let slots = doc.scene.world.resource::<DrawSlots>();
+    doc.update();
+    let slots = doc.world().resource::<DrawSlots>();
     assert_eq!(slots.lights.len(), lights_before - 1, "a muted light gives no light");
     assert!(!slots.light_ids.contains(&lamp));
     assert_eq!(drawn(slots), drawn_before, "its mesh still shows");
@@ -429,15 +432,15 @@ fn muting_is_a_saved_step_and_solo_is_view_state() {
     assert_eq!(text(&mut doc), start, "one undo unmutes");
 
     // Solo: only the lamp lights the view; the history and the file do not change.
-    let steps = (doc.history.len(), doc.history.serial());
-    doc.scene.world.resource_mut::<SoloLight>().0 = Some(lamp);
-    doc.scene.update();
-    assert_eq!(doc.scene.world.resource::<DrawSlots>().light_ids, [lamp]);
-    assert_eq!((doc.history.len(), doc.history.serial()), steps, "no undo step");
+    let steps = (doc.history().len(), doc.history().serial());
+    doc.set_solo(Some(lamp));
+    doc.update();
+    assert_eq!(doc.world().resource::<DrawSlots>().light_ids, [lamp]);
+    assert_eq!((doc.history().len(), doc.history().serial()), steps, "no undo step");
     assert_eq!(text(&mut doc), start, "solo is not saved");
-    doc.scene.world.resource_mut::<SoloLight>().0 = None;
-    doc.scene.update();
-    assert_eq!(doc.scene.world.resource::<DrawSlots>().lights.len(), lights_before);
+    doc.set_solo(None);
+    doc.update();
+    assert_eq!(doc.world().resource::<DrawSlots>().lights.len(), lights_before);
 }
 
 /// What an edit may do near the largest id a scene file holds (2^53).
@@ -479,7 +482,7 @@ proptest! {
             lantern::import::load_model(&teapot, &lantern::import::ImportOptions::default()).unwrap(),
         );
         for action in actions {
-            let world = &mut doc.scene.world;
+            let world = &mut doc.scene_for_queries().world;
             let mut ids: Vec<u64> = world.query::<&EntityId>().iter(world).map(|i| i.0).collect();
             ids.sort_unstable();
             // Everything deleted: pick nothing (the edit is refused).
@@ -494,7 +497,7 @@ proptest! {
             let saved = doc.to_file().to_ron_string();
             let reopened = SceneFile::from_ron_str(&saved, "saved");
             prop_assert!(reopened.is_ok(), "the save does not reopen: {:?}", reopened.err());
-            let world = &mut doc.scene.world;
+            let world = &mut doc.scene_for_queries().world;
             prop_assert!(world.query::<&EntityId>().iter(world).all(|i| i.0 <= max));
         }
     }

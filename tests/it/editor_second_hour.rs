@@ -18,16 +18,16 @@ use super::editor_ui::{editor, render_state, temp_dir};
 
 /// The id of the entity named `name`.
 fn id_of(app: &mut EditorApp, name: &str) -> u64 {
-    crate::common::id_named(&mut app.state.doc.scene.world, name)
+    crate::common::id_named(&mut app.state.doc.scene_for_queries().world, name)
 }
 
 fn transform_of(app: &mut EditorApp, id: u64) -> Transform {
     let entity = app.state.doc.entity(id).unwrap();
-    *app.state.doc.scene.world.get::<Transform>(entity).unwrap()
+    *app.state.doc.world().get::<Transform>(entity).unwrap()
 }
 
 fn entity_count(app: &mut EditorApp) -> usize {
-    let world = &mut app.state.doc.scene.world;
+    let world = &mut app.state.doc.scene_for_queries().world;
     world.query::<&EntityId>().iter(world).count()
 }
 
@@ -88,7 +88,7 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     let dir = temp_dir("modal-move");
     let (mut harness, cube) = blender_editor(&gpu, &dir, "Cube");
     let start = transform_of(harness.state_mut(), cube);
-    let steps = harness.state().state.doc.history.len();
+    let steps = harness.state().state.doc.history().len();
     let centre = harness.state().state.viewport.rect.center();
 
     // G, a 30 px move in small steps, Escape: everything as it was, bit for bit, and no step.
@@ -97,8 +97,8 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     assert_ne!(transform_of(harness.state_mut(), cube), start, "the cube follows the mouse");
     type_key(&mut harness, Key::Escape, None);
     assert_eq!(transform_of(harness.state_mut(), cube), start, "Escape puts it back exactly");
-    assert_eq!(harness.state().state.doc.history.len(), steps, "and makes no step");
-    assert!(harness.state().state.doc.selection == vec![cube], "the selection stays");
+    assert_eq!(harness.state().state.doc.history().len(), steps, "and makes no step");
+    assert!(harness.state().state.doc.selection() == vec![cube], "the selection stays");
 
     // G, X, 2 typed, with the pointer moving between every key, then Enter: one step, named.
     let here = centre + egui::vec2(30.0, -12.0);
@@ -112,7 +112,7 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     let moved = transform_of(harness.state_mut(), cube);
     assert_eq!(moved.translation, start.translation + DVec3::X * 2.0, "2 units along X, whatever the mouse did");
     assert_eq!((moved.rotation, moved.scale), (start.rotation, start.scale));
-    let history = &harness.state().state.doc.history;
+    let history = harness.state().state.doc.history();
     assert_eq!(history.len(), steps + 1, "one step: {:?}", history.labels().collect::<Vec<_>>());
     assert_eq!(history.undo_label(), Some("Move Cube by 2 along X"));
 
@@ -128,7 +128,7 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     harness.event(button(at, egui::PointerButton::Secondary, false));
     harness.run();
     assert_eq!(transform_of(harness.state_mut(), cube), moved, "a right click cancels");
-    assert_eq!(harness.state().state.doc.history.len(), steps + 1);
+    assert_eq!(harness.state().state.doc.history().len(), steps + 1);
     assert!(harness.state().state.viewport.modal.is_none());
 }
 
@@ -138,7 +138,7 @@ fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
     let dir = temp_dir("modal-rotate");
     let (mut harness, cube) = blender_editor(&gpu, &dir, "Cube");
     let start = transform_of(harness.state_mut(), cube);
-    let steps = harness.state().state.doc.history.len();
+    let steps = harness.state().state.doc.history().len();
     let centre = harness.state().state.viewport.rect.center();
 
     type_key(&mut harness, Key::R, None);
@@ -153,8 +153,8 @@ fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
     let expected = glam::DQuat::from_rotation_z(90f64.to_radians()) * start.rotation;
     assert!(rotated.rotation.dot(expected).abs() > 1.0 - 1e-12, "90 degrees about Z: {:?}", rotated.rotation);
     assert_eq!((rotated.translation, rotated.scale), (start.translation, start.scale), "only the rotation changed");
-    assert_eq!(harness.state().state.doc.history.len(), steps + 1);
-    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Rotate Cube by 90° about Z"));
+    assert_eq!(harness.state().state.doc.history().len(), steps + 1);
+    assert_eq!(harness.state().state.doc.history().undo_label(), Some("Rotate Cube by 90° about Z"));
 
     type_key(&mut harness, Key::S, None);
     move_pointer(&mut harness, centre, centre + egui::vec2(50.0, 0.0), 4);
@@ -163,8 +163,8 @@ fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
     type_key(&mut harness, Key::Enter, None);
     let scaled = transform_of(harness.state_mut(), cube);
     assert_eq!(scaled.scale, start.scale * 2.0);
-    assert_eq!(harness.state().state.doc.history.len(), steps + 2);
-    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Scale Cube by 2x"));
+    assert_eq!(harness.state().state.doc.history().len(), steps + 2);
+    assert_eq!(harness.state().state.doc.history().undo_label(), Some("Scale Cube by 2x"));
 
     // Undo takes back exactly one transform.
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
@@ -178,7 +178,7 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
     let dir = temp_dir("modal-duplicate");
     let (mut harness, _cube) = blender_editor(&gpu, &dir, "Cube");
     let count = entity_count(harness.state_mut());
-    let steps = harness.state().state.doc.history.len();
+    let steps = harness.state().state.doc.history().len();
     let before = harness.state_mut().state.doc.to_file().to_ron_string();
     let centre = harness.state().state.viewport.rect.center();
 
@@ -188,8 +188,8 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
     move_pointer(&mut harness, centre, centre + egui::vec2(40.0, 10.0), 8);
     type_key(&mut harness, Key::Escape, None);
     assert_eq!(entity_count(harness.state_mut()), count, "the duplicate is gone");
-    assert_eq!(harness.state().state.doc.history.len(), steps, "no step");
-    assert!(!harness.state().state.doc.history.can_redo(), "and nothing to redo");
+    assert_eq!(harness.state().state.doc.history().len(), steps, "no step");
+    assert!(!harness.state().state.doc.history().can_redo(), "and nothing to redo");
     assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before);
 
     // Ctrl+D, a move in small steps, a click: one step holding the copy and its move.
@@ -201,7 +201,7 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
     harness.event(button(end, egui::PointerButton::Primary, false));
     harness.run();
     assert_eq!(entity_count(harness.state_mut()), count + 1);
-    let history = &harness.state().state.doc.history;
+    let history = harness.state().state.doc.history();
     assert_eq!(history.len(), steps + 1, "one step: {:?}", history.labels().collect::<Vec<_>>());
     let label = history.undo_label().unwrap().to_owned();
     assert!(label.starts_with("Duplicate Cube, move Cube 2 by "), "{label}");
@@ -247,7 +247,7 @@ fn drag_lamp_x(gpu: &egui_wgpu::RenderState, dir: &std::path::Path, snapping: bo
     }
     harness.event(button(grab + along * 240.0, egui::PointerButton::Primary, false));
     harness.run();
-    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Lamp"), "one step");
+    assert_eq!(harness.state().state.doc.history().undo_label(), Some("Move Lamp"), "one step");
     (harness.state().state.viewport.snap_distance, seen, start)
 }
 
@@ -339,7 +339,7 @@ fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
     let mut harness = editor(app, &gpu);
     harness.run();
     let boxes = |harness: &mut Harness<'_, EditorApp>| {
-        let slots = harness.state().state.doc.scene.world.resource::<lantern::scene::render_sync::DrawSlots>();
+        let slots = harness.state().state.doc.world().resource::<lantern::scene::render_sync::DrawSlots>();
         lantern::editor::placement::solid_boxes(slots)
     };
     let before = boxes(&mut harness);
@@ -349,7 +349,7 @@ fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
     harness.run();
     harness.get_by_label("Spot light").click();
     harness.run();
-    let spot = *harness.state().state.doc.selection.last().expect("the new light is selected");
+    let spot = *harness.state().state.doc.selection().last().expect("the new light is selected");
     let at = transform_of(harness.state_mut(), spot);
     for (lo, hi) in &before {
         assert!(!(at.translation.cmpgt(*lo).all() && at.translation.cmplt(*hi).all()), "not inside an object: {at:?}");
@@ -369,7 +369,7 @@ fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
     // "Cube" is also the outliner's row: the menu's button is the one that came with the menu.
     harness.query_all_by_label("Cube").find(|n| !rows.contains(&n.rect())).unwrap().click();
     harness.run();
-    let cube = *harness.state().state.doc.selection.last().expect("the new cube is selected");
+    let cube = *harness.state().state.doc.selection().last().expect("the new cube is selected");
     let t = transform_of(harness.state_mut(), cube).translation;
     // The surface under the pivot is the sphere's top (0.75 + 0.75): the cube rests on it.
     assert_eq!((t.x, t.y, t.z), (0.0, 2.0, 0.0), "resting on the surface under the pivot by its bounds: {t}");
@@ -384,18 +384,17 @@ fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
     harness.run();
     harness.query_all_by_label("Cube").find(|n| !rows.contains(&n.rect())).unwrap().click();
     harness.run();
-    let third = *harness.state().state.doc.selection.last().unwrap();
+    let third = *harness.state().state.doc.selection().last().unwrap();
     assert_ne!(third, cube);
     let t = transform_of(harness.state_mut(), third).translation;
     assert_eq!((t.x, t.y, t.z), (3.25, 0.5, 3.0), "on the ground at the grid point nearest the pivot");
     // The light lights something: its position and aim reach the scene.
     let light = {
         let entity = harness.state().state.doc.entity(spot).unwrap();
-        *harness.state().state.doc.scene.world.get::<Light>(entity).unwrap()
+        *harness.state().state.doc.world().get::<Light>(entity).unwrap()
     };
     assert!(!light.muted);
-    let _ =
-        harness.state().state.doc.scene.world.get::<GlobalTransform>(harness.state().state.doc.entity(spot).unwrap());
+    let _ = harness.state().state.doc.world().get::<GlobalTransform>(harness.state().state.doc.entity(spot).unwrap());
 }
 
 #[test]
@@ -429,7 +428,7 @@ fn a_box_around_two_objects_on_the_ground_takes_them_and_not_the_ground() {
     move_pointer(&mut harness, start, end, 20);
     harness.event(button(end, egui::PointerButton::Primary, false));
     harness.run();
-    let mut selection = harness.state().state.doc.selection.clone();
+    let mut selection = harness.state().state.doc.selection().to_vec();
     selection.sort_unstable();
     let mut expected = vec![cube, sphere];
     expected.sort_unstable();
@@ -462,7 +461,7 @@ fn every_kind_of_change_redraws_in_the_frame_it_is_made() {
         harness.run();
     };
     check(&mut harness, "mute", &|app| {
-        let light = *app.state.doc.scene.world.get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
+        let light = *app.state.doc.world().get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
         app.state.apply(lantern::editor::document::Edit::Set {
             id: lamp,
             value: lantern::editor::document::Property::Light(Light { muted: true, ..light }),
@@ -471,21 +470,21 @@ fn every_kind_of_change_redraws_in_the_frame_it_is_made() {
     check(&mut harness, "undo", &|app| app.state.undo());
     check(&mut harness, "redo", &|app| app.state.redo());
     check(&mut harness, "solo", &|app| {
-        app.state.doc.scene.world.resource_mut::<lantern::scene::components::SoloLight>().0 = Some(lamp);
+        app.state.doc.set_solo(Some(lamp));
     });
     check(&mut harness, "shadow settings", &|app| {
         let shadows = lantern::scene::ShadowSettings {
             technique: lantern::scene::ShadowTechnique::Maps,
-            ..app.state.doc.scene.settings().shadows
+            ..app.state.doc.scene().settings().shadows
         };
         app.state.apply(lantern::editor::document::Edit::SetShadowSettings(shadows));
     });
     check(&mut harness, "shadow map size", &|app| {
-        let shadows = lantern::scene::ShadowSettings { map_size: 512, ..app.state.doc.scene.settings().shadows };
+        let shadows = lantern::scene::ShadowSettings { map_size: 512, ..app.state.doc.scene().settings().shadows };
         app.state.apply(lantern::editor::document::Edit::SetShadowSettings(shadows));
     });
     check(&mut harness, "light colour", &|app| {
-        let light = *app.state.doc.scene.world.get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
+        let light = *app.state.doc.world().get::<Light>(app.state.doc.entity(lamp).unwrap()).unwrap();
         app.state.apply(lantern::editor::document::Edit::Set {
             id: lamp,
             value: lantern::editor::document::Property::Light(Light { color: DVec3::new(0.2, 0.9, 0.3), ..light }),
@@ -494,7 +493,7 @@ fn every_kind_of_change_redraws_in_the_frame_it_is_made() {
     check(&mut harness, "material", &|app| {
         let cube = id_of(app, "Cube");
         let entity = app.state.doc.entity(cube).unwrap();
-        let material = app.state.doc.scene.world.get::<lantern::scene::PhongMaterial>(entity).unwrap().clone();
+        let material = app.state.doc.world().get::<lantern::scene::PhongMaterial>(entity).unwrap().clone();
         app.state.apply(lantern::editor::document::Edit::Set {
             id: cube,
             value: lantern::editor::document::Property::Material(Box::new(lantern::scene::PhongMaterial {
@@ -533,7 +532,7 @@ fn mute_from_the_outliner_shows_at_once_and_the_shadow_menu_redraws() {
     assert!(viewport_frames(&harness) > frames, "the viewport redrew in the frame of the click");
     let lamp = id_of(harness.state_mut(), "Lamp");
     let entity = harness.state().state.doc.entity(lamp).unwrap();
-    assert!(harness.state().state.doc.scene.world.get::<Light>(entity).unwrap().muted);
+    assert!(harness.state().state.doc.world().get::<Light>(entity).unwrap().muted);
     let at_click = harness.render().unwrap();
     harness.run();
     let settled = harness.render().unwrap();
@@ -549,7 +548,7 @@ fn mute_from_the_outliner_shows_at_once_and_the_shadow_menu_redraws() {
     let frames = viewport_frames(&harness);
     harness.get_by_label("Shadow maps (faster, approximate)").click();
     harness.step();
-    assert_eq!(harness.state().state.doc.scene.settings().shadows.technique, lantern::scene::ShadowTechnique::Maps);
+    assert_eq!(harness.state().state.doc.scene().settings().shadows.technique, lantern::scene::ShadowTechnique::Maps);
     assert!(viewport_frames(&harness) > frames, "the shadow menu redrew the viewport at once");
 }
 
@@ -607,7 +606,7 @@ fn f12_renders_the_active_camera_at_the_typed_size_as_lantern_render_does() {
     harness.get_by_label("Save PNG...");
     // The same picture as `lantern render --hide-light-meshes` of the scene's own camera at that
     // size (light meshes are off in the Render window unless ticked).
-    let mut scene = Document::default_scene().scene;
+    let mut scene = Document::default_scene().into_scene();
     let options = lantern::scene::view::ViewOptions { hide_light_meshes: true, ..Default::default() };
     let view = lantern::scene::view::SceneView::extract(&mut scene, &options).unwrap();
     let mut renderer = lantern::render::headless::HeadlessRenderer::new().unwrap();
@@ -632,13 +631,13 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     harness.run();
     let cutoff = |harness: &Harness<'_, EditorApp>| {
         let entity = harness.state().state.doc.entity(spot).unwrap();
-        match harness.state().state.doc.scene.world.get::<Light>(entity).unwrap().kind {
+        match harness.state().state.doc.world().get::<Light>(entity).unwrap().kind {
             lantern::scene::components::LightKind::Spot { cutoff_deg, .. } => cutoff_deg,
             _ => unreachable!("the spot is a spot"),
         }
     };
     let before = cutoff(&harness);
-    let steps = harness.state().state.doc.history.len();
+    let steps = harness.state().state.doc.history().len();
     let rect = harness.state().state.viewport.rect;
     let aspect = f64::from(rect.width()) / f64::from(rect.height());
     let points = lantern::editor::light_handles::screen_points(&harness.state().state, rect, aspect);
@@ -663,8 +662,8 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     harness.event(button(rim + out * 50.0, egui::PointerButton::Primary, false));
     harness.run();
     let after = cutoff(&harness);
-    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "one step");
-    let label = harness.state().state.doc.history.undo_label().unwrap().to_owned();
+    assert_eq!(harness.state().state.doc.history().len(), steps + 1, "one step");
+    let label = harness.state().state.doc.history().undo_label().unwrap().to_owned();
     assert!(label.starts_with("Cutoff of Spot "), "{label}");
     assert_eq!(after, (after * 10.0).round() / 10.0, "a tenth of a degree, as typed values are");
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
@@ -690,7 +689,7 @@ fn the_outliner_search_typed_key_by_key_shows_the_matching_rows_and_what_holds_t
     assert!(shown.contains(&"Sphere".to_owned()) && shown.contains(&"Spot".to_owned()), "{shown:?}");
     assert!(!shown.contains(&"Cube".to_owned()), "{shown:?}");
     // Typing into the field is not a shortcut: S (solo? scale?) and X (delete) did nothing.
-    assert!(harness.state().state.doc.history.len() == 1, "no step from the typed keys");
+    assert!(harness.state().state.doc.history().len() == 1, "no step from the typed keys");
     harness.key_press(Key::Escape);
     harness.run();
     assert!(rows(&harness).contains(&"Cube".to_owned()), "Escape clears the search");
@@ -721,7 +720,7 @@ fn end_drops_the_selection_to_the_floor_and_t_aims_the_lights_at_the_pointer() {
     // A cube turned about Y rests with its lowest corner at the ground: 0.5 above it.
     assert!((dropped.translation.y - 0.5).abs() < 1e-9, "on the ground: {}", dropped.translation);
     assert_eq!((dropped.translation.x, dropped.translation.z), (-2.0, 0.0), "straight down");
-    assert!(harness.state().state.doc.history.undo_label().unwrap().starts_with("Move Cube"));
+    assert!(harness.state().state.doc.history().undo_label().unwrap().starts_with("Move Cube"));
 
     // The lamp selected, T with the pointer over the sphere: the lamp looks at the sphere's surface.
     let lamp = id_of(harness.state_mut(), "Lamp");
@@ -806,7 +805,7 @@ fn a_box_drag_works_after_selecting_in_the_outliner() {
     harness.input_mut().events.push(button(row, egui::PointerButton::Primary, false));
     harness.run();
     let sphere = id_of(harness.state_mut(), "Sphere");
-    assert_eq!(harness.state().state.doc.selection, vec![sphere]);
+    assert_eq!(harness.state().state.doc.selection(), vec![sphere]);
     // Then a drag on empty space in the viewport, from its top left corner.
     let rect = harness.state().state.viewport.rect;
     let start = rect.left_top() + egui::vec2(20.0, 20.0);
@@ -818,7 +817,7 @@ fn a_box_drag_works_after_selecting_in_the_outliner() {
     assert!(harness.state().state.viewport.box_start.is_some(), "a box is being drawn");
     harness.event(button(end, egui::PointerButton::Primary, false));
     harness.run();
-    assert_ne!(harness.state().state.doc.selection, vec![sphere], "the box chose what it holds");
+    assert_ne!(harness.state().state.doc.selection(), vec![sphere], "the box chose what it holds");
 }
 
 #[test]

@@ -54,7 +54,7 @@ pub(crate) fn editor(app: EditorApp, gpu: &egui_wgpu::RenderState) -> Harness<'s
 
 /// The spot light's cutoff in the scene.
 fn cutoff(app: &mut EditorApp, name: &str) -> Option<f64> {
-    let world = &mut app.state.doc.scene.world;
+    let world = &mut app.state.doc.scene_for_queries().world;
     world.query::<(&Name, &Light)>().iter(world).find(|(n, _)| n.0 == name).and_then(|(_, l)| match l.kind {
         LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
         _ => None,
@@ -247,7 +247,7 @@ fn a_scene_with_files_outside_its_folder_asks_before_reading_them() {
     harness.run();
     assert!(harness.state().state.doc.refused().is_empty(), "reopened reading the model");
     assert!(harness.query_by_label("Read them").is_none());
-    let world = &mut harness.state_mut().state.doc.scene.world;
+    let world = &mut harness.state_mut().state.doc.scene_for_queries().world;
     let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
     assert!(!meshes.is_empty() && !meshes.contains(&lantern::assets::library::MeshKey::Placeholder), "{meshes:?}");
 }
@@ -287,7 +287,7 @@ fn unsaved_edits_are_autosaved_when_idle_and_offered_back_on_the_next_start() {
     harness.get_by_label("Recover unsaved changes?");
     harness.get_by_label("Recover").click();
     harness.run();
-    let world = &mut harness.state_mut().state.doc.scene.world;
+    let world = &mut harness.state_mut().state.doc.scene_for_queries().world;
     assert!(world.query::<&Name>().iter(world).any(|n| n.0 == "Arrow"), "the arrow is back");
     assert!(harness.state().title().contains('*'), "recovered edits are unsaved");
     harness.key_press_modifiers(Modifiers::COMMAND, Key::S);
@@ -404,17 +404,17 @@ fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     harness.run();
     harness.get_by_label("Spot light").click();
     harness.run();
-    let steps = harness.state().state.doc.history.current_index();
+    let steps = harness.state().state.doc.history().current_index();
 
     // 4, 5 at human speed: nothing is applied while typing.
     type_slowly(&mut harness, "Cutoff", "45");
     assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(30.0), "not applied per keystroke");
-    assert_eq!(harness.state().state.doc.history.current_index(), steps);
+    assert_eq!(harness.state().state.doc.history().current_index(), steps);
     harness.key_press(Key::Enter);
     harness.run();
     harness.run();
     assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0), "applied on Enter");
-    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step for the typed value");
+    assert_eq!(harness.state().state.doc.history().current_index(), steps + 1, "one step for the typed value");
 
     // 2, 0, 0, Enter: refused once, the value and the scene as they were, no field moved.
     let before = field_rects(&harness);
@@ -425,7 +425,7 @@ fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     harness.run();
     assert_eq!(cutoff(harness.state_mut(), "Spot light"), Some(45.0), "200 is refused");
     assert_eq!(field(&harness, "Cutoff"), 45.0, "the field shows the value kept");
-    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "a refusal makes no step");
+    assert_eq!(harness.state().state.doc.history().current_index(), steps + 1, "a refusal makes no step");
     assert!(harness.query_by_label_contains("found 200; the value was not changed").is_some());
     assert_eq!(field_rects(&harness), before, "the message moved no field");
 
@@ -455,7 +455,7 @@ fn opening_and_closing_the_colour_picker_changes_nothing() {
     harness.get_by_label("Cube").click();
     harness.run();
     let before = harness.state_mut().state.doc.to_file().to_ron_string();
-    let steps = harness.state().state.doc.history.current_index();
+    let steps = harness.state().state.doc.history().current_index();
     // The picker button is labelled by its row.
     // Opened and closed by its button, then opened and closed with Escape.
     for close_with_escape in [false, true] {
@@ -472,7 +472,7 @@ fn opening_and_closing_the_colour_picker_changes_nothing() {
     harness.get_by_label("Cube").click();
     harness.run();
     harness.run();
-    assert_eq!(harness.state().state.doc.history.current_index(), steps, "no step");
+    assert_eq!(harness.state().state.doc.history().current_index(), steps, "no step");
     assert_eq!(harness.state_mut().state.doc.to_file().to_ron_string(), before, "no value rewritten");
 }
 
@@ -500,7 +500,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     }
     harness.run();
     let state = &mut harness.state_mut().state;
-    let id = *state.doc.selection.last().expect("the imported model is selected");
+    let id = *state.doc.selection().last().expect("the imported model is selected");
     assert_eq!(state.doc.display_name(id), "teapot");
     // Framed: the view looks at the model from outside it.
     let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[id]).unwrap();
@@ -543,7 +543,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     assert!(app.state.dialogs.outside.is_none(), "no question for the user's own work");
     assert!(app.state.doc.refused().is_empty());
     let mut app = app;
-    let world = &mut app.state.doc.scene.world;
+    let world = &mut app.state.doc.scene_for_queries().world;
     let meshes: Vec<_> = world.query::<&lantern::scene::MeshComponent>().iter(world).map(|m| m.0.clone()).collect();
     assert!(!meshes.contains(&lantern::assets::library::MeshKey::Placeholder), "no placeholder");
     let mut harness = editor(app, &gpu);
@@ -586,10 +586,10 @@ fn a_drag_on_empty_space_box_selects() {
     let state = &mut harness.state_mut().state;
     let cube = state
         .doc
-        .scene
+        .scene_for_queries()
         .world
         .query::<(&lantern::scene::EntityId, &Name)>()
-        .iter(&state.doc.scene.world)
+        .iter(state.doc.world())
         .find(|(_, n)| n.0 == "Cube")
         .map(|(id, _)| id.0)
         .unwrap();
@@ -628,12 +628,12 @@ fn a_drag_on_empty_space_box_selects() {
     }
     harness.event(button(false, end));
     harness.run();
-    assert_eq!(harness.state().state.doc.selection, vec![cube], "the box holds the cube");
+    assert_eq!(harness.state().state.doc.selection(), vec![cube], "the box holds the cube");
 }
 
 /// The id and x position of the entity named `name`.
 pub(crate) fn entity_x(app: &mut EditorApp, name: &str) -> Option<(u64, f64)> {
-    let world = &mut app.state.doc.scene.world;
+    let world = &mut app.state.doc.scene_for_queries().world;
     world
         .query::<(&lantern::scene::EntityId, &Name, &lantern::scene::Transform)>()
         .iter(world)
@@ -664,7 +664,7 @@ fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amo
 
     // The Blender keys: G, X, 2, Enter moves the selection 2 units along X, as one step.
     harness.state_mut().state.viewport.keymap = lantern::editor::viewport_panel::Keymap::Blender;
-    let steps = harness.state().state.doc.history.current_index();
+    let steps = harness.state().state.doc.history().current_index();
     let centre = harness.state().state.viewport.rect.center();
     harness.event(egui::Event::PointerMoved(centre));
     harness.run();
@@ -688,8 +688,8 @@ fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amo
     harness.run();
     let (_, moved) = entity_x(harness.state_mut(), "Cube").unwrap();
     assert_eq!(moved, x + 2.0, "moved by the typed amount along X");
-    assert_eq!(harness.state().state.doc.history.current_index(), steps + 1, "one step");
-    assert_eq!(harness.state().state.doc.history.undo_label(), Some("Move Cube by 2 along X"));
+    assert_eq!(harness.state().state.doc.history().current_index(), steps + 1, "one step");
+    assert_eq!(harness.state().state.doc.history().undo_label(), Some("Move Cube by 2 along X"));
 }
 
 #[test]
@@ -729,10 +729,10 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     let state = &mut harness.state_mut().state;
     let sphere = state
         .doc
-        .scene
+        .scene_for_queries()
         .world
         .query::<(&lantern::scene::EntityId, &Name)>()
-        .iter(&state.doc.scene.world)
+        .iter(state.doc.world())
         .find(|(_, n)| n.0 == "Sphere")
         .map(|(id, _)| id.0)
         .unwrap();
@@ -760,11 +760,11 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     let pixels_before = harness.render().unwrap();
 
     // Mute the lamp from its outliner row: the probe drops it, the viewport darkens, one step.
-    let steps = harness.state().state.doc.history.len();
+    let steps = harness.state().state.doc.history().len();
     let mute = harness.query_all_by_label("M").nth(1).expect("the lamp's mute button (Sun, Lamp, Spot)");
     mute.click();
     harness.run();
-    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "muting is one undo step");
+    assert_eq!(harness.state().state.doc.history().len(), steps + 1, "muting is one undo step");
     assert_eq!(harness.query_all_by_label("Lamp").count(), lamp_rows_before - 1, "the probe no longer lists it");
     let pixels_after = harness.render().unwrap();
     assert_ne!(pixels_before.as_raw(), pixels_after.as_raw(), "the viewport changed");
@@ -775,7 +775,7 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     let saved = harness.state_mut().state.doc.to_file().to_ron_string();
     assert!(saved.contains("muted: true"), "the mute is saved");
     assert!(!saved.to_lowercase().contains("solo"), "solo is not saved");
-    assert_eq!(harness.state().state.doc.history.len(), steps + 1, "solo makes no step");
+    assert_eq!(harness.state().state.doc.history().len(), steps + 1, "solo makes no step");
 }
 
 /// View > Light view > Exposure draws the false-colour view over the viewport; Lit takes it away.

@@ -97,6 +97,56 @@ fn scene_data_knows_no_gpu_and_the_renderer_no_egui() {
     }
 }
 
+/// What writes an ECS world: spawning, despawning, inserting or removing components and
+/// resources, or taking them mutably.
+const WORLD_WRITES: &[&str] = &[
+    "entity_mut(",
+    "get_mut::<",
+    "resource_mut",
+    "insert_resource(",
+    "remove_resource",
+    "despawn",
+    "world.spawn(",
+    ".spawn((",
+    ".insert((",
+    "get_entity_mut(",
+];
+
+/// The editor files that may write the world: the document (the one gate), its edits and its
+/// history.
+fn writes_the_world_by_right(file: &str) -> bool {
+    let file = file.replace('\\', "/");
+    ["/editor/document/", "/editor/edit.rs", "/editor/history.rs"].iter().any(|own| file.contains(own))
+}
+
+#[test]
+fn only_the_document_writes_the_world_in_the_editor() {
+    let mut writers = Vec::new();
+    for (file, text) in sources("editor") {
+        if writes_the_world_by_right(&file) {
+            continue;
+        }
+        for (number, line) in text.lines().enumerate() {
+            if WORLD_WRITES.iter().any(|w| line.contains(w)) && !line.trim_start().starts_with("//") {
+                writers.push(format!("{file}:{}: {}", number + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        writers.is_empty(),
+        "the editor changes the scene only through the document's edits:\n{}",
+        writers.join("\n")
+    );
+}
+
+#[test]
+fn the_world_write_check_sees_a_solo_written_directly() {
+    let line = "state.doc.scene_for_queries().world.resource_mut::<SoloLight>().0 = Some(id);";
+    assert!(WORLD_WRITES.iter().any(|w| line.contains(w)));
+    assert!(writes_the_world_by_right("src/editor/document/lowering.rs"));
+    assert!(!writes_the_world_by_right("src/editor/panels.rs"));
+}
+
 #[test]
 fn the_layer_check_sees_a_use_that_reaches_upwards() {
     // The check itself: a line as a scene file would write it is found.

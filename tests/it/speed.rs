@@ -169,18 +169,18 @@ fn undo_uploads_one_slot_and_edits_build_no_pipeline() {
     let file = lantern::scene::SceneFile::from_scene(&mut scene);
     let mut doc = Document::from_file(&file, None, lantern::scene::model::LoadContext::new("."));
     let mut seen = SlotsSeen::default();
-    let first = frame(&mut gpu, &mut doc.scene, &mut seen);
+    let first = frame(&mut gpu, doc.scene_for_queries(), &mut seen);
     assert!(first.slots_uploaded >= 400, "{first:?}");
     let moved = |doc: &Document, dy: f64| {
         let entity = doc.entity(20).unwrap();
-        let mut t = *doc.scene.world.get::<Transform>(entity).unwrap();
+        let mut t = *doc.world().get::<Transform>(entity).unwrap();
         t.translation.y += dy;
         Edit::Set { id: 20, value: Property::Transform(t) }
     };
     doc.apply(moved(&doc, 0.01)).unwrap();
-    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded, 1, "the move");
+    assert_eq!(frame(&mut gpu, doc.scene_for_queries(), &mut seen).slots_uploaded, 1, "the move");
     assert!(doc.undo());
-    let undone = frame(&mut gpu, &mut doc.scene, &mut seen);
+    let undone = frame(&mut gpu, doc.scene_for_queries(), &mut seen);
     assert_eq!(undone.slots_uploaded, 1, "the undo uploads the moved object only: {undone:?}");
     assert_eq!(undone.bytes_uploaded, size_of::<GpuObject>() as u64);
     let pipelines = undone.pipelines;
@@ -188,15 +188,15 @@ fn undo_uploads_one_slot_and_edits_build_no_pipeline() {
         doc.apply(moved(&doc, 0.001 * f64::from(i + 1))).unwrap();
         assert!(doc.undo());
         assert!(doc.redo());
-        frame(&mut gpu, &mut doc.scene, &mut seen);
+        frame(&mut gpu, doc.scene_for_queries(), &mut seen);
     }
-    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).pipelines, pipelines, "102 edits, undos and redos");
+    assert_eq!(frame(&mut gpu, doc.scene_for_queries(), &mut seen).pipelines, pipelines, "102 edits, undos and redos");
     // A delete and its undo of a tenth of the scene write exactly those slots.
     let ids: Vec<u64> = (40..80).collect();
     doc.apply(Edit::Delete(ids.clone())).unwrap();
-    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded, 0, "freed slots are not drawn");
+    assert_eq!(frame(&mut gpu, doc.scene_for_queries(), &mut seen).slots_uploaded, 0, "freed slots are not drawn");
     assert!(doc.undo());
-    assert_eq!(frame(&mut gpu, &mut doc.scene, &mut seen).slots_uploaded as usize, ids.len());
+    assert_eq!(frame(&mut gpu, doc.scene_for_queries(), &mut seen).slots_uploaded as usize, ids.len());
 }
 
 fn shadow_renderer(technique: lantern::scene::ShadowTechnique) -> Option<HeadlessRenderer> {
