@@ -1,6 +1,6 @@
 //! The editor's state and its top level: one frame of the UI, the dock of panels, and the one
 //! schedule run per frame. Actions live in `commands`, menus in `menus`, dialogs and questions
-//! in `dialogs`. The window (`super::window`) and the UI tests both drive [`EditorApp::ui`];
+//! in `dialogs`. The window and the UI tests both drive [`EditorApp::ui`];
 //! the viewport is rendered by [`EditorApp::render_viewport`] with whatever wgpu device the
 //! caller has.
 
@@ -10,125 +10,13 @@ use std::time::Instant;
 use egui::Key;
 use egui_dock::{DockArea, DockState};
 
+use super::autosave::{Autosave, Writer};
 use super::camera::ViewportCamera;
 use super::document::{Clipboard, Document};
-use super::import_job::ImportJob;
 use super::layout::{self, EditorSettings, Tab};
-use super::viewport_panel::{ViewportGpu, ViewportUi};
-
-/// How bad a log line is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Level {
-    Info,
-    Warning,
-    Error,
-}
-
-/// One line of the Log panel.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogLine {
-    pub level: Level,
-    pub text: String,
-}
-
-/// What the file dialog is open for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum DialogPurpose {
-    Open,
-    SaveAs,
-    Import,
-    /// The Render window's picture, in this format ("png" or "exr").
-    SaveRender(&'static str),
-    /// The scene as glTF (`.glb` or `.gltf`).
-    ExportGltf,
-}
-
-/// An action that would lose unsaved changes, waiting for the user's answer.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Pending {
-    New,
-    Open(PathBuf),
-    Quit,
-}
-
-/// The outliner's rows (entity, depth), with the document instance and state they were made for.
-pub(super) type OutlinerRows = ((u64, (u64, bool), String), Vec<(bevy_ecs::entity::Entity, usize)>);
-
-/// Everything the panels share.
-pub struct EditorState {
-    pub doc: Document,
-    pub camera: ViewportCamera,
-    pub viewport: ViewportUi,
-    pub clipboard: Clipboard,
-    pub log: Vec<LogLine>,
-    pub settings: EditorSettings,
-    pub config_dir: PathBuf,
-    pub layout_name: String,
-    /// The inspector's message for a refused value: the field's label and the message.
-    pub inspector_error: Option<(String, String)>,
-    /// The entity the inspector showed last (a refused value's message goes with it).
-    pub(super) inspected: Option<u64>,
-    /// The Euler angles the inspector showed last: entity, the rotation they were for, degrees.
-    pub(super) euler_shown: Option<(u64, glam::DQuat, glam::DVec3)>,
-    /// The outliner's rows (entity and depth) and the document state they were made for.
-    pub(super) outliner_rows: Option<OutlinerRows>,
-    /// The outliner's search text: only rows whose name contains it (and those above them) show.
-    pub outliner_filter: String,
-    /// The search field had the keyboard in the last pass (Escape there clears it).
-    pub(super) outliner_search_focused: bool,
-    /// The history state the History panel last scrolled to.
-    pub(super) history_seen: Option<(usize, usize)>,
-    /// The last message for the user (an error, a finished import), shown in the status line
-    /// until the next action, with when it was shown.
-    pub status: Option<(Level, String)>,
-    /// A model being imported on a worker thread.
-    pub import_job: Option<ImportJob>,
-    /// A glTF export being written on a worker thread.
-    pub export_job: Option<super::export_job::ExportJob>,
-    /// Frame the selection once the schedule has run (after an import).
-    pub(super) focus_after_update: bool,
-    /// The outliner's rename in progress: entity id and text.
-    pub renaming: Option<(u64, String)>,
-    /// Set when the editor should close (the window obeys).
-    pub quit: bool,
-    /// A layout name being typed in Window > Save layout.
-    pub(super) layout_name_edit: Option<String>,
-    /// Model and scene files for the Assets panel, found when the folder changes.
-    pub assets: Option<(PathBuf, Vec<PathBuf>)>,
-    /// A new layout the dock should switch to at the end of the frame.
-    pub(super) layout_request: Option<DockState<Tab>>,
-    /// The file dialog and the questions being asked.
-    pub dialogs: super::dialogs::Dialogs,
-    pub autosave: super::autosave::Autosave,
-    /// Writes recovery files off the UI thread.
-    pub autosave_writer: super::autosave::Writer,
-    /// The Render window (F12): what to render, the render running, the last picture.
-    pub render: super::render_window::RenderWindow,
-}
-
-/// What the panels show that an action in the middle of a pass can change: the document and
-/// its step, the selection, the soloed light, the layout. (A drag's live values are left out:
-/// they change every frame of the drag, and the next frame shows them.)
-#[derive(Clone, Debug, PartialEq)]
-pub(super) struct ShownState {
-    document: (u64, u64),
-    selection: Vec<u64>,
-    solo: Option<u64>,
-    layout: String,
-    status: Option<String>,
-}
-
-impl EditorState {
-    pub(super) fn shown_state(&self) -> ShownState {
-        ShownState {
-            document: (self.doc.instance(), self.doc.history().serial()),
-            selection: self.doc.selection().to_vec(),
-            solo: self.doc.world().get_resource::<crate::scene::components::SoloLight>().and_then(|s| s.0),
-            layout: self.layout_name.clone(),
-            status: self.status.as_ref().map(|(_, text)| text.clone()),
-        }
-    }
-}
+use super::state::{Dialogs, EditorState, Jobs, Level, LogLine, Messages, PanelMemory, Pending, Session};
+use super::viewport_panel::ViewportGpu;
+use super::viewport_state::ViewportUi;
 
 /// The editor: its state and the dock layout of its panels.
 pub struct EditorApp {
@@ -156,39 +44,29 @@ impl EditorApp {
         let mut state = EditorState {
             camera: ViewportCamera::default(),
             viewport: ViewportUi::default(),
-            clipboard: Clipboard::default(),
-            log,
-            settings,
-            config_dir,
-            layout_name,
-            inspector_error: None,
-            inspected: None,
-            euler_shown: None,
-            history_seen: None,
-            outliner_rows: None,
-            outliner_filter: String::new(),
-            outliner_search_focused: false,
-            status: settings_problem.map(|p| (Level::Warning, p)),
-            import_job: None,
-            export_job: None,
-            focus_after_update: false,
-            renaming: None,
+            panels: PanelMemory::default(),
+            session: Session {
+                settings,
+                config_dir,
+                layout_name,
+                layout_name_edit: None,
+                layout_request: None,
+                clipboard: Clipboard::default(),
+                autosave: Autosave::default(),
+                autosave_writer: Writer::default(),
+            },
+            messages: Messages { log, status: settings_problem.map(|p| (Level::Warning, p)) },
+            dialogs: Dialogs::default(),
+            jobs: Jobs::default(),
             quit: false,
-            layout_name_edit: None,
-            assets: None,
-            layout_request: None,
-            dialogs: super::dialogs::Dialogs::default(),
-            autosave: super::autosave::Autosave::default(),
-            autosave_writer: super::autosave::Writer::default(),
-            render: super::render_window::RenderWindow::default(),
             doc,
         };
-        state.viewport.keymap = state.settings.keymap;
-        state.camera.axis_views_orthographic = state.settings.axis_views_orthographic;
-        if let Some(ms) = state.settings.frame_budget_ms.filter(|ms| ms.is_finite() && *ms >= 0.0) {
+        state.viewport.keymap = state.session.settings.keymap;
+        state.camera.axis_views_orthographic = state.session.settings.axis_views_orthographic;
+        if let Some(ms) = state.session.settings.frame_budget_ms.filter(|ms| ms.is_finite() && *ms >= 0.0) {
             state.viewport.frame_budget_ms = ms;
         }
-        if let Some((on, distance, angle_deg)) = state.settings.snap {
+        if let Some((on, distance, angle_deg)) = state.session.settings.snap {
             // Within the toolbar's ranges, or left at the defaults.
             state.viewport.snapping = on;
             if (0.001..=1000.0).contains(&distance) {
@@ -240,13 +118,13 @@ impl EditorApp {
         super::probe_panel::show(&ctx, &mut self.state);
         self.state.finish_live_edit(&ctx);
         self.state.autosave_tick(&ctx, Instant::now());
-        if let Some(dock) = self.state.layout_request.take() {
+        if let Some(dock) = self.state.session.layout_request.take() {
             self.dock = dock;
         }
         // One schedule run per frame, after the frame's edits: world transforms and draw slots
         // are then current for the viewport, the overlay and the next frame's panels.
         self.state.doc.update();
-        if std::mem::take(&mut self.state.focus_after_update) {
+        if std::mem::take(&mut self.state.jobs.focus_after_update) {
             self.state.focus_selection();
         }
         // A step, an undo, a selection or a solo made during this pass: the panels drawn before
@@ -268,7 +146,7 @@ impl EditorApp {
         let drew = gpu.render(device, queue, egui_renderer, &self.state);
         // Said once per new reason: the GPU repeats it every frame it is asked to draw.
         if let Some(error) = gpu.take_gpu_error()
-            && self.state.status.as_ref().is_none_or(|(_, text)| !text.contains(&error))
+            && self.state.messages.status.as_ref().is_none_or(|(_, text)| !text.contains(&error))
         {
             self.state.error(format!(
                 "the viewport cannot draw this scene on this GPU: {error}; `lantern render` draws it with the reference"
@@ -293,7 +171,7 @@ impl EditorApp {
                     ui.close();
                 }
                 if ui.button("Render window").clicked() {
-                    self.state.render.open = true;
+                    self.state.jobs.render.open = true;
                     ui.close();
                 }
             });
@@ -304,15 +182,15 @@ impl EditorApp {
     fn window_menu(&mut self, ui: &mut egui::Ui) {
         let state = &mut self.state;
         ui.label("Layouts");
-        for name in layout::layout_names(&state.config_dir) {
-            let current = name == state.layout_name;
+        for name in layout::layout_names(&state.session.config_dir) {
+            let current = name == state.session.layout_name;
             if ui.selectable_label(current, &name).clicked() {
                 state.switch_layout(&name);
                 ui.close();
             }
         }
         ui.separator();
-        if let Some(mut name) = state.layout_name_edit.take() {
+        if let Some(mut name) = state.session.layout_name_edit.take() {
             let mut save = false;
             ui.horizontal(|ui| {
                 ui.label("Name");
@@ -321,27 +199,27 @@ impl EditorApp {
                 save = ui.button("Save").clicked() || enter;
             });
             if save {
-                match layout::save_layout(&state.config_dir, &name, &self.dock) {
+                match layout::save_layout(&state.session.config_dir, &name, &self.dock) {
                     Ok(path) => {
                         state.info(format!("layout {name:?} saved to {}", path.display()));
-                        state.layout_name = name;
+                        state.session.layout_name = name;
                         state.remember_layout();
                         ui.close();
                     }
                     Err(message) => {
                         state.error(message);
-                        state.layout_name_edit = Some(name);
+                        state.session.layout_name_edit = Some(name);
                     }
                 }
             } else {
-                state.layout_name_edit = Some(name);
+                state.session.layout_name_edit = Some(name);
             }
         } else if ui.button("Save layout as...").clicked() {
-            state.layout_name_edit = Some(state.layout_name.clone());
+            state.session.layout_name_edit = Some(state.session.layout_name.clone());
         }
         if ui.button("Reset layout").clicked() {
             self.dock = layout::default_layout();
-            state.layout_name = "default".into();
+            state.session.layout_name = "default".into();
             state.remember_layout();
             ui.close();
         }

@@ -10,6 +10,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
 
+pub use super::layout::now_unix_s;
+
 /// What a recovery file holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Recovery {
@@ -203,11 +205,6 @@ pub fn write(config_dir: &Path, recovery: &Recovery) -> std::io::Result<PathBuf>
     let text = ron::ser::to_string_pretty(recovery, ron::ser::PrettyConfig::new()).expect("recovery serialises");
     crate::atomic_write::write_atomic(&path, text.as_bytes())?;
     Ok(path)
-}
-
-/// Seconds since 1970, for the recovery file's time stamp.
-pub fn now_unix_s() -> u64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs())
 }
 
 #[cfg(test)]

@@ -129,7 +129,7 @@ impl Bench {
             view_formats: &[],
         });
         let mut app = EditorApp::new(doc, config_dir);
-        app.state.autosave.idle = Duration::from_hours(1);
+        app.state.session.autosave.idle = Duration::from_hours(1);
         if !budget_on {
             app.state.viewport.frame_budget_ms = 0.0;
         }
@@ -282,7 +282,7 @@ fn gestures(bench: &mut Bench, steps: u32) -> Vec<Gesture> {
     let lerp = |a: Pos2, b: Pos2, i: u32| a + (b - a) * (i as f32 / steps as f32);
 
     // The spot, moved with the mouse (G), confirmed with Enter.
-    bench.app.state.viewport.keymap = super::viewport_panel::Keymap::Blender;
+    bench.app.state.viewport.keymap = super::layout::Keymap::Blender;
     if bench.select("Spot").is_some() {
         let mut script =
             vec![vec![Event::PointerMoved(centre)], vec![key(egui::Key::G, true), key(egui::Key::G, false)]];
@@ -291,7 +291,7 @@ fn gestures(bench: &mut Bench, steps: u32) -> Vec<Gesture> {
         script.push(vec![key(egui::Key::Enter, true), key(egui::Key::Enter, false)]);
         out.push(play(bench, script));
     }
-    bench.app.state.viewport.keymap = super::viewport_panel::Keymap::Gizmo;
+    bench.app.state.viewport.keymap = super::layout::Keymap::Gizmo;
 
     // An orbit: middle button held across the viewport.
     let from = centre - egui::vec2(rect.width() * 0.2, 0.0);
@@ -451,7 +451,7 @@ fn run_in(options: &InteractiveOptions, scenes: &[usize], scratch: &Path) -> any
     let mut figures = InteractiveFigures {
         adapter: crate::render::GpuContext::new_headless()?.describe(),
         window: options.window,
-        budget_ms: super::viewport_panel::ViewportUi::default().frame_budget_ms,
+        budget_ms: super::viewport_state::ViewportUi::default().frame_budget_ms,
         ..InteractiveFigures::default()
     };
     for &case in scenes {

@@ -6,38 +6,39 @@ use std::path::Path;
 use egui::{Key, KeyboardShortcut, Modifiers};
 use glam::DVec3;
 
-use super::app::{DialogPurpose, EditorState, Level, LogLine, Pending};
 use super::camera::{AxisView, ViewportCamera};
 use super::document::Property;
 use super::document::{Document, Edit, EditSummary, NewEntity};
 use super::import_job::{ImportJob, ImportOutcome};
 use super::layout;
-use super::viewport_panel::{GizmoKind, Keymap};
+use super::layout::Keymap;
+use super::state::{DialogPurpose, EditorState, Level, LogLine, Pending};
+use super::viewport_state::GizmoKind;
 use crate::import::is_model_path;
 use crate::scene::components::{Hidden, Transform};
 
 impl EditorState {
     pub fn info(&mut self, text: impl Into<String>) {
-        self.log.push(LogLine { level: Level::Info, text: text.into() });
+        self.messages.log.push(LogLine { level: Level::Info, text: text.into() });
     }
 
     pub fn warn(&mut self, text: impl Into<String>) {
-        self.log.push(LogLine { level: Level::Warning, text: text.into() });
+        self.messages.log.push(LogLine { level: Level::Warning, text: text.into() });
     }
 
     /// An error: in the Log, and in the status line where the user is looking.
     pub fn error(&mut self, text: impl Into<String>) {
         let text = text.into();
         tracing::warn!("{text}");
-        self.status = Some((Level::Error, text.clone()));
-        self.log.push(LogLine { level: Level::Error, text });
+        self.messages.status = Some((Level::Error, text.clone()));
+        self.messages.log.push(LogLine { level: Level::Error, text });
     }
 
     /// A message for the status line (and the Log).
     pub fn notify(&mut self, text: impl Into<String>) {
         let text = text.into();
-        self.status = Some((Level::Info, text.clone()));
-        self.log.push(LogLine { level: Level::Info, text });
+        self.messages.status = Some((Level::Info, text.clone()));
+        self.messages.log.push(LogLine { level: Level::Info, text });
     }
 
     /// Applies an edit through the document's gate; a refusal is shown to the user.
@@ -45,7 +46,7 @@ impl EditorState {
         self.finish_live_edit_now();
         match self.doc.apply(edit) {
             Ok(summary) => {
-                self.inspector_error = None;
+                self.panels.inspector_error = None;
                 Some(summary)
             }
             Err(e) => {
@@ -70,11 +71,11 @@ impl EditorState {
             self.camera = ViewportCamera::from_view(&view, distance);
         }
         if let Some(path) = self.doc.path.clone() {
-            self.settings.add_recent(&path);
+            self.session.settings.add_recent(&path);
             self.save_settings();
         }
-        self.autosave = super::autosave::Autosave::default();
-        self.dialogs.recovery = super::autosave::Recovery::find(&self.config_dir, self.doc.path.as_deref());
+        self.session.autosave = super::autosave::Autosave::default();
+        self.dialogs.recovery = super::autosave::Recovery::find(&self.session.config_dir, self.doc.path.as_deref());
         let mut refused = self.doc.refused().to_vec();
         if let Some(path) = self.doc.path.clone() {
             // A scene opened without this user's trusted folders (by a caller that did not pass
@@ -82,6 +83,7 @@ impl EditorState {
             let context_trusts = |written: &str| {
                 let mut context = crate::scene::model::LoadContext::new(super::document::folder_of(&path));
                 context.trusted = self
+                    .session
                     .settings
                     .trusted_dirs
                     .iter()
@@ -93,7 +95,7 @@ impl EditorState {
                 match Document::open_trusting(
                     &path,
                     crate::import::ImportOptions::default(),
-                    &self.settings.trusted_dirs,
+                    &self.session.settings.trusted_dirs,
                 ) {
                     Ok(doc) => {
                         self.doc = doc;
@@ -102,31 +104,31 @@ impl EditorState {
                     Err(e) => self.error(format!("could not open {}: {e}", path.display())),
                 }
             }
-            if let Some(view) = super::camera::SavedView::load(&self.config_dir, &path) {
+            if let Some(view) = super::camera::SavedView::load(&self.session.config_dir, &path) {
                 self.camera.restore(&view);
             }
         }
         self.dialogs.outside = (!refused.is_empty() && self.doc.path.is_some()).then_some(refused);
-        self.assets = None;
+        self.panels.assets = None;
     }
 
     pub(super) fn save_settings(&mut self) {
-        if let Err(e) = self.settings.save(&self.config_dir) {
-            let dir = self.config_dir.display().to_string();
+        if let Err(e) = self.session.settings.save(&self.session.config_dir) {
+            let dir = self.session.config_dir.display().to_string();
             self.warn(format!("{dir}: could not save the editor settings: {e}"));
         }
     }
 
     pub(super) fn remember_layout(&mut self) {
-        self.settings.layout.clone_from(&self.layout_name);
+        self.session.settings.layout.clone_from(&self.session.layout_name);
         self.save_settings();
     }
 
     pub(super) fn switch_layout(&mut self, name: &str) {
-        match layout::load_layout(&self.config_dir, name) {
+        match layout::load_layout(&self.session.config_dir, name) {
             Ok(dock) => {
-                self.layout_request = Some(dock);
-                name.clone_into(&mut self.layout_name);
+                self.session.layout_request = Some(dock);
+                name.clone_into(&mut self.session.layout_name);
                 self.remember_layout();
             }
             Err(message) => self.error(message),
@@ -155,7 +157,11 @@ impl EditorState {
 
     /// Opens a scene or model file, replacing the document (no question asked).
     pub fn open_now(&mut self, path: &Path) {
-        match Document::open_trusting(path, crate::import::ImportOptions::default(), &self.settings.trusted_dirs) {
+        match Document::open_trusting(
+            path,
+            crate::import::ImportOptions::default(),
+            &self.session.settings.trusted_dirs,
+        ) {
             Ok(doc) => {
                 self.doc = doc;
                 self.info(format!("opened {}", path.display()));
@@ -188,15 +194,15 @@ impl EditorState {
                 if !outside.is_empty() {
                     self.dialogs.copy_models = Some(outside);
                 }
-                if let Err(e) = super::camera::SavedView::save(&self.camera.saved(), &self.config_dir, path) {
+                if let Err(e) = super::camera::SavedView::save(&self.camera.saved(), &self.session.config_dir, path) {
                     self.warn(format!("could not remember the view of {}: {e}", path.display()));
                 }
                 // After any autosave under way, which would bring its file back.
                 self.flush_autosave();
-                super::autosave::Recovery::remove(&self.config_dir, was.as_deref());
-                super::autosave::Recovery::remove(&self.config_dir, Some(path));
-                self.autosave.reset();
-                self.settings.add_recent(path);
+                super::autosave::Recovery::remove(&self.session.config_dir, was.as_deref());
+                super::autosave::Recovery::remove(&self.session.config_dir, Some(path));
+                self.session.autosave.reset();
+                self.session.settings.add_recent(path);
                 self.save_settings();
                 true
             }
@@ -209,7 +215,7 @@ impl EditorState {
 
     pub fn undo(&mut self) {
         self.finish_live_edit_now();
-        self.inspector_error = None;
+        self.panels.inspector_error = None;
         if !self.doc.undo() {
             self.info("nothing to undo");
         }
@@ -217,7 +223,7 @@ impl EditorState {
 
     pub fn redo(&mut self) {
         self.finish_live_edit_now();
-        self.inspector_error = None;
+        self.panels.inspector_error = None;
         if !self.doc.redo() {
             self.info("nothing to redo");
         }
@@ -256,7 +262,7 @@ impl EditorState {
     /// (see `dialogs::import_progress`).
     pub fn import(&mut self, path: &Path) {
         self.finish_live_edit_now();
-        if let Some(job) = &self.import_job {
+        if let Some(job) = &self.jobs.import_job {
             let busy = job.path.display().to_string();
             self.error(format!("{}: not imported; {busy} is still being imported", path.display()));
             return;
@@ -266,11 +272,11 @@ impl EditorState {
             return;
         }
         if let Some(dir) = path.parent() {
-            self.settings.last_import_dir = Some(dir.to_path_buf());
+            self.session.settings.last_import_dir = Some(dir.to_path_buf());
             self.trust(dir);
         }
         let position = self.camera.trackball.pivot;
-        self.import_job = Some(ImportJob::start(path, self.doc.import_options(), position));
+        self.jobs.import_job = Some(ImportJob::start(path, self.doc.import_options(), position));
     }
 
     /// Adds a finished import to the scene as one step, selects it and frames it.
@@ -293,7 +299,7 @@ impl EditorState {
                         self.warn(w);
                     }
                     self.doc.select(summary.created);
-                    self.focus_after_update = true;
+                    self.jobs.focus_after_update = true;
                 }
             }
             ImportOutcome::Failed(message) => self.error(format!("could not import: {message}")),
@@ -320,8 +326,8 @@ impl EditorState {
         }
         let blender = self.viewport.keymap == Keymap::Blender;
         let width =
-            super::viewport_panel::bounds_of(&mut self.doc, &ids).map_or(1.0, |(lo, hi)| (hi.x - lo.x).max(0.25));
-        let offset = if blender { DVec3::ZERO } else { DVec3::X * super::viewport_panel::snap_to(width * 1.25, 0.25) };
+            super::viewport_state::bounds_of(&mut self.doc, &ids).map_or(1.0, |(lo, hi)| (hi.x - lo.x).max(0.25));
+        let offset = if blender { DVec3::ZERO } else { DVec3::X * super::placement::snap_to(width * 1.25, 0.25) };
         if self.apply(Edit::Duplicate { ids, offset }).is_some() && blender {
             self.viewport.modal_pending = Some(GizmoKind::Translate);
         }
@@ -330,28 +336,28 @@ impl EditorState {
     pub fn copy_selection(&mut self) {
         let ids = self.doc.selection().to_vec();
         match self.doc.copy(&ids) {
-            Ok(clipboard) => self.clipboard = clipboard,
+            Ok(clipboard) => self.session.clipboard = clipboard,
             Err(e) => self.error(e.to_string()),
         }
     }
 
     pub fn paste(&mut self) {
-        if self.clipboard.is_empty() {
+        if self.session.clipboard.is_empty() {
             self.info("the clipboard is empty");
             return;
         }
-        self.apply(Edit::Paste { clipboard: self.clipboard.clone(), offset: DVec3::ZERO });
+        self.apply(Edit::Paste { clipboard: self.session.clipboard.clone(), offset: DVec3::ZERO });
     }
 
     /// Remembers `dir` as a folder this user works in: scenes naming files in it reopen
     /// without the outside-files question.
     pub fn trust(&mut self, dir: &Path) {
         let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        if !self.settings.trusted_dirs.contains(&dir) {
-            self.settings.trusted_dirs.push(dir);
+        if !self.session.settings.trusted_dirs.contains(&dir) {
+            self.session.settings.trusted_dirs.push(dir);
             // The most recent 100 are kept.
-            let excess = self.settings.trusted_dirs.len().saturating_sub(100);
-            self.settings.trusted_dirs.drain(..excess);
+            let excess = self.session.settings.trusted_dirs.len().saturating_sub(100);
+            self.session.settings.trusted_dirs.drain(..excess);
         }
         self.save_settings();
     }
@@ -496,7 +502,7 @@ impl EditorState {
         if pressed(Key::F2)
             && let Some(&id) = self.doc.selection().last()
         {
-            self.renaming = Some((id, self.doc.display_name(id)));
+            self.panels.renaming = Some((id, self.doc.display_name(id)));
         }
         if pressed(Key::F) {
             self.focus_selection();
@@ -525,7 +531,7 @@ impl EditorState {
     fn start_modal(&mut self, ctx: &egui::Context, kind: GizmoKind) {
         let mouse = ctx.input(|i| i.pointer.hover_pos()).unwrap_or_default();
         self.finish_live_edit_now();
-        self.viewport.modal = super::modal::ModalTransform::start(self, kind, mouse);
+        self.viewport.modal = super::viewport_state::ModalTransform::start(self, kind, mouse);
     }
 
     /// H: hides the selection, or shows it when the active entity is hidden; one step.
@@ -611,8 +617,8 @@ impl EditorState {
         let ids = self.doc.selection().to_vec();
         let mut sets = Vec::new();
         for &id in &ids {
-            let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[id]) else { continue };
-            let own = super::viewport_panel::with_descendants(&self.doc, &[id]);
+            let Some((lo, hi)) = super::viewport_state::bounds_of(&mut self.doc, &[id]) else { continue };
+            let own = super::viewport_state::with_descendants(&self.doc, &[id]);
             let slots = self.doc.world().resource::<crate::scene::render_sync::DrawSlots>();
             let centre = (lo + hi) / 2.0;
             let lift = 1e-9 * (hi - lo).abs().max_element().max(1.0);
@@ -628,7 +634,7 @@ impl EditorState {
             let world_from_local = world_from_parent * old.to_affine();
             let moved = glam::DAffine3::from_translation(DVec3::Y * (floor - lo.y)) * world_from_local;
             let (_, _, translation) = (world_from_parent.inverse() * moved).to_scale_rotation_translation();
-            let new = super::viewport_panel::keep_unchanged(old, Transform { translation, ..old });
+            let new = super::viewport_state::keep_unchanged(old, Transform { translation, ..old });
             sets.push((id, Property::Transform(new)));
         }
         if sets.is_empty() {
@@ -677,14 +683,14 @@ impl EditorState {
     /// Ctrl+T: the selected lights and cameras aim at the active entity's centre.
     pub fn aim_at_active(&mut self) {
         let Some(&active) = self.doc.selection().last() else { return };
-        let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &[active]) else { return };
+        let Some((lo, hi)) = super::viewport_state::bounds_of(&mut self.doc, &[active]) else { return };
         self.aim_selection_at((lo + hi) / 2.0, Some(active));
     }
 
     /// F: frames the selection (or everything when nothing is selected).
     pub fn focus_selection(&mut self) {
         let ids = self.doc.selection().to_vec();
-        if let Some((lo, hi)) = super::viewport_panel::bounds_of(&mut self.doc, &ids) {
+        if let Some((lo, hi)) = super::viewport_state::bounds_of(&mut self.doc, &ids) {
             self.camera.focus(lo, hi);
         }
     }

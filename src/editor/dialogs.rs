@@ -7,33 +7,9 @@ use std::time::Instant;
 use egui::Color32;
 use egui_file_dialog::FileDialog;
 
-use super::app::{DialogPurpose, EditorState, Level, Pending};
 use super::document::Document;
+use super::state::{DialogPurpose, EditorState, Level, Pending};
 use crate::import::is_model_path;
-
-/// The file dialog and the questions the editor may be asking, each waiting for an answer.
-#[derive(Default)]
-pub struct Dialogs {
-    pub(super) file: FileDialog,
-    /// What the file dialog is open for.
-    pub(super) purpose: Option<DialogPurpose>,
-    /// An action that would lose unsaved changes, waiting for Save, Don't save or Cancel.
-    pub pending: Option<Pending>,
-    /// Files outside the opened scene's folder that were not read, waiting to be allowed.
-    pub outside: Option<Vec<String>>,
-    /// After a save: models outside the scene's folder, offered to be copied into it.
-    pub copy_models: Option<Vec<(u64, String)>>,
-    /// Unsaved edits from a session that ended without saving, offered back.
-    pub recovery: Option<super::autosave::Recovery>,
-    /// A Save as target that exists under the name Lantern gave it, waiting for Replace or Cancel.
-    pub overwrite: Option<PathBuf>,
-    /// The frame in which the file dialog's choice was taken (the dialog leaves the screen in
-    /// the frames after it, before the work the choice starts).
-    pub(super) closed_at_frame: Option<u64>,
-    /// The window's size in points when the dialogs were last drawn (the file dialog's is made
-    /// to fit it).
-    pub(super) screen_size: egui::Vec2,
-}
 
 /// The file dialog's fixed size in a window of `screen` points: most of it, within bounds a
 /// file list reads well in (the window's size where it is smaller).
@@ -75,11 +51,11 @@ impl EditorState {
         // other editors do (else where it was last used); each else beside the scene.
         let scene_dir = self.doc.path.as_deref().and_then(Path::parent).map(Path::to_path_buf);
         let dir = match purpose {
-            DialogPurpose::Import => self.settings.last_import_dir.clone(),
-            DialogPurpose::Open => self.settings.last_open_dir.clone(),
-            DialogPurpose::SaveAs => scene_dir.or_else(|| self.settings.last_save_dir.clone()),
+            DialogPurpose::Import => self.session.settings.last_import_dir.clone(),
+            DialogPurpose::Open => self.session.settings.last_open_dir.clone(),
+            DialogPurpose::SaveAs => scene_dir.or_else(|| self.session.settings.last_save_dir.clone()),
             DialogPurpose::SaveRender(_) | DialogPurpose::ExportGltf => {
-                self.settings.last_save_dir.clone().or(scene_dir)
+                self.session.settings.last_save_dir.clone().or(scene_dir)
             }
         }
         .filter(|d| d.is_dir())
@@ -153,11 +129,11 @@ impl EditorState {
                 ctx.request_repaint();
                 let folder = path.parent().map(std::path::Path::to_path_buf);
                 match self.dialogs.purpose {
-                    Some(DialogPurpose::Open) => self.settings.last_open_dir = folder,
+                    Some(DialogPurpose::Open) => self.session.settings.last_open_dir = folder,
                     Some(DialogPurpose::SaveAs | DialogPurpose::SaveRender(_) | DialogPurpose::ExportGltf) => {
-                        self.settings.last_save_dir = folder;
+                        self.session.settings.last_save_dir = folder;
                     }
-                    Some(DialogPurpose::Import) => self.settings.last_import_dir = folder,
+                    Some(DialogPurpose::Import) => self.session.settings.last_import_dir = folder,
                     None => {}
                 }
                 self.save_settings();
@@ -226,7 +202,7 @@ impl EditorState {
                 self.remove_recovery();
                 // These changes are thrown away: no autosave may write them again before the
                 // action runs (a quit ends this frame, after the autosave's tick).
-                self.autosave.written(self.doc.history().serial());
+                self.session.autosave.written(self.doc.history().serial());
                 self.run_pending(pending);
             }
             Some("cancel") => self.dialogs.pending = None,
@@ -279,7 +255,7 @@ impl EditorState {
     /// few seconds; `now` is passed in so tests can move time on. The scene file is gathered
     /// here and serialised and written on the autosave thread.
     pub fn autosave_tick(&mut self, ctx: &egui::Context, now: Instant) {
-        for result in self.autosave_writer.finished() {
+        for result in self.session.autosave_writer.finished() {
             if let Err(e) = result {
                 self.warn(format!("autosave failed: {e}"));
             }
@@ -295,20 +271,20 @@ impl EditorState {
         }
         let state = self.doc.history().serial();
         let dirty = self.doc.is_dirty();
-        if self.autosave.stale(dirty) {
+        if self.session.autosave.stale(dirty) {
             // Back at the saved state: the recovery file would offer edits that are not unsaved.
             // Removed once no write of it is under way (else that write would bring it back).
-            if self.autosave_writer.busy() {
+            if self.session.autosave_writer.busy() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(50));
             } else {
                 self.remove_recovery();
             }
         }
-        let (write, wait) = self.autosave.tick(state, dirty, now);
+        let (write, wait) = self.session.autosave.tick(state, dirty, now);
         if let Some(wait) = wait {
             ctx.request_repaint_after(wait);
         }
-        if !write || self.autosave_writer.busy() {
+        if !write || self.session.autosave_writer.busy() {
             return;
         }
         let recovery = super::autosave::Recovery {
@@ -318,15 +294,15 @@ impl EditorState {
             scene: String::new(),
         };
         let file = self.doc.file_snapshot();
-        self.autosave_writer.write(&self.config_dir, recovery, file);
-        self.autosave.written(state);
+        self.session.autosave_writer.write(&self.session.config_dir, recovery, file);
+        self.session.autosave.written(state);
     }
 
     /// Removes the document's recovery file, after any write of it under way.
     pub(super) fn remove_recovery(&mut self) {
         self.flush_autosave();
-        super::autosave::Recovery::remove(&self.config_dir, self.doc.path.as_deref());
-        self.autosave.reset();
+        super::autosave::Recovery::remove(&self.session.config_dir, self.doc.path.as_deref());
+        self.session.autosave.reset();
     }
 
     /// Before the editor exits: waits for autosaves being written, and removes the recovery file
@@ -340,7 +316,7 @@ impl EditorState {
 
     /// Waits for autosaves being written (before exiting, and in tests).
     pub fn flush_autosave(&mut self) {
-        for result in self.autosave_writer.flush() {
+        for result in self.session.autosave_writer.flush() {
             if let Err(e) = result {
                 self.warn(format!("autosave failed: {e}"));
             }
@@ -350,13 +326,13 @@ impl EditorState {
     /// The running import: its file, stage and fraction with a Cancel button, in a window over
     /// the viewport; when it is done, the model is added (or the reason it was not is shown).
     pub(super) fn import_progress(&mut self, ctx: &egui::Context) {
-        let Some(job) = &self.import_job else { return };
+        let Some(job) = &self.jobs.import_job else { return };
         let dialog_just_closed = self.dialogs.closed_at_frame.is_some_and(|at| ctx.cumulative_frame_nr() <= at + 1);
         if dialog_just_closed {
             // The dialog's frames first (see `dialogs`); the model is added in the next one.
             ctx.request_repaint();
         } else if let Some(outcome) = job.poll() {
-            let job = self.import_job.take().expect("polled above");
+            let job = self.jobs.import_job.take().expect("polled above");
             self.finish_import(&job, outcome);
             return;
         }
@@ -377,7 +353,7 @@ impl EditorState {
     /// The status line: the last error or message, where the user is looking.
     pub(super) fn status_line(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            match &self.status {
+            match &self.messages.status {
                 Some((level, text)) => {
                     let color = match level {
                         Level::Error => Color32::from_rgb(255, 110, 90),
@@ -390,8 +366,8 @@ impl EditorState {
                     ui.weak("Ready");
                 }
             }
-            if self.status.is_some() && ui.small_button("✖").on_hover_text("Dismiss").clicked() {
-                self.status = None;
+            if self.messages.status.is_some() && ui.small_button("✖").on_hover_text("Dismiss").clicked() {
+                self.messages.status = None;
             }
         });
     }
@@ -425,7 +401,7 @@ impl EditorState {
             }
             Some(false) => {
                 self.dialogs.recovery = None;
-                super::autosave::Recovery::remove(&self.config_dir, recovery.original.as_deref());
+                super::autosave::Recovery::remove(&self.session.config_dir, recovery.original.as_deref());
             }
             None => {}
         }

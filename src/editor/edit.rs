@@ -1,5 +1,5 @@
 //! Edits: the one way the editor changes a scene. Panels, menus, shortcuts, the gizmo and the
-//! tests build an [`Edit`] and hand it to [`super::document::Document::apply`]; the document
+//! tests build an [`Edit`] and hand it to `Document::apply`; the document
 //! lowers it to [`Op`]s, applies them to the live world and keeps each op's inverse for undo.
 //!
 //! An op changes only the entities it names, so undo and redo cost what the step changed: the
@@ -229,7 +229,7 @@ pub fn check_attenuation(a: Attenuation) -> Result<Attenuation, String> {
     Ok(a)
 }
 
-/// A change the user asks for. [`super::document::Document::apply`] turns each into one undo
+/// A change the user asks for. `Document::apply` turns each into one undo
 /// step (or none, when it changes nothing).
 #[derive(Clone, Debug)]
 pub enum Edit {

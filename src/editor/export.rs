@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use super::app::EditorState;
 use super::export_job::{ExportDone, ExportJob, ExportRequest, with_extension};
+use super::state::EditorState;
 use crate::export::files::{inputs, missing_models};
 use crate::export::gltf::{Container, ExportSnapshot};
 use crate::export::report::Readers;
@@ -15,7 +15,7 @@ impl EditorState {
     /// or `.gltf` gets `.glb`. Never onto the scene's own file or a file the scene reads.
     pub fn export_gltf(&mut self, path: &Path) {
         self.finish_live_edit_now();
-        if let Some(job) = &self.export_job {
+        if let Some(job) = &self.jobs.export_job {
             let busy = job.path.display().to_string();
             self.error(format!("{}: not exported; {busy} is still being written", path.display()));
             return;
@@ -44,7 +44,7 @@ impl EditorState {
                     (view, readers)
                 });
         let request = ExportRequest { path, container, reads, replace_main, report };
-        self.export_job = Some(ExportJob::start(snapshot, request));
+        self.jobs.export_job = Some(ExportJob::start(snapshot, request));
     }
 
     /// The result of a finished export, in the status line and the Log.
@@ -83,10 +83,10 @@ impl EditorState {
     /// The running export: its file, stage and fraction with a Cancel button; when it is done,
     /// its result.
     pub(super) fn export_progress(&mut self, ctx: &egui::Context) {
-        let Some(job) = &self.export_job else { return };
+        let Some(job) = &self.jobs.export_job else { return };
         if let Some(outcome) = job.poll() {
             let path = job.path.clone();
-            self.export_job = None;
+            self.jobs.export_job = None;
             match outcome {
                 Ok(done) => self.finish_export(&path, done),
                 Err(message) => self.error(message),

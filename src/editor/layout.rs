@@ -102,7 +102,7 @@ pub struct EditorSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_save_dir: Option<PathBuf>,
     /// The transform keys: W/E/R for the gizmo, or Blender's G/R/S.
-    pub keymap: super::viewport_panel::Keymap,
+    pub keymap: Keymap,
     /// Folders this user imported models from or saved scenes to: a scene's files in them are
     /// read without asking (see `docs/robustness.md`).
     pub trusted_dirs: Vec<PathBuf>,
@@ -144,7 +144,7 @@ impl EditorSettings {
             Err(e) => e,
         };
         let (settings, lost) = salvage(&text);
-        let aside = path.with_file_name(format!("editor.ron.bad-{}", super::autosave::now_unix_s()));
+        let aside = path.with_file_name(format!("editor.ron.bad-{}", now_unix_s()));
         let kept = match std::fs::rename(&path, &aside) {
             Ok(()) => format!("kept as {}", aside.display()),
             Err(e) => format!("could not be kept aside ({e})"),
@@ -350,4 +350,21 @@ mod tests {
         assert_eq!(loaded.recent[0], Path::new("/a.lantern.ron"));
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// The transform keys.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Keymap {
+    /// W, E, R pick the gizmo's move, rotate and scale (Godot, three.js editor).
+    #[default]
+    Gizmo,
+    /// G, R, S move, rotate and scale with the mouse, X/Y/Z constrain, typed numbers set the
+    /// amount, Enter or a click confirms and Escape or a right click cancels (Blender).
+    Blender,
+}
+
+/// Seconds since 1970, for time stamps in the editor's files (recovery, a settings file set
+/// aside).
+pub fn now_unix_s() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs())
 }

@@ -7,26 +7,10 @@
 use egui::{Color32, PointerButton, Pos2, Rect};
 use glam::{DVec2, DVec3};
 
-use super::app::EditorState;
 use super::document::{Edit, Property};
+use super::state::EditorState;
+use super::viewport_state::{HandleDrag, HandleKind};
 use crate::scene::components::{GlobalTransform, Light, LightKind};
-
-/// What a handle changes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HandleKind {
-    Cutoff,
-    Falloff,
-    Range,
-}
-
-/// A handle drag in progress: the light, what it changes, the light and range it began with.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HandleDrag {
-    pub id: u64,
-    pub kind: HandleKind,
-    start: Light,
-    start_range: f64,
-}
 
 /// Pixels from a handle's centre that still grab it.
 const GRAB_RADIUS: f32 = 9.0;
@@ -52,7 +36,7 @@ fn handles(state: &EditorState) -> Option<Handles> {
     let light = *world.get::<Light>(entity)?;
     let global = world.get::<GlobalTransform>(entity)?;
     let view = crate::scene::render_sync::light_view(global, &light);
-    let brightest = super::viewport_panel::brightest_material(&state.doc);
+    let brightest = super::viewport_state::brightest_material(&state.doc);
     let reach = crate::render::culling::light_reaches(std::slice::from_ref(&view))[0];
     let range = crate::render::culling::light_range(&reach, brightest).filter(|r| r.is_finite() && *r > 0.0);
     let forward = view.direction;

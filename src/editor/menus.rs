@@ -1,9 +1,9 @@
 //! The editor's menus: File, Edit, Create and View (Window is the app's: it holds the dock).
 
-use super::app::{DialogPurpose, EditorState, Pending};
 use super::camera::AxisView;
 use super::document::NewEntity;
-use super::viewport_panel::Keymap;
+use super::layout::Keymap;
+use super::state::{DialogPurpose, EditorState, Pending};
 
 impl EditorState {
     pub(super) fn file_menu(&mut self, ui: &mut egui::Ui) {
@@ -16,10 +16,10 @@ impl EditorState {
             ui.close();
         }
         ui.menu_button("Open recent", |ui| {
-            if self.settings.recent.is_empty() {
+            if self.session.settings.recent.is_empty() {
                 ui.label("No recent files");
             }
-            for path in self.settings.recent.clone() {
+            for path in self.session.settings.recent.clone() {
                 if ui.button(path.display().to_string()).clicked() {
                     self.guard(Pending::Open(path));
                     ui.close();
@@ -147,7 +147,7 @@ impl EditorState {
             "Front, right and top views (1, 3, 7) switch to orthographic; rotating away switches back, as in Blender",
         );
         if self.camera.axis_views_orthographic != before {
-            self.settings.axis_views_orthographic = self.camera.axis_views_orthographic;
+            self.session.settings.axis_views_orthographic = self.camera.axis_views_orthographic;
             self.save_settings();
         }
         if ui.add(egui::Button::new("Frame selected").shortcut_text("F")).clicked() {
@@ -190,7 +190,7 @@ impl EditorState {
             "G R S: move, rotate, scale with the mouse (Blender)",
         );
         if self.viewport.keymap != before {
-            self.settings.keymap = self.viewport.keymap;
+            self.session.settings.keymap = self.viewport.keymap;
             self.save_settings();
         }
         ui.separator();
@@ -233,7 +233,7 @@ impl EditorState {
             let field = ui.add(egui::DragValue::new(&mut budget).range(0.0..=1000.0).speed(1.0).suffix(" ms"));
             if field.changed() && budget.is_finite() {
                 self.viewport.frame_budget_ms = budget;
-                self.settings.frame_budget_ms = Some(budget);
+                self.session.settings.frame_budget_ms = Some(budget);
                 self.save_settings();
             }
             if !on {

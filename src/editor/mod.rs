@@ -25,7 +25,9 @@ pub mod placement;
 pub mod probe_panel;
 pub mod render_job;
 pub mod render_window;
+pub mod state;
 pub mod viewport_panel;
+pub mod viewport_state;
 pub mod window;
 
 pub use app::EditorApp;

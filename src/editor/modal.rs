@@ -7,31 +7,10 @@
 use egui::{Color32, Key, PointerButton, Pos2, Rect};
 use glam::{DAffine3, DQuat, DVec2, DVec3};
 
-use super::app::EditorState;
 use super::document::{Edit, Property};
-use super::viewport_panel::{GizmoKind, keep_unchanged};
+use super::state::EditorState;
+use super::viewport_state::{GizmoKind, ModalTransform, keep_unchanged};
 use crate::scene::components::Transform;
-
-/// A transform in progress.
-#[derive(Clone, Debug)]
-pub struct ModalTransform {
-    pub kind: GizmoKind,
-    /// The world axis it is constrained to (0 = X, 1 = Y, 2 = Z).
-    pub axis: Option<usize>,
-    /// The amount typed so far ("", "1.5", "-90").
-    pub typed: String,
-    start_mouse: Pos2,
-    /// The selection's centre, the point rotations and scales turn about.
-    pivot: DVec3,
-    /// Each entity: id, `world_from_local`, `world_from_parent` and the local transform at the start.
-    starts: Vec<(u64, DAffine3, DAffine3, Transform)>,
-    /// The values it set last frame: a frame that would set the same sets nothing (the scene
-    /// stays unchanged, so the viewport can settle while the mouse rests).
-    last_sets: Option<Vec<(u64, Transform)>>,
-    /// The history serial of the duplicate this transform places (Ctrl+D in the Blender keys):
-    /// confirming makes the duplicate and the move one step, cancelling removes the duplicate.
-    pub duplicate_step: Option<u64>,
-}
 
 impl ModalTransform {
     /// Starts a transform of the selection with the pointer at `mouse`; `None` when nothing is selected.

@@ -6,9 +6,10 @@ use bevy_ecs::prelude::Entity;
 use egui::{Color32, RichText};
 use glam::{DQuat, DVec3, EulerRot};
 
-use super::app::{EditorState, Level, Pending};
 use super::document::{Edit, Property};
-use super::viewport_panel::{ViewportGpu, select};
+use super::state::{EditorState, Level, Pending};
+use super::viewport_panel::ViewportGpu;
+use super::viewport_state::select;
 use crate::import::is_model_path;
 use crate::scene::components::{
     Camera, CastsNoShadows, Hidden, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection, Transform,
@@ -45,7 +46,7 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
     ui.horizontal(|ui| {
         let label =
             ui.label("Search").on_hover_text("Show only the entities whose name contains this (and what holds them)");
-        let field = egui::TextEdit::singleline(&mut state.outliner_filter)
+        let field = egui::TextEdit::singleline(&mut state.panels.outliner_filter)
             .hint_text("name, any case")
             .desired_width(f32::INFINITY);
         // Escape in the field clears it (the field takes the key and gives up the focus, so the
@@ -54,13 +55,13 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             i.raw.events.iter().any(|e| matches!(e, egui::Event::Key { key: egui::Key::Escape, pressed: true, .. }))
         });
         let response = ui.add(field).labelled_by(label.id);
-        let focused_before = std::mem::replace(&mut state.outliner_search_focused, response.has_focus());
+        let focused_before = std::mem::replace(&mut state.panels.outliner_search_focused, response.has_focus());
         if escape && (focused_before || response.has_focus()) {
-            state.outliner_filter.clear();
+            state.panels.outliner_filter.clear();
         }
     });
-    let key = (state.doc.instance(), state.doc.state_serial(), state.outliner_filter.clone());
-    if state.outliner_rows.as_ref().is_none_or(|(k, _)| *k != key) {
+    let key = (state.doc.instance(), state.doc.state_serial(), state.panels.outliner_filter.clone());
+    if state.panels.outliner_rows.as_ref().is_none_or(|(k, _)| *k != key) {
         let (roots, children) = state.doc.hierarchy();
         let mut rows = Vec::new();
         let mut stack: Vec<(Entity, usize)> = roots.iter().rev().map(|e| (*e, 0)).collect();
@@ -71,10 +72,10 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             rows.push((entity, depth));
         }
         let rows = filtered_rows(state, rows, &key.2);
-        state.outliner_rows = Some((key, rows));
+        state.panels.outliner_rows = Some((key, rows));
     }
     // Taken out for the frame and put back, not copied.
-    let (key, rows) = state.outliner_rows.take().unwrap_or_default();
+    let (key, rows) = state.panels.outliner_rows.take().unwrap_or_default();
     let mut dropped: Option<(u64, Option<u64>)> = None;
     let row_height = ui.spacing().interact_size.y.max(ui.text_style_height(&egui::TextStyle::Body)) + 2.0;
     // Only the rows in view are laid out.
@@ -103,8 +104,8 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
             }
         }
     });
-    if state.outliner_rows.is_none() {
-        state.outliner_rows = Some((key, rows));
+    if state.panels.outliner_rows.is_none() {
+        state.panels.outliner_rows = Some((key, rows));
     }
     if let Some((id, parent)) = dropped
         && parent != Some(id)
@@ -116,7 +117,7 @@ pub fn outliner(ui: &mut egui::Ui, state: &mut EditorState) {
 impl EditorState {
     /// The names of the outliner's rows as last laid out (for tests).
     pub fn outliner_rows_shown(&self) -> Vec<String> {
-        let Some((_, rows)) = &self.outliner_rows else { return Vec::new() };
+        let Some((_, rows)) = &self.panels.outliner_rows else { return Vec::new() };
         rows.iter()
             .map(|(entity, _)| self.doc.world().get::<Name>(*entity).map_or_else(String::new, |n| n.0.clone()))
             .collect()
@@ -189,14 +190,14 @@ fn outliner_row(
             light_toggles(ui, state, id, light);
         }
         ui.label(icon);
-        if let Some((rename_id, text)) = &mut state.renaming
+        if let Some((rename_id, text)) = &mut state.panels.renaming
             && *rename_id == id
         {
             let edit = ui.text_edit_singleline(text);
             edit.request_focus();
             if edit.lost_focus() {
                 let text = text.trim().to_owned();
-                state.renaming = None;
+                state.panels.renaming = None;
                 if ui.input(|i| !i.key_pressed(egui::Key::Escape)) && !text.is_empty() && text != name {
                     state.apply(Edit::Set { id, value: Property::Name(text) });
                 }
@@ -213,7 +214,7 @@ fn outliner_row(
         }
         response.context_menu(|ui| super::viewport_panel::entity_menu(ui, state));
         if response.double_clicked() {
-            state.renaming = Some((id, name.clone()));
+            state.panels.renaming = Some((id, name.clone()));
         } else if response.clicked() {
             let modifiers = ui.input(|i| i.modifiers);
             let selection = select(state.doc.selection(), Some(id), modifiers.shift || modifiers.command);
@@ -236,9 +237,9 @@ pub fn inspector(ui: &mut egui::Ui, state: &mut EditorState) {
     };
     let Some(entity) = state.doc.entity(id) else { return };
     // A refused value's message goes when the selection changes.
-    if state.inspected != Some(id) {
-        state.inspector_error = None;
-        state.inspected = Some(id);
+    if state.panels.inspected != Some(id) {
+        state.panels.inspector_error = None;
+        state.panels.inspected = Some(id);
     }
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         if state.doc.selection().len() > 1 {
@@ -289,9 +290,10 @@ fn field_key(id: u64, label: &str) -> String {
 /// a refused value changes nothing and its message goes next to the field.
 fn live(state: &mut EditorState, id: u64, label: &str, value: Property) {
     match state.doc.apply_live(Edit::Set { id, value }) {
-        Ok(()) => state.inspector_error = None,
+        Ok(()) => state.panels.inspector_error = None,
         Err(e) => {
-            state.inspector_error = Some((field_key(id, label), format!("{label}: {e}; the value was not changed")));
+            state.panels.inspector_error =
+                Some((field_key(id, label), format!("{label}: {e}; the value was not changed")));
         }
     }
 }
@@ -301,7 +303,7 @@ fn live(state: &mut EditorState, id: u64, label: &str, value: Property) {
 const MESSAGE_SECONDS: f64 = 4.0;
 
 fn field_message(ui: &egui::Ui, state: &EditorState, id: u64, label: &str, row: egui::Rect) {
-    let Some((field, message)) = &state.inspector_error else { return };
+    let Some((field, message)) = &state.panels.inspector_error else { return };
     if *field != field_key(id, label) {
         return;
     }
@@ -363,7 +365,7 @@ fn hint(label: &str) -> &'static str {
 fn number(ui: &mut egui::Ui, state: &EditorState, id: u64, label: &str, value: f64, speed: f64) -> Option<f64> {
     let mut v = value;
     let response = ui.horizontal(|ui| {
-        let refused = state.inspector_error.as_ref().is_some_and(|(f, _)| *f == field_key(id, label));
+        let refused = state.panels.inspector_error.as_ref().is_some_and(|(f, _)| *f == field_key(id, label));
         let text =
             if refused { RichText::new(label).color(Color32::from_rgb(255, 110, 90)) } else { RichText::new(label) };
         let l = ui.label(text).on_hover_text(hint(label));
@@ -436,16 +438,16 @@ fn transform_section(ui: &mut egui::Ui, state: &mut EditorState, entity: Entity,
     // Euler degrees shown (XYZ, as Blender), the quaternion stored. The angles the user typed
     // or dragged stay as they were while the rotation is theirs; after other turns (a gizmo,
     // undo), of the two Euler triples of the rotation the one nearest the angles shown before.
-    let remembered = state.euler_shown.filter(|(i, _, _)| *i == id);
+    let remembered = state.panels.euler_shown.filter(|(i, _, _)| *i == id);
     let euler = match remembered {
         Some((_, q, angles)) if q == t.rotation => angles,
         _ => euler_near(t.rotation, remembered.map(|(_, _, a)| a)),
     };
-    state.euler_shown = Some((id, t.rotation, euler));
+    state.panels.euler_shown = Some((id, t.rotation, euler));
     if let Some(v) = vec3_row(ui, state, id, "Rotation", euler, 0.5) {
         let r = v * (std::f64::consts::PI / 180.0);
         let rotation = DQuat::from_euler(EulerRot::XYZ, r.x, r.y, r.z).normalize();
-        state.euler_shown = Some((id, rotation, v));
+        state.panels.euler_shown = Some((id, rotation, v));
         live(state, id, "Rotation", Property::Transform(Transform { rotation, ..t }));
     }
     if let Some(v) = vec3_row(ui, state, id, "Scale", t.scale, 0.01) {
@@ -721,16 +723,16 @@ fn describe_mesh(mesh: &crate::assets::library::MeshKey) -> String {
 /// Model and scene files under the scene's folder and `assets/`.
 pub fn assets(ui: &mut egui::Ui, state: &mut EditorState) {
     let base = state.doc.base_dir().to_path_buf();
-    if state.assets.as_ref().is_none_or(|(dir, _)| *dir != base) || ui.button("Refresh").clicked() {
+    if state.panels.assets.as_ref().is_none_or(|(dir, _)| *dir != base) || ui.button("Refresh").clicked() {
         let mut files = Vec::new();
         for root in [base.clone(), PathBuf::from("assets")] {
             find_files(&root, 0, &mut files);
         }
         files.sort();
         files.dedup_by(|a, b| std::fs::canonicalize(&*a).ok() == std::fs::canonicalize(&*b).ok());
-        state.assets = Some((base, files));
+        state.panels.assets = Some((base, files));
     }
-    let files = state.assets.as_ref().map(|(_, f)| f.clone()).unwrap_or_default();
+    let files = state.panels.assets.as_ref().map(|(_, f)| f.clone()).unwrap_or_default();
     ui.label(format!("{} files; double-click a model to import it, a scene to open it", files.len()));
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
         for path in files {
@@ -769,10 +771,10 @@ fn find_files(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
 /// Warnings and errors from loading, importing and editing.
 pub fn log(ui: &mut egui::Ui, state: &mut EditorState) {
     if ui.button("Clear").clicked() {
-        state.log.clear();
+        state.messages.log.clear();
     }
     egui::ScrollArea::vertical().auto_shrink([false, false]).stick_to_bottom(true).show(ui, |ui| {
-        for line in &state.log {
+        for line in &state.messages.log {
             let (color, tag) = match line.level {
                 Level::Info => (ui.visuals().text_color(), "info"),
                 Level::Warning => (Color32::from_rgb(240, 200, 80), "warning"),
@@ -896,15 +898,15 @@ pub fn history(ui: &mut egui::Ui, state: &mut EditorState) {
                 jump = Some(i);
             }
             // The list follows the current step as steps are made, undone and redone.
-            if i == current && state.history_seen != Some((current, labels.len())) {
+            if i == current && state.panels.history_seen != Some((current, labels.len())) {
                 row.scroll_to_me(Some(egui::Align::Center));
             }
         }
-        state.history_seen = Some((current, labels.len()));
+        state.panels.history_seen = Some((current, labels.len()));
     });
     if let Some(i) = jump {
         state.finish_live_edit_now();
-        state.inspector_error = None;
+        state.panels.inspector_error = None;
         state.doc.jump(i);
     }
 }

@@ -84,7 +84,7 @@ fn overlaps(lo: DVec3, hi: DVec3, taken: &[(DVec3, DVec3)]) -> bool {
 /// place along the view's right (kept horizontal), in steps of the object's width, on the grid.
 pub fn place_object(slots: &DrawSlots, view: &PlaceView, lo: DVec3, hi: DVec3) -> DVec3 {
     let taken = solid_boxes(slots);
-    let snap = |v: f64| super::viewport_panel::snap_to(v, view.step);
+    let snap = |v: f64| snap_to(v, view.step);
     let along = DVec3::new(view.right.x, 0.0, view.right.z).try_normalize().unwrap_or(DVec3::X);
     let width = (hi - lo).abs().dot(along.abs()).max(1e-3) * 1.05;
     // On the surface, its height cleaned of the ray's rounding noise (2.0000000000000027); a
@@ -126,7 +126,7 @@ pub fn place_aimed(slots: &DrawSlots, view: &PlaceView) -> (DVec3, DQuat) {
     let right = DVec3::new(view.right.x, 0.0, view.right.z).try_normalize().unwrap_or(DVec3::X);
     let target = view.pivot;
     let wanted = target + (right * 0.8 + DVec3::Y * 1.0 + toward * 0.6) * scale;
-    let snap = |v: f64| super::viewport_panel::snap_to(v, view.step);
+    let snap = |v: f64| snap_to(v, view.step);
     let mut position = DVec3::new(snap(wanted.x), snap(wanted.y), snap(wanted.z));
     // Out of any object it would be inside, upwards.
     let taken = solid_boxes(slots);
@@ -188,4 +188,15 @@ mod tests {
         assert_eq!((lo, hi), (DVec3::splat(-0.5), DVec3::splat(0.5)));
         assert_eq!(primitive_bounds(Shape::Plane).0.y, 0.0);
     }
+}
+
+/// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
+/// as typed (6.4, not 6.400000000000001).
+pub fn snap_to(value: f64, step: f64) -> f64 {
+    if !(step > 0.0 && step.is_finite()) {
+        return value;
+    }
+    let k = (value / step).round();
+    let per_unit = (1.0 / step).round();
+    if per_unit >= 1.0 && (per_unit * step - 1.0).abs() < 1e-12 { k / per_unit } else { k * step }
 }

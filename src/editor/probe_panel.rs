@@ -8,21 +8,8 @@ use crate::reference::Probe;
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::{SceneView, ViewOptions};
 
-use super::app::EditorState;
-
-/// A probed pixel and what was found there.
-pub struct ProbeView {
-    /// Physical pixels from the viewport's top-left.
-    pub pixel: (u32, u32),
-    pub report: Option<Report>,
-    /// The scene and camera the report was made for: history serial, draw slots written,
-    /// lights generation, camera.
-    made_for: ProbeKey,
-}
-
-/// What a report depends on: history serial, the draw slots' writes (a drag's live moves),
-/// lights generation (mute, solo), the camera and the viewport's size.
-type ProbeKey = (u64, crate::scene::render_sync::SlotCursor, u64, [u64; 16], (u32, u32));
+use super::state::EditorState;
+use super::viewport_state::{FalseColourView, ProbeKey, ProbeView};
 
 /// What the report depends on, to know when to trace again.
 fn state_key(state: &EditorState) -> ProbeKey {
@@ -126,15 +113,6 @@ pub fn show(ctx: &egui::Context, state: &mut EditorState) {
     if !open {
         state.viewport.probe = None;
     }
-}
-
-/// A false-colour view traced for one state of the scene and camera.
-pub struct FalseColourView {
-    kind: crate::probe::FalseColour,
-    made_for: ProbeKey,
-    size: (u32, u32),
-    texture: egui::TextureHandle,
-    legend: Vec<([u8; 3], String)>,
 }
 
 /// Pixels the false-colour views trace, at most: the reference renderer takes about a second

@@ -4,38 +4,9 @@
 
 use egui::Color32;
 
-use super::app::{DialogPurpose, EditorState};
 use super::render_job::{RenderJob, RenderOutcome};
-use crate::image_io::LinearImage;
+use super::state::{DialogPurpose, EditorState, Rendered};
 use crate::scene::view::{SceneView, ViewOptions};
-
-/// A finished render.
-pub struct Rendered {
-    pub image: LinearImage,
-    pub by: String,
-    pub ms: f64,
-    pub camera: String,
-    texture: egui::TextureHandle,
-}
-
-/// The window's state: what to render, the render running, the last picture.
-pub struct RenderWindow {
-    pub open: bool,
-    /// The camera to render from (`None`: the scene's active camera).
-    pub camera: Option<String>,
-    pub size: (u32, u32),
-    /// Draw the light meshes (the editor's markers for lights), as `lantern render` does unless
-    /// `--hide-light-meshes`; off by default, as a final render in Blender or Godot.
-    pub light_meshes: bool,
-    pub job: Option<RenderJob>,
-    pub result: Option<Rendered>,
-}
-
-impl Default for RenderWindow {
-    fn default() -> Self {
-        Self { open: false, camera: None, size: (1280, 720), light_meshes: false, job: None, result: None }
-    }
-}
 
 /// The largest side a render may have (the reference renderer has no GPU limit; this keeps the
 /// picture's memory sane: 16384^2 RGBA f32 is 4 GiB).
@@ -44,28 +15,28 @@ pub const MAX_SIDE: u32 = 16384;
 impl EditorState {
     /// F12: opens the Render window and starts rendering at once.
     pub fn render_image(&mut self) {
-        self.render.open = true;
+        self.jobs.render.open = true;
         self.start_render();
     }
 
     /// Starts rendering the chosen camera at the chosen size, unless a render is running.
     pub fn start_render(&mut self) {
-        if self.render.job.is_some() {
+        if self.jobs.render.job.is_some() {
             return;
         }
         let options = ViewOptions {
-            camera: self.render.camera.clone(),
-            hide_light_meshes: !self.render.light_meshes,
+            camera: self.jobs.render.camera.clone(),
+            hide_light_meshes: !self.jobs.render.light_meshes,
             ..ViewOptions::default()
         };
         match SceneView::extract(self.doc.scene_for_queries(), &options) {
             Ok(view) => {
-                let camera = self.render.camera.clone().unwrap_or_else(|| {
+                let camera = self.jobs.render.camera.clone().unwrap_or_else(|| {
                     self.doc.scene().settings().active_camera.clone().unwrap_or_else(|| "the first camera".to_owned())
                 });
-                let (w, h) = self.render.size;
+                let (w, h) = self.jobs.render.size;
                 let size = (w.clamp(1, MAX_SIDE), h.clamp(1, MAX_SIDE));
-                self.render.job = Some(RenderJob::start(view, size, camera));
+                self.jobs.render.job = Some(RenderJob::start(view, size, camera));
             }
             Err(e) => self.error(format!("cannot render: {e}")),
         }
@@ -74,7 +45,7 @@ impl EditorState {
     /// The Render window, polled while its render runs.
     pub(super) fn render_window(&mut self, ctx: &egui::Context) {
         self.poll_render(ctx);
-        if !self.render.open {
+        if !self.jobs.render.open {
             return;
         }
         let mut open = true;
@@ -85,21 +56,21 @@ impl EditorState {
             .default_width(520.0)
             .show(ctx, |ui| self.render_window_contents(ui));
         if !open {
-            self.render.open = false;
-            if let Some(job) = &self.render.job {
+            self.jobs.render.open = false;
+            if let Some(job) = &self.jobs.render.job {
                 job.cancel();
             }
         }
     }
 
     fn poll_render(&mut self, ctx: &egui::Context) {
-        let Some(job) = &self.render.job else { return };
+        let Some(job) = &self.jobs.render.job else { return };
         let Some(outcome) = job.poll() else {
             // Polled while the worker runs: its progress and its picture when it is done.
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
             return;
         };
-        let job = self.render.job.take().expect("polled above");
+        let job = self.jobs.render.job.take().expect("polled above");
         match outcome {
             RenderOutcome::Done { image, by, ms } => {
                 let srgb = image.to_srgb8();
@@ -109,7 +80,7 @@ impl EditorState {
                 );
                 let texture = ctx.load_texture("lantern_render", pixels, egui::TextureOptions::LINEAR);
                 self.notify(format!("rendered {} at {}x{} in {ms:.0} ms ({by})", job.camera, job.size.0, job.size.1));
-                self.render.result = Some(Rendered { image, by, ms, camera: job.camera, texture });
+                self.jobs.render.result = Some(Rendered { image, by, ms, camera: job.camera, texture });
             }
             RenderOutcome::Failed(message) => self.error(format!("the render failed: {message}")),
             RenderOutcome::Cancelled => self.info("render cancelled"),
@@ -117,7 +88,7 @@ impl EditorState {
     }
 
     fn render_window_contents(&mut self, ui: &mut egui::Ui) {
-        if let Some(job) = &self.render.job {
+        if let Some(job) = &self.jobs.render.job {
             let (stage, fraction) = job.status();
             let seconds = job.started.elapsed().as_secs_f32();
             ui.label(format!("{} at {}x{}: {stage} ({seconds:.1} s)", job.camera, job.size.0, job.size.1));
@@ -133,25 +104,25 @@ impl EditorState {
         let cameras = self.camera_names();
         ui.horizontal(|ui| {
             ui.label("Camera");
-            let shown = self.render.camera.clone().unwrap_or_else(|| "active camera".to_owned());
+            let shown = self.jobs.render.camera.clone().unwrap_or_else(|| "active camera".to_owned());
             egui::ComboBox::from_id_salt("lantern_render_camera").selected_text(shown).show_ui(ui, |ui| {
-                ui.selectable_value(&mut self.render.camera, None, "active camera");
+                ui.selectable_value(&mut self.jobs.render.camera, None, "active camera");
                 for name in cameras {
-                    ui.selectable_value(&mut self.render.camera, Some(name.clone()), name);
+                    ui.selectable_value(&mut self.jobs.render.camera, Some(name.clone()), name);
                 }
             });
         });
         ui.horizontal(|ui| {
             let l = ui.label("Width");
-            ui.add(egui::DragValue::new(&mut self.render.size.0).range(1..=MAX_SIDE).update_while_editing(false))
+            ui.add(egui::DragValue::new(&mut self.jobs.render.size.0).range(1..=MAX_SIDE).update_while_editing(false))
                 .labelled_by(l.id)
                 .on_hover_text("Width in pixels");
             let l = ui.label("Height");
-            ui.add(egui::DragValue::new(&mut self.render.size.1).range(1..=MAX_SIDE).update_while_editing(false))
+            ui.add(egui::DragValue::new(&mut self.jobs.render.size.1).range(1..=MAX_SIDE).update_while_editing(false))
                 .labelled_by(l.id)
                 .on_hover_text("Height in pixels");
         });
-        ui.checkbox(&mut self.render.light_meshes, "Light meshes")
+        ui.checkbox(&mut self.jobs.render.light_meshes, "Light meshes")
             .on_hover_text("Draw the lights' markers (sphere, cone, arrow) in the picture, as `lantern render` does");
         if ui
             .add(egui::Button::new("Render").shortcut_text("F12"))
@@ -160,7 +131,7 @@ impl EditorState {
         {
             self.start_render();
         }
-        let Some(result) = &self.render.result else { return };
+        let Some(result) = &self.jobs.render.result else { return };
         ui.separator();
         let size = result.texture.size_vec2();
         let width = ui.available_width().clamp(120.0, 960.0);
@@ -195,7 +166,7 @@ impl EditorState {
 
     /// Saves the last render to `path` (with the chosen format's extension when it has none).
     pub fn save_render(&mut self, path: &std::path::Path, extension: &str) {
-        let Some(result) = &self.render.result else { return };
+        let Some(result) = &self.jobs.render.result else { return };
         let path = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case(extension)) {
             path.to_path_buf()
         } else {

@@ -5,14 +5,17 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
-use bevy_ecs::prelude::{ChildOf, Children, Entity};
+use bevy_ecs::prelude::ChildOf;
 use egui::{Color32, PointerButton, Pos2, Rect, Sense};
 use glam::{DAffine3, DQuat, DVec2, DVec3, Vec4};
 use transform_gizmo_egui::math::Transform as GizmoTransform;
-use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoInteraction, GizmoMode, GizmoOrientation};
+use transform_gizmo_egui::{GizmoConfig, GizmoInteraction, GizmoMode, GizmoOrientation};
 
-use super::app::EditorState;
-use super::document::{Document, Edit, Property};
+use super::document::{Edit, Property};
+use super::layout::Keymap;
+use super::placement::snap_to;
+use super::state::EditorState;
+use super::viewport_state::{GizmoKind, SceneExtent, keep_unchanged, select, with_descendants};
 use crate::render::budget::{FrameBudget, Quality};
 use crate::render::overlay::Lines;
 use crate::render::phong::PrepareStats;
@@ -23,150 +26,9 @@ use crate::scene::redraw::{Redraw, RedrawRequests};
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::CameraView;
 
-/// Which transform the gizmo edits (W, E, R).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum GizmoKind {
-    #[default]
-    Translate,
-    Rotate,
-    Scale,
-}
-
 /// The highlight colour of selected entities (the active one is brighter).
 const SELECTED: Vec4 = Vec4::new(1.0, 0.15, 0.0, 1.0);
 const ACTIVE: Vec4 = Vec4::new(1.0, 0.35, 0.0, 1.0);
-
-/// The viewport's interaction state.
-#[expect(clippy::struct_excessive_bools, reason = "independent toggles of the toolbar and the pointer")]
-pub struct ViewportUi {
-    /// The panel's size in physical pixels, as last laid out.
-    pub size_px: (u32, u32),
-    /// Where the picture is, in points, as last laid out.
-    pub rect: Rect,
-    /// The whole panel, the toolbar's strip included.
-    pub panel_rect: Rect,
-    pub gizmo: Gizmo,
-    pub gizmo_kind: GizmoKind,
-    pub gizmo_local: bool,
-    pub snapping: bool,
-    /// A gizmo drag is in progress.
-    pub gizmo_active: bool,
-    /// During a gizmo drag: each entity's world transform as the pointer has it, before snapping.
-    pub(super) gizmo_unsnapped: Option<Vec<(u64, GizmoTransform)>>,
-    /// Where each entity of a gizmo drag began (world translation).
-    pub(super) gizmo_drag_start: Vec<(u64, DVec3)>,
-    /// Right mouse held: fly mode (mouse look, WASD).
-    pub flying: bool,
-    /// Wall time of the last whole frame (UI and viewport), for the Stats panel.
-    pub frame_ms: f64,
-    /// When the last window frames ended (the last second's), for the frame rate.
-    pub frame_ends: std::collections::VecDeque<Instant>,
-    /// The user is dragging, orbiting, flying, scrolling or in a Blender-style transform: the
-    /// viewport keeps to its frame budget.
-    pub interacting: bool,
-    /// The viewport's frame budget while interacting, milliseconds (0: always the full picture).
-    pub frame_budget_ms: f64,
-    /// The picture the corner mark described in the last UI pass: the viewport is drawn after
-    /// the UI, so when the picture then changes, the window draws one more frame to say so.
-    pub mark_shown: std::cell::Cell<Option<Quality>>,
-    /// Snapping steps: world units for moves (to the grid, absolute), degrees for rotations,
-    /// and a factor step for scaling.
-    pub snap_distance: f64,
-    pub snap_angle_deg: f64,
-    pub snap_scale: f64,
-    /// Where a box selection began (a drag on empty space).
-    pub box_start: Option<Pos2>,
-    /// The view when the viewport last looked through the scene camera (numpad 0): while the
-    /// view is still that, the camera's frame (what a render captures) is drawn.
-    pub through_camera: Option<CameraView>,
-    /// A drag of one of the selected light's handles (cutoff, falloff, range).
-    pub handle_drag: Option<super::light_handles::HandleDrag>,
-    /// I was pressed alone and is still held: the pixel under the cursor is probed as it moves.
-    pub(super) holding_i: bool,
-    /// Clicks probe the pixel (why it has its colour) instead of selecting; Alt+click always does.
-    pub probe_tool: bool,
-    /// A false-colour view over the picture (View > Light view), traced by the reference.
-    pub false_colour: Option<crate::probe::FalseColour>,
-    pub(super) false_colour_image: Option<super::probe_panel::FalseColourView>,
-    /// The pixel probed last, shown in the Probe window and kept up to date.
-    pub probe: Option<super::probe_panel::ProbeView>,
-    /// A Blender-style move, rotate or scale in progress (G, R, S).
-    pub modal: Option<super::modal::ModalTransform>,
-    /// One to start at the next frame (a duplicate in the Blender keymap follows the mouse).
-    pub modal_pending: Option<GizmoKind>,
-    /// Which keys transform: the gizmo's W, E, R, or Blender's G, R, S.
-    pub keymap: Keymap,
-    /// Show every light's range and cones, not only the selected ones' (View menu).
-    pub show_all_light_ranges: bool,
-    /// Draw the overlay (grid, axes, selection boxes, light gizmos, camera frames) over the
-    /// picture (View > Overlays); off, the viewport shows what `lantern render` draws.
-    pub show_overlay: bool,
-}
-
-impl ViewportUi {
-    /// Records that a window frame ended at `at`.
-    pub fn frame_ended(&mut self, at: Instant) {
-        self.frame_ends.push_back(at);
-        while self.frame_ends.front().is_some_and(|t| at.duration_since(*t).as_secs_f64() > 1.0) {
-            self.frame_ends.pop_front();
-        }
-    }
-
-    /// Window frames drawn in the second before `now`.
-    pub fn frames_in_last_second(&self, now: Instant) -> usize {
-        self.frame_ends.iter().filter(|t| now.saturating_duration_since(**t).as_secs_f64() <= 1.0).count()
-    }
-}
-
-/// The transform keys.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Keymap {
-    /// W, E, R pick the gizmo's move, rotate and scale (Godot, three.js editor).
-    #[default]
-    Gizmo,
-    /// G, R, S move, rotate and scale with the mouse, X/Y/Z constrain, typed numbers set the
-    /// amount, Enter or a click confirms and Escape or a right click cancels (Blender).
-    Blender,
-}
-
-impl Default for ViewportUi {
-    fn default() -> Self {
-        Self {
-            size_px: (0, 0),
-            rect: Rect::NOTHING,
-            panel_rect: Rect::NOTHING,
-            gizmo: Gizmo::default(),
-            gizmo_kind: GizmoKind::Translate,
-            gizmo_local: false,
-            snapping: false,
-            gizmo_active: false,
-            gizmo_unsnapped: None,
-            gizmo_drag_start: Vec::new(),
-            flying: false,
-            frame_ms: 0.0,
-            frame_ends: std::collections::VecDeque::new(),
-            interacting: false,
-            frame_budget_ms: 50.0,
-            mark_shown: std::cell::Cell::new(None),
-            snap_distance: 0.25,
-            snap_angle_deg: 15.0,
-            snap_scale: 0.1,
-            box_start: None,
-            probe_tool: false,
-            holding_i: false,
-            handle_drag: None,
-            through_camera: None,
-            false_colour: None,
-            false_colour_image: None,
-            probe: None,
-            modal: None,
-            modal_pending: None,
-            keymap: Keymap::Gizmo,
-            show_all_light_ranges: false,
-            show_overlay: true,
-        }
-    }
-}
 
 impl ViewportGpu {
     /// The GPU's first error since this was last asked (the viewport could not draw the scene).
@@ -402,7 +264,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut EditorState, gpu: Option<&ViewportGpu
         // The duplicate just made follows the mouse; it and its move are one step.
         let mouse = ui.input(|i| i.pointer.hover_pos()).unwrap_or(rect.center());
         let step = state.doc.history().serial();
-        state.viewport.modal = super::modal::ModalTransform::start(state, kind, mouse).map(|mut m| {
+        state.viewport.modal = super::viewport_state::ModalTransform::start(state, kind, mouse).map(|mut m| {
             m.duplicate_step = Some(step);
             m
         });
@@ -458,7 +320,7 @@ fn marks(ui: &egui::Ui, state: &EditorState, gpu: Option<&ViewportGpu>, rect: Re
     if state.viewport.through_camera.is_some_and(|v| v == state.camera.view()) {
         // What a render at the Render window's size captures: the camera's vertical field of
         // view, so the frame is the viewport's height at the render's aspect, centred.
-        let (w, h) = state.render.size;
+        let (w, h) = state.jobs.render.size;
         let aspect = w.max(1) as f32 / h.max(1) as f32;
         let size = if rect.height() * aspect <= rect.width() {
             egui::vec2(rect.height() * aspect, rect.height())
@@ -669,7 +531,7 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
     }
     if button(ui, state.doc.selection().len() == 1, "Rename", "F2") {
         if let Some(&id) = state.doc.selection().last() {
-            state.renaming = Some((id, state.doc.display_name(id)));
+            state.panels.renaming = Some((id, state.doc.display_name(id)));
         }
         ui.close();
     }
@@ -682,7 +544,7 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
         state.copy_selection();
         ui.close();
     }
-    if button(ui, !state.clipboard.is_empty(), "Paste", "Ctrl+V") {
+    if button(ui, !state.session.clipboard.is_empty(), "Paste", "Ctrl+V") {
         state.paste();
         ui.close();
     }
@@ -713,24 +575,6 @@ pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
         state.aim_at_active();
         ui.close();
     }
-}
-
-/// Click selection: replace, or with Shift/Ctrl add and toggle; empty space clears.
-pub fn select(selection: &[u64], hit: Option<u64>, toggle: bool) -> Vec<u64> {
-    let mut selection = selection.to_vec();
-    match (hit, toggle) {
-        (Some(id), true) => {
-            if let Some(at) = selection.iter().position(|s| *s == id) {
-                selection.remove(at);
-            } else {
-                selection.push(id);
-            }
-        }
-        (Some(id), false) => selection = vec![id],
-        (None, true) => {}
-        (None, false) => selection.clear(),
-    }
-    selection
 }
 
 fn camera_input(
@@ -945,7 +789,7 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
     let snap = (v.snapping, v.snap_distance, v.snap_angle_deg);
     if snap != snap_before {
         // Remembered for the next start, as the keymap and the layout are.
-        state.settings.snap = Some(snap);
+        state.session.settings.snap = Some(snap);
         state.save_settings();
     }
     ui.separator();
@@ -975,82 +819,6 @@ fn draw_gizmo(ui: &egui::Ui, rect: Rect, draw: transform_gizmo_egui::GizmoDrawDa
         ..Default::default()
     };
     ui.painter_at(rect).add(mesh);
-}
-
-/// `new`, with each part that only rounding changed put back to `old` exactly: a rotate drag
-/// changes only the rotation, a move only the translation, so files stay diff-friendly.
-pub fn keep_unchanged(old: Transform, new: Transform) -> Transform {
-    let near = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-9 * a.abs().max_element().max(1.0);
-    let same_rotation = old.rotation.dot(new.rotation).abs() >= 1.0 - 1e-15;
-    Transform {
-        translation: if near(old.translation, new.translation) { old.translation } else { new.translation },
-        rotation: if same_rotation { old.rotation } else { new.rotation },
-        scale: if near(old.scale, new.scale) { old.scale } else { new.scale },
-    }
-}
-
-/// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
-/// as typed (6.4, not 6.400000000000001).
-pub fn snap_to(value: f64, step: f64) -> f64 {
-    if !(step > 0.0 && step.is_finite()) {
-        return value;
-    }
-    let k = (value / step).round();
-    let per_unit = (1.0 / step).round();
-    if per_unit >= 1.0 && (per_unit * step - 1.0).abs() < 1e-12 { k / per_unit } else { k * step }
-}
-
-/// The entities of `ids` and everything below them.
-pub fn with_descendants(doc: &Document, ids: &[u64]) -> HashSet<u64> {
-    let mut out = HashSet::new();
-    let mut stack: Vec<Entity> = ids.iter().filter_map(|id| doc.entity(*id)).collect();
-    while let Some(e) = stack.pop() {
-        if let Some(id) = doc.id_of(e)
-            && out.insert(id)
-            && let Some(children) = doc.world().get::<Children>(e)
-        {
-            stack.extend(children.iter());
-        }
-    }
-    out
-}
-
-/// The world box around what `ids` (and their descendants) draw; everything when `ids` is
-/// empty; the entities' positions when they draw nothing.
-pub fn bounds_of(doc: &mut Document, ids: &[u64]) -> Option<(DVec3, DVec3)> {
-    let wanted = with_descendants(doc, ids);
-    let mut bounds: Option<(DVec3, DVec3)> = None;
-    let add = |bounds: &mut Option<(DVec3, DVec3)>, p: DVec3| {
-        *bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
-    };
-    let slots = doc.world().resource::<DrawSlots>();
-    for item in slots.items.iter().flatten() {
-        if !ids.is_empty() && !wanted.contains(&item.entity_id) {
-            continue;
-        }
-        if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
-            for i in 0..8 {
-                let corner = DVec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
-                add(&mut bounds, item.world_from_local.transform_point3(corner));
-            }
-        }
-    }
-    if bounds.is_none() {
-        for id in wanted {
-            if let Some(e) = doc.entity(id)
-                && let Some(g) = doc.world().get::<GlobalTransform>(e)
-            {
-                let p = g.0.translation;
-                add(&mut bounds, p - DVec3::ONE);
-                add(&mut bounds, p + DVec3::ONE);
-            }
-        }
-    }
-    bounds
 }
 
 /// A grid on the ground whose spacing follows the zoom, and the world axes.
@@ -1151,39 +919,6 @@ pub fn overlay_lines(state: &EditorState) -> Lines {
         }
     }
     lines
-}
-
-/// The brightest channel of `k_a + k_d + k_s` over the drawn materials: what a light's range is
-/// measured against.
-pub fn brightest_material(doc: &Document) -> f64 {
-    SceneExtent::of(doc.world().resource::<DrawSlots>()).brightest
-}
-
-/// What the light gizmos need of the scene: its box and its brightest material.
-struct SceneExtent {
-    bounds: Option<(DVec3, DVec3)>,
-    /// The brightest channel of `k_a + k_d + k_s` over the drawn materials.
-    brightest: f64,
-}
-
-impl SceneExtent {
-    fn of(slots: &DrawSlots) -> Self {
-        let mut bounds: Option<(DVec3, DVec3)> = None;
-        let mut brightest: f64 = 0.0;
-        for item in slots.items.iter().flatten() {
-            if let crate::scene::view::DrawShading::Phong { ambient, diffuse, specular, .. } = item.shading {
-                brightest = brightest.max((ambient + diffuse + specular).max_element());
-            }
-            if item.mesh.is_light_mesh() {
-                continue;
-            }
-            if let Some((lo, hi)) = slots.local_bounds(&item.mesh) {
-                let (lo, hi) = crate::render::culling::world_bounds(&item.world_from_local, lo, hi);
-                bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
-            }
-        }
-        Self { bounds, brightest }
-    }
 }
 
 /// The truth about a light, drawn: for point and spot lights the sphere beyond which it adds

@@ -11,7 +11,7 @@ use egui_kittest::kittest::Queryable as _;
 use glam::DVec3;
 use lantern::editor::EditorApp;
 use lantern::editor::document::Document;
-use lantern::editor::viewport_panel::Keymap;
+use lantern::editor::layout::Keymap;
 use lantern::scene::components::{EntityId, GlobalTransform, Light, Transform};
 
 use super::editor_ui::{editor, render_state, temp_dir};
@@ -70,7 +70,7 @@ fn blender_editor(
     name: &str,
 ) -> (Harness<'static, EditorApp>, u64) {
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let id = id_of(&mut app, name);
     app.state.doc.select(vec![id]);
     app.state.viewport.keymap = Keymap::Blender;
@@ -221,7 +221,7 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
 /// The lamp's X during a 240 px drag of the gizmo's X arrow in 40 steps, with Snap on or off.
 fn drag_lamp_x(gpu: &egui_wgpu::RenderState, dir: &std::path::Path, snapping: bool) -> (f64, Vec<f64>, Transform) {
     let mut app = EditorApp::new(Document::default_scene(), dir.join(format!("config-{snapping}")));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let lamp = id_of(&mut app, "Lamp");
     app.state.doc.select(vec![lamp]);
     app.state.viewport.snapping = snapping;
@@ -261,7 +261,7 @@ fn a_snapped_gizmo_move_follows_the_drag_on_the_grid() {
     assert!(free.last().unwrap() - start.translation.x > 4.0 * step, "the drag moves the lamp several steps: {free:?}");
     for (i, (free, snapped)) in free.iter().zip(&snapped).enumerate() {
         // All along the drag: the grid point nearest where the unsnapped drag is.
-        let nearest = lantern::editor::viewport_panel::snap_to(*free, step);
+        let nearest = lantern::editor::placement::snap_to(*free, step);
         assert_eq!(*snapped, nearest, "frame {i}: the unsnapped drag is at {free}, the snapped one at {snapped}");
     }
 }
@@ -276,7 +276,7 @@ fn dont_save_on_quit_leaves_no_recovery_file() {
     let recovery = lantern::editor::autosave::recovery_path(&config, Some(&path));
     let mut app = EditorApp::new(Document::open(&path).unwrap(), config.clone());
     // Autosave as soon as the edit is idle: the quit comes long after it.
-    app.state.autosave.idle = std::time::Duration::ZERO;
+    app.state.session.autosave.idle = std::time::Duration::ZERO;
     let mut harness = editor(app, &gpu);
     harness.run();
     harness.get_by_label("Create").click();
@@ -355,7 +355,7 @@ fn new_lights_and_objects_land_where_they_can_be_seen_and_used() {
         assert!(!(at.translation.cmpgt(*lo).all() && at.translation.cmplt(*hi).all()), "not inside an object: {at:?}");
     }
     for c in at.translation.to_array() {
-        assert_eq!(c, lantern::editor::viewport_panel::snap_to(c, step), "{c} on the grid");
+        assert_eq!(c, lantern::editor::placement::snap_to(c, step), "{c} on the grid");
     }
     assert!(at.translation.y > centre.y, "above the pivot");
     let pivot = harness.state().state.camera.trackball.pivot;
@@ -408,7 +408,7 @@ fn a_box_around_two_objects_on_the_ground_takes_them_and_not_the_ground() {
     let mut lo = Pos2::new(f32::INFINITY, f32::INFINITY);
     let mut hi = Pos2::new(f32::NEG_INFINITY, f32::NEG_INFINITY);
     for id in [cube, sphere] {
-        let (a, b) = lantern::editor::viewport_panel::bounds_of(&mut harness.state_mut().state.doc, &[id]).unwrap();
+        let (a, b) = lantern::editor::viewport_state::bounds_of(&mut harness.state_mut().state.doc, &[id]).unwrap();
         for i in 0..8 {
             let corner = DVec3::new(
                 if i & 1 == 0 { a.x } else { b.x },
@@ -445,7 +445,7 @@ fn every_kind_of_change_redraws_in_the_frame_it_is_made() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("redraw");
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let lamp = id_of(&mut app, "Lamp");
     let mut harness = editor(app, &gpu);
     harness.run();
@@ -509,7 +509,7 @@ fn mute_from_the_outliner_shows_at_once_and_the_shadow_menu_redraws() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("mute-at-once");
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     // The lamp's M, clicked as a person clicks: pointer there, press, release; one frame each.
@@ -577,7 +577,7 @@ fn f12_renders_the_active_camera_at_the_typed_size_as_lantern_render_does() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("render-window");
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     // Render > Render window, the size typed key by key, then Render.
@@ -591,17 +591,17 @@ fn f12_renders_the_active_camera_at_the_typed_size_as_lantern_render_does() {
     super::editor_ui::type_slowly(&mut harness, "Height", "180");
     harness.key_press(Key::Enter);
     harness.run();
-    assert_eq!(harness.state().state.render.size, (320, 180));
+    assert_eq!(harness.state().state.jobs.render.size, (320, 180));
     harness.key_press(Key::F12);
     let _ = harness.run_ok();
     let started = std::time::Instant::now();
-    while harness.state().state.render.job.is_some() {
+    while harness.state().state.jobs.render.job.is_some() {
         assert!(started.elapsed().as_secs() < 120, "the render finishes");
         std::thread::sleep(std::time::Duration::from_millis(50));
         harness.step();
     }
     let _ = harness.run_ok();
-    let result = harness.state().state.render.result.as_ref().expect("a picture");
+    let result = harness.state().state.jobs.render.result.as_ref().expect("a picture");
     assert_eq!((result.image.width, result.image.height), (320, 180));
     harness.get_by_label("Save PNG...");
     // The same picture as `lantern render --hide-light-meshes` of the scene's own camera at that
@@ -624,7 +624,7 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("cone-handle");
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let spot = id_of(&mut app, "Spot");
     app.state.doc.select(vec![spot]);
     let mut harness = editor(app, &gpu);
@@ -643,7 +643,7 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     let points = lantern::editor::light_handles::screen_points(&harness.state().state, rect, aspect);
     let (_, rim) = *points
         .iter()
-        .find(|(k, _)| *k == lantern::editor::light_handles::HandleKind::Cutoff)
+        .find(|(k, _)| *k == lantern::editor::viewport_state::HandleKind::Cutoff)
         .expect("a selected spot has a cutoff handle");
     let world_from_local = harness.state().state.doc.world_from_local(spot).unwrap();
     let light_at = on_screen(harness.state(), world_from_local.translation);
@@ -700,7 +700,7 @@ fn end_drops_the_selection_to_the_floor_and_t_aims_the_lights_at_the_pointer() {
     let Some(gpu) = render_state() else { return };
     let dir = temp_dir("drop-aim");
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let cube = id_of(&mut app, "Cube");
     // The cube lifted off the ground.
     let lifted = Transform { translation: DVec3::new(-2.0, 3.25, 0.0), ..transform_of(&mut app, cube) };
@@ -767,7 +767,7 @@ fn save_as_typed_key_by_key_keeps_the_double_extension() {
     let path = dir.join("scene.lantern.ron");
     std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
     let mut app = EditorApp::new(Document::open(&path).unwrap(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::S);
@@ -827,7 +827,7 @@ fn file_export_gltf_writes_the_scene_for_other_tools() {
     let path = dir.join("lit.lantern.ron");
     std::fs::write(&path, lantern::DEFAULT_SCENE_RON).unwrap();
     let mut app = EditorApp::new(Document::open(&path).unwrap(), dir.join("config"));
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     // File, then Export glTF..., clicked as a person clicks.
@@ -854,7 +854,7 @@ fn file_export_gltf_writes_the_scene_for_other_tools() {
     // The export runs on a worker; its progress window asks for frames until it is done.
     for _ in 0..2000 {
         harness.step();
-        if harness.state().state.export_job.is_none() {
+        if harness.state().state.jobs.export_job.is_none() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -863,7 +863,7 @@ fn file_export_gltf_writes_the_scene_for_other_tools() {
     let bytes = std::fs::read(&written).expect("exported where the name was typed");
     let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
     assert_eq!(gltf.document.lights().map(Iterator::count), Some(3));
-    let status = harness.state().state.status.clone().map(|(_, text)| text).unwrap_or_default();
+    let status = harness.state().state.messages.status.clone().map(|(_, text)| text).unwrap_or_default();
     assert!(status.starts_with(&format!("exported {}", written.display())), "{status}");
     assert_eq!(std::fs::read_to_string(&path).unwrap(), lantern::DEFAULT_SCENE_RON, "the scene is untouched");
     assert!(!harness.state().state.doc.is_dirty(), "exporting is not an edit");

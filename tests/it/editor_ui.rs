@@ -178,14 +178,14 @@ fn layouts_switch_save_and_come_back_on_the_next_start() {
     harness.run();
     harness.get_by_label("lighting").click();
     harness.run();
-    assert_eq!(harness.state().state.layout_name, "lighting");
+    assert_eq!(harness.state().state.session.layout_name, "lighting");
     let tabs = |dock: &egui_dock::DockState<lantern::editor::layout::Tab>| {
         dock.iter_all_tabs().map(|(path, tab)| (path.node, *tab)).collect::<Vec<_>>()
     };
     assert_eq!(tabs(&harness.state().dock), tabs(&lantern::editor::layout::lighting_layout()));
     drop(harness);
     let app = EditorApp::new(Document::default_scene(), config.clone());
-    assert_eq!(app.state.layout_name, "lighting", "the last layout comes back");
+    assert_eq!(app.state.session.layout_name, "lighting", "the last layout comes back");
     assert!(Path::new(&config).join("editor.ron").exists());
 }
 
@@ -397,7 +397,7 @@ fn a_typed_number_is_applied_once_on_enter_and_a_refusal_moves_no_field() {
     let mut app = EditorApp::new(Document::default_scene(), dir.join("config"));
     // Typing at human speed takes longer than autosave's idle time: its repaints would end
     // `Harness::run` early. Autosave has its own tests.
-    app.state.autosave.idle = std::time::Duration::from_hours(1);
+    app.state.session.autosave.idle = std::time::Duration::from_hours(1);
     let mut harness = editor(app, &gpu);
     harness.run();
     harness.get_by_label("Create").click();
@@ -493,7 +493,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     for _ in 0..2000 {
         // The progress window asks for frames while the worker runs.
         harness.step();
-        if harness.state().state.import_job.is_none() {
+        if harness.state().state.jobs.import_job.is_none() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -503,7 +503,7 @@ fn an_imported_model_is_framed_and_the_users_own_scene_reopens_without_questions
     let id = *state.doc.selection().last().expect("the imported model is selected");
     assert_eq!(state.doc.display_name(id), "teapot");
     // Framed: the view looks at the model from outside it.
-    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[id]).unwrap();
+    let (lo, hi) = lantern::editor::viewport_state::bounds_of(&mut state.doc, &[id]).unwrap();
     let eye = state.camera.world_from_view().translation;
     let centre = (lo + hi) / 2.0;
     assert!(eye.distance(centre) > (hi - lo).length() / 2.0, "the camera is outside the teapot: {eye} vs {lo}..{hi}");
@@ -593,7 +593,7 @@ fn a_drag_on_empty_space_box_selects() {
         .find(|(_, n)| n.0 == "Cube")
         .map(|(id, _)| id.0)
         .unwrap();
-    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[cube]).unwrap();
+    let (lo, hi) = lantern::editor::viewport_state::bounds_of(&mut state.doc, &[cube]).unwrap();
     let rect = harness.state().state.viewport.rect;
     let aspect = f64::from(rect.width()) / f64::from(rect.height());
     // A box a little larger than the cube on screen.
@@ -663,7 +663,7 @@ fn keys_typed_into_a_dialog_are_not_shortcuts_and_blender_keys_move_by_typed_amo
     harness.run();
 
     // The Blender keys: G, X, 2, Enter moves the selection 2 units along X, as one step.
-    harness.state_mut().state.viewport.keymap = lantern::editor::viewport_panel::Keymap::Blender;
+    harness.state_mut().state.viewport.keymap = lantern::editor::layout::Keymap::Blender;
     let steps = harness.state().state.doc.history().current_index();
     let centre = harness.state().state.viewport.rect.center();
     harness.event(egui::Event::PointerMoved(centre));
@@ -736,7 +736,7 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
         .find(|(_, n)| n.0 == "Sphere")
         .map(|(id, _)| id.0)
         .unwrap();
-    let (lo, hi) = lantern::editor::viewport_panel::bounds_of(&mut state.doc, &[sphere]).unwrap();
+    let (lo, hi) = lantern::editor::viewport_state::bounds_of(&mut state.doc, &[sphere]).unwrap();
     let rect = harness.state().state.viewport.rect;
     let aspect = f64::from(rect.width()) / f64::from(rect.height());
     let at = harness.state().state.camera.project((lo + hi) / 2.0, aspect).unwrap();

@@ -333,28 +333,10 @@ fn strongly_connected(edges: &[Vec<usize>]) -> Vec<Vec<usize>> {
     s.out
 }
 
-/// Import cycles among the files of a folder that exist today, each to be taken apart (issue
-/// 30; `src/render`'s went when the shared items moved out of `phong.rs`); a cycle not listed
-/// here fails, so no new one lands, and one taken apart must leave the list.
-const KNOWN_CYCLES: &[&[&str]] = &[&[
-    "editor/app",
-    "editor/autosave",
-    "editor/camera",
-    "editor/dialogs",
-    "editor/document",
-    "editor/edit",
-    "editor/frame",
-    "editor/history",
-    "editor/layout",
-    "editor/light_handles",
-    "editor/modal",
-    "editor/panels",
-    "editor/placement",
-    "editor/probe_panel",
-    "editor/render_window",
-    "editor/viewport_panel",
-    "editor/window",
-]];
+/// Import cycles among the files of a folder that are allowed: none since issue 30 took the last
+/// ones apart (the editor's state out of `app.rs`, the render and scene shared items moved
+/// down). A cycle not listed here fails, so no new one lands.
+const KNOWN_CYCLES: &[&[&str]] = &[];
 
 #[test]
 fn no_new_import_cycle_between_the_files_of_a_folder() {
