@@ -100,7 +100,7 @@ impl EditorApp {
         let ctx = ui.ctx().clone();
         let shown_before = self.state.shown_state();
         self.state.dropped_files(&ctx);
-        self.state.shortcuts(&ctx);
+        self.state.command_keys(&ctx);
         egui::Panel::top("lantern_menu").show_inside(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("lantern_status").show_inside(ui, |ui| self.state.status_line(ui));
         egui::CentralPanel::default().frame(egui::Frame::NONE).show_inside(ui, |ui| {
@@ -162,14 +162,7 @@ impl EditorApp {
             ui.menu_button("Create", |ui| self.state.create_menu(ui));
             ui.menu_button("View", |ui| self.state.view_menu(ui));
             ui.menu_button("Render", |ui| {
-                if ui
-                    .add(egui::Button::new("Render image").shortcut_text("F12"))
-                    .on_hover_text("The active camera's picture at a chosen size, with the scene's own settings")
-                    .clicked()
-                {
-                    self.state.render_image();
-                    ui.close();
-                }
+                super::ui_command::UiCommand::RenderImage.menu_item(ui, &mut self.state);
                 if ui.button("Render window").clicked() {
                     self.state.jobs.render.open = true;
                     ui.close();

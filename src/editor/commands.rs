@@ -3,10 +3,9 @@
 
 use std::path::Path;
 
-use egui::{Key, KeyboardShortcut, Modifiers};
 use glam::DVec3;
 
-use super::camera::{AxisView, ViewportCamera};
+use super::camera::ViewportCamera;
 use super::document::Property;
 use super::document::{Document, Edit, EditSummary, NewEntity};
 use super::import_job::{ImportJob, ImportOutcome};
@@ -391,7 +390,7 @@ impl EditorState {
 
     /// Whether a menu, a dialog or a question is open: keys then belong to it (Escape closes it,
     /// letters go to its text fields), not to the editor's single-key shortcuts.
-    fn overlay_open(&self, ctx: &egui::Context) -> bool {
+    pub(super) fn overlay_open(&self, ctx: &egui::Context) -> bool {
         egui::Popup::is_any_open(ctx)
             || self.dialogs.purpose.is_some()
             || self.dialogs.pending.is_some()
@@ -401,124 +400,9 @@ impl EditorState {
             || self.dialogs.overwrite.is_some()
     }
 
-    pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
-        // A text field has the keyboard, or a menu or dialog is open: no single-key shortcut
-        // takes a key from it (typed paths and names keep every character).
-        let typing = ctx.egui_wants_keyboard_input() || self.overlay_open(ctx);
-        let ctrl = Modifiers::COMMAND;
-        let ctrl_shift = Modifiers::COMMAND | Modifiers::SHIFT;
-        let pressed =
-            |mods: Modifiers, key: Key| ctx.input_mut(|i| i.consume_shortcut(&KeyboardShortcut::new(mods, key)));
-        // File and history shortcuts work everywhere.
-        if pressed(ctrl_shift, Key::S) {
-            self.open_dialog(DialogPurpose::SaveAs);
-        }
-        if pressed(ctrl, Key::S) {
-            self.save();
-        }
-        if pressed(ctrl, Key::O) {
-            self.open_dialog(DialogPurpose::Open);
-        }
-        if pressed(ctrl, Key::I) {
-            self.open_dialog(DialogPurpose::Import);
-        }
-        if pressed(ctrl, Key::N) {
-            self.guard(Pending::New);
-        }
-        if pressed(Modifiers::NONE, Key::F12) {
-            self.render_image();
-        }
-        // A Blender-style transform in progress takes X, Y, Z, digits, Enter and Escape.
-        if typing || self.viewport.modal.is_some() {
-            return;
-        }
-        if pressed(ctrl_shift, Key::Z) || pressed(ctrl, Key::Y) {
-            self.redo();
-        }
-        if pressed(ctrl, Key::Z) {
-            self.undo();
-        }
-        if pressed(ctrl, Key::D) {
-            self.duplicate_selection();
-        }
-        if pressed(ctrl, Key::C) {
-            self.copy_selection();
-        }
-        if pressed(ctrl, Key::V) {
-            self.paste();
-        }
-        if pressed(ctrl, Key::P) {
-            self.parent_to_active();
-        }
-        if pressed(Modifiers::ALT, Key::P) {
-            self.clear_parent();
-        }
-        if pressed(ctrl, Key::T) {
-            self.aim_at_active();
-        }
-        for (key, back) in [(Key::Num1, AxisView::Back), (Key::Num3, AxisView::Left), (Key::Num7, AxisView::Bottom)] {
-            if pressed(ctrl, key) {
-                self.camera.axis_view(back);
-            }
-        }
-        if !self.viewport.flying {
-            // Fly mode has W, A, S, D, Q and E.
-            self.single_key_shortcuts(ctx);
-        }
-    }
-
-    /// The shortcuts of one key, with no modifier.
-    fn single_key_shortcuts(&mut self, ctx: &egui::Context) {
-        let pressed = |key: Key| ctx.input_mut(|i| i.consume_shortcut(&KeyboardShortcut::new(Modifiers::NONE, key)));
-        if pressed(Key::Delete) || pressed(Key::X) {
-            self.delete_selection();
-        }
-        match self.viewport.keymap {
-            Keymap::Gizmo => {
-                for (key, kind) in
-                    [(Key::W, GizmoKind::Translate), (Key::E, GizmoKind::Rotate), (Key::R, GizmoKind::Scale)]
-                {
-                    if pressed(key) {
-                        self.viewport.gizmo_kind = kind;
-                    }
-                }
-            }
-            Keymap::Blender => {
-                for (key, kind) in
-                    [(Key::G, GizmoKind::Translate), (Key::R, GizmoKind::Rotate), (Key::S, GizmoKind::Scale)]
-                {
-                    if pressed(key) {
-                        self.start_modal(ctx, kind);
-                    }
-                }
-            }
-        }
-        if pressed(Key::H) {
-            self.toggle_hidden();
-        }
-        if pressed(Key::End) {
-            self.drop_to_floor();
-        }
-        if pressed(Key::F2)
-            && let Some(&id) = self.doc.selection().last()
-        {
-            self.panels.renaming = Some((id, self.doc.display_name(id)));
-        }
-        if pressed(Key::F) {
-            self.focus_selection();
-        }
-        for (key, view) in [(Key::Num1, AxisView::Front), (Key::Num3, AxisView::Right), (Key::Num7, AxisView::Top)] {
-            if pressed(key) {
-                self.camera.axis_view(view);
-            }
-        }
-        if pressed(Key::Num0) {
-            self.look_through_scene_camera();
-        }
-        if pressed(Key::Num5) {
-            self.camera.orthographic = !self.camera.orthographic;
-        }
-        if pressed(Key::Escape) {
+    /// Escape: cancels a drag in progress, or else clears the selection.
+    pub(super) fn escape_key(&mut self, ctx: &egui::Context) {
+        if ctx.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Escape)) {
             if self.viewport.gizmo_active || self.doc.has_live() {
                 self.doc.cancel_live();
             } else {
@@ -528,7 +412,7 @@ impl EditorState {
     }
 
     /// G, R or S in the Blender keymap: a transform of the selection that follows the mouse.
-    fn start_modal(&mut self, ctx: &egui::Context, kind: GizmoKind) {
+    pub(super) fn start_modal(&mut self, ctx: &egui::Context, kind: GizmoKind) {
         let mouse = ctx.input(|i| i.pointer.hover_pos()).unwrap_or_default();
         self.finish_live_edit_now();
         self.viewport.modal = super::viewport_state::ModalTransform::start(self, kind, mouse);

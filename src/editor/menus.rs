@@ -1,20 +1,16 @@
-//! The editor's menus: File, Edit, Create and View (Window is the app's: it holds the dock).
+//! The editor's menus: File, Edit, Create and View (Window is the app's: it holds the dock), and
+//! the entity menu a right click opens. Their commands come from the table in `ui_command`.
 
 use super::camera::AxisView;
 use super::document::NewEntity;
 use super::layout::Keymap;
 use super::state::{DialogPurpose, EditorState, Pending};
+use super::ui_command::UiCommand;
 
 impl EditorState {
     pub(super) fn file_menu(&mut self, ui: &mut egui::Ui) {
-        if ui.add(egui::Button::new("New").shortcut_text("Ctrl+N")).clicked() {
-            self.guard(Pending::New);
-            ui.close();
-        }
-        if ui.add(egui::Button::new("Open...").shortcut_text("Ctrl+O")).clicked() {
-            self.open_dialog(DialogPurpose::Open);
-            ui.close();
-        }
+        UiCommand::New.menu_item(ui, self);
+        UiCommand::Open.menu_item(ui, self);
         ui.menu_button("Open recent", |ui| {
             if self.session.settings.recent.is_empty() {
                 ui.label("No recent files");
@@ -26,50 +22,20 @@ impl EditorState {
                 }
             }
         });
-        if ui.add(egui::Button::new("Save").shortcut_text("Ctrl+S")).clicked() {
-            self.save();
-            ui.close();
-        }
-        if ui.add(egui::Button::new("Save as...").shortcut_text("Ctrl+Shift+S")).clicked() {
-            self.open_dialog(DialogPurpose::SaveAs);
-            ui.close();
-        }
+        UiCommand::Save.menu_item(ui, self);
+        UiCommand::SaveAs.menu_item(ui, self);
         ui.separator();
-        if ui.add(egui::Button::new("Import model...").shortcut_text("Ctrl+I")).clicked() {
-            self.open_dialog(DialogPurpose::Import);
-            ui.close();
-        }
-        if ui
-            .button("Export glTF...")
-            .on_hover_text("The scene as glTF 2.0 (.glb, or .gltf with its files beside it) for other tools")
-            .clicked()
-        {
-            self.open_dialog(DialogPurpose::ExportGltf);
-            ui.close();
-        }
+        UiCommand::Import.menu_item(ui, self);
+        UiCommand::ExportGltf.menu_item(ui, self);
         ui.separator();
-        if ui.button("Quit").clicked() {
-            self.guard(Pending::Quit);
-            ui.close();
-        }
+        UiCommand::Quit.menu_item(ui, self);
     }
 
     pub(super) fn edit_menu(&mut self, ui: &mut egui::Ui) {
-        let undo = self.doc.history().undo_label().map(|l| format!("Undo {l}"));
-        let redo = self.doc.history().redo_label().map(|l| format!("Redo {l}"));
-        let item = |ui: &mut egui::Ui, enabled: bool, label: String, shortcut: &str| {
-            ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
-        };
-        if item(ui, undo.is_some(), undo.clone().unwrap_or_else(|| "Undo".into()), "Ctrl+Z") {
-            self.undo();
-            ui.close();
-        }
-        if item(ui, redo.is_some(), redo.clone().unwrap_or_else(|| "Redo".into()), "Ctrl+Shift+Z") {
-            self.redo();
-            ui.close();
-        }
+        UiCommand::Undo.menu_item(ui, self);
+        UiCommand::Redo.menu_item(ui, self);
         ui.separator();
-        super::viewport_panel::entity_menu(ui, self);
+        entity_menu(ui, self);
     }
 
     pub(super) fn create_menu(&mut self, ui: &mut egui::Ui) {
@@ -114,24 +80,11 @@ impl EditorState {
     }
 
     pub(super) fn view_menu(&mut self, ui: &mut egui::Ui) {
-        let views = [
-            ("Front", "1", AxisView::Front),
-            ("Back", "Ctrl+1", AxisView::Back),
-            ("Right", "3", AxisView::Right),
-            ("Left", "Ctrl+3", AxisView::Left),
-            ("Top", "7", AxisView::Top),
-            ("Bottom", "Ctrl+7", AxisView::Bottom),
-        ];
-        for (label, shortcut, view) in views {
-            if ui.add(egui::Button::new(label).shortcut_text(shortcut)).clicked() {
-                self.camera.axis_view(view);
-                ui.close();
-            }
+        for view in [AxisView::Front, AxisView::Back, AxisView::Right, AxisView::Left, AxisView::Top, AxisView::Bottom]
+        {
+            UiCommand::View(view).menu_item(ui, self);
         }
-        if ui.add(egui::Button::new("Look through the scene camera").shortcut_text("0")).clicked() {
-            self.look_through_scene_camera();
-            ui.close();
-        }
+        UiCommand::LookThroughSceneCamera.menu_item(ui, self);
         if ui
             .button("Align the scene camera to the view")
             .on_hover_text("Moves the active camera to where the viewport looks from (one undo step)")
@@ -141,7 +94,9 @@ impl EditorState {
             ui.close();
         }
         self.selected_view_items(ui);
-        ui.checkbox(&mut self.camera.orthographic, "Orthographic (5)");
+        let key = UiCommand::ToggleOrthographic.shortcut_text(ui.ctx(), self.viewport.keymap).unwrap_or_default();
+        ui.checkbox(&mut self.camera.orthographic, format!("Orthographic ({key})"))
+            .on_hover_text(UiCommand::ToggleOrthographic.tooltip());
         let before = self.camera.axis_views_orthographic;
         ui.checkbox(&mut self.camera.axis_views_orthographic, "Axis views are orthographic").on_hover_text(
             "Front, right and top views (1, 3, 7) switch to orthographic; rotating away switches back, as in Blender",
@@ -150,10 +105,7 @@ impl EditorState {
             self.session.settings.axis_views_orthographic = self.camera.axis_views_orthographic;
             self.save_settings();
         }
-        if ui.add(egui::Button::new("Frame selected").shortcut_text("F")).clicked() {
-            self.focus_selection();
-            ui.close();
-        }
+        UiCommand::FrameSelected.menu_item(ui, self);
         ui.separator();
         ui.menu_button("Shadows", |ui| self.shadow_menu(ui));
         ui.menu_button("Light view", |ui| {
@@ -241,4 +193,21 @@ impl EditorState {
             }
         });
     }
+}
+
+/// The entity commands, in the Edit menu and on a right click in the viewport or the outliner.
+pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
+    UiCommand::FrameSelected.menu_item(ui, state);
+    UiCommand::Rename.menu_item(ui, state);
+    ui.separator();
+    for command in [UiCommand::Duplicate, UiCommand::Copy, UiCommand::Paste, UiCommand::Delete] {
+        command.menu_item(ui, state);
+    }
+    ui.separator();
+    for command in [UiCommand::ToggleHidden, UiCommand::ParentToActive, UiCommand::ClearParent] {
+        command.menu_item(ui, state);
+    }
+    ui.separator();
+    UiCommand::DropToFloor.menu_item(ui, state);
+    UiCommand::AimAtActive.menu_item(ui, state);
 }

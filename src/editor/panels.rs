@@ -212,7 +212,7 @@ fn outliner_row(
         if response.secondary_clicked() && !state.doc.selection().contains(&id) {
             state.doc.select(vec![id]);
         }
-        response.context_menu(|ui| super::viewport_panel::entity_menu(ui, state));
+        response.context_menu(|ui| super::menus::entity_menu(ui, state));
         if response.double_clicked() {
             state.panels.renaming = Some((id, name.clone()));
         } else if response.clicked() {

@@ -6,6 +6,7 @@ use egui::Color32;
 
 use super::render_job::{RenderJob, RenderOutcome};
 use super::state::{DialogPurpose, EditorState, Rendered};
+use super::ui_command::UiCommand;
 use crate::scene::view::{SceneView, ViewOptions};
 
 /// The largest side a render may have (the reference renderer has no GPU limit; this keeps the
@@ -125,7 +126,9 @@ impl EditorState {
         ui.checkbox(&mut self.jobs.render.light_meshes, "Light meshes")
             .on_hover_text("Draw the lights' markers (sphere, cone, arrow) in the picture, as `lantern render` does");
         if ui
-            .add(egui::Button::new("Render").shortcut_text("F12"))
+            .add(egui::Button::new("Render").shortcut_text(
+                UiCommand::RenderImage.shortcut_text(ui.ctx(), self.viewport.keymap).unwrap_or_default(),
+            ))
             .on_hover_text("The camera's picture with the scene's own settings, as `lantern render` draws it")
             .clicked()
         {

@@ -15,6 +15,7 @@ use super::document::{Edit, Property};
 use super::layout::Keymap;
 use super::placement::snap_to;
 use super::state::EditorState;
+use super::ui_command::UiCommand;
 use super::viewport_state::{GizmoKind, SceneExtent, keep_unchanged, select, with_descendants};
 use crate::render::budget::{FrameBudget, Quality};
 use crate::render::overlay::Lines;
@@ -510,71 +511,7 @@ fn context_menu(state: &mut EditorState, response: &egui::Response, aspect: f64,
             state.doc.select(vec![id]);
         }
     }
-    response.context_menu(|ui| entity_menu(ui, state));
-}
-
-/// The actions of the right-click menus (viewport and outliner) on the selection.
-pub fn entity_menu(ui: &mut egui::Ui, state: &mut EditorState) {
-    let any = !state.doc.selection().is_empty();
-    let hidden = state
-        .doc
-        .selection()
-        .last()
-        .and_then(|id| state.doc.entity(*id))
-        .is_some_and(|e| state.doc.world().get::<crate::scene::components::Hidden>(e).is_some());
-    let button = |ui: &mut egui::Ui, enabled: bool, label: &str, shortcut: &str| {
-        ui.add_enabled(enabled, egui::Button::new(label).shortcut_text(shortcut)).clicked()
-    };
-    if button(ui, true, "Frame selected", "F") {
-        state.focus_selection();
-        ui.close();
-    }
-    if button(ui, state.doc.selection().len() == 1, "Rename", "F2") {
-        if let Some(&id) = state.doc.selection().last() {
-            state.panels.renaming = Some((id, state.doc.display_name(id)));
-        }
-        ui.close();
-    }
-    ui.separator();
-    if button(ui, any, "Duplicate", "Ctrl+D") {
-        state.duplicate_selection();
-        ui.close();
-    }
-    if button(ui, any, "Copy", "Ctrl+C") {
-        state.copy_selection();
-        ui.close();
-    }
-    if button(ui, !state.session.clipboard.is_empty(), "Paste", "Ctrl+V") {
-        state.paste();
-        ui.close();
-    }
-    if button(ui, any, "Delete", "Del") {
-        state.delete_selection();
-        ui.close();
-    }
-    ui.separator();
-    if button(ui, any, if hidden { "Show" } else { "Hide" }, "H") {
-        state.toggle_hidden();
-        ui.close();
-    }
-    if button(ui, state.doc.selection().len() >= 2, "Parent to active", "Ctrl+P") {
-        state.parent_to_active();
-        ui.close();
-    }
-    if button(ui, any, "Clear parent", "Alt+P") {
-        state.clear_parent();
-        ui.close();
-    }
-    ui.separator();
-    if button(ui, any, "Drop to floor", "End") {
-        state.drop_to_floor();
-        ui.close();
-    }
-    let aims = state.doc.selection().len() >= 2;
-    if button(ui, aims, "Aim lights at active", "Ctrl+T") {
-        state.aim_at_active();
-        ui.close();
-    }
+    response.context_menu(|ui| super::menus::entity_menu(ui, state));
 }
 
 fn camera_input(
@@ -769,7 +706,11 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
     let ui = &mut child;
     let blender = state.viewport.keymap == Keymap::Blender;
     let v = &mut state.viewport;
-    let (m, r, s) = if blender { ("G", "R", "S") } else { ("W", "E", "R") };
+    let key = |kind| {
+        let command = if blender { UiCommand::MouseTransform(kind) } else { UiCommand::GizmoMode(kind) };
+        command.shortcut_text(ui.ctx(), v.keymap).unwrap_or_default()
+    };
+    let (m, r, s) = (key(GizmoKind::Translate), key(GizmoKind::Rotate), key(GizmoKind::Scale));
     ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Translate, format!("Move ({m})"))
         .on_hover_text("The gizmo moves the selection");
     ui.selectable_value(&mut v.gizmo_kind, GizmoKind::Rotate, format!("Rotate ({r})"))
@@ -797,8 +738,10 @@ fn toolbar(ui: &mut egui::Ui, state: &mut EditorState, bar: Rect) {
         .on_hover_text("Click a pixel to see why it has its colour: each light's terms (or Alt+click, or hold I)");
     ui.separator();
     let label = if state.camera.orthographic { "Orthographic" } else { "Perspective" };
-    if ui.button(label).on_hover_text("Toggle the projection (5)").clicked() {
-        state.camera.orthographic = !state.camera.orthographic;
+    let key = UiCommand::ToggleOrthographic.shortcut_text(ui.ctx(), state.viewport.keymap).unwrap_or_default();
+    if ui.button(label).on_hover_text(format!("{} ({key})", UiCommand::ToggleOrthographic.tooltip())).clicked() {
+        let ctx = ui.ctx().clone();
+        state.run_command(&ctx, UiCommand::ToggleOrthographic);
     }
 }
 
