@@ -11,9 +11,9 @@ use glam::{DQuat, DVec3};
 
 use crate::accuracy::Comparison;
 use crate::assets::library::MeshKey;
+use crate::render::PrepareStats;
 use crate::render::RenderError;
 use crate::render::headless::HeadlessRenderer;
-use crate::render::phong::PrepareStats;
 use crate::render::settings::{RenderSettings, ShadingModel};
 use crate::scene::components::{
     Attenuation, Camera, EntityId, GlobalTransform, Light, LightKind, MeshComponent, Name, PhongMaterial, Projection,

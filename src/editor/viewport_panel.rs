@@ -13,9 +13,9 @@ use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoInteraction, GizmoMode, Gizm
 
 use super::app::EditorState;
 use super::document::{Document, Edit, Property};
+use crate::render::PrepareStats;
 use crate::render::budget::{FrameBudget, Quality};
 use crate::render::overlay::Lines;
-use crate::render::phong::PrepareStats;
 use crate::render::viewport::{ViewportFrame, ViewportRenderer};
 use crate::scene::components::{Camera, GlobalTransform, Light, LightKind, Transform};
 use crate::scene::pick::pick;

@@ -3,8 +3,9 @@
 use std::time::Duration;
 
 use super::DEPTH_FORMAT;
+use super::PrepareStats;
 use super::gpu_timer::GpuTimer;
-use super::phong::{PhongPass, PrepareStats};
+use super::phong::PhongPass;
 use super::{GpuContext, RenderError};
 use crate::image_io::LinearImage;
 use crate::scene::view::SceneView;

@@ -15,14 +15,38 @@ pub mod headless;
 pub mod overlay;
 pub mod phong;
 pub mod pipelines;
+pub mod scene_buffers;
 pub mod settings;
 pub mod shadow;
 pub mod shadow_maps;
+pub mod shadow_state;
 pub mod texels;
+pub mod view_changes;
 pub mod viewport;
 
 /// Depth format of every Lantern pass: reverse-Z, cleared to 0, nearer is greater.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// What the last `prepare` of a pass did, for the Stats panel and the benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PrepareStats {
+    pub bytes_uploaded: u64,
+    pub draw_calls: u32,
+    /// Triangles drawn, every visible instance counted.
+    pub triangles: u64,
+    pub visible_objects: u32,
+    pub culled_objects: u32,
+    /// Pipelines built so far (each specialisation once).
+    pub pipelines: u32,
+    /// Lights evaluated, summed over visible lit objects (each object's mask).
+    pub light_evaluations: u64,
+    /// Object slots written to the GPU by the last frame.
+    pub slots_uploaded: u32,
+    /// Bytes of shadow acceleration structure written by the last frame (part of `bytes_uploaded`).
+    pub shadow_bytes_uploaded: u64,
+    /// Shadow map views rendered by the last frame.
+    pub shadow_passes: u32,
+}
 
 /// Why the GPU renderer could not run.
 #[derive(Debug, thiserror::Error)]

@@ -7,6 +7,8 @@ use std::collections::HashMap;
 use super::DEPTH_FORMAT;
 use super::gpu_data::GpuVertex;
 use super::settings::ShadingModel;
+use crate::scene::components::LightKind;
+use crate::scene::view::LightView;
 
 /// The WGSL source, validated by `tests/it/shader_validation.rs`.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/phong.wgsl");
@@ -53,6 +55,17 @@ pub(crate) struct LightVariant {
     pub(crate) directional: bool,
     pub(crate) point: bool,
     pub(crate) spot: bool,
+}
+
+impl LightVariant {
+    /// The light types `lights` hold.
+    pub(crate) fn of(lights: &[LightView]) -> Self {
+        Self {
+            directional: lights.iter().any(|l| l.kind == LightKind::Directional),
+            point: lights.iter().any(|l| l.kind == LightKind::Point),
+            spot: lights.iter().any(|l| matches!(l.kind, LightKind::Spot { .. })),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -3,8 +3,9 @@
 //! what changed is uploaded.
 
 use super::DEPTH_FORMAT;
+use super::PrepareStats;
 use super::overlay::{Lines, OverlayPass};
-use super::phong::{PhongPass, PrepareStats, SlotsSeen};
+use super::phong::{PhongPass, SlotsSeen};
 use crate::scene::render_sync::DrawSlots;
 use crate::scene::view::CameraView;
 

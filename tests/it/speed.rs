@@ -17,7 +17,7 @@ use lantern::scene::view::{DrawShading, SceneView, ViewOptions, find_camera};
 use lantern::scene::{EntityId, MeshComponent, Scene, Transform};
 
 /// Prepares one frame from the scene's draw slots, as the editor does, and returns the stats.
-fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, seen: &mut SlotsSeen) -> lantern::render::phong::PrepareStats {
+fn frame(gpu: &mut HeadlessRenderer, scene: &mut Scene, seen: &mut SlotsSeen) -> lantern::render::PrepareStats {
     scene.update();
     let camera = find_camera(scene, None).unwrap();
     let slots = scene.world.resource::<DrawSlots>();
