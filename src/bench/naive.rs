@@ -26,8 +26,8 @@ pub struct NaivePass {
 impl NaivePass {
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
         let pipelines = Pipelines::new(device, color_format, 1);
-        let buffers = SceneBuffers::new(device, &pipelines.bind_group_layout);
-        let shadows = ShadowState::new(device, &pipelines.shadow_bind_group_layout);
+        let buffers = SceneBuffers::new(device, pipelines.bind_group_layout());
+        let shadows = ShadowState::new(device, pipelines.shadow_bind_group_layout());
         Self { pipelines, buffers, shadows, calls: Vec::new(), stats: PrepareStats::default() }
     }
 
@@ -47,19 +47,19 @@ impl NaivePass {
         moved |= buffers.objects.reserve(device, view.draws.len());
         moved |= buffers.instances.reserve(device, view.draws.len());
         if moved {
-            buffers.rebind(device, &self.pipelines.bind_group_layout);
+            buffers.rebind(device, self.pipelines.bind_group_layout());
         }
         // Each instance is its object's index in the object's page.
         let per_page = buffers.objects.per_page() as u32;
         let identity: Vec<u32> = (0..view.draws.len() as u32).map(|i| i % per_page).collect();
-        if buffers.instances.contents != identity {
+        if buffers.instances.contents() != identity {
             bytes += buffers.instances.write(queue, 0, &identity);
         }
         self.calls.clear();
         let everything = LightVariant { directional: true, point: true, spot: true };
         let generic = MaterialVariant { specular: true, texture: true };
         for (i, draw) in view.draws.iter().enumerate() {
-            let object = gpu_object(draw, &buffers.texels.textures, &buffers.texels.offsets, [u32::MAX; 8]);
+            let object = gpu_object(draw, buffers.texels.textures(), buffers.texels.offsets(), [u32::MAX; 8]);
             bytes += buffers.objects.write(queue, i, object);
             let mesh = &buffers.meshes[&draw.mesh];
             let mirrored = draw.world_from_local.matrix3.determinant() < 0.0;

@@ -17,10 +17,10 @@ use crate::scene::view::{DrawItem, DrawShading, LightView, SceneView};
 /// buffer (`gpu_buffer::PagedBuffer`).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct BatchKey {
-    pub(crate) mesh: MeshKey,
-    pub(crate) page: u32,
-    pub(crate) faces: Faces,
-    pub(crate) material: MaterialVariant,
+    pub mesh: MeshKey,
+    pub page: u32,
+    pub faces: Faces,
+    pub material: MaterialVariant,
 }
 
 /// The slots of one batch.
@@ -46,20 +46,20 @@ struct SlotState {
 
 /// One instanced draw of the last frame.
 pub(crate) struct DrawCall {
-    pub(crate) mesh: MeshKey,
+    pub mesh: MeshKey,
     /// The page of the object buffer its instances are in (their indices are into that page).
-    pub(crate) page: u32,
-    pub(crate) instances: Range<u32>,
-    pub(crate) pipeline: PipelineKey,
+    pub page: u32,
+    pub instances: Range<u32>,
+    pub pipeline: PipelineKey,
 }
 
 /// The visible instances (indices into their batch's page), batch by batch, and what they add up to.
 pub(crate) struct Listed {
-    pub(crate) instances: Vec<u32>,
-    pub(crate) triangles: u64,
-    pub(crate) visible: u32,
-    pub(crate) total: u32,
-    pub(crate) light_evaluations: u64,
+    pub instances: Vec<u32>,
+    pub triangles: u64,
+    pub visible: u32,
+    pub total: u32,
+    pub light_evaluations: u64,
 }
 
 #[derive(Default)]
@@ -67,7 +67,7 @@ pub(crate) struct DrawList {
     slots: Vec<Option<SlotState>>,
     batches: Vec<Batch>,
     batch_of: HashMap<BatchKey, u32>,
-    pub(crate) calls: Vec<DrawCall>,
+    calls: Vec<DrawCall>,
     reach: Vec<LightReach>,
     brightest: f64,
     frustum: Option<Frustum>,
@@ -75,7 +75,7 @@ pub(crate) struct DrawList {
     /// Objects one page of the object buffer holds.
     objects_per_page: u32,
     /// Something the calls depend on changed (a slot's batch, visibility or lights).
-    pub(crate) calls_dirty: bool,
+    calls_dirty: bool,
 }
 
 impl DrawList {
@@ -83,6 +83,21 @@ impl DrawList {
     pub(crate) fn new(objects_per_page: usize) -> Self {
         let objects_per_page = u32::try_from(objects_per_page).unwrap_or(u32::MAX);
         Self { calls_dirty: true, objects_per_page, ..Self::default() }
+    }
+
+    /// The draw calls of the last [`DrawList::list`].
+    pub(crate) fn calls(&self) -> &[DrawCall] {
+        &self.calls
+    }
+
+    /// Makes the next frame list its calls again (something they depend on changed outside the list).
+    pub(crate) fn mark_calls_dirty(&mut self) {
+        self.calls_dirty = true;
+    }
+
+    /// Whether the calls must be listed again; the next call says `false` until something changes.
+    pub(crate) fn take_calls_dirty(&mut self) -> bool {
+        std::mem::take(&mut self.calls_dirty)
     }
 
     /// Makes room for `count` slots.

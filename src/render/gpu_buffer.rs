@@ -3,12 +3,12 @@
 /// A storage buffer with a CPU copy of what it holds, so only changed elements are written.
 pub(crate) struct MirroredBuffer<T> {
     label: &'static str,
-    pub(crate) buffer: wgpu::Buffer,
+    buffer: wgpu::Buffer,
     capacity: usize,
     /// Most elements one binding holds on the device: the buffer grows by powers of two up to
     /// it, never past it unless the contents themselves are longer.
     max_len: usize,
-    pub(crate) contents: Vec<T>,
+    contents: Vec<T>,
 }
 
 impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
@@ -25,6 +25,16 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
         let bytes: &[u8] = bytemuck::cast_slice(&self.contents);
         queue.write_buffer(&self.buffer, 0, bytes);
         (bytes.len() as u64, true)
+    }
+
+    /// The GPU buffer (made again when it grows: bind groups on it must be made again).
+    pub(crate) fn buffer(&self) -> &wgpu::Buffer {
+        &self.buffer
+    }
+
+    /// What the buffer holds.
+    pub(crate) fn contents(&self) -> &[T] {
+        &self.contents
     }
 
     pub(crate) fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
@@ -129,7 +139,7 @@ impl<T: bytemuck::Pod + PartialEq + Default> MirroredBuffer<T> {
 pub(crate) struct PagedBuffer<T> {
     label: &'static str,
     per_page: usize,
-    pub(crate) pages: Vec<MirroredBuffer<T>>,
+    pages: Vec<MirroredBuffer<T>>,
 }
 
 impl<T: bytemuck::Pod + PartialEq + Default> PagedBuffer<T> {
@@ -137,6 +147,11 @@ impl<T: bytemuck::Pod + PartialEq + Default> PagedBuffer<T> {
     pub(crate) fn new(device: &wgpu::Device, label: &'static str, max_bytes: u64) -> Self {
         let per_page = elements_per_binding::<T>(max_bytes);
         Self { label, per_page, pages: vec![MirroredBuffer::new(device, label, 64.min(per_page))] }
+    }
+
+    /// The pages, in order.
+    pub(crate) fn pages(&self) -> &[MirroredBuffer<T>] {
+        &self.pages
     }
 
     /// Elements one page holds.

@@ -9,14 +9,14 @@ use crate::assets::mesh::MeshData;
 
 /// A mesh's buffers and what the draw list reads of it.
 pub(crate) struct GpuMesh {
-    pub(crate) vertices: wgpu::Buffer,
-    pub(crate) indices: wgpu::Buffer,
-    pub(crate) index_count: u32,
+    pub vertices: wgpu::Buffer,
+    pub indices: wgpu::Buffer,
+    pub index_count: u32,
     /// The coarse version's indices (into the same vertices) and their count, where the pass
     /// makes them and the mesh is big (`render::coarse`).
-    pub(crate) coarse: Option<(wgpu::Buffer, u32)>,
-    pub(crate) bounds: (DVec3, DVec3),
-    pub(crate) closed: bool,
+    pub coarse: Option<(wgpu::Buffer, u32)>,
+    pub bounds: (DVec3, DVec3),
+    pub closed: bool,
 }
 
 /// Uploads `mesh`'s vertices and indices.

@@ -93,8 +93,8 @@ impl PhongPass {
         settings: RenderSettings,
     ) -> Self {
         let pipelines = Pipelines::new(device, color_format, sample_count);
-        let buffers = SceneBuffers::new(device, &pipelines.bind_group_layout);
-        let shadows = ShadowState::new(device, &pipelines.shadow_bind_group_layout);
+        let buffers = SceneBuffers::new(device, pipelines.bind_group_layout());
+        let shadows = ShadowState::new(device, pipelines.shadow_bind_group_layout());
         Self {
             draw_list: DrawList::new(buffers.objects.per_page()),
             pipelines,
@@ -157,7 +157,7 @@ impl PhongPass {
         if coarse != self.frame_coarse {
             self.frame_coarse = coarse;
             // The triangle count in the stats changes with it.
-            self.draw_list.calls_dirty = true;
+            self.draw_list.mark_calls_dirty();
         }
     }
 
@@ -256,7 +256,7 @@ impl PhongPass {
         let technique_changed = self.shadows.update_technique(
             device,
             queue,
-            &self.pipelines.shadow_bind_group_layout,
+            self.pipelines.shadow_bind_group_layout(),
             input.items,
             input.dirty,
             input.meshes,
@@ -314,7 +314,7 @@ impl PhongPass {
             let changed = match (item, mask) {
                 (Some(item), Some(mask)) => {
                     let texels = &self.buffers.texels;
-                    self.buffers.objects.set(slot as usize, gpu_object(item, &texels.textures, &texels.offsets, mask))
+                    self.buffers.objects.set(slot as usize, gpu_object(item, texels.textures(), texels.offsets(), mask))
                 }
                 _ => false,
             };
@@ -338,7 +338,7 @@ impl PhongPass {
             aspect: input.aspect,
         };
         let mode_before = self.shadows.mode();
-        let layout = &self.pipelines.shadow_bind_group_layout;
+        let layout = self.pipelines.shadow_bind_group_layout();
         self.stats.shadow_passes = self.shadows.prepare_maps(
             device,
             queue,
@@ -349,10 +349,10 @@ impl PhongPass {
             technique_changed,
         );
         if self.shadows.mode() != mode_before {
-            self.draw_list.calls_dirty = true;
+            self.draw_list.mark_calls_dirty();
         }
 
-        if std::mem::take(&mut self.draw_list.calls_dirty) {
+        if self.draw_list.take_calls_dirty() {
             bytes += self.build_calls(device, queue);
         }
         self.stats.bytes_uploaded = bytes;
@@ -360,7 +360,7 @@ impl PhongPass {
     }
 
     fn rebind(&mut self, device: &wgpu::Device) {
-        self.buffers.rebind(device, &self.pipelines.bind_group_layout);
+        self.buffers.rebind(device, self.pipelines.bind_group_layout());
     }
 
     /// Lists the visible slots batch by batch into the instance buffer and builds the pipelines
@@ -368,7 +368,7 @@ impl PhongPass {
     fn build_calls(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> u64 {
         let (lights, shading, shadows) = (self.light_variant, self.settings.shading, self.shadows.mode());
         let listed =
-            self.draw_list.list(&self.buffers.meshes, self.buffers.instances.contents.len(), |batch| PipelineKey {
+            self.draw_list.list(&self.buffers.meshes, self.buffers.instances.contents().len(), |batch| PipelineKey {
                 faces: batch.faces,
                 material: batch.material,
                 lights,
@@ -376,7 +376,7 @@ impl PhongPass {
                 shadows,
                 depth: DepthPass::for_frame(shadows, shading),
             });
-        for call in &self.draw_list.calls {
+        for call in self.draw_list.calls() {
             self.pipelines.ensure(device, call.pipeline);
             if call.pipeline.depth == DepthPass::AfterPrepass {
                 self.pipelines.ensure(device, call.pipeline.depth_only());
@@ -387,12 +387,13 @@ impl PhongPass {
         if moved {
             self.rebind(device);
         }
-        self.stats.draw_calls = self.draw_list.calls.len() as u32;
-        self.coarse_in_view = self.draw_list.calls.iter().any(|call| self.buffers.meshes[&call.mesh].coarse.is_some());
+        self.stats.draw_calls = self.draw_list.calls().len() as u32;
+        self.coarse_in_view =
+            self.draw_list.calls().iter().any(|call| self.buffers.meshes[&call.mesh].coarse.is_some());
         self.stats.triangles = if self.frame_coarse {
             // What is drawn: the coarse versions where there are some.
             self.draw_list
-                .calls
+                .calls()
                 .iter()
                 .map(|call| {
                     u64::from(self.draw_count(&self.buffers.meshes[&call.mesh]) / 3) * call.instances.len() as u64
@@ -410,7 +411,7 @@ impl PhongPass {
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.push_debug_group("phong");
         pass.set_bind_group(1, self.shadows.bind_group(), &[]);
-        if self.draw_list.calls.iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
+        if self.draw_list.calls().iter().any(|c| c.pipeline.depth == DepthPass::AfterPrepass) {
             pass.push_debug_group("depth prepass");
             self.record_calls(pass, PipelineKey::depth_only);
             pass.pop_debug_group();
@@ -422,7 +423,7 @@ impl PhongPass {
     /// Records every draw call with the pipeline `pipeline` picks for its key.
     fn record_calls(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: impl Fn(PipelineKey) -> PipelineKey) {
         let mut bound_page = None;
-        for call in &self.draw_list.calls {
+        for call in self.draw_list.calls() {
             if bound_page != Some(call.page) {
                 pass.set_bind_group(0, &self.buffers.bind_groups[call.page as usize], &[]);
                 bound_page = Some(call.page);

@@ -45,16 +45,16 @@ impl Faces {
 /// Material features a pipeline is specialised for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct MaterialVariant {
-    pub(crate) specular: bool,
-    pub(crate) texture: bool,
+    pub specular: bool,
+    pub texture: bool,
 }
 
 /// Light types present in the frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub(crate) struct LightVariant {
-    pub(crate) directional: bool,
-    pub(crate) point: bool,
-    pub(crate) spot: bool,
+    pub directional: bool,
+    pub point: bool,
+    pub spot: bool,
 }
 
 impl LightVariant {
@@ -70,12 +70,12 @@ impl LightVariant {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
-    pub(crate) faces: Faces,
-    pub(crate) material: MaterialVariant,
-    pub(crate) lights: LightVariant,
-    pub(crate) shading: ShadingModel,
-    pub(crate) shadows: ShadowMode,
-    pub(crate) depth: DepthPass,
+    pub faces: Faces,
+    pub material: MaterialVariant,
+    pub lights: LightVariant,
+    pub shading: ShadingModel,
+    pub shadows: ShadowMode,
+    pub depth: DepthPass,
 }
 
 impl PipelineKey {
@@ -126,9 +126,9 @@ pub(crate) enum ShadowMode {
 pub(crate) struct Pipelines {
     shader: wgpu::ShaderModule,
     /// Group 0: frame, objects, lights, texels, instances.
-    pub(crate) bind_group_layout: wgpu::BindGroupLayout,
+    bind_group_layout: wgpu::BindGroupLayout,
     /// Group 1: the exact shadows' BVHs and the shadow maps.
-    pub(crate) shadow_bind_group_layout: wgpu::BindGroupLayout,
+    shadow_bind_group_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     color_format: wgpu::TextureFormat,
     sample_count: u32,
@@ -136,6 +136,16 @@ pub(crate) struct Pipelines {
 }
 
 impl Pipelines {
+    /// Group 0's layout: frame, objects, lights, texels, instances.
+    pub(crate) fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.bind_group_layout
+    }
+
+    /// Group 1's layout: the exact shadows' BVHs and the shadow maps.
+    pub(crate) fn shadow_bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.shadow_bind_group_layout
+    }
+
     pub(crate) fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, sample_count: u32) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("phong::shader"),

@@ -64,13 +64,13 @@ impl SceneBuffers {
     pub fn rebind(&mut self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout) {
         self.bind_groups = self
             .objects
-            .pages
+            .pages()
             .iter()
             .map(|page| {
                 bind_group(
                     device,
                     layout,
-                    [&self.frame, &page.buffer, &self.lights.buffer, &self.texels.buffer, &self.instances.buffer],
+                    [&self.frame, page.buffer(), self.lights.buffer(), self.texels.buffer(), self.instances.buffer()],
                 )
             })
             .collect();

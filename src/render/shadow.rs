@@ -230,7 +230,7 @@ impl ShadowScene {
 
     /// The buffers the shader binds: bottom level, top level.
     pub fn buffers(&self) -> [&wgpu::Buffer; 2] {
-        [&self.blas.buffer, &self.tlas.buffer]
+        [self.blas.buffer(), self.tlas.buffer()]
     }
 
     /// Brings the structure up to date with draw slots `items`, of which `dirty` changed since
@@ -287,7 +287,7 @@ impl ShadowScene {
         if changed {
             rebind |= self.rebuild_tlas(device, queue);
         }
-        self.stats.blas_bytes = (self.blas.contents.len() * size_of::<Quad>()) as u64;
+        self.stats.blas_bytes = size_of_val(self.blas.contents()) as u64;
         rebind
     }
 
@@ -307,7 +307,7 @@ impl ShadowScene {
             return (None, false);
         }
         let (nodes, triangles) = mesh_bvh(&meshes[key]);
-        let start = self.blas.contents.len();
+        let start = self.blas.contents().len();
         if start + nodes.len() + triangles.len() > self.max_quads {
             tracing::warn!(
                 "mesh {key:?} is too large for the GPU's shadow buffer ({} MiB at most): it casts no shadow in \

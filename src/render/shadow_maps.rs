@@ -570,7 +570,7 @@ impl ShadowMaps {
                         },
                         wgpu::BindGroupEntry {
                             binding: 2,
-                            resource: self.instances.pages[batch.instance_page as usize].buffer.as_entire_binding(),
+                            resource: self.instances.pages()[batch.instance_page as usize].buffer().as_entire_binding(),
                         },
                     ],
                 })

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::LightMap;
 use super::gpu_mesh::GpuMesh;
 use super::pipelines::ShadowMode;
@@ -218,7 +219,7 @@ impl ShadowState {
     /// Records the shadow map passes this frame needs (none when nothing they show changed),
     /// drawing the casters of `buffers`.
     pub fn encode_maps(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, buffers: &SceneBuffers) {
-        let pages: Vec<&wgpu::Buffer> = buffers.objects.pages.iter().map(|page| &page.buffer).collect();
+        let pages: Vec<&wgpu::Buffer> = buffers.objects.pages().iter().map(MirroredBuffer::buffer).collect();
         self.maps.encode(device, encoder, &pages, |key| {
             buffers.meshes.get(key).map(|m| (m.vertices.slice(..), m.indices.slice(..), m.index_count))
         });

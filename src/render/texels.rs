@@ -9,19 +9,34 @@ use crate::assets::texture::TextureData;
 
 /// The texels of the scene's textures on the GPU, and which textures they are.
 pub(crate) struct TexelBuffer {
-    pub(crate) buffer: wgpu::Buffer,
+    buffer: wgpu::Buffer,
     /// The scene's textures the buffer was made from.
     sources: Vec<Arc<TextureData>>,
     /// Those it holds: the same, or with their largest levels left out where the device's
     /// buffers are too small for them.
-    pub(crate) textures: Vec<Arc<TextureData>>,
+    textures: Vec<Arc<TextureData>>,
     /// Where each texture's level 0 starts, in texels.
-    pub(crate) offsets: Vec<u32>,
+    offsets: Vec<u32>,
 }
 
 impl TexelBuffer {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
         Self { buffer: Self::buffer_of(device, &[0]), sources: Vec::new(), textures: Vec::new(), offsets: Vec::new() }
+    }
+
+    /// The storage buffer (made again when the textures change: bind groups on it must be made again).
+    pub(crate) fn buffer(&self) -> &wgpu::Buffer {
+        &self.buffer
+    }
+
+    /// The textures it holds (the scene's, or with their largest levels left out).
+    pub(crate) fn textures(&self) -> &[Arc<TextureData>] {
+        &self.textures
+    }
+
+    /// Where each texture's level 0 starts, in texels.
+    pub(crate) fn offsets(&self) -> &[u32] {
+        &self.offsets
     }
 
     fn buffer_of(device: &wgpu::Device, texels: &[u32]) -> wgpu::Buffer {
