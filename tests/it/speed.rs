@@ -372,3 +372,17 @@ fn coarse_previews_draw_fewer_triangles_and_leave_the_full_picture_intact() {
     assert_eq!(again_triangles, full_triangles);
     assert_eq!(again.as_raw(), full.as_raw(), "the full picture after a coarse one is the full picture");
 }
+
+/// The benchmark's naive baseline skips nothing, through pipelines and buffers of its own:
+/// every frame writes every object and draws each with a call of its own, none culled.
+#[test]
+fn the_naive_baseline_writes_and_draws_every_object_every_frame() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut scene = grid_scene(64, 2, 8);
+    let draws = SceneView::extract(&mut scene, &ViewOptions::default()).unwrap().draws.len();
+    let stats = lantern::bench::measure_naive(&mut gpu, &mut scene, 0.0, 1).unwrap().stats;
+    assert_eq!(stats.draw_calls as usize, draws, "{stats:?}");
+    assert_eq!(stats.slots_uploaded as usize, draws, "{stats:?}");
+    assert_eq!(stats.culled_objects, 0, "{stats:?}");
+    assert!(stats.bytes_uploaded >= (draws * size_of::<GpuObject>()) as u64, "{stats:?}");
+}
