@@ -1,6 +1,6 @@
 //! The per-scene draw list: each object slot's world bounds, batch, light mask and visibility,
 //! the instanced batches they form, and the draw calls of the last frame. It knows meshes only
-//! by their bounds and faces; the GPU buffers stay with the Phong pass.
+//! by their bounds and faces; the GPU buffers stay with the Phong pass (`scene_buffers`).
 
 use std::collections::HashMap;
 use std::ops::Range;
