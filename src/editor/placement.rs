@@ -156,6 +156,17 @@ pub fn primitive_bounds(shape: crate::scene::mesh_ref::Shape) -> (DVec3, DVec3) 
         .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(p), hi.max(p)))
 }
 
+/// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
+/// as typed (6.4, not 6.400000000000001).
+pub fn snap_to(value: f64, step: f64) -> f64 {
+    if !(step > 0.0 && step.is_finite()) {
+        return value;
+    }
+    let k = (value / step).round();
+    let per_unit = (1.0 / step).round();
+    if per_unit >= 1.0 && (per_unit * step - 1.0).abs() < 1e-12 { k / per_unit } else { k * step }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,15 +199,4 @@ mod tests {
         assert_eq!((lo, hi), (DVec3::splat(-0.5), DVec3::splat(0.5)));
         assert_eq!(primitive_bounds(Shape::Plane).0.y, 0.0);
     }
-}
-
-/// `value` on the nearest multiple of `step`, computed so that steps like 0.1 give the number
-/// as typed (6.4, not 6.400000000000001).
-pub fn snap_to(value: f64, step: f64) -> f64 {
-    if !(step > 0.0 && step.is_finite()) {
-        return value;
-    }
-    let k = (value / step).round();
-    let per_unit = (1.0 / step).round();
-    if per_unit >= 1.0 && (per_unit * step - 1.0).abs() < 1e-12 { k / per_unit } else { k * step }
 }

@@ -188,7 +188,6 @@ impl UiCommand {
             Self::SaveAs => key(COMMAND_SHIFT, Key::S),
             Self::Import => key(COMMAND, Key::I),
             Self::RenderImage => key(none, Key::F12),
-            Self::ExportGltf | Self::Quit => Vec::new(),
             Self::Undo => key(COMMAND, Key::Z),
             Self::Redo => vec![KeyboardShortcut::new(COMMAND_SHIFT, Key::Z), KeyboardShortcut::new(COMMAND, Key::Y)],
             Self::Duplicate => key(COMMAND, Key::D),
@@ -217,7 +216,7 @@ impl UiCommand {
             Self::ToggleOrthographic => key(none, Key::Num5),
             Self::GizmoMode(kind) if keymap == Keymap::Gizmo => key(none, gizmo_key(kind, keymap)),
             Self::MouseTransform(kind) if keymap == Keymap::Blender => key(none, gizmo_key(kind, keymap)),
-            Self::GizmoMode(_) | Self::MouseTransform(_) => Vec::new(),
+            Self::ExportGltf | Self::Quit | Self::GizmoMode(_) | Self::MouseTransform(_) => Vec::new(),
         }
     }
 
@@ -236,8 +235,8 @@ impl UiCommand {
             | Self::Paste
             | Self::ParentToActive
             | Self::ClearParent
-            | Self::AimAtActive => KeyScope::Editor,
-            Self::View(AxisView::Back | AxisView::Left | AxisView::Bottom) => KeyScope::Editor,
+            | Self::AimAtActive
+            | Self::View(AxisView::Back | AxisView::Left | AxisView::Bottom) => KeyScope::Editor,
             _ => KeyScope::SingleKey,
         }
     }

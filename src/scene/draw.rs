@@ -59,7 +59,7 @@ pub enum DrawShading {
 /// A texture as one draw samples it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DrawTexture {
-    /// Index into [`SceneView::textures`].
+    /// Index into the view's textures (`SceneView::textures`).
     pub index: u32,
     pub sampler: Sampler,
     pub uv_transform: UvTransform,

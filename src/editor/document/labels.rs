@@ -5,7 +5,7 @@ use super::super::edit::Property;
 use crate::scene::components::{Light, LightKind};
 use glam::DVec3;
 
-use super::*;
+use super::Document;
 
 impl Document {
     /// "Delete Cube", "Delete 3 entities".

@@ -15,7 +15,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
-use super::*;
+use super::{Document, EditError, Tx, canonical, numbered, shadow_settings_label};
 
 impl Document {
     /// Adds the model at `path`, imported here on the calling thread (the editor imports on a

@@ -24,11 +24,11 @@ mod paths;
 mod queries;
 mod transaction;
 
-use labels::*;
+use labels::{lowercase_first, shadow_settings_label};
 pub use paths::folder_of;
-use paths::*;
-use queries::*;
-use transaction::*;
+use paths::{canonical, current_dir, rebase_file, rebaser};
+use queries::numbered;
+use transaction::{Tx, same_values};
 
 /// Why an edit or a file operation was refused; shown to the user as it reads.
 #[derive(Debug, thiserror::Error)]

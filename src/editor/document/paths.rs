@@ -8,7 +8,7 @@ use crate::scene::components::{EntityId, PhongMaterial};
 use crate::scene::model::ModelRoot;
 use std::path::{Path, PathBuf};
 
-use super::*;
+use super::Document;
 
 impl Document {
     /// Rewrites the paths the live scene and the history hold.

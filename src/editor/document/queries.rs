@@ -8,7 +8,7 @@ use crate::scene::model::{ModelNodeOf, ModelRoot};
 use bevy_ecs::prelude::{ChildOf, Children, Entity, With};
 use std::collections::{HashMap, HashSet};
 
-use super::*;
+use super::{Document, EditError};
 
 impl Document {
     /// The ECS entity with scene id `id`.

@@ -4,7 +4,7 @@
 use super::super::edit::Op;
 use std::collections::HashMap;
 
-use super::*;
+use super::EditError;
 
 /// Ops applied so far by one edit, with their inverses, so a refusal half-way undoes them.
 #[derive(Default)]

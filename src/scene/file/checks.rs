@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::DQuat;
 
 use super::to_world::light_from_file;
-use super::*;
+use super::{CameraFile, FORMAT_VERSION, LightFile, SceneFile, SceneFileError};
 use crate::assets::mesh_ref::{MAX_SEGMENTS, MIN_SEGMENTS, MeshRef};
 
 /// The largest entity id a scene file may hold: exact as a JSON number (`lantern inspect

@@ -5,7 +5,11 @@ use std::collections::HashSet;
 
 use bevy_ecs::prelude::*;
 
-use super::*;
+use super::{
+    AttenuationFile, CameraFile, CutoffDeg, EntityFile, FORMAT_VERSION, Finite, FovDeg, LightFile, MaterialFile,
+    ModelFile, NodeFile, NonNegative, Positive, SceneFile, SceneSettings, TransformFile, color_file, quat_file,
+    vec3_file,
+};
 use crate::assets::library::MeshKey;
 use crate::scene::Scene;
 use crate::scene::components::{

@@ -4,7 +4,10 @@
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-use super::*;
+use super::{
+    AnyFinite, ColorFile, CutoffDeg, Deserialize, Finite, FovDeg, NonNegative, Positive, QuatFile, Serialize, Vec3File,
+    color_file, is_default, is_true, is_white, vec3_file, white, yes,
+};
 use crate::assets::mesh_ref::MeshRef;
 use crate::scene::components::PhongMaterial;
 

@@ -7,7 +7,10 @@ use std::path::Path;
 use bevy_ecs::prelude::*;
 use glam::DQuat;
 
-use super::*;
+use super::{
+    AttenuationFile, CameraFile, LightFile, MAX_ENTITY_ID, MaterialFile, ModelFile, SceneFile, SceneSettings,
+    TransformFile, color_from, unit_quaternion, vec3_from,
+};
 use crate::assets::library::MeshKey;
 use crate::assets::texture::{Sampler, UvTransform};
 use crate::scene::Scene;
