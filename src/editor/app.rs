@@ -15,7 +15,7 @@ use super::camera::ViewportCamera;
 use super::document::{Clipboard, Document};
 use super::layout::{self, EditorSettings, Tab};
 use super::state::{Dialogs, EditorState, Jobs, Level, LogLine, Messages, PanelMemory, Pending, Session};
-use super::viewport_panel::ViewportGpu;
+use super::viewport_gpu::ViewportGpu;
 use super::viewport_state::ViewportUi;
 
 /// The editor: its state and the dock layout of its panels.
@@ -239,8 +239,8 @@ impl egui_dock::TabViewer for Panels<'_> {
     fn ui(&mut self, ui: &mut egui::Ui, tab: &mut Tab) {
         match tab {
             Tab::Viewport => super::viewport_panel::show(ui, self.state, self.gpu),
-            Tab::Outliner => super::panels::outliner(ui, self.state),
-            Tab::Inspector => super::panels::inspector(ui, self.state),
+            Tab::Outliner => super::outliner::outliner(ui, self.state),
+            Tab::Inspector => super::inspector::inspector(ui, self.state),
             Tab::Assets => super::panels::assets(ui, self.state),
             Tab::Log => super::panels::log(ui, self.state),
             Tab::Stats => super::panels::stats(ui, self.state, self.gpu),

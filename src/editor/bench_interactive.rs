@@ -191,7 +191,7 @@ impl Bench {
         frames
     }
 
-    fn gpu(&self) -> &super::viewport_panel::ViewportGpu {
+    fn gpu(&self) -> &super::viewport_gpu::ViewportGpu {
         self.app.gpu.as_ref().expect("a frame was drawn")
     }
 

@@ -325,3 +325,37 @@ impl SceneExtent {
         Self { bounds, brightest }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::DQuat;
+
+    use super::super::placement::snap_to;
+    use super::*;
+
+    #[test]
+    fn snapped_values_are_the_multiples_as_typed() {
+        assert_eq!(snap_to(6.400_000_067_055_226, 0.1), 6.4);
+        assert_eq!(format!("{}", snap_to(6.38, 0.1)), "6.4");
+        assert_eq!(snap_to(0.37, 0.25), 0.25);
+        assert_eq!(snap_to(-1.13, 0.5), -1.0);
+        assert_eq!(snap_to(7.0, 3.0), 6.0);
+        assert_eq!(snap_to(1.0, 0.0), 1.0, "no step: unchanged");
+    }
+
+    #[test]
+    fn a_rotation_keeps_scale_and_translation_exactly() {
+        let old = Transform { translation: DVec3::new(1.0, 0.5, -2.0), rotation: DQuat::IDENTITY, scale: DVec3::ONE };
+        // What a rotate drag gives back through f32 and a matrix decomposition.
+        let new = Transform {
+            translation: DVec3::new(1.000_000_000_000_2, 0.5, -2.0),
+            rotation: DQuat::from_rotation_y(0.3),
+            scale: DVec3::splat(0.999_999_999_999_999_6),
+        };
+        let kept = keep_unchanged(old, new);
+        assert_eq!((kept.translation, kept.scale), (old.translation, old.scale));
+        assert_eq!(kept.rotation, new.rotation);
+        let moved = Transform { translation: DVec3::new(2.0, 0.5, -2.0), ..old };
+        assert_eq!(keep_unchanged(old, moved), moved);
+    }
+}
