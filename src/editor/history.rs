@@ -4,7 +4,7 @@
 //! selection before and after it: undo restores the selection the user had when the action
 //! began, redo the one it left. A new action drops the redo tail.
 
-use super::edit::Op;
+use super::edit_ops::Op;
 
 /// One user action.
 #[derive(Clone, Debug, PartialEq)]

@@ -21,7 +21,7 @@ impl ModalTransform {
             let world = state.doc.world();
             let local = world.get::<Transform>(entity).copied().unwrap_or_default();
             let parent = world.get::<bevy_ecs::prelude::ChildOf>(entity).map(bevy_ecs::prelude::ChildOf::parent);
-            let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+            let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit_ops::world_from_local(world, p));
             starts.push((id, world_from_parent * local.to_affine(), world_from_parent, local));
         }
         if starts.is_empty() {

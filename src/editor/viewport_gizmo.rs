@@ -130,7 +130,7 @@ pub(super) fn gizmo_sets(
         let world = state.doc.world();
         let old = world.get::<Transform>(entity).copied().unwrap_or_default();
         let parent = world.get::<ChildOf>(entity).map(ChildOf::parent);
-        let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit::world_from_local(world, p));
+        let world_from_parent = parent.map_or(DAffine3::IDENTITY, |p| super::edit_ops::world_from_local(world, p));
         let (scale, rotation, translation) =
             (world_from_parent.inverse() * world_from_local).to_scale_rotation_translation();
         let new = Transform { translation, rotation: rotation.normalize(), scale };

@@ -116,7 +116,9 @@ const WORLD_WRITES: &[&str] = &[
 /// history.
 fn writes_the_world_by_right(file: &str) -> bool {
     let file = file.replace('\\', "/");
-    ["/editor/document/", "/editor/edit.rs", "/editor/history.rs"].iter().any(|own| file.contains(own))
+    ["/editor/document/", "/editor/edit.rs", "/editor/edit_ops.rs", "/editor/history.rs"]
+        .iter()
+        .any(|own| file.contains(own))
 }
 
 #[test]
@@ -145,6 +147,28 @@ fn the_world_write_check_sees_a_solo_written_directly() {
     assert!(WORLD_WRITES.iter().any(|w| line.contains(w)));
     assert!(writes_the_world_by_right("src/editor/document/lowering.rs"));
     assert!(!writes_the_world_by_right("src/editor/panels.rs"));
+}
+
+/// The most lines a file may have, by folder (issue 30: files a newcomer can read whole; a
+/// file past its limit is split by what it does).
+const LINE_LIMITS: &[(&str, usize)] = &[("editor", 500), ("scene", 460)];
+
+#[test]
+fn no_file_of_the_editor_or_the_scene_grows_past_its_limit() {
+    let mut long = Vec::new();
+    for (folder, limit) in LINE_LIMITS {
+        for (file, text) in sources(folder) {
+            let lines = text.lines().count();
+            if lines > *limit {
+                long.push(format!("{file}: {lines} lines (at most {limit} in src/{folder})"));
+            }
+        }
+    }
+    let phong = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/render/phong.rs")).unwrap();
+    if phong.lines().count() > 460 {
+        long.push(format!("src/render/phong.rs: {} lines (the pass only, at most 460)", phong.lines().count()));
+    }
+    assert!(long.is_empty(), "split these by what they do:\n{}", long.join("\n"));
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The labels of undo steps: "Move Cube", "Set Lamp colour", "Delete 3 entities".
 
-use super::super::edit::Op;
 use super::super::edit::Property;
+use super::super::edit_ops::Op;
 use crate::scene::components::{Light, LightKind};
 use glam::DVec3;
 

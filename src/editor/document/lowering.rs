@@ -2,7 +2,7 @@
 //! reparents, pastes, imports), run in one transaction.
 
 use super::super::edit::{Clipboard, Edit, EntityRecord, NewEntity, Property};
-use super::super::edit::{Op, world_from_local};
+use super::super::edit_ops::{Op, world_from_local};
 use crate::assets::library::MeshKey;
 use crate::import::{Model, load_model};
 use crate::scene::components::{Attenuation, Camera, EntityId, Light, LightKind, Name, PhongMaterial, Transform};

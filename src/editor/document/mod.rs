@@ -9,8 +9,8 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-use super::edit::Op;
 pub use super::edit::{Clipboard, Edit, EntityRecord, NewEntity, Property};
+use super::edit_ops::Op;
 use super::history::History;
 use crate::import::{ImportOptions, is_model_path, load_model};
 use crate::scene::file::EntityFile;
@@ -403,7 +403,7 @@ impl Document {
         if let Some(live) = self.live.take() {
             let mut inverse = live.inverse;
             inverse.reverse();
-            if let Err(e) = super::edit::apply_ops(&mut self.scene.world, inverse) {
+            if let Err(e) = super::edit_ops::apply_ops(&mut self.scene.world, inverse) {
                 tracing::error!("cancelling a drag failed: {e}");
             }
         }
@@ -422,7 +422,7 @@ impl Document {
         self.commit_live();
         let Some(step) = self.history.step_back() else { return false };
         let (ops, selection) = (step.inverse.clone(), step.selection_before.clone());
-        if let Err(e) = super::edit::apply_ops(&mut self.scene.world, ops) {
+        if let Err(e) = super::edit_ops::apply_ops(&mut self.scene.world, ops) {
             tracing::error!("undo failed: {e}");
             self.history.unstep_back();
             return false;
@@ -435,7 +435,7 @@ impl Document {
         self.commit_live();
         let Some(step) = self.history.step_forward() else { return false };
         let (ops, selection) = (step.forward.clone(), step.selection_after.clone());
-        if let Err(e) = super::edit::apply_ops(&mut self.scene.world, ops) {
+        if let Err(e) = super::edit_ops::apply_ops(&mut self.scene.world, ops) {
             tracing::error!("redo failed: {e}");
             self.history.unstep_forward();
             return false;

@@ -1,8 +1,8 @@
 //! Paths in a document: model paths rebased when the scene file moves, the models outside its
 //! folder, and the folder a scene file's paths are relative to.
 
-use super::super::edit::Op;
 use super::super::edit::Property;
+use super::super::edit_ops::Op;
 use crate::scene::SceneFile;
 use crate::scene::components::{EntityId, PhongMaterial};
 use crate::scene::model::ModelRoot;

@@ -1,8 +1,8 @@
 //! Reading a document: entities by id, names (unique ones for new entities), free ids, the
 //! hierarchy, and copies of entities for the clipboard.
 
-use super::super::edit::world_from_local;
 use super::super::edit::{Clipboard, EntityRecord};
+use super::super::edit_ops::world_from_local;
 use crate::scene::components::{EntityId, Name};
 use crate::scene::model::{ModelNodeOf, ModelRoot};
 use bevy_ecs::prelude::{ChildOf, Children, Entity, With};
@@ -114,7 +114,7 @@ impl Document {
         }
         let world = &self.scene.world;
         let mut records = Vec::new();
-        for root in super::super::edit::topmost(world, &entities) {
+        for root in super::super::edit_ops::topmost(world, &entities) {
             EntityRecord::capture_subtree(world, root, &mut records);
         }
         Ok(Clipboard { records })

@@ -1,7 +1,7 @@
 //! One edit's transaction: the ops run so far with their inverses, rolled back when a later op
 //! is refused.
 
-use super::super::edit::Op;
+use super::super::edit_ops::Op;
 use std::collections::HashMap;
 
 use super::EditError;
