@@ -41,6 +41,20 @@ pub struct Findings {
     pub bad_normals: usize,
     /// Some faces refer to normals the file does not have (normals were generated).
     pub missing_normals: bool,
+    /// How the vertices were made.
+    pub vertices: Vertices,
+}
+
+/// How a mesh's vertices were made from tobj's arrays.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub enum Vertices {
+    /// One per position: tobj's positions and indices as they are.
+    PerPosition,
+    /// One per texture coordinate: tobj's texture coordinates and their indices as they are.
+    PerTextureCoordinate,
+    /// Split per position, texture coordinate and normal (the general path).
+    #[default]
+    Split,
 }
 
 /// The triangles of a mesh as face-corner indices (into `tobj::Mesh::indices`).
@@ -72,7 +86,24 @@ impl Triangles {
 
 /// Builds the mesh of `mesh`; `face_groups` gives each face's smoothing group when the file
 /// has `s` statements (faces are all smooth otherwise).
-pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshData, Findings) {
+pub fn build_mesh(mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshData, Findings) {
+    build_mesh_by(mesh, face_groups, Paths::Fastest)
+}
+
+/// The ways [`build_mesh_by`] may build a mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Paths {
+    /// The fastest that fits the mesh: tobj's arrays as the mesh's where each position (or each
+    /// texture coordinate) has one vertex, tobj's indices as the welded triangles, face normals
+    /// summed as they are computed.
+    Fastest,
+    /// Only the general path, for the tests that compare the two: vertices split through a
+    /// chain per position, every face normal kept, the welded triangles copied.
+    General,
+}
+
+fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths) -> (MeshData, Findings) {
+    let fastest = paths == Paths::Fastest;
     let mut findings = Findings::default();
     let normal_count = (mesh.normals.len() / 3) as u32;
     let uv_count = (mesh.texcoords.len() / 2) as u32;
@@ -98,7 +129,8 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
     };
     // Each triangle's welded positions, once for the closed test and the smooth normals.
     let weld = weld_positions(&mesh.positions);
-    let welded = view.welded_triangles(&weld);
+    let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
+    let welded = view.welded_triangles(&weld, unwelded && fastest);
     let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
 
     let flat_faces = if has_file_normals {
@@ -110,12 +142,20 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
     let smooth = if has_file_normals {
         SmoothNormals::None
     } else {
-        view.smooth_normals(listed_normals, flat_faces, single_group, &welded)
+        view.smooth_normals(listed_normals, flat_faces || !fastest, flat_faces, single_group, &welded)
     };
     // With more texture coordinates than positions, some position has several.
     let uvs_split_positions = has_uvs && uv_count as usize > position_count;
-    let keys = if flat_faces || uvs_split_positions { None } else { view.key_per_position(single_group) };
+    let keys = if flat_faces || uvs_split_positions || !fastest { None } else { view.key_per_position(single_group) };
+    // Where nothing welds, the welded triangles of listed faces are the mesh's indices in the
+    // one-vertex-per-position path; the other paths no longer need them, and drop them before
+    // they build their vertex arrays (a million triangles' copy is 12 MB).
+    let listed_positions = match welded {
+        Cow::Owned(list) if keys.is_some() && unwelded => Some(list),
+        _ => None,
+    };
     let mut out = if let Some(keys) = keys {
+        findings.vertices = Vertices::PerPosition;
         // One vertex per position: tobj's arrays become the mesh's, indices as they are. A
         // position no triangle uses (tobj makes none) has no key, and gets zeros.
         let normals: Vec<[f32; 3]> = (0..position_count)
@@ -135,14 +175,16 @@ pub fn build_mesh(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>) -> (MeshDat
         } else {
             Vec::new()
         };
-        let indices = match &triangles {
-            Triangles::Corners(_) => std::mem::take(&mut mesh.indices),
-            Triangles::Listed(list) => list.iter().flatten().map(|&k| mesh.indices[k as usize]).collect(),
+        let indices = match (&triangles, listed_positions) {
+            (Triangles::Corners(_), _) => std::mem::take(&mut mesh.indices),
+            (Triangles::Listed(_), Some(positions)) => bytemuck::allocation::cast_vec(positions),
+            (Triangles::Listed(list), None) => list.iter().flatten().map(|&k| mesh.indices[k as usize]).collect(),
         };
         let colors = if has_colors { take_triples(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
         let positions = take_triples(std::mem::take(&mut mesh.positions));
         MeshData { positions, normals, uvs, colors, indices, closed: false }
-    } else if let Some(owners) = (!flat_faces && has_uvs).then(|| view.position_per_uv()).flatten() {
+    } else if let Some(owners) = (!flat_faces && has_uvs && fastest).then(|| view.position_per_uv()).flatten() {
+        findings.vertices = Vertices::PerTextureCoordinate;
         // One vertex per texture coordinate (positions split only at texture seams, as in most
         // textured files): tobj's texture coordinates and their indices become the mesh's.
         let owned = |(p, _): (u32, u32)| p != u32::MAX;
@@ -229,11 +271,11 @@ impl<'a> MeshView<'a> {
         self.triangles.get(t).map(|k| self.mesh.indices[k as usize])
     }
 
-    /// Each triangle's welded positions. Where no position welds and every face is a triangle
-    /// (most large files), they are tobj's indices as they are: no pass and no copy (a million
-    /// triangles' copy was 12 MB of fresh pages, about 3,000 page faults).
-    fn welded_triangles(&self, weld: &[u32]) -> Cow<'a, [[u32; 3]]> {
-        let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
+    /// Each triangle's welded positions (`unwelded`: no position welds to another). Where no
+    /// position welds and every face is a triangle (most large files), they are tobj's indices as
+    /// they are: no pass and no copy (a million triangles' copy was 12 MB of fresh pages, about
+    /// 3,000 page faults).
+    fn welded_triangles(&self, weld: &[u32], unwelded: bool) -> Cow<'a, [[u32; 3]]> {
         match self.triangles {
             Triangles::Corners(n) if unwelded => Cow::Borrowed(bytemuck::cast_slice(&self.mesh.indices[..3 * n])),
             _ => (0..self.triangles.len()).map(|t| self.positions_of(t).map(|p| weld[p as usize])).collect(),
@@ -241,18 +283,20 @@ impl<'a> MeshView<'a> {
     }
 
     /// The smooth normals where the file has none. Face normals are kept where cutting the faces
-    /// made them (`listed`) or where flat faces use them again for their corners; otherwise the
-    /// sums take each as it is computed (a million triangles' normals were 12 MB of fresh pages).
+    /// made them (`listed`) or where flat faces use them again for their corners (`keep`);
+    /// otherwise the sums take each as it is computed (a million triangles' normals were 12 MB
+    /// of fresh pages).
     fn smooth_normals(
         &mut self,
         listed: Option<Vec<Vec3>>,
+        keep: bool,
         flat_faces: bool,
         single_group: bool,
         welded: &[[u32; 3]],
     ) -> SmoothNormals {
         self.face_normals = match listed {
             Some(normals) => normals,
-            None if flat_faces => (0..self.triangles.len()).map(|t| self.triangle_normal(t)).collect(),
+            None if keep => (0..self.triangles.len()).map(|t| self.triangle_normal(t)).collect(),
             None => Vec::new(),
         };
         let count = self.mesh.positions.len() / 3;
@@ -607,6 +651,7 @@ impl Polygon {
 #[cfg(test)]
 mod tests {
     use std::fmt::Write as _;
+    use std::path::Path;
 
     use super::*;
 
@@ -727,6 +772,118 @@ mod tests {
             let tip = fast.positions.iter().position(|&p| p == [0.0, 0.0, 1.0]).unwrap();
             assert!(Vec3::from(fast.normals[tip]).abs_diff_eq(Vec3::Z, 1e-6), "{:?}", fast.normals[tip]);
         }
+    }
+
+    /// Each index's position, normal, texture coordinate and colour as bits, in order.
+    fn drawn_bits(m: &MeshData) -> Vec<[u32; 11]> {
+        m.indices
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                let color = m.colors.get(i).copied().unwrap_or([0.0; 3]);
+                let uv = m.uvs.get(i).copied().unwrap_or([0.0; 2]);
+                let mut bits = [0u32; 11];
+                for (slot, value) in m.positions[i].iter().chain(&m.normals[i]).chain(&uv).chain(&color).enumerate() {
+                    bits[slot] = value.to_bits();
+                }
+                bits
+            })
+            .collect()
+    }
+
+    /// Builds every mesh of the OBJ `text` (with its smoothing groups, as the import matches them
+    /// to tobj's faces) both ways, and asserts they draw the same triangles, bit for bit, and
+    /// find the same; returns how the fastest path made each mesh's vertices.
+    fn assert_fastest_draws_what_general_draws(file: &Path, text: &str) -> Vec<Vertices> {
+        let options =
+            tobj::LoadOptions { single_index: false, triangulate: false, ignore_points: true, ignore_lines: true };
+        // Materials are loaded where they can be: tobj splits an object where its material changes.
+        let folder = file.parent().unwrap();
+        let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+            Ok(tobj::load_mtl(folder.join(mtl)).unwrap_or_default())
+        })
+        .unwrap();
+        let name = file.display();
+        let scan = super::super::obj_stream::Scan::of(text.as_bytes());
+        let mut face_start = 0;
+        let mut made = Vec::new();
+        for model in models {
+            let faces = if model.mesh.face_arities.is_empty() {
+                model.mesh.indices.len() / 3
+            } else {
+                model.mesh.face_arities.len()
+            };
+            let groups = scan.has_smoothing_groups.then(|| scan.groups(face_start, faces));
+            face_start += faces;
+            if faces == 0 {
+                // The import makes no mesh of a model without faces.
+                continue;
+            }
+            let (fast, fast_findings) = build_mesh(model.mesh.clone(), groups.as_deref());
+            let (general, general_findings) = build_mesh_by(model.mesh, groups.as_deref(), Paths::General);
+            let what = format!("{name}, {}", model.name);
+            assert!(!general.indices.is_empty(), "{what}: draws something");
+            assert!(drawn_bits(&fast) == drawn_bits(&general), "{what}: the paths draw different triangles");
+            assert_eq!(fast.closed, general.closed, "{what}");
+            assert_eq!(
+                (fast_findings.cuts, fast_findings.bad_normals, fast_findings.missing_normals),
+                (general_findings.cuts, general_findings.bad_normals, general_findings.missing_normals),
+                "{what}"
+            );
+            assert_eq!(general_findings.vertices, Vertices::Split);
+            made.push(fast_findings.vertices);
+        }
+        made
+    }
+
+    #[test]
+    fn every_kind_of_file_draws_the_same_by_the_fastest_path_as_by_the_general_one() {
+        // The kinds of file `tools/dcc_obj.py` writes (quads with `v/vt/vn` in several objects,
+        // flat and smooth; quads with `v//vn`; n-gons with `v/vt`; triangles with materials; smoothing
+        // groups with `s off`), and every OBJ file of the test assets.
+        let kinds = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/obj-kinds");
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/obj");
+        let mut files = Vec::new();
+        for entry in std::fs::read_dir(&kinds).unwrap() {
+            files.push(entry.unwrap().path());
+        }
+        let mut folders = vec![assets];
+        while let Some(folder) = folders.pop() {
+            for entry in std::fs::read_dir(folder).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    folders.push(path);
+                } else {
+                    files.push(path);
+                }
+            }
+        }
+        files.retain(|f| f.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")));
+        files.sort();
+        let mut made_by_kind = Vec::new();
+        let mut compared = 0;
+        for file in &files {
+            let Ok(text) = std::fs::read_to_string(file) else { continue };
+            // Files the import refuses (the invalid assets) have no meshes to compare.
+            if file.to_string_lossy().contains("Invalid") {
+                continue;
+            }
+            let made = assert_fastest_draws_what_general_draws(file, &text);
+            if file.starts_with(&kinds) {
+                made_by_kind.push((file.file_stem().unwrap().to_string_lossy().into_owned(), made));
+            }
+            compared += 1;
+        }
+        assert!(compared >= 20, "{compared} files compared");
+        // Each kind is built the way its shape allows, so the comparison covers every path.
+        let made = |kind: &str| made_by_kind.iter().find(|(k, _)| k == kind).map(|(_, m)| m.clone()).unwrap();
+        use Vertices::{PerPosition, PerTextureCoordinate, Split};
+        assert_eq!(made("quads-vn"), [PerPosition]);
+        assert_eq!(made("quads-vt-vn-smooth"), [PerTextureCoordinate; 4]);
+        assert_eq!(made("quads-vt-vn"), [Split; 4], "one normal per face");
+        assert_eq!(made("ngons-vt"), [PerTextureCoordinate]);
+        assert_eq!(made("smoothing-groups"), [Split], "`s off` faces are flat");
+        assert!(made("triangles-materials").len() >= 4, "a mesh per object and material");
     }
 
     #[test]

@@ -88,7 +88,7 @@ impl Scan {
     }
 
     /// The scan of a whole text.
-    fn of(text: &[u8]) -> Self {
+    pub(super) fn of(text: &[u8]) -> Self {
         let mut scan = Self::default();
         scan.block(text);
         scan
