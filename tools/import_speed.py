@@ -2,9 +2,12 @@
 """Whole-process import speed and peak memory: `lantern inspect FILE --json` against a program
 that only parses the same file (`examples/tobj_parse.rs`, `examples/gltf_import.rs`), runs
 alternated, medians of each. Generates the 1M-triangle torus OBJ (`tools/torus_obj.py`) into a
-temporary folder. Build first: `cargo build --release --bin lantern --examples`.
+temporary folder, or with `--kinds` the files `tools/dcc_obj.py` writes (quads, n-gons, materials,
+smoothing groups). `--busy-core` keeps one core busy (a loop pinned to the last core by `taskset`)
+while it measures. Each row ends with the load average (1 minute) after its runs. Build first:
+`cargo build --release --bin lantern --examples`.
 
-    tools/import_speed.py [--runs 5] [--triangles 1000000] [MODEL ...]
+    tools/import_speed.py [--runs 5] [--triangles 1000000] [--kinds [KIND ...]] [--busy-core] [MODEL ...]
 """
 
 import argparse
@@ -17,6 +20,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
+from dcc_obj import KINDS, write_kind  # noqa: E402
 from torus_obj import write_torus  # noqa: E402
 
 RELEASE = os.path.join(ROOT, "target", "release")
@@ -47,20 +51,48 @@ def compare(model, runs):
     (base_t, base_m), (ours_t, ours_m) = (
         (statistics.median(s[0] for s in samples[n]), max(s[1] for s in samples[n])) for n in commands
     )
+    load = open("/proc/loadavg").read().split()[0]
     print(
         f"| {os.path.basename(model)} | {base_t * 1000:.0f} ms | {ours_t * 1000:.0f} ms | {ours_t / base_t:.2f} "
-        f"| {base_m:.0f} MiB | {ours_m:.0f} MiB | {ours_m / base_m:.2f} |"
+        f"| {base_m:.0f} MiB | {ours_m:.0f} MiB | {ours_m / base_m:.2f} | {load} |",
+        flush=True,
     )
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--runs", type=int, default=5)
-    parser.add_argument("--triangles", type=int, default=1_000_000)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=int, default=5, help="alternated runs of each program per file")
+    parser.add_argument("--triangles", type=int, default=1_000_000, help="about how many triangles generated files have")
+    parser.add_argument(
+        "--kinds",
+        nargs="*",
+        choices=sorted(KINDS),
+        help="measure the files tools/dcc_obj.py writes of these kinds (all, when none is named)",
+    )
+    parser.add_argument("--busy-core", action="store_true", help="keep one core busy while measuring")
     parser.add_argument("models", nargs="*")
     args = parser.parse_args()
+    busy = None
+    if args.busy_core:
+        last_core = str(os.cpu_count() - 1)
+        busy = subprocess.Popen(["taskset", "-c", last_core, "sh", "-c", "while :; do :; done"])
+    try:
+        measure(args)
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+
+
+def measure(args):
     with tempfile.TemporaryDirectory() as tmp:
-        models = args.models
+        models = list(args.models)
+        if args.kinds is not None:
+            for kind in args.kinds or sorted(KINDS):
+                path = os.path.join(tmp, f"{kind}.obj")
+                count = write_kind(path, args.triangles, **KINDS[kind])
+                print(f"{kind}.obj: {count} triangles, {os.path.getsize(path) / 1e6:.1f} MB", file=sys.stderr)
+                models.append(path)
         if not models:
             torus = os.path.join(tmp, "torus.obj")
             with open(torus, "w") as f:
@@ -71,10 +103,14 @@ def main():
                 os.path.join(ROOT, "assets/models/obj/Teapot/teapot.obj"),
                 os.path.join(ROOT, "assets/models/gltf/FlightHelmet/glTF/FlightHelmet.gltf"),
             ]
-        print(f"{args.runs} alternated runs each; time: median, memory: peak resident")
+        busy = ", one core kept busy" if args.busy_core else ""
+        print(f"{args.runs} alternated runs each{busy}; time: median, memory: peak resident")
         print()
-        print("| file | parse only | lantern inspect --json | ratio | parse-only memory | lantern memory | ratio |")
-        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+        print(
+            "| file | parse only | lantern inspect --json | ratio | parse-only memory | lantern memory | ratio "
+            "| load |"
+        )
+        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for model in models:
             compare(model, args.runs)
 

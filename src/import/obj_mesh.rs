@@ -52,6 +52,9 @@ pub enum Vertices {
     PerPosition,
     /// One per texture coordinate: tobj's texture coordinates and their indices as they are.
     PerTextureCoordinate,
+    /// One per face corner, where no two corners share one (a normal per face, as modelling
+    /// tools write flat-shaded meshes): the triangles' corners are their indices.
+    PerCorner,
     /// Split per position, texture coordinate and normal (the general path).
     #[default]
     Split,
@@ -99,6 +102,7 @@ enum Paths {
     Fastest,
     /// Only the general path, for the tests that compare the two: vertices split through a
     /// chain per position, every face normal kept, the welded triangles copied.
+    #[cfg(test)]
     General,
 }
 
@@ -182,6 +186,25 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
         };
         let colors = if has_colors { take_triples(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
         let positions = take_triples(std::mem::take(&mut mesh.positions));
+        MeshData { positions, normals, uvs, colors, indices, closed: false }
+    } else if fastest && has_file_normals && !flat_faces && view.corners_apart() {
+        findings.vertices = Vertices::PerCorner;
+        // One vertex per face corner, in the corners' order: each corner's position, texture
+        // coordinate and normal gathered, nothing looked up.
+        let corners = mesh.indices.len();
+        let positions: Vec<[f32; 3]> = mesh.indices.iter().map(|&p| view.position(p).to_array()).collect();
+        let normals: Vec<[f32; 3]> = mesh.normal_indices.iter().map(|&n| view.normal_of_index(n).to_array()).collect();
+        let uvs: Vec<[f32; 2]> =
+            if has_uvs { mesh.texcoord_indices.iter().map(|&uv| view.uv_of_index(uv)).collect() } else { Vec::new() };
+        let colors: Vec<[f32; 3]> = if has_colors {
+            mesh.indices.iter().map(|&p| [0, 1, 2].map(|c| mesh.vertex_color[3 * p as usize + c])).collect()
+        } else {
+            Vec::new()
+        };
+        let indices = match triangles {
+            Triangles::Corners(_) => (0..corners as u32).collect(),
+            Triangles::Listed(list) => bytemuck::allocation::cast_vec(list),
+        };
         MeshData { positions, normals, uvs, colors, indices, closed: false }
     } else if let Some(owners) = (!flat_faces && has_uvs && fastest).then(|| view.position_per_uv()).flatten() {
         findings.vertices = Vertices::PerTextureCoordinate;
@@ -391,6 +414,37 @@ impl<'a> MeshView<'a> {
             }
         }
         Some(owners)
+    }
+
+    /// Whether no two face corners share a vertex, so that each can be its own: each of the
+    /// file's normals belongs to the corners of one face, and those are at different positions
+    /// (flat shading as modelling tools write it, a normal per face). Faces of more than 16
+    /// corners are not checked (the general path takes them).
+    fn corners_apart(&self) -> bool {
+        let mesh = self.mesh;
+        let mut face_of_normal = vec![u32::MAX; mesh.normals.len() / 3];
+        let mut start = 0;
+        let face_count = if mesh.face_arities.is_empty() { mesh.indices.len() / 3 } else { mesh.face_arities.len() };
+        for face in 0..face_count {
+            let arity = mesh.face_arities.get(face).map_or(3, |&a| a as usize);
+            if arity > 16 {
+                return false;
+            }
+            let corners = start..start + arity;
+            start += arity;
+            for k in corners.clone() {
+                let owner = &mut face_of_normal[mesh.normal_indices[k] as usize];
+                if *owner == u32::MAX {
+                    *owner = face as u32;
+                } else if *owner != face as u32 {
+                    return false;
+                }
+                if mesh.indices[k + 1..corners.end].contains(&mesh.indices[k]) {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Vertices made per (position, texture coordinate, normal key) through a chain per
@@ -877,12 +931,15 @@ mod tests {
         assert!(compared >= 20, "{compared} files compared");
         // Each kind is built the way its shape allows, so the comparison covers every path.
         let made = |kind: &str| made_by_kind.iter().find(|(k, _)| k == kind).map(|(_, m)| m.clone()).unwrap();
-        use Vertices::{PerPosition, PerTextureCoordinate, Split};
+        use Vertices::{PerCorner, PerPosition, PerTextureCoordinate, Split};
         assert_eq!(made("quads-vn"), [PerPosition]);
         assert_eq!(made("quads-vt-vn-smooth"), [PerTextureCoordinate; 4]);
-        assert_eq!(made("quads-vt-vn"), [Split; 4], "one normal per face");
+        assert_eq!(made("quads-vt-vn"), [PerCorner; 4], "one normal per face");
         assert_eq!(made("ngons-vt"), [PerTextureCoordinate]);
         assert_eq!(made("smoothing-groups"), [Split], "`s off` faces are flat");
+        // `--faces triangles --corners v//vn --normals flat --objects 2`, and n-gons so with `v/vt/vn`.
+        assert_eq!(made("triangles-flat"), [PerCorner; 2]);
+        assert_eq!(made("ngons-flat"), [PerCorner]);
         assert!(made("triangles-materials").len() >= 4, "a mesh per object and material");
     }
 
