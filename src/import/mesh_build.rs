@@ -19,36 +19,53 @@ pub fn newell_normal(corners: &[DVec3]) -> DVec3 {
 /// The polygon is projected onto the plane of its Newell normal and cut into ears; the
 /// triangles keep the polygon's winding. Falls back to a fan where ear clipping cannot produce
 /// `n - 2` triangles (self-intersecting or degenerate polygons), and says so by returning `false`.
+#[cfg(test)]
 pub fn triangulate_polygon(corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool {
-    let n = corners.len();
-    if n == 3 {
-        out.push([0, 1, 2]);
-        return true;
+    Triangulator::default().triangulate(corners, out)
+}
+
+/// [`triangulate_polygon`] with its buffers (and the ear clipper's) kept from one polygon to
+/// the next: a file of a million small n-gons allocated and freed them for each.
+#[derive(Default)]
+pub struct Triangulator {
+    earcut: earcut::Earcut<f64>,
+    projected: Vec<[f64; 2]>,
+    triangles: Vec<u32>,
+}
+
+impl Triangulator {
+    /// Appends the triangles of the polygon `corners` to `out`, as [`triangulate_polygon`].
+    pub fn triangulate(&mut self, corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool {
+        let n = corners.len();
+        if n == 3 {
+            out.push([0, 1, 2]);
+            return true;
+        }
+        let normal = newell_normal(corners);
+        let fan = |out: &mut Vec<[usize; 3]>| out.extend((1..n - 1).map(|i| [0, i, i + 1]));
+        let Some(normal) = normal.try_normalize() else {
+            fan(out);
+            return false;
+        };
+        // An orthonormal basis of the polygon's plane with (u, v, normal) right-handed, so the
+        // projected polygon keeps its counter-clockwise winding.
+        let u = normal.any_orthonormal_vector();
+        let v = normal.cross(u);
+        self.projected.clear();
+        self.projected.extend(corners.iter().map(|p| [p.dot(u), p.dot(v)]));
+        self.earcut.earcut_slice(&self.projected, &[] as &[u32], &mut self.triangles);
+        if self.triangles.len() != 3 * (n - 2) {
+            fan(out);
+            return false;
+        }
+        for t in self.triangles.chunks_exact(3) {
+            let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+            // earcut may emit either winding; keep the polygon's.
+            let face = (corners[b] - corners[a]).cross(corners[c] - corners[a]);
+            if face.dot(normal) < 0.0 { out.push([a, c, b]) } else { out.push([a, b, c]) }
+        }
+        true
     }
-    let normal = newell_normal(corners);
-    let fan = |out: &mut Vec<[usize; 3]>| out.extend((1..n - 1).map(|i| [0, i, i + 1]));
-    let Some(normal) = normal.try_normalize() else {
-        fan(out);
-        return false;
-    };
-    // An orthonormal basis of the polygon's plane with (u, v, normal) right-handed, so the
-    // projected polygon keeps its counter-clockwise winding.
-    let u = normal.any_orthonormal_vector();
-    let v = normal.cross(u);
-    let projected: Vec<[f64; 2]> = corners.iter().map(|p| [p.dot(u), p.dot(v)]).collect();
-    let mut triangles: Vec<u32> = Vec::new();
-    earcut::Earcut::new().earcut(projected.iter().copied(), &[] as &[u32], &mut triangles);
-    if triangles.len() != 3 * (n - 2) {
-        fan(out);
-        return false;
-    }
-    for t in triangles.chunks_exact(3) {
-        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
-        // earcut may emit either winding; keep the polygon's.
-        let face = (corners[b] - corners[a]).cross(corners[c] - corners[a]);
-        if face.dot(normal) < 0.0 { out.push([a, c, b]) } else { out.push([a, b, c]) }
-    }
-    true
 }
 
 /// Replaces zero-length and non-finite vertex normals by the area-weighted normal of the
@@ -102,6 +119,37 @@ mod tests {
             })
             .sum();
         assert!((area - 3.0).abs() < 1e-12, "area {area}");
+    }
+
+    #[test]
+    fn a_triangulator_kept_between_polygons_cuts_each_as_a_fresh_one_does() {
+        // Polygons of 4 to 14 corners, star-shaped around their centre with random radii (convex
+        // and concave), tilted out of every axis plane, and a few degenerate ones; cut by one
+        // triangulator in turn and each by a fresh one.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut random = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut kept = Triangulator::default();
+        for case in 0..2000 {
+            let n = 4 + case % 11;
+            let tilt = DVec3::new(random(), random(), 1.0 + random()).normalize();
+            let (u, v) = tilt.any_orthonormal_pair();
+            let corners: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let angle = std::f64::consts::TAU * i as f64 / n as f64;
+                    let radius = if case % 97 == 0 { 0.0 } else { 0.2 + random() };
+                    (u * angle.cos() + v * angle.sin()) * radius + tilt * 0.01 * random()
+                })
+                .collect();
+            let (mut with_kept, mut fresh) = (Vec::new(), Vec::new());
+            let kept_simple = kept.triangulate(&corners, &mut with_kept);
+            assert_eq!(kept_simple, triangulate_polygon(&corners, &mut fresh), "case {case}");
+            assert_eq!(with_kept, fresh, "case {case}");
+        }
     }
 
     #[test]

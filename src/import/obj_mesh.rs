@@ -16,7 +16,7 @@ use std::borrow::Cow;
 use glam::{DVec3, Vec3};
 use rustc_hash::FxHashMap;
 
-use super::mesh_build::triangulate_polygon;
+use super::mesh_build::Triangulator;
 use crate::assets::mesh::MeshData;
 use crate::assets::topology::{closed_surface, weld_positions};
 
@@ -190,14 +190,24 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
     } else if fastest && has_file_normals && !flat_faces && view.corners_apart() {
         findings.vertices = Vertices::PerCorner;
         // One vertex per face corner, in the corners' order: each corner's position, texture
-        // coordinate and normal gathered, nothing looked up.
+        // coordinate and normal gathered, nothing looked up. Each of tobj's arrays is freed once
+        // gathered (the meshes of a file are built at once, and each holds its own).
         let corners = mesh.indices.len();
-        let positions: Vec<[f32; 3]> = mesh.indices.iter().map(|&p| view.position(p).to_array()).collect();
-        let normals: Vec<[f32; 3]> = mesh.normal_indices.iter().map(|&n| view.normal_of_index(n).to_array()).collect();
-        let uvs: Vec<[f32; 2]> =
-            if has_uvs { mesh.texcoord_indices.iter().map(|&uv| view.uv_of_index(uv)).collect() } else { Vec::new() };
-        let colors: Vec<[f32; 3]> = if has_colors {
-            mesh.indices.iter().map(|&p| [0, 1, 2].map(|c| mesh.vertex_color[3 * p as usize + c])).collect()
+        let corner_positions = std::mem::take(&mut mesh.indices);
+        let gather = |flat: Vec<f32>| -> Vec<[f32; 3]> {
+            corner_positions.iter().map(|&p| [0, 1, 2].map(|c| flat[3 * p as usize + c])).collect()
+        };
+        let positions = gather(std::mem::take(&mut mesh.positions));
+        let colors = if has_colors { gather(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
+        drop(corner_positions);
+        let normals: Vec<[f32; 3]> = {
+            let (flat, at) = (std::mem::take(&mut mesh.normals), std::mem::take(&mut mesh.normal_indices));
+            at.iter().map(|&n| [0, 1, 2].map(|c| flat[3 * n as usize + c])).collect()
+        };
+        let uvs: Vec<[f32; 2]> = if has_uvs {
+            let (flat, at) = (std::mem::take(&mut mesh.texcoords), std::mem::take(&mut mesh.texcoord_indices));
+            // Flipped in v, as `MeshView::uv_of_index` does.
+            at.iter().map(|&uv| [flat[2 * uv as usize], 1.0 - flat[2 * uv as usize + 1]]).collect()
         } else {
             Vec::new()
         };
@@ -240,6 +250,16 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
     };
     out.closed = closed;
     (out, findings)
+}
+
+/// An empty vector with room for `most` elements where the address space allows it (only the
+/// pages written take memory), else for `some`.
+fn with_room<T>(most: usize, some: usize) -> Vec<T> {
+    let mut room = Vec::new();
+    if room.try_reserve_exact(most).is_err() {
+        room.reserve(some);
+    }
+    room
 }
 
 /// A flat `x y z x y z ...` array as triples, without a copy where its allocation allows.
@@ -453,17 +473,21 @@ impl<'a> MeshView<'a> {
     fn split_vertices(&self, smooth: &SmoothNormals, weld: &[u32]) -> (MeshData, usize) {
         let mesh = self.mesh;
         let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
-        // Seams add vertices: room for a quarter more than the positions.
-        let capacity = mesh.positions.len() / 3 * 5 / 4;
+        // Room for the most vertices there can be, one per triangle corner: pages never written
+        // take no memory, and no array grows by copying (growing from a guess raised the peak by
+        // a quarter of the arrays, and the copies cost time). Shrunk to what was made at the end.
+        let most = 3 * self.triangles.len();
+        let guess = mesh.positions.len() / 3 * 5 / 4;
         let mut out = MeshData {
-            positions: Vec::with_capacity(capacity),
-            normals: Vec::with_capacity(capacity),
-            uvs: Vec::with_capacity(if self.has_uvs { capacity } else { 0 }),
-            indices: Vec::with_capacity(3 * self.triangles.len()),
-            ..MeshData::default()
+            positions: with_room(most, guess),
+            normals: with_room(most, guess),
+            uvs: if self.has_uvs { with_room(most, guess) } else { Vec::new() },
+            colors: if has_colors { with_room(most, guess) } else { Vec::new() },
+            indices: Vec::with_capacity(most),
+            closed: false,
         };
         let mut head: Vec<u32> = vec![u32::MAX; mesh.positions.len() / 3];
-        let mut variants: Vec<(u64, u32)> = Vec::with_capacity(capacity); // (key, next)
+        let mut variants: Vec<(u64, u32)> = with_room(most, guess); // (key, next)
         let mut bad_normals = 0usize;
         for t in 0..self.triangles.len() {
             let group = self.group(t);
@@ -507,6 +531,10 @@ impl<'a> MeshView<'a> {
             }
             out.push_triangle(tri[0], tri[1], tri[2]);
         }
+        out.positions.shrink_to_fit();
+        out.normals.shrink_to_fit();
+        out.uvs.shrink_to_fit();
+        out.colors.shrink_to_fit();
         (out, bad_normals)
     }
 }
@@ -625,6 +653,7 @@ fn triangulate_faces(
 struct Polygon {
     corners: Vec<DVec3>,
     triangles: Vec<[usize; 3]>,
+    triangulator: Triangulator,
 }
 
 impl Polygon {
@@ -694,7 +723,7 @@ impl Polygon {
                 self.corners.clear();
                 self.corners.extend((0..arity).map(|i| position(start + i).as_dvec3()));
                 self.triangles.clear();
-                let simple = triangulate_polygon(&self.corners, &mut self.triangles);
+                let simple = self.triangulator.triangulate(&self.corners, &mut self.triangles);
                 out.extend(self.triangles.iter().map(|t| t.map(corner)));
                 if simple { Cut::Clipped } else { Cut::Fan }
             }
