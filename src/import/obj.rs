@@ -15,7 +15,6 @@ use glam::{DVec3, Vec3};
 use super::obj_mesh::{Findings, MAX_EAR_CLIPPED_CORNERS, build_mesh};
 use super::obj_stream::{self, Source};
 use super::{ImportError, ImportOptions, Model, ModelNode, resolve_reference};
-use crate::assets::mesh::MeshData;
 use crate::assets::texture::{Sampler, TextureData, UvTransform};
 use crate::elements::{PhongMaterial, TextureBinding, Transform};
 
@@ -114,7 +113,6 @@ fn build_nodes(
     scan: Option<&obj_stream::Scan>,
     warnings: &mut Vec<String>,
 ) -> Model {
-    use rayon::prelude::*;
     let mut model = Model::default();
     let mut keys: HashMap<String, usize> = HashMap::new();
     // (the tobj mesh, the index of its first face in the file's faces), in node order.
@@ -182,18 +180,59 @@ fn build_nodes(
         let groups = scan.map(|s| s.groups(face_start, face_count(&mesh)));
         build_mesh(mesh, groups.as_deref())
     };
-    // One mesh is built here: handing it to the thread pool costs a wake-up (tens of
-    // microseconds) and gains nothing.
-    let built: Vec<(MeshData, Findings)> = if parts_to_build.len() == 1 {
-        parts_to_build.into_iter().map(build).collect()
-    } else {
-        parts_to_build.into_par_iter().map(build).collect()
-    };
-    for (mesh, findings) in built {
+    for (mesh, findings) in build_all(parts_to_build, build) {
         report_findings(path, &findings, warnings);
         model.meshes.push(Arc::new(mesh));
     }
     model
+}
+
+/// `build` of each part, in order: on this thread and, where there are several parts, on
+/// helper threads beside it (one fewer than the cores), each taking the next part left.
+///
+/// This thread builds too, rather than handing every part to the thread pool: its allocator
+/// arena holds the memory tobj's parse freed, which only this thread's allocations reuse. With
+/// every mesh built on pool threads, a file of four 250,000-triangle objects peaked at 1.5 times
+/// tobj's memory; the same file run with one arena for all threads (`MALLOC_ARENA_MAX=1`) at
+/// 1.27 times. A single part is built here alone: a helper's start costs tens of microseconds.
+fn build_all<P: Send, B: Send>(parts: Vec<P>, build: impl Fn(P) -> B + Sync) -> Vec<B> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    if parts.len() <= 1 {
+        return parts.into_iter().map(build).collect();
+    }
+    let count = parts.len();
+    let parts: Vec<Mutex<Option<P>>> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
+    let next = AtomicUsize::new(0);
+    let work = || {
+        let mut built = Vec::new();
+        loop {
+            let at = next.fetch_add(1, Ordering::Relaxed);
+            let Some(slot) = parts.get(at) else { return built };
+            // The counter hands out each index once, so each slot is taken once.
+            let part = slot.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take();
+            if let Some(part) = part {
+                built.push((at, build(part)));
+            }
+        }
+    };
+    let helpers = std::thread::available_parallelism().map_or(1, |n| n.get()).saturating_sub(1).min(count - 1);
+    let mut built: Vec<(usize, B)> = std::thread::scope(|scope| {
+        let started: Vec<_> = (0..helpers)
+            .filter_map(|_| std::thread::Builder::new().name("obj mesh".into()).spawn_scoped(scope, work).ok())
+            .collect();
+        let mut built = work();
+        for helper in started {
+            // A panic in a helper is this thread's, as it was with the thread pool.
+            match helper.join() {
+                Ok(theirs) => built.extend(theirs),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        built
+    });
+    built.sort_unstable_by_key(|(at, _)| *at);
+    built.into_iter().map(|(_, b)| b).collect()
 }
 
 /// Warns of what building a mesh found.
