@@ -3,11 +3,13 @@
 that only parses the same file (`examples/tobj_parse.rs`, `examples/gltf_import.rs`), runs
 alternated, medians of each. Generates the 1M-triangle torus OBJ (`tools/torus_obj.py`) into a
 temporary folder, or with `--kinds` the files `tools/dcc_obj.py` writes (quads, n-gons, materials,
-smoothing groups). `--busy-core` keeps one core busy (a loop pinned to the last core by `taskset`)
+smoothing groups). `--other` alternates an older `lantern` build with the two. `--busy-core`
+keeps one core busy (a loop pinned to the last core by `taskset`)
 while it measures. Each row ends with the load average (1 minute) after its runs. Build first:
 `cargo build --release --bin lantern --examples`.
 
-    tools/import_speed.py [--runs 5] [--triangles 1000000] [--kinds [KIND ...]] [--busy-core] [MODEL ...]
+    tools/import_speed.py [--runs 5] [--triangles 1000000] [--kinds [KIND ...]] [--busy-core]
+                          [--other OLD_LANTERN] [MODEL ...]
 """
 
 import argparse
@@ -41,22 +43,26 @@ def run(argv):
         return wall, int(report.read().split()[-1]) / 1024
 
 
-def compare(model, runs):
+def compare(model, runs, other=None):
     baseline = os.path.join(RELEASE, "examples", "tobj_parse" if model.endswith(".obj") else "gltf_import")
     commands = {"parse only": [baseline, model], "lantern": [os.path.join(RELEASE, "lantern"), "inspect", model, "--json"]}
+    if other:
+        commands["other"] = [other, "inspect", model, "--json"]
     samples = {name: [] for name in commands}
     for _ in range(runs):
         for name, argv in commands.items():
             samples[name].append(run(argv))
-    (base_t, base_m), (ours_t, ours_m) = (
-        (statistics.median(s[0] for s in samples[n]), max(s[1] for s in samples[n])) for n in commands
-    )
+    medians = {n: (statistics.median(s[0] for s in samples[n]), max(s[1] for s in samples[n])) for n in commands}
+    (base_t, base_m), (ours_t, ours_m) = medians["parse only"], medians["lantern"]
     load = open("/proc/loadavg").read().split()[0]
-    print(
+    row = (
         f"| {os.path.basename(model)} | {base_t * 1000:.0f} ms | {ours_t * 1000:.0f} ms | {ours_t / base_t:.2f} "
-        f"| {base_m:.0f} MiB | {ours_m:.0f} MiB | {ours_m / base_m:.2f} | {load} |",
-        flush=True,
+        f"| {base_m:.0f} MiB | {ours_m:.0f} MiB | {ours_m / base_m:.2f} |"
     )
+    if other:
+        other_t, other_m = medians["other"]
+        row += f" {other_t * 1000:.0f} ms | {other_t / base_t:.2f} | {other_m:.0f} MiB | {other_m / base_m:.2f} |"
+    print(f"{row} {load} |", flush=True)
 
 
 def main():
@@ -70,6 +76,9 @@ def main():
         help="measure the files tools/dcc_obj.py writes of these kinds (all, when none is named)",
     )
     parser.add_argument("--busy-core", action="store_true", help="keep one core busy while measuring")
+    parser.add_argument(
+        "--other", metavar="LANTERN", help="another lantern binary (an older build) to alternate with the two"
+    )
     parser.add_argument("models", nargs="*")
     args = parser.parse_args()
     busy = None
@@ -106,13 +115,14 @@ def measure(args):
         busy = ", one core kept busy" if args.busy_core else ""
         print(f"{args.runs} alternated runs each{busy}; time: median, memory: peak resident")
         print()
+        other = " other | ratio | other memory | ratio |" if args.other else ""
         print(
             "| file | parse only | lantern inspect --json | ratio | parse-only memory | lantern memory | ratio "
-            "| load |"
+            f"|{other} load |"
         )
-        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        print("| --- " + "| ---: " * (11 if args.other else 7) + "|")
         for model in models:
-            compare(model, args.runs)
+            compare(model, args.runs, args.other)
 
 
 if __name__ == "__main__":

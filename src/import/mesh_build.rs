@@ -134,13 +134,13 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut kept = Triangulator::default();
-        for case in 0..2000 {
+        for case in 0..2000u32 {
             let n = 4 + case % 11;
             let tilt = DVec3::new(random(), random(), 1.0 + random()).normalize();
             let (u, v) = tilt.any_orthonormal_pair();
             let corners: Vec<DVec3> = (0..n)
                 .map(|i| {
-                    let angle = std::f64::consts::TAU * i as f64 / n as f64;
+                    let angle = std::f64::consts::TAU * f64::from(i) / f64::from(n);
                     let radius = if case % 97 == 0 { 0.0 } else { 0.2 + random() };
                     (u * angle.cos() + v * angle.sin()) * radius + tilt * 0.01 * random()
                 })

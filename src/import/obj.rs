@@ -216,7 +216,8 @@ fn build_all<P: Send, B: Send>(parts: Vec<P>, build: impl Fn(P) -> B + Sync) -> 
             }
         }
     };
-    let helpers = std::thread::available_parallelism().map_or(1, |n| n.get()).saturating_sub(1).min(count - 1);
+    let helpers =
+        std::thread::available_parallelism().map_or(1, std::num::NonZero::get).saturating_sub(1).min(count - 1);
     let mut built: Vec<(usize, B)> = std::thread::scope(|scope| {
         let started: Vec<_> = (0..helpers)
             .filter_map(|_| std::thread::Builder::new().name("obj mesh".into()).spawn_scoped(scope, work).ok())

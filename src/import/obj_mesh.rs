@@ -109,15 +109,10 @@ enum Paths {
 fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths) -> (MeshData, Findings) {
     let fastest = paths == Paths::Fastest;
     let mut findings = Findings::default();
-    let normal_count = (mesh.normals.len() / 3) as u32;
-    let uv_count = (mesh.texcoords.len() / 2) as u32;
-    let has_file_normals = !mesh.normal_indices.is_empty()
-        && mesh.normal_indices.len() == mesh.indices.len()
-        && mesh.normal_indices.iter().all(|&n| n < normal_count);
+    let uv_count = mesh.texcoords.len() / 2;
+    let has_file_normals = refers_everywhere(&mesh.normal_indices, mesh.indices.len(), mesh.normals.len() / 3);
     findings.missing_normals = !mesh.normal_indices.is_empty() && !has_file_normals;
-    let has_uvs = !mesh.texcoord_indices.is_empty()
-        && mesh.texcoord_indices.len() == mesh.indices.len()
-        && mesh.texcoord_indices.iter().all(|&t| t < uv_count);
+    let has_uvs = refers_everywhere(&mesh.texcoord_indices, mesh.indices.len(), uv_count);
     let has_colors = mesh.vertex_color.len() == mesh.positions.len() && !mesh.vertex_color.is_empty();
 
     let (triangles, triangle_groups, cuts, listed_normals) = triangulate_faces(&mesh, face_groups, !has_file_normals);
@@ -137,11 +132,7 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
     let welded = view.welded_triangles(&weld, unwelded && fastest);
     let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
 
-    let flat_faces = if has_file_normals {
-        (0..mesh.indices.len()).any(|k| view.file_normal(k).is_none())
-    } else {
-        view.groups.is_some_and(|g| g.contains(&0))
-    };
+    let flat_faces = view.has_flat_faces();
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
     let smooth = if has_file_normals {
         SmoothNormals::None
@@ -149,7 +140,7 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
         view.smooth_normals(listed_normals, flat_faces || !fastest, flat_faces, single_group, &welded)
     };
     // With more texture coordinates than positions, some position has several.
-    let uvs_split_positions = has_uvs && uv_count as usize > position_count;
+    let uvs_split_positions = has_uvs && uv_count > position_count;
     let keys = if flat_faces || uvs_split_positions || !fastest { None } else { view.key_per_position(single_group) };
     // Where nothing welds, the welded triangles of listed faces are the mesh's indices in the
     // one-vertex-per-position path; the other paths no longer need them, and drop them before
@@ -189,33 +180,7 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
         MeshData { positions, normals, uvs, colors, indices, closed: false }
     } else if fastest && has_file_normals && !flat_faces && view.corners_apart() {
         findings.vertices = Vertices::PerCorner;
-        // One vertex per face corner, in the corners' order: each corner's position, texture
-        // coordinate and normal gathered, nothing looked up. Each of tobj's arrays is freed once
-        // gathered (the meshes of a file are built at once, and each holds its own).
-        let corners = mesh.indices.len();
-        let corner_positions = std::mem::take(&mut mesh.indices);
-        let gather = |flat: Vec<f32>| -> Vec<[f32; 3]> {
-            corner_positions.iter().map(|&p| [0, 1, 2].map(|c| flat[3 * p as usize + c])).collect()
-        };
-        let positions = gather(std::mem::take(&mut mesh.positions));
-        let colors = if has_colors { gather(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
-        drop(corner_positions);
-        let normals: Vec<[f32; 3]> = {
-            let (flat, at) = (std::mem::take(&mut mesh.normals), std::mem::take(&mut mesh.normal_indices));
-            at.iter().map(|&n| [0, 1, 2].map(|c| flat[3 * n as usize + c])).collect()
-        };
-        let uvs: Vec<[f32; 2]> = if has_uvs {
-            let (flat, at) = (std::mem::take(&mut mesh.texcoords), std::mem::take(&mut mesh.texcoord_indices));
-            // Flipped in v, as `MeshView::uv_of_index` does.
-            at.iter().map(|&uv| [flat[2 * uv as usize], 1.0 - flat[2 * uv as usize + 1]]).collect()
-        } else {
-            Vec::new()
-        };
-        let indices = match triangles {
-            Triangles::Corners(_) => (0..corners as u32).collect(),
-            Triangles::Listed(list) => bytemuck::allocation::cast_vec(list),
-        };
-        MeshData { positions, normals, uvs, colors, indices, closed: false }
+        vertex_per_corner(&mut mesh, triangles, has_uvs, has_colors)
     } else if let Some(owners) = (!flat_faces && has_uvs && fastest).then(|| view.position_per_uv()).flatten() {
         findings.vertices = Vertices::PerTextureCoordinate;
         // One vertex per texture coordinate (positions split only at texture seams, as in most
@@ -250,6 +215,41 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
     };
     out.closed = closed;
     (out, findings)
+}
+
+/// One vertex per face corner, in the corners' order ([`Vertices::PerCorner`]): each corner's
+/// position, texture coordinate and normal gathered, nothing looked up. Each of tobj's arrays is
+/// freed once gathered (the meshes of a file are built at once, and each holds its own).
+fn vertex_per_corner(mesh: &mut tobj::Mesh, triangles: Triangles, has_uvs: bool, has_colors: bool) -> MeshData {
+    let corners = mesh.indices.len();
+    let corner_positions = std::mem::take(&mut mesh.indices);
+    let gather = |flat: Vec<f32>| -> Vec<[f32; 3]> {
+        corner_positions.iter().map(|&p| [0, 1, 2].map(|c| flat[3 * p as usize + c])).collect()
+    };
+    let positions = gather(std::mem::take(&mut mesh.positions));
+    let colors = if has_colors { gather(std::mem::take(&mut mesh.vertex_color)) } else { Vec::new() };
+    drop(corner_positions);
+    let normals: Vec<[f32; 3]> = {
+        let (flat, at) = (std::mem::take(&mut mesh.normals), std::mem::take(&mut mesh.normal_indices));
+        at.iter().map(|&n| [0, 1, 2].map(|c| flat[3 * n as usize + c])).collect()
+    };
+    let uvs: Vec<[f32; 2]> = if has_uvs {
+        let (flat, at) = (std::mem::take(&mut mesh.texcoords), std::mem::take(&mut mesh.texcoord_indices));
+        // Flipped in v, as `MeshView::uv_of_index` does.
+        at.iter().map(|&uv| [flat[2 * uv as usize], 1.0 - flat[2 * uv as usize + 1]]).collect()
+    } else {
+        Vec::new()
+    };
+    let indices = match triangles {
+        Triangles::Corners(_) => (0..corners as u32).collect(),
+        Triangles::Listed(list) => bytemuck::allocation::cast_vec(list),
+    };
+    MeshData { positions, normals, uvs, colors, indices, closed: false }
+}
+
+/// Whether `indices` give each of `corners` face corners one of `count` elements.
+fn refers_everywhere(indices: &[u32], corners: usize, count: usize) -> bool {
+    !indices.is_empty() && indices.len() == corners && indices.iter().all(|&i| (i as usize) < count)
 }
 
 /// An empty vector with room for `most` elements where the address space allows it (only the
@@ -365,6 +365,16 @@ impl<'a> MeshView<'a> {
     #[inline]
     fn face_normal(&self, t: usize) -> Vec3 {
         self.face_normals.get(t).copied().unwrap_or_else(|| self.triangle_normal(t))
+    }
+
+    /// Whether some faces are flat: they have a corner whose normal in the file is unusable, or
+    /// (where the file has no normals) they are in smoothing group 0 (`s off`).
+    fn has_flat_faces(&self) -> bool {
+        if self.has_file_normals {
+            (0..self.mesh.indices.len()).any(|k| self.file_normal(k).is_none())
+        } else {
+            self.groups.is_some_and(|g| g.contains(&0))
+        }
     }
 
     /// The file's normal at face corner `k`, if it is usable (finite and not zero-length).
@@ -921,6 +931,7 @@ mod tests {
 
     #[test]
     fn every_kind_of_file_draws_the_same_by_the_fastest_path_as_by_the_general_one() {
+        use Vertices::{PerCorner, PerPosition, PerTextureCoordinate, Split};
         // The kinds of file `tools/dcc_obj.py` writes (quads with `v/vt/vn` in several objects,
         // flat and smooth; quads with `v//vn`; n-gons with `v/vt`; triangles with materials; smoothing
         // groups with `s off`), and every OBJ file of the test assets.
@@ -960,7 +971,6 @@ mod tests {
         assert!(compared >= 20, "{compared} files compared");
         // Each kind is built the way its shape allows, so the comparison covers every path.
         let made = |kind: &str| made_by_kind.iter().find(|(k, _)| k == kind).map(|(_, m)| m.clone()).unwrap();
-        use Vertices::{PerCorner, PerPosition, PerTextureCoordinate, Split};
         assert_eq!(made("quads-vn"), [PerPosition]);
         assert_eq!(made("quads-vt-vn-smooth"), [PerTextureCoordinate; 4]);
         assert_eq!(made("quads-vt-vn"), [PerCorner; 4], "one normal per face");
