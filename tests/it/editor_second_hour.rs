@@ -15,6 +15,7 @@ use lantern::editor::layout::Keymap;
 use lantern::scene::components::{EntityId, GlobalTransform, Light, Transform};
 
 use super::editor_ui::{editor, render_state, temp_dir};
+use crate::common::pointer::{button, drag, entity_on_screen, glide, on_screen};
 
 /// The id of the entity named `name`.
 fn id_of(app: &mut EditorApp, name: &str) -> u64 {
@@ -31,23 +32,6 @@ fn entity_count(app: &mut EditorApp) -> usize {
     world.query::<&EntityId>().iter(world).count()
 }
 
-/// Where the world point `p` is on screen.
-fn on_screen(app: &EditorApp, p: DVec3) -> Pos2 {
-    let rect = app.state.viewport.rect;
-    let aspect = f64::from(rect.width()) / f64::from(rect.height());
-    let at = app.state.camera.project(p, aspect).unwrap();
-    egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height())
-}
-
-/// Moves the pointer from `from` to `to` in `steps` frames, as a hand does. (A frame may ask
-/// for more while a file dialog reads its folder: that is let run out.)
-fn move_pointer(harness: &mut Harness<'_, EditorApp>, from: Pos2, to: Pos2, steps: u32) {
-    for i in 1..=steps {
-        harness.event(egui::Event::PointerMoved(from + (to - from) * (i as f32 / steps as f32)));
-        let _ = harness.run_ok();
-    }
-}
-
 /// A key as a keyboard sends it: the key, and the character it types (digits, the minus sign).
 fn type_key(harness: &mut Harness<'_, EditorApp>, key: Key, text: Option<&str>) {
     harness.key_down(key);
@@ -56,10 +40,6 @@ fn type_key(harness: &mut Harness<'_, EditorApp>, key: Key, text: Option<&str>) 
     }
     harness.key_up(key);
     harness.run();
-}
-
-fn button(pos: Pos2, which: egui::PointerButton, pressed: bool) -> egui::Event {
-    egui::Event::PointerButton { pos, button: which, pressed, modifiers: Modifiers::NONE }
 }
 
 /// The default scene with the Blender keys and `name` selected, the pointer resting in the
@@ -93,7 +73,7 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
 
     // G, a 30 px move in small steps, Escape: everything as it was, bit for bit, and no step.
     type_key(&mut harness, Key::G, None);
-    move_pointer(&mut harness, centre, centre + egui::vec2(30.0, -12.0), 10);
+    glide(&mut harness, centre, centre + egui::vec2(30.0, -12.0), 10);
     assert_ne!(transform_of(harness.state_mut(), cube), start, "the cube follows the mouse");
     type_key(&mut harness, Key::Escape, None);
     assert_eq!(transform_of(harness.state_mut(), cube), start, "Escape puts it back exactly");
@@ -103,11 +83,11 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     // G, X, 2 typed, with the pointer moving between every key, then Enter: one step, named.
     let here = centre + egui::vec2(30.0, -12.0);
     type_key(&mut harness, Key::G, None);
-    move_pointer(&mut harness, here, here + egui::vec2(20.0, 5.0), 5);
+    glide(&mut harness, here, here + egui::vec2(20.0, 5.0), 5);
     type_key(&mut harness, Key::X, None);
-    move_pointer(&mut harness, here + egui::vec2(20.0, 5.0), here + egui::vec2(-10.0, 8.0), 5);
+    glide(&mut harness, here + egui::vec2(20.0, 5.0), here + egui::vec2(-10.0, 8.0), 5);
     type_key(&mut harness, Key::Num2, Some("2"));
-    move_pointer(&mut harness, here + egui::vec2(-10.0, 8.0), here + egui::vec2(40.0, 0.0), 5);
+    glide(&mut harness, here + egui::vec2(-10.0, 8.0), here + egui::vec2(40.0, 0.0), 5);
     type_key(&mut harness, Key::Enter, None);
     let moved = transform_of(harness.state_mut(), cube);
     assert_eq!(moved.translation, start.translation + DVec3::X * 2.0, "2 units along X, whatever the mouse did");
@@ -117,12 +97,12 @@ fn a_blender_move_is_one_step_on_confirm_and_nothing_on_escape() {
     assert_eq!(history.undo_label(), Some("Move Cube by 2 along X"));
 
     // Moving the mouse after the confirm changes nothing.
-    move_pointer(&mut harness, here + egui::vec2(40.0, 0.0), centre, 5);
+    glide(&mut harness, here + egui::vec2(40.0, 0.0), centre, 5);
     assert_eq!(transform_of(harness.state_mut(), cube), moved);
 
     // A right click cancels as Escape does.
     type_key(&mut harness, Key::G, None);
-    move_pointer(&mut harness, centre, centre + egui::vec2(25.0, 25.0), 6);
+    glide(&mut harness, centre, centre + egui::vec2(25.0, 25.0), 6);
     let at = centre + egui::vec2(25.0, 25.0);
     harness.event(button(at, egui::PointerButton::Secondary, true));
     harness.event(button(at, egui::PointerButton::Secondary, false));
@@ -142,10 +122,10 @@ fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
     let centre = harness.state().state.viewport.rect.center();
 
     type_key(&mut harness, Key::R, None);
-    move_pointer(&mut harness, centre, centre + egui::vec2(15.0, 30.0), 4);
+    glide(&mut harness, centre, centre + egui::vec2(15.0, 30.0), 4);
     type_key(&mut harness, Key::Z, None);
     for (key, text) in [(Key::Num9, "9"), (Key::Num0, "0")] {
-        move_pointer(&mut harness, centre + egui::vec2(15.0, 30.0), centre + egui::vec2(-20.0, 10.0), 3);
+        glide(&mut harness, centre + egui::vec2(15.0, 30.0), centre + egui::vec2(-20.0, 10.0), 3);
         type_key(&mut harness, key, Some(text));
     }
     type_key(&mut harness, Key::Enter, None);
@@ -157,9 +137,9 @@ fn blender_rotate_and_scale_with_typed_amounts_are_one_step_each() {
     assert_eq!(harness.state().state.doc.history().undo_label(), Some("Rotate Cube by 90° about Z"));
 
     type_key(&mut harness, Key::S, None);
-    move_pointer(&mut harness, centre, centre + egui::vec2(50.0, 0.0), 4);
+    glide(&mut harness, centre, centre + egui::vec2(50.0, 0.0), 4);
     type_key(&mut harness, Key::Num2, Some("2"));
-    move_pointer(&mut harness, centre + egui::vec2(50.0, 0.0), centre + egui::vec2(5.0, 5.0), 4);
+    glide(&mut harness, centre + egui::vec2(50.0, 0.0), centre + egui::vec2(5.0, 5.0), 4);
     type_key(&mut harness, Key::Enter, None);
     let scaled = transform_of(harness.state_mut(), cube);
     assert_eq!(scaled.scale, start.scale * 2.0);
@@ -185,7 +165,7 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
     // Ctrl+D, the copy follows the mouse, Escape: no copy, no step, the file as it was.
     harness.key_press_modifiers(Modifiers::COMMAND, Key::D);
     harness.run();
-    move_pointer(&mut harness, centre, centre + egui::vec2(40.0, 10.0), 8);
+    glide(&mut harness, centre, centre + egui::vec2(40.0, 10.0), 8);
     type_key(&mut harness, Key::Escape, None);
     assert_eq!(entity_count(harness.state_mut()), count, "the duplicate is gone");
     assert_eq!(harness.state().state.doc.history().len(), steps, "no step");
@@ -196,7 +176,7 @@ fn a_blender_duplicate_is_one_step_and_escape_removes_it() {
     harness.key_press_modifiers(Modifiers::COMMAND, Key::D);
     harness.run();
     let end = centre + egui::vec2(60.0, 0.0);
-    move_pointer(&mut harness, centre, end, 12);
+    glide(&mut harness, centre, end, 12);
     harness.event(button(end, egui::PointerButton::Primary, true));
     harness.event(button(end, egui::PointerButton::Primary, false));
     harness.run();
@@ -230,23 +210,15 @@ fn drag_lamp_x(gpu: &egui_wgpu::RenderState, dir: &std::path::Path, snapping: bo
     let start = transform_of(harness.state_mut(), lamp);
     let world = harness.state().state.doc.world_from_local(lamp).unwrap().translation;
     // The gizmo's X arrow: from the lamp along the screen direction of world X.
-    let origin = on_screen(harness.state(), world);
+    let origin = entity_on_screen(harness.state_mut(), "Lamp");
     let along = (on_screen(harness.state(), world + DVec3::X * 0.2) - origin).normalized();
     let grab = origin + along * 60.0;
-    harness.event(egui::Event::PointerMoved(grab));
-    harness.run();
-    harness.event(button(grab, egui::PointerButton::Primary, true));
-    harness.run();
     let mut seen = Vec::new();
-    for i in 1..=40 {
-        harness.event(egui::Event::PointerMoved(grab + along * (6.0 * i as f32)));
-        harness.run();
+    drag(&mut harness, egui::PointerButton::Primary, grab, grab + along * 240.0, 40, |harness, _| {
         let t = transform_of(harness.state_mut(), lamp).translation;
         assert_eq!((t.y, t.z), (start.translation.y, start.translation.z), "only X moves");
         seen.push(t.x);
-    }
-    harness.event(button(grab + along * 240.0, egui::PointerButton::Primary, false));
-    harness.run();
+    });
     assert_eq!(harness.state().state.doc.history().undo_label(), Some("Move Lamp"), "one step");
     (harness.state().state.viewport.snap_distance, seen, start)
 }
@@ -312,7 +284,7 @@ fn ctrl_i_never_starts_the_hold_i_probe() {
     // Ctrl+I, Ctrl let go first, the I still held while the pointer moves over the viewport.
     harness.key_down_modifiers(Modifiers::COMMAND, Key::I);
     let _ = harness.run_ok();
-    move_pointer(&mut harness, centre, centre + egui::vec2(30.0, 20.0), 5);
+    glide(&mut harness, centre, centre + egui::vec2(30.0, 20.0), 5);
     assert!(harness.state().state.viewport.probe.is_none(), "a chord is never the hold key");
     harness.key_up(Key::I);
     let _ = harness.run_ok();
@@ -321,7 +293,7 @@ fn ctrl_i_never_starts_the_hold_i_probe() {
     // I alone, held, does probe.
     harness.key_down(Key::I);
     harness.run();
-    move_pointer(&mut harness, centre + egui::vec2(30.0, 20.0), centre, 3);
+    glide(&mut harness, centre + egui::vec2(30.0, 20.0), centre, 3);
     assert!(harness.state().state.viewport.probe.is_some(), "holding I probes");
     harness.key_up(Key::I);
     harness.run();
@@ -421,13 +393,7 @@ fn a_box_around_two_objects_on_the_ground_takes_them_and_not_the_ground() {
         }
     }
     let (start, end) = (lo - egui::vec2(12.0, 12.0), hi + egui::vec2(12.0, 12.0));
-    harness.event(egui::Event::PointerMoved(start));
-    harness.run();
-    harness.event(button(start, egui::PointerButton::Primary, true));
-    harness.run();
-    move_pointer(&mut harness, start, end, 20);
-    harness.event(button(end, egui::PointerButton::Primary, false));
-    harness.run();
+    drag(&mut harness, egui::PointerButton::Primary, start, end, 20, |_, _| {});
     let mut selection = harness.state().state.doc.selection().to_vec();
     selection.sort_unstable();
     let mut expected = vec![cube, sphere];
@@ -656,7 +622,7 @@ fn dragging_a_spots_cone_rim_changes_its_cutoff_as_one_step() {
     harness.run();
     harness.event(button(rim, egui::PointerButton::Primary, true));
     harness.run();
-    move_pointer(&mut harness, rim, rim + out * 50.0, 10);
+    glide(&mut harness, rim, rim + out * 50.0, 10);
     let during = cutoff(&harness);
     assert!(during > before + 1.0, "the cutoff follows the drag, wider: {before} -> {during}");
     harness.event(button(rim + out * 50.0, egui::PointerButton::Primary, false));
@@ -727,7 +693,7 @@ fn end_drops_the_selection_to_the_floor_and_t_aims_the_lights_at_the_pointer() {
     harness.state_mut().state.doc.select(vec![lamp]);
     let sphere = id_of(harness.state_mut(), "Sphere");
     let at = on_screen(harness.state(), harness.state().state.doc.world_from_local(sphere).unwrap().translation);
-    move_pointer(&mut harness, centre, at, 5);
+    glide(&mut harness, centre, at, 5);
     harness.key_press(Key::T);
     harness.run();
     let lamp_world = harness.state().state.doc.world_from_local(lamp).unwrap();
@@ -754,7 +720,7 @@ fn axis_views_turn_orthographic_and_an_orbit_turns_them_back() {
     assert!(harness.state().state.camera.orthographic, "the front view is orthographic");
     harness.event(button(centre, egui::PointerButton::Middle, true));
     harness.run();
-    move_pointer(&mut harness, centre, centre + egui::vec2(40.0, 0.0), 8);
+    glide(&mut harness, centre, centre + egui::vec2(40.0, 0.0), 8);
     harness.event(button(centre + egui::vec2(40.0, 0.0), egui::PointerButton::Middle, false));
     harness.run();
     assert!(!harness.state().state.camera.orthographic, "rotating away is perspective again");
@@ -810,10 +776,10 @@ fn a_box_drag_works_after_selecting_in_the_outliner() {
     let rect = harness.state().state.viewport.rect;
     let start = rect.left_top() + egui::vec2(20.0, 20.0);
     let end = rect.center();
-    move_pointer(&mut harness, row, start, 8);
+    glide(&mut harness, row, start, 8);
     harness.event(button(start, egui::PointerButton::Primary, true));
     harness.run();
-    move_pointer(&mut harness, start, end, 12);
+    glide(&mut harness, start, end, 12);
     assert!(harness.state().state.viewport.box_start.is_some(), "a box is being drawn");
     harness.event(button(end, egui::PointerButton::Primary, false));
     harness.run();

@@ -612,22 +612,7 @@ fn a_drag_on_empty_space_box_selects() {
     }
     let start = min - egui::vec2(6.0, 6.0);
     let end = max + egui::vec2(6.0, 6.0);
-    let button = |pressed: bool, pos: egui::Pos2| egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: Modifiers::NONE,
-    };
-    harness.event(egui::Event::PointerMoved(start));
-    harness.run();
-    harness.event(button(true, start));
-    harness.run();
-    for t in [0.2, 0.5, 0.8, 1.0] {
-        harness.event(egui::Event::PointerMoved(start + (end - start) * t));
-        harness.run();
-    }
-    harness.event(button(false, end));
-    harness.run();
+    crate::common::pointer::drag(&mut harness, egui::PointerButton::Primary, start, end, 4, |_, _| {});
     assert_eq!(harness.state().state.doc.selection(), vec![cube], "the box holds the cube");
 }
 
@@ -741,17 +726,7 @@ fn the_probe_shows_the_lights_at_the_pixel_and_follows_a_mute() {
     let aspect = f64::from(rect.width()) / f64::from(rect.height());
     let at = harness.state().state.camera.project((lo + hi) / 2.0, aspect).unwrap();
     let centre = egui::pos2(rect.left() + at.x as f32 * rect.width(), rect.top() + at.y as f32 * rect.height());
-    let button = |pressed: bool| egui::Event::PointerButton {
-        pos: centre,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: Modifiers::NONE,
-    };
-    harness.event(egui::Event::PointerMoved(centre));
-    harness.run();
-    harness.event(button(true));
-    harness.event(button(false));
-    harness.run();
+    crate::common::pointer::click(&mut harness, centre, egui::PointerButton::Primary);
     harness.get_by_label("Entity: Sphere");
     for light in ["Sun", "Lamp"] {
         assert!(harness.query_all_by_label(light).count() >= 2, "{light} in the outliner and the probe's table");

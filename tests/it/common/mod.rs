@@ -1,5 +1,7 @@
 //! Shared test helpers: a GPU renderer or a loud skip, small scene builders, artefact output.
 
+pub mod pointer;
+
 use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
