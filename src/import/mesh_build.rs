@@ -14,18 +14,15 @@ pub fn newell_normal(corners: &[DVec3]) -> DVec3 {
     n
 }
 
-/// Triangulates a simple polygon (convex or concave) given by its corners in order.
-///
-/// The polygon is projected onto the plane of its Newell normal and cut into ears; the
-/// triangles keep the polygon's winding. Falls back to a fan where ear clipping cannot produce
-/// `n - 2` triangles (self-intersecting or degenerate polygons), and says so by returning `false`.
+/// A fresh [`Triangulator`]'s triangles of `corners` (the tests compare kept ones against it).
 #[cfg(test)]
 pub fn triangulate_polygon(corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool {
     Triangulator::default().triangulate(corners, out)
 }
 
-/// [`triangulate_polygon`] with its buffers (and the ear clipper's) kept from one polygon to
-/// the next: a file of a million small n-gons allocated and freed them for each.
+/// Triangulates simple polygons (convex or concave), its buffers (and the ear clipper's) kept
+/// from one polygon to the next: a file of a million small n-gons allocated and freed them for
+/// each.
 #[derive(Default)]
 pub struct Triangulator {
     earcut: earcut::Earcut<f64>,
@@ -34,7 +31,12 @@ pub struct Triangulator {
 }
 
 impl Triangulator {
-    /// Appends the triangles of the polygon `corners` to `out`, as [`triangulate_polygon`].
+    /// Appends the triangles of the polygon `corners` (in order) to `out`.
+    ///
+    /// The polygon is projected onto the plane of its Newell normal and cut into ears; the
+    /// triangles keep the polygon's winding. Falls back to a fan where ear clipping cannot
+    /// produce `n - 2` triangles (self-intersecting or degenerate polygons), and says so by
+    /// returning `false`.
     pub fn triangulate(&mut self, corners: &[DVec3], out: &mut Vec<[usize; 3]>) -> bool {
         let n = corners.len();
         if n == 3 {
