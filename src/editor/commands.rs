@@ -14,7 +14,6 @@ use super::layout::Keymap;
 use super::state::{DialogPurpose, EditorState, Level, LogLine, Pending};
 use super::viewport_state::GizmoKind;
 use crate::import::is_model_path;
-use crate::scene::components::Hidden;
 
 impl EditorState {
     pub fn info(&mut self, text: impl Into<String>) {
@@ -420,8 +419,10 @@ impl EditorState {
 
     /// H: hides the selection, or shows it when the active entity is hidden; one step.
     pub fn toggle_hidden(&mut self) {
-        let Some(&active) = self.doc.selection().last() else { return };
-        let hidden = self.doc.entity(active).is_some_and(|e| self.doc.world().get::<Hidden>(e).is_some());
+        if self.doc.selection().is_empty() {
+            return;
+        }
+        let hidden = self.active_is_hidden();
         let sets = self.doc.selection().iter().map(|&id| (id, Property::Hidden(!hidden))).collect();
         self.apply(Edit::SetMany(sets));
     }

@@ -103,7 +103,7 @@ pub(super) fn light_section(ui: &mut egui::Ui, state: &mut EditorState, entity: 
     if toggle.changed() {
         state.apply(Edit::Set { id, value: Property::Light(Light { muted, ..light }) });
     }
-    let solo = state.doc.world().resource::<crate::scene::components::SoloLight>().0;
+    let solo = state.doc.solo();
     let mut soloed = solo == Some(id);
     let toggle = ui
         .checkbox(&mut soloed, "Solo")

@@ -149,7 +149,7 @@ pub(super) fn light_toggles(ui: &mut egui::Ui, state: &mut EditorState, id: u64,
     if ui.add(mute).on_hover_text(hint).clicked() {
         state.apply(Edit::Set { id, value: Property::Light(Light { muted: !light.muted, ..light }) });
     }
-    let solo = state.doc.world().resource::<crate::scene::components::SoloLight>().0;
+    let solo = state.doc.solo();
     let soloed = solo == Some(id);
     let hint = if soloed {
         "End solo: every light lights the view"

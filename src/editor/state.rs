@@ -152,7 +152,7 @@ impl EditorState {
         ShownState {
             document: (self.doc.instance(), self.doc.history().serial()),
             selection: self.doc.selection().to_vec(),
-            solo: self.doc.world().get_resource::<crate::scene::components::SoloLight>().and_then(|s| s.0),
+            solo: self.doc.solo(),
             layout: self.session.layout_name.clone(),
             status: self.messages.status.as_ref().map(|(_, text)| text.clone()),
         }

@@ -347,6 +347,10 @@ impl EditorState {
         let typing = ctx.egui_wants_keyboard_input() || self.overlay_open(ctx);
         let taking_keys = typing || self.viewport.modal.is_some();
         let keymap = self.viewport.keymap;
+        // Most frames (pointer moves, repaints) press no key: nothing to look up.
+        if !ctx.input(|i| i.events.iter().any(|e| matches!(e, egui::Event::Key { pressed: true, .. }))) {
+            return;
+        }
         for command in UiCommand::ALL {
             let allowed = match command.scope() {
                 KeyScope::Everywhere => true,
