@@ -129,24 +129,26 @@ fn build_mesh_by(mut mesh: tobj::Mesh, face_groups: Option<&[u32]>, paths: Paths
     // Each triangle's welded positions, once for the closed test and the smooth normals.
     let weld = weld_positions(&mesh.positions);
     let unwelded = weld.iter().enumerate().all(|(p, &w)| w == p as u32);
-    let welded = view.welded_triangles(&weld, unwelded && fastest);
-    let closed = closed_surface(triangles.len(), |t| welded[t], position_count);
-
     let flat_faces = view.has_flat_faces();
+    // With more texture coordinates than positions, some position has several.
+    let uvs_split_positions = has_uvs && uv_count > position_count;
+    // Only the one-vertex-per-position path can use a list of them (as its indices).
+    let per_position_possible = fastest && !flat_faces && !uvs_split_positions;
+    let welded = view.welded_triangles(&weld, unwelded && fastest, per_position_possible);
+    let closed = closed_surface(triangles.len(), |t| view.welded(&welded, t), position_count);
+
     let single_group = view.groups.is_none_or(|g| g.iter().all(|&x| x == g[0]));
     let smooth = if has_file_normals {
         SmoothNormals::None
     } else {
         view.smooth_normals(listed_normals, flat_faces || !fastest, flat_faces, single_group, &welded)
     };
-    // With more texture coordinates than positions, some position has several.
-    let uvs_split_positions = has_uvs && uv_count > position_count;
-    let keys = if flat_faces || uvs_split_positions || !fastest { None } else { view.key_per_position(single_group) };
+    let keys = if per_position_possible { view.key_per_position(single_group) } else { None };
     // Where nothing welds, the welded triangles of listed faces are the mesh's indices in the
     // one-vertex-per-position path; the other paths no longer need them, and drop them before
     // they build their vertex arrays (a million triangles' copy is 12 MB).
     let listed_positions = match welded {
-        Cow::Owned(list) if keys.is_some() && unwelded => Some(list),
+        Welded::List(Cow::Owned(list)) if keys.is_some() && unwelded => Some(list),
         _ => None,
     };
     let mut out = if let Some(keys) = keys {
@@ -317,11 +319,26 @@ impl<'a> MeshView<'a> {
     /// Each triangle's welded positions (`unwelded`: no position welds to another). Where no
     /// position welds and every face is a triangle (most large files), they are tobj's indices as
     /// they are: no pass and no copy (a million triangles' copy was 12 MB of fresh pages, about
-    /// 3,000 page faults).
-    fn welded_triangles(&self, weld: &[u32], unwelded: bool) -> Cow<'a, [[u32; 3]]> {
+    /// 3,000 page faults). Where no position welds and faces were cut, they are read through the
+    /// cut triangles, unless a list is `wanted` (the one-vertex-per-position path's indices).
+    fn welded_triangles(&self, weld: &[u32], unwelded: bool, wanted: bool) -> Welded<'a> {
         match self.triangles {
-            Triangles::Corners(n) if unwelded => Cow::Borrowed(bytemuck::cast_slice(&self.mesh.indices[..3 * n])),
-            _ => (0..self.triangles.len()).map(|t| self.positions_of(t).map(|p| weld[p as usize])).collect(),
+            Triangles::Corners(n) if unwelded => {
+                Welded::List(Cow::Borrowed(bytemuck::cast_slice(&self.mesh.indices[..3 * n])))
+            }
+            Triangles::Listed(_) if unwelded && !wanted => Welded::Cut,
+            _ => Welded::List(
+                (0..self.triangles.len()).map(|t| self.positions_of(t).map(|p| weld[p as usize])).collect(),
+            ),
+        }
+    }
+
+    /// Triangle `t`'s welded positions.
+    #[inline]
+    fn welded(&self, welded: &Welded, t: usize) -> [u32; 3] {
+        match welded {
+            Welded::List(list) => list[t],
+            Welded::Cut => self.positions_of(t),
         }
     }
 
@@ -335,7 +352,7 @@ impl<'a> MeshView<'a> {
         keep: bool,
         flat_faces: bool,
         single_group: bool,
-        welded: &[[u32; 3]],
+        welded: &Welded,
     ) -> SmoothNormals {
         self.face_normals = match listed {
             Some(normals) => normals,
@@ -343,10 +360,12 @@ impl<'a> MeshView<'a> {
             None => Vec::new(),
         };
         let count = self.mesh.positions.len() / 3;
+        let triangles = self.triangles.len();
+        let welded = |t| self.welded(welded, t);
         if single_group && !flat_faces {
-            SmoothNormals::single(|t| self.face_normal(t), welded, count)
+            SmoothNormals::single(|t| self.face_normal(t), welded, triangles, count)
         } else {
-            SmoothNormals::grouped(|t| self.group(t), |t| self.face_normal(t), welded, count)
+            SmoothNormals::grouped(|t| self.group(t), |t| self.face_normal(t), welded, triangles, count)
         }
     }
 
@@ -497,11 +516,12 @@ impl<'a> MeshView<'a> {
             closed: false,
         };
         let mut head: Vec<u32> = vec![u32::MAX; mesh.positions.len() / 3];
-        let mut variants: Vec<(u64, u32)> = with_room(most, guess); // (key, next)
+        let mut variants: Vec<(u64, u32, u32)> = with_room(most, guess); // (key, next, vertex)
         let mut bad_normals = 0usize;
         for t in 0..self.triangles.len() {
             let group = self.group(t);
             let mut tri = [0u32; 3];
+            let mut corner_keys = [(u32::MAX, 0u64); 3];
             for (slot, k) in self.triangles.get(t).into_iter().enumerate() {
                 let k = k as usize;
                 let p = mesh.indices[k];
@@ -515,10 +535,26 @@ impl<'a> MeshView<'a> {
                 } else {
                     self.key(k, t)
                 };
-                let mut at = head[p as usize];
-                while at != u32::MAX && variants[at as usize].0 != key {
-                    at = variants[at as usize].1;
+                // A flat corner's key holds its triangle, so only an earlier corner of the same
+                // triangle can share its vertex: it is looked for there, and kept out of the
+                // position's chain (a flat band's chains were walked by every corner after).
+                let mut at = u32::MAX;
+                if flat {
+                    for earlier in 0..slot {
+                        if corner_keys[earlier] == (p, key) {
+                            at = tri[earlier];
+                        }
+                    }
+                } else {
+                    let mut variant = head[p as usize];
+                    while variant != u32::MAX && variants[variant as usize].0 != key {
+                        variant = variants[variant as usize].1;
+                    }
+                    if variant != u32::MAX {
+                        at = variants[variant as usize].2;
+                    }
                 }
+                corner_keys[slot] = (p, key);
                 if at == u32::MAX {
                     let n = if let Some(n) = file_normal {
                         n
@@ -528,8 +564,11 @@ impl<'a> MeshView<'a> {
                         smooth.normal(weld[p as usize], group)
                     };
                     at = out.push_vertex(self.position(p), if n.is_finite() { n } else { Vec3::ZERO });
-                    variants.push((key, head[p as usize]));
-                    head[p as usize] = at;
+                    if !flat {
+                        let next = head[p as usize];
+                        head[p as usize] = variants.len() as u32;
+                        variants.push((key, next, at));
+                    }
                     if self.has_uvs {
                         out.uvs.push(self.uv_of_index(mesh.texcoord_indices[k]));
                     }
@@ -549,6 +588,14 @@ impl<'a> MeshView<'a> {
     }
 }
 
+/// Each triangle's welded positions.
+enum Welded<'a> {
+    /// Listed, or tobj's indices as they are.
+    List(Cow<'a, [[u32; 3]]>),
+    /// The cut triangles' positions: no position welds.
+    Cut,
+}
+
 /// Area-weighted sums of face normals per welded position and smoothing group.
 enum SmoothNormals {
     /// The file has normals.
@@ -561,12 +608,18 @@ enum SmoothNormals {
 }
 
 impl SmoothNormals {
-    /// Sums of `face_normal(t)` per welded position, over the triangles `welded` lists.
-    fn single(face_normal: impl Fn(usize) -> Vec3, welded: &[[u32; 3]], count: usize) -> Self {
+    /// Sums of `face_normal(t)` per welded position, over the `triangles` whose welded positions
+    /// `welded` gives.
+    fn single(
+        face_normal: impl Fn(usize) -> Vec3,
+        welded: impl Fn(usize) -> [u32; 3],
+        triangles: usize,
+        count: usize,
+    ) -> Self {
         let mut sums = vec![Vec3::ZERO; count];
-        for (t, corners) in welded.iter().enumerate() {
+        for t in 0..triangles {
             let n = face_normal(t);
-            for &w in corners {
+            for w in welded(t) {
                 sums[w as usize] += n;
             }
         }
@@ -576,18 +629,19 @@ impl SmoothNormals {
     fn grouped(
         group: impl Fn(usize) -> u32,
         face_normal: impl Fn(usize) -> Vec3,
-        welded: &[[u32; 3]],
+        welded: impl Fn(usize) -> [u32; 3],
+        triangles: usize,
         count: usize,
     ) -> Self {
         let mut first = vec![(u32::MAX, Vec3::ZERO); count];
         let mut more: FxHashMap<(u32, u32), Vec3> = FxHashMap::default();
-        for (t, &corners) in welded.iter().enumerate() {
+        for t in 0..triangles {
             let group = group(t);
             if group == 0 {
                 continue;
             }
             let n = face_normal(t);
-            for w in corners {
+            for w in welded(t) {
                 let slot = &mut first[w as usize];
                 if slot.0 == u32::MAX || slot.0 == group {
                     *slot = (group, slot.1 + n);
@@ -771,7 +825,8 @@ mod tests {
         let weld = weld_positions(&mesh.positions);
         let welded: Vec<[u32; 3]> =
             (0..triangles.len()).map(|t| view.positions_of(t).map(|p| weld[p as usize])).collect();
-        let smooth = SmoothNormals::single(|t| view.face_normal(t), &welded, mesh.positions.len() / 3);
+        let smooth =
+            SmoothNormals::single(|t| view.face_normal(t), |t| welded[t], welded.len(), mesh.positions.len() / 3);
         view.split_vertices(&smooth, &weld).0
     }
 
@@ -980,6 +1035,39 @@ mod tests {
         assert_eq!(made("triangles-flat"), [PerCorner; 2]);
         assert_eq!(made("ngons-flat"), [PerCorner]);
         assert!(made("triangles-materials").len() >= 4, "a mesh per object and material");
+    }
+
+    #[test]
+    fn flat_corners_share_a_vertex_only_within_their_triangle() {
+        // Two flat (`s off`) quads sharing an edge, a smooth quad beside them sharing another,
+        // and a flat triangle with a corner repeated (degenerate): flat corners of different
+        // triangles never share (each takes its triangle's normal), the repeated corner's two uses
+        // do, and smooth corners share across triangles.
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 3 0 0\nv 3 1 0\n\
+                    s off\nf 1 2 3 4\nf 2 5 6 3\nf 1 2 2\ns 1\nf 5 7 8 6\n";
+        let mesh = parse(text);
+        let groups = [0, 0, 0, 1];
+        for paths in [Paths::Fastest, Paths::General] {
+            let (built, findings) = build_mesh_by(mesh.clone(), Some(&groups), paths);
+            assert_eq!(findings.vertices, Vertices::Split);
+            // Triangles 0..4 are the flat quads', 4 the degenerate one's, 5..7 the smooth quad's.
+            let corners = |t: usize| &built.indices[3 * t..3 * t + 3];
+            let flat: Vec<u32> = (0..4).flat_map(|t| corners(t).to_vec()).collect();
+            let mut distinct = flat.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            assert_eq!(distinct.len(), 12, "each flat triangle has its own 3 vertices: {flat:?}");
+            let degenerate = corners(4);
+            assert_eq!(degenerate[1], degenerate[2], "a repeated corner of one flat face shares");
+            assert!(!flat.contains(&degenerate[0]), "flat faces never share");
+            let smooth: Vec<u32> = (5..7).flat_map(|t| corners(t).to_vec()).collect();
+            let mut distinct = smooth.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            assert_eq!(distinct.len(), 4, "the smooth quad's two triangles share their diagonal");
+            assert!(smooth.iter().all(|v| !flat.contains(v)), "smooth and flat corners never share");
+            assert_eq!(built.positions.len(), 12 + 2 + 4, "{paths:?}");
+        }
     }
 
     #[test]
