@@ -143,6 +143,9 @@ impl EditorApp {
         egui_renderer: &mut egui_wgpu::Renderer,
     ) -> bool {
         let gpu = self.gpu.get_or_insert_with(|| ViewportGpu::new(device, queue));
+        for prepared in self.state.jobs.prepared_meshes.drain(..) {
+            gpu.add_prepared(prepared);
+        }
         let drew = gpu.render(device, queue, egui_renderer, &self.state);
         // Said once per new reason: the GPU repeats it every frame it is asked to draw.
         if let Some(error) = gpu.take_gpu_error()

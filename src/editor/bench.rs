@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use super::document::{Document, Edit, Property};
 use crate::render::headless::HeadlessRenderer;
+use crate::render::mesh_prep::Parts;
 use crate::render::phong::{PhongPass, SlotsSeen};
 use crate::scene::components::{EntityId, MeshComponent, Transform};
 use crate::scene::model::LoadContext;
@@ -330,12 +331,20 @@ fn measure_import(
 ) -> anyhow::Result<()> {
     {
         figures.import_model = Some(model.display().to_string());
-        let job = super::import_job::ImportJob::start(model, doc.import_options(), DVec3::ZERO);
+        // As the editor does: the worker prepares the big meshes' uploads (the benchmark's
+        // renderer makes no coarse versions).
+        let parts = Parts { coarse: false, shadow_bvh: true };
+        let job = super::import_job::ImportJob::start(model, doc.import_options(), DVec3::ZERO, parts);
         let mut longest: f64 = 0.0;
         loop {
             let t = Instant::now();
-            let outcome = job.poll();
-            if let Some(super::import_job::ImportOutcome::Loaded(model)) = &outcome {
+            let mut outcome = job.poll();
+            if let Some(super::import_job::ImportOutcome::Loaded(model, prepared)) = outcome.as_mut() {
+                if let Some(gpu) = &mut frames.gpu {
+                    for prepared in prepared.drain(..) {
+                        gpu.pass_mut().prepared_meshes().add(prepared);
+                    }
+                }
                 doc.apply(Edit::AddModel { path: job.path.clone(), model: model.clone(), position: DVec3::ZERO })?;
             }
             doc.update();

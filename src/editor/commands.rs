@@ -14,6 +14,7 @@ use super::layout::Keymap;
 use super::state::{DialogPurpose, EditorState, Level, LogLine, Pending};
 use super::viewport_state::GizmoKind;
 use crate::import::is_model_path;
+use crate::render::mesh_prep::Parts;
 
 impl EditorState {
     pub fn info(&mut self, text: impl Into<String>) {
@@ -274,13 +275,18 @@ impl EditorState {
             self.trust(dir);
         }
         let position = self.camera.trackball.pivot;
-        self.jobs.import_job = Some(ImportJob::start(path, self.doc.import_options(), position));
+        // What the viewport's renderer will ask for when it first draws the model.
+        let slots = self.doc.world().resource::<crate::scene::render_sync::DrawSlots>();
+        let exact = self.doc.scene().settings().shadows.technique == crate::scene::ShadowTechnique::Exact;
+        let parts = Parts { coarse: true, shadow_bvh: exact && slots.lights.iter().any(|l| l.shadows) };
+        self.jobs.import_job = Some(ImportJob::start(path, self.doc.import_options(), position, parts));
     }
 
     /// Adds a finished import to the scene as one step, selects it and frames it.
     pub fn finish_import(&mut self, job: &ImportJob, outcome: ImportOutcome) {
         match outcome {
-            ImportOutcome::Loaded(model) => {
+            ImportOutcome::Loaded(model, prepared) => {
+                self.jobs.prepared_meshes.extend(prepared);
                 let warnings = model.warnings.clone();
                 // Beside what is already there, so the new model is not hidden inside it.
                 // Resting on the surface under the pivot, beside what is already there.

@@ -127,6 +127,9 @@ pub struct Messages {
 pub struct Jobs {
     /// A model being imported on a worker thread.
     pub import_job: Option<ImportJob>,
+    /// A finished import's big meshes' uploads, prepared on its worker, for the viewport's
+    /// renderer to take before its next frame.
+    pub prepared_meshes: Vec<crate::render::mesh_prep::PreparedMesh>,
     /// Frame the selection once the schedule has run (after an import).
     pub(super) focus_after_update: bool,
     /// A glTF export being written on a worker thread.

@@ -85,6 +85,11 @@ impl ViewportGpu {
         }
     }
 
+    /// Hands over a mesh's upload prepared ahead (an import's worker made it).
+    pub fn add_prepared(&mut self, prepared: crate::render::mesh_prep::PreparedMesh) {
+        self.renderer.add_prepared(prepared);
+    }
+
     /// When the window should wake to draw the full picture in place of a preview, if one is
     /// on screen.
     pub fn settle_in(&self) -> Option<std::time::Duration> {

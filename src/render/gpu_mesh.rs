@@ -19,16 +19,9 @@ pub(crate) struct GpuMesh {
     pub closed: bool,
 }
 
-/// Uploads `mesh`'s vertices and indices.
-pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
-    let vertices: Vec<GpuVertex> = (0..mesh.positions.len() as u32)
-        .map(|i| GpuVertex {
-            position: mesh.positions[i as usize],
-            normal: mesh.normals[i as usize],
-            uv: mesh.uv(i),
-            color: mesh.color(i),
-        })
-        .collect();
+/// Uploads `mesh`'s vertices (`vertices`: as prepared ahead, or made here) and indices.
+pub(crate) fn upload_mesh(device: &wgpu::Device, mesh: &MeshData, vertices: Option<Vec<GpuVertex>>) -> GpuMesh {
+    let vertices = vertices.unwrap_or_else(|| super::mesh_prep::gpu_vertices(mesh));
     // wgpu refuses zero-sized vertex buffers; an empty mesh draws nothing either way.
     let vertex_bytes: &[u8] =
         if vertices.is_empty() { &[0; size_of::<GpuVertex>()] } else { bytemuck::cast_slice(&vertices) };

@@ -12,6 +12,7 @@ pub mod gpu_data;
 pub mod gpu_mesh;
 pub mod gpu_timer;
 pub mod headless;
+pub mod mesh_prep;
 pub mod overlay;
 pub mod phong;
 pub mod pipelines;

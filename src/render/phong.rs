@@ -161,6 +161,11 @@ impl PhongPass {
         }
     }
 
+    /// Meshes' uploads prepared ahead (`render::mesh_prep`), taken by the frame that draws them.
+    pub fn prepared_meshes(&mut self) -> &mut super::mesh_prep::PreparedMeshes {
+        &mut self.buffers.prepared
+    }
+
     /// Whether some mesh the last frame listed has a coarse version.
     pub fn coarse_in_view(&self) -> bool {
         self.coarse_in_view
@@ -259,7 +264,7 @@ impl PhongPass {
             self.pipelines.shadow_bind_group_layout(),
             input.items,
             input.dirty,
-            input.meshes,
+            (input.meshes, &mut self.buffers.prepared),
             input.lights,
             input.lights_changed,
             shadow_settings,

@@ -4,12 +4,14 @@
 //! baseline each own one and fill it in their own way.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use wgpu::util::DeviceExt as _;
 
 use super::gpu_buffer::{MirroredBuffer, PagedBuffer};
 use super::gpu_data::{GpuFrame, GpuLight, GpuObject};
 use super::gpu_mesh::{GpuMesh, upload_mesh};
+use super::mesh_prep::{Coarse, PreparedMeshes};
 use super::texels::TexelBuffer;
 use crate::assets::library::MeshKey;
 use crate::assets::mesh::MeshData;
@@ -29,6 +31,8 @@ pub(crate) struct SceneBuffers {
     /// Group 0, one per page of `objects`.
     pub bind_groups: Vec<wgpu::BindGroup>,
     pub meshes: HashMap<MeshKey, GpuMesh>,
+    /// Meshes' uploads prepared ahead (an import's worker made them), taken on first upload.
+    pub prepared: PreparedMeshes,
 }
 
 impl SceneBuffers {
@@ -55,6 +59,7 @@ impl SceneBuffers {
             texels: TexelBuffer::new(device),
             bind_groups: Vec::new(),
             meshes: HashMap::new(),
+            prepared: PreparedMeshes::default(),
         };
         buffers.rebind(device, layout);
         buffers
@@ -84,14 +89,26 @@ impl SceneBuffers {
     }
 
     /// Uploads `mesh` under `key` unless it is there, with a coarse version when `make_coarse`
-    /// and the mesh is big; returns the bytes written (0 when it was there).
-    pub fn ensure_mesh(&mut self, device: &wgpu::Device, key: &MeshKey, mesh: &MeshData, make_coarse: bool) -> u64 {
+    /// and the mesh is big, from what was prepared for it where it was; returns the bytes written
+    /// (0 when it was there).
+    pub fn ensure_mesh(
+        &mut self,
+        device: &wgpu::Device,
+        key: &MeshKey,
+        mesh: &Arc<MeshData>,
+        make_coarse: bool,
+    ) -> u64 {
         if self.meshes.contains_key(key) {
             return 0;
         }
-        let mut gpu = upload_mesh(device, mesh);
+        let mut gpu = upload_mesh(device, mesh, self.prepared.take_vertices(mesh));
+        let prepared_coarse = self.prepared.take_coarse(mesh);
         if make_coarse {
-            gpu.coarse = super::coarse::coarse_indices(mesh).map(|indices| {
+            let coarse = match prepared_coarse {
+                Coarse::Made(coarse) => coarse,
+                Coarse::NotMade => super::coarse::coarse_indices(mesh),
+            };
+            gpu.coarse = coarse.map(|indices| {
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("phong::mesh_coarse_indices"),
                     contents: bytemuck::cast_slice(&indices),

@@ -18,6 +18,7 @@ use glam::{DMat3, DVec3, Vec3};
 use super::culling::world_bounds;
 use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::split_f64;
+use super::mesh_prep::PreparedMeshes;
 use crate::assets::library::MeshKey;
 use crate::assets::mesh::MeshData;
 use crate::scene::view::DrawItem;
@@ -135,7 +136,7 @@ fn padded(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
 }
 
 /// One mesh's bottom-level BVH: its nodes (two quads each) then its triangles (three each).
-fn mesh_bvh(mesh: &MeshData) -> (Vec<Quad>, Vec<Quad>) {
+pub(super) fn mesh_bvh(mesh: &MeshData) -> (Vec<Quad>, Vec<Quad>) {
     let corner = |i: u32| Vec3::from(mesh.positions[i as usize]);
     let triangles: Vec<[Vec3; 3]> =
         mesh.indices.chunks_exact(3).map(|t| [corner(t[0]), corner(t[1]), corner(t[2])]).collect();
@@ -242,7 +243,7 @@ impl ShadowScene {
         queue: &wgpu::Queue,
         items: &[Option<DrawItem>],
         dirty: &[u32],
-        meshes: &HashMap<MeshKey, std::sync::Arc<MeshData>>,
+        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedMeshes),
         enabled: bool,
     ) -> bool {
         self.stats.bytes_uploaded = 0;
@@ -273,7 +274,7 @@ impl ShadowScene {
             let Some(item) = items.get(slot as usize) else { continue };
             let caster = match item.as_ref().filter(|d| d.blocks_shadow_rays()) {
                 Some(item) => {
-                    let (range, grown) = self.mesh_range(device, queue, &item.mesh, meshes);
+                    let (range, grown) = self.mesh_range(device, queue, &item.mesh, (meshes, &mut *prepared));
                     rebind |= grown;
                     range.map(|range| caster(item, range, &meshes[&item.mesh]))
                 }
@@ -298,7 +299,7 @@ impl ShadowScene {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         key: &MeshKey,
-        meshes: &HashMap<MeshKey, std::sync::Arc<MeshData>>,
+        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedMeshes),
     ) -> (Option<MeshRange>, bool) {
         if let Some(&range) = self.meshes.get(key) {
             return (Some(range), false);
@@ -306,7 +307,7 @@ impl ShadowScene {
         if self.skipped_meshes.contains(key) {
             return (None, false);
         }
-        let (nodes, triangles) = mesh_bvh(&meshes[key]);
+        let (nodes, triangles) = prepared.take_shadow_bvh(&meshes[key]).unwrap_or_else(|| mesh_bvh(&meshes[key]));
         let start = self.blas.contents().len();
         if start + nodes.len() + triangles.len() > self.max_quads {
             tracing::warn!(

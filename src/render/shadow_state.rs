@@ -10,6 +10,7 @@ use glam::DVec3;
 use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::LightMap;
 use super::gpu_mesh::GpuMesh;
+use super::mesh_prep::PreparedMeshes;
 use super::pipelines::ShadowMode;
 use super::scene_buffers::SceneBuffers;
 use super::shadow::{ShadowScene, ShadowStats};
@@ -139,7 +140,7 @@ impl ShadowState {
         layout: &wgpu::BindGroupLayout,
         items: &[Option<DrawItem>],
         dirty: &[u32],
-        meshes: &HashMap<MeshKey, Arc<MeshData>>,
+        (meshes, prepared): (&HashMap<MeshKey, Arc<MeshData>>, &mut PreparedMeshes),
         lights: &[LightView],
         lights_changed: bool,
         settings: ShadowSettings,
@@ -149,7 +150,7 @@ impl ShadowState {
         }
         let mut technique = self.lights_shadowed.then_some(settings.technique);
         let exact = technique == Some(ShadowTechnique::Exact);
-        if self.exact.update(device, queue, items, dirty, meshes, exact) {
+        if self.exact.update(device, queue, items, dirty, (meshes, prepared), exact) {
             self.rebind(device, layout);
         }
         if exact && self.exact.too_many_casters.is_some() {

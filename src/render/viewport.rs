@@ -97,6 +97,11 @@ impl ViewportRenderer {
         self.pass.coarse_in_view()
     }
 
+    /// Hands over a mesh's upload prepared ahead (`render::mesh_prep`).
+    pub fn add_prepared(&mut self, prepared: crate::render::mesh_prep::PreparedMesh) {
+        self.pass.prepared_meshes().add(prepared);
+    }
+
     /// The colour texture of the last frame, if one was drawn.
     pub fn texture(&self) -> Option<&wgpu::Texture> {
         self.targets.first().map(|t| &t.color)
