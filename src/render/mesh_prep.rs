@@ -6,7 +6,7 @@
 use std::sync::{Arc, Weak};
 
 use super::gpu_data::GpuVertex;
-use super::shadow::Quad;
+use super::shadow::MeshBvh;
 use crate::assets::mesh::MeshData;
 
 /// Meshes with fewer triangles than this are not worth preparing ahead: their upload is quick.
@@ -18,7 +18,7 @@ pub struct PreparedMesh {
     source: Weak<MeshData>,
     vertices: Option<Vec<GpuVertex>>,
     coarse: Coarse,
-    shadow_bvh: Option<(Vec<Quad>, Vec<Quad>)>,
+    shadow_bvh: Option<MeshBvh>,
 }
 
 /// A mesh's coarse version as prepared.
@@ -113,7 +113,7 @@ impl PreparedMeshes {
     }
 
     /// The shadow BVH prepared for `mesh`: its nodes and its triangles.
-    pub(crate) fn take_shadow_bvh(&mut self, mesh: &Arc<MeshData>) -> Option<(Vec<Quad>, Vec<Quad>)> {
+    pub(crate) fn take_shadow_bvh(&mut self, mesh: &Arc<MeshData>) -> Option<MeshBvh> {
         let bvh = self.find(mesh)?.shadow_bvh.take();
         self.waiting.retain(|p| !p.is_used_up());
         bvh

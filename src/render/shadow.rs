@@ -18,7 +18,6 @@ use glam::{DMat3, DVec3, Vec3};
 use super::culling::world_bounds;
 use super::gpu_buffer::MirroredBuffer;
 use super::gpu_data::split_f64;
-use super::mesh_prep::PreparedMeshes;
 use crate::assets::library::MeshKey;
 use crate::assets::mesh::MeshData;
 use crate::scene::view::DrawItem;
@@ -135,8 +134,14 @@ fn padded(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
     ((min - pad).as_vec3(), (max + pad).as_vec3())
 }
 
+/// A mesh's bottom-level BVH: its nodes (two quads each) and its triangles (three each).
+pub type MeshBvh = (Vec<Quad>, Vec<Quad>);
+
+/// Gives the BVH prepared ahead for a mesh, if one was (`render::mesh_prep`).
+pub type PreparedBvh<'a> = dyn FnMut(&std::sync::Arc<MeshData>) -> Option<MeshBvh> + 'a;
+
 /// One mesh's bottom-level BVH: its nodes (two quads each) then its triangles (three each).
-pub(super) fn mesh_bvh(mesh: &MeshData) -> (Vec<Quad>, Vec<Quad>) {
+pub(super) fn mesh_bvh(mesh: &MeshData) -> MeshBvh {
     let corner = |i: u32| Vec3::from(mesh.positions[i as usize]);
     let triangles: Vec<[Vec3; 3]> =
         mesh.indices.chunks_exact(3).map(|t| [corner(t[0]), corner(t[1]), corner(t[2])]).collect();
@@ -243,7 +248,7 @@ impl ShadowScene {
         queue: &wgpu::Queue,
         items: &[Option<DrawItem>],
         dirty: &[u32],
-        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedMeshes),
+        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedBvh<'_>),
         enabled: bool,
     ) -> bool {
         self.stats.bytes_uploaded = 0;
@@ -299,7 +304,7 @@ impl ShadowScene {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         key: &MeshKey,
-        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedMeshes),
+        (meshes, prepared): (&HashMap<MeshKey, std::sync::Arc<MeshData>>, &mut PreparedBvh<'_>),
     ) -> (Option<MeshRange>, bool) {
         if let Some(&range) = self.meshes.get(key) {
             return (Some(range), false);
@@ -307,7 +312,7 @@ impl ShadowScene {
         if self.skipped_meshes.contains(key) {
             return (None, false);
         }
-        let (nodes, triangles) = prepared.take_shadow_bvh(&meshes[key]).unwrap_or_else(|| mesh_bvh(&meshes[key]));
+        let (nodes, triangles) = prepared(&meshes[key]).unwrap_or_else(|| mesh_bvh(&meshes[key]));
         let start = self.blas.contents().len();
         if start + nodes.len() + triangles.len() > self.max_quads {
             tracing::warn!(

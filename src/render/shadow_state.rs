@@ -150,7 +150,8 @@ impl ShadowState {
         }
         let mut technique = self.lights_shadowed.then_some(settings.technique);
         let exact = technique == Some(ShadowTechnique::Exact);
-        if self.exact.update(device, queue, items, dirty, (meshes, prepared), exact) {
+        let mut prepared_bvh = |mesh: &Arc<MeshData>| prepared.take_shadow_bvh(mesh);
+        if self.exact.update(device, queue, items, dirty, (meshes, &mut prepared_bvh), exact) {
             self.rebind(device, layout);
         }
         if exact && self.exact.too_many_casters.is_some() {
