@@ -134,8 +134,14 @@ fn padded(min: DVec3, max: DVec3) -> (Vec3, Vec3) {
     ((min - pad).as_vec3(), (max + pad).as_vec3())
 }
 
-/// A mesh's bottom-level BVH: its nodes (two quads each) and its triangles (three each).
-pub type MeshBvh = (Vec<Quad>, Vec<Quad>);
+/// A mesh's bottom-level BVH as the buffer holds it: its nodes (two quads each), then its
+/// triangles (three each), in one array (a million triangles' 48 MB are not copied again).
+#[derive(Debug, PartialEq, Eq)]
+pub struct MeshBvh {
+    pub quads: Vec<Quad>,
+    /// How many of `quads` are the nodes'.
+    pub node_quads: usize,
+}
 
 /// Gives the BVH prepared ahead for a mesh, if one was (`render::mesh_prep`).
 pub type PreparedBvh<'a> = dyn FnMut(&std::sync::Arc<MeshData>) -> Option<MeshBvh> + 'a;
@@ -149,16 +155,13 @@ pub(super) fn mesh_bvh(mesh: &MeshData) -> MeshBvh {
         triangles.iter().map(|t| (t[0].min(t[1]).min(t[2]).as_dvec3(), t[0].max(t[1]).max(t[2]).as_dvec3())).collect();
     let (nodes, order) = build(&boxes, MESH_LEAF_SIZE);
     let skip = skip_links(&nodes);
-    let node_quads = nodes
-        .iter()
-        .zip(&skip)
-        .flat_map(|(n, &skip)| {
-            let (lo, hi) = padded(n.min, n.max);
-            [quad(lo, if n.count > 0 { n.index } else { skip }), quad(hi, n.count)]
-        })
-        .collect();
-    let triangle_quads = order.iter().flat_map(|&k| triangles[k as usize].map(|v| quad(v, 0))).collect();
-    (node_quads, triangle_quads)
+    let mut quads = Vec::with_capacity(2 * nodes.len() + 3 * order.len());
+    quads.extend(nodes.iter().zip(&skip).flat_map(|(n, &skip)| {
+        let (lo, hi) = padded(n.min, n.max);
+        [quad(lo, if n.count > 0 { n.index } else { skip }), quad(hi, n.count)]
+    }));
+    quads.extend(order.iter().flat_map(|&k| triangles[k as usize].map(|v| quad(v, 0))));
+    MeshBvh { quads, node_quads: 2 * nodes.len() }
 }
 
 /// Where a mesh's BVH lies in the bottom-level buffer, in quads, and its node count.
@@ -312,9 +315,9 @@ impl ShadowScene {
         if self.skipped_meshes.contains(key) {
             return (None, false);
         }
-        let (nodes, triangles) = prepared(&meshes[key]).unwrap_or_else(|| mesh_bvh(&meshes[key]));
+        let bvh = prepared(&meshes[key]).unwrap_or_else(|| mesh_bvh(&meshes[key]));
         let start = self.blas.contents().len();
-        if start + nodes.len() + triangles.len() > self.max_quads {
+        if start + bvh.quads.len() > self.max_quads {
             tracing::warn!(
                 "mesh {key:?} is too large for the GPU's shadow buffer ({} MiB at most): it casts no shadow in \
                  the exact technique",
@@ -325,12 +328,10 @@ impl ShadowScene {
         }
         let range = MeshRange {
             nodes: start as u32,
-            triangles: (start + nodes.len()) as u32,
-            node_count: (nodes.len() / 2) as u32,
+            triangles: (start + bvh.node_quads) as u32,
+            node_count: (bvh.node_quads / 2) as u32,
         };
-        let mut added = nodes;
-        added.extend(triangles);
-        let (bytes, reallocated) = self.blas.append(device, queue, &added);
+        let (bytes, reallocated) = self.blas.append(device, queue, &bvh.quads);
         self.stats.bytes_uploaded += bytes;
         self.meshes.insert(key.clone(), range);
         (Some(range), reallocated)
