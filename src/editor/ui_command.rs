@@ -188,6 +188,7 @@ impl UiCommand {
             Self::SaveAs => key(COMMAND_SHIFT, Key::S),
             Self::Import => key(COMMAND, Key::I),
             Self::RenderImage => key(none, Key::F12),
+            Self::Quit => key(COMMAND, Key::Q),
             Self::Undo => key(COMMAND, Key::Z),
             Self::Redo => vec![KeyboardShortcut::new(COMMAND_SHIFT, Key::Z), KeyboardShortcut::new(COMMAND, Key::Y)],
             Self::Duplicate => key(COMMAND, Key::D),
@@ -216,18 +217,17 @@ impl UiCommand {
             Self::ToggleOrthographic => key(none, Key::Num5),
             Self::GizmoMode(kind) if keymap == Keymap::Gizmo => key(none, gizmo_key(kind, keymap)),
             Self::MouseTransform(kind) if keymap == Keymap::Blender => key(none, gizmo_key(kind, keymap)),
-            Self::ExportGltf | Self::Quit | Self::GizmoMode(_) | Self::MouseTransform(_) => Vec::new(),
+            Self::ExportGltf | Self::GizmoMode(_) | Self::MouseTransform(_) => Vec::new(),
         }
     }
 
     /// When its keys are taken.
     pub fn scope(self) -> KeyScope {
         match self {
-            Self::New | Self::Open | Self::Save | Self::SaveAs | Self::Import | Self::RenderImage => {
+            Self::New | Self::Open | Self::Save | Self::SaveAs | Self::Import | Self::RenderImage | Self::Quit => {
                 KeyScope::Everywhere
             }
             Self::ExportGltf
-            | Self::Quit
             | Self::Undo
             | Self::Redo
             | Self::Duplicate

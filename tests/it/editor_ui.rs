@@ -215,8 +215,10 @@ fn closing_with_unsaved_changes_asks_first() {
     harness.get_by_label("Cancel").click();
     harness.run();
     assert!(!harness.state().state.quit && harness.query_by_label("Don't save").is_none(), "cancel keeps editing");
-    harness.state_mut().request_quit();
+    // Ctrl+Q (Cmd+Q on a Mac) asks the same, as in Blender.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Q);
     harness.run();
+    assert!(!harness.state().state.quit);
     harness.get_by_label("Don't save").click();
     harness.run();
     assert!(harness.state().state.quit, "don't save closes");
