@@ -42,3 +42,13 @@ fn vs_depth(@location(0) position: vec3<f32>, @builtin(instance_index) instance:
     let translation = (o.translation_hi.xyz - view.origin_hi.xyz) + (o.translation_lo.xyz - view.origin_lo.xyz);
     return view.clip_from_origin * vec4<f32>(linear * position + translation, 1.0);
 }
+
+// The clear pass of a map patched in place (src/render/shadow_cache.rs): one quad per damaged
+// region, `[x0, y_bottom, x1, y_top]` in normalised device coordinates, written at the far
+// plane (reverse-Z: 0) whatever is there.
+@vertex
+fn vs_clear(@builtin(vertex_index) corner: u32, @location(0) rect: vec4<f32>) -> @builtin(position) vec4<f32> {
+    let x = select(rect.x, rect.z, corner == 1u || corner == 2u || corner == 4u);
+    let y = select(rect.y, rect.w, corner == 2u || corner == 4u || corner == 5u);
+    return vec4<f32>(x, y, 0.0, 1.0);
+}

@@ -195,8 +195,10 @@ pub struct FrameFigures {
     /// Whether `gpu_frame` came from timestamp queries.
     pub timestamps: bool,
     pub stats: PrepareStats,
-    /// Shadow map views rendered, and shadow BVH bytes uploaded, per measured frame (means).
+    /// Shadow map views rendered, casters drawn into them, and shadow BVH bytes uploaded, per
+    /// measured frame (means).
     pub shadow_passes: f64,
+    pub shadow_casters: f64,
     pub shadow_bytes: f64,
 }
 
@@ -216,7 +218,7 @@ fn measure(
     mut prepare: impl FnMut(&mut HeadlessRenderer, &mut Scene) -> Result<(), RenderError>,
 ) -> Result<FrameFigures, RenderError> {
     let (mut cpu, mut gpu_times, mut walls, mut stats) = (Vec::new(), Vec::new(), Vec::new(), PrepareStats::default());
-    let (mut shadow_passes, mut shadow_bytes) = (0u64, 0u64);
+    let (mut shadow_passes, mut shadow_casters, mut shadow_bytes) = (0u64, 0u64, 0u64);
     let background = scene.settings().background_rgb();
     let timestamps = gpu.time_gpu();
     for frame in 0..frames + 3 {
@@ -233,6 +235,7 @@ fn measure(
             gpu_times.push(gpu.last_gpu_time.unwrap_or(wall));
             stats = gpu.pass_mut().stats;
             shadow_passes += u64::from(stats.shadow_passes);
+            shadow_casters += u64::from(gpu.pass_mut().shadow_map_stats().casters_drawn);
             shadow_bytes += stats.shadow_bytes_uploaded;
         }
     }
@@ -244,6 +247,7 @@ fn measure(
         timestamps,
         stats,
         shadow_passes: shadow_passes as f64 / n,
+        shadow_casters: shadow_casters as f64 / n,
         shadow_bytes: shadow_bytes as f64 / n,
     })
 }
@@ -304,6 +308,7 @@ pub fn measure_naive(
         timestamps,
         stats: naive.stats,
         shadow_passes: 0.0,
+        shadow_casters: 0.0,
         shadow_bytes: 0.0,
     })
 }
@@ -324,9 +329,9 @@ pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<Str
     let mut report = String::new();
     let _ = writeln!(
         report,
-        "| objects | lights | motion | shadows | CPU prepare (ms) | GPU time (ms) | x unshadowed | frame wall (ms) | shadow passes per frame | shadow BVH bytes per frame |"
+        "| objects | lights | motion | shadows | CPU prepare (ms) | GPU time (ms) | x unshadowed | frame wall (ms) | shadow passes per frame | map casters drawn per frame | shadow BVH bytes per frame |"
     );
-    let _ = writeln!(report, "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(report, "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for (motion, fraction) in [("static", 0.0), ("1% moving", 0.01)] {
         let mut unshadowed = None;
         for (name, shadows) in shadow_techniques() {
@@ -337,12 +342,13 @@ pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<Str
             let base = *unshadowed.get_or_insert(gpu_ms);
             let _ = writeln!(
                 report,
-                "| {objects} | {lights} | {motion} | {name} | {} | {} | {:.2}x | {} | {:.2} | {:.0} |",
+                "| {objects} | {lights} | {motion} | {name} | {} | {} | {:.2}x | {} | {:.2} | {:.1} | {:.0} |",
                 ms(figures.cpu_prepare),
                 ms(figures.gpu_frame),
                 gpu_ms / base.max(1e-9),
                 ms(figures.wall_frame),
                 figures.shadow_passes,
+                figures.shadow_casters,
                 figures.shadow_bytes,
             );
             eprintln!("bench: shadows {name}, {motion}: done");

@@ -18,6 +18,7 @@ pub mod pipelines;
 pub mod scene_buffers;
 pub mod settings;
 pub mod shadow;
+pub mod shadow_cache;
 pub mod shadow_maps;
 pub mod shadow_state;
 pub mod texels;

@@ -132,6 +132,16 @@ impl PhongPass {
         self.shadows.map_stats()
     }
 
+    /// Draws stale shadow maps whole (`true`), not patched (`render::shadow_cache`): for tests.
+    pub fn redraw_shadow_maps_whole(&mut self, whole: bool) {
+        self.shadows.redraw_maps_whole(whole);
+    }
+
+    /// Every shadow map's texels, layer by layer (tests compare maps bit for bit).
+    pub fn shadow_map_texels(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Vec<Vec<f32>> {
+        self.shadows.map_texels(device, queue)
+    }
+
     /// The scene's shadow settings (the viewport passes them each frame; a one-shot view
     /// carries its own).
     pub fn set_scene_shadows(&mut self, shadows: ShadowSettings) {

@@ -6,19 +6,23 @@
 //! what the camera sees of the scene (and to every caster between that and the light). The
 //! Phong shader compares against them with slope-scaled bias, a normal offset and PCF.
 //!
-//! Work follows what changed: a view's map is rendered again only when its volume moved or a
-//! caster inside it (before or after the change) changed; casters outside a view's volume are
-//! not drawn into it. A static scene renders no shadow pass.
+//! Work follows what changed: a view's map is rendered again whole only when its volume moved;
+//! when casters inside it (before or after the change) changed, only the texels their boxes
+//! cover are cleared and drawn again, from the casters that reach them
+//! (`src/render/shadow_cache.rs`), bit for bit what a whole redraw gives. Casters outside a
+//! view's volume are not drawn into it. A static scene renders no shadow pass.
 
 use std::collections::HashMap;
 use std::ops::Range;
 
 use glam::{DMat4, DVec3, Vec4};
+use wgpu::util::DeviceExt as _;
 
 use super::DEPTH_FORMAT;
 use super::culling::{Frustum, world_bounds};
 use super::gpu_buffer::PagedBuffer;
 use super::gpu_data::{GpuDepthView, GpuShadowView, LightMap, split_f64};
+use super::shadow_cache::{Damage, RegionGrid, TexelRect, project_box};
 use crate::assets::library::MeshKey;
 use crate::scene::components::{LightKind, Projection};
 use crate::scene::view::{CameraView, DrawItem, LightView};
@@ -96,6 +100,7 @@ impl View {
         Frustum::from_clip(&self.clip_from_origin)
     }
 
+    #[cfg(test)]
     fn sees(&self, min: DVec3, max: DVec3) -> bool {
         self.frustum().intersects(min - self.origin, max - self.origin)
     }
@@ -117,9 +122,11 @@ pub struct MapInput<'a> {
     pub objects_per_page: usize,
 }
 
-/// A view to render this frame: its layer and its casters, batched by mesh and by page.
+/// A view to render this frame: its layer, the regions to clear first (`None`: the whole map)
+/// and the casters to draw, batched by mesh and by page.
 pub struct PendingView {
     pub layer: u32,
+    pub regions: Option<Vec<TexelRect>>,
     pub batches: Vec<CasterBatch>,
 }
 
@@ -142,6 +149,11 @@ pub struct MapStats {
     pub passes_total: u64,
     /// Casters drawn into them by the last frame.
     pub casters_drawn: u32,
+    /// Of the views rendered by the last frame, those drawn whole (the rest were patched in
+    /// their damaged regions).
+    pub whole: u32,
+    /// Damaged regions the last frame cleared and drew again.
+    pub regions: u32,
     /// Views in use.
     pub views: u32,
 }
@@ -162,9 +174,16 @@ pub struct ShadowMaps {
     depth_stride: u64,
     instances: PagedBuffer<u32>,
     pipeline: wgpu::RenderPipeline,
+    /// Clears the damaged regions of a patched map (`vs_clear`).
+    clear_pipeline: wgpu::RenderPipeline,
     bind_group_layout: wgpu::BindGroupLayout,
     /// What each layer holds (its view), `None` until rendered.
     rendered: Vec<Option<View>>,
+    /// Per layer, per caster slot: the texels the caster can cover in the layer's view, `None`
+    /// outside it (kept for the view in `rendered`).
+    caster_rects: Vec<Vec<Option<TexelRect>>>,
+    /// Draw every stale view whole (the technique before regions; tests compare the two).
+    pub(crate) redraw_whole: bool,
     /// World bounds of every caster slot, and its mesh, as of the last update.
     casters: Vec<Option<(DVec3, DVec3, MeshKey)>>,
     /// Bounds of every lit draw (receivers and casters), as of the last update.
@@ -175,6 +194,7 @@ pub struct ShadowMaps {
 }
 
 impl ShadowMaps {
+    #[expect(clippy::too_many_lines, reason = "the descriptors of every GPU object the maps own, in one place")]
     pub fn new(device: &wgpu::Device) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadow_maps::shader"),
@@ -241,6 +261,7 @@ impl ShadowMaps {
             multiview_mask: None,
             cache: None,
         });
+        let clear_pipeline = clear_pipeline(device, &shader);
         let depth_stride = (size_of::<GpuDepthView>() as u64)
             .next_multiple_of(u64::from(device.limits().min_uniform_buffer_offset_alignment));
         let (texture, array_view, layer_views) = Self::create_texture(device, 1, 1);
@@ -271,8 +292,11 @@ impl ShadowMaps {
                 device.limits().max_storage_buffer_binding_size.min(device.limits().max_buffer_size),
             ),
             pipeline,
+            clear_pipeline,
             bind_group_layout,
             rendered: Vec::new(),
+            caster_rects: Vec::new(),
+            redraw_whole: false,
             casters: Vec::new(),
             scene_bounds: None,
             active: false,
@@ -293,7 +317,10 @@ impl ShadowMaps {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            // Copies out: tests read the maps back.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -337,11 +364,19 @@ impl ShadowMaps {
     pub fn deactivate(&mut self) {
         self.active = false;
         self.rendered.clear();
+        self.caster_rects.clear();
         self.casters.clear();
         self.scene_bounds = None;
         self.pending.clear();
         self.stats.passes = 0;
         self.stats.casters_drawn = 0;
+        self.stats.whole = 0;
+        self.stats.regions = 0;
+    }
+
+    /// The depth texture array and its side in texels (tests read it back).
+    pub(crate) fn texture(&self) -> (&wgpu::Texture, u32) {
+        (&self.texture, self.size)
     }
 
     /// Works out the views, decides which maps must be drawn again and writes their casters and
@@ -350,18 +385,23 @@ impl ShadowMaps {
         let full = !self.active;
         self.active = true;
         self.pending.clear();
-        let changed_boxes = self.track_casters(input, full);
-        self.update_views(device, queue, input, &changed_boxes)
+        let (changed_boxes, changed_slots) = self.track_casters(input, full);
+        self.update_views(device, queue, input, &changed_boxes, &changed_slots)
     }
 
     /// Brings the casters' bounds and the scene's bounds up to date; returns the boxes (before
-    /// and after) of the casters that changed: the views that see them are drawn again.
-    fn track_casters(&mut self, input: &MapInput<'_>, full: bool) -> Vec<(DVec3, DVec3)> {
+    /// and after) of the casters that changed, whose texels the views that see them draw again,
+    /// and the slots that changed.
+    fn track_casters(&mut self, input: &MapInput<'_>, full: bool) -> (Vec<(DVec3, DVec3)>, Vec<u32>) {
         // Caster bounds: only dirty slots change; a changed caster dirties the views it was or is in.
         let mut changed_boxes: Vec<(DVec3, DVec3)> = Vec::new();
+        let mut changed_slots: Vec<u32> = Vec::new();
         if self.casters.len() > input.items.len() {
             changed_boxes.extend(self.casters[input.items.len()..].iter().flatten().map(|c| (c.0, c.1)));
             self.casters.truncate(input.items.len());
+            for rects in &mut self.caster_rects {
+                rects.truncate(input.items.len());
+            }
         }
         self.casters.resize(input.items.len(), None);
         let all: Vec<u32>;
@@ -383,6 +423,7 @@ impl ShadowMaps {
             let old = &mut self.casters[slot as usize];
             if *old != new {
                 changed_boxes.extend(old.iter().chain(new.iter()).map(|c| (c.0, c.1)));
+                changed_slots.push(slot);
                 *old = new;
             }
         }
@@ -398,7 +439,7 @@ impl ShadowMaps {
                 })
                 .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
         }
-        changed_boxes
+        (changed_boxes, changed_slots)
     }
 
     /// Finishes [`ShadowMaps::update`] from the casters' changed boxes.
@@ -408,6 +449,7 @@ impl ShadowMaps {
         queue: &wgpu::Queue,
         input: &MapInput<'_>,
         changed_boxes: &[(DVec3, DVec3)],
+        changed_slots: &[u32],
     ) -> bool {
         let mut rebind = false;
         let layers: u32 = input.maps.iter().map(|m| m.views()).sum();
@@ -439,7 +481,7 @@ impl ShadowMaps {
         let views = self.views(input);
         let mut gpu_views = Vec::with_capacity(views.len());
         let mut instances: Vec<u32> = Vec::new();
-        let mut casters_drawn = 0;
+        let (mut casters_drawn, mut whole, mut region_count) = (0, 0, 0);
         for (layer, view) in views.iter().enumerate() {
             let camera_from_origin = (input.camera.position() - view.origin).as_vec3();
             gpu_views.push(GpuShadowView {
@@ -447,18 +489,19 @@ impl ShadowMaps {
                 camera_from_origin: camera_from_origin.extend(if view.orthographic { 1.0 } else { 0.0 }),
                 params: Vec4::new(view.offset as f32, 0.0, 0.0, 0.0),
             });
-            let stale =
-                self.rendered[layer] != Some(*view) || changed_boxes.iter().any(|&(min, max)| view.sees(min, max));
-            if !stale {
-                continue;
-            }
-            // The casters inside the view's volume, batched by mesh and object page; a batch
-            // never straddles two instance pages.
-            let frustum = view.frustum();
+            let damage = self.damage(layer, view, self.size, changed_boxes, changed_slots);
+            let regions = match damage {
+                Damage::None => continue,
+                Damage::Whole => None,
+                Damage::Regions(regions) => Some(regions),
+            };
+            // The casters that can reach the texels drawn, batched by mesh and object page; a
+            // batch never straddles two instance pages.
+            let grid = regions.as_deref().map(|r| RegionGrid::new(r, self.size));
             let mut by_mesh: HashMap<(&MeshKey, usize), Vec<u32>> = HashMap::new();
-            for (slot, c) in self.casters.iter().enumerate() {
-                if let Some((min, max, mesh)) = c
-                    && frustum.intersects(*min - view.origin, *max - view.origin)
+            for (slot, (c, rect)) in self.casters.iter().zip(&self.caster_rects[layer]).enumerate() {
+                if let (Some((_, _, mesh)), Some(rect)) = (c, rect)
+                    && grid.as_ref().is_none_or(|grid| grid.touches(rect))
                 {
                     let (page, local) = (slot / input.objects_per_page, slot % input.objects_per_page);
                     by_mesh.entry((mesh, page)).or_default().push(local as u32);
@@ -483,6 +526,10 @@ impl ShadowMaps {
                     });
                 }
             }
+            match &regions {
+                None => whole += 1,
+                Some(regions) => region_count += regions.len() as u32,
+            }
             let (origin_hi, origin_lo) = split_f64(view.origin);
             let depth = GpuDepthView {
                 clip_from_origin: view.clip_from_origin.as_mat4().to_cols_array_2d(),
@@ -491,7 +538,7 @@ impl ShadowMaps {
             };
             queue.write_buffer(&self.depth_views, layer as u64 * self.depth_stride, bytemuck::bytes_of(&depth));
             self.rendered[layer] = Some(*view);
-            self.pending.push(PendingView { layer: layer as u32, batches });
+            self.pending.push(PendingView { layer: layer as u32, regions, batches });
         }
         if gpu_views != self.views_contents {
             queue.write_buffer(&self.views_buffer, 0, bytemuck::cast_slice(&gpu_views));
@@ -503,8 +550,50 @@ impl ShadowMaps {
         self.stats.passes = self.pending.len() as u32;
         self.stats.passes_total += u64::from(self.stats.passes);
         self.stats.casters_drawn = casters_drawn;
+        self.stats.whole = whole;
+        self.stats.regions = region_count;
         self.stats.views = views.len() as u32;
         rebind
+    }
+
+    /// What layer `layer` must draw to show `view`: whole when it showed another view (its
+    /// casters' rectangles are then worked out again), else the texels of the casters that
+    /// changed (their rectangles brought up to date first).
+    fn damage(
+        &mut self,
+        layer: usize,
+        view: &View,
+        size: u32,
+        changed_boxes: &[(DVec3, DVec3)],
+        changed_slots: &[u32],
+    ) -> Damage {
+        let frustum = view.frustum();
+        let rect_of = |min: DVec3, max: DVec3| {
+            frustum
+                .intersects(min - view.origin, max - view.origin)
+                .then(|| project_box(&view.clip_from_origin, view.origin, min, max, size))
+                .flatten()
+        };
+        if self.caster_rects.len() <= layer {
+            self.caster_rects.resize(layer + 1, Vec::new());
+        }
+        let rects = &mut self.caster_rects[layer];
+        if self.rendered[layer] != Some(*view) {
+            rects.clear();
+            rects.extend(self.casters.iter().map(|c| c.as_ref().and_then(|(min, max, _)| rect_of(*min, *max))));
+            return Damage::Whole;
+        }
+        rects.resize(self.casters.len(), None);
+        for &slot in changed_slots {
+            if let Some(c) = self.casters.get(slot as usize) {
+                rects[slot as usize] = c.as_ref().and_then(|(min, max, _)| rect_of(*min, *max));
+            }
+        }
+        let damaged: Vec<TexelRect> = changed_boxes.iter().filter_map(|&(min, max)| rect_of(min, max)).collect();
+        match Damage::of(damaged, size) {
+            Damage::Regions(_) if self.redraw_whole => Damage::Whole,
+            damage => damage,
+        }
     }
 
     /// Every light's views this frame, in layer order.
@@ -576,17 +665,44 @@ impl ShadowMaps {
                 })
             });
         }
+        // The damaged regions of every patched view, as quads for the clear pass.
+        let quads: Vec<[f32; 4]> =
+            self.pending.iter().flat_map(|v| v.regions.iter().flatten()).map(|r| r.ndc(self.size)).collect();
+        let quad_buffer = (!quads.is_empty()).then(|| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("shadow_maps::regions"),
+                contents: bytemuck::cast_slice(&quads),
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        });
+        let mut first_quad = 0u32;
         for view in std::mem::take(&mut self.pending) {
+            let load = if view.regions.is_some() { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(0.0) };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow_maps::pass"),
                 color_attachments: &[],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.layer_views[view.layer as usize],
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                    depth_ops: Some(wgpu::Operations { load, store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
                 ..Default::default()
             });
+            if let (Some(regions), Some(quad_buffer)) = (&view.regions, &quad_buffer) {
+                // Only the damaged regions' bounds are touched: clear them, then draw over.
+                let bounds = regions.iter().skip(1).fold(regions[0], |a, r| a.union(r));
+                pass.set_scissor_rect(
+                    u32::from(bounds.x0),
+                    u32::from(bounds.y0),
+                    u32::from(bounds.x1 - bounds.x0),
+                    u32::from(bounds.y1 - bounds.y0),
+                );
+                pass.set_pipeline(&self.clear_pipeline);
+                pass.set_vertex_buffer(0, quad_buffer.slice(..));
+                let count = regions.len() as u32;
+                pass.draw(0..6, first_quad..first_quad + count);
+                first_quad += count;
+            }
             pass.set_pipeline(&self.pipeline);
             let offset = (u64::from(view.layer) * self.depth_stride) as u32;
             for CasterBatch { mesh, object_page, instance_page, instances } in view.batches {
@@ -601,15 +717,58 @@ impl ShadowMaps {
     }
 }
 
+/// The clear pass of a patched map: each damaged region's quad at the far plane (reverse-Z: 0),
+/// written whatever the depth there.
+fn clear_pipeline(device: &wgpu::Device, shader: &wgpu::ShaderModule) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shadow_maps::clear_pipeline_layout"),
+        bind_group_layouts: &[],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow_maps::clear_pipeline"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_clear"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[wgpu::VertexBufferLayout {
+                array_stride: size_of::<[f32; 4]>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x4],
+            }],
+        },
+        primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// A view that sees nothing (a scene with nothing lit): its map stays clear.
 fn empty_view() -> View {
     View { origin: DVec3::ZERO, clip_from_origin: DMat4::ZERO, orthographic: true, offset: 0.0 }
 }
 
-/// Distance from `p` to the farthest corner of the box, at least a little.
+/// Distance from `p` to the farthest corner of the box, at least a little, rounded up to a
+/// quarter power of two: a caster moving at the scene's edge then leaves the views as they
+/// are (their maps are patched, not drawn again whole).
 fn farthest_corner(p: DVec3, min: DVec3, max: DVec3) -> f64 {
     let far = DVec3::select((p - min).abs().cmpgt((p - max).abs()), min, max);
-    (far - p).length().max(1e-6)
+    snap_up((far - p).length().max(1e-6), 4.0)
+}
+
+/// `x` (positive) rounded up to a power of two's `steps`-th root.
+fn snap_up(x: f64, steps: f64) -> f64 {
+    2f64.powf((x.log2() * steps).ceil() / steps)
 }
 
 /// An up vector not parallel to `forward`.
@@ -680,10 +839,14 @@ fn directional_view(light: &LightView, input: &MapInput<'_>, (min, max): (DVec3,
     let texel = side / f64::from(size);
     let centre_x = (f64::midpoint(lo.x, hi.x) / texel).round() * texel;
     let centre_y = (f64::midpoint(lo.y, hi.y) / texel).round() * texel;
-    let depth = (scene_hi.z - scene_lo.z).max(1e-9);
-    let pad = depth * 0.01;
+    // Along the light: the box's depth padded and snapped to a sixteenth of its power of two,
+    // so a caster moving inside the box leaves the view as it is.
+    let depth = snap_up((scene_hi.z - scene_lo.z).max(1e-9), 1.0);
+    let (pad, unit) = (depth * 0.01, depth / 16.0);
+    let top = ((scene_hi.z + pad) / unit).ceil() * unit;
+    let depth = top - ((scene_lo.z - pad) / unit).floor() * unit - 2.0 * pad;
     // Origin on the light's side of the box, in the middle across.
-    let origin_light = DVec3::new(centre_x, centre_y, scene_hi.z + pad);
+    let origin_light = DVec3::new(centre_x, centre_y, top);
     let origin = light_from_world.inverse().transform_point3(origin_light);
     let view_from_origin = DMat4::look_to_rh(DVec3::ZERO, light.direction, up_for(light.direction));
     let half = side / 2.0 + texel;

@@ -127,6 +127,19 @@ impl ShadowState {
         self.maps.stats
     }
 
+    /// Draws every stale shadow map whole (`true`) instead of patching its damaged regions.
+    pub fn redraw_maps_whole(&mut self, whole: bool) {
+        self.maps.redraw_whole = whole;
+    }
+
+    /// Every shadow map's texels, layer by layer.
+    pub fn map_texels(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Vec<Vec<f32>> {
+        let (texture, size) = self.maps.texture();
+        (0..texture.depth_or_array_layers())
+            .map(|layer| super::shadow_cache::read_depth_layer(device, queue, texture, size, layer))
+            .collect()
+    }
+
     /// Picks this frame's technique from the lights (`lights_changed`: a new light list) and
     /// `settings`, and brings the exact technique's structure up to date with draw slots `items`,
     /// of which `dirty` changed. Returns whether the technique changed (the lights and every

@@ -20,5 +20,6 @@ mod probe;
 mod scene_file;
 mod scene_models;
 mod shader_validation;
+mod shadow_cache;
 mod speed;
 mod stress;
