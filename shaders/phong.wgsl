@@ -116,6 +116,13 @@ override SPOT_LIGHTS: bool = true;
 override SHADOWS: bool = false;
 override SHADOW_MAPS: bool = false;
 override PCF_RADIUS: u32 = 1u;
+// Benchmarks only (`lantern bench shadows --counters`): fs_main writes the exact shadows'
+// counters of its pixel instead of its colour (`bench::shadow_counters`). Off (every pipeline
+// that draws), they are compiled out.
+override SHADOW_COUNTERS: bool = false;
+// x: shadow rays traced + 512 x those blocked; y: rays the skip rule left out; z: top-level
+// nodes visited; w: bottom-level nodes visited.
+var<private> counters: vec4<f32>;
 
 const TEXTURE_ENABLED: u32 = 65536u;
 
@@ -343,6 +350,9 @@ fn mesh_blocks(node_base: u32, triangle_base: u32, node_count: u32, o: vec3<f32>
         let a = shadow_blas[node_base + 2u * node];
         let b = shadow_blas[node_base + 2u * node + 1u];
         let hit = ray_meets_box(floats(a), floats(b), o, inv_d, t_max);
+        if SHADOW_COUNTERS {
+            counters.w += 1.0;
+        }
         if b.w == 0u {
             node = select(a.w, node + 1u, hit);
             continue;
@@ -391,6 +401,9 @@ fn ray_blocked(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
         let lo = shadow_tlas[at];
         let hi = shadow_tlas[at + 1u];
         let hit = ray_meets_box(floats(lo), floats(hi), world_origin, inv_d, t_max);
+        if SHADOW_COUNTERS {
+            counters.z += 1.0;
+        }
         if hi.w == 0u {
             node = select(lo.w, node + 1u, hit);
             continue;
@@ -474,7 +487,7 @@ struct Lit {
 /// shadow rays"): the step only widens as more light is added, so the bound holds at the end.
 fn add_light(
     lit: ptr<function, Lit>, o: Object, i: u32, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>,
-    surface: vec3<f32>, skipped: ptr<function, f32>,
+    surface: vec3<f32>, skipped: ptr<function, vec3<f32>>,
 ) {
     let light = lights[i];
     let kind = light.color.w;
@@ -515,12 +528,20 @@ fn add_light(
     let diffuse = radiance * o.diffuse.rgb * max(n_dot_l, 0.0);
     // A shadow ray matters only for a shadowed light lighting the side the normal faces.
     if SHADOWS && n_dot_l > 0.0 && light.spot.z != 0.0 {
-        let most = max3(surface * diffuse + specular);
+        let most = surface * diffuse + specular;
         let lower = o.emissive.rgb + surface * (*lit).diffuse_ambient + (*lit).specular;
-        if *skipped + most <= 0.5 * srgb_step_width(min(lower.x, min(lower.y, lower.z))) {
+        if all(*skipped + most <= 0.5 * srgb_step_widths(lower)) {
             *skipped += most;
+            if SHADOW_COUNTERS {
+                counters.y += 1.0;
+            }
         } else if in_shadow(kind, light_position, p, n, l) {
+            if SHADOW_COUNTERS {
+                counters.x += 513.0;
+            }
             return;
+        } else if SHADOW_COUNTERS {
+            counters.x += 1.0;
         }
     }
     // The share of the light a shadow map lets through scales its diffuse and specular terms.
@@ -532,8 +553,9 @@ fn add_light(
     (*lit).diffuse_ambient += visible * diffuse;
 }
 
-fn max3(v: vec3<f32>) -> f32 {
-    return max(v.x, max(v.y, v.z));
+/// [`srgb_step_width`] of each channel.
+fn srgb_step_widths(v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(srgb_step_width(v.x), srgb_step_width(v.y), srgb_step_width(v.z));
 }
 
 /// The linear width of one 8-bit sRGB step at linear value `v` (infinite from 1 up: clipped).
@@ -557,7 +579,7 @@ fn bound_sums(lit: ptr<function, Lit>) {
 
 fn light_sums(o: Object, p: vec3<f32>, n: vec3<f32>, e: vec3<f32>, surface: vec3<f32>) -> Lit {
     var lit = Lit(vec3<f32>(0.0), vec3<f32>(0.0));
-    var skipped = 0.0;
+    var skipped = vec3<f32>(0.0);
     let count = frame.counts.x;
     let masked = min(count, 256u);
     for (var word = 0u; word * 32u < masked; word++) {
@@ -612,7 +634,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let duv_dx = dpdxFine(in.uv);
     let duv_dy = dpdyFine(in.uv);
     if o.translation_lo.w != 0.0 {
-        return vec4<f32>(o.diffuse.rgb, 1.0);
+        return select(vec4<f32>(o.diffuse.rgb, 1.0), vec4<f32>(0.0), SHADOW_COUNTERS);
     }
     let surface = in.color * texture_color(o, in.uv, duv_dx, duv_dy);
     var n = normalize_or_zero(in.world_normal);
@@ -623,6 +645,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     }
     let p = in.camera_relative_position;
     let lit = light_sums(o, p, n, eye_vector(p), surface);
+    if SHADOW_COUNTERS {
+        // 1 marks a shaded pixel (the benchmark clears to 0).
+        return vec4<f32>(1.0, 0.0, 0.0, 0.0) + counters;
+    }
     return vec4<f32>(o.emissive.rgb + surface * lit.diffuse_ambient + lit.specular, 1.0);
 }
 

@@ -2,6 +2,7 @@
 //! one, and run time against error for each quality setting. `docs/performance.md` is its output.
 
 pub mod naive;
+pub mod shadow_counters;
 
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
@@ -354,6 +355,8 @@ pub fn shadow_frames(objects: usize, lights: usize, frames: usize) -> Result<Str
             eprintln!("bench: shadows {name}, {motion}: done");
         }
     }
+    let _ = writeln!(report, "\nExact shadows' counters (one static frame, `SHADOW_COUNTERS`):\n");
+    report.push_str(&shadow_counters::table(&[objects], lights)?);
     Ok(report)
 }
 
@@ -455,7 +458,10 @@ pub fn measure_quality(frames: usize) -> Result<Vec<QualityPoint>, RenderError> 
             runs.push((label, is_default, gpu, view.background, comparison, Vec::new()));
         }
         for round in 0..frames + 3 {
-            for (_, _, gpu, background, _, times) in &mut runs {
+            // Each round starts one setting further on, so no setting is always timed first.
+            let count = runs.len();
+            for k in 0..count {
+                let (_, _, gpu, background, _, times) = &mut runs[(k + round) % count];
                 let start = Instant::now();
                 gpu.draw_prepared(w, h, *background, false)?;
                 let wall = start.elapsed();

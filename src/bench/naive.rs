@@ -25,7 +25,7 @@ pub struct NaivePass {
 
 impl NaivePass {
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
-        let pipelines = Pipelines::new(device, color_format, 1);
+        let pipelines = Pipelines::new(device, color_format, 1, false);
         let buffers = SceneBuffers::new(device, pipelines.bind_group_layout());
         let shadows = ShadowState::new(device, pipelines.shadow_bind_group_layout());
         Self { pipelines, buffers, shadows, calls: Vec::new(), stats: PrepareStats::default() }

@@ -467,8 +467,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             what: Some(BenchWhat::Interactive { scenes, steps, idle_seconds, no_reference, big_model, json }),
             ..
         }) => bench_interactive_command(&scenes, steps, idle_seconds, !no_reference, big_model, json),
-        Some(Command::Bench { what: Some(BenchWhat::Shadows { objects, lights, frames }), .. }) => {
-            print!("{}", crate::bench::shadow_frames(objects, lights, frames)?);
+        Some(Command::Bench { what: Some(BenchWhat::Shadows { objects, lights, frames, counters }), .. }) => {
+            if counters {
+                print!("{}", crate::bench::shadow_counters::table(&[objects], lights)?);
+            } else {
+                print!("{}", crate::bench::shadow_frames(objects, lights, frames)?);
+            }
             Ok(())
         }
         Some(Command::Bench { what: None, quick, write }) => bench_command(quick, write.as_deref()),
@@ -487,6 +491,10 @@ pub enum BenchWhat {
         lights: usize,
         #[arg(long, default_value_t = 10)]
         frames: usize,
+        /// Only the exact shadows' counters (rays per pixel, the skip rule's hit rate, BVH
+        /// nodes visited per ray) of one static frame, no timings.
+        #[arg(long)]
+        counters: bool,
     },
     /// The editor's frames while dragging the spot, orbiting and moving the gizmo on the default
     /// scene, with `FlightHelmet` and the teapot, and with a million-triangle OBJ, at 1280x800,

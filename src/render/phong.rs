@@ -92,7 +92,7 @@ impl PhongPass {
         sample_count: u32,
         settings: RenderSettings,
     ) -> Self {
-        let pipelines = Pipelines::new(device, color_format, sample_count);
+        let pipelines = Pipelines::new(device, color_format, sample_count, settings.shadow_counters);
         let buffers = SceneBuffers::new(device, pipelines.bind_group_layout());
         let shadows = ShadowState::new(device, pipelines.shadow_bind_group_layout());
         Self {

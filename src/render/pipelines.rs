@@ -132,6 +132,8 @@ pub(crate) struct Pipelines {
     pipeline_layout: wgpu::PipelineLayout,
     color_format: wgpu::TextureFormat,
     sample_count: u32,
+    /// The shader's `SHADOW_COUNTERS`: benchmarks read the exact shadows' counters.
+    counters: bool,
     built: HashMap<PipelineKey, wgpu::RenderPipeline>,
 }
 
@@ -146,7 +148,13 @@ impl Pipelines {
         &self.shadow_bind_group_layout
     }
 
-    pub(crate) fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, sample_count: u32) -> Self {
+    /// `counters`: exact-shadow pipelines write the shader's counters, not colours (benchmarks).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        color_format: wgpu::TextureFormat,
+        sample_count: u32,
+        counters: bool,
+    ) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("phong::shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
@@ -225,6 +233,7 @@ impl Pipelines {
             pipeline_layout,
             color_format,
             sample_count,
+            counters,
             built: HashMap::new(),
         }
     }
@@ -256,6 +265,7 @@ impl Pipelines {
             ("POINT_LIGHTS", flag(key.lights.point)),
             ("SPOT_LIGHTS", flag(key.lights.spot)),
             ("SHADOWS", flag(key.shadows == ShadowMode::Exact)),
+            ("SHADOW_COUNTERS", flag(self.counters && key.shadows == ShadowMode::Exact)),
             ("SHADOW_MAPS", flag(matches!(key.shadows, ShadowMode::Maps { .. }))),
             ("PCF_RADIUS", if let ShadowMode::Maps { pcf_radius } = key.shadows { f64::from(pcf_radius) } else { 0.0 }),
         ];

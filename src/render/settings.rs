@@ -26,6 +26,9 @@ pub struct RenderSettings {
     pub samples: u32,
     /// Shadow technique and quality instead of the scene's own (`lantern render --shadows`).
     pub shadows: Option<ShadowSettings>,
+    /// Benchmarks only: the exact shadows' pipelines write each pixel's counters (rays traced
+    /// and blocked, rays skipped, BVH nodes visited) instead of its colour (`lantern bench shadows`).
+    pub shadow_counters: bool,
 }
 
 impl Default for RenderSettings {
@@ -36,6 +39,7 @@ impl Default for RenderSettings {
             frustum_culling: true,
             samples: 1,
             shadows: None,
+            shadow_counters: false,
         }
     }
 }

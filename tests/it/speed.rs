@@ -386,3 +386,18 @@ fn the_naive_baseline_writes_and_draws_every_object_every_frame() {
     assert_eq!(stats.culled_objects, 0, "{stats:?}");
     assert!(stats.bytes_uploaded >= (draws * size_of::<GpuObject>()) as u64, "{stats:?}");
 }
+
+#[test]
+fn the_exact_shadows_counters_see_the_rays_traced_and_skipped() {
+    // `lantern bench shadows --counters` on a small grid: every shaded pixel counted, some rays
+    // traced and some left out by the skip rule, at most one candidate per light and pixel, and
+    // every traced ray starts at the top level's root.
+    if gpu().is_none() {
+        return;
+    }
+    let c = lantern::bench::shadow_counters::measure(100, 8).unwrap();
+    assert!(c.pixels > 10_000, "{c:?}");
+    assert!(c.traced > 0 && c.skipped > 0 && c.blocked > 0 && c.blocked <= c.traced, "{c:?}");
+    assert!(c.traced + c.skipped <= 8 * c.pixels, "{c:?}");
+    assert!(c.tlas_nodes >= c.traced && c.blas_nodes > 0, "{c:?}");
+}
