@@ -68,8 +68,6 @@ pub struct PhongPass {
     light_variant: LightVariant,
     /// The shadow technique and its GPU data (group 1).
     shadows: ShadowState,
-    /// Big meshes get coarse versions when uploaded (the viewport's pass: previews draw them).
-    make_coarse: bool,
     /// This frame draws the coarse versions (a preview whose geometry does not fit).
     frame_coarse: bool,
     /// Some mesh of the last draw list has a coarse version.
@@ -92,7 +90,7 @@ impl PhongPass {
         sample_count: u32,
         settings: RenderSettings,
     ) -> Self {
-        let pipelines = Pipelines::new(device, color_format, sample_count);
+        let pipelines = Pipelines::new(device, color_format, sample_count, settings.shadow_counters);
         let buffers = SceneBuffers::new(device, pipelines.bind_group_layout());
         let shadows = ShadowState::new(device, pipelines.shadow_bind_group_layout());
         Self {
@@ -101,7 +99,6 @@ impl PhongPass {
             buffers,
             light_variant: LightVariant::default(),
             shadows,
-            make_coarse: false,
             frame_coarse: false,
             coarse_in_view: false,
             last_view: LastView::default(),
@@ -132,6 +129,16 @@ impl PhongPass {
         self.shadows.map_stats()
     }
 
+    /// Draws stale shadow maps whole (`true`), not patched (`render::shadow_cache`): for tests.
+    pub fn redraw_shadow_maps_whole(&mut self, whole: bool) {
+        self.shadows.redraw_maps_whole(whole);
+    }
+
+    /// Every shadow map's texels, layer by layer (tests compare maps bit for bit).
+    pub fn shadow_map_texels(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Vec<Vec<f32>> {
+        self.shadows.map_texels(device, queue)
+    }
+
     /// The scene's shadow settings (the viewport passes them each frame; a one-shot view
     /// carries its own).
     pub fn set_scene_shadows(&mut self, shadows: ShadowSettings) {
@@ -147,7 +154,7 @@ impl PhongPass {
     /// ([`PhongPass::set_frame_coarse`]).
     #[must_use]
     pub fn with_coarse_meshes(mut self) -> Self {
-        self.make_coarse = true;
+        self.buffers.make_coarse = true;
         self
     }
 
@@ -241,19 +248,8 @@ impl PhongPass {
         );
     }
 
-    /// Uploads the meshes of dirty slots seen for the first time; returns the bytes written.
-    fn upload_new_meshes(&mut self, device: &wgpu::Device, input: &FrameInput<'_>) -> u64 {
-        let mut bytes = 0;
-        for &slot in input.dirty {
-            if let Some(Some(item)) = input.items.get(slot as usize) {
-                bytes += self.buffers.ensure_mesh(device, &item.mesh, &input.meshes[&item.mesh], self.make_coarse);
-            }
-        }
-        bytes
-    }
-
     fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, input: &FrameInput<'_>) {
-        let mut bytes = self.upload_new_meshes(device, input);
+        let mut bytes = self.buffers.upload_new_meshes(device, (input.items, input.dirty), input.meshes);
         let (texel_bytes, texels_rebound, texels_moved) = self.buffers.texels.update(device, input.textures);
         bytes += texel_bytes;
 

@@ -15,6 +15,7 @@ use super::mesh_prep::{Coarse, PreparedMeshes};
 use super::texels::TexelBuffer;
 use crate::assets::library::MeshKey;
 use crate::assets::mesh::MeshData;
+use crate::scene::view::DrawItem;
 
 /// Group 0's buffers, their bind groups and the uploaded meshes.
 pub(crate) struct SceneBuffers {
@@ -33,6 +34,8 @@ pub(crate) struct SceneBuffers {
     pub meshes: HashMap<MeshKey, GpuMesh>,
     /// Meshes' uploads prepared ahead (an import's worker made them), taken on first upload.
     pub prepared: PreparedMeshes,
+    /// Whether [`SceneBuffers::upload_new_meshes`] makes coarse versions of big meshes.
+    pub make_coarse: bool,
 }
 
 impl SceneBuffers {
@@ -60,6 +63,7 @@ impl SceneBuffers {
             bind_groups: Vec::new(),
             meshes: HashMap::new(),
             prepared: PreparedMeshes::default(),
+            make_coarse: false,
         };
         buffers.rebind(device, layout);
         buffers
@@ -86,6 +90,23 @@ impl SceneBuffers {
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
         self.frame_contents = Some(frame);
         size_of::<GpuFrame>() as u64
+    }
+
+    /// Uploads the meshes of the `dirty` slots of `items` seen for the first time (with coarse
+    /// versions where [`SceneBuffers::make_coarse`]); returns the bytes written.
+    pub fn upload_new_meshes(
+        &mut self,
+        device: &wgpu::Device,
+        (items, dirty): (&[Option<DrawItem>], &[u32]),
+        meshes: &HashMap<MeshKey, Arc<MeshData>>,
+    ) -> u64 {
+        let mut bytes = 0;
+        for &slot in dirty {
+            if let Some(Some(item)) = items.get(slot as usize) {
+                bytes += self.ensure_mesh(device, &item.mesh, &meshes[&item.mesh], self.make_coarse);
+            }
+        }
+        bytes
     }
 
     /// Uploads `mesh` under `key` unless it is there, with a coarse version when `make_coarse`
