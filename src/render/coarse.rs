@@ -35,11 +35,11 @@ pub fn coarse_indices(mesh: &MeshData) -> Option<Vec<u32>> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// A `cells` x `cells` grid of quads in the z = 0 plane, two triangles each.
-    fn grid(cells: u32) -> MeshData {
+    pub(in crate::render) fn grid(cells: u32) -> MeshData {
         let side = cells + 1;
         let positions = (0..side * side).map(|i| [(i % side) as f32, (i / side) as f32, 0.0]).collect::<Vec<_>>();
         let mut indices = Vec::new();

@@ -124,23 +124,11 @@ impl PreparedMeshes {
 mod tests {
     use super::*;
 
-    fn strip(triangles: u32) -> Arc<MeshData> {
-        let positions: Vec<[f32; 3]> = (0..triangles + 2).map(|i| [(i / 2) as f32, (i % 2) as f32, 0.0]).collect();
-        let indices =
-            (0..triangles).flat_map(|t| if t % 2 == 0 { [t, t + 1, t + 2] } else { [t + 1, t, t + 2] }).collect();
-        Arc::new(MeshData {
-            normals: vec![[0.0, 0.0, 1.0]; positions.len()],
-            positions,
-            uvs: Vec::new(),
-            colors: Vec::new(),
-            indices,
-            closed: false,
-        })
-    }
+    use super::super::coarse::tests::grid;
 
     #[test]
     fn parts_are_what_the_renderer_computes_and_are_given_once_to_their_own_mesh() {
-        let mesh = strip(10_000);
+        let mesh = Arc::new(grid(71)); // 10,082 triangles
         let twin = Arc::new((*mesh).clone());
         let mut waiting = PreparedMeshes::default();
         waiting.add(PreparedMesh::new(&mesh, Parts { coarse: true, shadow_bvh: true }));
@@ -154,7 +142,7 @@ mod tests {
         assert!(waiting.is_empty(), "a used-up preparation is let go");
 
         // Parts not asked for are not made, and a preparation whose mesh is gone is let go.
-        let other = strip(5_000);
+        let other = Arc::new(grid(50));
         waiting.add(PreparedMesh::new(&other, Parts::default()));
         assert_eq!(waiting.take_coarse(&other), Coarse::NotMade);
         assert_eq!(waiting.take_shadow_bvh(&other), None);
