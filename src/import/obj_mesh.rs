@@ -540,10 +540,8 @@ impl<'a> MeshView<'a> {
                 // position's chain (a flat band's chains were walked by every corner after).
                 let mut at = u32::MAX;
                 if flat {
-                    for earlier in 0..slot {
-                        if corner_keys[earlier] == (p, key) {
-                            at = tri[earlier];
-                        }
+                    if let Some(earlier) = (0..slot).find(|&e| corner_keys[e] == (p, key)) {
+                        at = tri[earlier];
                     }
                 } else {
                     let mut variant = head[p as usize];

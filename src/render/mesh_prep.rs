@@ -98,25 +98,27 @@ impl PreparedMeshes {
         self.waiting.is_empty()
     }
 
-    fn find(&mut self, mesh: &Arc<MeshData>) -> Option<&mut PreparedMesh> {
-        self.waiting.iter_mut().find(|p| p.is_for(mesh))
-    }
-
-    /// The vertices prepared for `mesh`, if any (taken: the next call gives `None`).
-    pub(crate) fn take_vertices(&mut self, mesh: &Arc<MeshData>) -> Option<Vec<GpuVertex>> {
-        self.find(mesh)?.vertices.take()
-    }
-
-    /// The coarse version prepared for `mesh`, if one was (taken).
-    pub(crate) fn take_coarse(&mut self, mesh: &Arc<MeshData>) -> Coarse {
-        self.find(mesh).map(|p| std::mem::take(&mut p.coarse)).unwrap_or_default()
-    }
-
-    /// The shadow BVH prepared for `mesh`: its nodes and its triangles.
-    pub(crate) fn take_shadow_bvh(&mut self, mesh: &Arc<MeshData>) -> Option<MeshBvh> {
-        let bvh = self.find(mesh)?.shadow_bvh.take();
+    /// Takes `part` of what was prepared for `mesh` (the next call gives the default), and lets
+    /// go of preparations used up or whose mesh is gone.
+    fn take<T: Default>(&mut self, mesh: &Arc<MeshData>, part: impl FnOnce(&mut PreparedMesh) -> &mut T) -> T {
+        let taken = self.waiting.iter_mut().find(|p| p.is_for(mesh)).map(|p| std::mem::take(part(p)));
         self.waiting.retain(|p| !p.is_used_up());
-        bvh
+        taken.unwrap_or_default()
+    }
+
+    /// The vertices prepared for `mesh`, if any.
+    pub(crate) fn take_vertices(&mut self, mesh: &Arc<MeshData>) -> Option<Vec<GpuVertex>> {
+        self.take(mesh, |p| &mut p.vertices)
+    }
+
+    /// The coarse version prepared for `mesh`, if one was.
+    pub(crate) fn take_coarse(&mut self, mesh: &Arc<MeshData>) -> Coarse {
+        self.take(mesh, |p| &mut p.coarse)
+    }
+
+    /// The shadow BVH prepared for `mesh`, if one was.
+    pub(crate) fn take_shadow_bvh(&mut self, mesh: &Arc<MeshData>) -> Option<MeshBvh> {
+        self.take(mesh, |p| &mut p.shadow_bvh)
     }
 }
 
